@@ -1,0 +1,98 @@
+//! The `vpt` command line: argument types and dispatch, testable without a process.
+
+pub mod rules;
+
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::Result;
+
+/// vpt: visual path tracking for the park shuttle.
+#[derive(Debug, Parser)]
+#[command(name = "vpt", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The top-level commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Check, evaluate, plot and compare fuzzy rulesets.
+    #[command(subcommand)]
+    Rules(RulesCommand),
+}
+
+/// `vpt rules ...`.
+#[derive(Debug, Subcommand)]
+pub enum RulesCommand {
+    /// Validate a ruleset; print its summary, or every error with file, line and column.
+    Check {
+        /// The ruleset (RON).
+        file: PathBuf,
+    },
+    /// Evaluate a ruleset: CSV rows on stdin (header: input names) to CSV on stdout, or one
+    /// point given with --input.
+    Eval {
+        /// The ruleset (RON).
+        file: PathBuf,
+        /// One point, as NAME=VALUE pairs separated by commas: `EOD=0.3,EOA=-2`.
+        #[arg(long, value_name = "NAME=VALUE,...")]
+        input: Option<String>,
+        /// Print how every rule fired and the aggregated output set (with --input).
+        #[arg(long, requires = "input")]
+        explain: bool,
+    },
+    /// Print the inference surface as a table, and optionally draw it and the membership
+    /// functions as PNG pictures.
+    Surface {
+        /// The ruleset (RON).
+        file: PathBuf,
+        /// Grid points per input axis.
+        #[arg(long, default_value_t = 21)]
+        n: usize,
+        /// Input along the columns (default: the first).
+        #[arg(long)]
+        x: Option<String>,
+        /// Input along the rows (default: the second).
+        #[arg(long)]
+        y: Option<String>,
+        /// Output to show (default: the first).
+        #[arg(long)]
+        output: Option<String>,
+        /// Decimals in the table.
+        #[arg(long, default_value_t = 3)]
+        decimals: usize,
+        /// Write the surface as a heat map to this PNG, and the membership functions of every
+        /// variable beside it (`NAME.memberships.png`).
+        #[arg(long, value_name = "OUT.png")]
+        png: Option<PathBuf>,
+    },
+    /// Show where two rulesets' surfaces differ, and by how much, and which rules changed.
+    Diff {
+        /// The reference ruleset.
+        a: PathBuf,
+        /// The changed ruleset.
+        b: PathBuf,
+        /// Grid points per input axis.
+        #[arg(long, default_value_t = 21)]
+        n: usize,
+        /// Differences at or below this are reported as equal.
+        #[arg(long, default_value_t = 1e-9)]
+        tolerance: f64,
+    },
+}
+
+/// Runs a parsed command; `input` and `out` stand for stdin and stdout.
+///
+/// # Errors
+/// Any failure of the command, with a message for the user.
+pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<ExitCode> {
+    match cli.command {
+        Command::Rules(cmd) => rules::run(cmd, input, out),
+    }
+}

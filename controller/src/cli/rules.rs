@@ -1,0 +1,523 @@
+//! `vpt rules check | eval | surface | diff`: working on rulesets as a vehicle engineer does.
+
+use std::collections::BTreeSet;
+use std::io::{BufRead, Write};
+use std::path::Path;
+use std::process::ExitCode;
+
+use fuzzy_engine::surface::fmt_num;
+use fuzzy_engine::{load_file, Engine, Evaluator, Loaded, RuleItem, Surface};
+
+use super::RulesCommand;
+use crate::{Error, Result};
+
+/// Runs one `vpt rules` command.
+///
+/// # Errors
+/// A ruleset that does not load, bad input data, or a failed write.
+pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<ExitCode> {
+    match cmd {
+        RulesCommand::Check { file } => check(&file, out),
+        RulesCommand::Eval {
+            file,
+            input: point,
+            explain,
+        } => {
+            let loaded = load_file(&file)?;
+            match point {
+                Some(p) => eval_point(&loaded, &p, explain, out),
+                None => eval_csv(&loaded, input, out),
+            }
+        }
+        RulesCommand::Surface {
+            file,
+            n,
+            x,
+            y,
+            output,
+            decimals,
+            png,
+        } => {
+            let loaded = load_file(&file)?;
+            let surface = surface_of(
+                &loaded.engine,
+                x.as_deref(),
+                y.as_deref(),
+                output.as_deref(),
+                n,
+            )?;
+            write!(out, "{}", surface.to_text(decimals)).map_err(Error::stdio)?;
+            if let Some(png) = png {
+                crate::plot::surface_png(&surface, &png)?;
+                let mf = memberships_path(&png);
+                crate::plot::memberships_png(&loaded.engine, &mf)?;
+                writeln!(out, "wrote {} and {}", png.display(), mf.display())
+                    .map_err(Error::stdio)?;
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        RulesCommand::Diff { a, b, n, tolerance } => diff(&a, &b, n, tolerance, out),
+    }
+}
+
+/// `OUT.png` -> `OUT.memberships.png`.
+#[must_use]
+pub fn memberships_path(png: &Path) -> std::path::PathBuf {
+    let stem = png
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "surface".into());
+    png.with_file_name(format!("{stem}.memberships.png"))
+}
+
+fn write_all(out: &mut dyn Write, text: &str) -> Result<()> {
+    out.write_all(text.as_bytes()).map_err(Error::stdio)
+}
+
+/// The summary `vpt rules check` prints for a valid ruleset.
+#[must_use]
+pub fn summary(loaded: &Loaded) -> String {
+    let e = &loaded.engine;
+    let ops = e.operators();
+    let mut s = format!("{} ({})", e.name(), loaded.file.display());
+    if !e.description().is_empty() {
+        s.push_str(&format!(": {}", e.description()));
+    }
+    s.push('\n');
+    s.push_str(&format!(
+        "operators: and {:?}, or {:?}, implication {:?}, aggregation {:?}\n",
+        ops.and, ops.or, ops.implication, ops.aggregation
+    ));
+    let unit = |u: &str| {
+        if u.is_empty() {
+            String::new()
+        } else {
+            format!(" [{u}]")
+        }
+    };
+    s.push_str("inputs:\n");
+    for v in e.inputs() {
+        let terms: Vec<&str> = v.terms.iter().map(|t| t.name.as_str()).collect();
+        s.push_str(&format!(
+            "  {}{} in [{}, {}]: {} terms {}\n",
+            v.name,
+            unit(&v.unit),
+            v.universe.min,
+            v.universe.max,
+            terms.len(),
+            terms.join(" ")
+        ));
+    }
+    s.push_str("outputs:\n");
+    for o in e.outputs() {
+        let v = &o.var;
+        let terms: Vec<&str> = v.terms.iter().map(|t| t.name.as_str()).collect();
+        let res = o
+            .defuzzifier
+            .resolution()
+            .map(|r| format!("({r})"))
+            .unwrap_or_default();
+        s.push_str(&format!(
+            "  {}{} in [{}, {}], {}{res}: {} terms {}\n",
+            v.name,
+            unit(&v.unit),
+            v.universe.min,
+            v.universe.max,
+            o.defuzzifier.kind(),
+            terms.len(),
+            terms.join(" ")
+        ));
+    }
+    let tables: Vec<String> = loaded
+        .system
+        .rules
+        .iter()
+        .filter_map(|r| match r {
+            RuleItem::Table(t) => Some(format!(
+                "{}x{} table {} x {} -> {}",
+                t.cells.len(),
+                t.header.len(),
+                t.rows,
+                t.columns,
+                t.output
+            )),
+            RuleItem::Rule(_) => None,
+        })
+        .collect();
+    let list = loaded
+        .system
+        .rules
+        .iter()
+        .filter(|r| matches!(r, RuleItem::Rule(_)))
+        .count();
+    s.push_str(&format!("rules: {} compiled", e.rule_count()));
+    if !tables.is_empty() {
+        s.push_str(&format!(" from {}", tables.join(", ")));
+    }
+    if list > 0 {
+        s.push_str(&format!(
+            "{}{list} list rules",
+            if tables.is_empty() { " from " } else { " and " }
+        ));
+    }
+    s.push('\n');
+    for w in &loaded.warnings {
+        s.push_str(&format!("{w}\n"));
+    }
+    s
+}
+
+fn check(file: &Path, out: &mut dyn Write) -> Result<ExitCode> {
+    let loaded = load_file(file)?;
+    write_all(out, &summary(&loaded))?;
+    write_all(out, "ok\n")?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Parses `NAME=VALUE,...` into values in the engine's input order.
+fn parse_point(engine: &Engine, text: &str) -> Result<Vec<f64>> {
+    let mut values = vec![None; engine.inputs().len()];
+    for pair in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (name, value) = pair
+            .split_once('=')
+            .ok_or_else(|| Error::Usage(format!("--input: '{pair}' is not NAME=VALUE")))?;
+        let i = engine.input_index(name.trim()).ok_or_else(|| {
+            Error::Usage(format!(
+                "--input: unknown input '{}' (inputs: {})",
+                name.trim(),
+                input_names(engine)
+            ))
+        })?;
+        let v: f64 = value.trim().parse().map_err(|_| {
+            Error::Usage(format!(
+                "--input: '{}' is not a number for {name}",
+                value.trim()
+            ))
+        })?;
+        values[i] = Some(v);
+    }
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            v.ok_or_else(|| {
+                Error::Usage(format!(
+                    "--input: no value for input '{}'",
+                    engine.inputs()[i].name
+                ))
+            })
+        })
+        .collect()
+}
+
+fn input_names(engine: &Engine) -> String {
+    engine
+        .inputs()
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn eval_point(loaded: &Loaded, text: &str, explain: bool, out: &mut dyn Write) -> Result<ExitCode> {
+    let engine = &loaded.engine;
+    let point = parse_point(engine, text)?;
+    if explain {
+        let ex = engine.explain(&point)?;
+        write_all(out, &ex.to_string())?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut ev = Evaluator::new(loaded.engine.clone());
+    let values = ev.evaluate(&point)?.to_vec();
+    for (o, v) in engine.outputs().iter().zip(values) {
+        write_all(out, &format!("{}={v}\n", o.var.name))?;
+    }
+    let status = ev.status();
+    for (i, var) in engine.inputs().iter().enumerate() {
+        if status.was_clamped(i) {
+            write_all(
+                out,
+                &format!(
+                    "note: {} clamped to [{}, {}]\n",
+                    var.name, var.universe.min, var.universe.max
+                ),
+            )?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// CSV in (header: input names in any order), CSV out (inputs, outputs, status). Rows that
+/// cannot be evaluated keep their place with the reason in `status`; the exit code is then 1.
+fn eval_csv(loaded: &Loaded, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<ExitCode> {
+    let engine = &loaded.engine;
+    let mut lines = input.lines();
+    let header = loop {
+        match lines.next() {
+            None => {
+                return Err(Error::Usage(format!(
+                    "no CSV header on stdin (expected the input names: {})",
+                    input_names(engine)
+                )))
+            }
+            Some(line) => {
+                let line = line.map_err(Error::stdio)?;
+                if !line.trim().is_empty() {
+                    break line;
+                }
+            }
+        }
+    };
+    let mut columns = Vec::new();
+    for name in header.split(',').map(str::trim) {
+        let i = engine.input_index(name).ok_or_else(|| {
+            Error::Usage(format!(
+                "CSV header: unknown column '{name}' (inputs: {})",
+                input_names(engine)
+            ))
+        })?;
+        if columns.contains(&i) {
+            return Err(Error::Usage(format!(
+                "CSV header: column '{name}' appears twice"
+            )));
+        }
+        columns.push(i);
+    }
+    if columns.len() != engine.inputs().len() {
+        let missing: Vec<&str> = engine
+            .inputs()
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !columns.contains(i))
+            .map(|(_, v)| v.name.as_str())
+            .collect();
+        return Err(Error::Usage(format!(
+            "CSV header: missing input columns: {}",
+            missing.join(", ")
+        )));
+    }
+    let mut head: Vec<&str> = engine.inputs().iter().map(|v| v.name.as_str()).collect();
+    head.extend(engine.outputs().iter().map(|o| o.var.name.as_str()));
+    head.push("status");
+    write_all(out, &format!("{}\n", head.join(",")))?;
+    let mut ev = Evaluator::new(engine.clone());
+    let mut failed = 0usize;
+    let mut point = vec![0.0; engine.inputs().len()];
+    for (k, line) in lines.enumerate() {
+        let line = line.map_err(Error::stdio)?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let line_no = k + 2;
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parsed: std::result::Result<(), String> = if fields.len() == columns.len() {
+            fields.iter().zip(&columns).try_for_each(|(f, &i)| {
+                point[i] = f
+                    .parse()
+                    .map_err(|_| format!("line {line_no}: '{f}' is not a number"))?;
+                Ok(())
+            })
+        } else {
+            Err(format!(
+                "line {line_no}: {} fields, expected {}",
+                fields.len(),
+                columns.len()
+            ))
+        };
+        let row_inputs: Vec<String> = if parsed.is_ok() {
+            point.iter().map(f64::to_string).collect()
+        } else {
+            (0..columns.len())
+                .map(|i| fields.get(i).map_or_else(String::new, |f| (*f).to_string()))
+                .collect()
+        };
+        let (values, status) = match parsed {
+            Err(msg) => (None, msg),
+            Ok(()) => match ev.evaluate(&point) {
+                Ok(v) => {
+                    let v = v.to_vec();
+                    let st = ev.status();
+                    let clamped: Vec<&str> = engine
+                        .inputs()
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| st.was_clamped(*i))
+                        .map(|(_, v)| v.name.as_str())
+                        .collect();
+                    (
+                        Some(v),
+                        if clamped.is_empty() {
+                            "ok".to_string()
+                        } else {
+                            format!("clamped {}", clamped.join(" "))
+                        },
+                    )
+                }
+                Err(e) => (None, e.to_string()),
+            },
+        };
+        let mut row = row_inputs;
+        match values {
+            Some(v) => row.extend(v.iter().map(|x| x.to_string())),
+            None => {
+                failed += 1;
+                row.extend(std::iter::repeat_n(String::new(), engine.outputs().len()));
+            }
+        }
+        row.push(status.replace(',', ";"));
+        write_all(out, &format!("{}\n", row.join(",")))?;
+    }
+    Ok(if failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// The surface of `output` over inputs `x` and `y`, by name (defaults: first output, first
+/// two inputs).
+///
+/// # Errors
+/// An unknown name.
+pub fn surface_of(
+    engine: &Engine,
+    x: Option<&str>,
+    y: Option<&str>,
+    output: Option<&str>,
+    n: usize,
+) -> Result<Surface> {
+    let find_input = |name: &str| {
+        engine.input_index(name).ok_or_else(|| {
+            Error::Usage(format!(
+                "unknown input '{name}' (inputs: {})",
+                input_names(engine)
+            ))
+        })
+    };
+    let xi = match x {
+        Some(name) => find_input(name)?,
+        None => 0,
+    };
+    let yi = match y {
+        Some(name) => Some(find_input(name)?),
+        None => (0..engine.inputs().len()).find(|&i| i != xi),
+    };
+    if yi == Some(xi) {
+        return Err(Error::Usage("--x and --y must be different inputs".into()));
+    }
+    let oi = match output {
+        Some(name) => engine
+            .output_index(name)
+            .ok_or_else(|| Error::Usage(format!("unknown output '{name}'")))?,
+        None => 0,
+    };
+    if n < 2 {
+        return Err(Error::Usage("--n must be at least 2".into()));
+    }
+    Ok(Surface::compute(engine, xi, yi, oi, n, n)?)
+}
+
+fn diff(a: &Path, b: &Path, n: usize, tolerance: f64, out: &mut dyn Write) -> Result<ExitCode> {
+    let la = load_file(a)?;
+    let lb = load_file(b)?;
+    let (ea, eb) = (&la.engine, &lb.engine);
+    let names = |e: &Engine| {
+        e.inputs()
+            .iter()
+            .map(|v| v.name.clone())
+            .collect::<Vec<_>>()
+    };
+    if names(ea) != names(eb) || ea.outputs().len() != eb.outputs().len() {
+        return Err(Error::Usage(format!(
+            "{} and {} have different inputs or outputs ({} vs {}); diff compares rulesets of one system",
+            a.display(),
+            b.display(),
+            input_names(ea),
+            input_names(eb)
+        )));
+    }
+    let mut report = String::new();
+    // Rules that exist on one side only, in words: what a reviewer reads first.
+    let rules_a: BTreeSet<String> = ea.rules().map(|(o, t)| format!("{t}  [{o}]")).collect();
+    let rules_b: BTreeSet<String> = eb.rules().map(|(o, t)| format!("{t}  [{o}]")).collect();
+    let removed: Vec<&String> = rules_a.difference(&rules_b).collect();
+    let added: Vec<&String> = rules_b.difference(&rules_a).collect();
+    report.push_str(&format!(
+        "rules: {} only in {}, {} only in {}\n",
+        removed.len(),
+        a.display(),
+        added.len(),
+        b.display()
+    ));
+    for r in &removed {
+        report.push_str(&format!("  - {r}\n"));
+    }
+    for r in &added {
+        report.push_str(&format!("  + {r}\n"));
+    }
+    let mut differs = !removed.is_empty() || !added.is_empty();
+    for (o, out_a) in ea.outputs().iter().enumerate() {
+        let yi = (ea.inputs().len() > 1).then_some(1);
+        let sa = Surface::compute(ea, 0, yi, o, n, n)?;
+        let sb = Surface::compute(eb, 0, yi, o, n, n);
+        let sb = match sb {
+            Ok(s) if s.xs == sa.xs && s.ys.len() == sa.ys.len() => s,
+            Ok(_) => {
+                report.push_str(&format!(
+                    "{}: the universes differ, surfaces not compared\n",
+                    out_a.var.name
+                ));
+                differs = true;
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let mut changed = 0usize;
+        let mut delta = sa.clone();
+        for (r, row) in delta.values.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                let (x, y) = (sa.values[r][c], sb.values[r][c]);
+                *v = if x.is_nan() && y.is_nan() { 0.0 } else { y - x };
+                if v.is_nan() || v.abs() > tolerance {
+                    changed += 1;
+                }
+            }
+        }
+        match sa.max_difference(&sb) {
+            Some((d, x, y, va, vb)) if d > tolerance => {
+                differs = true;
+                let at = if y.is_nan() {
+                    format!("{}={}", sa.x_name, fmt_num(x, 4))
+                } else {
+                    format!(
+                        "{}={}, {}={}",
+                        sa.x_name,
+                        fmt_num(x, 4),
+                        sa.y_name.as_deref().unwrap_or(""),
+                        fmt_num(y, 4)
+                    )
+                };
+                report.push_str(&format!(
+                    "{}: {changed} of {} grid points differ; largest |B - A| = {} at {at} ({} -> {})\n",
+                    out_a.var.name,
+                    sa.xs.len() * sa.ys.len(),
+                    fmt_num(d, 6),
+                    fmt_num(va, 6),
+                    fmt_num(vb, 6)
+                ));
+                delta.output_name = format!("{} difference B - A", out_a.var.name);
+                report.push_str(&delta.to_text(3));
+            }
+            _ => report.push_str(&format!(
+                "{}: surfaces equal within {tolerance} on a {n}x{n} grid\n",
+                out_a.var.name
+            )),
+        }
+    }
+    write_all(out, &report)?;
+    Ok(if differs {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}

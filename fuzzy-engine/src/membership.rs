@@ -1,0 +1,616 @@
+//! Membership functions: the shapes that say how much a crisp value belongs to a linguistic term.
+//!
+//! Definitions follow the Fuzzy Logic Toolbox / fuzzylite conventions (`trimf`, `trapmf`,
+//! `gaussmf`, `gauss2mf`, `gbellmf`, `sigmf`, `dsigmf`, `psigmf`, `smf`, `zmf`, `pimf`), so that
+//! systems written for those tools mean the same here.
+
+use serde::{Deserialize, Serialize};
+
+/// Samples used to locate the maximum of shapes that have no closed-form peak.
+const PEAK_SAMPLES: usize = 10_001;
+
+/// A membership function mu(x) in [0, 1], as written in a RON ruleset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum MembershipFunction {
+    /// Triangle rising from `a` to its peak at `b` and falling to `c` (`trimf`).
+    Triangle {
+        /// Left foot.
+        a: f64,
+        /// Peak.
+        b: f64,
+        /// Right foot.
+        c: f64,
+    },
+    /// Trapezoid rising from `a` to `b`, flat to `c`, falling to `d` (`trapmf`); `a == b` gives a
+    /// left shoulder, `c == d` a right shoulder.
+    Trapezoid {
+        /// Left foot.
+        a: f64,
+        /// Left end of the plateau.
+        b: f64,
+        /// Right end of the plateau.
+        c: f64,
+        /// Right foot.
+        d: f64,
+    },
+    /// 1 on `[start, end]`, 0 elsewhere.
+    Rectangle {
+        /// First value of the plateau.
+        start: f64,
+        /// Last value of the plateau.
+        end: f64,
+    },
+    /// exp(-(x - mean)^2 / (2 sigma^2)) (`gaussmf`).
+    Gaussian {
+        /// Centre.
+        mean: f64,
+        /// Standard deviation, > 0.
+        sigma: f64,
+    },
+    /// Two-sided Gaussian (`gauss2mf`): the left half of one Gaussian up to `mean1`, 1 between the
+    /// means, the right half of another from `mean2`.
+    Gaussian2 {
+        /// Centre of the left half.
+        mean1: f64,
+        /// Width of the left half, > 0.
+        sigma1: f64,
+        /// Centre of the right half.
+        mean2: f64,
+        /// Width of the right half, > 0.
+        sigma2: f64,
+    },
+    /// Generalized bell 1 / (1 + |(x - center) / width|^(2 slope)) (`gbellmf`).
+    Bell {
+        /// Centre.
+        center: f64,
+        /// Half width at membership 0.5, > 0.
+        width: f64,
+        /// Steepness of the flanks.
+        slope: f64,
+    },
+    /// 1 / (1 + exp(-slope (x - inflection))) (`sigmf`); a negative slope opens to the left.
+    Sigmoid {
+        /// Point of membership 0.5.
+        inflection: f64,
+        /// Steepness; its sign gives the direction.
+        slope: f64,
+    },
+    /// |sig(rising, left) - sig(falling, right)| (`dsigmf`, fuzzylite's SigmoidDifference).
+    SigmoidDifference {
+        /// Inflection of the first sigmoid.
+        left: f64,
+        /// Slope of the first sigmoid.
+        rising: f64,
+        /// Slope of the second sigmoid.
+        falling: f64,
+        /// Inflection of the second sigmoid.
+        right: f64,
+    },
+    /// sig(rising, left) * sig(falling, right) (`psigmf`, fuzzylite's SigmoidProduct).
+    SigmoidProduct {
+        /// Inflection of the first sigmoid.
+        left: f64,
+        /// Slope of the first sigmoid.
+        rising: f64,
+        /// Slope of the second sigmoid (negative to close the bump).
+        falling: f64,
+        /// Inflection of the second sigmoid.
+        right: f64,
+    },
+    /// Spline-based S curve from 0 at `start` to 1 at `end` (`smf`).
+    SShape {
+        /// Last value of membership 0.
+        start: f64,
+        /// First value of membership 1.
+        end: f64,
+    },
+    /// Spline-based Z curve from 1 at `start` to 0 at `end` (`zmf`).
+    ZShape {
+        /// Last value of membership 1.
+        start: f64,
+        /// First value of membership 0.
+        end: f64,
+    },
+    /// Pi curve: an S curve from `a` to `b`, 1 to `c`, a Z curve to `d` (`pimf`).
+    PiShape {
+        /// Left foot.
+        a: f64,
+        /// Left shoulder.
+        b: f64,
+        /// Right shoulder.
+        c: f64,
+        /// Right foot.
+        d: f64,
+    },
+    /// 1 exactly at `value`, 0 elsewhere (a crisp output level for weighted-average systems).
+    Singleton {
+        /// The one value of full membership.
+        value: f64,
+    },
+    /// Piecewise-linear through `(x, mu)` points with increasing x; constant beyond the ends.
+    Points(Vec<(f64, f64)>),
+}
+
+/// Where a membership function is non-zero: `None` when the support is the whole real line.
+pub type Support = Option<(f64, f64)>;
+
+#[inline]
+fn sigmoid(x: f64, inflection: f64, slope: f64) -> f64 {
+    1.0 / (1.0 + (-slope * (x - inflection)).exp())
+}
+
+#[inline]
+fn s_shape(x: f64, start: f64, end: f64) -> f64 {
+    if x <= start {
+        0.0
+    } else if x >= end {
+        1.0
+    } else {
+        let mid = 0.5 * (start + end);
+        let w = end - start;
+        if x <= mid {
+            2.0 * ((x - start) / w).powi(2)
+        } else {
+            1.0 - 2.0 * ((x - end) / w).powi(2)
+        }
+    }
+}
+
+#[inline]
+fn z_shape(x: f64, start: f64, end: f64) -> f64 {
+    1.0 - s_shape(x, start, end)
+}
+
+impl MembershipFunction {
+    /// The short kind name used in messages (`Triangle`, `Points`, ...).
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Triangle { .. } => "Triangle",
+            Self::Trapezoid { .. } => "Trapezoid",
+            Self::Rectangle { .. } => "Rectangle",
+            Self::Gaussian { .. } => "Gaussian",
+            Self::Gaussian2 { .. } => "Gaussian2",
+            Self::Bell { .. } => "Bell",
+            Self::Sigmoid { .. } => "Sigmoid",
+            Self::SigmoidDifference { .. } => "SigmoidDifference",
+            Self::SigmoidProduct { .. } => "SigmoidProduct",
+            Self::SShape { .. } => "SShape",
+            Self::ZShape { .. } => "ZShape",
+            Self::PiShape { .. } => "PiShape",
+            Self::Singleton { .. } => "Singleton",
+            Self::Points(_) => "Points",
+        }
+    }
+
+    /// Membership of `x`, in [0, 1].
+    #[must_use]
+    #[inline]
+    pub fn eval(&self, x: f64) -> f64 {
+        match *self {
+            Self::Triangle { a, b, c } => {
+                if x < a || x > c {
+                    0.0
+                } else if x < b {
+                    (x - a) / (b - a)
+                } else if x > b {
+                    (c - x) / (c - b)
+                } else {
+                    1.0
+                }
+            }
+            Self::Trapezoid { a, b, c, d } => {
+                if x < a || x > d {
+                    0.0
+                } else if x < b {
+                    (x - a) / (b - a)
+                } else if x > c {
+                    (d - x) / (d - c)
+                } else {
+                    1.0
+                }
+            }
+            Self::Rectangle { start, end } => f64::from(u8::from(x >= start && x <= end)),
+            Self::Gaussian { mean, sigma } => (-(x - mean).powi(2) / (2.0 * sigma * sigma)).exp(),
+            Self::Gaussian2 {
+                mean1,
+                sigma1,
+                mean2,
+                sigma2,
+            } => {
+                let left = if x < mean1 {
+                    (-(x - mean1).powi(2) / (2.0 * sigma1 * sigma1)).exp()
+                } else {
+                    1.0
+                };
+                let right = if x > mean2 {
+                    (-(x - mean2).powi(2) / (2.0 * sigma2 * sigma2)).exp()
+                } else {
+                    1.0
+                };
+                left * right
+            }
+            Self::Bell {
+                center,
+                width,
+                slope,
+            } => 1.0 / (1.0 + ((x - center) / width).abs().powf(2.0 * slope)),
+            Self::Sigmoid { inflection, slope } => sigmoid(x, inflection, slope),
+            Self::SigmoidDifference {
+                left,
+                rising,
+                falling,
+                right,
+            } => (sigmoid(x, left, rising) - sigmoid(x, right, falling)).abs(),
+            Self::SigmoidProduct {
+                left,
+                rising,
+                falling,
+                right,
+            } => sigmoid(x, left, rising) * sigmoid(x, right, falling),
+            Self::SShape { start, end } => s_shape(x, start, end),
+            Self::ZShape { start, end } => z_shape(x, start, end),
+            Self::PiShape { a, b, c, d } => s_shape(x, a, b) * z_shape(x, c, d),
+            Self::Singleton { value } => f64::from(u8::from(x == value)),
+            Self::Points(ref points) => points_eval(points, x),
+        }
+    }
+
+    /// The interval outside which the membership is exactly 0, where there is one.
+    #[must_use]
+    pub fn support(&self) -> Support {
+        match *self {
+            Self::Triangle { a, c, .. } => Some((a, c)),
+            Self::Trapezoid { a, d, .. } => Some((a, d)),
+            Self::Rectangle { start, end } => Some((start, end)),
+            Self::SShape { start, .. } => Some((start, f64::INFINITY)),
+            Self::ZShape { end, .. } => Some((f64::NEG_INFINITY, end)),
+            Self::PiShape { a, d, .. } => Some((a, d)),
+            Self::Singleton { value } => Some((value, value)),
+            Self::Points(ref points) => points_support(points),
+            Self::Gaussian { .. }
+            | Self::Gaussian2 { .. }
+            | Self::Bell { .. }
+            | Self::Sigmoid { .. }
+            | Self::SigmoidDifference { .. }
+            | Self::SigmoidProduct { .. } => None,
+        }
+    }
+
+    /// The representative value of the term for weighted-average defuzzification (the paper's
+    /// u_i in eq 3-5): the middle of its region of maximal membership within `[min, max]`.
+    #[must_use]
+    pub fn peak(&self, min: f64, max: f64) -> f64 {
+        match *self {
+            Self::Triangle { b, .. } => b,
+            Self::Trapezoid { b, c, .. } => 0.5 * (b + c),
+            Self::Rectangle { start, end } => 0.5 * (start + end),
+            Self::Gaussian { mean, .. } => mean,
+            Self::Gaussian2 { mean1, mean2, .. } if mean1 <= mean2 => 0.5 * (mean1 + mean2),
+            Self::Bell { center, .. } => center,
+            Self::PiShape { b, c, .. } => 0.5 * (b + c),
+            Self::Singleton { value } => value,
+            _ => self.sampled_peak(min, max),
+        }
+    }
+
+    /// Mean of the positions of maximal membership on a fine grid of `[min, max]`.
+    fn sampled_peak(&self, min: f64, max: f64) -> f64 {
+        let step = (max - min) / (PEAK_SAMPLES - 1) as f64;
+        let mut best = f64::NEG_INFINITY;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for i in 0..PEAK_SAMPLES {
+            let x = min + step * i as f64;
+            let mu = self.eval(x);
+            if mu > best + 1e-12 {
+                best = mu;
+                sum = x;
+                count = 1;
+            } else if (mu - best).abs() <= 1e-12 {
+                sum += x;
+                count += 1;
+            }
+        }
+        if count == 0 {
+            0.5 * (min + max)
+        } else {
+            sum / count as f64
+        }
+    }
+
+    /// True when the shape is piecewise linear (triangle, trapezoid, rectangle, points,
+    /// singleton): such systems allow exact analysis on their breakpoints.
+    #[must_use]
+    pub fn is_piecewise_linear(&self) -> bool {
+        matches!(
+            self,
+            Self::Triangle { .. }
+                | Self::Trapezoid { .. }
+                | Self::Rectangle { .. }
+                | Self::Singleton { .. }
+                | Self::Points(_)
+        )
+    }
+
+    /// The parameters, for the finiteness check.
+    fn parameters(&self) -> Vec<f64> {
+        match *self {
+            Self::Triangle { a, b, c } => vec![a, b, c],
+            Self::Trapezoid { a, b, c, d } | Self::PiShape { a, b, c, d } => vec![a, b, c, d],
+            Self::Rectangle { start, end }
+            | Self::SShape { start, end }
+            | Self::ZShape { start, end } => vec![start, end],
+            Self::Gaussian { mean, sigma } => vec![mean, sigma],
+            Self::Gaussian2 {
+                mean1,
+                sigma1,
+                mean2,
+                sigma2,
+            } => vec![mean1, sigma1, mean2, sigma2],
+            Self::Bell {
+                center,
+                width,
+                slope,
+            } => vec![center, width, slope],
+            Self::Sigmoid { inflection, slope } => vec![inflection, slope],
+            Self::SigmoidDifference {
+                left,
+                rising,
+                falling,
+                right,
+            }
+            | Self::SigmoidProduct {
+                left,
+                rising,
+                falling,
+                right,
+            } => vec![left, rising, falling, right],
+            Self::Singleton { value } => vec![value],
+            Self::Points(ref points) => points.iter().flat_map(|&(x, y)| [x, y]).collect(),
+        }
+    }
+
+    /// Checks the parameters: finite, ordered where the shape needs it, widths positive.
+    ///
+    /// # Errors
+    /// A sentence naming the broken condition and the values involved.
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some(bad) = self.parameters().into_iter().find(|p| !p.is_finite()) {
+            return Err(format!(
+                "{} has a parameter that is not a finite number ({bad})",
+                self.kind()
+            ));
+        }
+        let ordered = |names: &str, values: &[f64]| -> Result<(), String> {
+            if values.windows(2).all(|w| w[0] <= w[1]) && values[0] < values[values.len() - 1] {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{} parameters must be ordered {names} with a non-empty support, got {values:?}",
+                    self.kind()
+                ))
+            }
+        };
+        let positive = |name: &str, value: f64| -> Result<(), String> {
+            if value > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{} {name} must be > 0, got {value}", self.kind()))
+            }
+        };
+        match *self {
+            Self::Triangle { a, b, c } => ordered("a <= b <= c", &[a, b, c]),
+            Self::Trapezoid { a, b, c, d } => ordered("a <= b <= c <= d", &[a, b, c, d]),
+            Self::Rectangle { start, end } => ordered("start < end", &[start, end]),
+            Self::SShape { start, end } | Self::ZShape { start, end } => {
+                if start < end {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "{} parameters must be ordered start < end, got [{start}, {end}]",
+                        self.kind()
+                    ))
+                }
+            }
+            Self::PiShape { a, b, c, d } => {
+                ordered("a <= b <= c <= d", &[a, b, c, d])?;
+                if a < b && c < d {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "PiShape needs a < b and c < d, got {:?}",
+                        [a, b, c, d]
+                    ))
+                }
+            }
+            Self::Gaussian { sigma, .. } => positive("sigma", sigma),
+            Self::Gaussian2 { sigma1, sigma2, .. } => {
+                positive("sigma1", sigma1)?;
+                positive("sigma2", sigma2)
+            }
+            Self::Bell { width, .. } => positive("width", width),
+            Self::Sigmoid { .. }
+            | Self::SigmoidDifference { .. }
+            | Self::SigmoidProduct { .. }
+            | Self::Singleton { .. } => Ok(()),
+            Self::Points(ref points) => {
+                if points.is_empty() {
+                    return Err("Points needs at least one (x, mu) point".into());
+                }
+                if let Some(w) = points.windows(2).find(|w| w[0].0 >= w[1].0) {
+                    return Err(format!(
+                        "Points x values must be strictly increasing, got {} then {}",
+                        w[0].0, w[1].0
+                    ));
+                }
+                if let Some(p) = points.iter().find(|p| !(0.0..=1.0).contains(&p.1)) {
+                    return Err(format!(
+                        "Points membership values must lie in [0, 1], got {} at x = {}",
+                        p.1, p.0
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+fn points_eval(points: &[(f64, f64)], x: f64) -> f64 {
+    let Some(&(x0, y0)) = points.first() else {
+        return 0.0;
+    };
+    if x <= x0 {
+        return y0;
+    }
+    // Validated points are few and sorted: a binary search keeps long tables cheap.
+    let i = points.partition_point(|p| p.0 < x);
+    if i >= points.len() {
+        return points[points.len() - 1].1;
+    }
+    let (xa, ya) = points[i - 1];
+    let (xb, yb) = points[i];
+    ya + (yb - ya) * (x - xa) / (xb - xa)
+}
+
+fn points_support(points: &[(f64, f64)]) -> Support {
+    let first = points.first()?;
+    let last = points.last()?;
+    let lo = if first.1 > 0.0 {
+        f64::NEG_INFINITY
+    } else {
+        // The support starts at the last zero point before the first non-zero one.
+        let k = points.iter().position(|p| p.1 > 0.0)?;
+        points[k - 1].0
+    };
+    let hi = if last.1 > 0.0 {
+        f64::INFINITY
+    } else {
+        let k = points.iter().rposition(|p| p.1 > 0.0)?;
+        points[k + 1].0
+    };
+    Some((lo, hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MembershipFunction as Mf;
+
+    const EPS: f64 = 1e-12;
+
+    #[test]
+    fn triangle_and_trapezoid_shapes() {
+        let t = Mf::Triangle {
+            a: 0.0,
+            b: 1.0,
+            c: 3.0,
+        };
+        assert!((t.eval(0.5) - 0.5).abs() < EPS);
+        assert!((t.eval(1.0) - 1.0).abs() < EPS);
+        assert!((t.eval(2.0) - 0.5).abs() < EPS);
+        assert_eq!(t.eval(-0.1), 0.0);
+        assert_eq!(t.eval(3.1), 0.0);
+        let shoulder = Mf::Trapezoid {
+            a: -2.0,
+            b: -2.0,
+            c: -1.0,
+            d: 0.0,
+        };
+        assert_eq!(shoulder.eval(-2.0), 1.0);
+        assert!((shoulder.eval(-0.5) - 0.5).abs() < EPS);
+        assert_eq!(shoulder.peak(-2.0, 2.0), -1.5);
+    }
+
+    #[test]
+    fn smooth_shapes_match_toolbox_definitions() {
+        let g = Mf::Gaussian {
+            mean: 1.0,
+            sigma: 2.0,
+        };
+        assert!((g.eval(3.0) - (-0.5f64).exp()).abs() < EPS);
+        let bell = Mf::Bell {
+            center: 0.0,
+            width: 2.0,
+            slope: 3.0,
+        };
+        assert!((bell.eval(2.0) - 0.5).abs() < EPS);
+        let s = Mf::SShape {
+            start: 0.0,
+            end: 2.0,
+        };
+        assert!((s.eval(1.0) - 0.5).abs() < EPS);
+        assert!((s.eval(0.5) - 0.125).abs() < EPS);
+        let z = Mf::ZShape {
+            start: 0.0,
+            end: 2.0,
+        };
+        assert!((z.eval(0.5) - 0.875).abs() < EPS);
+        let sig = Mf::Sigmoid {
+            inflection: 1.0,
+            slope: 4.0,
+        };
+        assert!((sig.eval(1.0) - 0.5).abs() < EPS);
+        let pi = Mf::PiShape {
+            a: 0.0,
+            b: 1.0,
+            c: 2.0,
+            d: 3.0,
+        };
+        assert_eq!(pi.eval(1.5), 1.0);
+        assert!((pi.eval(2.5) - 0.5).abs() < EPS);
+        let g2 = Mf::Gaussian2 {
+            mean1: 0.0,
+            sigma1: 1.0,
+            mean2: 2.0,
+            sigma2: 1.0,
+        };
+        assert_eq!(g2.eval(1.0), 1.0);
+        assert!((g2.eval(3.0) - (-0.5f64).exp()).abs() < EPS);
+    }
+
+    #[test]
+    fn points_interpolate_and_hold_the_ends() {
+        let p = Mf::Points(vec![(0.0, 0.0), (1.0, 1.0), (2.0, 0.0)]);
+        assert!((p.eval(0.25) - 0.25).abs() < EPS);
+        assert!((p.eval(1.5) - 0.5).abs() < EPS);
+        assert_eq!(p.eval(-5.0), 0.0);
+        assert_eq!(p.eval(5.0), 0.0);
+        assert_eq!(p.support(), Some((0.0, 2.0)));
+        assert_eq!(p.peak(0.0, 2.0), 1.0);
+    }
+
+    #[test]
+    fn validation_names_the_broken_condition() {
+        let bad = Mf::Triangle {
+            a: 1.0,
+            b: 0.0,
+            c: 2.0,
+        };
+        let msg = bad.validate().expect_err("unordered triangle");
+        assert!(msg.contains("ordered a <= b <= c"), "{msg}");
+        let bad = Mf::Gaussian {
+            mean: 0.0,
+            sigma: 0.0,
+        };
+        assert!(bad.validate().expect_err("zero sigma").contains("sigma"));
+        let bad = Mf::Points(vec![(0.0, 0.0), (0.0, 1.0)]);
+        assert!(bad
+            .validate()
+            .expect_err("repeated x")
+            .contains("strictly increasing"));
+        let bad = Mf::Rectangle {
+            start: f64::NAN,
+            end: 1.0,
+        };
+        assert!(bad.validate().expect_err("nan").contains("finite"));
+    }
+
+    #[test]
+    fn sampled_peak_of_a_sigmoid_is_the_saturated_end() {
+        let sig = Mf::Sigmoid {
+            inflection: 0.0,
+            slope: 50.0,
+        };
+        assert!(sig.peak(-1.0, 1.0) > 0.5);
+    }
+}

@@ -1,0 +1,256 @@
+//! The data model of a Mamdani system, exactly as a RON ruleset writes it.
+//!
+//! Nothing here evaluates: [`crate::load_str`] parses and validates a [`System`], then compiles
+//! it into an [`crate::Engine`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::membership::MembershipFunction;
+use crate::operators::Operators;
+
+/// A Mamdani fuzzy system: variables, operators and rules.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct System {
+    /// Short name, shown in summaries.
+    pub name: String,
+    /// What the system is for.
+    #[serde(default)]
+    pub description: String,
+    /// AND, OR, implication and aggregation operators.
+    #[serde(default)]
+    pub operators: Operators,
+    /// Input linguistic variables, in the order of evaluation arguments.
+    pub inputs: Vec<InputVariable>,
+    /// Output linguistic variables, in the order of evaluation results.
+    pub outputs: Vec<OutputVariable>,
+    /// Rules, as tables and single rules in any mix.
+    pub rules: Vec<RuleItem>,
+}
+
+/// The closed interval of values a variable takes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Universe {
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value; must exceed `min`.
+    pub max: f64,
+}
+
+impl Universe {
+    /// `max - min`.
+    #[must_use]
+    pub fn width(&self) -> f64 {
+        self.max - self.min
+    }
+
+    /// `x` limited to the universe.
+    #[must_use]
+    pub fn clamp(&self, x: f64) -> f64 {
+        x.clamp(self.min, self.max)
+    }
+}
+
+/// A linguistic term: a name and its membership function.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Term {
+    /// Name used by rules (`NB`, `ZO`, ...).
+    pub name: String,
+    /// Its membership function over the variable's universe.
+    pub mf: MembershipFunction,
+}
+
+/// An input linguistic variable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputVariable {
+    /// Name used by rules and by evaluation CSV headers.
+    pub name: String,
+    /// Physical unit of the crisp value (`m`, `deg`, or empty for a pure number).
+    #[serde(default)]
+    pub unit: String,
+    /// Values outside it are clamped before fuzzification.
+    pub universe: Universe,
+    /// The terms, in their natural order (negative to positive for signed quantities).
+    pub terms: Vec<Term>,
+}
+
+/// An output linguistic variable with its defuzzifier.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputVariable {
+    /// Name used by rules and in results.
+    pub name: String,
+    /// Physical unit of the crisp value.
+    #[serde(default)]
+    pub unit: String,
+    /// The values the output may take; integral defuzzifiers sample it.
+    pub universe: Universe,
+    /// The terms, in their natural order.
+    pub terms: Vec<Term>,
+    /// How the aggregated set becomes one crisp value.
+    pub defuzzifier: Defuzzifier,
+    /// Value returned when no rule fires; with none, that case is an evaluation error.
+    #[serde(default)]
+    pub default: Option<f64>,
+}
+
+/// How an aggregated output set becomes one crisp value.
+///
+/// Integral defuzzifiers sample the output universe at `resolution` midpoints
+/// `x_i = min + (i + 0.5) (max - min) / resolution`, as fuzzylite does.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Defuzzifier {
+    /// Centre of gravity of the aggregated set: sum(x mu) / sum(mu).
+    Centroid {
+        /// Samples over the universe.
+        resolution: usize,
+    },
+    /// The value that splits the area of the aggregated set in two halves.
+    Bisector {
+        /// Samples over the universe.
+        resolution: usize,
+    },
+    /// Mean of the samples of maximal membership.
+    MeanOfMaximum {
+        /// Samples over the universe.
+        resolution: usize,
+    },
+    /// Smallest sample of maximal membership.
+    SmallestOfMaximum {
+        /// Samples over the universe.
+        resolution: usize,
+    },
+    /// Largest sample of maximal membership.
+    LargestOfMaximum {
+        /// Samples over the universe.
+        resolution: usize,
+    },
+    /// sum(u_i K_i) / sum(K_i) over the output terms, u_i a term's peak and K_i its aggregated
+    /// activation: the paper's eq 3-5 with its denominator read as the sum of memberships.
+    WeightedAverage,
+    /// sum(u_i K_i) over the output terms.
+    WeightedSum,
+}
+
+impl Defuzzifier {
+    /// The sampling resolution of an integral defuzzifier, `None` for the term-peak ones.
+    #[must_use]
+    pub fn resolution(&self) -> Option<usize> {
+        match *self {
+            Self::Centroid { resolution }
+            | Self::Bisector { resolution }
+            | Self::MeanOfMaximum { resolution }
+            | Self::SmallestOfMaximum { resolution }
+            | Self::LargestOfMaximum { resolution } => Some(resolution),
+            Self::WeightedAverage | Self::WeightedSum => None,
+        }
+    }
+
+    /// The kind name, as written in RON.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Centroid { .. } => "Centroid",
+            Self::Bisector { .. } => "Bisector",
+            Self::MeanOfMaximum { .. } => "MeanOfMaximum",
+            Self::SmallestOfMaximum { .. } => "SmallestOfMaximum",
+            Self::LargestOfMaximum { .. } => "LargestOfMaximum",
+            Self::WeightedAverage => "WeightedAverage",
+            Self::WeightedSum => "WeightedSum",
+        }
+    }
+}
+
+/// One entry of a ruleset's `rules` list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum RuleItem {
+    /// A rule table: one rule per filled cell.
+    Table(RuleTable),
+    /// A single rule in list form.
+    Rule(Rule),
+}
+
+/// The mark of an empty table cell: no rule for that pair of terms.
+pub const EMPTY_CELL: &str = "-";
+
+/// A two-input rule table, written as printed: each row a term of `rows`, each column a term of
+/// `columns`, each cell the output term concluded when both hold (joined by the system's AND).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuleTable {
+    /// Input whose terms label the rows.
+    pub rows: String,
+    /// Input whose terms label the columns.
+    pub columns: String,
+    /// Output variable the cells name terms of.
+    pub output: String,
+    /// The column labels, in printed order: every term of `columns` once.
+    pub header: Vec<String>,
+    /// Each row: its label (a term of `rows`) and one cell per header column; `"-"` leaves a
+    /// cell empty.
+    pub cells: Vec<(String, Vec<String>)>,
+    /// Weight of every rule of the table, in [0, 1].
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A rule in list form: `if` an antecedent `then` one or more output terms, with a weight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rule {
+    /// The condition.
+    #[serde(rename = "if")]
+    pub antecedent: Antecedent,
+    /// `(output, term)` pairs concluded when the condition holds.
+    pub then: Vec<(String, String)>,
+    /// Weight in [0, 1] that scales the firing strength.
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+/// The condition of a rule: clauses joined by AND, OR and NOT.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Antecedent {
+    /// `input is term`.
+    Is(String, String),
+    /// The complement 1 - mu of the inner condition.
+    Not(Box<Antecedent>),
+    /// All of these, joined by the system's t-norm.
+    And(Vec<Antecedent>),
+    /// Any of these, joined by the system's s-norm.
+    Or(Vec<Antecedent>),
+}
+
+impl Antecedent {
+    /// The condition in words, as `EOD is NB and EOA is ZO`.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Is(v, t) => format!("{v} is {t}"),
+            Self::Not(inner) => format!("not ({})", inner.describe()),
+            Self::And(items) => join(items, " and "),
+            Self::Or(items) => join(items, " or "),
+        }
+    }
+}
+
+fn join(items: &[Antecedent], sep: &str) -> String {
+    items
+        .iter()
+        .map(|a| match a {
+            Antecedent::And(_) | Antecedent::Or(_) if items.len() > 1 => {
+                format!("({})", a.describe())
+            }
+            _ => a.describe(),
+        })
+        .collect::<Vec<_>>()
+        .join(sep)
+}

@@ -1,0 +1,1 @@
+//! lane-vision: filled by the lane-vision issue.

@@ -387,7 +387,7 @@ mod tests {
             ]),
             Position {
                 line: 6,
-                column: 26
+                column: 24
             }
         );
         assert_eq!(

@@ -476,11 +476,12 @@ fn check_table(
         }
         Some(o) => used_outputs[o] = true,
     }
+    for i in [rows, cols].into_iter().flatten() {
+        used_inputs[i] = true;
+    }
     let (Some(r), Some(k)) = (rows, cols) else {
         return;
     };
-    used_inputs[r] = true;
-    used_inputs[k] = true;
     let row_var = &system.inputs[r];
     let col_var = &system.inputs[k];
 

@@ -1,1 +1,71 @@
-fn main() {}
+//! One evaluation of `rulesets/park.ron` with each defuzzifier, and the precomputed surface
+//! lookup. Inputs cycle through 256 points spread over both universes, so that every cell of
+//! Table 1 and the branches of each shape are exercised.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use fuzzy_engine::{load_str, SurfaceTable};
+use std::hint::black_box;
+
+const PARK: &str = include_str!("../../rulesets/park.ron");
+
+fn points() -> Vec<[f64; 2]> {
+    (0..256)
+        .map(|i| {
+            let t = f64::from(i) / 255.0;
+            // Two incommensurate sweeps: EOD over [-1.9, 1.9] m, EOA over [-95, 95] deg.
+            [-1.9 + 3.8 * t, 95.0 * (7.3 * t).sin()]
+        })
+        .collect()
+}
+
+fn bench_defuzzifiers(c: &mut Criterion) {
+    let pts = points();
+    let mut group = c.benchmark_group("park_eval");
+    for d in [
+        "WeightedAverage",
+        "WeightedSum",
+        "Centroid(resolution: 1001)",
+        "Bisector(resolution: 1001)",
+        "MeanOfMaximum(resolution: 1001)",
+        "SmallestOfMaximum(resolution: 1001)",
+        "LargestOfMaximum(resolution: 1001)",
+    ] {
+        let text = PARK.replace(
+            "defuzzifier: WeightedAverage,",
+            &format!("defuzzifier: {d},"),
+        );
+        let loaded = load_str(&text, "park.ron").expect("park.ron with this defuzzifier is valid");
+        let engine = loaded.engine.clone();
+        let mut scratch = engine.scratch();
+        let mut out = [0.0];
+        let mut i = 0usize;
+        let name = d.split('(').next().unwrap_or(d);
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let p = &pts[i & 255];
+                i += 1;
+                engine
+                    .evaluate(black_box(p), &mut out, &mut scratch)
+                    .expect("evaluates");
+                black_box(out[0])
+            });
+        });
+    }
+    group.finish();
+
+    let loaded = load_str(PARK, "park.ron").expect("park.ron");
+    let table = SurfaceTable::build(&loaded.engine, 0, 201, 181).expect("builds");
+    let (err, x, y) = table.error_bound(&loaded.engine, 0, 4).expect("measures");
+    eprintln!("park surface lookup 201x181: max |table - exact| = {err:.2e} at EOD {x:.4} m, EOA {y:.3} deg (4x finer grid)");
+    let mut i = 0usize;
+    c.bench_function("park_surface_lookup_201x181", |b| {
+        b.iter(|| {
+            let p = &pts[i & 255];
+            i += 1;
+            black_box(table.lookup(black_box(p[0]), black_box(p[1])))
+        });
+    });
+}
+
+criterion_group!(benches, bench_defuzzifiers);
+criterion_main!(benches);

@@ -103,11 +103,22 @@ enum Op {
     Or(u32),
 }
 
-#[derive(Debug, Clone, PartialEq)]
-struct CompiledRule {
-    ops: (u32, u32),
+/// What evaluation needs of a rule, kept small so the rule loop stays in cache.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HotRule {
+    /// Range in `ops`, or in `clauses` for a plain conjunction.
+    code: (u32, u32),
+    /// A plain conjunction of `input is term` clauses: fired without the stack machine,
+    /// stopping at the first zero membership (every t-norm maps 0 to 0).
+    conjunction: bool,
     consequents: (u32, u32),
     weight: f64,
+}
+
+/// What a person needs of a rule.
+#[derive(Debug, Clone, PartialEq)]
+struct CompiledRule {
+    hot: HotRule,
     origin: RuleOrigin,
     text: String,
 }
@@ -122,6 +133,9 @@ pub struct Engine {
     inputs: Vec<Variable>,
     outputs: Vec<Output>,
     ops: Vec<Op>,
+    /// Flat membership indices of plain conjunctions.
+    clauses: Vec<u32>,
+    hot: Vec<HotRule>,
     rules: Vec<CompiledRule>,
     /// `(output, flat output-term index)` for each rule consequent.
     consequents: Vec<(u32, u32)>,
@@ -199,6 +213,8 @@ impl Engine {
             inputs,
             outputs,
             ops: Vec::new(),
+            clauses: Vec::new(),
+            hot: Vec::new(),
             rules: Vec::new(),
             consequents: Vec::new(),
             n_memberships,
@@ -262,10 +278,19 @@ impl Engine {
         weight: f64,
         origin: RuleOrigin,
     ) {
-        let start = self.ops.len() as u32;
-        let depth = self.emit(antecedent);
-        self.max_stack = self.max_stack.max(depth);
-        let ops = (start, self.ops.len() as u32);
+        let (code, conjunction) = match self.plain_conjunction(antecedent) {
+            Some(indices) => {
+                let start = self.clauses.len() as u32;
+                self.clauses.extend(indices);
+                ((start, self.clauses.len() as u32), true)
+            }
+            None => {
+                let start = self.ops.len() as u32;
+                let depth = self.emit(antecedent);
+                self.max_stack = self.max_stack.max(depth);
+                ((start, self.ops.len() as u32), false)
+            }
+        };
         let cstart = self.consequents.len() as u32;
         for (out, term) in then {
             let Some(o) = self.output_index(out) else {
@@ -286,28 +311,48 @@ impl Engine {
                 .collect::<Vec<_>>()
                 .join(" and ")
         );
-        self.rules.push(CompiledRule {
-            ops,
+        let hot = HotRule {
+            code,
+            conjunction,
             consequents,
             weight,
-            origin,
-            text,
-        });
+        };
+        self.hot.push(hot);
+        self.rules.push(CompiledRule { hot, origin, text });
+    }
+
+    /// The flat membership index of `input is term`.
+    fn clause_index(&self, var: &str, term: &str) -> u32 {
+        self.input_index(var)
+            .and_then(|i| {
+                self.inputs[i]
+                    .term_index(term)
+                    .map(|t| self.inputs[i].offset + t)
+            })
+            .unwrap_or(0) as u32
+    }
+
+    /// The clause indices of an antecedent made only of `Is` clauses joined by AND.
+    fn plain_conjunction(&self, a: &Antecedent) -> Option<Vec<u32>> {
+        match a {
+            Antecedent::Is(v, t) => Some(vec![self.clause_index(v, t)]),
+            Antecedent::And(items) if !items.is_empty() => items
+                .iter()
+                .map(|item| match item {
+                    Antecedent::Is(v, t) => Some(self.clause_index(v, t)),
+                    _ => None,
+                })
+                .collect(),
+            _ => None,
+        }
     }
 
     /// Emits postfix code for `a`; returns the stack depth it needs.
     fn emit(&mut self, a: &Antecedent) -> usize {
         match a {
             Antecedent::Is(var, term) => {
-                let idx = self
-                    .input_index(var)
-                    .and_then(|i| {
-                        self.inputs[i]
-                            .term_index(term)
-                            .map(|t| self.inputs[i].offset + t)
-                    })
-                    .unwrap_or(0);
-                self.ops.push(Op::Load(idx as u32));
+                let idx = self.clause_index(var, term);
+                self.ops.push(Op::Load(idx));
                 1
             }
             Antecedent::Not(inner) => {
@@ -462,37 +507,27 @@ impl Engine {
             }
         }
         s.term_activation.fill(0.0);
-        let (and, or, agg) = (
-            self.operators.and,
-            self.operators.or,
-            self.operators.aggregation,
-        );
-        for (r, rule) in self.rules.iter().enumerate() {
-            s.stack.clear();
-            for op in &self.ops[rule.ops.0 as usize..rule.ops.1 as usize] {
-                match *op {
-                    Op::Load(idx) => s.stack.push(s.memberships[idx as usize]),
-                    Op::Not => {
-                        if let Some(top) = s.stack.last_mut() {
-                            *top = 1.0 - *top;
+        let (and, agg) = (self.operators.and, self.operators.aggregation);
+        for (r, rule) in self.hot.iter().enumerate() {
+            let (start, end) = (rule.code.0 as usize, rule.code.1 as usize);
+            let strength = if rule.conjunction {
+                let clauses = &self.clauses[start..end];
+                let mut acc = s.memberships[clauses[0] as usize];
+                if acc > 0.0 {
+                    for &k in &clauses[1..] {
+                        let mu = s.memberships[k as usize];
+                        if mu == 0.0 {
+                            acc = 0.0;
+                            break;
                         }
-                    }
-                    Op::And(n) | Op::Or(n) => {
-                        let base = s.stack.len().saturating_sub(n as usize);
-                        let mut acc = s.stack.get(base).copied().unwrap_or(0.0);
-                        for &v in &s.stack[(base + 1).min(s.stack.len())..] {
-                            acc = if matches!(op, Op::And(_)) {
-                                and.apply(acc, v)
-                            } else {
-                                or.apply(acc, v)
-                            };
-                        }
-                        s.stack.truncate(base);
-                        s.stack.push(acc);
+                        acc = and.apply(acc, mu);
                     }
                 }
-            }
-            let activation = s.stack.last().copied().unwrap_or(0.0) * rule.weight;
+                acc
+            } else {
+                self.run_program(&self.ops[start..end], s)
+            };
+            let activation = strength * rule.weight;
             s.activations[r] = activation;
             if activation > 0.0 {
                 for &(_, t) in
@@ -504,6 +539,36 @@ impl Engine {
             }
         }
         Ok(status)
+    }
+
+    /// Runs a postfix antecedent program on the memberships in `s`; its firing strength.
+    fn run_program(&self, ops: &[Op], s: &mut Scratch) -> f64 {
+        let (and, or) = (self.operators.and, self.operators.or);
+        s.stack.clear();
+        for op in ops {
+            match *op {
+                Op::Load(idx) => s.stack.push(s.memberships[idx as usize]),
+                Op::Not => {
+                    if let Some(top) = s.stack.last_mut() {
+                        *top = 1.0 - *top;
+                    }
+                }
+                Op::And(n) | Op::Or(n) => {
+                    let base = s.stack.len().saturating_sub(n as usize);
+                    let mut acc = s.stack.get(base).copied().unwrap_or(0.0);
+                    for &v in &s.stack[(base + 1).min(s.stack.len())..] {
+                        acc = if matches!(op, Op::And(_)) {
+                            and.apply(acc, v)
+                        } else {
+                            or.apply(acc, v)
+                        };
+                    }
+                    s.stack.truncate(base);
+                    s.stack.push(acc);
+                }
+            }
+        }
+        s.stack.last().copied().unwrap_or(0.0)
     }
 
     /// Fills `s.aggregate[..resolution]` with output `o`'s aggregated set at the sample points.
@@ -542,7 +607,7 @@ impl Engine {
                 }
             }
         } else {
-            for (rule, &a) in self.rules.iter().zip(&s.activations) {
+            for (rule, &a) in self.hot.iter().zip(&s.activations) {
                 if a <= 0.0 {
                     continue;
                 }
@@ -620,7 +685,7 @@ impl Engine {
             .map(|(r, &a)| RuleFiring {
                 origin: r.origin.clone(),
                 text: r.text.clone(),
-                weight: r.weight,
+                weight: r.hot.weight,
                 activation: a,
             })
             .collect();

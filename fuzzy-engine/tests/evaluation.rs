@@ -57,7 +57,12 @@ fn out_of_universe_inputs_are_clamped_and_reported() {
 fn nan_input_is_an_error_not_a_nan_output() {
     let loaded = load_file(PARK).expect("park.ron");
     let mut ev = loaded.evaluator();
-    assert_eq!(ev.evaluate(&[f64::NAN, 0.0]), Err(EvalError::NanInput { input: "EOD".into() }));
+    assert_eq!(
+        ev.evaluate(&[f64::NAN, 0.0]),
+        Err(EvalError::NanInput {
+            input: "EOD".into()
+        })
+    );
     assert_eq!(
         ev.evaluate(&[0.0]),
         Err(EvalError::Arity {
@@ -67,21 +72,34 @@ fn nan_input_is_an_error_not_a_nan_output() {
         })
     );
     // Infinite inputs are clamped like any other out-of-range value.
-    assert!(ev.evaluate(&[f64::INFINITY, f64::NEG_INFINITY]).expect("evaluates")[0].is_finite());
+    assert!(ev
+        .evaluate(&[f64::INFINITY, f64::NEG_INFINITY])
+        .expect("evaluates")[0]
+        .is_finite());
 }
 
 #[test]
 fn integral_defuzzifiers_on_one_symmetric_term() {
     let terms = r#"(name: "MID", mf: Triangle(a: 2.0, b: 5.0, c: 8.0))"#;
     let rules = r#"Rule(if: Is("x", "LO"), then: [("y", "MID")])"#;
-    for d in ["Centroid(resolution: 1000)", "Bisector(resolution: 1000)", "MeanOfMaximum(resolution: 1000)"] {
+    for d in [
+        "Centroid(resolution: 1000)",
+        "Bisector(resolution: 1000)",
+        "MeanOfMaximum(resolution: 1000)",
+    ] {
         let y = eval1(&single(terms, d, "", rules), 0.5);
         assert!((y - 5.0).abs() < 1e-9, "{d}: {y}");
     }
     // Clipped at 0.5 the plateau runs from 3.5 to 6.5: smallest and largest of maximum sit at
     // the first and last samples inside it (midpoints of 0.01-wide cells).
-    let s = eval1(&single(terms, "SmallestOfMaximum(resolution: 1000)", "", rules), 0.5);
-    let l = eval1(&single(terms, "LargestOfMaximum(resolution: 1000)", "", rules), 0.5);
+    let s = eval1(
+        &single(terms, "SmallestOfMaximum(resolution: 1000)", "", rules),
+        0.5,
+    );
+    let l = eval1(
+        &single(terms, "LargestOfMaximum(resolution: 1000)", "", rules),
+        0.5,
+    );
     assert!((s - 3.505).abs() < 1e-9, "{s}");
     assert!((l - 6.495).abs() < 1e-9, "{l}");
 }
@@ -92,7 +110,10 @@ fn centroid_of_an_asymmetric_set_matches_the_integral() {
     // resolution 10000 is within 1e-6 of it.
     let terms = r#"(name: "UP", mf: Points([(0.0, 0.0), (10.0, 1.0)]))"#;
     let rules = r#"Rule(if: Is("x", "LO"), then: [("y", "UP")])"#;
-    let y = eval1(&single(terms, "Centroid(resolution: 10000)", "", rules), 0.0);
+    let y = eval1(
+        &single(terms, "Centroid(resolution: 10000)", "", rules),
+        0.0,
+    );
     assert!((y - 20.0 / 3.0).abs() < 1e-6, "{y}");
 }
 
@@ -114,13 +135,26 @@ fn not_or_weights_and_operators() {
     let rules = r#"Rule(if: Not(Is("x", "LO")), then: [("y", "A")]), Rule(if: Or([Is("x", "LO"), Is("x", "HI")]), then: [("y", "B")], weight: 0.5)"#;
     // A: 0.25, B: max(0.75, 0.25) * 0.5 = 0.375.
     let wa = eval1(&single(terms, "WeightedAverage", "", rules), 0.25);
-    assert!((wa - (0.25 * 2.0 + 0.375 * 8.0) / 0.625).abs() < 1e-12, "{wa}");
+    assert!(
+        (wa - (0.25 * 2.0 + 0.375 * 8.0) / 0.625).abs() < 1e-12,
+        "{wa}"
+    );
     // With the probabilistic sum for OR, B = (0.75 + 0.25 - 0.1875) * 0.5 = 0.40625.
-    let wa = eval1(&single(terms, "WeightedAverage", "or: ProbabilisticSum", rules), 0.25);
-    assert!((wa - (0.25 * 2.0 + 0.40625 * 8.0) / 0.65625).abs() < 1e-12, "{wa}");
+    let wa = eval1(
+        &single(terms, "WeightedAverage", "or: ProbabilisticSum", rules),
+        0.25,
+    );
+    assert!(
+        (wa - (0.25 * 2.0 + 0.40625 * 8.0) / 0.65625).abs() < 1e-12,
+        "{wa}"
+    );
     // AND with the algebraic product: LO and HI = 0.1875.
     let rules = r#"Rule(if: And([Is("x", "LO"), Is("x", "HI")]), then: [("y", "B")])"#;
-    let loaded = load_str(&single(terms, "WeightedAverage", "and: AlgebraicProduct", rules), "t.ron").expect("valid");
+    let loaded = load_str(
+        &single(terms, "WeightedAverage", "and: AlgebraicProduct", rules),
+        "t.ron",
+    )
+    .expect("valid");
     let ex = loaded.engine.explain(&[0.25]).expect("explains");
     assert!((ex.rules[0].activation - 0.1875).abs() < 1e-12);
 }
@@ -129,16 +163,63 @@ fn not_or_weights_and_operators() {
 fn sum_aggregation_differs_from_maximum_where_sets_overlap() {
     let terms = r#"(name: "A", mf: Triangle(a: 0.0, b: 3.0, c: 6.0)), (name: "B", mf: Triangle(a: 4.0, b: 7.0, c: 10.0))"#;
     let rules = r#"Rule(if: Is("x", "LO"), then: [("y", "A")]), Rule(if: Is("x", "LO"), then: [("y", "B")])"#;
-    let max = eval1(&single(terms, "Centroid(resolution: 2000)", "aggregation: Maximum", rules), 0.0);
-    let sum = eval1(&single(terms, "Centroid(resolution: 2000)", "aggregation: Sum", rules), 0.0);
+    let max = eval1(
+        &single(
+            terms,
+            "Centroid(resolution: 2000)",
+            "aggregation: Maximum",
+            rules,
+        ),
+        0.0,
+    );
+    let sum = eval1(
+        &single(
+            terms,
+            "Centroid(resolution: 2000)",
+            "aggregation: Sum",
+            rules,
+        ),
+        0.0,
+    );
     // Both symmetric about 5: the same centroid, computed by different paths.
-    assert!((max - 5.0).abs() < 1e-9 && (sum - 5.0).abs() < 1e-9, "{max} {sum}");
-    let loaded = load_str(&single(terms, "Centroid(resolution: 2000)", "aggregation: Sum", rules), "t.ron").expect("valid");
+    assert!(
+        (max - 5.0).abs() < 1e-9 && (sum - 5.0).abs() < 1e-9,
+        "{max} {sum}"
+    );
+    let loaded = load_str(
+        &single(
+            terms,
+            "Centroid(resolution: 2000)",
+            "aggregation: Sum",
+            rules,
+        ),
+        "t.ron",
+    )
+    .expect("valid");
     let ex = loaded.engine.explain(&[0.0]).expect("explains");
-    let peak = ex.outputs[0].aggregated.iter().map(|p| p.1).fold(0.0, f64::max);
-    let loaded = load_str(&single(terms, "Centroid(resolution: 2000)", "aggregation: Maximum", rules), "t.ron").expect("valid");
+    let peak = ex.outputs[0]
+        .aggregated
+        .iter()
+        .map(|p| p.1)
+        .fold(0.0, f64::max);
+    let loaded = load_str(
+        &single(
+            terms,
+            "Centroid(resolution: 2000)",
+            "aggregation: Maximum",
+            rules,
+        ),
+        "t.ron",
+    )
+    .expect("valid");
     let ex_max = loaded.engine.explain(&[0.0]).expect("explains");
-    let at5 = |e: &fuzzy_engine::Explanation| e.outputs[0].aggregated.iter().min_by(|a, b| (a.0 - 5.0).abs().total_cmp(&(b.0 - 5.0).abs())).map(|p| p.1);
+    let at5 = |e: &fuzzy_engine::Explanation| {
+        e.outputs[0]
+            .aggregated
+            .iter()
+            .min_by(|a, b| (a.0 - 5.0).abs().total_cmp(&(b.0 - 5.0).abs()))
+            .map(|p| p.1)
+    };
     assert!((peak - 1.0).abs() < 1e-3, "{peak}");
     // At y = 5 both terms are 1/3: the sum gives 2/3, the maximum 1/3.
     assert!((at5(&ex).unwrap_or(0.0) - 2.0 / 3.0).abs() < 2e-3);
@@ -152,8 +233,14 @@ fn no_rule_fired_uses_the_default_or_reports() {
     let text = single(terms, "Centroid(resolution: 100)", "", rules);
     let loaded = load_str(&text, "t.ron").expect("valid");
     let mut ev = loaded.evaluator();
-    assert_eq!(ev.evaluate(&[0.0]), Err(EvalError::NoRuleFired { output: "y".into() }));
-    let with_default = text.replace("defuzzifier: Centroid(resolution: 100),", "defuzzifier: Centroid(resolution: 100), default: Some(4.5),");
+    assert_eq!(
+        ev.evaluate(&[0.0]),
+        Err(EvalError::NoRuleFired { output: "y".into() })
+    );
+    let with_default = text.replace(
+        "defuzzifier: Centroid(resolution: 100),",
+        "defuzzifier: Centroid(resolution: 100), default: Some(4.5),",
+    );
     assert_eq!(eval1(&with_default, 0.0), 4.5);
 }
 
@@ -177,13 +264,33 @@ fn several_outputs_from_one_rule() {
 fn explanation_shows_why() {
     let loaded = load_file(PARK).expect("park.ron");
     let ex = loaded.engine.explain(&[0.3, -2.0]).expect("explains");
-    let fired: Vec<String> = ex.rules.iter().filter(|r| r.activation > 0.0).map(|r| r.origin.to_string()).collect();
-    assert_eq!(fired, ["rules[0].cells[NS][ZO]", "rules[0].cells[NS][PS]", "rules[0].cells[ZO][ZO]", "rules[0].cells[ZO][PS]"]);
+    let fired: Vec<String> = ex
+        .rules
+        .iter()
+        .filter(|r| r.activation > 0.0)
+        .map(|r| r.origin.to_string())
+        .collect();
+    assert_eq!(
+        fired,
+        [
+            "rules[0].cells[NS][ZO]",
+            "rules[0].cells[NS][PS]",
+            "rules[0].cells[ZO][ZO]",
+            "rules[0].cells[ZO][PS]"
+        ]
+    );
     let text = ex.to_string();
-    assert!(text.contains("if EOA is ZO and EOD is PS then CTE is PS"), "{text}");
+    assert!(
+        text.contains("if EOA is ZO and EOD is PS then CTE is PS"),
+        "{text}"
+    );
     assert!(text.contains("CTE = 0.344156"), "{text}");
     // The aggregated set's maximum is the strongest term activation.
-    let top = ex.outputs[0].aggregated.iter().map(|p| p.1).fold(0.0, f64::max);
+    let top = ex.outputs[0]
+        .aggregated
+        .iter()
+        .map(|p| p.1)
+        .fold(0.0, f64::max);
     assert!((top - 6.0 / 7.0).abs() < 1e-9, "{top}");
 }
 
@@ -191,7 +298,10 @@ fn explanation_shows_why() {
 fn antecedent_description_parenthesises_nested_groups() {
     let a = Antecedent::And(vec![
         Antecedent::Is("a".into(), "X".into()),
-        Antecedent::Or(vec![Antecedent::Is("b".into(), "Y".into()), Antecedent::Not(Box::new(Antecedent::Is("c".into(), "Z".into())))]),
+        Antecedent::Or(vec![
+            Antecedent::Is("b".into(), "Y".into()),
+            Antecedent::Not(Box::new(Antecedent::Is("c".into(), "Z".into()))),
+        ]),
     ]);
     assert_eq!(a.describe(), "a is X and (b is Y or not (c is Z))");
 }
@@ -208,5 +318,8 @@ fn surface_table_lookup_is_exact_at_nodes_and_close_between() {
     }
     let (err, _, _) = table.error_bound(&loaded.engine, 0, 4).expect("measures");
     assert!(err < 0.05, "interpolation error {err}");
-    assert!(err > 0.0, "the weighted-average surface is not bilinear, so some error must show");
+    assert!(
+        err > 0.0,
+        "the weighted-average surface is not bilinear, so some error must show"
+    );
 }

@@ -8,7 +8,11 @@ const FILE: &str = "rulesets/park.ron";
 
 /// Replaces the one occurrence of `from` (asserting it is unique) with `to`.
 fn edit(from: &str, to: &str) -> String {
-    assert_eq!(PARK.matches(from).count(), 1, "'{from}' must occur once in park.ron");
+    assert_eq!(
+        PARK.matches(from).count(),
+        1,
+        "'{from}' must occur once in park.ron"
+    );
     PARK.replacen(from, to, 1)
 }
 
@@ -55,21 +59,39 @@ fn unknown_term_in_a_cell_names_the_cell_and_points_at_it() {
     let bad = edit(row, &row.replace(r#""PS", "PMS""#, r#""PX", "PMS""#));
     let (line, column, path, message) = single_problem(&bad);
     assert_eq!(path, "rules[0].cells[NS][PM]");
-    assert!(message.contains("unknown term 'PX' of output 'CTE'"), "{message}");
-    assert!(message.contains("NBX, NB, NMB"), "lists the valid terms: {message}");
-    assert_eq!((line, column), position_of(&bad, r#"("NS", ["NMB""#, r#""PX""#));
+    assert!(
+        message.contains("unknown term 'PX' of output 'CTE'"),
+        "{message}"
+    );
+    assert!(
+        message.contains("NBX, NB, NMB"),
+        "lists the valid terms: {message}"
+    );
+    assert_eq!(
+        (line, column),
+        position_of(&bad, r#"("NS", ["NMB""#, r#""PX""#)
+    );
     let shown = error_of(&bad).to_string();
-    assert!(shown.contains(&format!("{FILE}:{line}:{column}: rules[0].cells[NS][PM]")), "{shown}");
+    assert!(
+        shown.contains(&format!("{FILE}:{line}:{column}: rules[0].cells[NS][PM]")),
+        "{shown}"
+    );
 }
 
 #[test]
 fn a_row_with_a_missing_cell_is_a_7x6_table() {
     let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
-    let bad = edit(row, r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS"]),"#);
+    let bad = edit(
+        row,
+        r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS"]),"#,
+    );
     let (line, column, path, message) = single_problem(&bad);
     assert_eq!(path, "rules[0].cells[ZO]");
     assert!(message.contains("a table of 7x6"), "{message}");
-    assert!(message.contains("row 'ZO' has 6 cells but the header has 7 columns"), "{message}");
+    assert!(
+        message.contains("row 'ZO' has 6 cells but the header has 7 columns"),
+        "{message}"
+    );
     assert_eq!((line, column), position_of(&bad, "cells: [", r#"("ZO""#));
 }
 
@@ -85,11 +107,17 @@ fn a_missing_row_names_it() {
 
 #[test]
 fn universe_with_min_not_below_max() {
-    let bad = edit("universe: (min: -90.0, max: 90.0)", "universe: (min: 90.0, max: 90.0)");
+    let bad = edit(
+        "universe: (min: -90.0, max: 90.0)",
+        "universe: (min: 90.0, max: 90.0)",
+    );
     let (line, column, path, message) = single_problem(&bad);
     assert_eq!(path, "inputs[1] 'EOA'.universe");
     assert!(message.contains("min < max, got [90, 90]"), "{message}");
-    assert_eq!((line, column), position_of(&bad, r#"name: "EOA""#, "(min: 90.0"));
+    assert_eq!(
+        (line, column),
+        position_of(&bad, r#"name: "EOA""#, "(min: 90.0")
+    );
 }
 
 #[test]
@@ -100,8 +128,14 @@ fn membership_function_with_unordered_parameters() {
     );
     let (line, column, path, message) = single_problem(&bad);
     assert_eq!(path, "inputs[0] 'EOD'.terms[2] 'NS'.mf");
-    assert!(message.contains("Triangle parameters must be ordered a <= b <= c"), "{message}");
-    assert_eq!((line, column), position_of(&bad, r#"(name: "NS", mf: Triangle(a: -0.35"#, "Triangle"));
+    assert!(
+        message.contains("Triangle parameters must be ordered a <= b <= c"),
+        "{message}"
+    );
+    assert_eq!(
+        (line, column),
+        position_of(&bad, r#"(name: "NS", mf: Triangle(a: -0.35"#, "Triangle")
+    );
 }
 
 #[test]
@@ -112,12 +146,20 @@ fn duplicate_term() {
     );
     match error_of(&bad) {
         LoadError::Invalid { problems, .. } => {
-            let dup = problems.iter().find(|p| p.message.contains("duplicate term 'PS'")).expect("duplicate reported");
+            let dup = problems
+                .iter()
+                .find(|p| p.message.contains("duplicate term 'PS'"))
+                .expect("duplicate reported");
             assert_eq!(dup.path, "outputs[0] 'CTE'.terms[8] 'PS'");
             assert!(dup.message.contains("also terms[7]"), "{}", dup.message);
-            assert_eq!((dup.line, dup.column), position_of(&bad, r#"(name: "PS", mf: Triangle(a: 0.5"#, r#""PS""#));
+            assert_eq!(
+                (dup.line, dup.column),
+                position_of(&bad, r#"(name: "PS", mf: Triangle(a: 0.5"#, r#""PS""#)
+            );
             // The table's cells that named PMS are now unknown terms: reported too, by cell.
-            assert!(problems.iter().any(|p| p.path == "rules[0].cells[ZO][PM]" && p.message.contains("'PMS'")));
+            assert!(problems
+                .iter()
+                .any(|p| p.path == "rules[0].cells[ZO][PM]" && p.message.contains("'PMS'")));
         }
         other => panic!("expected validation errors, got {other}"),
     }
@@ -138,7 +180,10 @@ fn input_that_no_rule_uses() {
     let (line, column, path, message) = single_problem(&bad);
     assert_eq!(path, "inputs[2] 'SPEED'");
     assert_eq!(message, "no rule uses input 'SPEED'");
-    assert_eq!((line, column), position_of(&bad, r#"name: "EOA""#, "(\n            name: \"SPEED\"") );
+    assert_eq!(
+        (line, column),
+        position_of(&bad, r#"name: "EOA""#, "(\n            name: \"SPEED\"")
+    );
 }
 
 #[test]
@@ -146,11 +191,20 @@ fn unknown_input_in_a_table() {
     let bad = edit(r#"rows: "EOA","#, r#"rows: "EOX","#);
     match error_of(&bad) {
         LoadError::Invalid { problems, .. } => {
-            let p = problems.iter().find(|p| p.path == "rules[0].rows").expect("rows reported");
-            assert!(p.message.contains("unknown input 'EOX' (inputs: EOD, EOA)"), "{}", p.message);
+            let p = problems
+                .iter()
+                .find(|p| p.path == "rules[0].rows")
+                .expect("rows reported");
+            assert!(
+                p.message.contains("unknown input 'EOX' (inputs: EOD, EOA)"),
+                "{}",
+                p.message
+            );
             assert_eq!((p.line, p.column), position_of(&bad, "Table(", r#""EOX""#));
             // Without a row input, EOA is now unused: said as such, not silently.
-            assert!(problems.iter().any(|p| p.message == "no rule uses input 'EOA'"));
+            assert!(problems
+                .iter()
+                .any(|p| p.message == "no rule uses input 'EOA'"));
         }
         other => panic!("expected validation errors, got {other}"),
     }
@@ -158,9 +212,17 @@ fn unknown_input_in_a_table() {
 
 #[test]
 fn misspelled_field_is_a_syntax_error_with_ron_position() {
-    let bad = edit("            defuzzifier: WeightedAverage,", "            defuzifier: WeightedAverage,");
+    let bad = edit(
+        "            defuzzifier: WeightedAverage,",
+        "            defuzifier: WeightedAverage,",
+    );
     match error_of(&bad) {
-        LoadError::Syntax { line, column, message, file } => {
+        LoadError::Syntax {
+            line,
+            column,
+            message,
+            file,
+        } => {
             assert_eq!(file.to_str(), Some(FILE));
             assert!(message.contains("defuzifier"), "{message}");
             let (l, _) = position_of(&bad, "outputs: [", "defuzifier");
@@ -173,11 +235,20 @@ fn misspelled_field_is_a_syntax_error_with_ron_position() {
 
 #[test]
 fn bad_weight_and_resolution() {
-    let bad = edit("defuzzifier: WeightedAverage,", "defuzzifier: Centroid(resolution: 100000000),");
+    let bad = edit(
+        "defuzzifier: WeightedAverage,",
+        "defuzzifier: Centroid(resolution: 100000000),",
+    );
     let (_, _, path, message) = single_problem(&bad);
     assert_eq!(path, "outputs[0] 'CTE'.defuzzifier");
-    assert!(message.contains("resolution must lie in 2..=1000000"), "{message}");
-    let bad = edit(r#"output: "CTE","#, "output: \"CTE\",\n            weight: 1.5,");
+    assert!(
+        message.contains("resolution must lie in 2..=1000000"),
+        "{message}"
+    );
+    let bad = edit(
+        r#"output: "CTE","#,
+        "output: \"CTE\",\n            weight: 1.5,",
+    );
     let (_, _, path, message) = single_problem(&bad);
     assert_eq!(path, "rules[0].weight");
     assert!(message.contains("[0, 1], got 1.5"), "{message}");
@@ -188,14 +259,25 @@ fn list_rule_with_unknown_term_points_into_the_clause() {
     let list = include_str!("../../rulesets/park-list.ron");
     let from = r#"Rule(if: And([Is("EOA", "PS"), Is("EOD", "NB")]), then: [("CTE", "NMS")]),"#;
     assert_eq!(list.matches(from).count(), 1);
-    let bad = list.replacen(from, r#"Rule(if: And([Is("EOA", "PS"), Is("EOD", "NQ")]), then: [("CTE", "NMS")]),"#, 1);
+    let bad = list.replacen(
+        from,
+        r#"Rule(if: And([Is("EOA", "PS"), Is("EOD", "NQ")]), then: [("CTE", "NMS")]),"#,
+        1,
+    );
     match load_str(&bad, "park-list.ron") {
         Err(LoadError::Invalid { problems, .. }) => {
             assert_eq!(problems.len(), 1, "{problems:#?}");
             let p = &problems[0];
             assert_eq!(p.path, "rules[28].if[1]");
-            assert!(p.message.contains("unknown term 'NQ' of input 'EOD'"), "{}", p.message);
-            assert_eq!((p.line, p.column), position_of(&bad, r#"Is("EOA", "PS"), Is("EOD", "NQ")"#, r#""NQ""#));
+            assert!(
+                p.message.contains("unknown term 'NQ' of input 'EOD'"),
+                "{}",
+                p.message
+            );
+            assert_eq!(
+                (p.line, p.column),
+                position_of(&bad, r#"Is("EOA", "PS"), Is("EOD", "NQ")"#, r#""NQ""#)
+            );
         }
         other => panic!("expected a validation error, got {other:?}"),
     }
@@ -209,16 +291,34 @@ fn coverage_gap_is_a_warning_not_an_error() {
         r#"(name: "ZO", mf: Triangle(a: -0.1, b: 0.0, c: 0.1))"#,
     );
     let text = text
-        .replacen(r#"(name: "NS", mf: Triangle(a: -0.7, b: -0.35, c: 0.0))"#, r#"(name: "NS", mf: Triangle(a: -0.7, b: -0.35, c: -0.2))"#, 1)
-        .replacen(r#"(name: "PS", mf: Triangle(a: 0.0, b: 0.35, c: 0.7))"#, r#"(name: "PS", mf: Triangle(a: 0.2, b: 0.35, c: 0.7))"#, 1);
+        .replacen(
+            r#"(name: "NS", mf: Triangle(a: -0.7, b: -0.35, c: 0.0))"#,
+            r#"(name: "NS", mf: Triangle(a: -0.7, b: -0.35, c: -0.2))"#,
+            1,
+        )
+        .replacen(
+            r#"(name: "PS", mf: Triangle(a: 0.0, b: 0.35, c: 0.7))"#,
+            r#"(name: "PS", mf: Triangle(a: 0.2, b: 0.35, c: 0.7))"#,
+            1,
+        );
     let loaded = load_str(&text, FILE).expect("a gap does not stop loading");
     assert_eq!(loaded.warnings.len(), 2, "{:?}", loaded.warnings);
-    assert!(loaded.warnings.iter().all(|w| w.path == "inputs[0] 'EOD'" && w.message.contains("no term covers")));
-    assert!(loaded.warnings[0].message.contains("[-0.19"), "{}", loaded.warnings[0]);
+    assert!(loaded
+        .warnings
+        .iter()
+        .all(|w| w.path == "inputs[0] 'EOD'" && w.message.contains("no term covers")));
+    assert!(
+        loaded.warnings[0].message.contains("[-0.19"),
+        "{}",
+        loaded.warnings[0]
+    );
 }
 
 #[test]
 fn io_error_names_the_file() {
     let e = fuzzy_engine::load_file("does/not/exist.ron").expect_err("missing file");
-    assert!(e.to_string().starts_with("does/not/exist.ron: cannot read"), "{e}");
+    assert!(
+        e.to_string().starts_with("does/not/exist.ron: cannot read"),
+        "{e}"
+    );
 }

@@ -46,8 +46,14 @@ fn evaluation_allocates_nothing_for_any_defuzzifier() {
     ] {
         for aggregation in ["Maximum", "Sum"] {
             let t = text
-                .replace("defuzzifier: WeightedAverage,", &format!("defuzzifier: {d},"))
-                .replace("aggregation: Maximum,", &format!("aggregation: {aggregation},"));
+                .replace(
+                    "defuzzifier: WeightedAverage,",
+                    &format!("defuzzifier: {d},"),
+                )
+                .replace(
+                    "aggregation: Maximum,",
+                    &format!("aggregation: {aggregation},"),
+                );
             let loaded = fuzzy_engine::load_str(&t, "park.ron").expect("valid");
             let engine = &loaded.engine;
             let mut scratch = engine.scratch();
@@ -57,7 +63,9 @@ fn evaluation_allocates_nothing_for_any_defuzzifier() {
             for i in 0..2000 {
                 let eod = -2.0 + 4.0 * f64::from(i) / 2000.0;
                 let eoa = 100.0 - 0.1 * f64::from(i);
-                engine.evaluate(&[eod, eoa], &mut out, &mut scratch).expect("evaluates");
+                engine
+                    .evaluate(&[eod, eoa], &mut out, &mut scratch)
+                    .expect("evaluates");
                 sum += out[0];
             }
             let after = allocations();

@@ -6,11 +6,18 @@ use fuzzy_engine::{load_file, Engine, Evaluator};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 
-static PARK: LazyLock<Arc<Engine>> = LazyLock::new(|| load_file("../rulesets/park.ron").expect("park.ron").engine);
-static PARK_LIST: LazyLock<Arc<Engine>> = LazyLock::new(|| load_file("../rulesets/park-list.ron").expect("park-list.ron").engine);
+static PARK: LazyLock<Arc<Engine>> =
+    LazyLock::new(|| load_file("../rulesets/park.ron").expect("park.ron").engine);
+static PARK_LIST: LazyLock<Arc<Engine>> = LazyLock::new(|| {
+    load_file("../rulesets/park-list.ron")
+        .expect("park-list.ron")
+        .engine
+});
 
 fn cte(engine: &Arc<Engine>, eod: f64, eoa: f64) -> f64 {
-    Evaluator::new(Arc::clone(engine)).evaluate(&[eod, eoa]).expect("evaluates")[0]
+    Evaluator::new(Arc::clone(engine))
+        .evaluate(&[eod, eoa])
+        .expect("evaluates")[0]
 }
 
 fn config() -> Config {
@@ -69,14 +76,28 @@ fn outputs_stay_inside_the_output_universe() {
         }
         let loaded = load_file(&path).expect("loads");
         let engine = Arc::clone(&loaded.engine);
-        let ranges: Vec<(f64, f64)> = engine.inputs().iter().map(|v| (v.universe.min - 0.5 * v.universe.width(), v.universe.max + 0.5 * v.universe.width())).collect();
+        let ranges: Vec<(f64, f64)> = engine
+            .inputs()
+            .iter()
+            .map(|v| {
+                (
+                    v.universe.min - 0.5 * v.universe.width(),
+                    v.universe.max + 0.5 * v.universe.width(),
+                )
+            })
+            .collect();
         let strategy = ranges.iter().map(|&(a, b)| a..b).collect::<Vec<_>>();
         runner
             .run(&strategy, |point| {
                 let mut ev = Evaluator::new(Arc::clone(&engine));
                 let out = ev.evaluate(&point).expect("evaluates").to_vec();
                 for (o, v) in engine.outputs().iter().zip(out) {
-                    prop_assert!(v >= o.var.universe.min && v <= o.var.universe.max, "{}: {} = {v} at {point:?}", path.display(), o.var.name);
+                    prop_assert!(
+                        v >= o.var.universe.min && v <= o.var.universe.max,
+                        "{}: {} = {v} at {point:?}",
+                        path.display(),
+                        o.var.name
+                    );
                 }
                 Ok(())
             })

@@ -45,7 +45,11 @@ fn report(engine: &Engine) -> String {
             .inputs
             .iter()
             .map(|i| {
-                let clamp = if i.clamped { format!(" (clamped to {})", fmt_num(i.used, 4)) } else { String::new() };
+                let clamp = if i.clamped {
+                    format!(" (clamped to {})", fmt_num(i.used, 4))
+                } else {
+                    String::new()
+                };
                 format!("{} = {}{clamp}", i.name, fmt_num(i.value, 4))
             })
             .collect();
@@ -55,7 +59,13 @@ fn report(engine: &Engine) -> String {
             let _ = writeln!(s, "  {}  {}", fmt_num(r.activation, 4), r.text);
         }
         for o in &ex.outputs {
-            let _ = writeln!(s, "  => {} = {}", o.name, o.value.map_or_else(|| "none".to_string(), |v| fmt_num(v, 6)));
+            let _ = writeln!(
+                s,
+                "  => {} = {}",
+                o.name,
+                o.value
+                    .map_or_else(|| "none".to_string(), |v| fmt_num(v, 6))
+            );
         }
     }
     s

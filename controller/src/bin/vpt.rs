@@ -12,7 +12,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("vpt: {e}");
-            ExitCode::from(2)
+            ExitCode::from(1)
         }
     }
 }

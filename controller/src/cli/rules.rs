@@ -1,6 +1,6 @@
 //! `vpt rules check | eval | surface | diff`: working on rulesets as a vehicle engineer does.
 
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 use std::path::Path;
 use std::process::ExitCode;
@@ -438,10 +438,19 @@ fn diff(a: &Path, b: &Path, n: usize, tolerance: f64, out: &mut dyn Write) -> Re
     }
     let mut report = String::new();
     // Rules that exist on one side only, in words: what a reviewer reads first.
-    let rules_a: BTreeSet<String> = ea.rules().map(|(o, t)| format!("{t}  [{o}]")).collect();
-    let rules_b: BTreeSet<String> = eb.rules().map(|(o, t)| format!("{t}  [{o}]")).collect();
-    let removed: Vec<&String> = rules_a.difference(&rules_b).collect();
-    let added: Vec<&String> = rules_b.difference(&rules_a).collect();
+    // Compared by meaning (the rule in words), shown with where each stands in its file.
+    let rules_a: BTreeMap<&str, String> = ea.rules().map(|(o, t)| (t, o.to_string())).collect();
+    let rules_b: BTreeMap<&str, String> = eb.rules().map(|(o, t)| (t, o.to_string())).collect();
+    let removed: Vec<String> = rules_a
+        .iter()
+        .filter(|(t, _)| !rules_b.contains_key(*t))
+        .map(|(t, o)| format!("{t}  [{o}]"))
+        .collect();
+    let added: Vec<String> = rules_b
+        .iter()
+        .filter(|(t, _)| !rules_a.contains_key(*t))
+        .map(|(t, o)| format!("{t}  [{o}]"))
+        .collect();
     report.push_str(&format!(
         "rules: {} only in {}, {} only in {}\n",
         removed.len(),

@@ -1,0 +1,219 @@
+//! The `vpt rules` commands, run as the user runs them.
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+const PARK: &str = "../rulesets/park.ron";
+const PARK_LIST: &str = "../rulesets/park-list.ron";
+
+fn vpt(args: &[&str], stdin: Option<&str>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_vpt"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("vpt starts");
+    if let Some(text) = stdin {
+        child
+            .stdin
+            .take()
+            .expect("stdin")
+            .write_all(text.as_bytes())
+            .expect("writes stdin");
+    }
+    drop(child.stdin.take());
+    child.wait_with_output().expect("vpt finishes")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("vpt-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+#[test]
+fn check_prints_the_summary() {
+    let out = vpt(&["rules", "check", PARK], None);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let s = text(&out.stdout);
+    assert!(
+        s.contains("EOD [m] in [-1.75, 1.75]: 7 terms NB NM NS ZO PS PM PB"),
+        "{s}"
+    );
+    assert!(
+        s.contains("CTE [1] in [-3.5, 3.5], WeightedAverage: 13 terms"),
+        "{s}"
+    );
+    assert!(
+        s.contains("rules: 49 compiled from 7x7 table EOA x EOD -> CTE"),
+        "{s}"
+    );
+    assert!(s.ends_with("ok\n"));
+}
+
+#[test]
+fn check_refuses_a_broken_file_with_positions() {
+    let dir = temp_dir("check");
+    let bad = dir.join("bad.ron");
+    let park = std::fs::read_to_string(PARK).expect("park.ron");
+    std::fs::write(
+        &bad,
+        park.replacen(r#""PS", "PMS"]),"#, r#""PX", "PMS"]),"#, 1),
+    )
+    .expect("writes");
+    let out = vpt(&["rules", "check", bad.to_str().expect("utf-8 path")], None);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains("invalid ruleset (1 problem)"), "{err}");
+    assert!(err.contains("bad.ron:107:"), "file and line: {err}");
+    assert!(
+        err.contains("rules[0].cells[NS][PM]: unknown term 'PX' of output 'CTE'"),
+        "{err}"
+    );
+}
+
+#[test]
+fn eval_one_point_and_explain() {
+    let out = vpt(&["rules", "eval", PARK, "--input", "EOD=0.3,EOA=-2"], None);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let s = text(&out.stdout);
+    let cte: f64 = s
+        .trim()
+        .strip_prefix("CTE=")
+        .expect("CTE=value")
+        .parse()
+        .expect("number");
+    assert!((cte - 0.344_155_844_155_844_1).abs() < 1e-12, "{s}");
+
+    let out = vpt(
+        &[
+            "rules",
+            "eval",
+            PARK,
+            "--input",
+            "EOD=0.3,EOA=-2",
+            "--explain",
+        ],
+        None,
+    );
+    let s = text(&out.stdout);
+    assert!(
+        s.contains("0.8571  if EOA is ZO and EOD is PS then CTE is PS  [rules[0].cells[ZO][PS]]"),
+        "{s}"
+    );
+
+    let out = vpt(&["rules", "eval", PARK, "--input", "EOD=3,EOA=0"], None);
+    assert!(text(&out.stdout).contains("note: EOD clamped to [-1.75, 1.75]"));
+
+    let out = vpt(&["rules", "eval", PARK, "--input", "EOD=0.3"], None);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("no value for input 'EOA'"));
+}
+
+#[test]
+fn eval_csv_rows_with_bad_rows_kept_in_place() {
+    let input = "EOA,EOD\n-2,0.3\n0,0\nx,1\n0,NaN\n0,5\n";
+    let out = vpt(&["rules", "eval", PARK], Some(input));
+    assert_eq!(out.status.code(), Some(1), "bad rows make the exit code 1");
+    let s = text(&out.stdout);
+    let lines: Vec<&str> = s.lines().collect();
+    assert_eq!(lines[0], "EOD,EOA,CTE,status");
+    assert!(
+        lines[1].starts_with("0.3,-2,0.3441558441558"),
+        "{}",
+        lines[1]
+    );
+    assert!(lines[1].ends_with(",ok"));
+    assert_eq!(lines[2], "0,0,0,ok");
+    assert_eq!(lines[3], "x,1,,line 4: 'x' is not a number");
+    assert!(lines[4].ends_with(",input 'EOD' is NaN"), "{}", lines[4]);
+    assert!(lines[5].ends_with(",clamped EOD"), "{}", lines[5]);
+    assert_eq!(lines.len(), 6);
+
+    let out = vpt(&["rules", "eval", PARK], Some("EOD,SPEED\n1,2\n"));
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("unknown column 'SPEED' (inputs: EOD, EOA)"));
+}
+
+#[test]
+fn surface_prints_the_table_and_draws_pictures() {
+    let dir = temp_dir("surface");
+    let png = dir.join("park.png");
+    let out = vpt(
+        &[
+            "rules",
+            "surface",
+            PARK,
+            "--n",
+            "5",
+            "--png",
+            png.to_str().expect("utf-8 path"),
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let s = text(&out.stdout);
+    assert!(
+        s.contains("EOA\\EOD |  -1.750  -0.875   0.000   0.875   1.750"),
+        "{s}"
+    );
+    assert!(
+        s.contains("  0.000 |  -1.500  -1.250   0.000   1.250   1.500"),
+        "{s}"
+    );
+    for file in [png.clone(), dir.join("park.memberships.png")] {
+        let bytes = std::fs::read(&file).expect("picture written");
+        assert_eq!(
+            &bytes[..8],
+            b"\x89PNG\r\n\x1a\n",
+            "{} is a PNG",
+            file.display()
+        );
+        assert!(bytes.len() > 10_000, "{} has content", file.display());
+    }
+}
+
+#[test]
+fn diff_of_equivalent_and_edited_rulesets() {
+    let out = vpt(&["rules", "diff", PARK, PARK_LIST], None);
+    let s = text(&out.stdout);
+    // Same rules in another form: only the origins differ, the surface is identical.
+    assert!(
+        s.contains("CTE: surfaces equal within 0.000000001 on a 21x21 grid"),
+        "{s}"
+    );
+
+    let dir = temp_dir("diff");
+    let edited = dir.join("edited.ron");
+    let park = std::fs::read_to_string(PARK).expect("park.ron");
+    let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
+    std::fs::write(
+        &edited,
+        park.replacen(row, &row.replacen(r#"  "PS","#, r#" "PMS","#, 1), 1),
+    )
+    .expect("writes");
+    let out = vpt(
+        &["rules", "diff", PARK, edited.to_str().expect("utf-8 path")],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(1), "a difference exits 1");
+    let s = text(&out.stdout);
+    assert!(s.contains("rules: 1 only in"), "{s}");
+    assert!(
+        s.contains("- if EOA is ZO and EOD is PS then CTE is PS  [rules[0].cells[ZO][PS]]"),
+        "{s}"
+    );
+    assert!(
+        s.contains("+ if EOA is ZO and EOD is PS then CTE is PMS  [rules[0].cells[ZO][PS]]"),
+        "{s}"
+    );
+    assert!(
+        s.contains("largest |B - A| = 0.500000 at EOD=0.3500, EOA=0.0000 (0.500000 -> 1.000000)"),
+        "{s}"
+    );
+}

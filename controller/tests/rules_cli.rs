@@ -53,7 +53,45 @@ fn check_prints_the_summary() {
         s.contains("rules: 49 compiled from 7x7 table EOA x EOD -> CTE"),
         "{s}"
     );
+    assert!(
+        s.contains("properties (promised: coverage 0.5, monotone, odd):"),
+        "{s}"
+    );
     assert!(s.ends_with("ok\n"));
+    let strict = vpt(&["rules", "check", "--strict", PARK], None);
+    assert!(strict.status.success(), "park.ron keeps every promise");
+}
+
+#[test]
+fn strict_check_fails_on_one_broken_cell() {
+    let dir = temp_dir("strict");
+    let bad = dir.join("broken.ron");
+    let park = std::fs::read_to_string(PARK).expect("park.ron");
+    let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
+    std::fs::write(
+        &bad,
+        park.replacen(row, &row.replacen(r#"  "PS","#, r#"  "NS","#, 1), 1),
+    )
+    .expect("writes");
+    let path = bad.to_str().expect("utf-8 path");
+    let lenient = vpt(&["rules", "check", path], None);
+    assert!(
+        lenient.status.success(),
+        "without --strict violations are reported, not fatal"
+    );
+    let out = vpt(&["rules", "check", "--strict", path], None);
+    assert_eq!(out.status.code(), Some(1));
+    let s = text(&out.stdout);
+    assert!(s.contains("continuity: VIOLATED: 2 jumps"), "{s}");
+    assert!(
+        s.contains("rules[0]: [ZO][PS] NS -> [ZO][PM] PMS: 3 terms apart"),
+        "{s}"
+    );
+    assert!(
+        s.contains("monotone promised: rules[0] consequents are not monotone along EOD"),
+        "{s}"
+    );
+    assert!(s.contains("odd symmetry promised but not held"), "{s}");
 }
 
 #[test]
@@ -61,16 +99,27 @@ fn check_refuses_a_broken_file_with_positions() {
     let dir = temp_dir("check");
     let bad = dir.join("bad.ron");
     let park = std::fs::read_to_string(PARK).expect("park.ron");
-    std::fs::write(
-        &bad,
-        park.replacen(r#""PS", "PMS"]),"#, r#""PX", "PMS"]),"#, 1),
-    )
-    .expect("writes");
+    let edited = park.replacen(r#""PS", "PMS"]),"#, r#""PX", "PMS"]),"#, 1);
+    let line = edited
+        .lines()
+        .position(|l| l.contains(r#""PX""#))
+        .expect("edited line")
+        + 1;
+    let column = edited
+        .lines()
+        .nth(line - 1)
+        .and_then(|l| l.find(r#""PX""#))
+        .expect("column")
+        + 1;
+    std::fs::write(&bad, edited).expect("writes");
     let out = vpt(&["rules", "check", bad.to_str().expect("utf-8 path")], None);
     assert_eq!(out.status.code(), Some(1));
     let err = text(&out.stderr);
     assert!(err.contains("invalid ruleset (1 problem)"), "{err}");
-    assert!(err.contains("bad.ron:107:"), "file and line: {err}");
+    assert!(
+        err.contains(&format!("bad.ron:{line}:{column}: ")),
+        "file, line and column: {err}"
+    );
     assert!(
         err.contains("rules[0].cells[NS][PM]: unknown term 'PX' of output 'CTE'"),
         "{err}"

@@ -151,9 +151,24 @@ pub struct Engine {
 pub struct Scratch {
     memberships: Vec<f64>,
     stack: Vec<f64>,
+    strengths: Vec<f64>,
     activations: Vec<f64>,
     term_activation: Vec<f64>,
     aggregate: Vec<f64>,
+}
+
+impl Scratch {
+    /// Firing strength of each compiled rule (before its weight) at the last evaluation.
+    #[must_use]
+    pub fn strengths(&self) -> &[f64] {
+        &self.strengths
+    }
+
+    /// Activation (strength times weight) of each compiled rule at the last evaluation.
+    #[must_use]
+    pub fn activations(&self) -> &[f64] {
+        &self.activations
+    }
 }
 
 /// What an evaluation did besides computing the outputs.
@@ -417,6 +432,38 @@ impl Engine {
         self.rules.iter().map(|r| (&r.origin, r.text.as_str()))
     }
 
+    /// The structure of compiled rule `r`: for a plain conjunction its `(input, term)`
+    /// clauses, and its `(output, term)` consequents.
+    #[must_use]
+    pub fn rule_shape(&self, r: usize) -> Option<RuleShape> {
+        let rule = self.rules.get(r)?;
+        let hot = rule.hot;
+        let input_term = |flat: u32| {
+            let flat = flat as usize;
+            self.inputs
+                .iter()
+                .position(|v| flat >= v.offset && flat < v.offset + v.terms.len())
+                .map(|i| (i, flat - self.inputs[i].offset))
+        };
+        let clauses = hot.conjunction.then(|| {
+            self.clauses[hot.code.0 as usize..hot.code.1 as usize]
+                .iter()
+                .filter_map(|&k| input_term(k))
+                .collect()
+        });
+        let consequents = self.consequents[hot.consequents.0 as usize..hot.consequents.1 as usize]
+            .iter()
+            .map(|&(o, t)| (o as usize, t as usize - self.outputs[o as usize].var.offset))
+            .collect();
+        Some(RuleShape {
+            origin: rule.origin.clone(),
+            text: rule.text.clone(),
+            weight: hot.weight,
+            clauses,
+            consequents,
+        })
+    }
+
     /// Index of the input called `name`.
     #[must_use]
     pub fn input_index(&self, name: &str) -> Option<usize> {
@@ -435,6 +482,7 @@ impl Engine {
         Scratch {
             memberships: vec![0.0; self.n_memberships],
             stack: Vec::with_capacity(self.max_stack),
+            strengths: vec![0.0; self.rules.len()],
             activations: vec![0.0; self.rules.len()],
             term_activation: vec![0.0; self.n_output_terms],
             aggregate: vec![0.0; self.max_resolution],
@@ -480,6 +528,19 @@ impl Engine {
             Some(e) => Err(e),
             None => Ok(status),
         }
+    }
+
+    /// Fuzzifies the inputs and fires every rule, without defuzzifying: the firing strengths
+    /// and activations are then in [`Scratch::strengths`] and [`Scratch::activations`].
+    ///
+    /// # Errors
+    /// A NaN input or a wrong number of inputs.
+    pub fn fire_rules(
+        &self,
+        inputs: &[f64],
+        scratch: &mut Scratch,
+    ) -> Result<EvalStatus, EvalError> {
+        self.fire(inputs, scratch)
     }
 
     /// Fuzzifies the inputs and fires every rule into `scratch`.
@@ -528,6 +589,7 @@ impl Engine {
                 self.run_program(&self.ops[start..end], s)
             };
             let activation = strength * rule.weight;
+            s.strengths[r] = strength;
             s.activations[r] = activation;
             if activation > 0.0 {
                 for &(_, t) in
@@ -805,6 +867,21 @@ fn integral_defuzzify(d: Defuzzifier, y: &[f64], min: f64, max: f64) -> Option<f
         }
         Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum => None,
     }
+}
+
+/// The structure of one compiled rule, for analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RuleShape {
+    /// Where it is in the ruleset.
+    pub origin: RuleOrigin,
+    /// The rule in words.
+    pub text: String,
+    /// Its weight.
+    pub weight: f64,
+    /// `(input, term)` clauses when the antecedent is a plain conjunction of `Is` clauses.
+    pub clauses: Option<Vec<(usize, usize)>>,
+    /// `(output, term)` consequents.
+    pub consequents: Vec<(usize, usize)>,
 }
 
 /// The fuzzification of one input.

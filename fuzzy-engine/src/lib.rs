@@ -46,6 +46,7 @@
 #![deny(missing_docs)]
 #![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used))]
 
+pub mod analysis;
 pub mod engine;
 pub mod error;
 pub mod membership;
@@ -58,14 +59,15 @@ mod validate;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-pub use engine::{Engine, EvalStatus, Explanation, RuleOrigin, Scratch};
+pub use analysis::Analysis;
+pub use engine::{Engine, EvalStatus, Explanation, RuleOrigin, RuleShape, Scratch};
 pub use error::{EvalError, LoadError, Problem, Warning};
 pub use membership::MembershipFunction;
 pub use operators::{Aggregation, Implication, Operators, SNorm, TNorm};
 pub use surface::{Surface, SurfaceTable};
 pub use system::{
-    Antecedent, Defuzzifier, InputVariable, OutputVariable, Rule, RuleItem, RuleTable, System,
-    Term, Universe,
+    Antecedent, Defuzzifier, InputVariable, OutputVariable, Promises, Rule, RuleItem, RuleTable,
+    System, Term, Universe,
 };
 pub use validate::MAX_RESOLUTION;
 
@@ -91,11 +93,13 @@ impl Loaded {
 }
 
 /// The RON options rulesets are read with: newtype variants unwrapped, so a file writes
-/// `Table(rows: ...)` rather than `Table((rows: ...))`.
+/// `Table(rows: ...)` rather than `Table((rows: ...))`, and optional fields given without
+/// `Some(...)` (`default: 0.0`).
 #[must_use]
 pub fn ron_options() -> ron::Options {
+    use ron::extensions::Extensions;
     ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
+        .with_default_extension(Extensions::UNWRAP_VARIANT_NEWTYPES | Extensions::IMPLICIT_SOME)
 }
 
 /// Parses, validates and compiles a ruleset from text; `file` names it in messages.

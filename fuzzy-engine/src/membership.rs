@@ -333,6 +333,20 @@ impl MembershipFunction {
         )
     }
 
+    /// The x values where a piecewise-linear shape changes slope or jumps (`None` for curved
+    /// shapes).
+    #[must_use]
+    pub fn breakpoints(&self) -> Option<Vec<f64>> {
+        match *self {
+            Self::Triangle { a, b, c } => Some(vec![a, b, c]),
+            Self::Trapezoid { a, b, c, d } => Some(vec![a, b, c, d]),
+            Self::Rectangle { start, end } => Some(vec![start, end]),
+            Self::Singleton { value } => Some(vec![value]),
+            Self::Points(ref points) => Some(points.iter().map(|p| p.0).collect()),
+            _ => None,
+        }
+    }
+
     /// The parameters, for the finiteness check.
     fn parameters(&self) -> Vec<f64> {
         match *self {

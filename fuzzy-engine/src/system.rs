@@ -26,6 +26,38 @@ pub struct System {
     pub outputs: Vec<OutputVariable>,
     /// Rules, as tables and single rules in any mix.
     pub rules: Vec<RuleItem>,
+    /// Properties the author promises; `vpt rules check --strict` fails when one does not hold.
+    #[serde(default)]
+    pub properties: Option<Promises>,
+}
+
+/// Properties a ruleset promises about itself (see [`crate::analysis`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Promises {
+    /// Every input point fires some rule with at least this strength (default 0.5).
+    #[serde(default = "half")]
+    pub coverage: f64,
+    /// The first output is monotone along each input, in the direction of the rule table.
+    #[serde(default)]
+    pub monotone: bool,
+    /// The system is odd: output(-x) = -output(x).
+    #[serde(default)]
+    pub odd: bool,
+}
+
+impl Default for Promises {
+    fn default() -> Self {
+        Self {
+            coverage: half(),
+            monotone: false,
+            odd: false,
+        }
+    }
+}
+
+fn half() -> f64 {
+    0.5
 }
 
 /// The closed interval of values a variable takes.

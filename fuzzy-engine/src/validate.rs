@@ -119,6 +119,18 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
         }
     }
 
+    if let Some(p) = system.properties {
+        if !(p.coverage > 0.0 && p.coverage <= 1.0) {
+            c.problem(
+                &[Seg::Field("properties"), Seg::Field("coverage")],
+                "properties.coverage",
+                format!(
+                    "the coverage threshold must lie in (0, 1], got {}",
+                    p.coverage
+                ),
+            );
+        }
+    }
     let mut used_inputs = vec![false; system.inputs.len()];
     let mut used_outputs = vec![false; system.outputs.len()];
     for (i, item) in system.rules.iter().enumerate() {

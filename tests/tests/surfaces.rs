@@ -1,11 +1,12 @@
 //! Snapshots pin the inference surface of every ruleset in `rulesets/`: a 21x21 table of the
-//! first output over the first two inputs, and the rules fired at a few named points. A rule
-//! edit shows up as a reviewed diff (`cargo insta review`).
+//! first output over the first two inputs, the rules fired at a few named points, and the
+//! formal properties report of `vpt rules check`. A rule edit shows up as a reviewed diff
+//! (`cargo insta review`), with any property it breaks beside the surface.
 
 use std::fmt::Write as _;
 
 use fuzzy_engine::surface::fmt_num;
-use fuzzy_engine::{load_file, Engine, Surface};
+use fuzzy_engine::{load_file, Analysis, Engine, Loaded, Surface};
 
 /// Named points as fractions of each input's universe (0 = min, 1 = max): the same for every
 /// ruleset, so that any system gets a readable, stable set.
@@ -33,7 +34,8 @@ fn at_fraction(engine: &Engine, fx: f64, fy: f64) -> Vec<f64> {
         .collect()
 }
 
-fn report(engine: &Engine) -> String {
+fn report(loaded: &Loaded) -> String {
+    let engine = &loaded.engine;
     let mut s = String::new();
     let surface = Surface::default_for(engine, 21).expect("surface");
     s.push_str(&surface.to_text(3));
@@ -68,6 +70,10 @@ fn report(engine: &Engine) -> String {
             );
         }
     }
+    s.push('\n');
+    let analysis =
+        Analysis::of(loaded, fuzzy_engine::analysis::Options::default()).expect("analyses");
+    s.push_str(&analysis.to_string());
     s
 }
 
@@ -75,6 +81,6 @@ fn report(engine: &Engine) -> String {
 fn inference_surfaces() {
     insta::glob!("../../rulesets", "*.ron", |path| {
         let loaded = load_file(path).expect("every shipped ruleset loads");
-        insta::assert_snapshot!(report(&loaded.engine));
+        insta::assert_snapshot!(report(&loaded));
     });
 }

@@ -30,10 +30,19 @@ pub enum Command {
 /// `vpt rules ...`.
 #[derive(Debug, Subcommand)]
 pub enum RulesCommand {
-    /// Validate a ruleset; print its summary, or every error with file, line and column.
+    /// Validate a ruleset; print its summary and its formal properties (coverage,
+    /// consistency, continuity, completeness, monotonicity, symmetry, gain), or every error
+    /// with file, line and column.
     Check {
         /// The ruleset (RON).
         file: PathBuf,
+        /// Exit 1 when a property is violated (coverage, conflicts, continuity, completeness,
+        /// and the monotonicity or symmetry the ruleset promises): for CI on rule edits.
+        #[arg(long)]
+        strict: bool,
+        /// Points per input axis of the analysis grids.
+        #[arg(long, default_value_t = 101)]
+        grid: usize,
     },
     /// Evaluate a ruleset: CSV rows on stdin (header: input names) to CSV on stdout, or one
     /// point given with --input.

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use fuzzy_engine::surface::fmt_num;
-use fuzzy_engine::{load_file, Engine, Evaluator, Loaded, RuleItem, Surface};
+use fuzzy_engine::{load_file, Analysis, Engine, Evaluator, Loaded, RuleItem, Surface};
 
 use super::RulesCommand;
 use crate::{Error, Result};
@@ -17,7 +17,7 @@ use crate::{Error, Result};
 /// A ruleset that does not load, bad input data, or a failed write.
 pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<ExitCode> {
     match cmd {
-        RulesCommand::Check { file } => check(&file, out),
+        RulesCommand::Check { file, strict, grid } => check(&file, strict, grid, out),
         RulesCommand::Eval {
             file,
             input: point,
@@ -167,11 +167,36 @@ pub fn summary(loaded: &Loaded) -> String {
     s
 }
 
-fn check(file: &Path, out: &mut dyn Write) -> Result<ExitCode> {
+fn check(file: &Path, strict: bool, grid: usize, out: &mut dyn Write) -> Result<ExitCode> {
     let loaded = load_file(file)?;
     write_all(out, &summary(&loaded))?;
-    write_all(out, "ok\n")?;
-    Ok(ExitCode::SUCCESS)
+    let options = fuzzy_engine::analysis::Options {
+        grid: grid.max(3),
+        ..Default::default()
+    };
+    let analysis = Analysis::of(&loaded, options)?;
+    write_all(out, &analysis.to_string())?;
+    let violations = analysis.violations();
+    if violations.is_empty() {
+        write_all(out, "ok\n")?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    write_all(
+        out,
+        &format!(
+            "{} violation{}:\n",
+            violations.len(),
+            if violations.len() == 1 { "" } else { "s" }
+        ),
+    )?;
+    for v in &violations {
+        write_all(out, &format!("  {v}\n"))?;
+    }
+    Ok(if strict {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// Parses `NAME=VALUE,...` into values in the engine's input order.

@@ -1,0 +1,1081 @@
+//! Formal properties of a rule base: what it guarantees before it drives.
+//!
+//! - **Coverage**: every input point fires some rule with at least a threshold strength.
+//! - **Consistency**: no two rules share an antecedent but conclude differently.
+//! - **Continuity**: neighbouring cells of a rule table differ by at most one output term.
+//! - **Completeness**: every table cell filled, every term used.
+//! - **Monotonicity**: of each table's consequents along rows and columns, and of the evaluated
+//!   surface along each input.
+//! - **Symmetry**: whether the system is odd, output(-x) = -output(x).
+//! - **Gain bounds**: the largest slope of each output along each input, and the output range
+//!   actually reached.
+//!
+//! Surfaces are checked on grids; coverage is checked, for piecewise-linear inputs, on the grid of
+//! every breakpoint and crossing of the terms, with the level crossings along its grid lines (where
+//! the strength of a Minimum-AND rule base has its minima), and on a dense grid besides.
+
+use std::fmt;
+
+use crate::engine::{Engine, RuleOrigin};
+use crate::error::EvalError;
+use crate::surface::{fmt_num, grid};
+use crate::system::{Promises, RuleItem, System, EMPTY_CELL};
+use crate::Loaded;
+
+/// Grid sizes and tolerances of an analysis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Points per axis of the dense grids for two inputs (fewer per axis for more inputs, the
+    /// same total).
+    pub grid: usize,
+    /// Differences at or below this count as zero (relative to the output range for surfaces).
+    pub tolerance: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            grid: 101,
+            tolerance: 1e-9,
+        }
+    }
+}
+
+/// The worst-covered input point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coverage {
+    /// The strength every point must reach.
+    pub threshold: f64,
+    /// The smallest of the points' largest rule strengths.
+    pub worst_strength: f64,
+    /// Where it occurs.
+    pub worst_point: Vec<f64>,
+    /// How it was computed.
+    pub method: String,
+}
+
+/// Two rules with the same antecedent and different consequents.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conflict {
+    /// The antecedent in words.
+    pub antecedent: String,
+    /// The first rule, its consequents in words and its weight.
+    pub first: (RuleOrigin, String, f64),
+    /// The second rule, likewise.
+    pub second: (RuleOrigin, String, f64),
+}
+
+/// Neighbouring table cells whose output terms are more than one term apart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Jump {
+    /// Index of the table in `rules`.
+    pub table: usize,
+    /// `(row, column)` of the first cell and its term.
+    pub from: (String, String, String),
+    /// `(row, column)` of its neighbour and its term.
+    pub to: (String, String, String),
+    /// How many output terms apart they are.
+    pub steps: usize,
+}
+
+/// Something a complete rule base would have.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Gap {
+    /// A table cell written `"-"`.
+    EmptyCell {
+        /// Index of the table in `rules`.
+        table: usize,
+        /// Row label.
+        row: String,
+        /// Column label.
+        column: String,
+    },
+    /// An input term no rule mentions.
+    UnusedInputTerm {
+        /// Input name.
+        input: String,
+        /// Term name.
+        term: String,
+    },
+    /// An output term no rule concludes.
+    UnusedOutputTerm {
+        /// Output name.
+        output: String,
+        /// Term name.
+        term: String,
+    },
+}
+
+/// The direction of a sequence or a surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// Never decreases (and somewhere increases).
+    Increasing,
+    /// Never increases (and somewhere decreases).
+    Decreasing,
+    /// Never changes.
+    Constant,
+    /// Both increases and decreases.
+    Mixed,
+}
+
+impl fmt::Display for Direction {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Increasing => "non-decreasing",
+            Self::Decreasing => "non-increasing",
+            Self::Constant => "constant",
+            Self::Mixed => "not monotone",
+        })
+    }
+}
+
+/// Monotonicity of one table's consequents (as term indices in the output's order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableMonotonicity {
+    /// Index of the table in `rules`.
+    pub table: usize,
+    /// The column input and the direction of every row read left to right.
+    pub along_columns: (String, Direction),
+    /// The row input and the direction of every column read top to bottom.
+    pub along_rows: (String, Direction),
+    /// The first cells that break the dominant direction, in words.
+    pub violations: Vec<String>,
+}
+
+/// Monotonicity of an output along one input, on the dense grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceMonotonicity {
+    /// Input name.
+    pub input: String,
+    /// Output name.
+    pub output: String,
+    /// Direction found.
+    pub direction: Direction,
+    /// Largest step against the dominant direction (0 when monotone).
+    pub worst_violation: f64,
+    /// Where that step starts.
+    pub at: Vec<f64>,
+}
+
+/// Odd symmetry of the system.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Symmetry {
+    /// Variables whose universe is not symmetric about 0.
+    pub asymmetric_universes: Vec<String>,
+    /// Terms whose mirror image (term n-1-k at -x) differs.
+    pub unmirrored_terms: Vec<String>,
+    /// Rules whose mirrored rule is missing, in words.
+    pub unmirrored_rules: Vec<String>,
+    /// Rules not checked (not plain conjunctions).
+    pub unchecked_rules: usize,
+    /// Largest |f(x) + f(-x)| over the dense grid, for each output.
+    pub surface_worst: Vec<(String, f64, Vec<f64>)>,
+}
+
+/// The largest slope of an output along an input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gain {
+    /// Input name and unit.
+    pub input: (String, String),
+    /// Output name and unit.
+    pub output: (String, String),
+    /// Largest |d output / d input| between neighbouring grid points.
+    pub max_slope: f64,
+    /// Where it starts.
+    pub at: Vec<f64>,
+}
+
+/// The properties of one system.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysis {
+    /// What the ruleset promises (or the defaults).
+    pub promises: Promises,
+    /// Whether the ruleset stated its promises.
+    pub promised: bool,
+    /// Points per axis of the dense grid used.
+    pub grid_points: usize,
+    /// Coverage.
+    pub coverage: Coverage,
+    /// Conflicting rule pairs.
+    pub conflicts: Vec<Conflict>,
+    /// Continuity jumps in tables.
+    pub jumps: Vec<Jump>,
+    /// Incompleteness.
+    pub gaps: Vec<Gap>,
+    /// Per table.
+    pub tables: Vec<TableMonotonicity>,
+    /// Per output and input.
+    pub surface: Vec<SurfaceMonotonicity>,
+    /// Odd symmetry.
+    pub symmetry: Symmetry,
+    /// Per output and input.
+    pub gains: Vec<Gain>,
+    /// Per output: the smallest and largest value reached on the grid.
+    pub reach: Vec<(String, f64, f64)>,
+    /// Input names, for printing points.
+    pub input_names: Vec<String>,
+    tolerance: f64,
+}
+
+impl Symmetry {
+    /// True when the system is odd in every respect checked.
+    #[must_use]
+    pub fn is_odd(&self, tolerance: f64) -> bool {
+        self.asymmetric_universes.is_empty()
+            && self.unmirrored_terms.is_empty()
+            && self.unmirrored_rules.is_empty()
+            && self.surface_worst.iter().all(|(_, w, _)| *w <= tolerance)
+    }
+}
+
+/// A dense grid over all inputs: per-axis values and the flat point list.
+struct Grid {
+    axes: Vec<Vec<f64>>,
+    points: usize,
+}
+
+impl Grid {
+    fn new(engine: &Engine, per_axis_two: usize) -> Self {
+        let n = engine.inputs().len();
+        let budget = (per_axis_two * per_axis_two) as f64;
+        let per_axis = match n {
+            1 => per_axis_two * per_axis_two,
+            2 => per_axis_two,
+            _ => (budget.powf(1.0 / n as f64).floor() as usize).max(3),
+        };
+        let axes: Vec<Vec<f64>> = engine
+            .inputs()
+            .iter()
+            .map(|v| grid(v.universe.min, v.universe.max, per_axis))
+            .collect();
+        let points = axes.iter().map(Vec::len).product();
+        Self { axes, points }
+    }
+
+    /// The point with flat index `k` (last axis fastest).
+    fn point(&self, mut k: usize, out: &mut [f64]) {
+        for (i, axis) in self.axes.iter().enumerate().rev() {
+            out[i] = axis[k % axis.len()];
+            k /= axis.len();
+        }
+    }
+
+    /// Flat index stride of axis `i`.
+    fn stride(&self, i: usize) -> usize {
+        self.axes[i + 1..].iter().map(Vec::len).product()
+    }
+}
+
+impl Analysis {
+    /// Analyses a loaded ruleset.
+    ///
+    /// # Errors
+    /// Only if evaluation fails on a grid point for a reason other than no rule firing.
+    pub fn of(loaded: &Loaded, options: Options) -> Result<Self, EvalError> {
+        Self::analyze(&loaded.system, &loaded.engine, options)
+    }
+
+    /// Analyses `system`, compiled as `engine`.
+    ///
+    /// # Errors
+    /// As [`Analysis::of`].
+    pub fn analyze(system: &System, engine: &Engine, options: Options) -> Result<Self, EvalError> {
+        let promises = system.properties.unwrap_or_default();
+        let grid = Grid::new(engine, options.grid.max(3));
+        let n_out = engine.outputs().len();
+        // Every output at every grid point (`values[point][output]`), and the coverage there.
+        let mut values: Vec<Vec<f64>> = Vec::with_capacity(grid.points);
+        let mut scratch = engine.scratch();
+        let mut out = vec![0.0; n_out];
+        let mut p = vec![0.0; engine.inputs().len()];
+        let mut dense_worst = (f64::INFINITY, Vec::new());
+        for k in 0..grid.points {
+            grid.point(k, &mut p);
+            match engine.evaluate(&p, &mut out, &mut scratch) {
+                Ok(_) | Err(EvalError::NoRuleFired { .. }) => {}
+                Err(e) => return Err(e),
+            }
+            values.push(out.clone());
+            let c = scratch.strengths().iter().copied().fold(0.0, f64::max);
+            if c < dense_worst.0 {
+                dense_worst = (c, p.clone());
+            }
+        }
+        let coverage = coverage(engine, promises.coverage, &grid, dense_worst)?;
+        let mut analysis = Self {
+            promises,
+            promised: system.properties.is_some(),
+            grid_points: grid.axes.first().map_or(0, Vec::len),
+            coverage,
+            conflicts: conflicts(engine),
+            jumps: Vec::new(),
+            gaps: gaps(system, engine),
+            tables: Vec::new(),
+            surface: Vec::new(),
+            symmetry: symmetry(engine, &grid, &values, options.tolerance)?,
+            gains: Vec::new(),
+            reach: Vec::new(),
+            input_names: engine.inputs().iter().map(|v| v.name.clone()).collect(),
+            tolerance: options.tolerance,
+        };
+        for (item, rule) in system.rules.iter().enumerate() {
+            if let RuleItem::Table(t) = rule {
+                let Some(o) = engine.output_index(&t.output) else {
+                    continue;
+                };
+                let out_var = &engine.outputs()[o].var;
+                let index = |term: &str| out_var.term_index(term);
+                let col_var = engine.input_index(&t.columns).map(|i| &engine.inputs()[i]);
+                let row_var = engine.input_index(&t.rows).map(|i| &engine.inputs()[i]);
+                let (Some(col_var), Some(row_var)) = (col_var, row_var) else {
+                    continue;
+                };
+                // Cells in the variables' term order, whatever order the file wrote.
+                let cells: Vec<Vec<Option<usize>>> = row_var
+                    .terms
+                    .iter()
+                    .map(|rt| {
+                        let row = t.cells.iter().find(|(label, _)| *label == rt.name);
+                        col_var
+                            .terms
+                            .iter()
+                            .map(|ct| {
+                                let j = t.header.iter().position(|h| *h == ct.name)?;
+                                let cell = row?.1.get(j)?;
+                                if cell == EMPTY_CELL {
+                                    None
+                                } else {
+                                    index(cell)
+                                }
+                            })
+                            .collect()
+                    })
+                    .collect();
+                let rn: Vec<&str> = row_var.terms.iter().map(|t| t.name.as_str()).collect();
+                let cn: Vec<&str> = col_var.terms.iter().map(|t| t.name.as_str()).collect();
+                let term_name = |k: usize| out_var.terms[k].name.clone();
+                for r in 0..cells.len() {
+                    for c in 0..cells[r].len() {
+                        let Some(a) = cells[r][c] else { continue };
+                        for (r2, c2) in [(r, c + 1), (r + 1, c)] {
+                            let Some(b) =
+                                cells.get(r2).and_then(|row| row.get(c2)).copied().flatten()
+                            else {
+                                continue;
+                            };
+                            if a.abs_diff(b) > 1 {
+                                analysis.jumps.push(Jump {
+                                    table: item,
+                                    from: (rn[r].into(), cn[c].into(), term_name(a)),
+                                    to: (rn[r2].into(), cn[c2].into(), term_name(b)),
+                                    steps: a.abs_diff(b),
+                                });
+                            }
+                        }
+                    }
+                }
+                let (along_columns, mut violations) =
+                    table_direction(&cells, false, &rn, &cn, &term_name);
+                let (along_rows, v2) = table_direction(&cells, true, &rn, &cn, &term_name);
+                violations.extend(v2);
+                analysis.tables.push(TableMonotonicity {
+                    table: item,
+                    along_columns: (col_var.name.clone(), along_columns),
+                    along_rows: (row_var.name.clone(), along_rows),
+                    violations,
+                });
+            }
+        }
+        for (o, output) in engine.outputs().iter().enumerate() {
+            let column: Vec<f64> = values.iter().map(|v| v[o]).collect();
+            let finite = column.iter().copied().filter(|v| v.is_finite());
+            let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+            analysis.reach.push((output.var.name.clone(), lo, hi));
+            let scale = output.var.universe.width();
+            for (i, input) in engine.inputs().iter().enumerate() {
+                let (m, g) = along_input(&grid, &column, i, scale * options.tolerance);
+                let mut at = vec![0.0; engine.inputs().len()];
+                grid.point(m.2, &mut at);
+                analysis.surface.push(SurfaceMonotonicity {
+                    input: input.name.clone(),
+                    output: output.var.name.clone(),
+                    direction: m.0,
+                    worst_violation: m.1,
+                    at,
+                });
+                let mut at = vec![0.0; engine.inputs().len()];
+                grid.point(g.1, &mut at);
+                analysis.gains.push(Gain {
+                    input: (input.name.clone(), input.unit.clone()),
+                    output: (output.var.name.clone(), output.var.unit.clone()),
+                    max_slope: g.0,
+                    at,
+                });
+            }
+        }
+        Ok(analysis)
+    }
+
+    /// Everything that breaks a guarantee: coverage below the threshold, conflicts, jumps,
+    /// gaps, and any promised property (monotone, odd) that does not hold.
+    #[must_use]
+    pub fn violations(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if self.coverage.worst_strength < self.coverage.threshold - self.tolerance {
+            v.push(format!(
+                "coverage {} below {}",
+                fmt_num(self.coverage.worst_strength, 4),
+                self.coverage.threshold
+            ));
+        }
+        v.extend(
+            self.conflicts
+                .iter()
+                .map(|c| format!("conflict: {} and {}", c.first.0, c.second.0)),
+        );
+        v.extend(self.jumps.iter().map(|j| {
+            format!(
+                "continuity: rules[{}] [{}][{}] -> [{}][{}] jumps {} terms",
+                j.table, j.from.0, j.from.1, j.to.0, j.to.1, j.steps
+            )
+        }));
+        v.extend(self.gaps.iter().map(gap_text));
+        if self.promises.monotone {
+            for t in &self.tables {
+                for (name, d) in [&t.along_columns, &t.along_rows] {
+                    if *d == Direction::Mixed {
+                        v.push(format!("monotone promised: rules[{}] consequents are not monotone along {name}", t.table));
+                    }
+                }
+            }
+            for s in &self.surface {
+                if s.direction == Direction::Mixed {
+                    v.push(format!(
+                        "monotone promised: {} is not monotone in {}",
+                        s.output, s.input
+                    ));
+                }
+            }
+        }
+        if self.promises.odd && !self.symmetry.is_odd(self.tolerance) {
+            v.push("odd symmetry promised but not held".to_string());
+        }
+        v
+    }
+}
+
+fn gap_text(g: &Gap) -> String {
+    match g {
+        Gap::EmptyCell { table, row, column } => {
+            format!("incomplete: rules[{table}].cells[{row}][{column}] is empty")
+        }
+        Gap::UnusedInputTerm { input, term } => {
+            format!("incomplete: no rule uses {input} is {term}")
+        }
+        Gap::UnusedOutputTerm { output, term } => {
+            format!("incomplete: no rule concludes {output} is {term}")
+        }
+    }
+}
+
+/// Direction of the rows (`down == false`: each row left to right) or of the columns.
+fn table_direction(
+    cells: &[Vec<Option<usize>>],
+    down: bool,
+    rn: &[&str],
+    cn: &[&str],
+    term: &dyn Fn(usize) -> String,
+) -> (Direction, Vec<String>) {
+    let (mut up, mut dn) = (Vec::new(), Vec::new());
+    let rows = cells.len();
+    let cols = cells.first().map_or(0, Vec::len);
+    let lines = if down { cols } else { rows };
+    let len = if down { rows } else { cols };
+    for l in 0..lines {
+        let at = |k: usize| if down { (k, l) } else { (l, k) };
+        let mut prev: Option<(usize, (usize, usize))> = None;
+        for k in 0..len {
+            let (r, c) = at(k);
+            let Some(v) = cells[r][c] else { continue };
+            if let Some((p, (pr, pc))) = prev {
+                let text = format!(
+                    "[{}][{}] {} -> [{}][{}] {}",
+                    rn[pr],
+                    cn[pc],
+                    term(p),
+                    rn[r],
+                    cn[c],
+                    term(v)
+                );
+                if v > p {
+                    up.push(text);
+                } else if v < p {
+                    dn.push(text);
+                }
+            }
+            prev = Some((v, (r, c)));
+        }
+    }
+    match (up.is_empty(), dn.is_empty()) {
+        (true, true) => (Direction::Constant, Vec::new()),
+        (false, true) => (Direction::Increasing, Vec::new()),
+        (true, false) => (Direction::Decreasing, Vec::new()),
+        // The minority direction names the cells that break the majority's.
+        (false, false) => (Direction::Mixed, if up.len() >= dn.len() { dn } else { up }),
+    }
+}
+
+/// ((direction, worst violation, where), (max slope, where)) of `values` along axis `i`.
+fn along_input(
+    grid: &Grid,
+    values: &[f64],
+    i: usize,
+    tol: f64,
+) -> ((Direction, f64, usize), (f64, usize)) {
+    let stride = grid.stride(i);
+    let axis = &grid.axes[i];
+    let (mut worst_down, mut worst_up) = ((0.0, 0usize), (0.0, 0usize));
+    let mut slope = (0.0, 0usize);
+    let (mut any_up, mut any_down) = (false, false);
+    for k in 0..grid.points {
+        let idx = (k / stride) % axis.len();
+        if idx + 1 >= axis.len() {
+            continue;
+        }
+        let (a, b) = (values[k], values[k + stride]);
+        if !a.is_finite() || !b.is_finite() {
+            continue;
+        }
+        let d = b - a;
+        let h = axis[idx + 1] - axis[idx];
+        if (d / h).abs() > slope.0 {
+            slope = ((d / h).abs(), k);
+        }
+        if d > tol {
+            any_up = true;
+            if d > worst_up.0 {
+                worst_up = (d, k);
+            }
+        } else if d < -tol {
+            any_down = true;
+            if -d > worst_down.0 {
+                worst_down = (-d, k);
+            }
+        }
+    }
+    let m = match (any_up, any_down) {
+        (false, false) => (Direction::Constant, 0.0, 0),
+        (true, false) => (Direction::Increasing, 0.0, 0),
+        (false, true) => (Direction::Decreasing, 0.0, 0),
+        (true, true) if worst_up.0 >= worst_down.0 => {
+            (Direction::Mixed, worst_down.0, worst_down.1)
+        }
+        (true, true) => (Direction::Mixed, worst_up.0, worst_up.1),
+    };
+    (m, slope)
+}
+
+/// Largest firing strength at `p`.
+fn strength_at(engine: &Engine, p: &[f64], scratch: &mut crate::Scratch) -> Result<f64, EvalError> {
+    engine.fire_rules(p, scratch)?;
+    Ok(scratch.strengths().iter().copied().fold(0.0, f64::max))
+}
+
+/// Candidate coordinates of input `i`: universe ends, breakpoints, pairwise crossings of its
+/// terms, and points just beside each breakpoint (for the jumps of rectangles and singletons).
+fn candidates(engine: &Engine, i: usize) -> Option<Vec<f64>> {
+    let v = &engine.inputs()[i];
+    let (lo, hi) = (v.universe.min, v.universe.max);
+    let eps = 1e-9 * v.universe.width();
+    let mut xs = vec![lo, hi];
+    for t in &v.terms {
+        for b in t.mf.breakpoints()? {
+            xs.extend([b, b - eps, b + eps]);
+        }
+    }
+    xs.retain(|x| *x >= lo && *x <= hi);
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    // Within each segment every term is linear: add where two of them cross.
+    let mut crossings = Vec::new();
+    for w in xs.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b - a <= 2.0 * eps {
+            continue;
+        }
+        let (a1, b1) = (a + eps, b - eps);
+        let lines: Vec<(f64, f64)> = v
+            .terms
+            .iter()
+            .map(|t| (t.mf.eval(a1), t.mf.eval(b1)))
+            .collect();
+        for (j, &(ya, yb)) in lines.iter().enumerate() {
+            for &(za, zb) in &lines[j + 1..] {
+                let (d0, d1) = (ya - za, yb - zb);
+                if d0 * d1 < 0.0 {
+                    crossings.push(a1 + (b1 - a1) * d0 / (d0 - d1));
+                }
+            }
+        }
+    }
+    xs.extend(crossings);
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    Some(xs)
+}
+
+fn coverage(
+    engine: &Engine,
+    threshold: f64,
+    grid: &Grid,
+    dense: (f64, Vec<f64>),
+) -> Result<Coverage, EvalError> {
+    let dense_text = format!("dense {}-point grid", grid.points);
+    let cands: Option<Vec<Vec<f64>>> = (0..engine.inputs().len())
+        .map(|i| candidates(engine, i))
+        .collect();
+    let total: Option<usize> = cands.as_ref().map(|c| c.iter().map(Vec::len).product());
+    let (Some(cands), Some(total)) = (cands, total) else {
+        return Ok(Coverage {
+            threshold,
+            worst_strength: dense.0,
+            worst_point: dense.1,
+            method: format!("{dense_text} (terms are not all piecewise linear)"),
+        });
+    };
+    if total > 2_000_000 {
+        return Ok(Coverage {
+            threshold,
+            worst_strength: dense.0,
+            worst_point: dense.1,
+            method: format!("{dense_text} (breakpoint grid too large: {total} points)"),
+        });
+    }
+    let mut worst = dense;
+    let mut scratch = engine.scratch();
+    let n = cands.len();
+    let mut p = vec![0.0; n];
+    let mut levels = Vec::new();
+    for k in 0..total {
+        let mut r = k;
+        for i in (0..n).rev() {
+            p[i] = cands[i][r % cands[i].len()];
+            r /= cands[i].len();
+        }
+        let c = strength_at(engine, &p, &mut scratch)?;
+        if c < worst.0 {
+            worst = (c, p.clone());
+        }
+        // Along each grid line from this point: where a term of that input reaches a membership
+        // value of the other inputs here, the Minimum-AND strength can have a minimum.
+        for i in 0..n {
+            let idx = cands[i].iter().position(|x| *x == p[i]).unwrap_or(0);
+            let Some(&next) = cands[i].get(idx + 1) else {
+                continue;
+            };
+            levels.clear();
+            for (j, v) in engine.inputs().iter().enumerate() {
+                if j != i {
+                    levels.extend(
+                        v.terms
+                            .iter()
+                            .map(|t| t.mf.eval(p[j]))
+                            .filter(|m| *m > 0.0 && *m < 1.0),
+                    );
+                }
+            }
+            let start = p[i];
+            let terms = &engine.inputs()[i].terms;
+            for t in terms {
+                let (ya, yb) = (t.mf.eval(start), t.mf.eval(next));
+                for &level in &levels {
+                    if (ya - level) * (yb - level) < 0.0 {
+                        let mut q = p.clone();
+                        q[i] = start + (next - start) * (level - ya) / (yb - ya);
+                        let c = strength_at(engine, &q, &mut scratch)?;
+                        if c < worst.0 {
+                            worst = (c, q);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let sizes: Vec<String> = cands.iter().map(|c| c.len().to_string()).collect();
+    Ok(Coverage {
+        threshold,
+        worst_strength: worst.0,
+        worst_point: worst.1,
+        method: format!("piecewise linear: {} grid of breakpoints and crossings with the level crossings along its lines, and a {dense_text}", sizes.join("x")),
+    })
+}
+
+fn conflicts(engine: &Engine) -> Vec<Conflict> {
+    let shapes: Vec<_> = (0..engine.rule_count())
+        .filter_map(|r| engine.rule_shape(r))
+        .collect();
+    let key = |s: &crate::engine::RuleShape| -> String {
+        match &s.clauses {
+            Some(c) => {
+                let mut c = c.clone();
+                c.sort_unstable();
+                format!("{c:?}")
+            }
+            None => s.text.split(" then ").next().unwrap_or("").to_string(),
+        }
+    };
+    let then = |s: &crate::engine::RuleShape| -> Vec<(usize, usize)> {
+        let mut c = s.consequents.clone();
+        c.sort_unstable();
+        c
+    };
+    let words =
+        |s: &crate::engine::RuleShape| s.text.split(" then ").nth(1).unwrap_or("").to_string();
+    let mut out = Vec::new();
+    for (a, sa) in shapes.iter().enumerate() {
+        for sb in &shapes[a + 1..] {
+            if key(sa) == key(sb) && then(sa) != then(sb) {
+                out.push(Conflict {
+                    antecedent: sa
+                        .text
+                        .split(" then ")
+                        .next()
+                        .unwrap_or("")
+                        .trim_start_matches("if ")
+                        .to_string(),
+                    first: (sa.origin.clone(), words(sa), sa.weight),
+                    second: (sb.origin.clone(), words(sb), sb.weight),
+                });
+            }
+        }
+    }
+    out
+}
+
+fn gaps(system: &System, engine: &Engine) -> Vec<Gap> {
+    let mut gaps = Vec::new();
+    for (item, rule) in system.rules.iter().enumerate() {
+        if let RuleItem::Table(t) = rule {
+            for (row, cells) in &t.cells {
+                for (column, cell) in t.header.iter().zip(cells) {
+                    if cell == EMPTY_CELL {
+                        gaps.push(Gap::EmptyCell {
+                            table: item,
+                            row: row.clone(),
+                            column: column.clone(),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let shapes: Vec<_> = (0..engine.rule_count())
+        .filter_map(|r| engine.rule_shape(r))
+        .collect();
+    let texts: Vec<&str> = shapes.iter().map(|s| s.text.as_str()).collect();
+    for (i, v) in engine.inputs().iter().enumerate() {
+        for (k, t) in v.terms.iter().enumerate() {
+            let used = shapes
+                .iter()
+                .any(|s| s.clauses.as_ref().is_some_and(|c| c.contains(&(i, k))))
+                || texts.iter().any(|text| {
+                    text.split(" then ")
+                        .next()
+                        .is_some_and(|a| a.contains(&format!("{} is {}", v.name, t.name)))
+                });
+            if !used {
+                gaps.push(Gap::UnusedInputTerm {
+                    input: v.name.clone(),
+                    term: t.name.clone(),
+                });
+            }
+        }
+    }
+    for (o, out) in engine.outputs().iter().enumerate() {
+        for (k, t) in out.var.terms.iter().enumerate() {
+            if !shapes.iter().any(|s| s.consequents.contains(&(o, k))) {
+                gaps.push(Gap::UnusedOutputTerm {
+                    output: out.var.name.clone(),
+                    term: t.name.clone(),
+                });
+            }
+        }
+    }
+    gaps
+}
+
+fn symmetry(
+    engine: &Engine,
+    grid: &Grid,
+    values: &[Vec<f64>],
+    tolerance: f64,
+) -> Result<Symmetry, EvalError> {
+    let mut s = Symmetry {
+        asymmetric_universes: Vec::new(),
+        unmirrored_terms: Vec::new(),
+        unmirrored_rules: Vec::new(),
+        unchecked_rules: 0,
+        surface_worst: Vec::new(),
+    };
+    let vars = engine
+        .inputs()
+        .iter()
+        .chain(engine.outputs().iter().map(|o| &o.var));
+    for v in vars {
+        let u = v.universe;
+        if (u.min + u.max).abs() > tolerance * u.width() {
+            s.asymmetric_universes.push(v.name.clone());
+            continue;
+        }
+        let n = v.terms.len();
+        for (k, t) in v.terms.iter().enumerate() {
+            let mirror = &v.terms[n - 1 - k];
+            let differs = grid_points(u.min, u.max)
+                .any(|x| (t.mf.eval(x) - mirror.mf.eval(-x)).abs() > tolerance);
+            if differs {
+                s.unmirrored_terms
+                    .push(format!("{}.{} vs {}", v.name, t.name, mirror.name));
+            }
+        }
+    }
+    let shapes: Vec<_> = (0..engine.rule_count())
+        .filter_map(|r| engine.rule_shape(r))
+        .collect();
+    let mirror_in = |i: usize, k: usize| (i, engine.inputs()[i].terms.len() - 1 - k);
+    let mirror_out = |o: usize, k: usize| (o, engine.outputs()[o].var.terms.len() - 1 - k);
+    let normal = |mut c: Vec<(usize, usize)>| {
+        c.sort_unstable();
+        c
+    };
+    // (sorted clauses, sorted consequents) of each plain conjunction.
+    type Key = (Vec<(usize, usize)>, Vec<(usize, usize)>);
+    let keys: Vec<Option<Key>> = shapes
+        .iter()
+        .map(|sh| {
+            sh.clauses
+                .as_ref()
+                .map(|c| (normal(c.clone()), normal(sh.consequents.clone())))
+        })
+        .collect();
+    for (sh, key) in shapes.iter().zip(&keys) {
+        let Some((clauses, then)) = key else {
+            s.unchecked_rules += 1;
+            continue;
+        };
+        let mc = normal(clauses.iter().map(|&(i, k)| mirror_in(i, k)).collect());
+        let mt = normal(then.iter().map(|&(o, k)| mirror_out(o, k)).collect());
+        let found = keys.iter().zip(&shapes).any(|(k, other)| {
+            k.as_ref().is_some_and(|(c, t)| *c == mc && *t == mt)
+                && (other.weight - sh.weight).abs() <= tolerance
+        });
+        if !found {
+            s.unmirrored_rules.push(sh.text.clone());
+        }
+    }
+    if s.asymmetric_universes.is_empty() {
+        let mut scratch = engine.scratch();
+        let mut out = vec![0.0; engine.outputs().len()];
+        let mut p = vec![0.0; engine.inputs().len()];
+        let mut worst = vec![(0.0, Vec::new()); engine.outputs().len()];
+        for (k, vals) in values.iter().enumerate() {
+            grid.point(k, &mut p);
+            let neg: Vec<f64> = p.iter().map(|x| -x).collect();
+            match engine.evaluate(&neg, &mut out, &mut scratch) {
+                Ok(_) | Err(EvalError::NoRuleFired { .. }) => {}
+                Err(e) => return Err(e),
+            }
+            for (o, w) in worst.iter_mut().enumerate() {
+                let d = (vals[o] + out[o]).abs();
+                if d > w.0 || (d.is_nan() && !w.0.is_nan()) {
+                    *w = (d, p.clone());
+                }
+            }
+        }
+        for (o, (w, at)) in worst.into_iter().enumerate() {
+            s.surface_worst
+                .push((engine.outputs()[o].var.name.clone(), w, at));
+        }
+    }
+    Ok(s)
+}
+
+fn grid_points(min: f64, max: f64) -> impl Iterator<Item = f64> {
+    grid(min, max, 1001).into_iter()
+}
+
+impl fmt::Display for Analysis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let ok = |b: bool| if b { "ok" } else { "VIOLATED" };
+        let c = &self.coverage;
+        let cov_ok = c.worst_strength >= c.threshold - self.tolerance;
+        let engine_point = |p: &[f64]| {
+            self.input_names
+                .iter()
+                .zip(p)
+                .map(|(n, x)| format!("{n}={}", fmt_num(*x, 4)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        writeln!(
+            f,
+            "properties{}:",
+            if self.promised {
+                format!(
+                    " (promised: coverage {}{}{})",
+                    c.threshold,
+                    if self.promises.monotone {
+                        ", monotone"
+                    } else {
+                        ""
+                    },
+                    if self.promises.odd { ", odd" } else { "" }
+                )
+            } else {
+                String::new()
+            }
+        )?;
+        writeln!(
+            f,
+            "  coverage: {}: every point fires a rule with strength >= {} (worst {} at ({})); {}",
+            ok(cov_ok),
+            c.threshold,
+            fmt_num(c.worst_strength, 4),
+            engine_point(&c.worst_point),
+            c.method
+        )?;
+        if self.conflicts.is_empty() {
+            writeln!(
+                f,
+                "  consistency: ok: no two rules share an antecedent with different consequents"
+            )?;
+        } else {
+            writeln!(
+                f,
+                "  consistency: VIOLATED: {} conflicts",
+                self.conflicts.len()
+            )?;
+            for k in &self.conflicts {
+                writeln!(
+                    f,
+                    "    if {}: {} (weight {}, {}) vs {} (weight {}, {})",
+                    k.antecedent,
+                    k.first.1,
+                    k.first.2,
+                    k.first.0,
+                    k.second.1,
+                    k.second.2,
+                    k.second.0
+                )?;
+            }
+        }
+        let tables = self.tables.len();
+        if tables == 0 {
+            writeln!(f, "  continuity: no rule tables")?;
+        } else if self.jumps.is_empty() {
+            writeln!(
+                f,
+                "  continuity: ok: neighbouring cells differ by at most one output term"
+            )?;
+        } else {
+            writeln!(f, "  continuity: VIOLATED: {} jumps", self.jumps.len())?;
+            for j in &self.jumps {
+                writeln!(
+                    f,
+                    "    rules[{}]: [{}][{}] {} -> [{}][{}] {}: {} terms apart",
+                    j.table, j.from.0, j.from.1, j.from.2, j.to.0, j.to.1, j.to.2, j.steps
+                )?;
+            }
+        }
+        if self.gaps.is_empty() {
+            writeln!(f, "  completeness: ok: every table cell filled, every input term used, every output term concluded")?;
+        } else {
+            writeln!(f, "  completeness: VIOLATED: {} gaps", self.gaps.len())?;
+            for g in &self.gaps {
+                writeln!(f, "    {}", gap_text(g))?;
+            }
+        }
+        for t in &self.tables {
+            writeln!(
+                f,
+                "  monotonicity: rules[{}] consequents {} along {} and {} along {}",
+                t.table, t.along_columns.1, t.along_columns.0, t.along_rows.1, t.along_rows.0
+            )?;
+            for v in t.violations.iter().take(5) {
+                writeln!(f, "    against the trend: {v}")?;
+            }
+        }
+        for s in &self.surface {
+            if s.direction == Direction::Mixed {
+                writeln!(f, "  monotonicity: {} is not monotone in {}: worst step against the trend {} at ({})", s.output, s.input, fmt_num(s.worst_violation, 6), engine_point(&s.at))?;
+            } else {
+                writeln!(
+                    f,
+                    "  monotonicity: {} is {} in {} ({}-point grid)",
+                    s.output, s.direction, s.input, self.grid_points
+                )?;
+            }
+        }
+        let sym = &self.symmetry;
+        if sym.is_odd(self.tolerance) {
+            writeln!(f, "  symmetry: odd: universes and terms mirror about 0, every rule has its mirror{}, and |f(x) + f(-x)| <= {} on the grid", if sym.unchecked_rules > 0 { format!(" ({} rules not checked)", sym.unchecked_rules) } else { String::new() }, self.tolerance)?;
+        } else {
+            let mut why = Vec::new();
+            if !sym.asymmetric_universes.is_empty() {
+                why.push(format!(
+                    "universes not symmetric about 0: {}",
+                    sym.asymmetric_universes.join(", ")
+                ));
+            }
+            if !sym.unmirrored_terms.is_empty() {
+                why.push(format!(
+                    "terms not mirrored: {}",
+                    sym.unmirrored_terms.join(", ")
+                ));
+            }
+            if !sym.unmirrored_rules.is_empty() {
+                why.push(format!(
+                    "{} rules without a mirror, first: {}",
+                    sym.unmirrored_rules.len(),
+                    sym.unmirrored_rules[0]
+                ));
+            }
+            for (o, w, at) in &sym.surface_worst {
+                if *w > self.tolerance {
+                    why.push(format!(
+                        "|{o}(x) + {o}(-x)| up to {} at ({})",
+                        fmt_num(*w, 6),
+                        engine_point(at)
+                    ));
+                }
+            }
+            writeln!(f, "  symmetry: not odd: {}", why.join("; "))?;
+        }
+        for g in &self.gains {
+            let per = if g.input.1.is_empty() {
+                String::new()
+            } else {
+                format!(" per {}", g.input.1)
+            };
+            writeln!(
+                f,
+                "  gain: |d{}/d{}| <= {}{per} (largest grid slope, at ({}))",
+                g.output.0,
+                g.input.0,
+                fmt_num(g.max_slope, 4),
+                engine_point(&g.at)
+            )?;
+        }
+        for (o, lo, hi) in &self.reach {
+            writeln!(
+                f,
+                "  reach: {o} takes values in [{}, {}]",
+                fmt_num(*lo, 4),
+                fmt_num(*hi, 4)
+            )?;
+        }
+        Ok(())
+    }
+}

@@ -775,18 +775,27 @@ fn gaps(system: &System, engine: &Engine) -> Vec<Gap> {
     let shapes: Vec<_> = (0..engine.rule_count())
         .filter_map(|r| engine.rule_shape(r))
         .collect();
-    let texts: Vec<&str> = shapes.iter().map(|s| s.text.as_str()).collect();
-    for (i, v) in engine.inputs().iter().enumerate() {
-        for (k, t) in v.terms.iter().enumerate() {
-            let used = shapes
+    let mut mentioned: Vec<(String, String)> = Vec::new();
+    for rule in &system.rules {
+        match rule {
+            RuleItem::Table(t) => {
+                mentioned.extend(t.cells.iter().map(|(r, _)| (t.rows.clone(), r.clone())));
+                mentioned.extend(t.header.iter().map(|c| (t.columns.clone(), c.clone())));
+            }
+            RuleItem::Rule(r) => mentioned.extend(
+                r.antecedent
+                    .clauses()
+                    .into_iter()
+                    .map(|(v, t)| (v.to_string(), t.to_string())),
+            ),
+        }
+    }
+    for v in engine.inputs() {
+        for t in &v.terms {
+            if !mentioned
                 .iter()
-                .any(|s| s.clauses.as_ref().is_some_and(|c| c.contains(&(i, k))))
-                || texts.iter().any(|text| {
-                    text.split(" then ")
-                        .next()
-                        .is_some_and(|a| a.contains(&format!("{} is {}", v.name, t.name)))
-                });
-            if !used {
+                .any(|(mv, mt)| *mv == v.name && *mt == t.name)
+            {
                 gaps.push(Gap::UnusedInputTerm {
                     input: v.name.clone(),
                     term: t.name.clone(),

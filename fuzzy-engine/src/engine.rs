@@ -101,6 +101,12 @@ enum Op {
     And(u32),
     /// Fold the top n values with the s-norm.
     Or(u32),
+    /// Replace the top by its hedged value.
+    Hedge(crate::system::Hedge),
+    /// Push 1 (`variable is any`).
+    One,
+    /// Push the activation so far of the output term at this flat index (chained rules).
+    LoadOutput(u32),
 }
 
 /// What evaluation needs of a rule, kept small so the rule loop stays in cache.
@@ -347,17 +353,15 @@ impl Engine {
             .unwrap_or(0) as u32
     }
 
-    /// The clause indices of an antecedent made only of `Is` clauses joined by AND.
+    /// The clause indices of an antecedent made only of `input is term` clauses joined by AND.
     fn plain_conjunction(&self, a: &Antecedent) -> Option<Vec<u32>> {
+        let clause = |a: &Antecedent| match a {
+            Antecedent::Is(v, t) if self.input_index(v).is_some() => Some(self.clause_index(v, t)),
+            _ => None,
+        };
         match a {
-            Antecedent::Is(v, t) => Some(vec![self.clause_index(v, t)]),
-            Antecedent::And(items) if !items.is_empty() => items
-                .iter()
-                .map(|item| match item {
-                    Antecedent::Is(v, t) => Some(self.clause_index(v, t)),
-                    _ => None,
-                })
-                .collect(),
+            Antecedent::Is(..) => clause(a).map(|c| vec![c]),
+            Antecedent::And(items) if !items.is_empty() => items.iter().map(clause).collect(),
             _ => None,
         }
     }
@@ -366,13 +370,28 @@ impl Engine {
     fn emit(&mut self, a: &Antecedent) -> usize {
         match a {
             Antecedent::Is(var, term) => {
-                let idx = self.clause_index(var, term);
-                self.ops.push(Op::Load(idx));
+                let op = match self.output_index(var) {
+                    Some(o) if self.input_index(var).is_none() => {
+                        let out = &self.outputs[o].var;
+                        Op::LoadOutput((out.offset + out.term_index(term).unwrap_or(0)) as u32)
+                    }
+                    _ => Op::Load(self.clause_index(var, term)),
+                };
+                self.ops.push(op);
+                1
+            }
+            Antecedent::Any(_) => {
+                self.ops.push(Op::One);
                 1
             }
             Antecedent::Not(inner) => {
                 let d = self.emit(inner);
                 self.ops.push(Op::Not);
+                d
+            }
+            Antecedent::Hedge(h, inner) => {
+                let d = self.emit(inner);
+                self.ops.push(Op::Hedge(*h));
                 d
             }
             Antecedent::And(items) | Antecedent::Or(items) => {
@@ -610,9 +629,16 @@ impl Engine {
         for op in ops {
             match *op {
                 Op::Load(idx) => s.stack.push(s.memberships[idx as usize]),
+                Op::LoadOutput(idx) => s.stack.push(s.term_activation[idx as usize]),
+                Op::One => s.stack.push(1.0),
                 Op::Not => {
                     if let Some(top) = s.stack.last_mut() {
                         *top = 1.0 - *top;
+                    }
+                }
+                Op::Hedge(h) => {
+                    if let Some(top) = s.stack.last_mut() {
+                        *top = h.apply(*top);
                     }
                 }
                 Op::And(n) | Op::Or(n) => {

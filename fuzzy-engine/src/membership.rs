@@ -123,6 +123,60 @@ pub enum MembershipFunction {
         /// Right foot.
         d: f64,
     },
+    /// Linear from 0 at `start` to 1 at `end`, constant beyond (fuzzylite's Ramp); `start > end`
+    /// makes a falling ramp.
+    Ramp {
+        /// Where membership leaves 0.
+        start: f64,
+        /// Where membership reaches 1.
+        end: f64,
+    },
+    /// (e - i) / (2e - i - x) rising to 1 at `end` (or falling from it when `inflection > end`),
+    /// 1 beyond (fuzzylite's Concave).
+    Concave {
+        /// Point of membership 0.5.
+        inflection: f64,
+        /// Point of membership 1.
+        end: f64,
+    },
+    /// 0.5 (1 + cos(2 pi (x - center) / width)) within `center +- width / 2`, 0 outside
+    /// (fuzzylite's Cosine).
+    Cosine {
+        /// Peak.
+        center: f64,
+        /// Full width of the support, > 0.
+        width: f64,
+    },
+    /// exp(-|10 (x - center) / width|) (fuzzylite's Spike).
+    Spike {
+        /// Peak.
+        center: f64,
+        /// Width scale, > 0.
+        width: f64,
+    },
+    /// 1 from `start` towards `direction` (+inf: x >= start, -inf: x <= start), else 0
+    /// (fuzzylite's Binary).
+    Binary {
+        /// The edge.
+        start: f64,
+        /// Which side is 1: a value above `start` (usually +inf) or below (usually -inf).
+        direction: f64,
+    },
+    /// A quarter circle from 0 at `start` to 1 at `end`, 1 beyond `end` (fuzzylite's Arc).
+    Arc {
+        /// Where membership is 0.
+        start: f64,
+        /// Where membership reaches 1.
+        end: f64,
+    },
+    /// The upper half of an ellipse over `[start, end]`, 1 at its middle (fuzzylite's
+    /// SemiEllipse).
+    SemiEllipse {
+        /// Left end.
+        start: f64,
+        /// Right end.
+        end: f64,
+    },
     /// 1 exactly at `value`, 0 elsewhere (a crisp output level for weighted-average systems).
     Singleton {
         /// The one value of full membership.
@@ -179,6 +233,13 @@ impl MembershipFunction {
             Self::SShape { .. } => "SShape",
             Self::ZShape { .. } => "ZShape",
             Self::PiShape { .. } => "PiShape",
+            Self::Ramp { .. } => "Ramp",
+            Self::Concave { .. } => "Concave",
+            Self::Cosine { .. } => "Cosine",
+            Self::Spike { .. } => "Spike",
+            Self::Binary { .. } => "Binary",
+            Self::Arc { .. } => "Arc",
+            Self::SemiEllipse { .. } => "SemiEllipse",
             Self::Singleton { .. } => "Singleton",
             Self::Points(_) => "Points",
         }
@@ -252,6 +313,61 @@ impl MembershipFunction {
             Self::SShape { start, end } => s_shape(x, start, end),
             Self::ZShape { start, end } => z_shape(x, start, end),
             Self::PiShape { a, b, c, d } => s_shape(x, a, b) * z_shape(x, c, d),
+            Self::Ramp { start, end } => {
+                if start < end {
+                    ((x - start) / (end - start)).clamp(0.0, 1.0)
+                } else if start > end {
+                    ((start - x) / (start - end)).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }
+            Self::Concave {
+                inflection: i,
+                end: e,
+            } => {
+                if i <= e && x < e {
+                    (e - i) / (2.0 * e - i - x)
+                } else if i >= e && x > e {
+                    (i - e) / (i - 2.0 * e + x)
+                } else {
+                    1.0
+                }
+            }
+            Self::Cosine { center, width } => {
+                if x < center - 0.5 * width || x > center + 0.5 * width {
+                    0.0
+                } else {
+                    0.5 * (1.0 + (2.0 / width * std::f64::consts::PI * (x - center)).cos())
+                }
+            }
+            Self::Spike { center, width } => (-(10.0 / width * (x - center)).abs()).exp(),
+            Self::Binary { start, direction } => f64::from(u8::from(
+                (direction > start && x >= start) || (direction < start && x <= start),
+            )),
+            Self::Arc { start: s, end: e } => {
+                let r = e - s;
+                let inside = if s < e {
+                    s <= x && x <= e
+                } else {
+                    e <= x && x <= s
+                };
+                if inside {
+                    (r * r - (x - e) * (x - e)).max(0.0).sqrt() / r.abs()
+                } else {
+                    f64::from(u8::from((s > e && x < e) || (s < e && x > e)))
+                }
+            }
+            Self::SemiEllipse { start, end } => {
+                let (s, e) = (start.min(end), start.max(end));
+                if x < s || x > e {
+                    0.0
+                } else {
+                    let r = 0.5 * (e - s);
+                    let c = s + r;
+                    (r * r - (x - c) * (x - c)).max(0.0).sqrt() / r
+                }
+            }
             Self::Singleton { value } => f64::from(u8::from(x == value)),
             Self::Points(ref points) => points_eval(points, x),
         }
@@ -267,6 +383,23 @@ impl MembershipFunction {
             Self::SShape { start, .. } => Some((start, f64::INFINITY)),
             Self::ZShape { end, .. } => Some((f64::NEG_INFINITY, end)),
             Self::PiShape { a, d, .. } => Some((a, d)),
+            Self::Ramp { start, end } => Some(if start < end {
+                (start, f64::INFINITY)
+            } else {
+                (f64::NEG_INFINITY, start)
+            }),
+            Self::Cosine { center, width } => Some((center - 0.5 * width, center + 0.5 * width)),
+            Self::Binary { start, direction } => Some(if direction > start {
+                (start, f64::INFINITY)
+            } else {
+                (f64::NEG_INFINITY, start)
+            }),
+            Self::Arc { start, end } => Some(if start < end {
+                (start, f64::INFINITY)
+            } else {
+                (f64::NEG_INFINITY, start)
+            }),
+            Self::SemiEllipse { start, end } => Some((start.min(end), start.max(end))),
             Self::Singleton { value } => Some((value, value)),
             Self::Points(ref points) => points_support(points),
             Self::Gaussian { .. }
@@ -274,7 +407,9 @@ impl MembershipFunction {
             | Self::Bell { .. }
             | Self::Sigmoid { .. }
             | Self::SigmoidDifference { .. }
-            | Self::SigmoidProduct { .. } => None,
+            | Self::SigmoidProduct { .. }
+            | Self::Concave { .. }
+            | Self::Spike { .. } => None,
         }
     }
 
@@ -290,6 +425,8 @@ impl MembershipFunction {
             Self::Gaussian2 { mean1, mean2, .. } if mean1 <= mean2 => 0.5 * (mean1 + mean2),
             Self::Bell { center, .. } => center,
             Self::PiShape { b, c, .. } => 0.5 * (b + c),
+            Self::Cosine { center, .. } | Self::Spike { center, .. } => center,
+            Self::SemiEllipse { start, end } => 0.5 * (start + end),
             Self::Singleton { value } => value,
             _ => self.sampled_peak(min, max),
         }
@@ -330,6 +467,8 @@ impl MembershipFunction {
                 | Self::Rectangle { .. }
                 | Self::Singleton { .. }
                 | Self::Points(_)
+                | Self::Ramp { .. }
+                | Self::Binary { .. }
         )
     }
 
@@ -343,6 +482,8 @@ impl MembershipFunction {
             Self::Rectangle { start, end } => Some(vec![start, end]),
             Self::Singleton { value } => Some(vec![value]),
             Self::Points(ref points) => Some(points.iter().map(|p| p.0).collect()),
+            Self::Ramp { start, end } => Some(vec![start, end]),
+            Self::Binary { start, .. } => Some(vec![start]),
             _ => None,
         }
     }
@@ -380,6 +521,13 @@ impl MembershipFunction {
                 falling,
                 right,
             } => vec![left, rising, falling, right],
+            Self::Ramp { start, end }
+            | Self::Arc { start, end }
+            | Self::SemiEllipse { start, end } => vec![start, end],
+            Self::Concave { inflection, end } => vec![inflection, end],
+            Self::Cosine { center, width } | Self::Spike { center, width } => vec![center, width],
+            // An infinite direction is the usual way to write a Binary edge.
+            Self::Binary { start, .. } => vec![start],
             Self::Singleton { value } => vec![value],
             Self::Points(ref points) => points.iter().flat_map(|&(x, y)| [x, y]).collect(),
         }
@@ -444,6 +592,37 @@ impl MembershipFunction {
                 positive("sigma2", sigma2)
             }
             Self::Bell { width, .. } => positive("width", width),
+            Self::Cosine { width, .. } | Self::Spike { width, .. } => positive("width", width),
+            Self::Ramp { start, end }
+            | Self::Arc { start, end }
+            | Self::SemiEllipse { start, end } => {
+                if start == end {
+                    Err(format!(
+                        "{} start and end must differ, both are {start}",
+                        self.kind()
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
+            Self::Concave { inflection, end } => {
+                if inflection == end {
+                    Err(format!(
+                        "Concave inflection and end must differ, both are {end}"
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
+            Self::Binary { start, direction } => {
+                if direction.is_nan() || direction == start {
+                    Err(format!(
+                        "Binary direction must lie above or below start {start}, got {direction}"
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
             Self::Sigmoid { .. }
             | Self::SigmoidDifference { .. }
             | Self::SigmoidProduct { .. }

@@ -248,26 +248,117 @@ pub struct Rule {
     pub weight: f64,
 }
 
-/// The condition of a rule: clauses joined by AND, OR and NOT.
+/// The condition of a rule: clauses joined by AND, OR and NOT, with hedges.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Antecedent {
-    /// `input is term`.
+    /// `variable is term`. The variable is usually an input; naming an output reads the degree
+    /// to which the rules before this one concluded that output term (fuzzylite's chaining).
     Is(String, String),
     /// The complement 1 - mu of the inner condition.
     Not(Box<Antecedent>),
+    /// A hedge applied to the inner condition's degree.
+    Hedge(Hedge, Box<Antecedent>),
+    /// `variable is any`: always 1 (fuzzylite's `any` hedge).
+    Any(String),
     /// All of these, joined by the system's t-norm.
     And(Vec<Antecedent>),
     /// Any of these, joined by the system's s-norm.
     Or(Vec<Antecedent>),
 }
 
+/// A linguistic hedge: a function that sharpens or softens a degree (Zadeh; fuzzylite's set).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Hedge {
+    /// mu^2.
+    Very,
+    /// sqrt(mu).
+    Somewhat,
+    /// 2 mu^2 below 0.5, 1 - 2 (1 - mu)^2 above.
+    Extremely,
+    /// sqrt(mu / 2) below 0.5, 1 - sqrt((1 - mu) / 2) above.
+    Seldom,
+}
+
+impl Hedge {
+    /// The hedged degree.
+    #[must_use]
+    #[inline]
+    pub fn apply(self, mu: f64) -> f64 {
+        match self {
+            Self::Very => mu * mu,
+            Self::Somewhat => mu.sqrt(),
+            Self::Extremely => {
+                if mu <= 0.5 {
+                    2.0 * mu * mu
+                } else {
+                    1.0 - 2.0 * (1.0 - mu) * (1.0 - mu)
+                }
+            }
+            Self::Seldom => {
+                if mu <= 0.5 {
+                    (0.5 * mu).sqrt()
+                } else {
+                    1.0 - (0.5 * (1.0 - mu)).sqrt()
+                }
+            }
+        }
+    }
+
+    /// The word used in rules (`very`).
+    #[must_use]
+    pub fn word(self) -> &'static str {
+        match self {
+            Self::Very => "very",
+            Self::Somewhat => "somewhat",
+            Self::Extremely => "extremely",
+            Self::Seldom => "seldom",
+        }
+    }
+}
+
 impl Antecedent {
-    /// The condition in words, as `EOD is NB and EOA is ZO`.
+    /// For a chain of hedges and NOTs over one `Is`: the variable, the words in reading order
+    /// and the term (`x is very not A`).
+    #[must_use]
+    pub fn proposition(&self) -> Option<(&str, Vec<&'static str>, &str)> {
+        match self {
+            Self::Is(v, t) => Some((v, Vec::new(), t)),
+            Self::Not(inner) => inner.proposition().map(|(v, mut w, t)| {
+                w.insert(0, "not");
+                (v, w, t)
+            }),
+            Self::Hedge(h, inner) => inner.proposition().map(|(v, mut w, t)| {
+                w.insert(0, h.word());
+                (v, w, t)
+            }),
+            _ => None,
+        }
+    }
+
+    /// Every `(variable, term)` the condition mentions, in order.
+    #[must_use]
+    pub fn clauses(&self) -> Vec<(&str, &str)> {
+        match self {
+            Self::Is(v, t) => vec![(v.as_str(), t.as_str())],
+            Self::Not(inner) | Self::Hedge(_, inner) => inner.clauses(),
+            Self::Any(_) => Vec::new(),
+            Self::And(items) | Self::Or(items) => items.iter().flat_map(Self::clauses).collect(),
+        }
+    }
+
+    /// The condition in words, as `EOD is NB and EOA is very ZO`.
     #[must_use]
     pub fn describe(&self) -> String {
+        if let Some((v, words, t)) = self.proposition() {
+            if !words.is_empty() {
+                return format!("{v} is {} {t}", words.join(" "));
+            }
+        }
         match self {
             Self::Is(v, t) => format!("{v} is {t}"),
             Self::Not(inner) => format!("not ({})", inner.describe()),
+            Self::Hedge(h, inner) => format!("{} ({})", h.word(), inner.describe()),
+            Self::Any(v) => format!("{v} is any"),
             Self::And(items) => join(items, " and "),
             Self::Or(items) => join(items, " or "),
         }

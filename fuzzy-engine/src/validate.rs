@@ -338,43 +338,57 @@ fn check_antecedent(
     used: &mut [bool],
 ) {
     match a {
-        Antecedent::Is(var, term) => match input_index(system, var) {
-            None => {
-                let mut s = segs.to_vec();
-                s.push(Seg::Index(0));
-                let inputs = system
-                    .inputs
-                    .iter()
-                    .map(|v| v.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                c.problem(
-                    &s,
-                    path,
-                    format!("unknown input '{var}' (inputs: {inputs})"),
-                );
-            }
-            Some(i) => {
-                used[i] = true;
-                let v = &system.inputs[i];
-                if !v.terms.iter().any(|t| t.name == *term) {
+        Antecedent::Is(var, _) | Antecedent::Any(var) => {
+            let input = input_index(system, var);
+            let output = system.outputs.iter().position(|v| v.name == *var);
+            let terms = match (input, output) {
+                (Some(i), _) => {
+                    used[i] = true;
+                    &system.inputs[i].terms
+                }
+                (None, Some(o)) => &system.outputs[o].terms,
+                (None, None) => {
+                    let mut s = segs.to_vec();
+                    s.push(Seg::Index(0));
+                    let names: Vec<&str> = system
+                        .inputs
+                        .iter()
+                        .map(|v| v.name.as_str())
+                        .chain(system.outputs.iter().map(|v| v.name.as_str()))
+                        .collect();
+                    c.problem(
+                        &s,
+                        path,
+                        format!("unknown input '{var}' (variables: {})", names.join(", ")),
+                    );
+                    return;
+                }
+            };
+            if let Antecedent::Is(_, term) = a {
+                if !terms.iter().any(|t| t.name == *term) {
                     let mut s = segs.to_vec();
                     s.push(Seg::Index(1));
+                    let role = if input.is_some() { "input" } else { "output" };
                     c.problem(
                         &s,
                         path,
                         format!(
-                            "unknown term '{term}' of input '{var}' (terms: {})",
-                            names(&v.terms)
+                            "unknown term '{term}' of {role} '{var}' (terms: {})",
+                            names(terms)
                         ),
                     );
                 }
             }
-        },
+        }
         Antecedent::Not(inner) => {
             let mut s = segs.to_vec();
             s.push(Seg::Index(0));
             check_antecedent(c, system, inner, &s, &format!("{path}.not"), used);
+        }
+        Antecedent::Hedge(h, inner) => {
+            let mut s = segs.to_vec();
+            s.push(Seg::Index(1));
+            check_antecedent(c, system, inner, &s, &format!("{path}.{}", h.word()), used);
         }
         Antecedent::And(items) | Antecedent::Or(items) => {
             if items.is_empty() {

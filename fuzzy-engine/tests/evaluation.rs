@@ -303,7 +303,7 @@ fn antecedent_description_parenthesises_nested_groups() {
             Antecedent::Not(Box::new(Antecedent::Is("c".into(), "Z".into()))),
         ]),
     ]);
-    assert_eq!(a.describe(), "a is X and (b is Y or not (c is Z))");
+    assert_eq!(a.describe(), "a is X and (b is Y or c is not Z)");
 }
 
 #[test]

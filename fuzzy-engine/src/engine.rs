@@ -11,6 +11,13 @@ use crate::system::{Antecedent, Defuzzifier, RuleItem, System, Universe, EMPTY_C
 
 /// fuzzylite's tolerance when comparing sampled memberships for the maxima defuzzifiers.
 const MAX_TOLERANCE: f64 = 1e-9;
+/// MATLAB's `evalfis` samples the output universe at this many points, ends included.
+const MATLAB_POINTS: usize = 101;
+/// Room for this many crossing points per breakpoint in the exact integration's buffer before
+/// it grows (and allocates).
+const EXACT_CROSSINGS: usize = 16;
+
+mod exact;
 /// Samples of the aggregated set shown by [`Engine::explain`] for term-peak defuzzifiers.
 const EXPLAIN_SAMPLES: usize = 201;
 
@@ -25,6 +32,8 @@ pub struct CompiledTerm {
     pub peak: f64,
     /// Non-zero interval, `None` when unbounded.
     pub support: Option<(f64, f64)>,
+    /// Sorted breakpoints (piecewise-linear shapes) or finite support ends (others).
+    pub breakpoints: Vec<f64>,
 }
 
 /// A compiled linguistic variable (input or output).
@@ -59,6 +68,10 @@ pub struct Output {
     pub defuzzifier: Defuzzifier,
     /// Value when no rule fires.
     pub default: Option<f64>,
+    /// Sampling or integration of the integral defuzzifiers.
+    pub semantics: crate::system::Semantics,
+    /// Clamp the value to the universe.
+    pub lock_range: bool,
 }
 
 /// Where a compiled rule came from in the ruleset.
@@ -149,6 +162,9 @@ pub struct Engine {
     n_output_terms: usize,
     max_stack: usize,
     max_resolution: usize,
+    /// Capacity of the exact integration's breakpoint buffer.
+    max_points: usize,
+    max_activated: usize,
     all_maximum: bool,
 }
 
@@ -161,6 +177,10 @@ pub struct Scratch {
     activations: Vec<f64>,
     term_activation: Vec<f64>,
     aggregate: Vec<f64>,
+    /// Breakpoints of the exact integration.
+    points: Vec<f64>,
+    /// `(term index in its output, activation)` of the terms the rules concluded.
+    activated: Vec<(usize, f64)>,
 }
 
 impl Scratch {
@@ -222,6 +242,8 @@ impl Engine {
                     var,
                     defuzzifier: v.defuzzifier,
                     default: v.default,
+                    semantics: v.semantics,
+                    lock_range: v.lock_range,
                 }
             })
             .collect();
@@ -242,14 +264,35 @@ impl Engine {
             n_output_terms,
             max_stack: 1,
             max_resolution: 0,
+            max_points: 0,
+            max_activated: 0,
             all_maximum: system.operators.aggregation == Aggregation::Maximum,
         };
         engine.max_resolution = engine
             .outputs
             .iter()
-            .filter_map(|o| o.defuzzifier.resolution())
+            .filter_map(|o| {
+                o.defuzzifier.resolution().map(|r| match o.semantics {
+                    crate::system::Semantics::Matlab => MATLAB_POINTS,
+                    _ => r,
+                })
+            })
             .max()
             .unwrap_or(0);
+        let breakpoints: usize = engine
+            .outputs
+            .iter()
+            .map(|o| {
+                o.var
+                    .terms
+                    .iter()
+                    .map(|t| t.breakpoints.len() + 1)
+                    .sum::<usize>()
+            })
+            .max()
+            .unwrap_or(0);
+        engine.max_points = 4 + 2 * breakpoints + EXACT_CROSSINGS * (breakpoints + 2);
+        engine.max_activated = engine.consequents.len().max(1);
         for (item, rule) in system.rules.iter().enumerate() {
             match rule {
                 RuleItem::Table(t) => {
@@ -505,6 +548,8 @@ impl Engine {
             activations: vec![0.0; self.rules.len()],
             term_activation: vec![0.0; self.n_output_terms],
             aggregate: vec![0.0; self.max_resolution],
+            points: Vec::with_capacity(self.max_points),
+            activated: Vec::with_capacity(self.max_activated),
         }
     }
 
@@ -610,7 +655,8 @@ impl Engine {
             let activation = strength * rule.weight;
             s.strengths[r] = strength;
             s.activations[r] = activation;
-            if activation > 0.0 {
+            // fuzzylite triggers a rule only above its machine epsilon; the default is 0.
+            if activation > self.operators.activation_threshold {
                 for &(_, t) in
                     &self.consequents[rule.consequents.0 as usize..rule.consequents.1 as usize]
                 {
@@ -659,51 +705,95 @@ impl Engine {
         s.stack.last().copied().unwrap_or(0.0)
     }
 
-    /// Fills `s.aggregate[..resolution]` with output `o`'s aggregated set at the sample points.
-    fn aggregate(&self, o: usize, resolution: usize, s: &mut Scratch) {
+    /// Where output `o`'s integral defuzzifier samples its set.
+    fn samples(&self, o: usize) -> Samples {
         let out = &self.outputs[o];
-        let (min, max) = (out.var.universe.min, out.var.universe.max);
-        let dx = (max - min) / resolution as f64;
-        let buf = &mut s.aggregate[..resolution];
+        let u = out.var.universe;
+        let resolution = out.defuzzifier.resolution().unwrap_or(EXPLAIN_SAMPLES);
+        match out.semantics {
+            crate::system::Semantics::Matlab => Samples {
+                min: u.min,
+                dx: u.width() / (MATLAB_POINTS - 1) as f64,
+                offset: 0.0,
+                n: MATLAB_POINTS,
+                matlab: true,
+            },
+            _ => Samples {
+                min: u.min,
+                dx: u.width() / resolution as f64,
+                offset: 0.5,
+                n: resolution,
+                matlab: false,
+            },
+        }
+    }
+
+    /// Fills `s.aggregate[..grid.n]` with output `o`'s aggregated set at the sample points.
+    fn aggregate(&self, o: usize, grid: Samples, s: &mut Scratch) {
+        let out = &self.outputs[o];
+        let Scratch {
+            aggregate,
+            term_activation,
+            activations,
+            ..
+        } = s;
+        let buf = &mut aggregate[..grid.n];
         buf.fill(0.0);
         let imp = self.operators.implication;
         let agg = self.operators.aggregation;
-        let mut add = |term: &CompiledTerm, activation: f64| {
+        let view = ScratchView {
+            term_activation,
+            activations,
+        };
+        self.for_each_activated_view(o, &view, |k, activation| {
+            let term = &out.var.terms[k];
             // Only the samples inside the term's support can change the aggregate.
             let (lo, hi) = match term.support {
                 Some((a, b)) => {
-                    let lo = ((a - min) / dx - 0.5).ceil().max(0.0);
-                    let hi = ((b - min) / dx - 0.5).floor().min(resolution as f64 - 1.0);
+                    let lo = ((a - grid.min) / grid.dx - grid.offset).ceil().max(0.0);
+                    let hi = ((b - grid.min) / grid.dx - grid.offset)
+                        .floor()
+                        .min(grid.n as f64 - 1.0);
                     if hi < lo {
                         return;
                     }
                     (lo as usize, hi as usize)
                 }
-                None => (0, resolution - 1),
+                None => (0, grid.n - 1),
             };
             for (i, slot) in buf.iter_mut().enumerate().take(hi + 1).skip(lo) {
-                let x = min + (i as f64 + 0.5) * dx;
-                *slot = agg.apply(*slot, imp.apply(activation, term.mf.eval(x)));
+                *slot = agg.apply(*slot, imp.apply(activation, term.mf.eval(grid.x(i))));
             }
-        };
+        });
+    }
+
+    /// Calls `f(term, activation)` for every activated term of output `o`: once per term with
+    /// its aggregated activation when aggregation is Maximum (max_r imp(a_r, mu) =
+    /// imp(max_r a_r, mu)), else once per fired rule consequent.
+    fn for_each_activated_view(
+        &self,
+        o: usize,
+        s: &ScratchView<'_>,
+        mut f: impl FnMut(usize, f64),
+    ) {
+        let out = &self.outputs[o];
         if self.all_maximum {
-            // max_r imp(a_r, mu) = imp(max_r a_r, mu): one pass per term instead of per rule.
-            for (k, term) in out.var.terms.iter().enumerate() {
+            for k in 0..out.var.terms.len() {
                 let a = s.term_activation[out.var.offset + k];
                 if a > 0.0 {
-                    add(term, a);
+                    f(k, a);
                 }
             }
         } else {
-            for (rule, &a) in self.hot.iter().zip(&s.activations) {
-                if a <= 0.0 {
+            for (rule, &a) in self.hot.iter().zip(s.activations.iter()) {
+                if a <= self.operators.activation_threshold {
                     continue;
                 }
                 for &(co, t) in
                     &self.consequents[rule.consequents.0 as usize..rule.consequents.1 as usize]
                 {
                     if co as usize == o {
-                        add(&out.var.terms[t as usize - out.var.offset], a);
+                        f(t as usize - out.var.offset, a);
                     }
                 }
             }
@@ -713,9 +803,8 @@ impl Engine {
     /// The crisp value of output `o` from the fired rules in `s`; `None` when no rule fired.
     fn defuzzify(&self, o: usize, s: &mut Scratch) -> Option<f64> {
         let out = &self.outputs[o];
-        let (min, max) = (out.var.universe.min, out.var.universe.max);
         let acts = &s.term_activation[out.var.offset..out.var.offset + out.var.terms.len()];
-        match out.defuzzifier {
+        let value = match out.defuzzifier {
             Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum => {
                 let (mut num, mut den) = (0.0, 0.0);
                 for (t, &k) in out.var.terms.iter().zip(acts) {
@@ -734,10 +823,24 @@ impl Engine {
                 if acts.iter().all(|&k| k <= 0.0) {
                     return None;
                 }
-                let resolution = d.resolution().unwrap_or(2);
-                self.aggregate(o, resolution, s);
-                integral_defuzzify(d, &s.aggregate[..resolution], min, max)
+                let exact = out.semantics == crate::system::Semantics::Exact
+                    && matches!(
+                        d,
+                        Defuzzifier::Centroid { .. } | Defuzzifier::Bisector { .. }
+                    );
+                if exact {
+                    self.exact_defuzzify(o, s)
+                } else {
+                    let grid = self.samples(o);
+                    self.aggregate(o, grid, s);
+                    integral_defuzzify(d, &s.aggregate[..grid.n], grid)
+                }
             }
+        };
+        if out.lock_range {
+            value.map(|v| out.var.universe.clamp(v))
+        } else {
+            value
         }
     }
 
@@ -780,13 +883,12 @@ impl Engine {
         let mut outputs = Vec::new();
         for (o, out) in self.outputs.iter().enumerate() {
             let value = self.defuzzify(o, &mut s).or(out.default);
-            let resolution = out.defuzzifier.resolution().unwrap_or(EXPLAIN_SAMPLES);
+            let grid = self.samples(o);
             let mut scratch = s.clone();
             scratch
                 .aggregate
-                .resize(resolution.max(scratch.aggregate.len()), 0.0);
-            self.aggregate(o, resolution, &mut scratch);
-            let dx = out.var.universe.width() / resolution as f64;
+                .resize(grid.n.max(scratch.aggregate.len()), 0.0);
+            self.aggregate(o, grid, &mut scratch);
             outputs.push(OutputExplanation {
                 name: out.var.name.clone(),
                 value,
@@ -797,10 +899,10 @@ impl Engine {
                     .enumerate()
                     .map(|(k, t)| (t.name.clone(), s.term_activation[out.var.offset + k]))
                     .collect(),
-                aggregated: scratch.aggregate[..resolution]
+                aggregated: scratch.aggregate[..grid.n]
                     .iter()
                     .enumerate()
-                    .map(|(i, &mu)| (out.var.universe.min + (i as f64 + 0.5) * dx, mu))
+                    .map(|(i, &mu)| (grid.x(i), mu))
                     .collect(),
             });
         }
@@ -830,17 +932,51 @@ fn compile_variable(
                 mf: t.mf.clone(),
                 peak: t.mf.peak(universe.min, universe.max),
                 support: t.mf.support(),
+                breakpoints: {
+                    let mut b = t.mf.breakpoints().unwrap_or_else(|| {
+                        t.mf.support()
+                            .map(|(a, b)| vec![a, b])
+                            .unwrap_or_default()
+                            .into_iter()
+                            .filter(|x| x.is_finite())
+                            .collect()
+                    });
+                    b.sort_by(f64::total_cmp);
+                    b
+                },
             })
             .collect(),
         offset,
     }
 }
 
-/// Defuzzifies a sampled set `y` over midpoints of `[min, max]`; `None` when the set is empty.
-fn integral_defuzzify(d: Defuzzifier, y: &[f64], min: f64, max: f64) -> Option<f64> {
+/// The sample points of an integral defuzzifier: `x_i = min + (i + offset) dx`, `i < n`.
+#[derive(Debug, Clone, Copy)]
+struct Samples {
+    min: f64,
+    dx: f64,
+    offset: f64,
+    n: usize,
+    matlab: bool,
+}
+
+impl Samples {
+    #[inline]
+    fn x(&self, i: usize) -> f64 {
+        self.min + (i as f64 + self.offset) * self.dx
+    }
+}
+
+/// The parts of the scratch that activation enumeration reads, borrowed apart from the rest.
+struct ScratchView<'a> {
+    term_activation: &'a [f64],
+    activations: &'a [f64],
+}
+
+/// Defuzzifies a sampled set `y` at the points of `grid`; `None` when the set is empty.
+fn integral_defuzzify(d: Defuzzifier, y: &[f64], grid: Samples) -> Option<f64> {
     let n = y.len();
-    let dx = (max - min) / n as f64;
-    let x = |i: usize| min + (i as f64 + 0.5) * dx;
+    let x = |i: usize| grid.x(i);
     match d {
         Defuzzifier::Centroid { .. } => {
             let (mut num, mut den) = (0.0, 0.0);
@@ -850,11 +986,26 @@ fn integral_defuzzify(d: Defuzzifier, y: &[f64], min: f64, max: f64) -> Option<f
             }
             (den > 0.0).then(|| num / den)
         }
+        Defuzzifier::Bisector { .. } if grid.matlab => {
+            // defuzz.m: the first point where the running sum reaches half the total.
+            let total: f64 = y.iter().sum();
+            if total <= 0.0 {
+                return None;
+            }
+            let mut run = 0.0;
+            for (i, &mu) in y.iter().enumerate() {
+                run += mu;
+                if run >= 0.5 * total {
+                    return Some(x(i));
+                }
+            }
+            Some(x(n - 1))
+        }
         Defuzzifier::Bisector { .. } => {
             // fuzzylite's two-ended sweep, then an inverse-weighted average of the two fronts.
             let (mut left, mut right) = (0usize, 0usize);
             let (mut left_area, mut right_area) = (0.0f64, 0.0f64);
-            let (mut x_left, mut x_right) = (min, max);
+            let (mut x_left, mut x_right) = (grid.x(0), grid.x(n - 1));
             for _ in 0..n {
                 if left_area <= right_area || (left_area - right_area).abs() < 1e-6 {
                     x_left = x(left);
@@ -877,15 +1028,27 @@ fn integral_defuzzify(d: Defuzzifier, y: &[f64], min: f64, max: f64) -> Option<f
                 return None;
             }
             let (mut first, mut last, mut sum, mut count) = (None, 0, 0.0, 0usize);
+            let (mut smallest_abs, mut largest_abs) = (f64::INFINITY, -1.0f64);
+            let (mut x_small, mut x_large) = (0.0, 0.0);
             for (i, &mu) in y.iter().enumerate() {
                 if (mu - ymax).abs() <= MAX_TOLERANCE {
                     first.get_or_insert(i);
                     last = i;
                     sum += x(i);
                     count += 1;
+                    if x(i).abs() < smallest_abs {
+                        smallest_abs = x(i).abs();
+                        x_small = x(i);
+                    }
+                    if x(i).abs() > largest_abs {
+                        largest_abs = x(i).abs();
+                        x_large = x(i);
+                    }
                 }
             }
             match d {
+                Defuzzifier::SmallestOfMaximum { .. } if grid.matlab => Some(x_small),
+                Defuzzifier::LargestOfMaximum { .. } if grid.matlab => Some(x_large),
                 Defuzzifier::SmallestOfMaximum { .. } => first.map(x),
                 Defuzzifier::LargestOfMaximum { .. } => Some(x(last)),
                 _ => Some(sum / count as f64),

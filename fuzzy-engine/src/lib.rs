@@ -49,6 +49,7 @@
 pub mod analysis;
 pub mod engine;
 pub mod error;
+pub mod formats;
 pub mod membership;
 pub mod operators;
 pub mod span;
@@ -62,12 +63,13 @@ use std::sync::Arc;
 pub use analysis::Analysis;
 pub use engine::{Engine, EvalStatus, Explanation, RuleOrigin, RuleShape, Scratch};
 pub use error::{EvalError, LoadError, Problem, Warning};
+pub use formats::{load_path, Format};
 pub use membership::MembershipFunction;
 pub use operators::{Aggregation, Implication, Operators, SNorm, TNorm};
 pub use surface::{Surface, SurfaceTable};
 pub use system::{
-    Antecedent, Defuzzifier, InputVariable, OutputVariable, Promises, Rule, RuleItem, RuleTable,
-    System, Term, Universe,
+    Antecedent, Defuzzifier, Hedge, InputVariable, OutputVariable, Promises, Rule, RuleItem,
+    RuleTable, Semantics, System, Term, Universe,
 };
 pub use validate::MAX_RESOLUTION;
 

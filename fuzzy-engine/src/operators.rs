@@ -21,6 +21,8 @@ pub enum TNorm {
     EinsteinProduct,
     /// a b / (a + b - a b), 0 when both are 0.
     HamacherProduct,
+    /// min(a, b) where a + b > 1, else 0.
+    NilpotentMinimum,
 }
 
 impl TNorm {
@@ -48,6 +50,13 @@ impl TNorm {
                     a * b / den
                 }
             }
+            Self::NilpotentMinimum => {
+                if a + b > 1.0 {
+                    a.min(b)
+                } else {
+                    0.0
+                }
+            }
         }
     }
 }
@@ -66,6 +75,10 @@ pub enum SNorm {
     DrasticSum,
     /// (a + b) / (1 + a b).
     EinsteinSum,
+    /// (a + b - 2 a b) / (1 - a b), 1 when both are 1.
+    HamacherSum,
+    /// max(a, b) where a + b < 1, else 1.
+    NilpotentMaximum,
 }
 
 impl SNorm {
@@ -85,6 +98,20 @@ impl SNorm {
                 }
             }
             Self::EinsteinSum => (a + b) / (1.0 + a * b),
+            Self::HamacherSum => {
+                if a * b == 1.0 {
+                    1.0
+                } else {
+                    (a + b - 2.0 * a * b) / (1.0 - a * b)
+                }
+            }
+            Self::NilpotentMaximum => {
+                if a + b < 1.0 {
+                    a.max(b)
+                } else {
+                    1.0
+                }
+            }
         }
     }
 }
@@ -140,7 +167,7 @@ impl Aggregation {
 }
 
 /// The operators of one system, as the `operators` block of a ruleset.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Operators {
     /// t-norm for AND (and for the cells of a rule table).
@@ -151,13 +178,17 @@ pub struct Operators {
     pub implication: Implication,
     /// Aggregation of the implied sets.
     pub aggregation: Aggregation,
+    /// A rule whose activation does not exceed this counts as not fired (0: any positive
+    /// activation fires). fuzzylite uses its machine epsilon, 1e-6; its importers set that.
+    pub activation_threshold: f64,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const T_NORMS: [TNorm; 6] = [
+    const T_NORMS: [TNorm; 7] = [
+        TNorm::NilpotentMinimum,
         TNorm::Minimum,
         TNorm::AlgebraicProduct,
         TNorm::BoundedDifference,
@@ -165,7 +196,9 @@ mod tests {
         TNorm::EinsteinProduct,
         TNorm::HamacherProduct,
     ];
-    const S_NORMS: [SNorm; 5] = [
+    const S_NORMS: [SNorm; 7] = [
+        SNorm::HamacherSum,
+        SNorm::NilpotentMaximum,
         SNorm::Maximum,
         SNorm::ProbabilisticSum,
         SNorm::BoundedSum,

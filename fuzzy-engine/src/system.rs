@@ -127,6 +127,28 @@ pub struct OutputVariable {
     /// Value returned when no rule fires; with none, that case is an evaluation error.
     #[serde(default)]
     pub default: Option<f64>,
+    /// How integral defuzzifiers sample or integrate the aggregated set.
+    #[serde(default)]
+    pub semantics: Semantics,
+    /// Clamp the crisp value to the universe (fuzzylite's `lock-range`).
+    #[serde(default)]
+    pub lock_range: bool,
+}
+
+/// How an integral defuzzifier reads the aggregated set: which reference engine it agrees with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Semantics {
+    /// fuzzylite 7 and later: `resolution` samples at the midpoints
+    /// `min + (i + 0.5) (max - min) / resolution`; MeanOfMaximum averages all maximal samples.
+    #[default]
+    Fuzzylite,
+    /// MATLAB's `evalfis`: 101 points from min to max inclusive, whatever the resolution;
+    /// SmallestOfMaximum and LargestOfMaximum by absolute value, as `defuzz` does.
+    Matlab,
+    /// The integral itself: Centroid and Bisector integrate the aggregated set analytically on
+    /// its pieces when every term is piecewise linear, and by adaptive Simpson quadrature
+    /// (relative tolerance 1e-10) otherwise. The maxima defuzzifiers sample as fuzzylite does.
+    Exact,
 }
 
 /// How an aggregated output set becomes one crisp value.

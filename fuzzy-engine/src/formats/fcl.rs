@@ -1,0 +1,351 @@
+//! IEC 61131-7 Fuzzy Control Language (FCL): `FUNCTION_BLOCK` with `VAR_INPUT`, `VAR_OUTPUT`,
+//! `FUZZIFY`, `DEFUZZIFY` and `RULEBLOCK` blocks of `;`-terminated statements.
+//!
+//! FCL has no resolution: integral defuzzifiers get fuzzylite's default (1000), noted. Terms are
+//! read in both the standard's point form `(x, mu) (x, mu) ...` (and a single number, a
+//! singleton) and fuzzylite's `Type p1 p2 ...` form.
+
+use std::path::Path;
+
+use super::fll::{parse_term, DEFAULT_RESOLUTION};
+use super::rules::parse_rule;
+use super::{lookup, parse_num, syntax, Import};
+use crate::error::LoadError;
+use crate::membership::MembershipFunction as Mf;
+use crate::operators::{Aggregation, Implication, Operators, SNorm, TNorm};
+use crate::system::{
+    Defuzzifier, InputVariable, OutputVariable, RuleItem, Semantics, System, Term, Universe,
+};
+
+const AND: [(&str, TNorm); 7] = [
+    ("MIN", TNorm::Minimum),
+    ("PROD", TNorm::AlgebraicProduct),
+    ("BDIF", TNorm::BoundedDifference),
+    ("DPROD", TNorm::DrasticProduct),
+    ("EPROD", TNorm::EinsteinProduct),
+    ("HPROD", TNorm::HamacherProduct),
+    ("NMIN", TNorm::NilpotentMinimum),
+];
+const OR: [(&str, SNorm); 7] = [
+    ("MAX", SNorm::Maximum),
+    ("ASUM", SNorm::ProbabilisticSum),
+    ("BSUM", SNorm::BoundedSum),
+    ("DSUM", SNorm::DrasticSum),
+    ("ESUM", SNorm::EinsteinSum),
+    ("HSUM", SNorm::HamacherSum),
+    ("NMAX", SNorm::NilpotentMaximum),
+];
+const ACCU: [(&str, Aggregation); 4] = [
+    ("MAX", Aggregation::Maximum),
+    ("ASUM", Aggregation::ProbabilisticSum),
+    ("BSUM", Aggregation::BoundedSum),
+    ("SUM", Aggregation::Sum),
+];
+const ACT: [(&str, Implication); 2] = [
+    ("MIN", Implication::Minimum),
+    ("PROD", Implication::Product),
+];
+
+enum Block {
+    Top,
+    Inputs,
+    Outputs,
+    Fuzzify(usize),
+    Defuzzify(usize),
+    Rules,
+}
+
+fn term_body(body: &str) -> Result<Mf, String> {
+    let body = body.trim();
+    if body.starts_with('(') {
+        let mut points = Vec::new();
+        for pair in body.split(')').map(str::trim).filter(|p| !p.is_empty()) {
+            let inner = pair.trim_start_matches('(');
+            let (x, y) = inner
+                .split_once(',')
+                .ok_or_else(|| format!("point '{pair})' is not (x, mu)"))?;
+            let (x, y) = (
+                parse_num(x).ok_or("x is not a number")?,
+                parse_num(y).ok_or("mu is not a number")?,
+            );
+            points.push((x, y));
+        }
+        return Ok(Mf::Points(points));
+    }
+    if let Some(v) = parse_num(body) {
+        return Ok(Mf::Singleton { value: v });
+    }
+    let mut parts = body.split_whitespace();
+    let kind = parts.next().ok_or("empty term")?;
+    let params: Vec<f64> = parts
+        .map(|p| parse_num(p).ok_or_else(|| format!("'{p}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    parse_term(kind, &params)
+}
+
+/// Reads an FCL text.
+///
+/// # Errors
+/// A statement that is not FCL, or a construct the engine does not have, with its line.
+pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
+    let mut system = System {
+        name: String::new(),
+        description: String::new(),
+        operators: Operators::default(),
+        inputs: Vec::new(),
+        outputs: Vec::new(),
+        rules: Vec::new(),
+        properties: None,
+    };
+    let mut notes = Vec::new();
+    let mut block = Block::Top;
+    let mut rules: Vec<(usize, String)> = Vec::new();
+    let mut aggregation: Option<Aggregation> = None;
+    // Statements end with ';'; keep each one's first line for messages.
+    let mut statements: Vec<(usize, String)> = Vec::new();
+    let mut pending = String::new();
+    let mut start = 0;
+    for (k, raw) in text.lines().enumerate() {
+        let line = raw.split("//").next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        if pending.is_empty() {
+            start = k + 1;
+        }
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let keyword = words
+            .first()
+            .map(|w| w.to_ascii_uppercase())
+            .unwrap_or_default();
+        let is_block_word = [
+            "FUNCTION_BLOCK",
+            "END_FUNCTION_BLOCK",
+            "VAR_INPUT",
+            "VAR_OUTPUT",
+            "END_VAR",
+            "FUZZIFY",
+            "END_FUZZIFY",
+            "DEFUZZIFY",
+            "END_DEFUZZIFY",
+            "RULEBLOCK",
+            "END_RULEBLOCK",
+        ]
+        .contains(&keyword.as_str());
+        if is_block_word && pending.is_empty() {
+            statements.push((k + 1, line.to_string()));
+            continue;
+        }
+        pending.push(' ');
+        pending.push_str(line);
+        while let Some(end) = pending.find(';') {
+            let stmt = pending[..end].trim().to_string();
+            statements.push((start, stmt));
+            pending = pending[end + 1..].to_string();
+            start = k + 1;
+        }
+    }
+    if !pending.trim().is_empty() {
+        return Err(syntax(
+            file,
+            start,
+            format!("statement without ';': '{}'", pending.trim()),
+        ));
+    }
+    for (line_no, stmt) in statements {
+        let err = |m: String| syntax(file, line_no, m);
+        let words: Vec<&str> = stmt.split_whitespace().collect();
+        let head = words
+            .first()
+            .map(|w| w.to_ascii_uppercase())
+            .unwrap_or_default();
+        let rest = |n: usize| words.get(n).copied().unwrap_or("").to_string();
+        match head.as_str() {
+            "FUNCTION_BLOCK" => system.name = rest(1),
+            "END_FUNCTION_BLOCK" => {}
+            "VAR_INPUT" => block = Block::Inputs,
+            "VAR_OUTPUT" => block = Block::Outputs,
+            "END_VAR" | "END_FUZZIFY" | "END_DEFUZZIFY" | "END_RULEBLOCK" => block = Block::Top,
+            "FUZZIFY" => {
+                let i = system
+                    .inputs
+                    .iter()
+                    .position(|v| v.name == rest(1))
+                    .ok_or_else(|| {
+                        err(format!("FUZZIFY {}: not declared in VAR_INPUT", rest(1)))
+                    })?;
+                block = Block::Fuzzify(i);
+            }
+            "DEFUZZIFY" => {
+                let o = system
+                    .outputs
+                    .iter()
+                    .position(|v| v.name == rest(1))
+                    .ok_or_else(|| {
+                        err(format!("DEFUZZIFY {}: not declared in VAR_OUTPUT", rest(1)))
+                    })?;
+                block = Block::Defuzzify(o);
+            }
+            "RULEBLOCK" => block = Block::Rules,
+            _ => match block {
+                Block::Inputs | Block::Outputs => {
+                    let (name, ty) = stmt
+                        .split_once(':')
+                        .ok_or_else(|| err(format!("expected 'name: REAL', found '{stmt}'")))?;
+                    if !ty.trim().eq_ignore_ascii_case("REAL") {
+                        return Err(err(format!(
+                            "variable type '{}' is not supported (only REAL)",
+                            ty.trim()
+                        )));
+                    }
+                    let name = name.trim().to_string();
+                    if matches!(block, Block::Inputs) {
+                        system.inputs.push(InputVariable {
+                            name,
+                            unit: String::new(),
+                            universe: Universe { min: 0.0, max: 1.0 },
+                            terms: Vec::new(),
+                        });
+                    } else {
+                        system.outputs.push(OutputVariable {
+                            name,
+                            unit: String::new(),
+                            universe: Universe { min: 0.0, max: 1.0 },
+                            terms: Vec::new(),
+                            defuzzifier: Defuzzifier::Centroid {
+                                resolution: DEFAULT_RESOLUTION,
+                            },
+                            default: None,
+                            semantics: Semantics::Fuzzylite,
+                            lock_range: false,
+                        });
+                    }
+                }
+                Block::Fuzzify(i) | Block::Defuzzify(i) => {
+                    let input = matches!(block, Block::Fuzzify(_));
+                    if head == "RANGE" {
+                        let body = stmt
+                            .split_once(":=")
+                            .map(|(_, b)| b)
+                            .ok_or_else(|| err("RANGE needs ':='".into()))?;
+                        let inner = body.trim().trim_start_matches('(').trim_end_matches(')');
+                        let (a, b) = inner
+                            .split_once("..")
+                            .ok_or_else(|| err(format!("RANGE '{body}' is not (min .. max)")))?;
+                        let u = Universe {
+                            min: parse_num(a)
+                                .ok_or_else(|| err(format!("'{a}' is not a number")))?,
+                            max: parse_num(b)
+                                .ok_or_else(|| err(format!("'{b}' is not a number")))?,
+                        };
+                        if input {
+                            system.inputs[i].universe = u;
+                        } else {
+                            system.outputs[i].universe = u;
+                        }
+                    } else if head == "TERM" {
+                        let (lhs, body) = stmt
+                            .split_once(":=")
+                            .ok_or_else(|| err("TERM needs ':='".into()))?;
+                        let name = lhs
+                            .split_whitespace()
+                            .nth(1)
+                            .ok_or_else(|| err("TERM needs a name".into()))?
+                            .to_string();
+                        let mf = term_body(body).map_err(|m| err(format!("TERM {name}: {m}")))?;
+                        let t = Term { name, mf };
+                        if input {
+                            system.inputs[i].terms.push(t);
+                        } else {
+                            system.outputs[i].terms.push(t);
+                        }
+                    } else if !input && head == "METHOD" {
+                        let m = stmt
+                            .split_once(':')
+                            .map(|(_, m)| m.trim().to_ascii_uppercase())
+                            .unwrap_or_default();
+                        let r = DEFAULT_RESOLUTION;
+                        system.outputs[i].defuzzifier = match m.as_str() {
+                            "COG" => Defuzzifier::Centroid { resolution: r },
+                            "COA" => Defuzzifier::Bisector { resolution: r },
+                            "MM" => Defuzzifier::MeanOfMaximum { resolution: r },
+                            "LM" => Defuzzifier::SmallestOfMaximum { resolution: r },
+                            "RM" => Defuzzifier::LargestOfMaximum { resolution: r },
+                            "COGS" => Defuzzifier::WeightedAverage,
+                            other => return Err(err(format!("METHOD {other} is not supported"))),
+                        };
+                        if system.outputs[i].defuzzifier.resolution().is_some() {
+                            notes.push(format!(
+                                "line {line_no}: FCL has no resolution: {r}, fuzzylite's default"
+                            ));
+                        }
+                    } else if !input && head == "ACCU" {
+                        let m = stmt
+                            .split_once(':')
+                            .map(|(_, m)| m.trim().to_ascii_uppercase())
+                            .unwrap_or_default();
+                        let a = lookup(&ACCU, &m)
+                            .ok_or_else(|| err(format!("ACCU {m} is not supported")))?;
+                        if aggregation.is_some_and(|prev| prev != a) {
+                            return Err(err(format!("ACCU {m} differs from another output's: one aggregation per system is supported")));
+                        }
+                        aggregation = Some(a);
+                        system.operators.aggregation = a;
+                    } else if !input && head == "DEFAULT" {
+                        let v = stmt.split_once(":=").map(|(_, v)| v.trim()).unwrap_or("");
+                        let v = v.split('|').next().unwrap_or("").trim();
+                        let value = parse_num(v)
+                            .ok_or_else(|| err(format!("DEFAULT '{v}' is not a number")))?;
+                        system.outputs[i].default = if value.is_nan() { None } else { Some(value) };
+                    } else if !input && head == "LOCK" {
+                        system.outputs[i].lock_range = stmt.to_ascii_uppercase().contains("RANGE");
+                    } else {
+                        return Err(err(format!(
+                            "'{stmt}' is not supported in {}",
+                            if input { "FUZZIFY" } else { "DEFUZZIFY" }
+                        )));
+                    }
+                }
+                Block::Rules => {
+                    let value = stmt
+                        .split_once(':')
+                        .map(|(_, v)| v.trim().to_ascii_uppercase())
+                        .unwrap_or_default();
+                    match head.as_str() {
+                        "AND" => {
+                            system.operators.and = lookup(&AND, &value)
+                                .ok_or_else(|| err(format!("AND {value} is not supported")))?
+                        }
+                        "OR" => {
+                            system.operators.or = lookup(&OR, &value)
+                                .ok_or_else(|| err(format!("OR {value} is not supported")))?
+                        }
+                        "ACT" => {
+                            system.operators.implication = lookup(&ACT, &value)
+                                .ok_or_else(|| err(format!("ACT {value} is not supported")))?
+                        }
+                        "RULE" => {
+                            let body = stmt
+                                .split_once(':')
+                                .map(|(_, b)| b.trim())
+                                .ok_or_else(|| err("RULE needs ':'".into()))?;
+                            rules.push((line_no, body.to_string()));
+                        }
+                        other => {
+                            return Err(err(format!("'{other}' is not supported in RULEBLOCK")))
+                        }
+                    }
+                }
+                Block::Top => return Err(err(format!("'{stmt}' outside a block"))),
+            },
+        }
+    }
+    // The FCL files of this field come from fuzzylite: its rule-trigger epsilon applies.
+    system.operators.activation_threshold = super::fll::FUZZYLITE_EPSILON;
+    for (line_no, body) in rules {
+        let rule =
+            parse_rule(&body, &system).map_err(|m| syntax(file, line_no, format!("RULE: {m}")))?;
+        system.rules.push(RuleItem::Rule(rule));
+    }
+    Ok(Import { system, notes })
+}

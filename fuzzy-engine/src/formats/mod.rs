@@ -1,0 +1,257 @@
+//! The field's formats: fuzzylite's FLL, MATLAB's FIS and IEC 61131-7 FCL, read into the
+//! engine's own [`System`], and FLL and FIS written from it.
+//!
+//! Hand-written: no Rust crate reads or writes any of these formats. Each importer picks the
+//! defuzzification semantics of its format's origin ([`Semantics::Fuzzylite`] for FLL and FCL,
+//! [`Semantics::Matlab`] for FIS); [`Import::with_semantics`] overrides it. Constructs the engine
+//! does not have (Takagi-Sugeno terms, hedged consequents, other activation methods, term
+//! heights) are refused by name with their line, never silently read as something else.
+
+pub mod fcl;
+pub mod fis;
+pub mod fll;
+mod rules;
+
+use std::path::{Path, PathBuf};
+
+use crate::error::LoadError;
+use crate::operators::{Aggregation, Implication, SNorm, TNorm};
+use crate::system::{Defuzzifier, Semantics, System};
+use crate::Loaded;
+
+/// A ruleset file format, known by its extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// vpt's own RON rulesets (`.ron`).
+    Ron,
+    /// fuzzylite language (`.fll`).
+    Fll,
+    /// MATLAB Fuzzy Logic Toolbox (`.fis`).
+    Fis,
+    /// IEC 61131-7 Fuzzy Control Language (`.fcl`).
+    Fcl,
+}
+
+impl Format {
+    /// The format of `path` from its extension (case-insensitive); `None` for others.
+    #[must_use]
+    pub fn of(path: &Path) -> Option<Self> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "ron" => Some(Self::Ron),
+            "fll" => Some(Self::Fll),
+            "fis" => Some(Self::Fis),
+            "fcl" => Some(Self::Fcl),
+            _ => None,
+        }
+    }
+
+    /// The usual extension.
+    #[must_use]
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Ron => "ron",
+            Self::Fll => "fll",
+            Self::Fis => "fis",
+            Self::Fcl => "fcl",
+        }
+    }
+}
+
+/// A system read from a foreign format.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Import {
+    /// The system.
+    pub system: System,
+    /// What the format could not say and the importer chose (shown to the user).
+    pub notes: Vec<String>,
+}
+
+impl Import {
+    /// The same system with every output's semantics replaced, and, when given, every
+    /// integral defuzzifier's resolution.
+    #[must_use]
+    pub fn with_semantics(mut self, semantics: Semantics, resolution: Option<usize>) -> Self {
+        for o in &mut self.system.outputs {
+            o.semantics = semantics;
+            if let Some(r) = resolution {
+                o.defuzzifier = with_resolution(o.defuzzifier, r);
+            }
+        }
+        self
+    }
+}
+
+/// `d` with its resolution replaced (term-peak defuzzifiers are returned unchanged).
+#[must_use]
+pub fn with_resolution(d: Defuzzifier, resolution: usize) -> Defuzzifier {
+    match d {
+        Defuzzifier::Centroid { .. } => Defuzzifier::Centroid { resolution },
+        Defuzzifier::Bisector { .. } => Defuzzifier::Bisector { resolution },
+        Defuzzifier::MeanOfMaximum { .. } => Defuzzifier::MeanOfMaximum { resolution },
+        Defuzzifier::SmallestOfMaximum { .. } => Defuzzifier::SmallestOfMaximum { resolution },
+        Defuzzifier::LargestOfMaximum { .. } => Defuzzifier::LargestOfMaximum { resolution },
+        other => other,
+    }
+}
+
+/// Reads `text` in `format`; `file` names it in messages.
+///
+/// # Errors
+/// [`LoadError::Syntax`] with the line and the construct.
+pub fn import_str(text: &str, format: Format, file: &Path) -> Result<Import, LoadError> {
+    match format {
+        Format::Ron => {
+            let loaded = crate::load_str(text, file)?;
+            Ok(Import {
+                system: loaded.system,
+                notes: Vec::new(),
+            })
+        }
+        Format::Fll => fll::import(text, file),
+        Format::Fis => fis::import(text, file),
+        Format::Fcl => fcl::import(text, file),
+    }
+}
+
+/// Reads, validates and compiles a ruleset in any supported format (chosen by extension).
+///
+/// # Errors
+/// An unknown extension, an unreadable file, or the format's errors.
+pub fn load_path(path: impl AsRef<Path>) -> Result<Loaded, LoadError> {
+    let path = path.as_ref();
+    let format = Format::of(path).ok_or_else(|| LoadError::Syntax {
+        file: path.to_path_buf(),
+        line: 1,
+        column: 1,
+        message: "unknown ruleset format: expected the extension .ron, .fll, .fis or .fcl".into(),
+    })?;
+    if format == Format::Ron {
+        return crate::load_file(path);
+    }
+    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    let import = import_str(&text, format, path)?;
+    crate::from_system(import.system, "", path)
+}
+
+/// The system as a RON ruleset, readable by [`crate::load_str`].
+///
+/// # Errors
+/// Only if serialization fails (it does not for systems the importers make).
+pub fn to_ron(system: &System) -> Result<String, ron::Error> {
+    let config = ron::ser::PrettyConfig::new()
+        .depth_limit(4)
+        .struct_names(true);
+    crate::ron_options().to_string_pretty(system, config)
+}
+
+/// Why a system cannot be written in a format.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("cannot write {format}: {message}")]
+pub struct ExportError {
+    /// The target format.
+    pub format: &'static str,
+    /// What it cannot carry.
+    pub message: String,
+}
+
+/// Writes `system` in `format` (FLL or FIS), with every resolution stated explicitly.
+///
+/// # Errors
+/// A construct the format cannot carry, named.
+pub fn export(system: &System, format: Format) -> Result<String, ExportError> {
+    match format {
+        Format::Fll => fll::export(system),
+        Format::Fis => fis::export(system),
+        Format::Ron => to_ron(system).map_err(|e| ExportError {
+            format: "RON",
+            message: e.to_string(),
+        }),
+        Format::Fcl => Err(ExportError {
+            format: "FCL",
+            message: "FCL is read, not written; export to FLL or FIS".into(),
+        }),
+    }
+}
+
+pub(crate) fn syntax(file: &Path, line: usize, message: impl Into<String>) -> LoadError {
+    LoadError::Syntax {
+        file: PathBuf::from(file),
+        line,
+        column: 1,
+        message: message.into(),
+    }
+}
+
+/// fuzzylite's class names of t-norms, and ours.
+pub(crate) const T_NORMS: [(&str, TNorm); 7] = [
+    ("Minimum", TNorm::Minimum),
+    ("AlgebraicProduct", TNorm::AlgebraicProduct),
+    ("BoundedDifference", TNorm::BoundedDifference),
+    ("DrasticProduct", TNorm::DrasticProduct),
+    ("EinsteinProduct", TNorm::EinsteinProduct),
+    ("HamacherProduct", TNorm::HamacherProduct),
+    ("NilpotentMinimum", TNorm::NilpotentMinimum),
+];
+
+/// fuzzylite's class names of s-norms, and ours.
+pub(crate) const S_NORMS: [(&str, SNorm); 7] = [
+    ("Maximum", SNorm::Maximum),
+    ("AlgebraicSum", SNorm::ProbabilisticSum),
+    ("BoundedSum", SNorm::BoundedSum),
+    ("DrasticSum", SNorm::DrasticSum),
+    ("EinsteinSum", SNorm::EinsteinSum),
+    ("HamacherSum", SNorm::HamacherSum),
+    ("NilpotentMaximum", SNorm::NilpotentMaximum),
+];
+
+/// fuzzylite's s-norm names usable as aggregation, and ours.
+pub(crate) const AGGREGATIONS: [(&str, Aggregation); 4] = [
+    ("Maximum", Aggregation::Maximum),
+    ("AlgebraicSum", Aggregation::ProbabilisticSum),
+    ("BoundedSum", Aggregation::BoundedSum),
+    ("UnboundedSum", Aggregation::Sum),
+];
+
+/// fuzzylite's implication names (t-norms), and ours.
+pub(crate) const IMPLICATIONS: [(&str, Implication); 2] = [
+    ("Minimum", Implication::Minimum),
+    ("AlgebraicProduct", Implication::Product),
+];
+
+pub(crate) fn lookup<T: Copy>(table: &[(&str, T)], name: &str) -> Option<T> {
+    table.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+}
+
+pub(crate) fn name_of<T: Copy + PartialEq>(
+    table: &[(&'static str, T)],
+    value: T,
+) -> Option<&'static str> {
+    table.iter().find(|(_, v)| *v == value).map(|(n, _)| *n)
+}
+
+/// Formats a number so that reading it back gives the same f64.
+pub(crate) fn num(v: f64) -> String {
+    if v == f64::INFINITY {
+        "inf".into()
+    } else if v == f64::NEG_INFINITY {
+        "-inf".into()
+    } else if v.is_nan() {
+        "nan".into()
+    } else {
+        format!("{v:?}")
+    }
+}
+
+/// Parses a number as the formats write them (`inf`, `-inf`, `nan` included).
+pub(crate) fn parse_num(s: &str) -> Option<f64> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "inf" | "+inf" | "infinity" => Some(f64::INFINITY),
+        "-inf" | "-infinity" => Some(f64::NEG_INFINITY),
+        "nan" => Some(f64::NAN),
+        t => t.parse().ok(),
+    }
+}

@@ -266,3 +266,88 @@ fn diff_of_equivalent_and_edited_rulesets() {
         "{s}"
     );
 }
+
+const ENGINES: &str = "../../shared/data/fuzzylite/engines";
+
+#[test]
+fn import_export_and_verify_foreign_formats() {
+    let dir = temp_dir("formats");
+    let ron = dir.join("tipper.ron");
+    let out = vpt(
+        &[
+            "rules",
+            "import",
+            &format!("{ENGINES}/tipper.fis"),
+            "-o",
+            ron.to_str().expect("utf-8 path"),
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr)
+            .contains("note: output 'tip': no rule fired gives the middle of its range, 15.0"),
+        "{}",
+        text(&out.stderr)
+    );
+    // The written RON is a ruleset every command reads, and it computes MATLAB's value.
+    let out = vpt(
+        &[
+            "rules",
+            "eval",
+            ron.to_str().expect("utf-8 path"),
+            "--input",
+            "service=2,food=1",
+        ],
+        None,
+    );
+    let tip: f64 = text(&out.stdout)
+        .trim()
+        .strip_prefix("tip=")
+        .expect("tip=")
+        .parse()
+        .expect("number");
+    assert_eq!(format!("{tip:.4}"), "7.0169");
+    // Every rules command reads .fll, .fis and .fcl directly.
+    for ext in ["fll", "fis", "fcl"] {
+        let out = vpt(
+            &["rules", "check", &format!("{ENGINES}/tipper.{ext}")],
+            None,
+        );
+        assert!(out.status.success(), "tipper.{ext}: {}", text(&out.stderr));
+        assert!(
+            text(&out.stdout).contains("rules: 3 compiled from 3 list rules"),
+            "{}",
+            text(&out.stdout)
+        );
+    }
+    let out = vpt(&["rules", "export", PARK, "--to", "fll"], None);
+    let fll = text(&out.stdout);
+    assert!(
+        fll.contains("rule: if EOA is ZO and EOD is PS then CTE is PS"),
+        "{fll}"
+    );
+    assert!(fll.contains("defuzzifier: WeightedAverage"), "{fll}");
+    let out = vpt(
+        &[
+            "rules",
+            "verify",
+            &format!("{ENGINES}/tank.fcl"),
+            "--against",
+            &format!("{ENGINES}/tank.fld"),
+            "--resolution",
+            "200",
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let s = text(&out.stdout);
+    let line = s.lines().nth(1).expect("result line");
+    let err: f64 = line
+        .split_whitespace()
+        .nth(3)
+        .expect("max error")
+        .parse()
+        .expect("number");
+    assert!(err < 1e-8, "{s}");
+}

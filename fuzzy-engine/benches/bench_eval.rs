@@ -53,6 +53,75 @@ fn bench_defuzzifiers(c: &mut Criterion) {
     }
     group.finish();
 
+    // The same integral defuzzifiers under each semantics, on park.ron and on MATLAB's tipper.
+    let mut group = c.benchmark_group("semantics");
+    let tipper = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/data/fuzzylite/engines/tipper.fll"
+    ))
+    .ok();
+    for (semantics, resolution) in [
+        ("Fuzzylite", 100),
+        ("Fuzzylite", 1000),
+        ("Matlab", 101),
+        ("Exact", 1000),
+    ] {
+        let text = PARK.replace(
+            "defuzzifier: WeightedAverage,",
+            &format!("defuzzifier: Centroid(resolution: {resolution}), semantics: {semantics},"),
+        );
+        let loaded = load_str(&text, "park.ron").expect("valid");
+        let engine = loaded.engine.clone();
+        let mut scratch = engine.scratch();
+        let mut out = [0.0];
+        let mut i = 0usize;
+        group.bench_function(format!("park_centroid_{semantics}_{resolution}"), |b| {
+            b.iter(|| {
+                let p = &pts[i & 255];
+                i += 1;
+                engine
+                    .evaluate(black_box(p), &mut out, &mut scratch)
+                    .expect("evaluates");
+                black_box(out[0])
+            });
+        });
+        if let Some(t) = &tipper {
+            let import = fuzzy_engine::formats::import_str(
+                t,
+                fuzzy_engine::Format::Fll,
+                std::path::Path::new("tipper.fll"),
+            )
+            .expect("tipper imports");
+            let sem = match semantics {
+                "Matlab" => fuzzy_engine::Semantics::Matlab,
+                "Exact" => fuzzy_engine::Semantics::Exact,
+                _ => fuzzy_engine::Semantics::Fuzzylite,
+            };
+            let engine = fuzzy_engine::from_system(
+                import.with_semantics(sem, Some(resolution)).system,
+                "",
+                "tipper",
+            )
+            .expect("valid")
+            .engine;
+            let mut scratch = engine.scratch();
+            let mut i = 0usize;
+            group.bench_function(format!("tipper_{semantics}_{resolution}"), |b| {
+                b.iter(|| {
+                    let p = &pts[i & 255];
+                    i += 1;
+                    // service and food over [0, 10].
+                    let x = [5.0 + 2.6 * p[0], 5.0 + 5.0 * (p[1] / 95.0)];
+                    engine
+                        .evaluate(black_box(&x), &mut out, &mut scratch)
+                        .expect("evaluates");
+                    black_box(out[0])
+                });
+            });
+        }
+    }
+    group.finish();
+
     let loaded = load_str(PARK, "park.ron").expect("park.ron");
     let table = SurfaceTable::build(&loaded.engine, 0, 201, 181).expect("builds");
     let (err, x, y) = table.error_bound(&loaded.engine, 0, 4).expect("measures");

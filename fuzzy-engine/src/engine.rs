@@ -292,7 +292,7 @@ impl Engine {
             .max()
             .unwrap_or(0);
         engine.max_points = 4 + 2 * breakpoints + EXACT_CROSSINGS * (breakpoints + 2);
-        engine.max_activated = engine.consequents.len().max(1);
+
         for (item, rule) in system.rules.iter().enumerate() {
             match rule {
                 RuleItem::Table(t) => {
@@ -332,6 +332,8 @@ impl Engine {
                 }
             }
         }
+        // Activated terms: one per term (Maximum) or one per fired consequent.
+        engine.max_activated = engine.consequents.len().max(n_output_terms).max(1);
         engine
     }
 

@@ -44,11 +44,17 @@ fn evaluation_allocates_nothing_for_any_defuzzifier() {
         "SmallestOfMaximum(resolution: 1001)",
         "LargestOfMaximum(resolution: 1001)",
     ] {
-        for aggregation in ["Maximum", "Sum"] {
+        for (aggregation, semantics) in [
+            ("Maximum", "Fuzzylite"),
+            ("Sum", "Fuzzylite"),
+            ("Maximum", "Matlab"),
+            ("Maximum", "Exact"),
+            ("Sum", "Exact"),
+        ] {
             let t = text
                 .replace(
                     "defuzzifier: WeightedAverage,",
-                    &format!("defuzzifier: {d},"),
+                    &format!("defuzzifier: {d}, semantics: {semantics},"),
                 )
                 .replace(
                     "aggregation: Maximum,",
@@ -69,7 +75,11 @@ fn evaluation_allocates_nothing_for_any_defuzzifier() {
                 sum += out[0];
             }
             let after = allocations();
-            assert_eq!(after - before, 0, "{d} with {aggregation} allocated");
+            assert_eq!(
+                after - before,
+                0,
+                "{d} with {aggregation}, {semantics} semantics allocated"
+            );
             assert!(sum.is_finite());
         }
     }

@@ -94,6 +94,74 @@ pub enum RulesCommand {
         #[arg(long, default_value_t = 1e-9)]
         tolerance: f64,
     },
+    /// Read a fuzzylite (.fll), MATLAB (.fis) or IEC 61131-7 (.fcl) system and write it as a
+    /// vpt RON ruleset.
+    Import {
+        /// The system to read (format from the extension).
+        file: PathBuf,
+        /// Where to write the RON ruleset (stdout when absent).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Replace the format's defuzzification semantics.
+        #[arg(long, value_enum)]
+        semantics: Option<SemanticsArg>,
+    },
+    /// Write a ruleset (any readable format) as fuzzylite FLL or MATLAB FIS.
+    Export {
+        /// The ruleset.
+        file: PathBuf,
+        /// The target format.
+        #[arg(long, value_enum)]
+        to: ExportFormat,
+        /// Where to write (stdout when absent).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Compare a system's outputs with a reference engine's dataset (fuzzylite .fld: a header of
+    /// variable names, inputs then outputs, and rows of values; `nan` where no rule fired).
+    Verify {
+        /// The system (.ron, .fll, .fis or .fcl).
+        file: PathBuf,
+        /// The reference dataset.
+        #[arg(long)]
+        against: PathBuf,
+        /// Replace the system's defuzzification semantics.
+        #[arg(long, value_enum)]
+        semantics: Option<SemanticsArg>,
+        /// Replace every integral defuzzifier's resolution.
+        #[arg(long)]
+        resolution: Option<usize>,
+    },
+}
+
+/// `--semantics` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SemanticsArg {
+    /// fuzzylite 7+: midpoint sampling at the file's resolution.
+    Fuzzylite,
+    /// MATLAB evalfis: 101 points, ends included.
+    Matlab,
+    /// The integral itself.
+    Exact,
+}
+
+impl From<SemanticsArg> for fuzzy_engine::Semantics {
+    fn from(s: SemanticsArg) -> Self {
+        match s {
+            SemanticsArg::Fuzzylite => Self::Fuzzylite,
+            SemanticsArg::Matlab => Self::Matlab,
+            SemanticsArg::Exact => Self::Exact,
+        }
+    }
+}
+
+/// `--to` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// fuzzylite language.
+    Fll,
+    /// MATLAB Fuzzy Logic Toolbox.
+    Fis,
 }
 
 /// Runs a parsed command; `input` and `out` stand for stdin and stdout.

@@ -5,8 +5,13 @@ use std::io::{BufRead, Write};
 use std::path::Path;
 use std::process::ExitCode;
 
+use fuzzy_engine::formats::{self, Format, Import};
 use fuzzy_engine::surface::fmt_num;
-use fuzzy_engine::{load_file, Analysis, Engine, Evaluator, Loaded, RuleItem, Surface};
+use fuzzy_engine::{
+    load_path as load_file, Analysis, Engine, EvalError, Evaluator, Loaded, RuleItem, Surface,
+};
+
+use super::{ExportFormat, SemanticsArg};
 
 use super::RulesCommand;
 use crate::{Error, Result};
@@ -57,7 +62,206 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
             Ok(ExitCode::SUCCESS)
         }
         RulesCommand::Diff { a, b, n, tolerance } => diff(&a, &b, n, tolerance, out),
+        RulesCommand::Import {
+            file,
+            output,
+            semantics,
+        } => {
+            let mut import = read_import(&file)?;
+            if let Some(s) = semantics {
+                import = import.with_semantics(s.into(), None);
+            }
+            // Validate before writing: an imported system must load as a ruleset.
+            fuzzy_engine::from_system(import.system.clone(), "", &file)?;
+            let ron = formats::to_ron(&import.system)
+                .map_err(|e| Error::Usage(format!("cannot write RON: {e}")))?;
+            let header: String = import.notes.iter().map(|n| format!("// {n}\n")).collect();
+            let text = format!(
+                "// Imported by vpt from {}.\n{header}{ron}\n",
+                file.display()
+            );
+            write_output(output.as_deref(), &text, out)?;
+            for n in &import.notes {
+                eprintln!("note: {n}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        RulesCommand::Export { file, to, output } => {
+            let loaded = load_file(&file)?;
+            let format = match to {
+                ExportFormat::Fll => Format::Fll,
+                ExportFormat::Fis => Format::Fis,
+            };
+            let text =
+                formats::export(&loaded.system, format).map_err(|e| Error::Usage(e.to_string()))?;
+            write_output(output.as_deref(), &text, out)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        RulesCommand::Verify {
+            file,
+            against,
+            semantics,
+            resolution,
+        } => verify(&file, &against, semantics, resolution, out),
     }
+}
+
+/// A foreign-format file read as an import (a RON file read as itself).
+fn read_import(file: &Path) -> Result<Import> {
+    let format = Format::of(file).ok_or_else(|| {
+        Error::Usage(format!(
+            "{}: unknown format; expected .ron, .fll, .fis or .fcl",
+            file.display()
+        ))
+    })?;
+    let text = std::fs::read_to_string(file).map_err(|source| Error::Io {
+        path: file.to_path_buf(),
+        source,
+    })?;
+    Ok(formats::import_str(&text, format, file)?)
+}
+
+fn write_output(path: Option<&Path>, text: &str, out: &mut dyn Write) -> Result<()> {
+    match path {
+        Some(p) => std::fs::write(p, text).map_err(|source| Error::Io {
+            path: p.to_path_buf(),
+            source,
+        }),
+        None => write_all(out, text),
+    }
+}
+
+/// Rows, worst error (relative to each output's range) and where, against a `.fld` dataset.
+fn verify(
+    file: &Path,
+    against: &Path,
+    semantics: Option<SemanticsArg>,
+    resolution: Option<usize>,
+    out: &mut dyn Write,
+) -> Result<ExitCode> {
+    let mut import = read_import(file)?;
+    if semantics.is_some() || resolution.is_some() {
+        let s = semantics.map(Into::into).unwrap_or(
+            import
+                .system
+                .outputs
+                .first()
+                .map(|o| o.semantics)
+                .unwrap_or_default(),
+        );
+        import = import.with_semantics(s, resolution);
+    }
+    let sem = import
+        .system
+        .outputs
+        .first()
+        .map(|o| o.semantics)
+        .unwrap_or_default();
+    let engine = fuzzy_engine::from_system(import.system, "", file)?.engine;
+    let text = std::fs::read_to_string(against).map_err(|source| Error::Io {
+        path: against.to_path_buf(),
+        source,
+    })?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let header: Vec<&str> = lines
+        .next()
+        .map(|(_, l)| l.split_whitespace().collect())
+        .unwrap_or_default();
+    let (n_in, n_out) = (engine.inputs().len(), engine.outputs().len());
+    let expected: Vec<&str> = engine
+        .inputs()
+        .iter()
+        .map(|v| v.name.as_str())
+        .chain(engine.outputs().iter().map(|o| o.var.name.as_str()))
+        .collect();
+    if header != expected {
+        return Err(Error::Usage(format!(
+            "{}: header {header:?} does not match the system's variables {expected:?}",
+            against.display()
+        )));
+    }
+    let mut scratch = engine.scratch();
+    let mut values = vec![0.0; n_out];
+    let (mut rows, mut worst, mut nan_mismatch) = (0usize, 0.0f64, 0usize);
+    let mut worst_at = String::new();
+    for (k, line) in lines {
+        let row: Vec<f64> = line
+            .split_whitespace()
+            .map(|v| {
+                if v == "nan" {
+                    Ok(f64::NAN)
+                } else {
+                    v.parse::<f64>()
+                }
+            })
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| {
+                Error::Usage(format!(
+                    "{}:{}: not a row of numbers",
+                    against.display(),
+                    k + 1
+                ))
+            })?;
+        if row.len() != n_in + n_out {
+            return Err(Error::Usage(format!(
+                "{}:{}: {} values, expected {}",
+                against.display(),
+                k + 1,
+                row.len(),
+                n_in + n_out
+            )));
+        }
+        match engine.evaluate(&row[..n_in], &mut values, &mut scratch) {
+            Ok(_) | Err(EvalError::NoRuleFired { .. }) => {}
+            Err(e) => return Err(e.into()),
+        }
+        rows += 1;
+        for (o, v) in values.iter().enumerate() {
+            let want = row[n_in + o];
+            if want.is_nan() != v.is_nan() {
+                nan_mismatch += 1;
+            } else if !want.is_nan() {
+                let e = (want - v).abs() / engine.outputs()[o].var.universe.width();
+                if e > worst {
+                    worst = e;
+                    worst_at = format!(
+                        "line {}: {} = {v} against {want}",
+                        k + 1,
+                        engine.outputs()[o].var.name
+                    );
+                }
+            }
+        }
+    }
+    write_all(
+        out,
+        &format!(
+            "{:<28} {:>10} {:>6} {:>12} {:>6}\n",
+            "system", "semantics", "rows", "max error", "nan"
+        ),
+    )?;
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    write_all(
+        out,
+        &format!(
+            "{name:<28} {:>10} {rows:>6} {worst:>12.3e} {nan_mismatch:>6}\n",
+            format!("{sem:?}").to_lowercase()
+        ),
+    )?;
+    if !worst_at.is_empty() {
+        write_all(out, &format!("worst: {worst_at}\n"))?;
+    }
+    Ok(if nan_mismatch > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// `OUT.png` -> `OUT.memberships.png`.

@@ -136,6 +136,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             statements.push((k + 1, line.to_string()));
             continue;
         }
+        // fuzzylite writes one rule a line without the standard's ';'.
+        if keyword == "RULE" && pending.is_empty() {
+            statements.push((k + 1, line.trim_end_matches(';').trim().to_string()));
+            continue;
+        }
         pending.push(' ');
         pending.push_str(line);
         while let Some(end) = pending.find(';') {

@@ -379,13 +379,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         match section {
             Section::System => match key {
                 "Name" => system.name = unquote(value).to_string(),
-                "Type" => {
-                    if unquote(value) != "mamdani" {
-                        return Err(err(format!(
-                            "Type '{}' is not supported: only mamdani systems",
-                            unquote(value)
-                        )));
-                    }
+                "Type" if unquote(value) != "mamdani" => {
+                    return Err(err(format!(
+                        "Type '{}' is not supported: only mamdani systems",
+                        unquote(value)
+                    )));
                 }
                 "AndMethod" => {
                     system.operators.and =

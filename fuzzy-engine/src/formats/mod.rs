@@ -69,9 +69,14 @@ pub struct Import {
 
 impl Import {
     /// The same system with every output's semantics replaced, and, when given, every
-    /// integral defuzzifier's resolution.
+    /// integral defuzzifier's resolution. fuzzylite semantics include its rule-trigger epsilon
+    /// (a rule fires only above 1e-6); the others fire on any positive activation.
     #[must_use]
     pub fn with_semantics(mut self, semantics: Semantics, resolution: Option<usize>) -> Self {
+        self.system.operators.activation_threshold = match semantics {
+            Semantics::Fuzzylite => fll::FUZZYLITE_EPSILON,
+            Semantics::Matlab | Semantics::Exact => 0.0,
+        };
         for o in &mut self.system.outputs {
             o.semantics = semantics;
             if let Some(r) = resolution {

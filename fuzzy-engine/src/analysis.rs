@@ -184,7 +184,15 @@ pub struct Gain {
     pub max_slope: f64,
     /// Where it starts.
     pub at: Vec<f64>,
+    /// The grids searched (the dense grid, and for piecewise-linear terms the lines of the
+    /// breakpoint grid subdivided between its points).
+    pub method: String,
 }
+
+/// Subdivisions of each breakpoint-grid interval when searching slopes along its lines.
+const GAIN_SUBDIVISIONS: usize = 8;
+/// Largest number of evaluations spent on the breakpoint-grid slope search.
+const GAIN_BUDGET: usize = 400_000;
 
 /// The properties of one system.
 #[derive(Debug, Clone, PartialEq)]
@@ -387,6 +395,9 @@ impl Analysis {
                 });
             }
         }
+        let pieces: Option<Vec<Vec<f64>>> = (0..engine.inputs().len())
+            .map(|i| candidates(engine, i))
+            .collect();
         for (o, output) in engine.outputs().iter().enumerate() {
             let column: Vec<f64> = values.iter().map(|v| v[o]).collect();
             let finite = column.iter().copied().filter(|v| v.is_finite());
@@ -408,12 +419,25 @@ impl Analysis {
                 });
                 let mut at = vec![0.0; engine.inputs().len()];
                 grid.point(g.1, &mut at);
-                analysis.gains.push(Gain {
+                let mut gain = Gain {
                     input: (input.name.clone(), input.unit.clone()),
                     output: (output.var.name.clone(), output.var.unit.clone()),
                     max_slope: g.0,
                     at,
-                });
+                    method: format!("{}-point grid", grid.points),
+                };
+                if let Some(cands) = &pieces {
+                    if let Some((slope, at)) = breakpoint_slope(engine, cands, i, o)? {
+                        gain.method.push_str(&format!(
+                            " and the breakpoint grid's lines, {GAIN_SUBDIVISIONS}x subdivided"
+                        ));
+                        if slope > gain.max_slope {
+                            gain.max_slope = slope;
+                            gain.at = at;
+                        }
+                    }
+                }
+                analysis.gains.push(gain);
             }
         }
         Ok(analysis)
@@ -582,6 +606,66 @@ fn along_input(
 fn strength_at(engine: &Engine, p: &[f64], scratch: &mut crate::Scratch) -> Result<f64, EvalError> {
     engine.fire_rules(p, scratch)?;
     Ok(scratch.strengths().iter().copied().fold(0.0, f64::max))
+}
+
+/// Largest slope of output `o` along input `i` on the lines of the breakpoint grid `cands`,
+/// each interval subdivided; `None` when that grid is too large.
+fn breakpoint_slope(
+    engine: &Engine,
+    cands: &[Vec<f64>],
+    i: usize,
+    o: usize,
+) -> Result<Option<(f64, Vec<f64>)>, EvalError> {
+    let mut axis = Vec::new();
+    for w in cands[i].windows(2) {
+        for k in 0..GAIN_SUBDIVISIONS {
+            axis.push(w[0] + (w[1] - w[0]) * k as f64 / GAIN_SUBDIVISIONS as f64);
+        }
+    }
+    if let Some(&last) = cands[i].last() {
+        axis.push(last);
+    }
+    let lines: usize = cands
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| *j != i)
+        .map(|(_, c)| c.len())
+        .product();
+    if lines * axis.len() > GAIN_BUDGET {
+        return Ok(None);
+    }
+    let mut scratch = engine.scratch();
+    let mut out = vec![0.0; engine.outputs().len()];
+    let mut p = vec![0.0; cands.len()];
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for line in 0..lines {
+        let mut r = line;
+        for (j, c) in cands.iter().enumerate().rev() {
+            if j != i {
+                p[j] = c[r % c.len()];
+                r /= c.len();
+            }
+        }
+        let mut prev: Option<(f64, f64)> = None;
+        for &x in &axis {
+            p[i] = x;
+            let v = match engine.evaluate(&p, &mut out, &mut scratch) {
+                Ok(_) => out[o],
+                Err(EvalError::NoRuleFired { .. }) => f64::NAN,
+                Err(e) => return Err(e),
+            };
+            if let Some((px, pv)) = prev {
+                let slope = ((v - pv) / (x - px)).abs();
+                if x > px && slope.is_finite() && best.as_ref().is_none_or(|b| slope > b.0) {
+                    let mut at = p.clone();
+                    at[i] = px;
+                    best = Some((slope, at));
+                }
+            }
+            prev = Some((x, v));
+        }
+    }
+    Ok(best)
 }
 
 /// Candidate coordinates of input `i`: universe ends, breakpoints, pairwise crossings of its
@@ -1070,10 +1154,11 @@ impl fmt::Display for Analysis {
             };
             writeln!(
                 f,
-                "  gain: |d{}/d{}| <= {}{per} (largest grid slope, at ({}))",
+                "  gain: |d{}/d{}| <= {}{per} (largest slope on the {}, at ({}))",
                 g.output.0,
                 g.input.0,
                 fmt_num(g.max_slope, 4),
+                g.method,
                 engine_point(&g.at)
             )?;
         }

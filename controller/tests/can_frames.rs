@@ -1,0 +1,151 @@
+//! CAN encodings against a production car's DBC and the known-good frames of
+//! `../shared/data/can/README.md` (computed there with cantools).
+
+use std::path::Path;
+
+use controller::can::{CanFrame, ChecksumKind, ChecksumSpec, FrameSpec};
+
+const PRIUS: &str = "../../shared/data/can/toyota_prius_2010_pt.dbc";
+const NODSU: &str = "../../shared/data/can/toyota_nodsu_pt.dbc";
+const KNOWN: [(u64, f64, &str); 5] = [
+    (0, -1500.0, "2E4#81FA24008D000000"),
+    (1, -1.0, "2E4#83FFFF006F000000"),
+    (2, 0.0, "2E4#8500000073000000"),
+    (3, 345.0, "2E4#87015900CF000000"),
+    (4, 1500.0, "2E4#8905DC0058000000"),
+];
+
+fn lka_from_dbc() -> FrameSpec {
+    let mut spec = FrameSpec::from_dbc_file(Path::new(PRIUS), "STEERING_LKA")
+        .expect("STEERING_LKA in the DBC");
+    spec.counter = Some("COUNTER".into());
+    spec.checksum = Some(ChecksumSpec {
+        signal: "CHECKSUM".into(),
+        kind: ChecksumKind::ToyotaSum,
+    });
+    spec.constants = [
+        ("STEER_REQUEST", 1.0),
+        ("SET_ME_1", 1.0),
+        ("LKA_STATE", 0.0),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    spec.validate().expect("valid");
+    spec
+}
+
+fn lka_from_ron() -> FrameSpec {
+    let text =
+        std::fs::read_to_string("frames/toyota_steering_lka.ron").expect("frame description");
+    FrameSpec::from_ron(&text).expect("valid frame description")
+}
+
+#[test]
+fn dbc_and_ron_descriptions_give_the_known_good_frames() {
+    let (dbc, ron) = (lka_from_dbc(), lka_from_ron());
+    assert_eq!(dbc.id, 0x2E4);
+    for (counter, torque, want) in KNOWN {
+        let a = dbc
+            .encode(&[("STEER_TORQUE_CMD", torque)], counter)
+            .expect("encodes");
+        let b = ron
+            .encode(&[("STEER_TORQUE_CMD", torque)], counter)
+            .expect("encodes");
+        assert_eq!(
+            a.to_string(),
+            want,
+            "DBC, counter {counter}, torque {torque}"
+        );
+        assert_eq!(
+            b.to_string(),
+            want,
+            "RON, counter {counter}, torque {torque}"
+        );
+    }
+}
+
+#[test]
+fn known_frames_decode_with_a_valid_checksum() {
+    let spec = lka_from_dbc();
+    for (counter, torque, text) in KNOWN {
+        let frame: CanFrame = text.parse().expect("frame");
+        let (values, checksum_ok) = spec.decode(&frame).expect("decodes");
+        let get = |n: &str| {
+            values
+                .iter()
+                .find(|(k, _)| k == n)
+                .map(|(_, v)| *v)
+                .expect("signal")
+        };
+        assert_eq!(get("STEER_TORQUE_CMD"), torque);
+        assert_eq!(get("COUNTER"), counter as f64);
+        assert_eq!(checksum_ok, Some(true));
+        let mut broken = frame.clone();
+        broken.data[1] ^= 0x01;
+        assert_eq!(
+            spec.decode(&broken).expect("decodes").1,
+            Some(false),
+            "a flipped bit is caught"
+        );
+    }
+}
+
+#[test]
+fn the_counter_wraps_at_its_width() {
+    let spec = lka_from_dbc();
+    let a = spec
+        .encode(&[("STEER_TORQUE_CMD", -1500.0)], 64)
+        .expect("encodes");
+    assert_eq!(
+        a.to_string(),
+        "2E4#81FA24008D000000",
+        "counter 64 is counter 0 in 6 bits"
+    );
+}
+
+#[test]
+fn steering_angle_frame_with_a_scale() {
+    let spec = FrameSpec::from_dbc_file(Path::new(NODSU), "STEERING_LTA").expect("STEERING_LTA");
+    assert_eq!(spec.id, 401);
+    let f = spec
+        .encode(&[("STEER_ANGLE_CMD", -90.0)], 0)
+        .expect("encodes");
+    let (values, _) = spec.decode(&f).expect("decodes");
+    let angle = values
+        .iter()
+        .find(|(k, _)| k == "STEER_ANGLE_CMD")
+        .map(|(_, v)| *v)
+        .expect("angle");
+    // Quantised to the 0.0573 deg step.
+    assert!((angle + 90.0).abs() <= 0.0573 / 2.0 + 1e-9, "{angle}");
+    let e = spec
+        .encode(&[("STEER_ANGLE_CMD", 2000.0)], 0)
+        .expect_err("beyond 16 signed bits");
+    assert!(e.to_string().contains("STEER_ANGLE_CMD"), "{e}");
+}
+
+#[test]
+fn bad_descriptions_are_refused_with_the_reason() {
+    let text =
+        std::fs::read_to_string("frames/toyota_steering_lka.ron").expect("frame description");
+    let e = FrameSpec::from_ron(&text.replace("counter: \"COUNTER\"", "counter: \"COUNTR\""))
+        .expect_err("unknown counter");
+    assert_eq!(
+        e.to_string(),
+        "frame STEERING_LKA: counter signal COUNTR is not a signal of the frame"
+    );
+    let e =
+        FrameSpec::from_ron(&text.replace("start_bit: 39, length: 8", "start_bit: 63, length: 16"))
+            .expect_err("past the end");
+    assert!(
+        e.to_string()
+            .contains("signal CHECKSUM runs past the 8 bytes"),
+        "{e}"
+    );
+    let e = FrameSpec::from_ron(&text.replace("byte_order: BigEndian)", "byte_order: Big)"))
+        .expect_err("bad order");
+    assert!(e.to_string().contains("Big"), "{e}");
+    let e = FrameSpec::from_dbc_file(Path::new(PRIUS), "NO_SUCH").expect_err("missing message");
+    assert!(e.to_string().contains("no message NO_SUCH"), "{e}");
+}

@@ -97,6 +97,23 @@ pub struct FrameSpec {
     pub constants: BTreeMap<String, f64>,
 }
 
+/// The physical values of a received frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decoded {
+    /// `(signal, value)` in the description's order.
+    pub values: Vec<(String, f64)>,
+    /// Whether the checksum matches, when the frame has one.
+    pub checksum_ok: Option<bool>,
+}
+
+impl Decoded {
+    /// The value of signal `name`.
+    #[must_use]
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.values.iter().find(|(k, _)| k == name).map(|(_, v)| *v)
+    }
+}
+
 /// A CAN frame: identifier and data.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CanFrame {
@@ -508,7 +525,7 @@ impl FrameSpec {
     ///
     /// # Errors
     /// A frame of another identifier or length.
-    pub fn decode(&self, frame: &CanFrame) -> Result<(Vec<(String, f64)>, Option<bool>), CanError> {
+    pub fn decode(&self, frame: &CanFrame) -> Result<Decoded, CanError> {
         if frame.id != self.id || frame.data.len() != usize::from(self.dlc) {
             return Err(CanError::Frame(format!(
                 "frame {frame} is not {} ({:X}, {} bytes)",
@@ -528,7 +545,10 @@ impl FrameSpec {
             }
             None => None,
         };
-        Ok((values, ok))
+        Ok(Decoded {
+            values,
+            checksum_ok: ok,
+        })
     }
 }
 
@@ -596,8 +616,8 @@ mod tests {
         };
         for v in [-819.2, -12.3, 0.0, 45.6, 819.1] {
             let f = spec.encode(&[("angle", v)], 0).expect("encodes");
-            let (values, _) = spec.decode(&f).expect("decodes");
-            assert!((values[0].1 - v).abs() < 1e-9, "{v} -> {values:?}");
+            let d = spec.decode(&f).expect("decodes");
+            assert!((d.values[0].1 - v).abs() < 1e-9, "{v} -> {d:?}");
         }
         let e = spec
             .encode(&[("angle", 900.0)], 0)

@@ -70,21 +70,14 @@ fn known_frames_decode_with_a_valid_checksum() {
     let spec = lka_from_dbc();
     for (counter, torque, text) in KNOWN {
         let frame: CanFrame = text.parse().expect("frame");
-        let (values, checksum_ok) = spec.decode(&frame).expect("decodes");
-        let get = |n: &str| {
-            values
-                .iter()
-                .find(|(k, _)| k == n)
-                .map(|(_, v)| *v)
-                .expect("signal")
-        };
-        assert_eq!(get("STEER_TORQUE_CMD"), torque);
-        assert_eq!(get("COUNTER"), counter as f64);
-        assert_eq!(checksum_ok, Some(true));
+        let d = spec.decode(&frame).expect("decodes");
+        assert_eq!(d.get("STEER_TORQUE_CMD"), Some(torque));
+        assert_eq!(d.get("COUNTER"), Some(counter as f64));
+        assert_eq!(d.checksum_ok, Some(true));
         let mut broken = frame.clone();
         broken.data[1] ^= 0x01;
         assert_eq!(
-            spec.decode(&broken).expect("decodes").1,
+            spec.decode(&broken).expect("decodes").checksum_ok,
             Some(false),
             "a flipped bit is caught"
         );
@@ -111,11 +104,10 @@ fn steering_angle_frame_with_a_scale() {
     let f = spec
         .encode(&[("STEER_ANGLE_CMD", -90.0)], 0)
         .expect("encodes");
-    let (values, _) = spec.decode(&f).expect("decodes");
-    let angle = values
-        .iter()
-        .find(|(k, _)| k == "STEER_ANGLE_CMD")
-        .map(|(_, v)| *v)
+    let angle = spec
+        .decode(&f)
+        .expect("decodes")
+        .get("STEER_ANGLE_CMD")
         .expect("angle");
     // Quantised to the 0.0573 deg step.
     assert!((angle + 90.0).abs() <= 0.0573 / 2.0 + 1e-9, "{angle}");

@@ -1,5 +1,6 @@
 //! The `vpt` command line: argument types and dispatch, testable without a process.
 
+pub mod can;
 pub mod rules;
 
 use std::io::{BufRead, Write};
@@ -25,6 +26,53 @@ pub enum Command {
     /// Check, evaluate, plot and compare fuzzy rulesets.
     #[command(subcommand)]
     Rules(RulesCommand),
+    /// Encode and decode CAN frames from a DBC file or a RON frame description.
+    #[command(subcommand)]
+    Can(CanCommand),
+}
+
+/// Where a frame's description comes from (one of the two).
+#[derive(Debug, Clone, clap::Args)]
+pub struct FrameSource {
+    /// A DBC file (with --message).
+    #[arg(long, requires = "message", conflicts_with = "frame")]
+    pub dbc: Option<PathBuf>,
+    /// The message's name in the DBC.
+    #[arg(long)]
+    pub message: Option<String>,
+    /// A RON frame description (as controller/frames/*.ron).
+    #[arg(long)]
+    pub frame: Option<PathBuf>,
+    /// The checksum field and kind, for a DBC (which does not say): `CHECKSUM=toyota` or
+    /// `CHECKSUM=xor`.
+    #[arg(long, value_name = "SIGNAL=KIND")]
+    pub checksum: Option<String>,
+}
+
+/// `vpt can ...`.
+#[derive(Debug, Subcommand)]
+pub enum CanCommand {
+    /// Print the frame for the given signal values, as candump writes it (`2E4#81FA24008D000000`).
+    Encode {
+        /// The frame description.
+        #[command(flatten)]
+        source: FrameSource,
+        /// The alive counter's value, when the description names a counter.
+        #[arg(long, default_value_t = 0)]
+        count: u64,
+        /// Physical signal values.
+        #[arg(value_name = "SIGNAL=VALUE")]
+        values: Vec<String>,
+    },
+    /// Print the signal values of a frame given as candump writes it.
+    Decode {
+        /// The frame description.
+        #[command(flatten)]
+        source: FrameSource,
+        /// The frame: `ID#DATA`.
+        #[arg(value_name = "ID#DATA")]
+        data: String,
+    },
 }
 
 /// `vpt rules ...`.
@@ -171,5 +219,16 @@ pub enum ExportFormat {
 pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<ExitCode> {
     match cli.command {
         Command::Rules(cmd) => rules::run(cmd, input, out),
+        Command::Can(cmd) => can::run(cmd, out),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_well_formed() {
+        super::Cli::command().debug_assert();
     }
 }

@@ -1,7 +1,8 @@
 //! The park shuttle's lateral control and the `vpt` command.
 //!
-//! For now this crate holds the `vpt rules` commands over the fuzzy engine; the controller
-//! plugins, the incremental PID of the paper's eqs 3-6..3-11 and the CAN output follow.
+//! The lateral controllers as plugins ([`plugins`]: the paper's fuzzy-PID, a crisp PID, pure
+//! pursuit, Stanley), the incremental PID of the paper's eqs 3-6..3-11 ([`pid`]), the steering
+//! limits ([`steering`]), CAN frames and sinks ([`can`]) and the `vpt` command ([`cli`]).
 
 #![deny(missing_docs)]
 #![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used))]
@@ -9,6 +10,9 @@
 pub mod can;
 pub mod cli;
 pub mod error;
+pub mod pid;
 pub mod plot;
+pub mod plugins;
+pub mod steering;
 
 pub use error::{Error, Result};

@@ -1,1 +1,50 @@
-//! lane-vision: filled by the lane-vision issue.
+//! lane-vision: the park shuttle's per-frame lane pipeline (paper sections 3.1 and 3.2), from a
+//! camera image to the error of distance (EOD) and the error of angle (EOA) of the tracked line.
+//!
+//! This crate now holds the measurement type the controllers consume; the pipeline stages
+//! (inverse perspective mapping, channels, CLAHE, votes, sliding windows with Kalman filters,
+//! the polynomial fit) are the lane-vision issue's work.
+//!
+//! Signs (design.md): EOD > 0 when the tracked line's far point lies right of the image centre,
+//! EOA > 0 when the line turns right there; curvature > 0 when it bends right.
+
+#![deny(missing_docs)]
+
+use serde::{Deserialize, Serialize};
+
+/// What one frame says about the tracked line, in ground units. Never NaN.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LaneMeasurement {
+    /// Error of distance: lateral offset of the line's far point from the image centre line,
+    /// metres, > 0 to the right.
+    pub eod_m: f64,
+    /// Error of angle: the line's tangent angle at the far point, degrees, > 0 turning right.
+    pub eoa_deg: f64,
+    /// Curvature of the fitted line at the far point, 1/m, > 0 bending right.
+    pub curvature_per_m: f64,
+    /// Sliding windows that saw the line in this frame.
+    pub windows_seen: u32,
+    /// Sliding windows in all.
+    pub windows_total: u32,
+    /// RMS residual of the fit, metres.
+    pub residual_m: f64,
+    /// Too few windows saw the line: the values are the filters' prediction, not a measurement.
+    pub lost: bool,
+}
+
+impl LaneMeasurement {
+    /// A confident measurement of a line at `eod_m` and `eoa_deg` (for tests and the
+    /// simulator's ideal perception).
+    #[must_use]
+    pub fn ideal(eod_m: f64, eoa_deg: f64, curvature_per_m: f64) -> Self {
+        Self {
+            eod_m,
+            eoa_deg,
+            curvature_per_m,
+            windows_seen: 12,
+            windows_total: 12,
+            residual_m: 0.0,
+            lost: false,
+        }
+    }
+}

@@ -9,6 +9,13 @@
 //! EOA > 0 when the line turns right there; curvature > 0 when it bends right.
 
 #![deny(missing_docs)]
+#![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used))]
+
+pub mod camera;
+pub mod clahe;
+pub mod color;
+pub mod image;
+pub mod ipm;
 
 use serde::{Deserialize, Serialize};
 

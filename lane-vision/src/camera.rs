@@ -1,0 +1,410 @@
+//! The camera model and inverse perspective mapping (paper eqs 3-1..3-4).
+//!
+//! World frame W (IPM only): x lateral to the right, y forward, z up; the camera at (d, l, h),
+//! yaw gamma from the y axis (> 0 towards +x), pitch theta below the horizon. Image: u to the
+//! right, v downwards, `R_u x R_v` pixels, half fields of view alpha_u, alpha_v.
+//!
+//! The paper's model is linear in angle: pixel column u looks at the azimuth
+//! `2 alpha_u u / (R_u - 1) - alpha_u + gamma`, row v at the depression
+//! `2 alpha_v v / (R_v - 1) - alpha_v + theta` (eqs 3-1/3-2); eqs 3-3/3-4 invert it. A camera whose
+//! mounting is not measured is described instead by a ground homography from four image/ground
+//! point pairs.
+
+use std::f64::consts::FRAC_PI_2;
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Errors of camera descriptions.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CameraError {
+    /// The RON text does not describe a camera.
+    #[error("{file}:{line}:{column}: {message}")]
+    Syntax {
+        /// File name.
+        file: String,
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// ron's message.
+        message: String,
+    },
+    /// A value that makes no camera.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// A camera mounted as the paper describes it (degrees and metres, as written in RON).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountedCamera {
+    /// Lateral position d, metres (W frame x).
+    pub d_m: f64,
+    /// Longitudinal position l, metres (W frame y).
+    pub l_m: f64,
+    /// Height h above the ground, metres.
+    pub h_m: f64,
+    /// Yaw gamma, degrees (> 0 looks right).
+    pub yaw_deg: f64,
+    /// Pitch theta below the horizon, degrees.
+    pub pitch_deg: f64,
+    /// Half horizontal field of view alpha_u, degrees.
+    pub half_fov_u_deg: f64,
+    /// Half vertical field of view alpha_v, degrees.
+    pub half_fov_v_deg: f64,
+    /// Image width R_u, pixels.
+    pub width_px: u32,
+    /// Image height R_v, pixels.
+    pub height_px: u32,
+}
+
+/// A camera known only by where four image points lie on the ground.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HomographyCamera {
+    /// Image width, pixels.
+    pub width_px: u32,
+    /// Image height, pixels.
+    pub height_px: u32,
+    /// Four `(u, v)` image points, pixels.
+    pub image_points: [(f64, f64); 4],
+    /// The same four points on the ground, `(x, y)` metres in the W frame.
+    pub ground_points: [(f64, f64); 4],
+}
+
+/// A camera description, as `cameras/*.ron` write it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum CameraConfig {
+    /// Measured mounting (the paper's model).
+    Mounted(MountedCamera),
+    /// A ground homography.
+    Homography(HomographyCamera),
+}
+
+/// A validated camera, ready for the two mappings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Camera {
+    /// The paper's angle-linear model, angles in radians.
+    Mounted {
+        /// The description.
+        config: MountedCamera,
+        /// (gamma, theta, alpha_u, alpha_v) in radians.
+        angles: (f64, f64, f64, f64),
+    },
+    /// Image to ground and ground to image homographies.
+    Homography {
+        /// The description.
+        config: HomographyCamera,
+        /// Maps (u, v, 1) to (x, y, 1) up to scale.
+        to_ground: Matrix3<f64>,
+        /// Maps (x, y, 1) to (u, v, 1) up to scale.
+        to_image: Matrix3<f64>,
+    },
+}
+
+fn homography(from: &[(f64, f64); 4], to: &[(f64, f64); 4]) -> Option<Matrix3<f64>> {
+    // The direct linear transform with h33 = 1: eight equations in eight unknowns.
+    let mut a = SMatrix::<f64, 8, 8>::zeros();
+    let mut b = SVector::<f64, 8>::zeros();
+    for (k, (&(x, y), &(u, v))) in from.iter().zip(to).enumerate() {
+        let r = 2 * k;
+        a.row_mut(r)
+            .copy_from_slice(&[x, y, 1.0, 0.0, 0.0, 0.0, -u * x, -u * y]);
+        a.row_mut(r + 1)
+            .copy_from_slice(&[0.0, 0.0, 0.0, x, y, 1.0, -v * x, -v * y]);
+        b[r] = u;
+        b[r + 1] = v;
+    }
+    let h = a.lu().solve(&b)?;
+    let m = Matrix3::new(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], 1.0);
+    m.iter().all(|v| v.is_finite()).then_some(m)
+}
+
+impl Camera {
+    /// Reads a camera description from RON; `file` names it in messages.
+    ///
+    /// # Errors
+    /// ron's message with its position, or an invalid camera.
+    pub fn from_ron(text: &str, file: &str) -> Result<Self, CameraError> {
+        let options = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
+        let config: CameraConfig = options.from_str(text).map_err(|e| CameraError::Syntax {
+            file: file.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        Self::new(config).map_err(|e| CameraError::Invalid(format!("{file}: {e}")))
+    }
+
+    /// Validates a description.
+    ///
+    /// # Errors
+    /// Non-finite or impossible values, named.
+    pub fn new(config: CameraConfig) -> Result<Self, CameraError> {
+        let bad = |m: String| CameraError::Invalid(m);
+        match config {
+            CameraConfig::Mounted(c) => {
+                let values = [
+                    c.d_m,
+                    c.l_m,
+                    c.h_m,
+                    c.yaw_deg,
+                    c.pitch_deg,
+                    c.half_fov_u_deg,
+                    c.half_fov_v_deg,
+                ];
+                if values.iter().any(|v| !v.is_finite()) {
+                    return Err(bad(format!("camera values must be finite: {c:?}")));
+                }
+                if c.h_m <= 0.0 {
+                    return Err(bad(format!("camera height must be > 0 m, got {}", c.h_m)));
+                }
+                if !(0.0 < c.half_fov_u_deg
+                    && c.half_fov_u_deg < 90.0
+                    && 0.0 < c.half_fov_v_deg
+                    && c.half_fov_v_deg < 90.0)
+                {
+                    return Err(bad(format!(
+                        "half fields of view must lie in (0, 90) deg, got {} and {}",
+                        c.half_fov_u_deg, c.half_fov_v_deg
+                    )));
+                }
+                if c.width_px < 2 || c.height_px < 2 {
+                    return Err(bad(format!(
+                        "image must be at least 2x2 pixels, got {}x{}",
+                        c.width_px, c.height_px
+                    )));
+                }
+                if c.pitch_deg + c.half_fov_v_deg <= 0.0 {
+                    return Err(bad(format!(
+                        "pitch {} deg and half vertical FOV {} deg see no ground",
+                        c.pitch_deg, c.half_fov_v_deg
+                    )));
+                }
+                let angles = (
+                    c.yaw_deg.to_radians(),
+                    c.pitch_deg.to_radians(),
+                    c.half_fov_u_deg.to_radians(),
+                    c.half_fov_v_deg.to_radians(),
+                );
+                Ok(Self::Mounted { config: c, angles })
+            }
+            CameraConfig::Homography(c) => {
+                if c.width_px < 2 || c.height_px < 2 {
+                    return Err(bad(format!(
+                        "image must be at least 2x2 pixels, got {}x{}",
+                        c.width_px, c.height_px
+                    )));
+                }
+                let to_ground = homography(&c.image_points, &c.ground_points).ok_or_else(|| bad("the four point pairs do not define a homography (three of them in a line?)".into()))?;
+                let to_image = to_ground
+                    .try_inverse()
+                    .ok_or_else(|| bad("the homography is singular".into()))?;
+                Ok(Self::Homography {
+                    config: c,
+                    to_ground,
+                    to_image,
+                })
+            }
+        }
+    }
+
+    /// Image size `(width, height)` in pixels.
+    #[must_use]
+    pub fn size(&self) -> (u32, u32) {
+        match self {
+            Self::Mounted { config, .. } => (config.width_px, config.height_px),
+            Self::Homography { config, .. } => (config.width_px, config.height_px),
+        }
+    }
+
+    /// Eqs 3-1/3-2: the ground point `(x, y)` in metres seen at pixel `(u, v)`; `None` at or
+    /// above the horizon.
+    #[must_use]
+    pub fn pixel_to_ground(&self, u: f64, v: f64) -> Option<(f64, f64)> {
+        match self {
+            Self::Mounted {
+                config: c,
+                angles: (gamma, theta, au, av),
+            } => {
+                let depression = 2.0 * av / f64::from(c.height_px - 1) * v - av + theta;
+                if depression <= 1e-9 || depression >= FRAC_PI_2 {
+                    return None;
+                }
+                let azimuth = 2.0 * au / f64::from(c.width_px - 1) * u - au + gamma;
+                let range = c.h_m / depression.tan();
+                if range <= 0.0 {
+                    return None;
+                }
+                Some((range * azimuth.sin() + c.d_m, range * azimuth.cos() + c.l_m))
+            }
+            Self::Homography { to_ground, .. } => {
+                let p = to_ground * Vector3::new(u, v, 1.0);
+                (p.z.abs() > 1e-12).then(|| (p.x / p.z, p.y / p.z))
+            }
+        }
+    }
+
+    /// Eqs 3-3/3-4: the pixel `(u, v)` where ground point `(x, y)` appears (possibly outside the
+    /// image); `None` for points the camera cannot see (behind it).
+    #[must_use]
+    pub fn ground_to_pixel(&self, x: f64, y: f64) -> Option<(f64, f64)> {
+        match self {
+            Self::Mounted {
+                config: c,
+                angles: (gamma, theta, au, av),
+            } => {
+                let (dx, dy) = (x - c.d_m, y - c.l_m);
+                let range = dx.hypot(dy);
+                if range <= 0.0 || dy <= 0.0 {
+                    return None;
+                }
+                let v =
+                    f64::from(c.height_px - 1) * ((c.h_m / range).atan() + av - theta) / (2.0 * av);
+                let u = f64::from(c.width_px - 1) * ((dx / dy).atan() + au - gamma) / (2.0 * au);
+                Some((u, v))
+            }
+            Self::Homography { to_image, .. } => {
+                let p = to_image * Vector3::new(x, y, 1.0);
+                (p.z > 1e-12 || p.z < -1e-12).then(|| (p.x / p.z, p.y / p.z))
+            }
+        }
+    }
+
+    /// The image row of the horizon (rows above it see no ground), for mounted cameras.
+    #[must_use]
+    pub fn horizon_row(&self) -> Option<f64> {
+        match self {
+            Self::Mounted {
+                config: c,
+                angles: (_, theta, _, av),
+            } => Some((av - theta) * f64::from(c.height_px - 1) / (2.0 * av)),
+            Self::Homography { .. } => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn park() -> Camera {
+        Camera::new(CameraConfig::Mounted(MountedCamera {
+            d_m: 0.0,
+            l_m: 0.0,
+            h_m: 0.8,
+            yaw_deg: 0.0,
+            pitch_deg: 20.0,
+            half_fov_u_deg: 30.0,
+            half_fov_v_deg: 22.5,
+            width_px: 320,
+            height_px: 240,
+        }))
+        .expect("valid camera")
+    }
+
+    #[test]
+    fn the_two_mappings_are_inverse() {
+        let cam = park();
+        let horizon = cam.horizon_row().expect("mounted");
+        let mut worst: f64 = 0.0;
+        for v in (0..240).step_by(7) {
+            for u in (0..320).step_by(9) {
+                let (u, v) = (f64::from(u), f64::from(v));
+                if v <= horizon + 1.0 {
+                    assert!(
+                        cam.pixel_to_ground(u, v).is_none() || v > horizon,
+                        "row {v} above the horizon {horizon}"
+                    );
+                    continue;
+                }
+                let (x, y) = cam.pixel_to_ground(u, v).expect("ground");
+                let (u2, v2) = cam.ground_to_pixel(x, y).expect("pixel");
+                worst = worst.max((u2 - u).abs()).max((v2 - v).abs());
+            }
+        }
+        assert!(worst < 1e-9, "{worst}");
+    }
+
+    #[test]
+    fn centre_pixel_looks_along_the_optical_axis() {
+        let cam = park();
+        // The image centre looks straight ahead at the pitch angle: range h / tan(theta).
+        let (x, y) = cam.pixel_to_ground(159.5, 119.5).expect("ground");
+        assert!(x.abs() < 1e-12);
+        assert!((y - 0.8 / 20f64.to_radians().tan()).abs() < 1e-12, "{y}");
+        // Right of the axis is +x, the bottom row is nearest.
+        let (xr, _) = cam.pixel_to_ground(300.0, 200.0).expect("ground");
+        assert!(xr > 0.0);
+        let (_, near) = cam.pixel_to_ground(159.5, 239.0).expect("ground");
+        let (_, far) = cam.pixel_to_ground(159.5, 130.0).expect("ground");
+        assert!(near < far);
+    }
+
+    #[test]
+    fn agrees_with_a_pinhole_camera_where_the_models_coincide() {
+        // A pinhole camera with the same pose: along the centre column and row the two models
+        // give the same ray at the centre and the image edges (where the angles match the fields
+        // of view), and differ in between by the angle-linear model's compression.
+        let cam = park();
+        let (theta, av) = (20f64.to_radians(), 22.5f64.to_radians());
+        let f_v = 119.5 / av.tan();
+        let mut worst: f64 = 0.0;
+        for y in [2.5, 3.0, 4.0, 6.0, 10.0] {
+            let (_, v) = cam.ground_to_pixel(0.0, y).expect("pixel");
+            let depression = (0.8 / y).atan();
+            let v_pinhole = 119.5 + f_v * (depression - theta).tan();
+            worst = worst.max((v - v_pinhole).abs());
+        }
+        // For a 22.5 deg half FOV the two differ by under 3 px along the column.
+        assert!(worst < 3.0, "{worst}");
+        let edge = theta + av;
+        let (_, v_edge) = cam.ground_to_pixel(0.0, 0.8 / edge.tan()).expect("pixel");
+        assert!((v_edge - 239.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn homography_from_four_points() {
+        let cam = park();
+        let px = [
+            (40.0, 230.0),
+            (280.0, 230.0),
+            (200.0, 140.0),
+            (120.0, 140.0),
+        ];
+        let ground = px.map(|(u, v)| cam.pixel_to_ground(u, v).expect("ground"));
+        let h = Camera::new(CameraConfig::Homography(HomographyCamera {
+            width_px: 320,
+            height_px: 240,
+            image_points: px,
+            ground_points: ground,
+        }))
+        .expect("homography");
+        for (u, v) in px {
+            let (x, y) = h.pixel_to_ground(u, v).expect("ground");
+            let (u2, v2) = h.ground_to_pixel(x, y).expect("pixel");
+            assert!((u2 - u).abs() < 1e-6 && (v2 - v).abs() < 1e-6);
+        }
+        let e = Camera::new(CameraConfig::Homography(HomographyCamera {
+            width_px: 320,
+            height_px: 240,
+            image_points: [(0.0, 0.0), (1.0, 1.0), (2.0, 2.0), (3.0, 3.0)],
+            ground_points: ground,
+        }));
+        assert!(e.is_err());
+    }
+
+    #[test]
+    fn impossible_cameras_are_refused() {
+        let text = "Mounted(d_m: 0.0, l_m: 0.0, h_m: 0.8, yaw_deg: 0.0, pitch_deg: -30.0, half_fov_u_deg: 30.0, half_fov_v_deg: 22.5, width_px: 320, height_px: 240)";
+        let e = Camera::from_ron(text, "bad.ron").expect_err("sees no ground");
+        assert!(e.to_string().contains("see no ground"), "{e}");
+        let e =
+            Camera::from_ron(&text.replace("h_m: 0.8", "h_m: 0.0"), "bad.ron").expect_err("height");
+        assert!(e.to_string().contains("height must be > 0"), "{e}");
+        let e = Camera::from_ron(&text.replace("h_m", "hm"), "bad.ron").expect_err("syntax");
+        assert!(e.to_string().starts_with("bad.ron:1:"), "{e}");
+    }
+}

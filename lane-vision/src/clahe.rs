@@ -1,0 +1,214 @@
+//! Contrast Limited Adaptive Histogram Equalization (Zuiderveld 1994; paper ref. [17]) with
+//! OpenCV's exact procedure (`cv::createCLAHE`): per-tile histograms (the image padded by
+//! reflection to a whole number of tiles, as OpenCV pads it), clipping at `max(1, clip x tile area / 256)`, the
+//! clipped count spread evenly with the remainder on every `256 / residual`-th bin, cumulative
+//! look-up tables scaled by `255 / tile area`, and bilinear interpolation between the four
+//! nearest tiles' tables. Hand-written: imageproc has global equalisation only.
+
+use crate::image::Gray;
+
+/// CLAHE parameters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClaheConfig {
+    /// Clip limit relative to a flat histogram (OpenCV's default 40; the pipeline's 2.0).
+    pub clip_limit: f64,
+    /// Tiles across.
+    pub tiles_x: usize,
+    /// Tiles down.
+    pub tiles_y: usize,
+}
+
+impl Default for ClaheConfig {
+    /// The pipeline's default: clip 2.0 on 8 x 8 tiles.
+    fn default() -> Self {
+        Self {
+            clip_limit: 2.0,
+            tiles_x: 8,
+            tiles_y: 8,
+        }
+    }
+}
+
+/// CLAHE with reusable tables.
+#[derive(Debug, Clone)]
+pub struct Clahe {
+    config: ClaheConfig,
+    luts: Vec<[u8; 256]>,
+    /// Per column: (tile 1, tile 2, weight of tile 2) of the interpolation.
+    columns: Vec<(usize, usize, f32)>,
+}
+
+/// OpenCV's BORDER_REFLECT_101 index into `0..n`.
+fn reflect101(i: isize, n: usize) -> usize {
+    let n = n as isize;
+    if n == 1 {
+        return 0;
+    }
+    let period = 2 * (n - 1);
+    let mut j = i.rem_euclid(period);
+    if j >= n {
+        j = period - j;
+    }
+    j as usize
+}
+
+impl Clahe {
+    /// CLAHE with `config` (tiles at least 1 each).
+    #[must_use]
+    pub fn new(config: ClaheConfig) -> Self {
+        let config = ClaheConfig {
+            tiles_x: config.tiles_x.max(1),
+            tiles_y: config.tiles_y.max(1),
+            ..config
+        };
+        Self {
+            config,
+            luts: vec![[0; 256]; config.tiles_x * config.tiles_y],
+            columns: Vec::new(),
+        }
+    }
+
+    /// Equalises `src` into `dst` (resized to match).
+    pub fn apply(&mut self, src: &Gray, dst: &mut Gray) {
+        let (w, h) = (src.width, src.height);
+        dst.resize(w, h);
+        if w == 0 || h == 0 {
+            return;
+        }
+        let (tx, ty) = (self.config.tiles_x, self.config.tiles_y);
+        // OpenCV pads only when a side is not a whole number of tiles, and then pads both sides
+        // by `tiles - size % tiles`: a side already divisible grows by a whole tile.
+        let (ew, eh) = if w % tx == 0 && h % ty == 0 {
+            (w, h)
+        } else {
+            (w + tx - w % tx, h + ty - h % ty)
+        };
+        let (tw, th) = (ew / tx, eh / ty);
+        let area = tw * th;
+        let clip = if self.config.clip_limit > 0.0 {
+            ((self.config.clip_limit * area as f64 / 256.0) as usize).max(1)
+        } else {
+            0
+        };
+        let lut_scale = 255.0f32 / area as f32;
+        for j in 0..ty {
+            for i in 0..tx {
+                let mut hist = [0usize; 256];
+                for y in j * th..(j + 1) * th {
+                    let sy = reflect101(y as isize, h);
+                    let row = &src.data[sy * w..(sy + 1) * w];
+                    for x in i * tw..(i + 1) * tw {
+                        let sx = if x < w { x } else { reflect101(x as isize, w) };
+                        hist[usize::from(row[sx])] += 1;
+                    }
+                }
+                if clip > 0 {
+                    let mut clipped = 0;
+                    for v in &mut hist {
+                        if *v > clip {
+                            clipped += *v - clip;
+                            *v = clip;
+                        }
+                    }
+                    let batch = clipped / 256;
+                    let mut residual = clipped - batch * 256;
+                    for v in &mut hist {
+                        *v += batch;
+                    }
+                    if residual != 0 {
+                        let step = (256 / residual).max(1);
+                        let mut k = 0;
+                        while k < 256 && residual > 0 {
+                            hist[k] += 1;
+                            k += step;
+                            residual -= 1;
+                        }
+                    }
+                }
+                let lut = &mut self.luts[j * tx + i];
+                let mut sum = 0usize;
+                for (v, out) in hist.iter().zip(lut.iter_mut()) {
+                    sum += v;
+                    *out = (sum as f32 * lut_scale).round_ties_even().clamp(0.0, 255.0) as u8;
+                }
+            }
+        }
+        let (inv_tw, inv_th) = (1.0f32 / tw as f32, 1.0f32 / th as f32);
+        let tile = |f: f32, n: usize| -> (usize, usize, f32) {
+            let f1 = f.floor();
+            let a = f - f1;
+            let t1 = f1 as isize;
+            (
+                (t1.max(0) as usize).min(n - 1),
+                ((t1 + 1).max(0) as usize).min(n - 1),
+                a,
+            )
+        };
+        self.columns.clear();
+        self.columns
+            .extend((0..w).map(|x| tile(x as f32 * inv_tw - 0.5, tx)));
+        for y in 0..h {
+            let (ty1, ty2, ya) = tile(y as f32 * inv_th - 0.5, ty);
+            let row = &src.data[y * w..(y + 1) * w];
+            let out = &mut dst.data[y * w..(y + 1) * w];
+            for (x, (&v, o)) in row.iter().zip(out.iter_mut()).enumerate() {
+                let (tx1, tx2, xa) = self.columns[x];
+                let v = usize::from(v);
+                let l = |t: usize, i: usize| f32::from(self.luts[t * tx + i][v]);
+                let res = (l(ty1, tx1) * (1.0 - xa) + l(ty1, tx2) * xa) * (1.0 - ya)
+                    + (l(ty2, tx1) * (1.0 - xa) + l(ty2, tx2) * xa) * ya;
+                *o = res.round_ties_even().clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reflect_101_indices() {
+        assert_eq!(reflect101(5, 5), 3);
+        assert_eq!(reflect101(6, 5), 2);
+        assert_eq!(reflect101(-1, 5), 1);
+        assert_eq!(reflect101(3, 1), 0);
+    }
+
+    #[test]
+    fn a_flat_image_stays_flat() {
+        let mut c = Clahe::new(ClaheConfig::default());
+        let src = Gray {
+            width: 64,
+            height: 64,
+            data: vec![100; 64 * 64],
+        };
+        let mut dst = Gray::default();
+        c.apply(&src, &mut dst);
+        let first = dst.data[0];
+        assert!(dst.data.iter().all(|&v| v == first));
+    }
+
+    #[test]
+    fn contrast_is_stretched_within_the_clip_limit() {
+        // A dim, low-contrast image: CLAHE widens its range.
+        let src = Gray {
+            width: 80,
+            height: 80,
+            data: (0..6400).map(|k| 100 + ((k * 7919) % 11) as u8).collect(),
+        };
+        let mut dst = Gray::default();
+        Clahe::new(ClaheConfig {
+            clip_limit: 40.0,
+            tiles_x: 4,
+            tiles_y: 4,
+        })
+        .apply(&src, &mut dst);
+        let (lo, hi) = dst
+            .data
+            .iter()
+            .fold((255u8, 0u8), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(hi - lo > 100, "{lo}..{hi}");
+    }
+}

@@ -1,0 +1,192 @@
+//! The bird's-eye view by reverse mapping (eqs 3-3/3-4): each pixel of the view looks up where
+//! its ground point appears in the camera image, once per camera in a remap table, then every
+//! frame samples the image bilinearly through the table. View pixels outside the image or above
+//! the horizon are marked invalid, not painted black.
+
+use serde::{Deserialize, Serialize};
+
+use crate::camera::{Camera, CameraError};
+use crate::image::{Gray, Rgb};
+
+/// The ground area the bird's-eye view shows, metres in the W frame, and its resolution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BirdsEyeConfig {
+    /// Left edge (x < 0 is left), metres.
+    pub left_m: f64,
+    /// Right edge, metres.
+    pub right_m: f64,
+    /// Nearest distance ahead, metres.
+    pub near_m: f64,
+    /// Farthest distance ahead, metres.
+    pub far_m: f64,
+    /// Ground size of one view pixel, metres.
+    pub m_per_px: f64,
+}
+
+impl Default for BirdsEyeConfig {
+    /// The park camera's view: 2.5 m either side, 2 m to 12 m ahead, 5 cm pixels (100 x 200).
+    fn default() -> Self {
+        Self {
+            left_m: -2.5,
+            right_m: 2.5,
+            near_m: 2.0,
+            far_m: 12.0,
+            m_per_px: 0.05,
+        }
+    }
+}
+
+/// Marks a view pixel that sees nothing of the image.
+const INVALID: u32 = u32::MAX;
+
+/// The remap table of one camera and view.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BirdsEye {
+    config: BirdsEyeConfig,
+    width: usize,
+    height: usize,
+    source_width: usize,
+    source_height: usize,
+    /// Per view pixel: index of the top-left source pixel, or [`INVALID`].
+    index: Vec<u32>,
+    /// Per view pixel: bilinear weights (x, y) in 1/256.
+    weight: Vec<(u16, u16)>,
+    valid: Gray,
+}
+
+impl BirdsEye {
+    /// Builds the table for `camera` and `config`.
+    ///
+    /// # Errors
+    /// A view with no pixels, or one whose far edge lies at or beyond the camera's horizon (the
+    /// view would then stretch the sky over the road).
+    pub fn new(camera: &Camera, config: BirdsEyeConfig) -> Result<Self, CameraError> {
+        let bad = |m: String| CameraError::Invalid(m);
+        let c = config;
+        if !(c.m_per_px > 0.0 && c.right_m > c.left_m && c.far_m > c.near_m && c.near_m > 0.0) {
+            return Err(bad(format!(
+                "bird's-eye view needs left < right, 0 < near < far and m_per_px > 0, got {c:?}"
+            )));
+        }
+        let width = ((c.right_m - c.left_m) / c.m_per_px).round() as usize;
+        let height = ((c.far_m - c.near_m) / c.m_per_px).round() as usize;
+        if width == 0 || height == 0 || width * height > 4_000_000 {
+            return Err(bad(format!("bird's-eye view of {width}x{height} pixels")));
+        }
+        if let (Some(h), Some((_, v))) =
+            (camera.horizon_row(), camera.ground_to_pixel(0.0, c.far_m))
+        {
+            if v <= h + 0.5 {
+                return Err(bad(format!(
+                    "the far edge of the bird's-eye view ({} m) reaches the horizon",
+                    c.far_m
+                )));
+            }
+        }
+        let (sw, sh) = camera.size();
+        let (sw, sh) = (sw as usize, sh as usize);
+        let mut index = vec![INVALID; width * height];
+        let mut weight = vec![(0u16, 0u16); width * height];
+        let mut valid = Gray::new(width, height);
+        for row in 0..height {
+            // Row 0 is the far edge: forward is up in the view.
+            let y = c.far_m - (row as f64 + 0.5) * c.m_per_px;
+            for col in 0..width {
+                let x = c.left_m + (col as f64 + 0.5) * c.m_per_px;
+                let Some((u, v)) = camera.ground_to_pixel(x, y) else {
+                    continue;
+                };
+                if !(u >= 0.0 && v >= 0.0 && u <= (sw - 1) as f64 && v <= (sh - 1) as f64) {
+                    continue;
+                }
+                if camera.horizon_row().is_some_and(|h| v <= h) {
+                    continue;
+                }
+                let (u0, v0) = (
+                    (u.floor() as usize).min(sw - 2),
+                    (v.floor() as usize).min(sh - 2),
+                );
+                let k = row * width + col;
+                index[k] = (v0 * sw + u0) as u32;
+                weight[k] = (
+                    ((u - u0 as f64) * 256.0).round() as u16,
+                    ((v - v0 as f64) * 256.0).round() as u16,
+                );
+                valid.data[k] = 255;
+            }
+        }
+        Ok(Self {
+            config,
+            width,
+            height,
+            source_width: sw,
+            source_height: sh,
+            index,
+            weight,
+            valid,
+        })
+    }
+
+    /// The view's configuration.
+    #[must_use]
+    pub fn config(&self) -> &BirdsEyeConfig {
+        &self.config
+    }
+
+    /// View size `(width, height)` in pixels.
+    #[must_use]
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// 255 where the view sees the image, 0 elsewhere.
+    #[must_use]
+    pub fn valid(&self) -> &Gray {
+        &self.valid
+    }
+
+    /// Ground `(x, y)` of view pixel centre `(col, row)`.
+    #[must_use]
+    pub fn ground_of(&self, col: f64, row: f64) -> (f64, f64) {
+        (
+            self.config.left_m + (col + 0.5) * self.config.m_per_px,
+            self.config.far_m - (row + 0.5) * self.config.m_per_px,
+        )
+    }
+
+    /// Warps a camera frame into `dst` (resized to the view); invalid pixels are set to 0 and
+    /// marked in [`BirdsEye::valid`].
+    ///
+    /// # Errors
+    /// A frame of another size than the camera's.
+    pub fn warp(&self, src: &Rgb, dst: &mut Rgb) -> Result<(), CameraError> {
+        if src.width != self.source_width || src.height != self.source_height {
+            return Err(CameraError::Invalid(format!(
+                "frame of {}x{} pixels, the camera gives {}x{}",
+                src.width, src.height, self.source_width, self.source_height
+            )));
+        }
+        dst.resize(self.width, self.height);
+        let stride = src.width * 3;
+        for (k, (&i, &(wx, wy))) in self.index.iter().zip(&self.weight).enumerate() {
+            let out = &mut dst.data[3 * k..3 * k + 3];
+            if i == INVALID {
+                out.fill(0);
+                continue;
+            }
+            let base = 3 * i as usize;
+            let (wx, wy) = (u32::from(wx), u32::from(wy));
+            for ch in 0..3 {
+                let p00 = u32::from(src.data[base + ch]);
+                let p01 = u32::from(src.data[base + 3 + ch]);
+                let p10 = u32::from(src.data[base + stride + ch]);
+                let p11 = u32::from(src.data[base + stride + 3 + ch]);
+                let top = p00 * (256 - wx) + p01 * wx;
+                let bottom = p10 * (256 - wx) + p11 * wx;
+                out[ch] = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16) as u8;
+            }
+        }
+        Ok(())
+    }
+}

@@ -116,8 +116,8 @@ impl Clahe {
                     for v in &mut hist {
                         *v += batch;
                     }
-                    if residual != 0 {
-                        let step = (256 / residual).max(1);
+                    if let Some(step) = 256usize.checked_div(residual) {
+                        let step = step.max(1);
                         let mut k = 0;
                         while k < 256 && residual > 0 {
                             hist[k] += 1;

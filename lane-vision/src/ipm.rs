@@ -177,14 +177,14 @@ impl BirdsEye {
             }
             let base = 3 * i as usize;
             let (wx, wy) = (u32::from(wx), u32::from(wy));
-            for ch in 0..3 {
+            for (ch, o) in out.iter_mut().enumerate() {
                 let p00 = u32::from(src.data[base + ch]);
                 let p01 = u32::from(src.data[base + 3 + ch]);
                 let p10 = u32::from(src.data[base + stride + ch]);
                 let p11 = u32::from(src.data[base + stride + 3 + ch]);
                 let top = p00 * (256 - wx) + p01 * wx;
                 let bottom = p10 * (256 - wx) + p11 * wx;
-                out[ch] = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16) as u8;
+                *o = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16) as u8;
             }
         }
         Ok(())

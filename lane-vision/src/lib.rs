@@ -1,9 +1,11 @@
 //! lane-vision: the park shuttle's per-frame lane pipeline (paper sections 3.1 and 3.2), from a
 //! camera image to the error of distance (EOD) and the error of angle (EOA) of the tracked line.
 //!
-//! This crate now holds the measurement type the controllers consume; the pipeline stages
-//! (inverse perspective mapping, channels, CLAHE, votes, sliding windows with Kalman filters,
-//! the polynomial fit) are the lane-vision issue's work.
+//! Stages, each usable on its own: [`camera`] (eqs 3-1..3-4 and homographies), [`ipm`] (the
+//! bird's-eye remap), [`color`] (LAB B, HSV V, HLS L as OpenCV scales them), [`clahe`]
+//! (OpenCV's CLAHE, hand-written: imageproc has global equalisation only), [`track`] (votes,
+//! sliding windows with Kalman filters, the fit); [`LanePipeline`] runs them all with reused
+//! buffers.
 //!
 //! Signs (design.md): EOD > 0 when the tracked line's far point lies right of the image centre,
 //! EOA > 0 when the line turns right there; curvature > 0 when it bends right.
@@ -16,6 +18,11 @@ pub mod clahe;
 pub mod color;
 pub mod image;
 pub mod ipm;
+pub mod pipeline;
+pub mod track;
+
+pub use camera::Camera;
+pub use pipeline::{FrameResult, LanePipeline, PipelineConfig};
 
 use serde::{Deserialize, Serialize};
 

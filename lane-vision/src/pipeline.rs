@@ -1,0 +1,321 @@
+//! The whole per-frame pipeline with its reused buffers: bird's-eye view, channels, CLAHE,
+//! votes, sliding windows per line, fits, and the measurement of the line the configuration
+//! names. After the first frame it allocates nothing.
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::camera::{Camera, CameraError};
+use crate::clahe::{Clahe, ClaheConfig};
+use crate::color::{channels, ChannelTables};
+use crate::image::{Gray, Rgb};
+use crate::ipm::{BirdsEye, BirdsEyeConfig};
+use crate::track::{fit, vote, LineFit, LineTracker, Thresholds, WindowConfig};
+use crate::LaneMeasurement;
+
+/// A painted line the pipeline tracks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineConfig {
+    /// Name (`centre`).
+    pub name: String,
+    /// Where start-up looks for it, metres (W frame x).
+    pub start_x_m: f64,
+    /// Lateral offset of the path to follow from this line, metres (0: drive on it).
+    #[serde(default)]
+    pub offset_m: f64,
+}
+
+/// Everything the pipeline needs besides the camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PipelineConfig {
+    /// The bird's-eye view.
+    pub birdseye: BirdsEyeConfig,
+    /// CLAHE on each channel.
+    pub clahe: ClaheConfig,
+    /// Channel thresholds and the vote.
+    pub thresholds: Thresholds,
+    /// Sliding windows.
+    pub windows: WindowConfig,
+    /// Degree of the fit, 1..=3.
+    pub degree: usize,
+    /// Distance ahead of the camera of the far point where EOD and EOA are read, metres.
+    pub far_point_m: f64,
+    /// The lines to track.
+    pub lines: Vec<LineConfig>,
+    /// The line whose EOD and EOA the controller gets.
+    pub track: String,
+    /// Compute LAB b exactly per pixel (slower) instead of from a 6-bit table.
+    pub exact_lab: bool,
+}
+
+impl Default for PipelineConfig {
+    /// The park scene: the centre marker and the two edge lines at 1.75 m.
+    fn default() -> Self {
+        Self {
+            birdseye: BirdsEyeConfig::default(),
+            clahe: ClaheConfig::default(),
+            thresholds: Thresholds::default(),
+            windows: WindowConfig::default(),
+            degree: 2,
+            far_point_m: 4.0,
+            lines: vec![
+                LineConfig {
+                    name: "centre".into(),
+                    start_x_m: 0.0,
+                    offset_m: 0.0,
+                },
+                LineConfig {
+                    name: "left".into(),
+                    start_x_m: -1.75,
+                    offset_m: 1.75,
+                },
+                LineConfig {
+                    name: "right".into(),
+                    start_x_m: 1.75,
+                    offset_m: -1.75,
+                },
+            ],
+            track: "centre".into(),
+            exact_lab: false,
+        }
+    }
+}
+
+/// Time spent in each stage of one frame, seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    /// Bird's-eye warp.
+    pub warp_s: f64,
+    /// Channel conversion.
+    pub channels_s: f64,
+    /// CLAHE on the three channels.
+    pub clahe_s: f64,
+    /// Thresholds and votes.
+    pub vote_s: f64,
+    /// Windows, filters and fits.
+    pub track_s: f64,
+}
+
+impl StageTimes {
+    /// The whole frame.
+    #[must_use]
+    pub fn total_s(&self) -> f64 {
+        self.warp_s + self.channels_s + self.clahe_s + self.vote_s + self.track_s
+    }
+}
+
+/// What one frame gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameResult {
+    /// The tracked line's measurement (never NaN).
+    pub measurement: LaneMeasurement,
+    /// Every line's fit (`None` where too few windows saw it).
+    pub fits: Vec<Option<LineFit>>,
+    /// Stage timing.
+    pub times: StageTimes,
+}
+
+/// The pipeline and its buffers.
+#[derive(Debug, Clone)]
+pub struct LanePipeline {
+    camera: Camera,
+    config: PipelineConfig,
+    view: BirdsEye,
+    tables: ChannelTables,
+    clahe: Clahe,
+    bird: Rgb,
+    raw: [Gray; 3],
+    eq: [Gray; 3],
+    votes: Gray,
+    trackers: Vec<LineTracker>,
+    tracked: usize,
+    last: LaneMeasurement,
+}
+
+impl LanePipeline {
+    /// Builds the pipeline for `camera`.
+    ///
+    /// # Errors
+    /// A view the camera cannot give (horizon inside it), an unknown tracked line, a degree
+    /// outside 1..=3.
+    pub fn new(camera: Camera, config: PipelineConfig) -> Result<Self, CameraError> {
+        let view = BirdsEye::new(&camera, config.birdseye)?;
+        let tracked = config
+            .lines
+            .iter()
+            .position(|l| l.name == config.track)
+            .ok_or_else(|| {
+                CameraError::Invalid(format!("track '{}' names none of the lines", config.track))
+            })?;
+        if !(1..=3).contains(&config.degree) {
+            return Err(CameraError::Invalid(format!(
+                "fit degree must be 1..=3, got {}",
+                config.degree
+            )));
+        }
+        let bands = config.windows.bands.max(1);
+        Ok(Self {
+            tables: ChannelTables::new(config.exact_lab),
+            clahe: Clahe::new(config.clahe),
+            bird: Rgb::default(),
+            raw: Default::default(),
+            eq: Default::default(),
+            votes: Gray::default(),
+            trackers: config
+                .lines
+                .iter()
+                .map(|l| LineTracker::new(&l.name, l.start_x_m, bands))
+                .collect(),
+            tracked,
+            last: LaneMeasurement {
+                eod_m: 0.0,
+                eoa_deg: 0.0,
+                curvature_per_m: 0.0,
+                windows_seen: 0,
+                windows_total: bands as u32,
+                residual_m: 0.0,
+                lost: true,
+            },
+            camera,
+            config,
+            view,
+        })
+    }
+
+    /// The bird's-eye view after the last frame.
+    #[must_use]
+    pub fn birdseye(&self) -> &Rgb {
+        &self.bird
+    }
+
+    /// The three channels after CLAHE (LAB B, HSV V, HLS L).
+    #[must_use]
+    pub fn equalized(&self) -> &[Gray; 3] {
+        &self.eq
+    }
+
+    /// The vote image (0..=3 per pixel).
+    #[must_use]
+    pub fn votes(&self) -> &Gray {
+        &self.votes
+    }
+
+    /// The line trackers and their windows.
+    #[must_use]
+    pub fn trackers(&self) -> &[LineTracker] {
+        &self.trackers
+    }
+
+    /// The view's remap table.
+    #[must_use]
+    pub fn view(&self) -> &BirdsEye {
+        &self.view
+    }
+
+    /// The camera.
+    #[must_use]
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// Forgets every line (the next frame starts up from histograms).
+    pub fn reset(&mut self) {
+        self.trackers.iter_mut().for_each(LineTracker::reset);
+    }
+
+    /// Runs one frame.
+    ///
+    /// # Errors
+    /// A frame of another size than the camera's.
+    pub fn process(&mut self, frame: &Rgb) -> Result<FrameResult, CameraError> {
+        let mut times = StageTimes::default();
+        let t = Instant::now();
+        self.view.warp(frame, &mut self.bird)?;
+        times.warp_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let [b, v, l] = &mut self.raw;
+        channels(&self.bird, b, v, l, &self.tables);
+        times.channels_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        for (src, dst) in self.raw.iter().zip(self.eq.iter_mut()) {
+            self.clahe.apply(src, dst);
+        }
+        times.clahe_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        vote(
+            &self.eq[0],
+            &self.eq[1],
+            &self.eq[2],
+            self.view.valid(),
+            &self.config.thresholds,
+            &mut self.votes,
+        );
+        times.vote_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let min_vote = self.config.thresholds.min_vote;
+        for tracker in &mut self.trackers {
+            tracker.track(&self.votes, &self.view, &self.config.windows, min_vote);
+        }
+        let fits: Vec<Option<LineFit>> = self
+            .trackers
+            .iter()
+            .map(|t| fit(t, self.config.degree))
+            .collect();
+        times.track_s = t.elapsed().as_secs_f64();
+        let bands = self.config.windows.bands.max(1) as u32;
+        let line = &self.config.lines[self.tracked];
+        let measurement = match &fits[self.tracked] {
+            Some(f) if f.windows_seen >= self.config.windows.min_windows => {
+                let y = self.config.far_point_m;
+                let (gamma, d, l0) = match &self.camera {
+                    Camera::Mounted { config, angles } => (angles.0, config.d_m, config.l_m),
+                    Camera::Homography { .. } => (0.0, 0.0, 0.0),
+                };
+                // The image centre line on the ground: the camera's azimuth gamma through (d, l).
+                let centre = d + (y - l0) * gamma.tan();
+                let slope = f.slope_at(y);
+                let m = LaneMeasurement {
+                    eod_m: f.x_at(y) + line.offset_m - centre,
+                    eoa_deg: slope.atan().to_degrees() - gamma.to_degrees(),
+                    curvature_per_m: f.second_at(y) / (1.0 + slope * slope).powf(1.5),
+                    windows_seen: f.windows_seen as u32,
+                    windows_total: bands,
+                    residual_m: f.residual_m,
+                    lost: false,
+                };
+                if [m.eod_m, m.eoa_deg, m.curvature_per_m, m.residual_m]
+                    .iter()
+                    .all(|v| v.is_finite())
+                {
+                    m
+                } else {
+                    self.lost(bands)
+                }
+            }
+            other => {
+                let mut m = self.lost(bands);
+                m.windows_seen = other.as_ref().map_or(0, |f| f.windows_seen as u32);
+                m
+            }
+        };
+        self.last = measurement;
+        Ok(FrameResult {
+            measurement,
+            fits,
+            times,
+        })
+    }
+
+    /// The last good values, marked lost: the controller holds them while the filters predict.
+    fn lost(&self, bands: u32) -> LaneMeasurement {
+        LaneMeasurement {
+            windows_seen: 0,
+            windows_total: bands,
+            lost: true,
+            ..self.last
+        }
+    }
+}

@@ -1,0 +1,365 @@
+//! Line pixels (paper sec. 3.2.1 step 3-4), sliding windows tracked by Kalman filters and the
+//! polynomial fit (sec. 3.2.2), and from its far point the EOD and EOA.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::image::Gray;
+use crate::ipm::BirdsEye;
+
+/// Thresholds of the three channels and the vote needed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Thresholds {
+    /// LAB B after CLAHE at or above this votes (yellow paint).
+    pub lab_b: u8,
+    /// HSV V after CLAHE at or above this votes (bright paint).
+    pub hsv_v: u8,
+    /// HLS L after CLAHE at or above this votes (white paint).
+    pub hls_l: u8,
+    /// Pixels with at least this many votes are line pixels (1..=3).
+    pub min_vote: u8,
+}
+
+impl Default for Thresholds {
+    /// White and yellow paint on asphalt after CLAHE (clip 2): two of three channels agree.
+    fn default() -> Self {
+        Self {
+            lab_b: 160,
+            hsv_v: 200,
+            hls_l: 190,
+            min_vote: 2,
+        }
+    }
+}
+
+/// The vote image: per pixel, how many channels are at or above their threshold (0..=3), 0
+/// where the view is invalid.
+pub fn vote(
+    lab_b: &Gray,
+    hsv_v: &Gray,
+    hls_l: &Gray,
+    valid: &Gray,
+    t: &Thresholds,
+    out: &mut Gray,
+) {
+    out.resize(lab_b.width, lab_b.height);
+    for k in 0..out.data.len() {
+        let v = u8::from(lab_b.data[k] >= t.lab_b)
+            + u8::from(hsv_v.data[k] >= t.hsv_v)
+            + u8::from(hls_l.data[k] >= t.hls_l);
+        out.data[k] = if valid.data[k] == 0 { 0 } else { v };
+    }
+}
+
+/// Sliding-window search and its Kalman filters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindowConfig {
+    /// Horizontal bands of the view (the paper's 12).
+    pub bands: usize,
+    /// Window width W, metres.
+    pub width_m: f64,
+    /// A window sees the line when at least this many line pixels fall in it.
+    pub min_pixels: usize,
+    /// ... and their lateral spread (standard deviation) is at most this, metres: noise and
+    /// flat bright areas spread over the whole window, paint does not.
+    pub max_spread_m: f64,
+    /// Standard deviation of the line's frame-to-frame motion (process noise), metres.
+    pub process_noise_m: f64,
+    /// Standard deviation of a window's measurement, metres.
+    pub measurement_noise_m: f64,
+    /// Fewer windows seeing the line than this make the measurement `lost`.
+    pub min_windows: usize,
+    /// How far from its start position start-up searches for a line, metres.
+    pub search_m: f64,
+}
+
+impl Default for WindowConfig {
+    /// 12 windows of 0.6 m; at least 10 pixels spread at most 0.12 m; lost below 4 windows.
+    fn default() -> Self {
+        Self {
+            bands: 12,
+            width_m: 0.6,
+            min_pixels: 10,
+            max_spread_m: 0.12,
+            process_noise_m: 0.05,
+            measurement_noise_m: 0.05,
+            min_windows: 4,
+            search_m: 0.8,
+        }
+    }
+}
+
+/// A Kalman filter on one window's lateral position: state (x, rate per frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Kalman {
+    x: f64,
+    rate: f64,
+    p: [[f64; 2]; 2],
+}
+
+impl Kalman {
+    fn new(x: f64, r: f64) -> Self {
+        Self {
+            x,
+            rate: 0.0,
+            p: [[r * r, 0.0], [0.0, r * r]],
+        }
+    }
+
+    /// Constant-rate prediction over one frame.
+    fn predict(&mut self, q: f64) {
+        self.x += self.rate;
+        let p = self.p;
+        // F = [[1, 1], [0, 1]]; P' = F P F^T + Q, Q = q^2 diag(1/4, 1) (a white-noise rate).
+        self.p = [
+            [
+                p[0][0] + p[0][1] + p[1][0] + p[1][1] + 0.25 * q * q,
+                p[0][1] + p[1][1],
+            ],
+            [p[1][0] + p[1][1], p[1][1] + q * q],
+        ];
+    }
+
+    fn update(&mut self, z: f64, r: f64) {
+        let s = self.p[0][0] + r * r;
+        let (k0, k1) = (self.p[0][0] / s, self.p[1][0] / s);
+        let innovation = z - self.x;
+        self.x += k0 * innovation;
+        self.rate += k1 * innovation;
+        let p = self.p;
+        self.p = [
+            [(1.0 - k0) * p[0][0], (1.0 - k0) * p[0][1]],
+            [p[1][0] - k1 * p[0][0], p[1][1] - k1 * p[0][1]],
+        ];
+    }
+}
+
+/// One window's state and what it saw this frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Window {
+    /// Centre, metres (W frame x).
+    pub x_m: f64,
+    /// Band centre, metres ahead (W frame y).
+    pub y_m: f64,
+    /// Line pixels seen in it this frame.
+    pub pixels: usize,
+    /// Whether it saw the line (and updated its filter) this frame.
+    pub seen: bool,
+}
+
+/// The windows of one tracked line across frames.
+#[derive(Debug, Clone)]
+pub struct LineTracker {
+    /// Name (`centre`, `left`, `right`).
+    pub name: String,
+    start_x_m: f64,
+    filters: Vec<Option<Kalman>>,
+    windows: Vec<Window>,
+}
+
+impl LineTracker {
+    /// A tracker for a line expected near `start_x_m`.
+    #[must_use]
+    pub fn new(name: &str, start_x_m: f64, bands: usize) -> Self {
+        Self {
+            name: name.to_string(),
+            start_x_m,
+            filters: vec![None; bands],
+            windows: Vec::with_capacity(bands),
+        }
+    }
+
+    /// The windows of the last frame, nearest first.
+    #[must_use]
+    pub fn windows(&self) -> &[Window] {
+        &self.windows
+    }
+
+    /// Forgets the line (start-up again on the next frame).
+    pub fn reset(&mut self) {
+        self.filters.iter_mut().for_each(|f| *f = None);
+    }
+
+    /// Runs the windows over `votes` (the view's vote image).
+    pub fn track(&mut self, votes: &Gray, view: &BirdsEye, cfg: &WindowConfig, min_vote: u8) {
+        let bands = cfg.bands.max(1);
+        if self.filters.len() != bands {
+            self.filters = vec![None; bands];
+        }
+        let (w, h) = (votes.width, votes.height);
+        let band_h = h as f64 / bands as f64;
+        let m = view.config().m_per_px;
+        let col_of = |x: f64| (x - view.config().left_m) / m - 0.5;
+        self.windows.clear();
+        let mut last_seen: Option<(usize, f64)> = None;
+        let mut rate_along: f64 = 0.0;
+        for band in 0..bands {
+            // Band 0 is the nearest, at the bottom of the view.
+            let r1 = h as f64 - band as f64 * band_h;
+            let (row_lo, row_hi) = ((r1 - band_h).max(0.0) as usize, (r1 as usize).min(h));
+            let y_m = view.ground_of(0.0, 0.5 * (row_lo + row_hi) as f64 - 0.5).1;
+            let filter = &mut self.filters[band];
+            let centre = match filter {
+                Some(f) => {
+                    f.predict(cfg.process_noise_m);
+                    f.x
+                }
+                None => match last_seen {
+                    Some((b, x)) => x + rate_along * (band - b) as f64,
+                    None => {
+                        // Start-up: the peak of the column histogram of the lower half, near
+                        // the line's start position.
+                        let lo = col_of(self.start_x_m - cfg.search_m).max(0.0) as usize;
+                        let hi = (col_of(self.start_x_m + cfg.search_m).max(0.0) as usize)
+                            .min(w.saturating_sub(1));
+                        let mut best = (0usize, self.start_x_m);
+                        for c in lo..=hi {
+                            let n = (h / 2..h)
+                                .filter(|&r| votes.data[r * w + c] >= min_vote)
+                                .count();
+                            if n > best.0 {
+                                best = (n, view.config().left_m + (c as f64 + 0.5) * m);
+                            }
+                        }
+                        best.1
+                    }
+                },
+            };
+            let (c0, c1) = (
+                col_of(centre - 0.5 * cfg.width_m).ceil().max(0.0) as usize,
+                (col_of(centre + 0.5 * cfg.width_m).floor().max(-1.0) + 1.0).min(w as f64) as usize,
+            );
+            let (mut n, mut sw, mut sx, mut sxx) = (0usize, 0.0, 0.0, 0.0);
+            for r in row_lo..row_hi {
+                for c in c0..c1.max(c0) {
+                    let v = votes.data[r * w + c];
+                    if v >= min_vote {
+                        let x = view.config().left_m + (c as f64 + 0.5) * m;
+                        let wt = f64::from(v);
+                        n += 1;
+                        sw += wt;
+                        sx += wt * x;
+                        sxx += wt * x * x;
+                    }
+                }
+            }
+            let mean = if sw > 0.0 { sx / sw } else { centre };
+            let spread = if sw > 0.0 {
+                (sxx / sw - mean * mean).max(0.0).sqrt()
+            } else {
+                f64::INFINITY
+            };
+            let seen = n >= cfg.min_pixels && spread <= cfg.max_spread_m;
+            let x = if seen {
+                let f = filter.get_or_insert_with(|| Kalman::new(mean, cfg.measurement_noise_m));
+                f.update(mean, cfg.measurement_noise_m);
+                if let Some((b, px)) = last_seen {
+                    rate_along = (f.x - px) / (band - b) as f64;
+                }
+                last_seen = Some((band, f.x));
+                f.x
+            } else {
+                centre
+            };
+            self.windows.push(Window {
+                x_m: x,
+                y_m,
+                pixels: n,
+                seen,
+            });
+        }
+        if self.windows.iter().all(|w| !w.seen) {
+            // Nothing of the line in this frame: predictions alone drift; start afresh next time
+            // if it stays away (the caller reports `lost`).
+            for (f, w) in self.filters.iter_mut().zip(&self.windows) {
+                if let Some(k) = f {
+                    k.x = w.x_m;
+                }
+            }
+        }
+    }
+}
+
+/// The fit x(y) of one line and what it says at the far point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineFit {
+    /// Line name.
+    pub name: String,
+    /// Polynomial coefficients, `x = c0 + c1 y + c2 y^2 ...` (metres, W frame).
+    pub coefficients: Vec<f64>,
+    /// Windows that saw the line.
+    pub windows_seen: usize,
+    /// Weighted RMS residual of the window centres, metres.
+    pub residual_m: f64,
+}
+
+impl LineFit {
+    /// x at `y`.
+    #[must_use]
+    pub fn x_at(&self, y: f64) -> f64 {
+        self.coefficients
+            .iter()
+            .rev()
+            .fold(0.0, |acc, c| acc * y + c)
+    }
+
+    /// dx/dy at `y`.
+    #[must_use]
+    pub fn slope_at(&self, y: f64) -> f64 {
+        self.coefficients
+            .iter()
+            .enumerate()
+            .skip(1)
+            .rev()
+            .fold(0.0, |acc, (k, c)| acc * y + k as f64 * c)
+    }
+
+    /// d2x/dy2 at `y`.
+    #[must_use]
+    pub fn second_at(&self, y: f64) -> f64 {
+        self.coefficients
+            .iter()
+            .enumerate()
+            .skip(2)
+            .rev()
+            .fold(0.0, |acc, (k, c)| acc * y + (k * (k - 1)) as f64 * c)
+    }
+}
+
+/// Fits a polynomial of `degree` (lowered to what the seen windows support) through the seen
+/// windows, weighted by their pixel counts (nalgebra least squares).
+#[must_use]
+pub fn fit(tracker: &LineTracker, degree: usize) -> Option<LineFit> {
+    let seen: Vec<&Window> = tracker.windows().iter().filter(|w| w.seen).collect();
+    if seen.len() < 2 {
+        return None;
+    }
+    let degree = degree.clamp(1, 3).min(seen.len() - 1);
+    let (rows, cols) = (seen.len(), degree + 1);
+    let a = DMatrix::from_fn(rows, cols, |i, j| {
+        seen[i].y_m.powi(j as i32) * (seen[i].pixels as f64).sqrt()
+    });
+    let b = DVector::from_fn(rows, |i, _| seen[i].x_m * (seen[i].pixels as f64).sqrt());
+    let c = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
+    let coefficients: Vec<f64> = c.iter().copied().collect();
+    if coefficients.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let total: f64 = seen.iter().map(|w| w.pixels as f64).sum();
+    let line = LineFit {
+        name: tracker.name.clone(),
+        coefficients,
+        windows_seen: seen.len(),
+        residual_m: 0.0,
+    };
+    let ss: f64 = seen
+        .iter()
+        .map(|w| (w.pixels as f64) * (w.x_m - line.x_at(w.y_m)).powi(2))
+        .sum();
+    Some(LineFit {
+        residual_m: (ss / total.max(1.0)).sqrt(),
+        ..line
+    })
+}

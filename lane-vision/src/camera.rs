@@ -68,9 +68,9 @@ pub struct HomographyCamera {
     /// Image height, pixels.
     pub height_px: u32,
     /// Four `(u, v)` image points, pixels.
-    pub image_points: [(f64, f64); 4],
+    pub image_points: Vec<(f64, f64)>,
     /// The same four points on the ground, `(x, y)` metres in the W frame.
-    pub ground_points: [(f64, f64); 4],
+    pub ground_points: Vec<(f64, f64)>,
 }
 
 /// A camera description, as `cameras/*.ron` write it.
@@ -103,7 +103,7 @@ pub enum Camera {
     },
 }
 
-fn homography(from: &[(f64, f64); 4], to: &[(f64, f64); 4]) -> Option<Matrix3<f64>> {
+fn homography(from: &[(f64, f64)], to: &[(f64, f64)]) -> Option<Matrix3<f64>> {
     // The direct linear transform with h33 = 1: eight equations in eight unknowns.
     let mut a = SMatrix::<f64, 8, 8>::zeros();
     let mut b = SVector::<f64, 8>::zeros();
@@ -240,9 +240,14 @@ impl Camera {
                 }
                 Some((range * azimuth.sin() + c.d_m, range * azimuth.cos() + c.l_m))
             }
-            Self::Homography { to_ground, .. } => {
+            Self::Homography {
+                config, to_ground, ..
+            } => {
+                // Pixels above the vanishing line map with the other sign of w: sky.
+                let (iu, iv) = config.image_points[0];
+                let w0 = (to_ground * Vector3::new(iu, iv, 1.0)).z;
                 let p = to_ground * Vector3::new(u, v, 1.0);
-                (p.z.abs() > 1e-12).then(|| (p.x / p.z, p.y / p.z))
+                (p.z.abs() > 1e-12 && p.z.signum() == w0.signum()).then(|| (p.x / p.z, p.y / p.z))
             }
         }
     }
@@ -266,9 +271,15 @@ impl Camera {
                 let u = f64::from(c.width_px - 1) * ((dx / dy).atan() + au - gamma) / (2.0 * au);
                 Some((u, v))
             }
-            Self::Homography { to_image, .. } => {
+            Self::Homography {
+                config, to_image, ..
+            } => {
+                // Points beyond the vanishing line map with the other sign of w: not seen.
+                let w = |x: f64, y: f64| (to_image * Vector3::new(x, y, 1.0)).z;
+                let (gx, gy) = config.ground_points[0];
                 let p = to_image * Vector3::new(x, y, 1.0);
-                (p.z > 1e-12 || p.z < -1e-12).then(|| (p.x / p.z, p.y / p.z))
+                (p.z.abs() > 1e-12 && p.z.signum() == w(gx, gy).signum())
+                    .then(|| (p.x / p.z, p.y / p.z))
             }
         }
     }
@@ -378,8 +389,8 @@ mod tests {
         let h = Camera::new(CameraConfig::Homography(HomographyCamera {
             width_px: 320,
             height_px: 240,
-            image_points: px,
-            ground_points: ground,
+            image_points: px.to_vec(),
+            ground_points: ground.to_vec(),
         }))
         .expect("homography");
         for (u, v) in px {
@@ -390,8 +401,8 @@ mod tests {
         let e = Camera::new(CameraConfig::Homography(HomographyCamera {
             width_px: 320,
             height_px: 240,
-            image_points: [(0.0, 0.0), (1.0, 1.0), (2.0, 2.0), (3.0, 3.0)],
-            ground_points: ground,
+            image_points: vec![(0.0, 0.0), (1.0, 1.0), (2.0, 2.0), (3.0, 3.0)],
+            ground_points: ground.to_vec(),
         }));
         assert!(e.is_err());
     }

@@ -65,3 +65,71 @@ impl Gray {
         self.data[y * self.width + x]
     }
 }
+
+/// Errors of reading and writing image files.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct ImageFileError {
+    /// The file.
+    pub path: String,
+    /// The decoder's or encoder's reason.
+    pub message: String,
+}
+
+impl Rgb {
+    /// Reads a JPEG or PNG file as 8-bit RGB.
+    ///
+    /// # Errors
+    /// An unreadable or undecodable file.
+    pub fn load(path: &std::path::Path) -> Result<Self, ImageFileError> {
+        let img = ::image::open(path)
+            .map_err(|e| ImageFileError {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?
+            .to_rgb8();
+        Ok(Self {
+            width: img.width() as usize,
+            height: img.height() as usize,
+            data: img.into_raw(),
+        })
+    }
+
+    /// Writes a PNG file.
+    ///
+    /// # Errors
+    /// An unwritable file.
+    pub fn save_png(&self, path: &std::path::Path) -> Result<(), ImageFileError> {
+        ::image::save_buffer(
+            path,
+            &self.data,
+            self.width as u32,
+            self.height as u32,
+            ::image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| ImageFileError {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+}
+
+impl Gray {
+    /// Writes a PNG file.
+    ///
+    /// # Errors
+    /// An unwritable file.
+    pub fn save_png(&self, path: &std::path::Path) -> Result<(), ImageFileError> {
+        ::image::save_buffer(
+            path,
+            &self.data,
+            self.width as u32,
+            self.height as u32,
+            ::image::ExtendedColorType::L8,
+        )
+        .map_err(|e| ImageFileError {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+}

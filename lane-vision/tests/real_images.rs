@@ -1,0 +1,219 @@
+//! The pipeline on real road photographs with hand-labelled lanes (`../shared/data/lanes`),
+//! scored with the TuSimple metric: a labelled line is matched when a predicted line is within
+//! 20 px / cos(angle) on at least 85% of its rows.
+
+use std::path::{Path, PathBuf};
+
+use lane_vision::image::Rgb;
+use lane_vision::track::LineFit;
+use lane_vision::{Camera, LanePipeline, PipelineConfig};
+
+fn data() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lanes")
+}
+
+/// x of a polyline label at row `v` (linear between labelled points), `None` outside it.
+fn label_x(points: &[(f64, f64)], v: f64) -> Option<f64> {
+    points.windows(2).find_map(|w| {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        let (lo, hi) = (y0.min(y1), y0.max(y1));
+        (v >= lo && v <= hi && hi > lo).then(|| x0 + (x1 - x0) * (v - y0) / (y1 - y0))
+    })
+}
+
+/// The fitted ground line seen in the image: u at each of `rows`, `None` where it is not seen.
+fn project(camera: &Camera, fit: &LineFit, near: f64, far: f64, rows: &[f64]) -> Vec<Option<f64>> {
+    let pts: Vec<(f64, f64)> = (0..=400)
+        .filter_map(|k| {
+            let y = near + (far - near) * f64::from(k) / 400.0;
+            camera.ground_to_pixel(fit.x_at(y), y)
+        })
+        .collect();
+    rows.iter()
+        .map(|&v| label_x(&pts.iter().map(|&(u, vv)| (u, vv)).collect::<Vec<_>>(), v))
+        .collect()
+}
+
+/// TuSimple accuracy of a prediction against one labelled line over `rows` (scaled by `scale`
+/// to the label's pixel size).
+fn accuracy(pred: &[Option<f64>], label: &[Option<f64>], tolerance_px: f64) -> f64 {
+    let good = pred.iter().zip(label).filter(|(p, l)| match (p, l) {
+        (None, None) => true,
+        (Some(p), Some(l)) => (p - l).abs() < tolerance_px,
+        _ => false,
+    });
+    good.count() as f64 / label.len().max(1) as f64
+}
+
+fn tolerance(label: &[Option<f64>], rows: &[f64]) -> f64 {
+    let pts: Vec<(f64, f64)> = label
+        .iter()
+        .zip(rows)
+        .filter_map(|(x, &y)| x.map(|x| (x, y)))
+        .collect();
+    if pts.len() < 2 {
+        return 20.0;
+    }
+    // The lane's angle from its end points, as the official script's polyfit of degree 1 does.
+    let (a, b) = (pts[0], pts[pts.len() - 1]);
+    let angle = ((b.0 - a.0) / (b.1 - a.1)).atan();
+    20.0 / angle.cos()
+}
+
+#[derive(Debug, Default)]
+struct Score {
+    labels: usize,
+    matched: usize,
+    predictions: usize,
+    accuracy_sum: f64,
+    frames: usize,
+}
+
+impl Score {
+    fn add(
+        &mut self,
+        preds: &[Vec<Option<f64>>],
+        labels: &[Vec<Option<f64>>],
+        rows: &[f64],
+        scale: f64,
+    ) {
+        self.frames += 1;
+        let preds: Vec<Vec<Option<f64>>> = preds
+            .iter()
+            .filter(|p| p.iter().any(Option::is_some))
+            .map(|p| p.iter().map(|x| x.map(|x| x * scale)).collect())
+            .collect();
+        self.predictions += preds.len();
+        for l in labels {
+            self.labels += 1;
+            let tol = tolerance(l, rows);
+            let best = preds
+                .iter()
+                .map(|p| accuracy(p, l, tol))
+                .fold(0.0, f64::max);
+            self.accuracy_sum += best;
+            if best >= 0.85 {
+                self.matched += 1;
+            }
+        }
+    }
+
+    fn line(&self, name: &str) -> String {
+        format!(
+            "{name}: {} frames, {}/{} ego lines matched ({:.1}%), accuracy {:.3}, FP {}, FN {}",
+            self.frames,
+            self.matched,
+            self.labels,
+            100.0 * self.matched as f64 / self.labels.max(1) as f64,
+            self.accuracy_sum / self.labels.max(1) as f64,
+            self.predictions - self.matched.min(self.predictions),
+            self.labels - self.matched
+        )
+    }
+}
+
+fn pipeline(camera: &str, config: &str) -> LanePipeline {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras");
+    let cam = Camera::from_ron(
+        &std::fs::read_to_string(dir.join(camera)).expect("camera"),
+        camera,
+    )
+    .expect("camera");
+    let text = std::fs::read_to_string(dir.join(config)).expect("pipeline config");
+    let cfg: PipelineConfig = ron::Options::default()
+        .from_str(&text)
+        .unwrap_or_else(|e| panic!("{config}: {e}"));
+    LanePipeline::new(cam, cfg).expect("pipeline")
+}
+
+fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<f64>>> {
+    let r = p.process(img).expect("frame");
+    let (near, far) = (p.view().config().near_m, p.view().config().far_m);
+    r.fits
+        .iter()
+        .flatten()
+        .filter(|f| f.windows_seen >= 3)
+        .map(|f| project(p.camera(), f, near, far, rows))
+        .collect()
+}
+
+#[test]
+#[ignore = "target not reached yet: 24 of 156 ego lines (15%) with these settings; run with --ignored while tuning"]
+fn culane_sequence() {
+    let dir = data().join("culane-seq");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("culane")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
+        .collect();
+    files.sort();
+    let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
+    let mut p = pipeline("culane.ron", "culane-pipeline.ron");
+    let mut score = Score::default();
+    for f in &files {
+        let img = Rgb::load(f).expect("image");
+        let preds = predictions(&mut p, &img, &rows);
+        let label_file = f.with_extension("lines.txt");
+        let Ok(text) = std::fs::read_to_string(&label_file) else {
+            continue;
+        };
+        let labels: Vec<Vec<Option<f64>>> = text
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| {
+                let v: Vec<f64> = l
+                    .split_whitespace()
+                    .filter_map(|t| t.parse().ok())
+                    .collect();
+                let pts: Vec<(f64, f64)> = v.chunks(2).map(|c| (c[0], c[1])).collect();
+                rows.iter().map(|&r| label_x(&pts, r)).collect()
+            })
+            .collect();
+        if labels.is_empty() {
+            continue;
+        }
+        score.add(&preds, &labels, &rows, 1.0);
+    }
+    println!("{}", score.line("CULane"));
+    assert!(score.labels > 50);
+    assert!(
+        score.matched as f64 >= 0.9 * score.labels as f64,
+        "{}",
+        score.line("CULane")
+    );
+}
+
+#[test]
+#[ignore = "writes pictures for a person to look at"]
+fn culane_pictures() {
+    let mut p = pipeline("culane.ron", "culane-pipeline.ron");
+    let out = std::env::temp_dir().join("vpt-culane");
+    std::fs::create_dir_all(&out).expect("dir");
+    for name in ["00000", "01200", "02400"] {
+        let img = Rgb::load(&data().join(format!("culane-seq/{name}.jpg"))).expect("image");
+        let r = p.process(&img).expect("frame");
+        p.birdseye()
+            .save_png(&out.join(format!("{name}-bird.png")))
+            .expect("png");
+        let mut v = p.votes().clone();
+        v.data.iter_mut().for_each(|x| *x = x.saturating_mul(85));
+        for t in p.trackers() {
+            for w in t.windows() {
+                let (c, row) = (
+                    (w.x_m - p.view().config().left_m) / p.view().config().m_per_px,
+                    (p.view().config().far_m - w.y_m) / p.view().config().m_per_px,
+                );
+                if c >= 0.0 && (c as usize) < v.width && (row as usize) < v.height {
+                    let k = row as usize * v.width + c as usize;
+                    v.data[k] = if w.seen { 255 } else { 128 };
+                }
+            }
+        }
+        v.save_png(&out.join(format!("{name}-votes.png")))
+            .expect("png");
+        p.equalized()[2]
+            .save_png(&out.join(format!("{name}-hls.png")))
+            .expect("png");
+        println!("{name}: {:?}", r.measurement);
+    }
+}

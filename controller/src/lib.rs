@@ -13,6 +13,7 @@ pub mod error;
 pub mod pid;
 pub mod plot;
 pub mod plugins;
+pub mod run;
 pub mod steering;
 
 pub use error::{Error, Result};

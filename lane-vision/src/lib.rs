@@ -19,6 +19,7 @@ pub mod color;
 pub mod image;
 pub mod ipm;
 pub mod pipeline;
+pub mod synthetic;
 pub mod track;
 
 pub use camera::Camera;

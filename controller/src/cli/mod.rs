@@ -2,6 +2,7 @@
 
 pub mod can;
 pub mod rules;
+pub mod run;
 
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -29,6 +30,30 @@ pub enum Command {
     /// Encode and decode CAN frames from a DBC file or a RON frame description.
     #[command(subcommand)]
     Can(CanCommand),
+    /// The loop on the vehicle: frames in, steering frames out on CAN (Ctrl-C stops cleanly).
+    Run {
+        /// The vehicle configuration (see controller/configs/vehicle.ron).
+        #[arg(long)]
+        config: PathBuf,
+        /// A folder of frames (.jpg, .png) played in name order at the configured rate.
+        #[arg(long)]
+        frames: PathBuf,
+        /// Play the folder this many times.
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+        /// Send on this SocketCAN interface (can0, vcan0).
+        #[arg(long, conflicts_with = "log")]
+        can: Option<String>,
+        /// Write the frames to this candump log file instead.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// The interface name written in the log.
+        #[arg(long, default_value = "can0")]
+        log_iface: String,
+        /// Run the frames back to back instead of at the configured rate.
+        #[arg(long)]
+        fast: bool,
+    },
 }
 
 /// Where a frame's description comes from (one of the two).
@@ -220,6 +245,24 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
     match cli.command {
         Command::Rules(cmd) => rules::run(cmd, input, out),
         Command::Can(cmd) => can::run(cmd, out),
+        Command::Run {
+            config,
+            frames,
+            repeat,
+            can,
+            log,
+            log_iface,
+            fast,
+        } => run::vehicle(
+            &config,
+            &frames,
+            repeat,
+            can.as_deref(),
+            log.as_deref(),
+            &log_iface,
+            fast,
+            out,
+        ),
     }
 }
 

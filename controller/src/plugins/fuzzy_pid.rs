@@ -40,6 +40,7 @@ pub struct FuzzyPid {
     feed_forward: bool,
     wheelbase_m: f64,
     last_cte: Option<f64>,
+    ruleset: Option<PathBuf>,
 }
 
 impl FuzzyPid {
@@ -73,6 +74,7 @@ impl FuzzyPid {
             feed_forward,
             wheelbase_m,
             last_cte: None,
+            ruleset: None,
         })
     }
 
@@ -103,7 +105,9 @@ impl Plugin for FuzzyPid {
             base_dir.join(&c.ruleset)
         };
         let loaded = fuzzy_engine::load_path(&path)?;
-        Self::new(loaded.engine, c.pid, c.feed_forward, c.wheelbase_m)
+        let mut plugin = Self::new(loaded.engine, c.pid, c.feed_forward, c.wheelbase_m)?;
+        plugin.ruleset = Some(path);
+        Ok(plugin)
     }
 }
 
@@ -138,5 +142,13 @@ impl LateralController for FuzzyPid {
     fn reset(&mut self) {
         self.pid.reset();
         self.last_cte = None;
+    }
+
+    fn ruleset_path(&self) -> Option<&Path> {
+        self.ruleset.as_deref()
+    }
+
+    fn replace_ruleset(&mut self, engine: Arc<Engine>) -> Result<(), ControlError> {
+        self.replace_engine(engine)
     }
 }

@@ -184,6 +184,26 @@ pub trait LateralController: Send {
 
     /// Forgets all state (after a stop, or a lost lane).
     fn reset(&mut self) {}
+
+    /// The ruleset file the plugin reads, for hot reload (`None` when it has none).
+    fn ruleset_path(&self) -> Option<&Path> {
+        None
+    }
+
+    /// Replaces the ruleset between frames (hot reload); the default refuses.
+    ///
+    /// # Errors
+    /// A plugin without a ruleset, or a ruleset it cannot use (the old one then stays).
+    fn replace_ruleset(
+        &mut self,
+        engine: std::sync::Arc<fuzzy_engine::Engine>,
+    ) -> Result<(), ControlError> {
+        let _ = engine;
+        Err(ControlError::Config(format!(
+            "{} has no ruleset to replace",
+            self.name()
+        )))
+    }
 }
 
 /// A plugin's construction from its typed configuration.

@@ -1,0 +1,85 @@
+//! `vpt run`: assemble the vehicle's loop from its configuration and run it.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+
+use crate::can::sink::{CanSink, CandumpLog, SocketCanSink};
+use crate::run::{FolderSource, Loop, RulesetWatcher, VehicleConfig};
+use crate::steering::SteeringStage;
+use crate::{Error, Result};
+
+static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+
+/// Runs the loop over a folder of frames.
+///
+/// # Errors
+/// A configuration that does not load, no sink, an unopenable sink.
+#[allow(clippy::too_many_arguments)]
+pub fn vehicle(
+    config: &Path,
+    frames: &Path,
+    repeat: usize,
+    can: Option<&str>,
+    log: Option<&Path>,
+    log_iface: &str,
+    fast: bool,
+    out: &mut dyn Write,
+) -> Result<ExitCode> {
+    let usage = |m: String| Error::Usage(m);
+    let text = std::fs::read_to_string(config).map_err(|source| Error::Io {
+        path: config.to_path_buf(),
+        source,
+    })?;
+    let base = config.parent().unwrap_or(Path::new("."));
+    let parts = VehicleConfig::from_ron(&text, config)
+        .map_err(usage)?
+        .assemble(base)
+        .map_err(usage)?;
+    let mut sink: Box<dyn CanSink> =
+        match (can, log) {
+            (Some(iface), None) => {
+                Box::new(SocketCanSink::open(iface).map_err(|e| usage(e.to_string()))?)
+            }
+            (None, Some(path)) => Box::new(CandumpLog::create(path, log_iface).map_err(
+                |source| Error::Io {
+                    path: path.to_path_buf(),
+                    source,
+                },
+            )?),
+            _ => return Err(usage("give --can IFACE or --log FILE".into())),
+        };
+    let mut source = FolderSource::new(frames, repeat).map_err(usage)?;
+    let stop = STOP.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = Arc::clone(&flag);
+        // Without a handler (another one installed), Ctrl-C ends the process the usual way.
+        let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
+        flag
+    });
+    let watcher = parts
+        .controller
+        .ruleset_path()
+        .map(|p| RulesetWatcher::start(p.to_path_buf(), std::time::Duration::from_millis(200)));
+    let mut print = |m: &str| eprintln!("{m}");
+    let limits = parts.config.steering;
+    let mut lp = Loop {
+        pipeline: parts.pipeline,
+        controller: parts.controller,
+        steering: SteeringStage::new(limits),
+        limits,
+        frame: parts.frame,
+        command: parts.config.can.clone(),
+        sink: sink.as_mut(),
+        config: parts.config.loop_config,
+        watcher,
+        log: &mut print,
+        pace: !fast,
+    };
+    let summary = lp.run(&mut source, stop);
+    out.write_all(summary.report().as_bytes())
+        .map_err(Error::stdio)?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -30,6 +30,22 @@ pub enum Command {
     /// Encode and decode CAN frames from a DBC file or a RON frame description.
     #[command(subcommand)]
     Can(CanCommand),
+    /// Write test frames drawn through a camera model: a straight line at a lateral offset (to
+    /// bench-test `vpt run` and the CAN path without a camera).
+    Synth {
+        /// The camera description.
+        #[arg(long, default_value = "lane-vision/cameras/park.ron")]
+        camera: PathBuf,
+        /// The folder to write PNG frames into.
+        #[arg(long)]
+        out: PathBuf,
+        /// How many frames.
+        #[arg(long, default_value_t = 10)]
+        count: usize,
+        /// The line's lateral offset, metres (> 0 right).
+        #[arg(long, default_value_t = 0.3)]
+        offset_m: f64,
+    },
     /// The loop on the vehicle: frames in, steering frames out on CAN (Ctrl-C stops cleanly).
     Run {
         /// The vehicle configuration (see controller/configs/vehicle.ron).
@@ -245,6 +261,12 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
     match cli.command {
         Command::Rules(cmd) => rules::run(cmd, input, out),
         Command::Can(cmd) => can::run(cmd, out),
+        Command::Synth {
+            camera,
+            out: dir,
+            count,
+            offset_m,
+        } => run::synth(&camera, &dir, count, offset_m, out),
         Command::Run {
             config,
             frames,

@@ -83,3 +83,36 @@ pub fn vehicle(
         .map_err(Error::stdio)?;
     Ok(ExitCode::SUCCESS)
 }
+
+/// Writes `count` frames of a straight line at `offset_m` drawn through `camera`.
+///
+/// # Errors
+/// An unreadable camera or an unwritable folder.
+pub fn synth(
+    camera: &Path,
+    dir: &Path,
+    count: usize,
+    offset_m: f64,
+    out: &mut dyn Write,
+) -> Result<ExitCode> {
+    let text = std::fs::read_to_string(camera).map_err(|source| Error::Io {
+        path: camera.to_path_buf(),
+        source,
+    })?;
+    let cam = lane_vision::Camera::from_ron(&text, &camera.display().to_string())
+        .map_err(|e| Error::Usage(e.to_string()))?;
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let img = lane_vision::synthetic::draw_lines(&cam, &|_| {
+        vec![offset_m, offset_m - 1.75, offset_m + 1.75]
+    });
+    for k in 0..count {
+        let path = dir.join(format!("{k:05}.png"));
+        img.save_png(&path)
+            .map_err(|e| Error::Usage(e.to_string()))?;
+    }
+    writeln!(out, "wrote {count} frames to {}", dir.display()).map_err(Error::stdio)?;
+    Ok(ExitCode::SUCCESS)
+}

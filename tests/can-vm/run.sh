@@ -1,0 +1,105 @@
+#!/usr/bin/env bash
+# A real SocketCAN test: boots Debian's kernel (which has vcan) under QEMU's software emulation,
+# creates vcan0, runs a short `vpt run` that sends its steering frames on vcan0 while candump
+# records them, and checks what candump captured. See ../shared/can-vm.md.
+#
+# Usage: tests/can-vm/run.sh            (from the repository root; installs what it needs)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+root=$(pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+need=()
+command -v qemu-system-x86_64 >/dev/null || need+=(qemu-system-x86)
+ls /boot/vmlinuz-*-amd64 >/dev/null 2>&1 || need+=(linux-image-amd64)
+[ -x /bin/busybox ] || need+=(busybox-static)
+command -v cpio >/dev/null || need+=(cpio)
+command -v candump >/dev/null || need+=(can-utils)
+if [ ${#need[@]} -gt 0 ]; then
+  echo "installing: ${need[*]}"
+  apt-get install -y --no-install-recommends "${need[@]}" >/dev/null 2>&1 \
+    || { apt-get update >/dev/null && apt-get install -y --no-install-recommends "${need[@]}" >/dev/null; }
+fi
+
+kver=$(ls /lib/modules | grep -- '-amd64$' | sort -V | tail -n 1)
+kernel=/boot/vmlinuz-$kver
+mods=/lib/modules/$kver/kernel
+
+echo "building a static vpt"
+RUSTFLAGS="-C target-feature=+crt-static" cargo build --release --locked --target x86_64-unknown-linux-gnu \
+  -p controller --bin vpt --target-dir target/static >/dev/null 2>&1
+vpt=target/static/x86_64-unknown-linux-gnu/release/vpt
+
+# The guest's file system: busybox, the CAN modules, candump with its C library, vpt and a short
+# run (the park configuration and a few frames drawn by `vpt synth`).
+init=$work/initramfs
+mkdir -p "$init"/{bin,dev,proc,sys,lib64,lib/x86_64-linux-gnu,mods,run/frames,run/configs,run/frames-src}
+cp /bin/busybox "$init/bin/"
+for t in sh mount insmod ip sleep cat kill poweroff grep wc; do ln -s busybox "$init/bin/$t"; done
+for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko; do
+  f=$mods/$m
+  [ -f "$f" ] || f=$(ls "$f".* 2>/dev/null | head -n 1)
+  case "$f" in
+    *.xz) xz -dc "$f" > "$init/mods/$(basename "$m")" ;;
+    *.zst) zstd -qdc "$f" > "$init/mods/$(basename "$m")" ;;
+    *) cp "$f" "$init/mods/$(basename "$m")" ;;
+  esac
+done
+cp "$(command -v candump)" "$init/bin/candump"
+cp /lib64/ld-linux-x86-64.so.2 "$init/lib64/"
+cp /lib/x86_64-linux-gnu/libc.so.6 "$init/lib/x86_64-linux-gnu/"
+cp "$vpt" "$init/bin/vpt"
+
+# The run: the vehicle configuration with paths inside the guest.
+mkdir -p "$init/run/lane-vision/cameras" "$init/run/rulesets" "$init/run/controller/configs" "$init/run/controller/frames"
+cp lane-vision/cameras/park.ron "$init/run/lane-vision/cameras/"
+cp rulesets/park.ron "$init/run/rulesets/"
+cp controller/configs/vehicle.ron "$init/run/controller/configs/"
+cp controller/frames/park_steering.ron "$init/run/controller/frames/"
+"$vpt" synth --camera lane-vision/cameras/park.ron --out "$init/run/frames" --count 6 >/dev/null
+frames=$(ls "$init/run/frames" | wc -l)
+
+cat > "$init/init" <<'INIT'
+#!/bin/sh
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+for m in can can-raw can-dev vcan; do insmod /mods/$m.ko; done
+ip link add dev vcan0 type vcan && ip link set vcan0 up
+candump -L vcan0 > /run/candump.log &
+dump=$!
+sleep 1
+cd /run/controller/configs
+vpt run --config vehicle.ron --frames /run/frames --can vcan0 --fast > /run/vpt.out 2>&1
+echo "VPT-STATUS $?"
+sleep 1
+kill $dump
+cat /run/vpt.out
+echo "CANDUMP-BEGIN"
+cat /run/candump.log
+echo "CANDUMP-END"
+poweroff -f
+INIT
+chmod +x "$init/init"
+(cd "$init" && find . | cpio -o -H newc 2>/dev/null | gzip -1) > "$work/initrd.gz"
+
+echo "booting $kernel under TCG"
+timeout 240 qemu-system-x86_64 -machine q35,accel=tcg -m 512 -smp 1 -kernel "$kernel" -initrd "$work/initrd.gz" \
+  -append "console=ttyS0 quiet loglevel=3 panic=-1 rdinit=/init" -nographic -no-reboot -nic none > "$work/console.log" 2>&1 || true
+tr -d '\r' < "$work/console.log" > "$work/console.txt"
+
+status=$(grep -o 'VPT-STATUS [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
+captured=$(sed -n '/CANDUMP-BEGIN/,/CANDUMP-END/p' "$work/console.txt" | grep -c ' vcan0 120#' || true)
+echo "vpt exit status: ${status:-none}; frames: $frames; steering frames captured on vcan0: $captured"
+if [ "${status:-1}" != 0 ] || [ "$captured" -ne $((frames + 1)) ]; then
+  echo "FAILED: expected vpt to exit 0 and $((frames + 1)) frames on vcan0 (one per image and a final straight one)"
+  tail -n 40 "$work/console.txt"
+  exit 1
+fi
+# The frames decode as the vehicle's description says: the last one is straight with the stop request.
+last=$(sed -n '/CANDUMP-BEGIN/,/CANDUMP-END/p' "$work/console.txt" | grep ' vcan0 120#' | tail -n 1 | awk '{print $3}')
+decoded=$("$vpt" can decode --frame controller/frames/park_steering.ron "$last")
+echo "$decoded" | grep -q '^STEER_ANGLE_CMD=0$' && echo "$decoded" | grep -q '^STOP_REQUEST=1$' && echo "$decoded" | grep -q '^checksum ok$' \
+  || { echo "FAILED: the last frame $last decodes as: $decoded"; exit 1; }
+echo "CAN VM test passed: 1 passed, 0 failed"

@@ -52,8 +52,12 @@ pub enum Command {
         #[arg(long)]
         config: PathBuf,
         /// A folder of frames (.jpg, .png) played in name order at the configured rate.
+        #[arg(long, required_unless_present = "device", conflicts_with = "device")]
+        frames: Option<PathBuf>,
+        /// A V4L2 camera (`/dev/video0`) delivering MJPEG at the camera's size (needs the
+        /// `v4l2` cargo feature).
         #[arg(long)]
-        frames: PathBuf,
+        device: Option<PathBuf>,
         /// Play the folder this many times.
         #[arg(long, default_value_t = 1)]
         repeat: usize,
@@ -270,6 +274,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
         Command::Run {
             config,
             frames,
+            device,
             repeat,
             can,
             log,
@@ -277,7 +282,8 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             fast,
         } => run::vehicle(
             &config,
-            &frames,
+            frames.as_deref(),
+            device.as_deref(),
             repeat,
             can.as_deref(),
             log.as_deref(),

@@ -20,7 +20,8 @@ static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 #[allow(clippy::too_many_arguments)]
 pub fn vehicle(
     config: &Path,
-    frames: &Path,
+    frames: Option<&Path>,
+    device: Option<&Path>,
     repeat: usize,
     can: Option<&str>,
     log: Option<&Path>,
@@ -51,7 +52,11 @@ pub fn vehicle(
             )?),
             _ => return Err(usage("give --can IFACE or --log FILE".into())),
         };
-    let mut source = FolderSource::new(frames, repeat).map_err(usage)?;
+    let mut source: Box<dyn crate::run::FrameSource> = match (frames, device) {
+        (Some(dir), None) => Box::new(FolderSource::new(dir, repeat).map_err(usage)?),
+        (None, Some(dev)) => camera_source(dev, parts.pipeline.camera().size()).map_err(usage)?,
+        _ => return Err(usage("give --frames DIR or --device /dev/videoN".into())),
+    };
     let stop = STOP.get_or_init(|| {
         let flag = Arc::new(AtomicBool::new(false));
         let f = Arc::clone(&flag);
@@ -78,7 +83,7 @@ pub fn vehicle(
         log: &mut print,
         pace: !fast,
     };
-    let summary = lp.run(&mut source, stop);
+    let summary = lp.run(source.as_mut(), stop);
     out.write_all(summary.report().as_bytes())
         .map_err(Error::stdio)?;
     Ok(ExitCode::SUCCESS)
@@ -115,4 +120,23 @@ pub fn synth(
     }
     writeln!(out, "wrote {count} frames to {}", dir.display()).map_err(Error::stdio)?;
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(feature = "v4l2")]
+fn camera_source(
+    device: &Path,
+    (w, h): (u32, u32),
+) -> std::result::Result<Box<dyn crate::run::FrameSource>, String> {
+    Ok(Box::new(crate::run::V4l2Source::open(device, w, h)?))
+}
+
+#[cfg(not(feature = "v4l2"))]
+fn camera_source(
+    device: &Path,
+    _size: (u32, u32),
+) -> std::result::Result<Box<dyn crate::run::FrameSource>, String> {
+    Err(format!(
+        "{}: this vpt was built without the v4l2 feature (cargo build --features v4l2)",
+        device.display()
+    ))
 }

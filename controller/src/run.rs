@@ -357,6 +357,7 @@ impl Loop<'_> {
         let mut last_cmd = 0.0;
         let mut counter = 0u64;
         let mut last_status = Instant::now();
+        let mut frames_since_status = 0u32;
         let mut last_lane: Option<LaneMeasurement> = None;
         while !stop.load(Ordering::Relaxed) {
             let Some(frame) = source.next_frame() else {
@@ -455,12 +456,14 @@ impl Loop<'_> {
             summary.timings.control_s.push(control);
             summary.timings.send_s.push(send);
             summary.timings.total_s.push(total);
+            frames_since_status += 1;
             if last_status.elapsed() >= Duration::from_secs(1) {
+                let fps = f64::from(frames_since_status) / last_status.elapsed().as_secs_f64();
+                frames_since_status = 0;
                 last_status = Instant::now();
                 let (eod, eoa) = last_lane.map_or((f64::NAN, f64::NAN), |m| (m.eod_m, m.eoa_deg));
                 (self.log)(&format!(
-                    "{:.1} fps  EOD {eod:+.3} m  EOA {eoa:+.2} deg  CTE {}  steer {:+.2} deg  {:.2} ms",
-                    1.0 / period,
+                    "{fps:.1} fps  EOD {eod:+.3} m  EOA {eoa:+.2} deg  CTE {}  steer {:+.2} deg  {:.2} ms",
                     self.controller.last_cte().map_or_else(|| "-".to_string(), |c| format!("{c:+.3}")),
                     cmd.road_wheel_deg,
                     total * 1e3

@@ -268,3 +268,71 @@ fn vpt_run_writes_a_candump_log_that_can_utils_read() {
         );
     }
 }
+
+#[test]
+fn ctrl_c_ends_with_a_straight_frame_the_summary_and_a_flushed_log() {
+    let dir = std::env::temp_dir().join(format!("vpt-sigint-{}", std::process::id()));
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).expect("dir");
+    draw_lines(&camera(), &|_| vec![0.3])
+        .save_png(&frames.join("0000.png"))
+        .expect("png");
+    let log = dir.join("steer.log");
+    // 1000 plays at 20 Hz would take 50 s: the interrupt must end it.
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_vpt"))
+        .args([
+            "run",
+            "--config",
+            CONFIG,
+            "--frames",
+            frames.to_str().expect("utf-8"),
+            "--repeat",
+            "1000",
+            "--log",
+            log.to_str().expect("utf-8"),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("vpt starts");
+    std::thread::sleep(Duration::from_millis(1500));
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let out = child.wait_with_output().expect("vpt ends");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = String::from_utf8_lossy(&out.stdout);
+    let frames_run: u64 = summary
+        .split_whitespace()
+        .nth(1)
+        .and_then(|n| n.parse().ok())
+        .expect("frame count");
+    assert!(frames_run > 5 && frames_run < 1000, "{summary}");
+    let text = std::fs::read_to_string(&log).expect("log");
+    assert_eq!(
+        text.lines().count() as u64,
+        frames_run + 1,
+        "every frame and the final one are in the flushed log"
+    );
+    let last: CanFrame = text
+        .lines()
+        .last()
+        .and_then(|l| l.split(' ').nth(2))
+        .expect("last line")
+        .parse()
+        .expect("frame");
+    let spec =
+        FrameSpec::from_ron(&std::fs::read_to_string("frames/park_steering.ron").expect("frame"))
+            .expect("spec");
+    assert_eq!(
+        angle(&spec, &last),
+        (0.0, 1.0),
+        "straight wheels with the stop request"
+    );
+}

@@ -16,7 +16,7 @@ const CURVE_SAMPLES: usize = 401;
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         // The font is a valid TTF shipped by the dejavu crate; failure would only mean
         // missing labels, so it is not an error of the picture.

@@ -1,6 +1,7 @@
 //! The `vpt` command line: argument types and dispatch, testable without a process.
 
 pub mod can;
+pub mod frame;
 pub mod rules;
 pub mod run;
 
@@ -30,6 +31,45 @@ pub enum Command {
     /// Encode and decode CAN frames from a DBC file or a RON frame description.
     #[command(subcommand)]
     Can(CanCommand),
+    /// Run the lane pipeline on one image and write its pictures (bird's-eye view, channels
+    /// after CLAHE, votes, and the windows and fit over the view).
+    Frame {
+        /// The image.
+        image: PathBuf,
+        /// The camera description.
+        #[arg(long, default_value = "lane-vision/cameras/park.ron")]
+        camera: PathBuf,
+        /// Pipeline settings (lane-vision RON); the park defaults when absent.
+        #[arg(long)]
+        pipeline: Option<PathBuf>,
+        /// Where to write the pictures.
+        #[arg(long, default_value = "out/frame")]
+        out: PathBuf,
+    },
+    /// Run the lane pipeline over a folder of frames in order: a CSV of measurements, the
+    /// per-stage timing summary, and optionally TuSimple-format predictions.
+    Frames {
+        /// The folder.
+        dir: PathBuf,
+        /// The camera description.
+        #[arg(long, default_value = "lane-vision/cameras/park.ron")]
+        camera: PathBuf,
+        /// Pipeline settings (lane-vision RON).
+        #[arg(long)]
+        pipeline: Option<PathBuf>,
+        /// Where to write measurements.csv.
+        #[arg(long, default_value = "out/frames")]
+        out: PathBuf,
+        /// Play the folder this many times (for timing).
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+        /// Write every fitted line in image coordinates, one TuSimple JSON object a frame.
+        #[arg(long, value_name = "FILE.json")]
+        lanes_out: Option<PathBuf>,
+        /// The image rows of the predictions, comma-separated (default: every 10th row).
+        #[arg(long)]
+        h_samples: Option<String>,
+    },
     /// Write test frames drawn through a camera model: a straight line at a lateral offset (to
     /// bench-test `vpt run` and the CAN path without a camera).
     Synth {
@@ -265,6 +305,30 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
     match cli.command {
         Command::Rules(cmd) => rules::run(cmd, input, out),
         Command::Can(cmd) => can::run(cmd, out),
+        Command::Frame {
+            image,
+            camera,
+            pipeline,
+            out: dir,
+        } => frame::frame(&image, &camera, pipeline.as_deref(), &dir, out),
+        Command::Frames {
+            dir,
+            camera,
+            pipeline,
+            out: out_dir,
+            repeat,
+            lanes_out,
+            h_samples,
+        } => frame::frames(
+            &dir,
+            &camera,
+            pipeline.as_deref(),
+            &out_dir,
+            repeat,
+            lanes_out.as_deref(),
+            h_samples.as_deref(),
+            out,
+        ),
         Command::Synth {
             camera,
             out: dir,

@@ -1,0 +1,337 @@
+//! `vpt frame` and `vpt frames`: the lane pipeline on images, with pictures a person can look
+//! at, a CSV of measurements, stage timing, and TuSimple-format predictions.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use lane_vision::image::Rgb;
+use lane_vision::track::LineFit;
+use lane_vision::{Camera, FrameResult, LanePipeline, PipelineConfig};
+use plotters::prelude::*;
+
+use crate::run::stats;
+use crate::{Error, Result};
+
+fn usage(m: impl Into<String>) -> Error {
+    Error::Usage(m.into())
+}
+
+/// The pipeline for a camera and optional pipeline settings.
+///
+/// # Errors
+/// Unreadable or invalid descriptions.
+pub fn pipeline(camera: &Path, settings: Option<&Path>) -> Result<LanePipeline> {
+    let read = |p: &Path| {
+        std::fs::read_to_string(p).map_err(|source| Error::Io {
+            path: p.to_path_buf(),
+            source,
+        })
+    };
+    let cam = Camera::from_ron(&read(camera)?, &camera.display().to_string())
+        .map_err(|e| usage(e.to_string()))?;
+    let cfg = match settings {
+        Some(p) => ron::Options::default()
+            .from_str(&read(p)?)
+            .map_err(|e| usage(format!("{}: {e}", p.display())))?,
+        None => PipelineConfig::default(),
+    };
+    LanePipeline::new(cam, cfg).map_err(|e| usage(e.to_string()))
+}
+
+/// The bird's-eye view with the windows (green: saw the line, red: predicted) and each fit.
+fn overlay(p: &LanePipeline, r: &FrameResult, path: &Path) -> Result<()> {
+    crate::plot::register_font();
+    let err = |e: String| Error::Plot {
+        path: path.to_path_buf(),
+        message: e,
+    };
+    let bird = p.birdseye();
+    let (w, h) = (bird.width as u32, bird.height as u32);
+    let scale = 3u32;
+    let mut buf = vec![0u8; (w * scale * h * scale * 3) as usize];
+    for y in 0..h * scale {
+        for x in 0..w * scale {
+            let s = 3 * ((y / scale) * w + x / scale) as usize;
+            let d = 3 * (y * w * scale + x) as usize;
+            buf[d..d + 3].copy_from_slice(&bird.data[s..s + 3]);
+        }
+    }
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w * scale, h * scale)).into_drawing_area();
+        let v = p.view().config();
+        let px = |x: f64, y: f64| -> (i32, i32) {
+            (
+                (((x - v.left_m) / v.m_per_px) * f64::from(scale)) as i32,
+                (((v.far_m - y) / v.m_per_px) * f64::from(scale)) as i32,
+            )
+        };
+        let band_h = (v.far_m - v.near_m)
+            / p.trackers().first().map_or(1, |t| t.windows().len().max(1)) as f64;
+        for t in p.trackers() {
+            for win in t.windows() {
+                let half = 0.3;
+                let (a, b) = (
+                    px(win.x_m - half, win.y_m + 0.5 * band_h),
+                    px(win.x_m + half, win.y_m - 0.5 * band_h),
+                );
+                let color = if win.seen { GREEN } else { RED };
+                root.draw(&Rectangle::new([a, b], color.stroke_width(1)))
+                    .map_err(|e| err(e.to_string()))?;
+            }
+        }
+        for f in r.fits.iter().flatten() {
+            let pts: Vec<(i32, i32)> = (0..=100)
+                .map(|k| {
+                    let y = v.near_m + (v.far_m - v.near_m) * f64::from(k) / 100.0;
+                    px(f.x_at(y), y)
+                })
+                .collect();
+            root.draw(&PathElement::new(pts, YELLOW.stroke_width(2)))
+                .map_err(|e| err(e.to_string()))?;
+        }
+        let m = r.measurement;
+        let text = if m.lost {
+            "lost".to_string()
+        } else {
+            format!("EOD {:+.2} m  EOA {:+.1} deg", m.eod_m, m.eoa_deg)
+        };
+        root.draw(&Text::new(
+            text,
+            (4, 4),
+            ("sans-serif", 16).into_font().color(&WHITE),
+        ))
+        .map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Rgb {
+        width: (w * scale) as usize,
+        height: (h * scale) as usize,
+        data: buf,
+    }
+    .save_png(path)
+    .map_err(|e| usage(e.to_string()))
+}
+
+/// `vpt frame`: one image, its pictures and its measurement.
+///
+/// # Errors
+/// An unreadable image, a frame of the wrong size, unwritable pictures.
+pub fn frame(
+    image: &Path,
+    camera: &Path,
+    settings: Option<&Path>,
+    out_dir: &Path,
+    out: &mut dyn Write,
+) -> Result<ExitCode> {
+    let mut p = pipeline(camera, settings)?;
+    let img = Rgb::load(image).map_err(|e| usage(e.to_string()))?;
+    let r = p.process(&img).map_err(|e| usage(e.to_string()))?;
+    std::fs::create_dir_all(out_dir).map_err(|source| Error::Io {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
+    let save = |e: lane_vision::image::ImageFileError| usage(e.to_string());
+    p.birdseye()
+        .save_png(&out_dir.join("birdseye.png"))
+        .map_err(save)?;
+    for (name, g) in ["lab_b", "hsv_v", "hls_l"].iter().zip(p.equalized()) {
+        g.save_png(&out_dir.join(format!("{name}_clahe.png")))
+            .map_err(save)?;
+    }
+    let mut votes = p.votes().clone();
+    votes
+        .data
+        .iter_mut()
+        .for_each(|v| *v = v.saturating_mul(85));
+    votes.save_png(&out_dir.join("votes.png")).map_err(save)?;
+    overlay(&p, &r, &out_dir.join("overlay.png"))?;
+    let m = r.measurement;
+    writeln!(
+        out,
+        "EOD {:+.4} m  EOA {:+.3} deg  curvature {:+.5} 1/m  windows {}/{}  residual {:.3} m{}",
+        m.eod_m,
+        m.eoa_deg,
+        m.curvature_per_m,
+        m.windows_seen,
+        m.windows_total,
+        m.residual_m,
+        if m.lost { "  LOST" } else { "" }
+    )
+    .map_err(Error::stdio)?;
+    writeln!(out, "wrote birdseye.png, lab_b_clahe.png, hsv_v_clahe.png, hls_l_clahe.png, votes.png, overlay.png to {}", out_dir.display()).map_err(Error::stdio)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A fitted ground line at image rows: u per row, -2 where not seen (TuSimple's convention).
+fn lane_in_image(camera: &Camera, f: &LineFit, near: f64, far: f64, rows: &[f64]) -> Vec<f64> {
+    let pts: Vec<(f64, f64)> = (0..=400)
+        .filter_map(|k| {
+            let y = near + (far - near) * f64::from(k) / 400.0;
+            camera.ground_to_pixel(f.x_at(y), y)
+        })
+        .collect();
+    rows.iter()
+        .map(|&v| {
+            pts.windows(2)
+                .find_map(|w| {
+                    let ((u0, v0), (u1, v1)) = (w[0], w[1]);
+                    let (lo, hi) = (v0.min(v1), v0.max(v1));
+                    (v >= lo && v <= hi && hi > lo)
+                        .then(|| (u0 + (u1 - u0) * (v - v0) / (v1 - v0)).round())
+                })
+                .filter(|u| *u >= 0.0 && *u < f64::from(camera.size().0))
+                .unwrap_or(-2.0)
+        })
+        .collect()
+}
+
+/// `vpt frames`: a folder in order (the filters carry over), a CSV of measurements, the timing
+/// summary, and optionally TuSimple-format predictions.
+///
+/// # Errors
+/// An unreadable folder or image, unwritable outputs.
+#[allow(clippy::too_many_arguments)]
+pub fn frames(
+    dir: &Path,
+    camera: &Path,
+    settings: Option<&Path>,
+    out_dir: &Path,
+    repeat: usize,
+    lanes_out: Option<&Path>,
+    h_samples: Option<&str>,
+    out: &mut dyn Write,
+) -> Result<ExitCode> {
+    let mut p = pipeline(camera, settings)?;
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|source| Error::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?
+        .filter_map(std::result::Result::ok)
+        .map(|e| e.path())
+        .filter(|f| {
+            f.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(usage(format!("{}: no .jpg or .png frames", dir.display())));
+    }
+    let rows: Vec<f64> = match h_samples {
+        Some(text) => text
+            .split(',')
+            .map(|v| {
+                v.trim()
+                    .parse::<f64>()
+                    .map_err(|_| usage(format!("--h-samples: '{v}' is not a row")))
+            })
+            .collect::<Result<_>>()?,
+        None => (0..p.camera().size().1)
+            .step_by(10)
+            .map(f64::from)
+            .collect(),
+    };
+    std::fs::create_dir_all(out_dir).map_err(|source| Error::Io {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
+    let csv_path = out_dir.join("measurements.csv");
+    let mut csv = String::from(
+        "frame,file,eod_m,eoa_deg,curvature_per_m,windows_seen,residual_m,lost,time_ms\n",
+    );
+    let mut lanes = String::new();
+    let mut times: [Vec<f64>; 6] = Default::default();
+    let mut n = 0usize;
+    for pass in 0..repeat.max(1) {
+        for f in &files {
+            let img = Rgb::load(f).map_err(|e| usage(e.to_string()))?;
+            let r = p
+                .process(&img)
+                .map_err(|e| usage(format!("{}: {e}", f.display())))?;
+            let t = r.times;
+            for (k, v) in [
+                t.warp_s,
+                t.channels_s,
+                t.clahe_s,
+                t.vote_s,
+                t.track_s,
+                t.total_s(),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                times[k].push(v);
+            }
+            if pass == 0 {
+                let m = r.measurement;
+                csv.push_str(&format!(
+                    "{n},{},{},{},{},{},{},{},{:.3}\n",
+                    f.display(),
+                    m.eod_m,
+                    m.eoa_deg,
+                    m.curvature_per_m,
+                    m.windows_seen,
+                    m.residual_m,
+                    m.lost,
+                    t.total_s() * 1e3
+                ));
+                if lanes_out.is_some() {
+                    let (near, far) = (p.view().config().near_m, p.view().config().far_m);
+                    let preds: Vec<String> = r
+                        .fits
+                        .iter()
+                        .flatten()
+                        .map(|fit| {
+                            let xs: Vec<String> = lane_in_image(p.camera(), fit, near, far, &rows)
+                                .iter()
+                                .map(|x| format!("{x}"))
+                                .collect();
+                            format!("[{}]", xs.join(", "))
+                        })
+                        .collect();
+                    let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
+                    let hs: Vec<String> = rows.iter().map(|r| format!("{r}")).collect();
+                    lanes.push_str(&format!("{{\"raw_file\": {:?}, \"lanes\": [{}], \"h_samples\": [{}], \"run_time\": {:.3}}}\n", raw, preds.join(", "), hs.join(", "), t.total_s() * 1e3));
+                }
+            }
+            n += 1;
+        }
+    }
+    std::fs::write(&csv_path, csv).map_err(|source| Error::Io {
+        path: csv_path.clone(),
+        source,
+    })?;
+    if let Some(path) = lanes_out {
+        std::fs::write(path, lanes).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    }
+    writeln!(out, "{n} frames; measurements in {}", csv_path.display()).map_err(Error::stdio)?;
+    writeln!(out, "stage        median ms   p99 ms   max ms").map_err(Error::stdio)?;
+    for (name, v) in [
+        "warp",
+        "channels",
+        "clahe x3",
+        "votes",
+        "track+fit",
+        "total",
+    ]
+    .iter()
+    .zip(&times)
+    {
+        let (m, p99, x) = stats(v);
+        writeln!(
+            out,
+            "{name:<10} {:>10.3} {:>8.3} {:>8.3}",
+            m * 1e3,
+            p99 * 1e3,
+            x * 1e3
+        )
+        .map_err(Error::stdio)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,112 @@
+//! `vpt frame` and `vpt frames` on frames drawn through the park camera.
+
+use std::process::Command;
+
+fn vpt(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_vpt"))
+        .current_dir("..")
+        .args(args)
+        .output()
+        .expect("vpt runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-{}", std::process::id()));
+    let frames = dir.join("in");
+    let (code, _, err) = vpt(&[
+        "synth",
+        "--out",
+        frames.to_str().expect("utf-8"),
+        "--count",
+        "4",
+        "--offset-m",
+        "0.4",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let pics = dir.join("pics");
+    let (code, out, err) = vpt(&[
+        "frame",
+        frames.join("00000.png").to_str().expect("utf-8"),
+        "--out",
+        pics.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let eod: f64 = out
+        .split_whitespace()
+        .nth(1)
+        .and_then(|v| v.parse().ok())
+        .expect("EOD value");
+    assert!((eod - 0.4).abs() < 0.03, "{out}");
+    for f in [
+        "birdseye.png",
+        "lab_b_clahe.png",
+        "hsv_v_clahe.png",
+        "hls_l_clahe.png",
+        "votes.png",
+        "overlay.png",
+    ] {
+        let bytes = std::fs::read(pics.join(f)).expect("picture");
+        assert_eq!(&bytes[..4], b"\x89PNG", "{f}");
+    }
+    let lanes = dir.join("lanes.json");
+    let (code, out, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--out",
+        dir.join("m").to_str().expect("utf-8"),
+        "--repeat",
+        "2",
+        "--lanes-out",
+        lanes.to_str().expect("utf-8"),
+        "--h-samples",
+        "150,180,220",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        out.starts_with("8 frames") && out.contains("total"),
+        "{out}"
+    );
+    let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
+    assert_eq!(
+        csv.lines().count(),
+        5,
+        "a header and the first pass's 4 frames"
+    );
+    let text = std::fs::read_to_string(&lanes).expect("lanes");
+    assert_eq!(text.lines().count(), 4);
+    for line in text.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).expect("JSON");
+        assert!(v["raw_file"].is_string() && v["run_time"].is_number());
+        assert_eq!(v["h_samples"], serde_json::json!([150, 180, 220]));
+        let lanes = v["lanes"].as_array().expect("lanes");
+        assert!(!lanes.is_empty());
+        // The centre line 0.4 m right of the camera is right of the image centre, on every row.
+        assert!(
+            lanes.iter().any(|l| l.as_array().is_some_and(|xs| xs
+                .iter()
+                .all(|x| x.as_f64().is_some_and(|x| x > 160.0 && x < 320.0)))),
+            "{line}"
+        );
+    }
+    let small = dir.join("small.png");
+    lane_vision::image::Rgb::new(10, 10)
+        .save_png(&small)
+        .expect("png");
+    let (code, _, err) = vpt(&[
+        "frame",
+        small.to_str().expect("utf-8"),
+        "--out",
+        pics.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, Some(1));
+    assert!(
+        err.contains("frame of 10x10 pixels, the camera gives 320x240"),
+        "{err}"
+    );
+}

@@ -10,29 +10,11 @@ use lane_vision::ipm::BirdsEye;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn frame(cam: &Camera) -> Rgb {
-    let mut img = Rgb::new(320, 240);
-    for v in 0..240 {
-        for u in 0..320 {
-            let k = 3 * (v * 320 + u);
-            let px = match cam.pixel_to_ground(u as f64, v as f64) {
-                None => [150, 180, 220],
-                Some((x, y)) => {
-                    let noise = ((u * 7919 + v * 104_729) % 23) as u8;
-                    let c = -(20.0 - (400.0 - y * y).max(0.0).sqrt());
-                    if [c, c - 1.75, c + 1.75]
-                        .iter()
-                        .any(|l| (x - l).abs() < 0.075)
-                    {
-                        [225 + noise / 2, 225 + noise / 2, 220 + noise / 2]
-                    } else {
-                        [70 + noise, 70 + noise, 72 + noise]
-                    }
-                }
-            };
-            img.data[k..k + 3].copy_from_slice(&px);
-        }
-    }
-    img
+    // A left curve of 20 m radius with both edge lines.
+    lane_vision::synthetic::draw_lines(cam, &|y| {
+        let c = -(20.0 - (400.0 - y * y).max(0.0).sqrt());
+        vec![c, c - 1.75, c + 1.75]
+    })
 }
 
 fn bench(c: &mut Criterion) {

@@ -2,6 +2,7 @@
 //! and frames without a line are `lost`, never a confident wrong line.
 
 use lane_vision::image::Rgb;
+use lane_vision::synthetic::draw_lines as draw;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn camera() -> Camera {
@@ -10,29 +11,6 @@ fn camera() -> Camera {
         "park.ron",
     )
     .expect("valid")
-}
-
-/// A 320x240 frame of asphalt with painted lines whose centres are `lines(y)` (metres), 0.15 m wide.
-fn draw(cam: &Camera, lines: &dyn Fn(f64) -> Vec<f64>) -> Rgb {
-    let mut img = Rgb::new(320, 240);
-    for v in 0..240 {
-        for u in 0..320 {
-            let k = 3 * (v * 320 + u);
-            let px = match cam.pixel_to_ground(u as f64, v as f64) {
-                None => [150, 180, 220],
-                Some((x, y)) => {
-                    let noise = ((u * 7919 + v * 104_729) % 23) as u8;
-                    if lines(y).iter().any(|c| (x - c).abs() < 0.075) {
-                        [225 + noise / 2, 225 + noise / 2, 220 + noise / 2]
-                    } else {
-                        [70 + noise, 70 + noise, 72 + noise]
-                    }
-                }
-            };
-            img.data[k..k + 3].copy_from_slice(&px);
-        }
-    }
-    img
 }
 
 fn run(lines: &dyn Fn(f64) -> Vec<f64>, frames: usize) -> lane_vision::FrameResult {

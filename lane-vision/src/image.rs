@@ -100,17 +100,13 @@ impl Rgb {
     /// # Errors
     /// An unwritable file.
     pub fn save_png(&self, path: &std::path::Path) -> Result<(), ImageFileError> {
-        ::image::save_buffer(
+        save(
             path,
             &self.data,
-            self.width as u32,
-            self.height as u32,
+            self.width,
+            self.height,
             ::image::ExtendedColorType::Rgb8,
         )
-        .map_err(|e| ImageFileError {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
     }
 }
 
@@ -120,16 +116,27 @@ impl Gray {
     /// # Errors
     /// An unwritable file.
     pub fn save_png(&self, path: &std::path::Path) -> Result<(), ImageFileError> {
-        ::image::save_buffer(
+        save(
             path,
             &self.data,
-            self.width as u32,
-            self.height as u32,
+            self.width,
+            self.height,
             ::image::ExtendedColorType::L8,
         )
-        .map_err(|e| ImageFileError {
+    }
+}
+
+fn save(
+    path: &std::path::Path,
+    data: &[u8],
+    width: usize,
+    height: usize,
+    color: ::image::ExtendedColorType,
+) -> Result<(), ImageFileError> {
+    ::image::save_buffer(path, data, width as u32, height as u32, color).map_err(|e| {
+        ImageFileError {
             path: path.display().to_string(),
             message: e.to_string(),
-        })
-    }
+        }
+    })
 }

@@ -1,6 +1,6 @@
 //! The whole per-frame pipeline with its reused buffers: bird's-eye view, channels, CLAHE,
 //! votes, sliding windows per line, fits, and the measurement of the line the configuration
-//! names. After the first frame it allocates nothing.
+//! names. After the first frame it allocates nothing (tested with a counting allocator).
 
 use std::time::Instant;
 
@@ -107,13 +107,11 @@ impl StageTimes {
     }
 }
 
-/// What one frame gave.
-#[derive(Debug, Clone, PartialEq)]
+/// What one frame gave (every line's fit is in [`LanePipeline::fits`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameResult {
     /// The tracked line's measurement (never NaN).
     pub measurement: LaneMeasurement,
-    /// Every line's fit (`None` where too few windows saw it).
-    pub fits: Vec<Option<LineFit>>,
     /// Stage timing.
     pub times: StageTimes,
 }
@@ -131,6 +129,7 @@ pub struct LanePipeline {
     eq: [Gray; 3],
     votes: Gray,
     trackers: Vec<LineTracker>,
+    fits: Vec<Option<LineFit>>,
     tracked: usize,
     last: LaneMeasurement,
 }
@@ -169,6 +168,7 @@ impl LanePipeline {
                 .iter()
                 .map(|l| LineTracker::new(&l.name, l.start_x_m, bands))
                 .collect(),
+            fits: vec![None; config.lines.len()],
             tracked,
             last: LaneMeasurement {
                 eod_m: 0.0,
@@ -207,6 +207,13 @@ impl LanePipeline {
     #[must_use]
     pub fn trackers(&self) -> &[LineTracker] {
         &self.trackers
+    }
+
+    /// Every line's fit of the last frame, in configuration order (`None` where too few
+    /// windows saw it).
+    #[must_use]
+    pub fn fits(&self) -> &[Option<LineFit>] {
+        &self.fits
     }
 
     /// The view's remap table.
@@ -259,15 +266,13 @@ impl LanePipeline {
         for tracker in &mut self.trackers {
             tracker.track(&self.votes, &self.view, &self.config.windows, min_vote);
         }
-        let fits: Vec<Option<LineFit>> = self
-            .trackers
-            .iter()
-            .map(|t| fit(t, self.config.degree))
-            .collect();
+        for (k, (slot, tracker)) in self.fits.iter_mut().zip(&self.trackers).enumerate() {
+            *slot = fit(tracker, k, self.config.degree);
+        }
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;
         let line = &self.config.lines[self.tracked];
-        let measurement = match &fits[self.tracked] {
+        let measurement = match self.fits[self.tracked] {
             Some(f) if f.windows_seen >= self.config.windows.min_windows => {
                 let y = self.config.far_point_m;
                 let (gamma, d, l0) = match &self.camera {
@@ -297,16 +302,12 @@ impl LanePipeline {
             }
             other => {
                 let mut m = self.lost(bands);
-                m.windows_seen = other.as_ref().map_or(0, |f| f.windows_seen as u32);
+                m.windows_seen = other.map_or(0, |f| f.windows_seen as u32);
                 m
             }
         };
         self.last = measurement;
-        Ok(FrameResult {
-            measurement,
-            fits,
-            times,
-        })
+        Ok(FrameResult { measurement, times })
     }
 
     /// The last good values, marked lost: the controller holds them while the filters predict.

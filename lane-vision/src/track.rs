@@ -1,7 +1,7 @@
 //! Line pixels (paper sec. 3.2.1 step 3-4), sliding windows tracked by Kalman filters and the
 //! polynomial fit (sec. 3.2.2), and from its far point the EOD and EOA.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::image::Gray;
@@ -282,13 +282,25 @@ impl LineTracker {
     }
 }
 
+/// Highest polynomial degree of a fit.
+pub const MAX_DEGREE: usize = 3;
+
 /// The fit x(y) of one line and what it says at the far point.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// The polynomial is in `t = (y - y0) / scale` (the windows' mean distance and spread), which
+/// keeps the normal equations well conditioned over tens of metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineFit {
-    /// Line name.
-    pub name: String,
-    /// Polynomial coefficients, `x = c0 + c1 y + c2 y^2 ...` (metres, W frame).
-    pub coefficients: Vec<f64>,
+    /// Index of the line in the pipeline's configuration.
+    pub line: usize,
+    /// Degree used (lowered when few windows saw the line).
+    pub degree: usize,
+    /// Coefficients of `x = c0 + c1 t + c2 t^2 + c3 t^3`, metres; unused ones are 0.
+    pub coefficients: [f64; MAX_DEGREE + 1],
+    /// Centre of the abscissa, metres.
+    pub y0: f64,
+    /// Scale of the abscissa, metres.
+    pub scale: f64,
     /// Windows that saw the line.
     pub windows_seen: usize,
     /// Weighted RMS residual of the window centres, metres.
@@ -296,70 +308,90 @@ pub struct LineFit {
 }
 
 impl LineFit {
+    fn t(&self, y: f64) -> f64 {
+        (y - self.y0) / self.scale
+    }
+
     /// x at `y`.
     #[must_use]
     pub fn x_at(&self, y: f64) -> f64 {
+        let t = self.t(y);
         self.coefficients
             .iter()
             .rev()
-            .fold(0.0, |acc, c| acc * y + c)
+            .fold(0.0, |acc, c| acc * t + c)
     }
 
     /// dx/dy at `y`.
     #[must_use]
     pub fn slope_at(&self, y: f64) -> f64 {
-        self.coefficients
-            .iter()
-            .enumerate()
-            .skip(1)
-            .rev()
-            .fold(0.0, |acc, (k, c)| acc * y + k as f64 * c)
+        let t = self.t(y);
+        let c = &self.coefficients;
+        (c[1] + 2.0 * c[2] * t + 3.0 * c[3] * t * t) / self.scale
     }
 
     /// d2x/dy2 at `y`.
     #[must_use]
     pub fn second_at(&self, y: f64) -> f64 {
-        self.coefficients
-            .iter()
-            .enumerate()
-            .skip(2)
-            .rev()
-            .fold(0.0, |acc, (k, c)| acc * y + (k * (k - 1)) as f64 * c)
+        let t = self.t(y);
+        let c = &self.coefficients;
+        (2.0 * c[2] + 6.0 * c[3] * t) / (self.scale * self.scale)
     }
 }
 
-/// Fits a polynomial of `degree` (lowered to what the seen windows support) through the seen
-/// windows, weighted by their pixel counts (nalgebra least squares).
+/// Fits a polynomial of `degree` (1..=3, lowered to what the seen windows support) through the
+/// windows that saw the line, weighted by their pixel counts: weighted least squares by the
+/// normal equations in a fixed-size nalgebra matrix, so that no frame allocates.
 #[must_use]
-pub fn fit(tracker: &LineTracker, degree: usize) -> Option<LineFit> {
-    let seen: Vec<&Window> = tracker.windows().iter().filter(|w| w.seen).collect();
-    if seen.len() < 2 {
+pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit> {
+    let seen = || tracker.windows().iter().filter(|w| w.seen);
+    let n = seen().count();
+    if n < 2 {
         return None;
     }
-    let degree = degree.clamp(1, 3).min(seen.len() - 1);
-    let (rows, cols) = (seen.len(), degree + 1);
-    let a = DMatrix::from_fn(rows, cols, |i, j| {
-        seen[i].y_m.powi(j as i32) * (seen[i].pixels as f64).sqrt()
-    });
-    let b = DVector::from_fn(rows, |i, _| seen[i].x_m * (seen[i].pixels as f64).sqrt());
-    let c = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
-    let coefficients: Vec<f64> = c.iter().copied().collect();
+    let degree = degree.clamp(1, MAX_DEGREE).min(n - 1);
+    let total: f64 = seen().map(|w| w.pixels as f64).sum();
+    let y0 = seen().map(|w| w.pixels as f64 * w.y_m).sum::<f64>() / total;
+    let spread = (seen()
+        .map(|w| w.pixels as f64 * (w.y_m - y0).powi(2))
+        .sum::<f64>()
+        / total)
+        .sqrt();
+    let scale = if spread > 1e-9 { spread } else { 1.0 };
+    // Unused rows and columns stay identity, so their coefficients solve to 0.
+    let mut ata = Matrix4::<f64>::identity();
+    let mut atb = Vector4::<f64>::zeros();
+    for j in 0..=degree {
+        ata[(j, j)] = 0.0;
+    }
+    for w in seen() {
+        let t = (w.y_m - y0) / scale;
+        let wt = w.pixels as f64;
+        let powers = [1.0, t, t * t, t * t * t];
+        for j in 0..=degree {
+            atb[j] += wt * powers[j] * w.x_m;
+            for k in 0..=degree {
+                ata[(j, k)] += wt * powers[j] * powers[k];
+            }
+        }
+    }
+    let c = ata.lu().solve(&atb)?;
+    let coefficients = [c[0], c[1], c[2], c[3]];
     if coefficients.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let total: f64 = seen.iter().map(|w| w.pixels as f64).sum();
-    let line = LineFit {
-        name: tracker.name.clone(),
+    let mut result = LineFit {
+        line,
+        degree,
         coefficients,
-        windows_seen: seen.len(),
+        y0,
+        scale,
+        windows_seen: n,
         residual_m: 0.0,
     };
-    let ss: f64 = seen
-        .iter()
-        .map(|w| (w.pixels as f64) * (w.x_m - line.x_at(w.y_m)).powi(2))
+    let ss: f64 = seen()
+        .map(|w| w.pixels as f64 * (w.x_m - result.x_at(w.y_m)).powi(2))
         .sum();
-    Some(LineFit {
-        residual_m: (ss / total.max(1.0)).sqrt(),
-        ..line
-    })
+    result.residual_m = (ss / total).sqrt();
+    Some(result)
 }

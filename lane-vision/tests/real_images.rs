@@ -127,9 +127,9 @@ fn pipeline(camera: &str, config: &str) -> LanePipeline {
 }
 
 fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<f64>>> {
-    let r = p.process(img).expect("frame");
+    p.process(img).expect("frame");
     let (near, far) = (p.view().config().near_m, p.view().config().far_m);
-    r.fits
+    p.fits()
         .iter()
         .flatten()
         .filter(|f| f.windows_seen >= 3)

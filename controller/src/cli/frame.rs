@@ -80,7 +80,7 @@ fn overlay(p: &LanePipeline, r: &FrameResult, path: &Path) -> Result<()> {
                     .map_err(|e| err(e.to_string()))?;
             }
         }
-        for f in r.fits.iter().flatten() {
+        for f in p.fits().iter().flatten() {
             let pts: Vec<(i32, i32)> = (0..=100)
                 .map(|k| {
                     let y = v.near_m + (v.far_m - v.near_m) * f64::from(k) / 100.0;
@@ -280,8 +280,8 @@ pub fn frames(
                 ));
                 if lanes_out.is_some() {
                     let (near, far) = (p.view().config().near_m, p.view().config().far_m);
-                    let preds: Vec<String> = r
-                        .fits
+                    let preds: Vec<String> = p
+                        .fits()
                         .iter()
                         .flatten()
                         .map(|fit| {

@@ -14,6 +14,8 @@ pub mod pid;
 pub mod plot;
 pub mod plugins;
 pub mod run;
+#[cfg(feature = "sim")]
+pub mod sim;
 pub mod steering;
 
 pub use error::{Error, Result};

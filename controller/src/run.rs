@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::can::sink::{send_within, CanSink, SendStats};
 use crate::can::{CanFrame, FrameSpec};
-use crate::plugins::{LateralController, Observation};
+use crate::plugins::{LateralController, Observation, Pose, ReferencePath};
 use crate::steering::{SteeringLimits, SteeringStage};
 
 /// Which angle the CAN signal carries.
@@ -79,10 +79,43 @@ impl Default for LoopConfig {
     }
 }
 
+/// What the loop did with one frame, for sources that keep a record (the simulator).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameRecord {
+    /// The lane measurement (`None` for a bad frame).
+    pub measurement: Option<LaneMeasurement>,
+    /// The combined error the plugin acted on, when it has one.
+    pub cte: Option<f64>,
+    /// The road-wheel angle sent, degrees, > 0 left.
+    pub command_deg: f64,
+    /// Whether the stop request was sent.
+    pub stopping: bool,
+    /// Lane pipeline time, seconds.
+    pub vision_s: f64,
+    /// Controller and steering-limit time, seconds.
+    pub control_s: f64,
+}
+
 /// A source of camera frames.
 pub trait FrameSource {
     /// The next frame, `None` at the end.
     fn next_frame(&mut self) -> Option<Result<Rgb, String>>;
+
+    /// The vehicle's pose from localization at this frame, when the source has one (the
+    /// simulator's true pose, at the localization rate).
+    fn pose(&self) -> Option<Pose> {
+        None
+    }
+
+    /// The reference path for localization-based plugins, when the source has one.
+    fn path(&self) -> Option<&ReferencePath> {
+        None
+    }
+
+    /// Told what the loop did with the frame just taken.
+    fn observe(&mut self, record: &FrameRecord) {
+        let _ = record;
+    }
 }
 
 /// A folder of image files played in name order.
@@ -399,35 +432,57 @@ impl Loop<'_> {
             let t = Instant::now();
             let lane = measurement.filter(|m| !m.lost);
             let mut stopping = false;
-            let request = match lane {
-                Some(m) => {
-                    if lost_for > self.config.lost_hold_frames {
-                        // Back from a stop: start the controller afresh.
-                        self.controller.reset();
-                    }
-                    lost_for = 0;
-                    last_lane = Some(m);
-                    let obs = Observation {
-                        lane: Some(&m),
-                        speed_mps: self.config.speed_mps,
-                        ..Observation::default()
-                    };
-                    match self.controller.update(&obs, period) {
-                        Ok(deg) => deg,
-                        Err(e) => {
-                            (self.log)(&format!("controller: {e}"));
-                            last_cmd
-                        }
+            let located = if self.controller.needs_lane() {
+                None
+            } else {
+                source.pose().zip(source.path())
+            };
+            let request = if let Some((pose, path)) = located {
+                // Localization-based: the camera's lane does not matter.
+                let obs = Observation {
+                    lane: lane.as_ref(),
+                    pose: Some(pose),
+                    speed_mps: self.config.speed_mps,
+                    path: Some(path),
+                };
+                match self.controller.update(&obs, period) {
+                    Ok(deg) => deg,
+                    Err(e) => {
+                        (self.log)(&format!("controller: {e}"));
+                        last_cmd
                     }
                 }
-                None => {
-                    summary.lost_frames += 1;
-                    lost_for += 1;
-                    if lost_for <= self.config.lost_hold_frames {
-                        last_cmd
-                    } else {
-                        stopping = true;
-                        0.0
+            } else {
+                match lane {
+                    Some(m) => {
+                        if lost_for > self.config.lost_hold_frames {
+                            // Back from a stop: start the controller afresh.
+                            self.controller.reset();
+                        }
+                        lost_for = 0;
+                        last_lane = Some(m);
+                        let obs = Observation {
+                            lane: Some(&m),
+                            speed_mps: self.config.speed_mps,
+                            ..Observation::default()
+                        };
+                        match self.controller.update(&obs, period) {
+                            Ok(deg) => deg,
+                            Err(e) => {
+                                (self.log)(&format!("controller: {e}"));
+                                last_cmd
+                            }
+                        }
+                    }
+                    None => {
+                        summary.lost_frames += 1;
+                        lost_for += 1;
+                        if lost_for <= self.config.lost_hold_frames {
+                            last_cmd
+                        } else {
+                            stopping = true;
+                            0.0
+                        }
                     }
                 }
             };
@@ -447,6 +502,14 @@ impl Loop<'_> {
                 Err(e) => (self.log)(&format!("cannot encode the command: {e}")),
             }
             counter += 1;
+            source.observe(&FrameRecord {
+                measurement,
+                cte: self.controller.last_cte(),
+                command_deg: cmd.road_wheel_deg,
+                stopping,
+                vision_s: vision,
+                control_s: control,
+            });
             let send = t.elapsed().as_secs_f64();
             let total = start.elapsed().as_secs_f64();
             if total > period {

@@ -45,6 +45,10 @@ pub struct LaneMeasurement {
     pub residual_m: f64,
     /// Too few windows saw the line: the values are the filters' prediction, not a measurement.
     pub lost: bool,
+    /// Index (in the pipeline's `lines`) of the line that gave the values: the tracked one,
+    /// or, when it was seen in too few windows, the best-seen other line through its offset.
+    #[serde(default)]
+    pub line: u32,
 }
 
 impl LaneMeasurement {
@@ -60,6 +64,7 @@ impl LaneMeasurement {
             windows_total: 12,
             residual_m: 0.0,
             lost: false,
+            line: 0,
         }
     }
 }

@@ -49,6 +49,9 @@ pub struct PipelineConfig {
     pub track: String,
     /// Compute LAB b exactly per pixel (slower) instead of from a 6-bit table.
     pub exact_lab: bool,
+    /// When the tracked line is seen in too few windows, take the values from the best-seen
+    /// other line, shifted by its `offset_m` (`LaneMeasurement::line` says which).
+    pub fallback: bool,
 }
 
 impl Default for PipelineConfig {
@@ -80,6 +83,7 @@ impl Default for PipelineConfig {
             ],
             track: "centre".into(),
             exact_lab: false,
+            fallback: true,
         }
     }
 }
@@ -178,6 +182,7 @@ impl LanePipeline {
                 windows_total: bands as u32,
                 residual_m: 0.0,
                 lost: true,
+                line: 0,
             },
             camera,
             config,
@@ -220,6 +225,12 @@ impl LanePipeline {
     #[must_use]
     pub fn view(&self) -> &BirdsEye {
         &self.view
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn config(&self) -> &PipelineConfig {
+        &self.config
     }
 
     /// The camera.
@@ -271,9 +282,23 @@ impl LanePipeline {
         }
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;
-        let line = &self.config.lines[self.tracked];
-        let measurement = match self.fits[self.tracked] {
-            Some(f) if f.windows_seen >= self.config.windows.min_windows => {
+        let min_windows = self.config.windows.min_windows;
+        let mut source = self.tracked;
+        if self.config.fallback && self.fits[source].is_none_or(|f| f.windows_seen < min_windows) {
+            // A tight turn takes the tracked line out of view first; a neighbour seen in more
+            // windows stands in through its offset.
+            let best = (0..self.fits.len())
+                .filter_map(|k| self.fits[k].map(|f| (k, f.windows_seen)))
+                .max_by_key(|&(k, n)| (n, usize::from(k == self.tracked)));
+            if let Some((k, n)) = best {
+                if n >= min_windows {
+                    source = k;
+                }
+            }
+        }
+        let line = &self.config.lines[source];
+        let measurement = match self.fits[source] {
+            Some(f) if f.windows_seen >= min_windows => {
                 let y = self.config.far_point_m;
                 let (gamma, d, l0) = match &self.camera {
                     Camera::Mounted { config, angles } => (angles.0, config.d_m, config.l_m),
@@ -282,14 +307,16 @@ impl LanePipeline {
                 // The image centre line on the ground: the camera's azimuth gamma through (d, l).
                 let centre = d + (y - l0) * gamma.tan();
                 let slope = f.slope_at(y);
+                // Parallel curves `offset` apart are `offset / cos(tangent)` apart along a row.
                 let m = LaneMeasurement {
-                    eod_m: f.x_at(y) + line.offset_m - centre,
+                    eod_m: f.x_at(y) + line.offset_m * (1.0 + slope * slope).sqrt() - centre,
                     eoa_deg: slope.atan().to_degrees() - gamma.to_degrees(),
                     curvature_per_m: f.second_at(y) / (1.0 + slope * slope).powf(1.5),
                     windows_seen: f.windows_seen as u32,
                     windows_total: bands,
                     residual_m: f.residual_m,
                     lost: false,
+                    line: source as u32,
                 };
                 if [m.eod_m, m.eoa_deg, m.curvature_per_m, m.residual_m]
                     .iter()

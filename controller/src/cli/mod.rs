@@ -4,6 +4,8 @@ pub mod can;
 pub mod frame;
 pub mod rules;
 pub mod run;
+#[cfg(feature = "sim")]
+pub mod sim;
 
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -113,6 +115,52 @@ pub enum Command {
         /// Run the frames back to back instead of at the configured rate.
         #[arg(long)]
         fast: bool,
+    },
+    /// Run the paper's Table 2 experiments in the virtual park scene through the vehicle's own
+    /// loop: a table beside the paper's figures, per-frame CSVs and pictures.
+    #[cfg(feature = "sim")]
+    Experiments {
+        /// The experiments file.
+        #[arg(long, default_value = "controller/experiments/table2.ron")]
+        file: PathBuf,
+        /// Only these experiments, comma-separated (`SET-V,SET-PP`).
+        #[arg(long)]
+        only: Option<String>,
+        /// Where to write the CSVs and pictures.
+        #[arg(long, default_value = "out/experiments")]
+        out: PathBuf,
+        /// Also write the results, one JSON object an experiment, to this file.
+        #[arg(long, value_name = "FILE.json")]
+        json: Option<PathBuf>,
+        /// Runs at the same time (default: the cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Run one scenario with one controller in the virtual park scene, or sweep one parameter.
+    #[cfg(feature = "sim")]
+    Sim {
+        /// The park-sim scenario (park-sim/scenarios/*.ron).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// The controller (controller/configs/*.ron).
+        #[arg(long)]
+        controller: PathBuf,
+        /// The vehicle configuration (camera, steering, CAN frame, loop).
+        #[arg(long, default_value = "controller/configs/vehicle.ron")]
+        vehicle: PathBuf,
+        /// Runs over a grid of one parameter, in parallel: `PARAM=V1,V2,...` with PARAM one of
+        /// kp, ki, kd, speed (km/h), radius (m, every arc), lookahead (m).
+        #[arg(long, value_name = "PARAM=V1,V2,...")]
+        sweep: Option<String>,
+        /// Where to write the CSVs and pictures.
+        #[arg(long, default_value = "out/sim")]
+        out: PathBuf,
+        /// Also write the results as JSON lines.
+        #[arg(long, value_name = "FILE.json")]
+        json: Option<PathBuf>,
+        /// Runs at the same time (default: the cores).
+        #[arg(long)]
+        jobs: Option<usize>,
     },
 }
 
@@ -353,6 +401,33 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             log.as_deref(),
             &log_iface,
             fast,
+            out,
+        ),
+        #[cfg(feature = "sim")]
+        Command::Experiments {
+            file,
+            only,
+            out: dir,
+            json,
+            jobs,
+        } => sim::experiments(&file, only.as_deref(), &dir, json.as_deref(), jobs, out),
+        #[cfg(feature = "sim")]
+        Command::Sim {
+            scenario,
+            controller,
+            vehicle,
+            sweep,
+            out: dir,
+            json,
+            jobs,
+        } => sim::sim(
+            &scenario,
+            &controller,
+            &vehicle,
+            sweep.as_deref(),
+            &dir,
+            json.as_deref(),
+            jobs,
             out,
         ),
     }

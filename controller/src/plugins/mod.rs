@@ -182,6 +182,12 @@ pub trait LateralController: Send {
         None
     }
 
+    /// Whether the plugin steers from the lane measurement (vision-based); a plugin that
+    /// answers `false` is given the pose and path from localization instead, lane or not.
+    fn needs_lane(&self) -> bool {
+        true
+    }
+
     /// Forgets all state (after a stop, or a lost lane).
     fn reset(&mut self) {}
 

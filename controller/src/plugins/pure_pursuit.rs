@@ -86,6 +86,10 @@ impl LateralController for PurePursuit {
         "PurePursuit"
     }
 
+    fn needs_lane(&self) -> bool {
+        false
+    }
+
     fn update(&mut self, obs: &Observation<'_>, _dt_s: f64) -> Result<f64, ControlError> {
         let (Some(pose), Some(path)) = (obs.pose, obs.path) else {
             return Err(ControlError::NoPose {

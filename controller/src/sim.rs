@@ -1,0 +1,478 @@
+//! The virtual park scene in the vehicle's own loop (feature `sim`): the simulator is one more
+//! frame source (the rendered camera, and the true pose for localization-based plugins) and one
+//! more CAN sink (the steering actuator decodes the very frame the vehicle would get), so
+//! [`Loop::run`] is the loop `vpt run` runs on the car. Experiments (which scenario, which
+//! controller, the paper's figures) are data: `controller/experiments/table2.ron`.
+
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+use std::sync::atomic::AtomicBool;
+
+use lane_vision::image::Rgb;
+use park_sim::metrics::Summary;
+use park_sim::{Sample, Scenario, Simulation};
+use serde::{Deserialize, Serialize};
+
+use crate::can::sink::CanSink;
+use crate::can::{CanFrame, FrameSpec};
+use crate::plugins::{ControllerConfig, Pose, ReferencePath};
+use crate::run::{
+    stats, AngleKind, CanCommandConfig, FrameRecord, FrameSource, Loop, VehicleConfig,
+};
+use crate::steering::SteeringStage;
+
+/// The camera of the simulated vehicle, with the true pose at the localization rate.
+pub struct SimSource {
+    sim: Rc<RefCell<Simulation>>,
+    path: ReferencePath,
+    pose: Option<Pose>,
+    pose_every: u64,
+    frame: u64,
+    stopped: Rc<RefCell<Option<f64>>>,
+    /// What the loop did with each frame.
+    pub records: Vec<FrameRecord>,
+    /// Frames to keep (indices) and the frames kept.
+    keep: Vec<u64>,
+    /// Kept camera frames with their index.
+    pub kept: Vec<(u64, Rgb)>,
+    progress: Option<Box<dyn FnMut(f64)>>,
+}
+
+impl FrameSource for SimSource {
+    fn next_frame(&mut self) -> Option<Result<Rgb, String>> {
+        let sim = self.sim.borrow();
+        if sim.finished() || self.stopped.borrow().is_some() {
+            return None;
+        }
+        if let Some(p) = &mut self.progress {
+            p(sim.progress());
+        }
+        if self.frame % self.pose_every == 0 {
+            let (x_m, y_m, yaw_rad) = sim.pose();
+            self.pose = Some(Pose { x_m, y_m, yaw_rad });
+        }
+        let mut img = Rgb::default();
+        sim.render(&mut img);
+        if self.keep.binary_search(&self.frame).is_ok() {
+            self.kept.push((self.frame, img.clone()));
+        }
+        self.frame += 1;
+        Some(Ok(img))
+    }
+
+    fn pose(&self) -> Option<Pose> {
+        self.pose
+    }
+
+    fn path(&self) -> Option<&ReferencePath> {
+        Some(&self.path)
+    }
+
+    fn observe(&mut self, record: &FrameRecord) {
+        self.records.push(*record);
+    }
+}
+
+/// The simulated steering actuator behind the CAN frame.
+pub struct SimSink {
+    sim: Rc<RefCell<Simulation>>,
+    frame: FrameSpec,
+    command: CanCommandConfig,
+    steering_ratio: f64,
+    period_s: f64,
+    stopped: Rc<RefCell<Option<f64>>>,
+    /// Frames that did not decode (none is expected: the loop encodes them).
+    pub decode_errors: u64,
+}
+
+impl CanSink for SimSink {
+    fn try_send(&mut self, frame: &CanFrame) -> std::io::Result<()> {
+        let decoded = match self.frame.decode(frame) {
+            Ok(d) if d.checksum_ok != Some(false) => d,
+            _ => {
+                self.decode_errors += 1;
+                return Ok(());
+            }
+        };
+        let Some(raw) = decoded.get(&self.command.angle_signal) else {
+            self.decode_errors += 1;
+            return Ok(());
+        };
+        let angle = raw * self.command.degrees_per_unit;
+        let road_wheel_deg = match self.command.angle {
+            AngleKind::SteeringWheel => angle / self.steering_ratio,
+            AngleKind::RoadWheel => angle,
+        };
+        let stop = self
+            .command
+            .stop_signal
+            .as_ref()
+            .is_some_and(|(name, _, stopping)| decoded.get(name) == Some(*stopping));
+        let mut sim = self.sim.borrow_mut();
+        if sim.finished() || self.stopped.borrow().is_some() {
+            return Ok(());
+        }
+        if stop {
+            // The shuttle brakes to a halt: the run ends here.
+            *self.stopped.borrow_mut() = Some(sim.time_s());
+            return Ok(());
+        }
+        sim.step(road_wheel_deg, self.period_s);
+        Ok(())
+    }
+}
+
+/// The paper's figures for one experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperFigures {
+    /// Minimal turning radius, metres.
+    pub radius_m: f64,
+    /// Maximal cross-track error, metres.
+    pub max_cte_m: f64,
+    /// The paper gives only a lower bound ("> 1.022").
+    #[serde(default)]
+    pub at_least: bool,
+    /// Average processing time per frame, ms.
+    pub time_ms: f64,
+}
+
+/// One experiment: a scenario and a controller, paths relative to the experiments file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Name (`SET-V`).
+    pub name: String,
+    /// The park-sim scenario.
+    pub scenario: PathBuf,
+    /// The controller (a `ControllerConfig` RON file).
+    pub controller: PathBuf,
+    /// The paper's figures.
+    pub paper: Option<PaperFigures>,
+}
+
+/// A list of experiments run on one vehicle configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentFile {
+    /// The vehicle configuration (camera, steering, CAN frame, loop).
+    pub vehicle: PathBuf,
+    /// The experiments, in order.
+    pub experiments: Vec<Experiment>,
+}
+
+fn read(path: &Path) -> Result<String, String> {
+    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn relative(base: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}
+
+impl ExperimentFile {
+    /// Reads an experiments file, resolving its paths against its folder.
+    ///
+    /// # Errors
+    /// An unreadable file or a RON error with its position.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let mut f: Self = fuzzy_engine::ron_options()
+            .from_str(&read(path)?)
+            .map_err(|e| {
+                format!(
+                    "{}:{}:{}: {}",
+                    path.display(),
+                    e.span.start.line,
+                    e.span.start.col,
+                    e.code
+                )
+            })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        f.vehicle = relative(base, &f.vehicle);
+        for e in &mut f.experiments {
+            e.scenario = relative(base, &e.scenario);
+            e.controller = relative(base, &e.controller);
+        }
+        Ok(f)
+    }
+}
+
+/// What a simulated run gives.
+#[derive(Debug, Clone)]
+pub struct SimRun {
+    /// Experiment or scenario name.
+    pub name: String,
+    /// The plugin's name.
+    pub controller: String,
+    /// The track's name.
+    pub track: String,
+    /// Speed, km/h.
+    pub speed_kmh: f64,
+    /// The tracking metrics.
+    pub summary: Summary,
+    /// When the loop stopped the shuttle (lane lost too long), seconds.
+    pub stopped_at_s: Option<f64>,
+    /// Frames in which the lane was lost.
+    pub lost_frames: u64,
+    /// Per-frame processing time (pipeline and controller): median, p99, max, ms.
+    pub time_ms: (f64, f64, f64),
+    /// Per control period.
+    pub samples: Vec<Sample>,
+    /// What the loop did with each frame.
+    pub records: Vec<FrameRecord>,
+    /// Kept camera frames.
+    pub kept: Vec<(u64, Rgb)>,
+    /// The track (for pictures).
+    pub track_geometry: park_sim::Track,
+    /// Camera, for overlays.
+    pub camera: lane_vision::Camera,
+    /// Far point distance of the pipeline, metres.
+    pub far_point_m: f64,
+}
+
+/// Options of a simulated run.
+#[derive(Default)]
+pub struct RunOptions {
+    /// Localization rate for pose-based plugins, Hz (the control rate when absent).
+    pub pose_rate_hz: Option<f64>,
+    /// Frames to keep as pictures (indices, any order).
+    pub keep_frames: Vec<u64>,
+    /// Called with the fraction done before each frame.
+    pub progress: Option<Box<dyn FnMut(f64)>>,
+}
+
+/// Runs `scenario` with `controller` (built relative to `controller_dir`) on the vehicle
+/// configuration `vehicle` (read from `vehicle_file`).
+///
+/// # Errors
+/// A configuration that does not assemble or a scenario that does not build.
+pub fn run(
+    name: &str,
+    vehicle_file: &Path,
+    scenario: Scenario,
+    controller: &ControllerConfig,
+    controller_dir: &Path,
+    options: RunOptions,
+) -> Result<SimRun, String> {
+    let vehicle = VehicleConfig::from_ron(&read(vehicle_file)?, vehicle_file)?;
+    let base = vehicle_file.parent().unwrap_or(Path::new("."));
+    let mut parts = vehicle.assemble(base)?;
+    let plugin = crate::plugins::build(controller, controller_dir)
+        .map_err(|e| format!("{}: {e}", controller_dir.display()))?;
+    let controller_name = plugin.name().to_string();
+    parts.controller = plugin;
+    let camera = parts.pipeline.camera().clone();
+    let far_point_m = parts.pipeline.config().far_point_m;
+    let mut loop_config = parts.config.loop_config;
+    loop_config.speed_mps = scenario.speed_mps();
+    let period_s = 1.0 / loop_config.rate_hz;
+    let speed_kmh = scenario.speed_kmh;
+    let sim = Simulation::new(scenario, &camera).map_err(|e| e.to_string())?;
+    let track_name = sim.track().config().name.clone();
+    let path = ReferencePath::new(sim.track().polyline(0.25)).map_err(|e| e.to_string())?;
+    let track_geometry = sim.track().clone();
+    let sim = Rc::new(RefCell::new(sim));
+    let stopped = Rc::new(RefCell::new(None));
+    let pose_every = options
+        .pose_rate_hz
+        .map_or(1, |hz| (loop_config.rate_hz / hz).round().max(1.0) as u64);
+    let mut keep = options.keep_frames;
+    keep.sort_unstable();
+    let mut source = SimSource {
+        sim: Rc::clone(&sim),
+        path,
+        pose: None,
+        pose_every,
+        frame: 0,
+        stopped: Rc::clone(&stopped),
+        records: Vec::new(),
+        keep,
+        kept: Vec::new(),
+        progress: options.progress,
+    };
+    let mut sink = SimSink {
+        sim: Rc::clone(&sim),
+        frame: parts.frame.clone(),
+        command: parts.config.can.clone(),
+        steering_ratio: parts.config.steering.steering_ratio,
+        period_s,
+        stopped: Rc::clone(&stopped),
+        decode_errors: 0,
+    };
+    let mut log = |_: &str| {};
+    let summary = {
+        let mut l = Loop {
+            pipeline: parts.pipeline,
+            controller: parts.controller,
+            steering: SteeringStage::new(parts.config.steering),
+            limits: parts.config.steering,
+            frame: parts.frame,
+            command: parts.config.can.clone(),
+            sink: &mut sink,
+            config: loop_config,
+            watcher: None,
+            log: &mut log,
+            pace: false,
+        };
+        l.run(&mut source, &AtomicBool::new(false))
+    };
+    let times: Vec<f64> = source
+        .records
+        .iter()
+        .map(|r| r.vision_s + r.control_s)
+        .collect();
+    let (median, p99, max) = stats(&times);
+    let sim = sim.borrow();
+    let stopped_at_s = *stopped.borrow();
+    Ok(SimRun {
+        name: name.to_string(),
+        controller: controller_name,
+        track: track_name,
+        speed_kmh,
+        summary: sim
+            .metrics()
+            .summary(loop_config.rate_hz, loop_config.speed_mps),
+        stopped_at_s,
+        lost_frames: summary.lost_frames,
+        time_ms: (median * 1e3, p99 * 1e3, max * 1e3),
+        samples: sim.metrics().samples.clone(),
+        records: std::mem::take(&mut source.records),
+        kept: std::mem::take(&mut source.kept),
+        track_geometry,
+        camera,
+        far_point_m,
+    })
+}
+
+/// Reads a controller file.
+///
+/// # Errors
+/// An unreadable file or a RON error with its position.
+pub fn load_controller(path: &Path) -> Result<ControllerConfig, String> {
+    ControllerConfig::from_ron(&read(path)?, &path.display().to_string()).map_err(|e| e.to_string())
+}
+
+impl SimRun {
+    /// Whether the run covered its whole distance (not stopped).
+    #[must_use]
+    pub fn completed(&self) -> bool {
+        self.stopped_at_s.is_none()
+    }
+
+    /// The per-frame CSV: time, pose, true errors, EOD, EOA, CTE, steering, processing time.
+    #[must_use]
+    pub fn csv(&self) -> String {
+        let mut s = String::from(
+            "frame,time_s,x_m,y_m,yaw_deg,s_m,front_error_m,rear_error_m,mid_error_m,eod_m,eoa_deg,lost,cte,command_deg,steer_deg,vision_ms,control_ms\n",
+        );
+        for (i, (p, r)) in self.samples.iter().zip(&self.records).enumerate() {
+            let (eod, eoa, lost) = r
+                .measurement
+                .map_or((f64::NAN, f64::NAN, true), |m| (m.eod_m, m.eoa_deg, m.lost));
+            s.push_str(&format!(
+                "{i},{:.3},{:.4},{:.4},{:.3},{:.3},{:.4},{:.4},{:.4},{eod:.4},{eoa:.3},{},{},{:.3},{:.3},{:.4},{:.4}\n",
+                p.time_s,
+                p.x_m,
+                p.y_m,
+                p.yaw_deg,
+                p.s_m,
+                p.front_m,
+                p.rear_m,
+                p.mid_m,
+                u8::from(lost),
+                r.cte.map_or_else(String::new, |c| format!("{c:.4}")),
+                r.command_deg,
+                p.steer_deg,
+                r.vision_s * 1e3,
+                r.control_s * 1e3
+            ));
+        }
+        s
+    }
+
+    /// The machine-readable result (one object per experiment).
+    #[must_use]
+    pub fn json(&self, paper: Option<&PaperFigures>) -> serde_json::Value {
+        let s = &self.summary;
+        let num = |v: f64| {
+            if v.is_finite() {
+                serde_json::json!(v)
+            } else {
+                serde_json::Value::Null
+            }
+        };
+        serde_json::json!({
+            "name": self.name,
+            "controller": self.controller,
+            "track": self.track,
+            "speed_kmh": self.speed_kmh,
+            "front": {"max_m": s.front_max_m, "rms_m": s.front_rms_m},
+            "rear": {"max_m": s.rear_max_m, "rms_m": s.rear_rms_m},
+            "mid": {"max_m": s.mid_max_m, "rms_m": s.mid_rms_m},
+            "left_road": s.left_road,
+            "stopped_at_s": self.stopped_at_s,
+            "lost_frames": self.lost_frames,
+            "steer_fluctuation_deg": s.steer_fluctuation_deg,
+            "tightest_radius_m": num(s.tightest_radius_m),
+            "frames": s.frames,
+            "time_ms": {"median": self.time_ms.0, "p99": self.time_ms.1, "max": self.time_ms.2},
+            "paper": paper.map(|p| serde_json::json!({
+                "radius_m": p.radius_m, "max_cte_m": p.max_cte_m, "at_least": p.at_least, "time_ms": p.time_ms
+            })),
+        })
+    }
+}
+
+/// The table in the shape of the paper's Table 2, ours beside the paper's.
+#[must_use]
+pub fn table(runs: &[(SimRun, Option<PaperFigures>)]) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "{:<8} {:<11} {:>5} | {:>6} {:>6} {:>6} {:>6} | {:>5} {:>6} {:>7} {:>11} | {:>6} {:>7} {:>6}\n",
+        "", "", "", "max CTE (m)", "", "", "RMS", "left", "fluct", "tightest", "time (ms)", "paper", "", ""
+    ));
+    s.push_str(&format!(
+        "{:<8} {:<11} {:>5} | {:>6} {:>6} {:>6} {:>6} | {:>5} {:>6} {:>7} {:>11} | {:>6} {:>7} {:>6}\n",
+        "name", "controller", "km/h", "front", "mid", "rear", "mid", "road", "(deg)", "R (m)", "median/p99", "R (m)", "max CTE", "ms"
+    ));
+    for (r, p) in runs {
+        let m = &r.summary;
+        let left = if let Some(t) = r.stopped_at_s {
+            format!("stop {t:.0}s")
+        } else if m.left_road {
+            "yes".into()
+        } else {
+            "no".into()
+        };
+        let (pr, pc, pt) = p.map_or(("-".into(), "-".into(), "-".into()), |p| {
+            (
+                format!("{:.0}", p.radius_m),
+                format!("{}{:.3}", if p.at_least { ">" } else { "" }, p.max_cte_m),
+                format!("{:.2}", p.time_ms),
+            )
+        });
+        s.push_str(&format!(
+            "{:<8} {:<11} {:>5.0} | {:>6.3} {:>6.3} {:>6.3} {:>6.3} | {:>5} {:>6.3} {:>7.1} {:>5.2}/{:<5.2} | {:>6} {:>7} {:>6}\n",
+            r.name,
+            r.controller,
+            r.speed_kmh,
+            m.front_max_m,
+            m.mid_max_m,
+            m.rear_max_m,
+            m.mid_rms_m,
+            left,
+            m.steer_fluctuation_deg,
+            m.tightest_radius_m,
+            r.time_ms.0,
+            r.time_ms.1,
+            pr,
+            pc,
+            pt
+        ));
+    }
+    s
+}

@@ -1,0 +1,42 @@
+//! Renderer speed: one 320x240 park camera frame on a straight and in the 5 m turn, by day and
+//! at night with shadows.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use lane_vision::image::Rgb;
+use lane_vision::Camera;
+use park_sim::render::{Appearance, Night, Shadows};
+use park_sim::{Renderer, Track};
+
+fn bench(c: &mut Criterion) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let camera = Camera::from_ron(
+        &std::fs::read_to_string(root.join("../lane-vision/cameras/park.ron")).unwrap(),
+        "park.ron",
+    )
+    .unwrap();
+    let track = Track::load(&root.join("tracks/turn5.ron")).unwrap();
+    let day = Appearance::default();
+    let night = Appearance {
+        night: Some(Night::default()),
+        shadows: Some(Shadows {
+            per_100m: 8.0,
+            darkness: 0.5,
+        }),
+        ..Appearance::default()
+    };
+    let mut out = Rgb::default();
+    for (name, a) in [("day", day), ("night_shadows", night)] {
+        let r = Renderer::new(&camera, 2.0, &track, &a).unwrap();
+        let straight = track.pose_at(5.0);
+        let turn = track.pose_at(22.0);
+        c.bench_function(&format!("render_{name}_straight"), |b| {
+            b.iter(|| r.render(straight, 1, &mut out));
+        });
+        c.bench_function(&format!("render_{name}_turn"), |b| {
+            b.iter(|| r.render(turn, 1, &mut out));
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,32 @@
+//! Renders the park camera at one point of a scenario's track into a PNG:
+//! `cargo run --release -p park-sim --example render -- SCENARIO.ron S_M OFFSET_M OUT.png`.
+
+use lane_vision::image::Rgb;
+use lane_vision::Camera;
+use park_sim::{Renderer, Scenario, Track};
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().collect();
+    let [_, scenario, s, offset, out] = args.as_slice() else {
+        return Err("usage: render SCENARIO.ron S_M OFFSET_M OUT.png".into());
+    };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let camera_file = root.join("../lane-vision/cameras/park.ron");
+    let text = std::fs::read_to_string(&camera_file).map_err(|e| e.to_string())?;
+    let camera = Camera::from_ron(&text, "park.ron").map_err(|e| e.to_string())?;
+    let scenario = Scenario::load(std::path::Path::new(scenario)).map_err(|e| e.to_string())?;
+    let track = Track::load(&scenario.track).map_err(|e| e.to_string())?;
+    let r = Renderer::new(
+        &camera,
+        scenario.vehicle.camera_ahead_m,
+        &track,
+        &scenario.appearance,
+    )?;
+    let s: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    let o: f64 = offset.parse().map_err(|e| format!("{e}"))?;
+    let (x, y, h) = track.pose_at(s);
+    let mut img = Rgb::default();
+    r.render((x - o * h.sin(), y + o * h.cos(), h), 0, &mut img);
+    img.save_png(std::path::Path::new(out))
+        .map_err(|e| e.to_string())
+}

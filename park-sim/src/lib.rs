@@ -1,0 +1,61 @@
+//! The virtual park scene of the paper's section 4.1: tracks as data, a camera renderer, vehicle
+//! models and the metrics of a tracking run.
+//!
+//! The simulator knows nothing of controllers: `controller` plugs it into its own run loop as a
+//! frame source (the rendered camera, and the true pose for localization-based plugins) and a
+//! command sink (the steering actuator), so the loop it runs is the loop the vehicle runs.
+//!
+//! Everything here is hand-written, because no crate does it: the track geometry (straights
+//! and arcs with an exact nearest-point query), the renderer (a ray per sub-pixel sample
+//! through the same camera model lane-vision inverts, shaded from the road model: paint, wear,
+//! asphalt texture, tree shadows, night with a headlight cone and sensor noise), the bicycle
+//! models and the metrics.
+//!
+//! Frames: world x, y with yaw counter-clockwise from x; the vehicle frame is ISO 8855 (x
+//! forward, y left); a road-wheel angle > 0 turns left; a lateral offset > 0 is left of the
+//! driving direction.
+
+pub mod metrics;
+pub mod render;
+pub mod scenario;
+pub mod track;
+pub mod vehicle;
+
+pub use metrics::{Metrics, Sample};
+pub use render::{Appearance, Renderer};
+pub use scenario::{Scenario, Simulation};
+pub use track::Track;
+pub use vehicle::{Vehicle, VehicleParams, VehicleState};
+
+/// Why a track or scenario did not load.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A file that could not be read.
+    #[error("{file}: {message}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The system's message.
+        message: String,
+    },
+    /// A RON syntax or type error.
+    #[error("{file}:{line}:{column}: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// ron's message.
+        message: String,
+    },
+    /// Values that make no scene.
+    #[error("{file}: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+}

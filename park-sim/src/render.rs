@@ -1,0 +1,594 @@
+//! The camera renderer: for each pixel of the camera, the ray through it meets the ground at a
+//! point given by the same camera model that lane-vision inverts (eqs 3-1/3-2), and that point
+//! is shaded from the road model.
+//!
+//! Anti-aliasing is adaptive supersampling: a pixel whose ground footprint holds a paint edge,
+//! a dash end, a shadow edge or the horizon is shaded at `samples x samples` points spread over
+//! the pixel and averaged; the others (most of the asphalt) at their centre. The ground points
+//! of every sample are fixed in the vehicle frame, so they are computed once per camera; a
+//! frame only moves them to the world by the vehicle's pose.
+
+use serde::{Deserialize, Serialize};
+
+use lane_vision::image::Rgb;
+use lane_vision::Camera;
+
+use crate::track::{Track, TrackPoint};
+
+/// A paint colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Paint {
+    /// Road white.
+    White,
+    /// Road yellow.
+    Yellow,
+}
+
+impl Paint {
+    fn rgb(self) -> [f32; 3] {
+        match self {
+            Self::White => [228.0, 228.0, 222.0],
+            Self::Yellow => [226.0, 182.0, 40.0],
+        }
+    }
+}
+
+/// Trees beside the road whose shadows fall across it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shadows {
+    /// Trees per 100 m of road.
+    pub per_100m: f64,
+    /// Light taken away in a shadow, 0..1.
+    pub darkness: f64,
+}
+
+/// Night: dark ambient light, the vehicle's headlights, more sensor noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Night {
+    /// Ambient light as a fraction of daylight.
+    pub ambient: f64,
+    /// Headlight gain at 5 m on the beam's axis, as a fraction of daylight.
+    pub headlight: f64,
+    /// Half angle of the headlight cone, degrees.
+    pub half_angle_deg: f64,
+    /// Sensor noise added at night, grey levels (standard deviation).
+    pub noise_sigma: f64,
+}
+
+impl Default for Night {
+    /// A dark park lit by the shuttle's LEDs.
+    fn default() -> Self {
+        Self {
+            ambient: 0.08,
+            headlight: 0.9,
+            half_angle_deg: 32.0,
+            noise_sigma: 6.0,
+        }
+    }
+}
+
+/// How the scene looks: each item is a parameter of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Appearance {
+    /// The edge lines' paint.
+    pub edge_paint: Paint,
+    /// The centre line's paint.
+    pub centre_paint: Paint,
+    /// A broken centre line: dash and gap lengths, metres (solid when absent).
+    pub centre_dash_m: Option<(f64, f64)>,
+    /// Fraction of the paint worn away, 0..1, in patches.
+    pub wear: f64,
+    /// Mean asphalt grey level (0..255).
+    pub asphalt_grey: f64,
+    /// Asphalt texture amplitude, grey levels.
+    pub texture: f64,
+    /// Tree shadows.
+    pub shadows: Option<Shadows>,
+    /// Night lighting.
+    pub night: Option<Night>,
+    /// Sensor noise, grey levels (standard deviation).
+    pub noise_sigma: f64,
+    /// Supersampling: `samples x samples` per pixel where an edge is in the footprint (1..=8).
+    pub samples: u32,
+    /// Seed of the texture, the trees and the sensor noise.
+    pub seed: u64,
+}
+
+impl Default for Appearance {
+    /// Day, white paint, fresh lines, textured asphalt, 2x2 supersampling.
+    fn default() -> Self {
+        Self {
+            edge_paint: Paint::White,
+            centre_paint: Paint::White,
+            centre_dash_m: None,
+            wear: 0.0,
+            asphalt_grey: 88.0,
+            texture: 14.0,
+            shadows: None,
+            night: None,
+            noise_sigma: 2.0,
+            samples: 2,
+            seed: 1,
+        }
+    }
+}
+
+impl Appearance {
+    /// Checks the numbers.
+    ///
+    /// # Errors
+    /// A value out of its range, named.
+    pub fn validate(&self) -> Result<(), String> {
+        let bad = |what: &str, v: f64| Err(format!("appearance: {what} out of range: {v}"));
+        if !(0.0..=1.0).contains(&self.wear) {
+            return bad("wear (0..1)", self.wear);
+        }
+        if !(0.0..=255.0).contains(&self.asphalt_grey) {
+            return bad("asphalt_grey (0..255)", self.asphalt_grey);
+        }
+        if !(self.texture >= 0.0 && self.noise_sigma >= 0.0) {
+            return bad(
+                "texture / noise_sigma (>= 0)",
+                self.texture.min(self.noise_sigma),
+            );
+        }
+        if !(1..=8).contains(&self.samples) {
+            return bad("samples (1..=8)", f64::from(self.samples));
+        }
+        if let Some((dash, gap)) = self.centre_dash_m {
+            if !(dash > 0.0 && gap > 0.0) {
+                return bad("centre_dash_m (> 0)", dash.min(gap));
+            }
+        }
+        if let Some(s) = self.shadows {
+            if !(s.per_100m >= 0.0 && (0.0..=1.0).contains(&s.darkness)) {
+                return bad("shadows", s.darkness);
+            }
+        }
+        if let Some(n) = self.night {
+            if !(n.ambient >= 0.0
+                && n.headlight >= 0.0
+                && n.noise_sigma >= 0.0
+                && n.half_angle_deg > 0.0
+                && n.half_angle_deg < 90.0)
+            {
+                return bad("night", n.ambient);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A tree's shadow on the ground, in track coordinates.
+#[derive(Debug, Clone, Copy)]
+struct Blob {
+    s: f32,
+    d: f32,
+    r: f32,
+}
+
+const TILE: usize = 256;
+/// Texture tile cell, metres (the tile repeats every 256 cells).
+const TILE_M: f32 = 0.025;
+/// Shadow buckets along the track, metres.
+const BUCKET_M: f64 = 4.0;
+/// Width of a shadow's soft edge, metres.
+const PENUMBRA_M: f32 = 0.35;
+
+/// A camera renderer for one track and appearance, with every per-camera table precomputed.
+#[derive(Debug, Clone)]
+pub struct Renderer {
+    width: usize,
+    height: usize,
+    /// Per pixel: centre sample ground point in the vehicle frame (x forward, y left), or NaN
+    /// for sky; and the footprint radius, metres (infinite for a pixel across the horizon).
+    centre: Vec<[f32; 3]>,
+    /// Per pixel, `samples^2` ground points (NaN: sky).
+    subsamples: Vec<[f32; 2]>,
+    n_sub: usize,
+    /// Per pixel, the light of the scene at the centre sample (1 by day).
+    light: Vec<f32>,
+    sky: Vec<[f32; 3]>,
+    tile: Vec<f32>,
+    blobs: Vec<Blob>,
+    buckets: Vec<(u32, u32)>,
+    appearance: Appearance,
+    track: Track,
+    /// Lines: lateral centre, half width, and whether it is the centre line.
+    lines: [(f32, f32, bool); 3],
+    road_half: f32,
+    noise_sigma: f32,
+}
+
+fn hash(mut x: u64) -> u64 {
+    // splitmix64
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+fn unit(x: u64) -> f64 {
+    (hash(x) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+impl Renderer {
+    /// Precomputes the tables for `camera` mounted `camera_ahead_m` ahead of the rear axle on
+    /// the vehicle's centreline (the camera description's own `d`, `l` offsets are kept).
+    ///
+    /// # Errors
+    /// An appearance out of range.
+    pub fn new(
+        camera: &Camera,
+        camera_ahead_m: f64,
+        track: &Track,
+        appearance: &Appearance,
+    ) -> Result<Self, String> {
+        appearance.validate()?;
+        let (w, h) = camera.size();
+        let (w, h) = (w as usize, h as usize);
+        let n = appearance.samples as usize;
+        // Camera W frame (x right, y forward) to vehicle frame (x forward, y left).
+        let ground = |u: f64, v: f64| -> Option<[f32; 2]> {
+            camera
+                .pixel_to_ground(u, v)
+                .map(|(x, y)| [(y + camera_ahead_m) as f32, (-x) as f32])
+        };
+        let mut centre = Vec::with_capacity(w * h);
+        let mut subsamples = Vec::with_capacity(w * h * n * n);
+        let mut light = Vec::with_capacity(w * h);
+        let mut sky = Vec::with_capacity(h);
+        let horizon = camera.horizon_row().unwrap_or(-1.0);
+        for v in 0..h {
+            let t = ((horizon - v as f64) / horizon.max(1.0)).clamp(0.0, 1.0) as f32;
+            sky.push([200.0 - 70.0 * t, 214.0 - 50.0 * t, 232.0 - 20.0 * t]);
+            for u in 0..w {
+                let (uf, vf) = (u as f64, v as f64);
+                let c = ground(uf, vf);
+                let mut radius = 0.0f32;
+                let mut skies = usize::from(c.is_none());
+                for (du, dv) in [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)] {
+                    match (ground(uf + du, vf + dv), c) {
+                        (Some(p), Some(c)) => {
+                            radius = radius.max((p[0] - c[0]).hypot(p[1] - c[1]));
+                        }
+                        (None, _) => skies += 1,
+                        (Some(_), None) => {}
+                    }
+                }
+                // Across the horizon: always supersampled; all sky: one colour.
+                let footprint = match skies {
+                    0 => radius,
+                    5 => 0.0,
+                    _ => f32::INFINITY,
+                };
+                centre.push(match c {
+                    Some(p) => [p[0], p[1], footprint],
+                    None => [f32::NAN, f32::NAN, footprint],
+                });
+                for j in 0..n {
+                    for i in 0..n {
+                        let du = (i as f64 + 0.5) / n as f64 - 0.5;
+                        let dv = (j as f64 + 0.5) / n as f64 - 0.5;
+                        subsamples.push(ground(uf + du, vf + dv).unwrap_or([f32::NAN; 2]));
+                    }
+                }
+                light.push(match (appearance.night, c) {
+                    (Some(night), Some(p)) => {
+                        let range = p[0].hypot(p[1]).max(0.5);
+                        let bearing = p[1].atan2(p[0]).abs().to_degrees();
+                        let half = night.half_angle_deg as f32;
+                        // A soft-edged cone, falling with the square of range past 5 m.
+                        let cone =
+                            (1.0 - ((bearing - 0.8 * half) / (0.4 * half)).clamp(0.0, 1.0)).powi(2);
+                        let fall = (25.0 / (range * range)).min(1.6);
+                        night.ambient as f32 + night.headlight as f32 * cone * fall
+                    }
+                    (Some(night), None) => night.ambient as f32 * 0.5,
+                    (None, _) => 1.0,
+                });
+            }
+        }
+        let mut tile = vec![0.0f32; TILE * TILE];
+        for (k, t) in tile.iter_mut().enumerate() {
+            *t = (unit(appearance.seed ^ (k as u64).wrapping_mul(0x1000_0001)) - 0.5) as f32;
+        }
+        // Blur once so that the grain is not single-texel white noise.
+        let raw = tile.clone();
+        for j in 0..TILE {
+            for i in 0..TILE {
+                let mut s = 0.0;
+                for (di, dj) in [(0, 0), (1, 0), (0, 1), (TILE - 1, 0), (0, TILE - 1)] {
+                    s += raw[((j + dj) % TILE) * TILE + (i + di) % TILE];
+                }
+                tile[j * TILE + i] = s * 0.6;
+            }
+        }
+        let (blobs, buckets) = Self::trees(track, appearance);
+        let lw = (track.config().line_width_m / 2.0) as f32;
+        let edge = (track.config().road_width_m / 2.0) as f32;
+        Ok(Self {
+            width: w,
+            height: h,
+            centre,
+            subsamples,
+            n_sub: n * n,
+            light,
+            sky,
+            tile,
+            blobs,
+            buckets,
+            appearance: appearance.clone(),
+            track: track.clone(),
+            lines: [(-edge, lw, false), (0.0, lw, true), (edge, lw, false)],
+            road_half: edge + 0.35,
+            noise_sigma: (appearance.noise_sigma + appearance.night.map_or(0.0, |n| n.noise_sigma))
+                as f32,
+        })
+    }
+
+    fn trees(track: &Track, a: &Appearance) -> (Vec<Blob>, Vec<(u32, u32)>) {
+        let nb = (track.length_m() / BUCKET_M).ceil() as usize + 1;
+        let mut per_bucket: Vec<Vec<u32>> = vec![Vec::new(); nb];
+        let mut blobs = Vec::new();
+        if let Some(sh) = a.shadows {
+            let count = (track.length_m() * sh.per_100m / 100.0).round() as u64;
+            for k in 0..count {
+                let key = a.seed.wrapping_mul(31).wrapping_add(k * 4);
+                let s = unit(key) * track.length_m();
+                let side = if unit(key + 1) < 0.5 { -1.0 } else { 1.0 };
+                // Crowns 1.5-3 m across, their shadows reaching 0-2.5 m into the road.
+                let r = 1.5 + 1.5 * unit(key + 2);
+                let d = side * (1.75 + r - 2.5 * unit(key + 3));
+                let b = Blob {
+                    s: s as f32,
+                    d: d as f32,
+                    r: r as f32,
+                };
+                let i = blobs.len() as u32;
+                blobs.push(b);
+                let lo = ((s - r - 1.0) / BUCKET_M).floor().max(0.0) as usize;
+                let hi = (((s + r + 1.0) / BUCKET_M).floor() as usize).min(nb - 1);
+                for bucket in &mut per_bucket[lo..=hi] {
+                    bucket.push(i);
+                }
+            }
+        }
+        // Flatten: blob indices sorted by bucket, stored as ranges into the reordered list.
+        let mut flat = Vec::new();
+        let mut ranges = Vec::with_capacity(nb);
+        for b in &per_bucket {
+            let start = flat.len() as u32;
+            flat.extend(b.iter().map(|&i| blobs[i as usize]));
+            ranges.push((start, flat.len() as u32));
+        }
+        (flat, ranges)
+    }
+
+    /// The camera's size, pixels.
+    #[must_use]
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// The track drawn.
+    #[must_use]
+    pub fn track(&self) -> &Track {
+        &self.track
+    }
+
+    fn texture(&self, x: f32, y: f32) -> f32 {
+        let fine = self.tile_at(x, y, 1.0);
+        // Blotches a metre or so across, interpolated so that they show no cell edges.
+        let (cx, cy) = (x / (24.0 * TILE_M), y / (24.0 * TILE_M));
+        let (fx, fy) = (cx - cx.floor(), cy - cy.floor());
+        let (i, j) = (cx.floor() as i64 as usize, cy.floor() as i64 as usize);
+        let t = |di: usize, dj: usize| self.tile[((j + dj) % TILE) * TILE + (i + di) % TILE];
+        let coarse = (t(0, 0) * (1.0 - fx) + t(1, 0) * fx) * (1.0 - fy)
+            + (t(0, 1) * (1.0 - fx) + t(1, 1) * fx) * fy;
+        fine * 0.5 + coarse * 2.0
+    }
+
+    fn tile_at(&self, x: f32, y: f32, scale: f32) -> f32 {
+        let i = (x * scale / TILE_M).floor() as i64 as usize % TILE;
+        let j = (y * scale / TILE_M).floor() as i64 as usize % TILE;
+        self.tile[j * TILE + i]
+    }
+
+    fn shadow(&self, s: f64, d: f32) -> f32 {
+        let Some(sh) = self.appearance.shadows else {
+            return 1.0;
+        };
+        let k = (s / BUCKET_M).floor();
+        if !(k >= 0.0 && (k as usize) < self.buckets.len()) {
+            return 1.0;
+        }
+        let (a, b) = self.buckets[k as usize];
+        let mut cover = 0.0f32;
+        for blob in &self.blobs[a as usize..b as usize] {
+            let dist = (s as f32 - blob.s).hypot(d - blob.d);
+            let c = ((blob.r - dist) / PENUMBRA_M + 0.5).clamp(0.0, 1.0);
+            cover = cover.max(c);
+        }
+        1.0 - sh.darkness as f32 * cover
+    }
+
+    /// Whether a pixel whose centre is at `(s, d)` with footprint `r` may hold an edge.
+    fn edgy(&self, s: f64, d: f32, r: f32) -> bool {
+        if !r.is_finite() {
+            return true;
+        }
+        let near = |a: f32| (d - a).abs() <= r;
+        if near(self.road_half) || near(-self.road_half) {
+            return true;
+        }
+        for &(c, hw, is_centre) in &self.lines {
+            if near(c - hw) || near(c + hw) {
+                return true;
+            }
+            if is_centre && (d - c).abs() <= hw + r {
+                if let Some((dash, gap)) = self.appearance.centre_dash_m {
+                    let phase = s.rem_euclid(dash + gap);
+                    let r = f64::from(r);
+                    if phase < r || (phase - dash).abs() < r || dash + gap - phase < r {
+                        return true;
+                    }
+                }
+                if self.appearance.wear > 0.0 {
+                    return true;
+                }
+            }
+            if self.appearance.wear > 0.0 && (d - c).abs() <= hw + r {
+                return true;
+            }
+        }
+        if let Some(sh) = self.appearance.shadows {
+            if sh.darkness > 0.0 {
+                let k = (s / BUCKET_M).floor();
+                if k >= 0.0 && (k as usize) < self.buckets.len() {
+                    let (a, b) = self.buckets[k as usize];
+                    for blob in &self.blobs[a as usize..b as usize] {
+                        let dist = (s as f32 - blob.s).hypot(d - blob.d);
+                        if (dist - blob.r).abs() < r + PENUMBRA_M {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// The paint at `(s, d)`, if any.
+    fn paint(&self, s: f64, d: f32) -> Option<Paint> {
+        for (k, &(c, hw, is_centre)) in self.lines.iter().enumerate() {
+            if (d - c).abs() > hw {
+                continue;
+            }
+            if is_centre {
+                if let Some((dash, gap)) = self.appearance.centre_dash_m {
+                    if s.rem_euclid(dash + gap) >= dash {
+                        return None;
+                    }
+                }
+            }
+            if self.appearance.wear > 0.0 {
+                // Worn patches about 0.4 m long and a line wide.
+                let cell = (s / 0.4).floor() as i64;
+                let key = self.appearance.seed ^ ((cell as u64) << 2) ^ k as u64;
+                if unit(key) < self.appearance.wear {
+                    return None;
+                }
+            }
+            return Some(if is_centre {
+                self.appearance.centre_paint
+            } else {
+                self.appearance.edge_paint
+            });
+        }
+        None
+    }
+
+    /// The colour of the ground at world point `(x, y)`, in daylight.
+    fn shade(&self, x: f64, y: f64) -> [f32; 3] {
+        self.shade_at(x, y, self.track.locate(x, y))
+    }
+
+    /// The colour at `(x, y)` whose place on the track is `p`.
+    fn shade_at(&self, x: f64, y: f64, p: Option<TrackPoint>) -> [f32; 3] {
+        let t = self.appearance.texture as f32 * self.texture(x as f32, y as f32);
+        let Some(p) = p else {
+            return [78.0 + t, 104.0 + t, 56.0 + t];
+        };
+        let d = p.d_m as f32;
+        let base = if d.abs() > self.road_half {
+            [78.0 + t, 104.0 + t, 56.0 + t]
+        } else if let Some(paint) = self.paint(p.s_m, d) {
+            let c = paint.rgb();
+            let t = 0.4 * t;
+            [c[0] + t, c[1] + t, c[2] + t]
+        } else {
+            let g = self.appearance.asphalt_grey as f32 + t;
+            [g, g, g + 2.0]
+        };
+        let k = self.shadow(p.s_m, d);
+        [base[0] * k, base[1] * k, base[2] * k]
+    }
+
+    /// Renders the camera frame for the vehicle at `pose` (rear axle `x_m`, `y_m`, `yaw_rad`)
+    /// into `out` (resized to the camera); `frame` seeds the sensor noise.
+    pub fn render(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb) {
+        out.resize(self.width, self.height);
+        let (sin, cos) = pose.2.sin_cos();
+        let to_world = |p: [f32; 2]| {
+            let (a, b) = (f64::from(p[0]), f64::from(p[1]));
+            (pose.0 + cos * a - sin * b, pose.1 + sin * a + cos * b)
+        };
+        let mut rng = hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407));
+        let sigma = self.noise_sigma;
+        for v in 0..self.height {
+            let sky = self.sky[v];
+            for u in 0..self.width {
+                let k = v * self.width + u;
+                let c = self.centre[k];
+                let mut rgb = if c[0].is_nan() && c[2].is_finite() {
+                    sky
+                } else {
+                    let centre = (!c[0].is_nan()).then(|| to_world([c[0], c[1]]));
+                    let loc = centre.and_then(|(x, y)| self.track.locate(x, y).map(|p| (x, y, p)));
+                    let edgy = match loc {
+                        Some((_, _, p)) => self.edgy(p.s_m, p.d_m as f32, c[2]),
+                        None => !c[2].is_finite(),
+                    };
+                    if edgy {
+                        let mut acc = [0.0f32; 3];
+                        for &s in &self.subsamples[k * self.n_sub..(k + 1) * self.n_sub] {
+                            let col = if s[0].is_nan() {
+                                sky
+                            } else {
+                                let (x, y) = to_world(s);
+                                self.shade(x, y)
+                            };
+                            acc[0] += col[0];
+                            acc[1] += col[1];
+                            acc[2] += col[2];
+                        }
+                        let n = self.n_sub as f32;
+                        [acc[0] / n, acc[1] / n, acc[2] / n]
+                    } else {
+                        match loc {
+                            Some((x, y, p)) => self.shade_at(x, y, Some(p)),
+                            None => {
+                                let (x, y) = centre.unwrap_or((0.0, 0.0));
+                                self.shade_at(x, y, None)
+                            }
+                        }
+                    }
+                };
+                let l = self.light[k];
+                if sigma > 0.0 {
+                    // Approximately Gaussian: the sum of two uniforms, scaled to the sigma.
+                    rng = hash(rng);
+                    let a =
+                        (rng & 0xFFFF) as f32 / 65535.0 + ((rng >> 16) & 0xFFFF) as f32 / 65535.0;
+                    let n = (a - 1.0) * sigma * 2.449;
+                    for ch in &mut rgb {
+                        *ch = *ch * l + n;
+                    }
+                } else {
+                    for ch in &mut rgb {
+                        *ch *= l;
+                    }
+                }
+                let o = 3 * k;
+                for (i, ch) in rgb.iter().enumerate() {
+                    // `as` saturates: below 0 is 0, above 255 is 255.
+                    out.data[o + i] = (ch + 0.5) as u8;
+                }
+            }
+        }
+    }
+}

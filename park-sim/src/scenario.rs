@@ -1,0 +1,311 @@
+//! A scenario (track, speed, appearance, vehicle, start) and the simulation that runs it one
+//! control period at a time: render the camera at the current pose, then take the steering
+//! command and step the physics at a finer step.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use lane_vision::image::Rgb;
+use lane_vision::Camera;
+
+use crate::metrics::{Metrics, Sample};
+use crate::render::{Appearance, Renderer};
+use crate::track::Track;
+use crate::vehicle::{Vehicle, VehicleParams};
+use crate::SimError;
+
+/// Where the vehicle starts, relative to the track's centre line.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Start {
+    /// Arc length of the rear axle along the track, metres.
+    pub s_m: f64,
+    /// Lateral offset, metres, > 0 left.
+    pub offset_m: f64,
+    /// Heading relative to the track, degrees, > 0 left.
+    pub yaw_deg: f64,
+}
+
+/// A scenario as written in RON (`park-sim/scenarios/*.ron`); paths relative to the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name shown in reports.
+    pub name: String,
+    /// The track file.
+    pub track: PathBuf,
+    /// Constant speed, km/h.
+    pub speed_kmh: f64,
+    /// How the scene looks.
+    #[serde(default)]
+    pub appearance: Appearance,
+    /// The vehicle.
+    #[serde(default)]
+    pub vehicle: VehicleParams,
+    /// Where the vehicle starts.
+    #[serde(default)]
+    pub start: Start,
+    /// Physics step, seconds.
+    #[serde(default = "physics_step")]
+    pub physics_step_s: f64,
+    /// An open track ends this far before its end (the camera must still see road), metres;
+    /// a loop ends after one lap.
+    #[serde(default = "end_margin")]
+    pub end_margin_m: f64,
+    /// Laps of a closed track.
+    #[serde(default = "one")]
+    pub laps: f64,
+}
+
+fn physics_step() -> f64 {
+    0.001
+}
+fn end_margin() -> f64 {
+    10.0
+}
+fn one() -> f64 {
+    1.0
+}
+
+impl Scenario {
+    /// Reads a scenario file.
+    ///
+    /// # Errors
+    /// An unreadable file, a RON error with its position, or values out of range.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let mut s: Self = ron::from_str(&text).map_err(|e| SimError::Parse {
+            file: file.clone(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        if s.track.is_relative() {
+            s.track = path.parent().unwrap_or(Path::new(".")).join(&s.track);
+        }
+        s.validate()
+            .map_err(|message| SimError::Invalid { file, message })?;
+        Ok(s)
+    }
+
+    /// The speed, m/s.
+    #[must_use]
+    pub fn speed_mps(&self) -> f64 {
+        self.speed_kmh / 3.6
+    }
+
+    /// Checks the numbers.
+    ///
+    /// # Errors
+    /// A value out of range, named.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.speed_kmh > 0.0 && self.speed_kmh <= 60.0) {
+            return Err(format!(
+                "speed_kmh must be in (0, 60] (got {})",
+                self.speed_kmh
+            ));
+        }
+        if !(self.physics_step_s > 0.0 && self.physics_step_s <= 0.01) {
+            return Err(format!(
+                "physics_step_s must be in (0, 0.01] (got {})",
+                self.physics_step_s
+            ));
+        }
+        if !(self.laps > 0.0 && self.end_margin_m >= 0.0) {
+            return Err("laps must be > 0 and end_margin_m >= 0".into());
+        }
+        self.appearance.validate()?;
+        self.vehicle.validate()
+    }
+}
+
+/// A running simulation.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    scenario: Scenario,
+    renderer: Renderer,
+    vehicle: Vehicle,
+    time_s: f64,
+    frame: u64,
+    travelled_m: f64,
+    distance_m: f64,
+    last_command_deg: f64,
+    metrics: Metrics,
+}
+
+impl Simulation {
+    /// Builds the scene for `scenario` seen through `camera`.
+    ///
+    /// # Errors
+    /// The track does not load, or the appearance is out of range.
+    pub fn new(scenario: Scenario, camera: &Camera) -> Result<Self, SimError> {
+        let track = Track::load(&scenario.track)?;
+        Self::with_track(scenario, track, camera)
+    }
+
+    /// Builds the scene with a track already loaded.
+    ///
+    /// # Errors
+    /// Values out of range.
+    pub fn with_track(scenario: Scenario, track: Track, camera: &Camera) -> Result<Self, SimError> {
+        let invalid = |message| SimError::Invalid {
+            file: scenario.name.clone(),
+            message,
+        };
+        scenario.validate().map_err(invalid)?;
+        let renderer = Renderer::new(
+            camera,
+            scenario.vehicle.camera_ahead_m,
+            &track,
+            &scenario.appearance,
+        )
+        .map_err(invalid)?;
+        let (x, y, h) = track.pose_at(scenario.start.s_m);
+        let o = scenario.start.offset_m;
+        let vehicle = Vehicle::new(
+            scenario.vehicle,
+            x - o * h.sin(),
+            y + o * h.cos(),
+            h + scenario.start.yaw_deg.to_radians(),
+        );
+        let distance_m = if track.closed() {
+            scenario.laps * track.length_m()
+        } else {
+            (track.length_m() - scenario.end_margin_m - scenario.start.s_m).max(0.0)
+        };
+        let mut sim = Self {
+            scenario,
+            renderer,
+            vehicle,
+            time_s: 0.0,
+            frame: 0,
+            travelled_m: 0.0,
+            distance_m,
+            last_command_deg: 0.0,
+            metrics: Metrics::default(),
+        };
+        sim.measure();
+        Ok(sim)
+    }
+
+    /// The scenario.
+    #[must_use]
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The track.
+    #[must_use]
+    pub fn track(&self) -> &Track {
+        self.renderer.track()
+    }
+
+    /// The vehicle.
+    #[must_use]
+    pub fn vehicle(&self) -> &Vehicle {
+        &self.vehicle
+    }
+
+    /// Simulated time, seconds.
+    #[must_use]
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// The fraction of the run done, 0..1.
+    #[must_use]
+    pub fn progress(&self) -> f64 {
+        (self.travelled_m / self.distance_m.max(1e-9)).min(1.0)
+    }
+
+    /// Whether the run has covered its distance.
+    #[must_use]
+    pub fn finished(&self) -> bool {
+        self.travelled_m >= self.distance_m
+    }
+
+    /// The rear axle's pose `(x_m, y_m, yaw_rad)`.
+    #[must_use]
+    pub fn pose(&self) -> (f64, f64, f64) {
+        let s = &self.vehicle.state;
+        (s.x_m, s.y_m, s.yaw_rad)
+    }
+
+    /// The metrics so far.
+    #[must_use]
+    pub fn metrics(&self) -> &Metrics {
+        &self.metrics
+    }
+
+    /// Renders the camera frame at the current pose.
+    pub fn render(&self, out: &mut Rgb) {
+        self.renderer.render(self.pose(), self.frame, out);
+    }
+
+    fn errors(&self) -> ([f64; 3], f64) {
+        let p = &self.vehicle.params;
+        let d = |(x, y): (f64, f64)| {
+            self.track()
+                .locate(x, y)
+                .map_or(super::track::NEAR_ROAD_M, |t| t.d_m)
+        };
+        let e = [
+            d(self.vehicle.point(p.wheelbase_m, 0.0)),
+            d(self.vehicle.point(0.0, 0.0)),
+            d(self.vehicle.point(p.wheelbase_m / 2.0, 0.0)),
+        ];
+        let corner = self
+            .vehicle
+            .corners()
+            .iter()
+            .map(|&c| d(c).abs())
+            .fold(0.0, f64::max);
+        (e, corner)
+    }
+
+    fn measure(&mut self) {
+        let (e, corner) = self.errors();
+        let half = self.track().config().road_width_m / 2.0;
+        self.metrics.step(e, corner, half, self.time_s);
+    }
+
+    /// Applies `command_deg` (road-wheel, > 0 left) for one control period of `period_s`,
+    /// stepping the physics at the scenario's step, and records the period.
+    pub fn step(&mut self, command_deg: f64, period_s: f64) {
+        let v = self.scenario.speed_mps();
+        let dt = self.scenario.physics_step_s;
+        let steps = (period_s / dt).round().max(1.0) as usize;
+        let dt = period_s / steps as f64;
+        let (e0, _) = self.errors();
+        let s0 = &self.vehicle.state;
+        let sample = Sample {
+            time_s: self.time_s,
+            x_m: s0.x_m,
+            y_m: s0.y_m,
+            yaw_deg: s0.yaw_rad.to_degrees(),
+            s_m: self
+                .track()
+                .locate(s0.x_m, s0.y_m)
+                .map_or(f64::NAN, |t| t.s_m),
+            front_m: e0[0],
+            rear_m: e0[1],
+            mid_m: e0[2],
+            steer_deg: s0.steer_rad.to_degrees(),
+            command_deg,
+        };
+        self.metrics.frame(sample);
+        for _ in 0..steps {
+            self.vehicle.step(command_deg, v, dt);
+            self.time_s += dt;
+            self.travelled_m += v * dt;
+            self.measure();
+        }
+        self.last_command_deg = command_deg;
+        self.frame += 1;
+    }
+}

@@ -1,0 +1,539 @@
+//! Tracks as data: a start pose and a sequence of straights and circular arcs, with the road
+//! cross-section (width, edge lines, centre line). The true path is the centre line.
+//!
+//! Coordinates: a world frame with x east-like, y north-like, yaw counter-clockwise from x
+//! (ISO 8855 handedness). Along the track, `s` is the arc length of the centre line from the
+//! start; `d` is the signed lateral offset from it, > 0 to the left of the driving direction.
+
+use std::f64::consts::{PI, TAU};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+
+/// One piece of the centre line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Element {
+    /// A straight of `length_m` metres.
+    Straight {
+        /// Length, metres.
+        length_m: f64,
+    },
+    /// A circular arc of `radius_m` metres turning `angle_deg` degrees (> 0 to the left).
+    Arc {
+        /// Radius, metres.
+        radius_m: f64,
+        /// Turn, degrees, > 0 counter-clockwise (left).
+        angle_deg: f64,
+    },
+}
+
+/// The start of the centre line in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPose {
+    /// Metres.
+    pub x_m: f64,
+    /// Metres.
+    pub y_m: f64,
+    /// Heading, degrees counter-clockwise from x.
+    pub yaw_deg: f64,
+}
+
+/// A track as written in RON (`park-sim/tracks/*.ron`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackConfig {
+    /// Name shown in reports.
+    pub name: String,
+    /// Road width between the outer edges of the edge lines' centres, metres (3.5).
+    #[serde(default = "road_width")]
+    pub road_width_m: f64,
+    /// Width of each painted line, metres (0.15).
+    #[serde(default = "line_width")]
+    pub line_width_m: f64,
+    /// Where the centre line starts.
+    pub start: StartPose,
+    /// The centre line, piece by piece.
+    pub elements: Vec<Element>,
+    /// The last element ends where the first starts, with the same heading (a loop).
+    #[serde(default)]
+    pub closed: bool,
+}
+
+fn road_width() -> f64 {
+    3.5
+}
+fn line_width() -> f64 {
+    0.15
+}
+
+/// Where a point lies relative to the track.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackPoint {
+    /// Arc length of the nearest centre-line point, metres.
+    pub s_m: f64,
+    /// Signed lateral offset, metres, > 0 left of the driving direction.
+    pub d_m: f64,
+    /// Whether the nearest point is inside the track (not clamped at an open end).
+    pub inside: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    s0: f64,
+    length: f64,
+    x0: f64,
+    y0: f64,
+    heading0: f64,
+    /// Signed curvature, 1/m, > 0 left; 0 for straights.
+    curvature: f64,
+    cx: f64,
+    cy: f64,
+    /// Direction of the radius vector to the start, as (cos, sin) (arcs).
+    radial0: (f64, f64),
+    /// End point.
+    end: (f64, f64),
+}
+
+impl Segment {
+    /// Pose at arc length `t` into the segment.
+    fn at(&self, t: f64) -> (f64, f64, f64) {
+        if self.curvature == 0.0 {
+            let (s, c) = self.heading0.sin_cos();
+            (self.x0 + t * c, self.y0 + t * s, self.heading0)
+        } else {
+            let h = self.heading0 + self.curvature * t;
+            let r = 1.0 / self.curvature;
+            (self.cx + r * h.sin(), self.cy - r * h.cos(), h)
+        }
+    }
+
+    /// `(t, d, distance)`: arc length into the segment (clamped), signed offset, distance.
+    fn locate(&self, x: f64, y: f64) -> (f64, f64, f64) {
+        if self.curvature == 0.0 {
+            let (s, c) = self.heading0.sin_cos();
+            let (px, py) = (x - self.x0, y - self.y0);
+            let t = px * c + py * s;
+            let d = py * c - px * s;
+            if t < 0.0 {
+                (0.0, d, (px * px + py * py).sqrt())
+            } else if t > self.length {
+                let (ex, ey) = (px - self.length * c, py - self.length * s);
+                (self.length, d, (ex * ex + ey * ey).sqrt())
+            } else {
+                (t, d, d.abs())
+            }
+        } else {
+            let r = 1.0 / self.curvature.abs();
+            let sign = self.curvature.signum();
+            let (qx, qy) = (x - self.cx, y - self.cy);
+            let q = (qx * qx + qy * qy).sqrt();
+            // The angle of the radius vector, measured in the turning direction from the start:
+            // the vector rotated back by the start's angle, so no angle needs wrapping twice.
+            let (c0, s0) = self.radial0;
+            let (rx, ry) = (qx * c0 + qy * s0, qy * c0 - qx * s0);
+            let mut theta = (sign * ry).atan2(rx);
+            if theta < 0.0 {
+                theta += TAU;
+            }
+            let span = self.length / r;
+            let d = sign * (r - q);
+            if theta <= span {
+                (theta * r, d, d.abs())
+            } else {
+                // Past the end or before the start: the nearer end point.
+                let (ex, ey) = self.end;
+                let de = ((x - ex).powi(2) + (y - ey).powi(2)).sqrt();
+                let ds = ((x - self.x0).powi(2) + (y - self.y0).powi(2)).sqrt();
+                if de < ds {
+                    (self.length, d, de)
+                } else {
+                    (0.0, d, ds)
+                }
+            }
+        }
+    }
+}
+
+/// A track ready for queries: its segments and a grid of the segments near each cell.
+#[derive(Debug, Clone)]
+pub struct Track {
+    config: TrackConfig,
+    segments: Vec<Segment>,
+    length_m: f64,
+    grid: Grid,
+}
+
+/// Segments near each 1 m cell of the world, so that a point is located in constant time.
+#[derive(Debug, Clone)]
+struct Grid {
+    x0: f64,
+    y0: f64,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// Per cell: a range into `items`.
+    ranges: Vec<(u32, u32)>,
+    items: Vec<u16>,
+}
+
+/// How far from the centre line the grid keeps segments, metres; farther is off the road
+/// world (grass).
+pub const NEAR_ROAD_M: f64 = 12.0;
+
+impl Track {
+    /// Reads a track from RON; `file` names it in messages.
+    ///
+    /// # Errors
+    /// A syntax error with its position, or a geometry the checks of [`Track::new`] refuse.
+    pub fn from_ron(text: &str, file: &str) -> Result<Self, SimError> {
+        let config: TrackConfig = ron::from_str(text).map_err(|e| SimError::Parse {
+            file: file.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        Self::new(config).map_err(|e| SimError::Invalid {
+            file: file.to_string(),
+            message: e,
+        })
+    }
+
+    /// Reads a track file.
+    ///
+    /// # Errors
+    /// An unreadable or invalid file.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
+            file: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_ron(&text, &path.display().to_string())
+    }
+
+    /// Builds the geometry.
+    ///
+    /// # Errors
+    /// No elements, a non-positive length or radius, a non-finite number, a road too narrow
+    /// for its lines, or a `closed` track whose end misses its start by more than 1 cm.
+    pub fn new(config: TrackConfig) -> Result<Self, String> {
+        if config.elements.is_empty() {
+            return Err("a track needs at least one element".into());
+        }
+        if !(config.road_width_m.is_finite()
+            && config.line_width_m > 0.0
+            && config.road_width_m > 4.0 * config.line_width_m)
+        {
+            return Err(format!(
+                "road_width_m {} must be finite and more than four line widths ({} m)",
+                config.road_width_m, config.line_width_m
+            ));
+        }
+        let mut segments = Vec::with_capacity(config.elements.len());
+        let (mut x, mut y) = (config.start.x_m, config.start.y_m);
+        let mut h = config.start.yaw_deg.to_radians();
+        let mut s0 = 0.0;
+        for (i, e) in config.elements.iter().enumerate() {
+            let (length, curvature) = match *e {
+                Element::Straight { length_m } => (length_m, 0.0),
+                Element::Arc {
+                    radius_m,
+                    angle_deg,
+                } => {
+                    if !(radius_m > config.road_width_m / 2.0 && radius_m.is_finite()) {
+                        return Err(format!(
+                            "elements[{i}]: radius_m {radius_m} must exceed half the road width"
+                        ));
+                    }
+                    (
+                        radius_m * angle_deg.to_radians().abs(),
+                        angle_deg.signum() / radius_m,
+                    )
+                }
+            };
+            if !(length > 0.0 && length.is_finite()) {
+                return Err(format!(
+                    "elements[{i}]: length must be finite and > 0 (got {length} m)"
+                ));
+            }
+            let (cx, cy) = if curvature == 0.0 {
+                (0.0, 0.0)
+            } else {
+                let r = 1.0 / curvature;
+                (x - r * h.sin(), y + r * h.cos())
+            };
+            let a0 = (y - cy).atan2(x - cx);
+            let mut seg = Segment {
+                s0,
+                length,
+                x0: x,
+                y0: y,
+                heading0: h,
+                curvature,
+                cx,
+                cy,
+                radial0: (a0.cos(), a0.sin()),
+                end: (0.0, 0.0),
+            };
+            (x, y, h) = seg.at(length);
+            seg.end = (x, y);
+            s0 += length;
+            segments.push(seg);
+        }
+        if segments.len() > usize::from(u16::MAX) {
+            return Err("too many elements".into());
+        }
+        if config.closed {
+            let gap = (x - config.start.x_m).hypot(y - config.start.y_m);
+            let turn = (h - config.start.yaw_deg.to_radians() + PI).rem_euclid(TAU) - PI;
+            if gap > 0.01 || turn.abs() > 1e-4 {
+                return Err(format!(
+                    "closed: the last element ends {gap:.3} m and {:.3} deg away from the start",
+                    turn.to_degrees()
+                ));
+            }
+        }
+        let grid = Grid::build(&segments);
+        Ok(Self {
+            config,
+            segments,
+            length_m: s0,
+            grid,
+        })
+    }
+
+    /// The track as written.
+    #[must_use]
+    pub fn config(&self) -> &TrackConfig {
+        &self.config
+    }
+
+    /// Length of the centre line, metres.
+    #[must_use]
+    pub fn length_m(&self) -> f64 {
+        self.length_m
+    }
+
+    /// Whether the track is a loop.
+    #[must_use]
+    pub fn closed(&self) -> bool {
+        self.config.closed
+    }
+
+    /// The centre line's pose `(x, y, heading_rad)` at arc length `s_m` (wrapped on a loop,
+    /// clamped otherwise).
+    #[must_use]
+    pub fn pose_at(&self, s_m: f64) -> (f64, f64, f64) {
+        let s = if self.config.closed {
+            s_m.rem_euclid(self.length_m)
+        } else {
+            s_m.clamp(0.0, self.length_m)
+        };
+        let k = self
+            .segments
+            .partition_point(|g| g.s0 <= s)
+            .saturating_sub(1);
+        let g = &self.segments[k];
+        g.at((s - g.s0).min(g.length))
+    }
+
+    /// The centre line's signed curvature at `s_m`, 1/m, > 0 left.
+    #[must_use]
+    pub fn curvature_at(&self, s_m: f64) -> f64 {
+        let s = s_m.clamp(0.0, self.length_m);
+        let k = self
+            .segments
+            .partition_point(|g| g.s0 <= s)
+            .saturating_sub(1);
+        self.segments[k].curvature
+    }
+
+    /// The smallest radius of the track, metres (infinite for all straights).
+    #[must_use]
+    pub fn min_radius_m(&self) -> f64 {
+        self.segments
+            .iter()
+            .map(|g| 1.0 / g.curvature.abs())
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Centre-line points every `step_m` metres, for a reference path.
+    #[must_use]
+    pub fn polyline(&self, step_m: f64) -> Vec<(f64, f64)> {
+        let n = (self.length_m / step_m.max(1e-3)).ceil() as usize;
+        (0..=n)
+            .map(|i| {
+                let (x, y, _) = self.pose_at(self.length_m * i as f64 / n as f64);
+                (x, y)
+            })
+            .collect()
+    }
+
+    /// Where `(x, y)` lies: the nearest centre-line point's arc length and the signed offset;
+    /// `None` farther than [`NEAR_ROAD_M`] from the centre line.
+    #[must_use]
+    pub fn locate(&self, x: f64, y: f64) -> Option<TrackPoint> {
+        let candidates = self.grid.at(x, y)?;
+        let mut best: Option<(f64, TrackPoint)> = None;
+        for &k in candidates {
+            let g = &self.segments[usize::from(k)];
+            let (t, d, dist) = g.locate(x, y);
+            if best.is_none_or(|b| dist < b.0) {
+                let inside = self.config.closed
+                    || !((k == 0 && t <= 0.0)
+                        || (usize::from(k) + 1 == self.segments.len() && t >= g.length));
+                best = Some((
+                    dist,
+                    TrackPoint {
+                        s_m: g.s0 + t,
+                        d_m: d,
+                        inside,
+                    },
+                ));
+            }
+        }
+        best.map(|b| b.1)
+    }
+}
+
+impl Grid {
+    const CELL_M: f64 = 1.0;
+
+    fn build(segments: &[Segment]) -> Self {
+        // Bounding box of the centre line, grown by the near-road margin.
+        let (mut xmin, mut ymin, mut xmax, mut ymax) = (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for g in segments {
+            let n = (g.length / 0.5).ceil().max(1.0) as usize;
+            for i in 0..=n {
+                let (x, y, _) = g.at(g.length * i as f64 / n as f64);
+                xmin = xmin.min(x);
+                ymin = ymin.min(y);
+                xmax = xmax.max(x);
+                ymax = ymax.max(y);
+            }
+        }
+        let m = NEAR_ROAD_M + 2.0;
+        let (x0, y0) = (xmin - m, ymin - m);
+        let cell = Self::CELL_M;
+        let nx = ((xmax + m - x0) / cell).ceil() as usize + 1;
+        let ny = ((ymax + m - y0) / cell).ceil() as usize + 1;
+        let mut ranges = Vec::with_capacity(nx * ny);
+        let mut items = Vec::new();
+        // A point in a cell is within half a diagonal of its centre: any segment that can be
+        // the nearest one to such a point is within min + diagonal of the centre.
+        let reach = cell * std::f64::consts::SQRT_2;
+        let mut dists = Vec::with_capacity(segments.len());
+        for j in 0..ny {
+            for i in 0..nx {
+                let (cx, cy) = (x0 + (i as f64 + 0.5) * cell, y0 + (j as f64 + 0.5) * cell);
+                dists.clear();
+                dists.extend(segments.iter().map(|g| g.locate(cx, cy).2));
+                let min = dists.iter().copied().fold(f64::INFINITY, f64::min);
+                let start = items.len() as u32;
+                if min <= NEAR_ROAD_M + reach {
+                    for (k, &d) in dists.iter().enumerate() {
+                        if d <= min + reach {
+                            items.push(k as u16);
+                        }
+                    }
+                }
+                ranges.push((start, items.len() as u32));
+            }
+        }
+        Self {
+            x0,
+            y0,
+            cell,
+            nx,
+            ny,
+            ranges,
+            items,
+        }
+    }
+
+    fn at(&self, x: f64, y: f64) -> Option<&[u16]> {
+        let i = ((x - self.x0) / self.cell).floor();
+        let j = ((y - self.y0) / self.cell).floor();
+        if !(i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny) {
+            return None;
+        }
+        let (a, b) = self.ranges[j as usize * self.nx + i as usize];
+        (a < b).then(|| &self.items[a as usize..b as usize])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn turn() -> Track {
+        Track::new(TrackConfig {
+            name: "t".into(),
+            road_width_m: 3.5,
+            line_width_m: 0.15,
+            start: StartPose {
+                x_m: 0.0,
+                y_m: 0.0,
+                yaw_deg: 0.0,
+            },
+            elements: vec![
+                Element::Straight { length_m: 10.0 },
+                Element::Arc {
+                    radius_m: 5.0,
+                    angle_deg: 90.0,
+                },
+                Element::Straight { length_m: 10.0 },
+            ],
+            closed: false,
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn arc_geometry_and_signs() {
+        let t = turn();
+        let (x, y, h) = t.pose_at(10.0 + 5.0 * std::f64::consts::FRAC_PI_2);
+        assert!((x - 15.0).abs() < 1e-9 && (y - 5.0).abs() < 1e-9, "{x} {y}");
+        assert!((h - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        // Left of the straight is +y.
+        let p = t.locate(5.0, 0.5).unwrap();
+        assert!((p.d_m - 0.5).abs() < 1e-12 && (p.s_m - 5.0).abs() < 1e-12);
+        // Inside the left turn (towards the centre (10, 5)) is left.
+        let p = t
+            .locate(10.0 + 4.0 * 0.5_f64.sqrt(), 5.0 - 4.0 * 0.5_f64.sqrt())
+            .unwrap();
+        assert!((p.d_m - 1.0).abs() < 1e-9, "{p:?}");
+        assert!((p.s_m - (10.0 + 5.0 * std::f64::consts::FRAC_PI_4)).abs() < 1e-9);
+        assert!(t.locate(200.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn locate_inverts_pose_at_everywhere() {
+        let t = turn();
+        let mut s = 0.05;
+        while s < t.length_m() - 0.05 {
+            let (x, y, h) = t.pose_at(s);
+            for d in [-3.0, -1.75, 0.0, 0.4, 1.75, 3.0] {
+                let p = t.locate(x - d * h.sin(), y + d * h.cos()).unwrap();
+                assert!((p.d_m - d).abs() < 1e-9, "s {s} d {d}: {p:?}");
+                assert!((p.s_m - s).abs() < 1e-9, "s {s} d {d}: {p:?}");
+            }
+            s += 0.37;
+        }
+    }
+
+    #[test]
+    fn closure_is_checked() {
+        let mut c = turn().config().clone();
+        c.closed = true;
+        let e = Track::new(c).unwrap_err();
+        assert!(e.contains("closed"), "{e}");
+    }
+}

@@ -385,7 +385,8 @@ impl Renderer {
         // Blotches a metre or so across, interpolated so that they show no cell edges.
         let (cx, cy) = (x / (24.0 * TILE_M), y / (24.0 * TILE_M));
         let (fx, fy) = (cx - cx.floor(), cy - cy.floor());
-        let (i, j) = (cx.floor() as i64 as usize, cy.floor() as i64 as usize);
+        let wrap = |v: f32| (v.floor() as i64).rem_euclid(TILE as i64) as usize;
+        let (i, j) = (wrap(cx), wrap(cy));
         let t = |di: usize, dj: usize| self.tile[((j + dj) % TILE) * TILE + (i + di) % TILE];
         let coarse = (t(0, 0) * (1.0 - fx) + t(1, 0) * fx) * (1.0 - fy)
             + (t(0, 1) * (1.0 - fx) + t(1, 1) * fx) * fy;

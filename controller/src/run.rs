@@ -112,6 +112,13 @@ pub trait FrameSource {
         None
     }
 
+    /// A perfect lane measurement for this frame, when the source knows the truth (the
+    /// simulator's ideal-perception mode): the loop then uses it instead of the pipeline's,
+    /// which still runs and is timed. Real sources have none.
+    fn ideal_lane(&self) -> Option<LaneMeasurement> {
+        None
+    }
+
     /// Told what the loop did with the frame just taken.
     fn observe(&mut self, record: &FrameRecord) {
         let _ = record;
@@ -428,6 +435,7 @@ impl Loop<'_> {
                     None
                 }
             };
+            let measurement = source.ideal_lane().or(measurement);
             let vision = start.elapsed().as_secs_f64();
             let t = Instant::now();
             let lane = measurement.filter(|m| !m.lost);

@@ -10,6 +10,7 @@ use std::rc::Rc;
 use std::sync::atomic::AtomicBool;
 
 use lane_vision::image::Rgb;
+use lane_vision::LaneMeasurement;
 use park_sim::metrics::Summary;
 use park_sim::{Sample, Scenario, Simulation};
 use serde::{Deserialize, Serialize};
@@ -37,6 +38,8 @@ pub struct SimSource {
     /// Kept camera frames with their index.
     pub kept: Vec<(u64, Rgb)>,
     progress: Option<Box<dyn FnMut(f64)>>,
+    ideal: bool,
+    far_point_m: f64,
 }
 
 impl FrameSource for SimSource {
@@ -67,6 +70,15 @@ impl FrameSource for SimSource {
 
     fn path(&self) -> Option<&ReferencePath> {
         Some(&self.path)
+    }
+
+    fn ideal_lane(&self) -> Option<LaneMeasurement> {
+        if !self.ideal {
+            return None;
+        }
+        let sim = self.sim.borrow();
+        let (eod, eoa) = sim.true_line(self.far_point_m)?;
+        Some(LaneMeasurement::ideal(eod, eoa, 0.0))
     }
 
     fn observe(&mut self, record: &FrameRecord) {
@@ -243,6 +255,9 @@ pub struct RunOptions {
     pub keep_frames: Vec<u64>,
     /// Called with the fraction done before each frame.
     pub progress: Option<Box<dyn FnMut(f64)>>,
+    /// Ideal perception: the controller gets the true EOD and EOA at the far point instead of
+    /// the pipeline's (which still runs), to tell perception errors from control errors.
+    pub ideal_perception: bool,
 }
 
 /// Runs `scenario` with `controller` (built relative to `controller_dir`) on the vehicle
@@ -271,7 +286,8 @@ pub fn run(
     loop_config.speed_mps = scenario.speed_mps();
     let period_s = 1.0 / loop_config.rate_hz;
     let speed_kmh = scenario.speed_kmh;
-    let sim = Simulation::new(scenario, &camera).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(scenario, &camera).map_err(|e| e.to_string())?;
+    sim.set_far_point(far_point_m);
     let track_name = sim.track().config().name.clone();
     let path = ReferencePath::new(sim.track().polyline(0.25)).map_err(|e| e.to_string())?;
     let track_geometry = sim.track().clone();
@@ -293,6 +309,8 @@ pub fn run(
         keep,
         kept: Vec::new(),
         progress: options.progress,
+        ideal: options.ideal_perception,
+        far_point_m,
     };
     let mut sink = SimSink {
         sim: Rc::clone(&sim),
@@ -367,14 +385,23 @@ impl SimRun {
     #[must_use]
     pub fn csv(&self) -> String {
         let mut s = String::from(
-            "frame,time_s,x_m,y_m,yaw_deg,s_m,front_error_m,rear_error_m,mid_error_m,eod_m,eoa_deg,lost,cte,command_deg,steer_deg,vision_ms,control_ms\n",
+            "frame,time_s,x_m,y_m,yaw_deg,s_m,front_error_m,rear_error_m,mid_error_m,true_eod_m,true_eoa_deg,eod_m,eoa_deg,curvature_per_m,windows_seen,line,lost,cte,command_deg,steer_deg,vision_ms,control_ms\n",
         );
         for (i, (p, r)) in self.samples.iter().zip(&self.records).enumerate() {
-            let (eod, eoa, lost) = r
-                .measurement
-                .map_or((f64::NAN, f64::NAN, true), |m| (m.eod_m, m.eoa_deg, m.lost));
+            let (eod, eoa, kappa, seen, line, lost) =
+                r.measurement
+                    .map_or((f64::NAN, f64::NAN, f64::NAN, 0, 0, true), |m| {
+                        (
+                            m.eod_m,
+                            m.eoa_deg,
+                            m.curvature_per_m,
+                            m.windows_seen,
+                            m.line,
+                            m.lost,
+                        )
+                    });
             s.push_str(&format!(
-                "{i},{:.3},{:.4},{:.4},{:.3},{:.3},{:.4},{:.4},{:.4},{eod:.4},{eoa:.3},{},{},{:.3},{:.3},{:.4},{:.4}\n",
+                "{i},{:.3},{:.4},{:.4},{:.3},{:.3},{:.4},{:.4},{:.4},{:.4},{:.3},{eod:.4},{eoa:.3},{kappa:.4},{seen},{line},{},{},{:.3},{:.3},{:.4},{:.4}\n",
                 p.time_s,
                 p.x_m,
                 p.y_m,
@@ -383,6 +410,8 @@ impl SimRun {
                 p.front_m,
                 p.rear_m,
                 p.mid_m,
+                p.true_eod_m,
+                p.true_eoa_deg,
                 u8::from(lost),
                 r.cte.map_or_else(String::new, |c| format!("{c:.4}")),
                 r.command_deg,

@@ -296,6 +296,26 @@ impl LanePipeline {
                 }
             }
         }
+        if self.config.fallback {
+            // Lines not seen are put back beside the best-seen one, so that they re-acquire
+            // their own paint when it comes back into view.
+            if let Some(f) = self.fits[source].filter(|f| f.windows_seen >= min_windows) {
+                let from = self.config.lines[source].offset_m;
+                let noise = self.config.windows.measurement_noise_m;
+                for (k, tracker) in self.trackers.iter_mut().enumerate() {
+                    if k != source && self.fits[k].is_none_or(|g| g.windows_seen < min_windows) {
+                        let shift = from - self.config.lines[k].offset_m;
+                        tracker.reseed(
+                            &|y| {
+                                let slope = f.slope_at(y);
+                                f.x_at(y) + shift * (1.0 + slope * slope).sqrt()
+                            },
+                            noise,
+                        );
+                    }
+                }
+            }
+        }
         let line = &self.config.lines[source];
         let measurement = match self.fits[source] {
             Some(f) if f.windows_seen >= min_windows => {

@@ -182,6 +182,19 @@ impl LineTracker {
         self.filters.iter_mut().for_each(|f| *f = None);
     }
 
+    /// Places every window on `x_at(y)` (metres at distance `y`) with a fresh filter: a line
+    /// lost from view is re-acquired from a parallel neighbour's fit. Before the first frame
+    /// (no windows yet) it does nothing.
+    pub fn reseed(&mut self, x_at: &dyn Fn(f64) -> f64, measurement_noise_m: f64) {
+        for (f, w) in self.filters.iter_mut().zip(&mut self.windows) {
+            let x = x_at(w.y_m);
+            if x.is_finite() {
+                *f = Some(Kalman::new(x, measurement_noise_m));
+                w.x_m = x;
+            }
+        }
+    }
+
     /// Runs the windows over `votes` (the view's vote image).
     pub fn track(&mut self, votes: &Gray, view: &BirdsEye, cfg: &WindowConfig, min_vote: u8) {
         let bands = cfg.bands.max(1);
@@ -251,7 +264,13 @@ impl LineTracker {
             } else {
                 f64::INFINITY
             };
-            let seen = n >= cfg.min_pixels && spread <= cfg.max_spread_m;
+            // A line crossing the band obliquely spreads over the band's height times its
+            // slope (a uniform spread of that width has a standard deviation of width/sqrt 12),
+            // so the limit grows with the slope seen in the nearer bands: in a tight turn the
+            // line runs at 40-60 deg across the view.
+            let band_m = band_h * m;
+            let oblique = band_m * (rate_along / band_m).abs() / 12f64.sqrt();
+            let seen = n >= cfg.min_pixels && spread <= cfg.max_spread_m + oblique;
             let x = if seen {
                 let f = filter.get_or_insert_with(|| Kalman::new(mean, cfg.measurement_noise_m));
                 f.update(mean, cfg.measurement_noise_m);

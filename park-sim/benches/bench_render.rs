@@ -24,8 +24,12 @@ fn bench(c: &mut Criterion) {
         }),
         ..Appearance::default()
     };
+    let single = Appearance {
+        samples: 1,
+        ..Appearance::default()
+    };
     let mut out = Rgb::default();
-    for (name, a) in [("day", day), ("night_shadows", night)] {
+    for (name, a) in [("day", day), ("night_shadows", night), ("day_1x1", single)] {
         let r = Renderer::new(&camera, 2.0, &track, &a).unwrap();
         let straight = track.pose_at(5.0);
         let turn = track.pose_at(22.0);

@@ -1,5 +1,6 @@
 //! Renders the park camera at one point of a scenario's track into a PNG:
-//! `cargo run --release -p park-sim --example render -- SCENARIO.ron S_M OFFSET_M OUT.png`.
+//! `cargo run --release -p park-sim --example render -- SCENARIO.ron S_M OFFSET_M OUT.png [CAMERA.ron]`
+//! (the park camera by default).
 
 use lane_vision::image::Rgb;
 use lane_vision::Camera;
@@ -7,11 +8,12 @@ use park_sim::{Renderer, Scenario, Track};
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
-    let [_, scenario, s, offset, out] = args.as_slice() else {
-        return Err("usage: render SCENARIO.ron S_M OFFSET_M OUT.png".into());
-    };
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let camera_file = root.join("../lane-vision/cameras/park.ron");
+    let (scenario, s, offset, out, camera_file) = match args.as_slice() {
+        [_, a, b, c, d] => (a, b, c, d, root.join("../lane-vision/cameras/park.ron")),
+        [_, a, b, c, d, e] => (a, b, c, d, std::path::PathBuf::from(e)),
+        _ => return Err("usage: render SCENARIO.ron S_M OFFSET_M OUT.png [CAMERA.ron]".into()),
+    };
     let text = std::fs::read_to_string(&camera_file).map_err(|e| e.to_string())?;
     let camera = Camera::from_ron(&text, "park.ron").map_err(|e| e.to_string())?;
     let scenario = Scenario::load(std::path::Path::new(scenario)).map_err(|e| e.to_string())?;

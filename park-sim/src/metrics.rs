@@ -27,6 +27,11 @@ pub struct Sample {
     pub steer_deg: f64,
     /// The angle commanded in this period, degrees.
     pub command_deg: f64,
+    /// What a perfect lane measurement would have said: the centre line's lateral position
+    /// at the far point, metres, > 0 right (NaN when not in reach).
+    pub true_eod_m: f64,
+    /// ... and its tangent there, degrees, > 0 turning right.
+    pub true_eoa_deg: f64,
 }
 
 /// Running statistics of a run, updated every physics step and every frame.

@@ -201,6 +201,32 @@ pub struct Renderer {
     lines: [(f32, f32, bool); 3],
     road_half: f32,
     noise_sigma: f32,
+    /// The centre line is broken: its dash length and period, metres (always valid numbers,
+    /// as the compiler may compute with them before testing `dashed`).
+    dashed: bool,
+    dash: (f64, f64),
+}
+
+/// `v.floor()` as an integer without a libm call (x86-64's baseline has no rounding
+/// instruction); exact for |v| < 2^31.
+fn floor(v: f32) -> i32 {
+    let i = v as i32;
+    i - i32::from(v < i as f32)
+}
+
+/// `s` modulo `period`, in [0, period). Written out because LLVM treats `%` on floats as free
+/// to speculate: it hoisted a libm `fmod` (of an absent dash's garbage) out of its branch into
+/// every pixel, a third of the frame's time.
+fn phase(s: f64, period: f64) -> f64 {
+    let q = s / period;
+    let i = q as i64;
+    let i = i - i64::from(q < i as f64);
+    s - i as f64 * period
+}
+
+/// A texel index on the tile, for any cell (the tile repeats).
+fn wrap(i: i32) -> usize {
+    i.rem_euclid(TILE as i32) as usize
 }
 
 fn hash(mut x: u64) -> u64 {
@@ -325,6 +351,10 @@ impl Renderer {
             track: track.clone(),
             lines: [(-edge, lw, false), (0.0, lw, true), (edge, lw, false)],
             road_half: edge + 0.35,
+            dashed: appearance.centre_dash_m.is_some(),
+            dash: appearance
+                .centre_dash_m
+                .map_or((1.0, 2.0), |(d, g)| (d, d + g)),
             noise_sigma: (appearance.noise_sigma + appearance.night.map_or(0.0, |n| n.noise_sigma))
                 as f32,
         })
@@ -381,21 +411,24 @@ impl Renderer {
     }
 
     fn texture(&self, x: f32, y: f32) -> f32 {
-        let fine = self.tile_at(x, y, 1.0);
+        let fine = self.tile_at(x, y);
         // Blotches a metre or so across, interpolated so that they show no cell edges.
-        let (cx, cy) = (x / (24.0 * TILE_M), y / (24.0 * TILE_M));
-        let (fx, fy) = (cx - cx.floor(), cy - cy.floor());
-        let wrap = |v: f32| (v.floor() as i64).rem_euclid(TILE as i64) as usize;
-        let (i, j) = (wrap(cx), wrap(cy));
+        const INV: f32 = 1.0 / (24.0 * TILE_M);
+        let (cx, cy) = (x * INV, y * INV);
+        let (ix, iy) = (floor(cx), floor(cy));
+        let (fx, fy) = (cx - ix as f32, cy - iy as f32);
+        let (i, j) = (wrap(ix), wrap(iy));
         let t = |di: usize, dj: usize| self.tile[((j + dj) % TILE) * TILE + (i + di) % TILE];
         let coarse = (t(0, 0) * (1.0 - fx) + t(1, 0) * fx) * (1.0 - fy)
             + (t(0, 1) * (1.0 - fx) + t(1, 1) * fx) * fy;
         fine * 0.5 + coarse * 2.0
     }
 
-    fn tile_at(&self, x: f32, y: f32, scale: f32) -> f32 {
-        let i = (x * scale / TILE_M).floor() as i64 as usize % TILE;
-        let j = (y * scale / TILE_M).floor() as i64 as usize % TILE;
+    fn tile_at(&self, x: f32, y: f32) -> f32 {
+        // Multiplications: a float division by a constant stays a division.
+        const INV: f32 = 1.0 / TILE_M;
+        let i = wrap(floor(x * INV));
+        let j = wrap(floor(y * INV));
         self.tile[j * TILE + i]
     }
 
@@ -431,10 +464,11 @@ impl Renderer {
                 return true;
             }
             if is_centre && (d - c).abs() <= hw + r {
-                if let Some((dash, gap)) = self.appearance.centre_dash_m {
-                    let phase = s.rem_euclid(dash + gap);
+                if self.dashed {
+                    let (dash, period) = self.dash;
+                    let phase = phase(s, period);
                     let r = f64::from(r);
-                    if phase < r || (phase - dash).abs() < r || dash + gap - phase < r {
+                    if phase < r || (phase - dash).abs() < r || period - phase < r {
                         return true;
                     }
                 }
@@ -470,8 +504,9 @@ impl Renderer {
                 continue;
             }
             if is_centre {
-                if let Some((dash, gap)) = self.appearance.centre_dash_m {
-                    if s.rem_euclid(dash + gap) >= dash {
+                if self.dashed {
+                    let (dash, period) = self.dash;
+                    if phase(s, period) >= dash {
                         return None;
                     }
                 }

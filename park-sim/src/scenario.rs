@@ -136,6 +136,7 @@ pub struct Simulation {
     distance_m: f64,
     last_command_deg: f64,
     metrics: Metrics,
+    far_point_m: f64,
 }
 
 impl Simulation {
@@ -188,9 +189,16 @@ impl Simulation {
             distance_m,
             last_command_deg: 0.0,
             metrics: Metrics::default(),
+            far_point_m: 4.0,
         };
         sim.measure();
         Ok(sim)
+    }
+
+    /// Sets the distance ahead of the camera where the samples' true EOD and EOA are read
+    /// (the lane pipeline's far point; 4 m by default).
+    pub fn set_far_point(&mut self, far_m: f64) {
+        self.far_point_m = far_m;
     }
 
     /// The scenario.
@@ -242,6 +250,44 @@ impl Simulation {
         &self.metrics
     }
 
+    /// What a perfect lane measurement would say now: where the centre line crosses the
+    /// ground row `far_m` ahead of the camera, as `(x_m, tangent_deg)` in the camera's ground
+    /// frame (x > 0 right, angle > 0 turning right, as lane-vision's EOD and EOA); `None` when
+    /// the line does not cross that row within 40 m of track.
+    #[must_use]
+    pub fn true_line(&self, far_m: f64) -> Option<(f64, f64)> {
+        let v = &self.vehicle;
+        let (x, y, yaw) = self.pose();
+        let (sy, cy) = yaw.sin_cos();
+        let ahead = v.params.camera_ahead_m;
+        let to_camera = |(px, py): (f64, f64)| {
+            let (dx, dy) = (px - x, py - y);
+            (-(-sy * dx + cy * dy), cy * dx + sy * dy - ahead)
+        };
+        let track = self.track();
+        let s0 = track.locate(x, y)?.s_m;
+        let step = 0.02;
+        let mut prev = to_camera({
+            let p = track.pose_at(s0);
+            (p.0, p.1)
+        });
+        let mut s = s0;
+        while s < s0 + 40.0 {
+            s += step;
+            let (px, py, h) = track.pose_at(s);
+            let cur = to_camera((px, py));
+            if (prev.1 - far_m) * (cur.1 - far_m) <= 0.0 && cur.1 != prev.1 {
+                let t = (far_m - prev.1) / (cur.1 - prev.1);
+                // The path's heading relative to the vehicle, as a turn to the right.
+                let rel = (yaw - h + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                return Some((prev.0 + t * (cur.0 - prev.0), rel.to_degrees()));
+            }
+            prev = cur;
+        }
+        None
+    }
+
     /// Renders the camera frame at the current pose.
     pub fn render(&self, out: &mut Rgb) {
         self.renderer.render(self.pose(), self.frame, out);
@@ -277,6 +323,7 @@ impl Simulation {
     /// Applies `command_deg` (road-wheel, > 0 left) for one control period of `period_s`,
     /// stepping the physics at the scenario's step, and records the period.
     pub fn step(&mut self, command_deg: f64, period_s: f64) {
+        let truth = self.true_line(self.far_point_m);
         let v = self.scenario.speed_mps();
         let dt = self.scenario.physics_step_s;
         let steps = (period_s / dt).round().max(1.0) as usize;
@@ -297,6 +344,8 @@ impl Simulation {
             mid_m: e0[2],
             steer_deg: s0.steer_rad.to_degrees(),
             command_deg,
+            true_eod_m: truth.map_or(f64::NAN, |t| t.0),
+            true_eoa_deg: truth.map_or(f64::NAN, |t| t.1),
         };
         self.metrics.frame(sample);
         for _ in 0..steps {

@@ -93,6 +93,8 @@ struct Segment {
     cy: f64,
     /// Direction of the radius vector to the start, as (cos, sin) (arcs).
     radial0: (f64, f64),
+    /// The start heading as (sin, cos).
+    dir0: (f64, f64),
     /// End point.
     end: (f64, f64),
 }
@@ -113,7 +115,7 @@ impl Segment {
     /// `(t, d, distance)`: arc length into the segment (clamped), signed offset, distance.
     fn locate(&self, x: f64, y: f64) -> (f64, f64, f64) {
         if self.curvature == 0.0 {
-            let (s, c) = self.heading0.sin_cos();
+            let (s, c) = self.dir0;
             let (px, py) = (x - self.x0, y - self.y0);
             let t = px * c + py * s;
             let d = py * c - px * s;
@@ -171,7 +173,7 @@ pub struct Track {
 struct Grid {
     x0: f64,
     y0: f64,
-    cell: f64,
+    inv_cell: f64,
     nx: usize,
     ny: usize,
     /// Per cell: a range into `items`.
@@ -275,6 +277,7 @@ impl Track {
                 cx,
                 cy,
                 radial0: (a0.cos(), a0.sin()),
+                dir0: h.sin_cos(),
                 end: (0.0, 0.0),
             };
             (x, y, h) = seg.at(length);
@@ -450,7 +453,7 @@ impl Grid {
         Self {
             x0,
             y0,
-            cell,
+            inv_cell: 1.0 / cell,
             nx,
             ny,
             ranges,
@@ -459,8 +462,9 @@ impl Grid {
     }
 
     fn at(&self, x: f64, y: f64) -> Option<&[u16]> {
-        let i = ((x - self.x0) / self.cell).floor();
-        let j = ((y - self.y0) / self.cell).floor();
+        let i = (x - self.x0) * self.inv_cell;
+        let j = (y - self.y0) * self.inv_cell;
+        // Non-negative here, so truncation is the floor (and cheaper than `floor`).
         if !(i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny) {
             return None;
         }

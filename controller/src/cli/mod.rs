@@ -135,6 +135,10 @@ pub enum Command {
         /// Runs at the same time (default: the cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Ideal perception: the controllers get the true EOD and EOA at the far point instead
+        /// of the pipeline's, to tell perception errors from control errors.
+        #[arg(long)]
+        ideal_perception: bool,
     },
     /// Run one scenario with one controller in the virtual park scene, or sweep one parameter.
     #[cfg(feature = "sim")]
@@ -161,6 +165,10 @@ pub enum Command {
         /// Runs at the same time (default: the cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Ideal perception: the controllers get the true EOD and EOA at the far point instead
+        /// of the pipeline's, to tell perception errors from control errors.
+        #[arg(long)]
+        ideal_perception: bool,
     },
 }
 
@@ -410,7 +418,16 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             out: dir,
             json,
             jobs,
-        } => sim::experiments(&file, only.as_deref(), &dir, json.as_deref(), jobs, out),
+            ideal_perception,
+        } => sim::experiments(
+            &file,
+            only.as_deref(),
+            &dir,
+            json.as_deref(),
+            jobs,
+            ideal_perception,
+            out,
+        ),
         #[cfg(feature = "sim")]
         Command::Sim {
             scenario,
@@ -420,6 +437,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             out: dir,
             json,
             jobs,
+            ideal_perception,
         } => sim::sim(
             &scenario,
             &controller,
@@ -428,6 +446,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             &dir,
             json.as_deref(),
             jobs,
+            ideal_perception,
             out,
         ),
     }

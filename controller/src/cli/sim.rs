@@ -50,6 +50,7 @@ fn run_all(
     vehicle: &Path,
     jobs: Vec<Job>,
     threads: usize,
+    ideal: bool,
 ) -> Result<Vec<(SimRun, Option<PaperFigures>)>> {
     let multi = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:>10} [{bar:40}] {percent:>3}% {elapsed}")
@@ -84,6 +85,7 @@ fn run_all(
                         pose_rate_hz: None,
                         keep_frames: KEEP.to_vec(),
                         progress: Some(progress),
+                        ideal_perception: ideal,
                     },
                 );
                 bars[i].finish();
@@ -163,6 +165,7 @@ pub fn experiments(
     dir: &Path,
     json: Option<&Path>,
     jobs: Option<usize>,
+    ideal: bool,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let f = ExperimentFile::load(file).map_err(usage)?;
@@ -214,7 +217,7 @@ pub fn experiments(
         }
     }
     groups.retain(|g| g.len() > 1);
-    let runs = run_all(&f.vehicle, list, threads(jobs))?;
+    let runs = run_all(&f.vehicle, list, threads(jobs), ideal)?;
     write_outputs(&runs, &groups, dir, json, out)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -232,6 +235,7 @@ pub fn sim(
     dir: &Path,
     json: Option<&Path>,
     jobs: Option<usize>,
+    ideal: bool,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let base = Scenario::load(scenario).map_err(|e| usage(e.to_string()))?;
@@ -271,7 +275,7 @@ pub fn sim(
     } else {
         Vec::new()
     };
-    let runs = run_all(vehicle, list, threads(jobs))?;
+    let runs = run_all(vehicle, list, threads(jobs), ideal)?;
     write_outputs(&runs, &groups, dir, json, out)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -433,6 +437,16 @@ fn trajectory_png(runs: &[&SimRun], path: &Path) -> Result<()> {
                 (s.x_m + cy, s.y_m + sy, s.mid_m)
             })
             .collect();
+        // A run's own colour edges its path, so that overlapping runs stay apart.
+        let own = RUN_COLOURS[k % 4];
+        chart
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.0, p.1)),
+                own.stroke_width(7),
+            ))
+            .map_err(|e| err(e.to_string()))?
+            .label(format!("{} ({})", r.name, r.controller))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], own.stroke_width(7)));
         chart
             .draw_series(pts.windows(2).map(|w| {
                 PathElement::new(
@@ -441,16 +455,15 @@ fn trajectory_png(runs: &[&SimRun], path: &Path) -> Result<()> {
                 )
             }))
             .map_err(|e| err(e.to_string()))?;
-        if let Some(&(x, y, _)) = pts.last() {
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!("{} ({})", r.name, r.controller),
-                    (x, y),
-                    ("sans-serif", 15).into_font().color(&RUN_COLOURS[k % 4]),
-                )))
-                .map_err(|e| err(e.to_string()))?;
-        }
     }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
     // Colour bar.
     let mut cb = ChartBuilder::on(&bar)
         .margin_top(40)
@@ -461,6 +474,8 @@ fn trajectory_png(runs: &[&SimRun], path: &Path) -> Result<()> {
     cb.configure_mesh()
         .disable_x_mesh()
         .disable_x_axis()
+        .y_label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 14))
         .y_desc("|error| (m)")
         .draw()
         .map_err(|e| err(e.to_string()))?;

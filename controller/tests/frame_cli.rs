@@ -21,6 +21,8 @@ fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
     let frames = dir.join("in");
     let (code, _, err) = vpt(&[
         "synth",
+        "--camera",
+        "lane-vision/cameras/park.ron",
         "--out",
         frames.to_str().expect("utf-8"),
         "--count",
@@ -65,7 +67,7 @@ fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
         "--lanes-out",
         lanes.to_str().expect("utf-8"),
         "--h-samples",
-        "60,80,100",
+        "150,180,220",
     ]);
     assert_eq!(code, Some(0), "{err}");
     assert!(
@@ -83,7 +85,7 @@ fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
     for line in text.lines() {
         let v: serde_json::Value = serde_json::from_str(line).expect("JSON");
         assert!(v["raw_file"].is_string() && v["run_time"].is_number());
-        assert_eq!(v["h_samples"], serde_json::json!([60, 80, 100]));
+        assert_eq!(v["h_samples"], serde_json::json!([150, 180, 220]));
         let lanes = v["lanes"].as_array().expect("lanes");
         assert!(!lanes.is_empty());
         // The centre line 0.4 m right of the camera is right of the image centre, on every row.

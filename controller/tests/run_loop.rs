@@ -17,7 +17,7 @@ const CONFIG: &str = "configs/vehicle.ron";
 
 fn camera() -> Camera {
     Camera::from_ron(
-        &std::fs::read_to_string("../lane-vision/cameras/park.ron").expect("camera"),
+        &std::fs::read_to_string("../lane-vision/cameras/shuttle.ron").expect("camera"),
         "park.ron",
     )
     .expect("camera")

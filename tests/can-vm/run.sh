@@ -57,7 +57,7 @@ cp lane-vision/cameras/park.ron "$init/run/lane-vision/cameras/"
 cp rulesets/park.ron "$init/run/rulesets/"
 cp controller/configs/vehicle.ron "$init/run/controller/configs/"
 cp controller/frames/park_steering.ron "$init/run/controller/frames/"
-"$vpt" synth --camera lane-vision/cameras/park.ron --out "$init/run/frames" --count 6 >/dev/null
+"$vpt" synth --camera lane-vision/cameras/shuttle.ron --out "$init/run/frames" --count 6 >/dev/null
 frames=$(ls "$init/run/frames" | wc -l)
 
 cat > "$init/init" <<'INIT'

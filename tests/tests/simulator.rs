@@ -14,12 +14,12 @@ fn root() -> PathBuf {
 }
 
 fn camera() -> Camera {
-    let file = root().join("lane-vision/cameras/park.ron");
+    let file = root().join("lane-vision/cameras/shuttle.ron");
     Camera::from_ron(&std::fs::read_to_string(&file).unwrap(), "park.ron").unwrap()
 }
 
 fn pipeline_config() -> PipelineConfig {
-    let file = root().join("lane-vision/cameras/park-pipeline.ron");
+    let file = root().join("lane-vision/cameras/shuttle-pipeline.ron");
     fuzzy_engine::ron_options()
         .from_str(&std::fs::read_to_string(file).unwrap())
         .unwrap()

@@ -75,8 +75,8 @@ pub enum Command {
     /// Write test frames drawn through a camera model: a straight line at a lateral offset (to
     /// bench-test `vpt run` and the CAN path without a camera).
     Synth {
-        /// The camera description.
-        #[arg(long, default_value = "lane-vision/cameras/park.ron")]
+        /// The camera description (the shuttle's, as `controller/configs/vehicle.ron` names).
+        #[arg(long, default_value = "lane-vision/cameras/shuttle.ron")]
         camera: PathBuf,
         /// The folder to write PNG frames into.
         #[arg(long)]

@@ -52,6 +52,9 @@ pub struct PipelineConfig {
     /// When the tracked line is seen in too few windows, take the values from the best-seen
     /// other line, shifted by its `offset_m` (`LaneMeasurement::line` says which).
     pub fallback: bool,
+    /// ... from a line whose nearest seen window is at most this far from the far point,
+    /// metres.
+    pub fallback_reach_m: f64,
 }
 
 impl Default for PipelineConfig {
@@ -84,6 +87,7 @@ impl Default for PipelineConfig {
             track: "centre".into(),
             exact_lab: false,
             fallback: true,
+            fallback_reach_m: 2.5,
         }
     }
 }
@@ -287,7 +291,18 @@ impl LanePipeline {
         if self.config.fallback && self.fits[source].is_none_or(|f| f.windows_seen < min_windows) {
             // A tight turn takes the tracked line out of view first; a neighbour seen in more
             // windows stands in through its offset.
+            // Only a line seen near the far point: an edge line seen from 3 m on says little,
+            // extrapolated, about its slope 0.5 m ahead in a tight turn.
+            let far = self.config.far_point_m;
+            let reach = self.config.fallback_reach_m;
             let best = (0..self.fits.len())
+                .filter(|&k| {
+                    self.trackers[k]
+                        .windows()
+                        .iter()
+                        .find(|w| w.seen)
+                        .is_some_and(|w| (w.y_m - far).abs() <= reach)
+                })
                 .filter_map(|k| self.fits[k].map(|f| (k, f.windows_seen)))
                 .max_by_key(|&(k, n)| (n, usize::from(k == self.tracked)));
             if let Some((k, n)) = best {

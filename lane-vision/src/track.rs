@@ -240,9 +240,14 @@ impl LineTracker {
                     }
                 },
             };
+            // An oblique line crosses the band over its height times its slope: the window
+            // widens by that much, so that it holds the whole crossing, not a biased part.
+            let band_m = band_h * m;
+            let slope = (rate_along / band_m).abs().min(1.5);
+            let half = 0.5 * (cfg.width_m + band_m * slope);
             let (c0, c1) = (
-                col_of(centre - 0.5 * cfg.width_m).ceil().max(0.0) as usize,
-                (col_of(centre + 0.5 * cfg.width_m).floor().max(-1.0) + 1.0).min(w as f64) as usize,
+                col_of(centre - half).ceil().max(0.0) as usize,
+                (col_of(centre + half).floor().max(-1.0) + 1.0).min(w as f64) as usize,
             );
             let (mut n, mut sw, mut sx, mut sxx) = (0usize, 0.0, 0.0, 0.0);
             for r in row_lo..row_hi {
@@ -268,8 +273,7 @@ impl LineTracker {
             // slope (a uniform spread of that width has a standard deviation of width/sqrt 12),
             // so the limit grows with the slope seen in the nearer bands: in a tight turn the
             // line runs at 40-60 deg across the view.
-            let band_m = band_h * m;
-            let oblique = band_m * (rate_along / band_m).abs() / 12f64.sqrt();
+            let oblique = band_m * slope / 12f64.sqrt();
             let seen = n >= cfg.min_pixels && spread <= cfg.max_spread_m + oblique;
             let x = if seen {
                 let f = filter.get_or_insert_with(|| Kalman::new(mean, cfg.measurement_noise_m));

@@ -503,13 +503,8 @@ impl Renderer {
             if (d - c).abs() > hw {
                 continue;
             }
-            if is_centre {
-                if self.dashed {
-                    let (dash, period) = self.dash;
-                    if phase(s, period) >= dash {
-                        return None;
-                    }
-                }
+            if is_centre && self.dashed && phase(s, self.dash.1) >= self.dash.0 {
+                return None;
             }
             if self.appearance.wear > 0.0 {
                 // Worn patches about 0.4 m long and a line wide.

@@ -44,7 +44,7 @@ struct Job {
 }
 
 /// Frames kept as pictures: a few spread over the run.
-const KEEP: [u64; 6] = [20, 100, 180, 260, 600, 1500];
+const KEEP: [u64; 6] = [20, 100, 180, 260, 1200, 2400];
 
 fn run_all(
     vehicle: &Path,

@@ -273,6 +273,7 @@ impl LanePipeline {
             &self.eq[2],
             self.view.valid(),
             &self.config.thresholds,
+            self.view.config().m_per_px,
             &mut self.votes,
         );
         times.vote_s = t.elapsed().as_secs_f64();

@@ -19,6 +19,26 @@ pub struct Thresholds {
     pub hls_l: u8,
     /// Pixels with at least this many votes are line pixels (1..=3).
     pub min_vote: u8,
+    /// A channel also votes where it is a ridge as wide as paint: brighter by `min_contrast`
+    /// than both pixels `offset_m` to its left and right (the dark-light-dark pattern of a line
+    /// on asphalt). It finds paint that a shadow or a dim tile keeps under the absolute
+    /// thresholds; off when absent.
+    #[serde(default)]
+    pub ridge: Option<Ridge>,
+}
+
+/// The ridge test of [`Thresholds::ridge`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ridge {
+    /// Distance to the two background pixels, metres (about a line width or more).
+    pub offset_m: f64,
+    /// Grey levels the pixel must exceed both by.
+    pub min_contrast: u8,
+    /// Only the ridge test votes (the absolute thresholds are ignored): a uniformly bright
+    /// area, like asphalt in the headlights' hot spot, then gives no votes.
+    #[serde(default)]
+    pub only: bool,
 }
 
 impl Default for Thresholds {
@@ -29,6 +49,7 @@ impl Default for Thresholds {
             hsv_v: 200,
             hls_l: 190,
             min_vote: 2,
+            ridge: None,
         }
     }
 }
@@ -41,13 +62,53 @@ pub fn vote(
     hls_l: &Gray,
     valid: &Gray,
     t: &Thresholds,
+    m_per_px: f64,
     out: &mut Gray,
 ) {
     out.resize(lab_b.width, lab_b.height);
+    let w = lab_b.width;
+    let only = t.ridge.is_some_and(|r| r.only);
     for k in 0..out.data.len() {
-        let v = u8::from(lab_b.data[k] >= t.lab_b)
-            + u8::from(hsv_v.data[k] >= t.hsv_v)
-            + u8::from(hls_l.data[k] >= t.hls_l);
+        let mut v = if only {
+            0
+        } else {
+            u8::from(lab_b.data[k] >= t.lab_b)
+                + u8::from(hsv_v.data[k] >= t.hsv_v)
+                + u8::from(hls_l.data[k] >= t.hls_l)
+        };
+        if let Some(r) = t.ridge {
+            let o = (r.offset_m / m_per_px).round().max(1.0) as usize;
+            let (x, n) = (k % w, out.data.len());
+            // Across x, and across y for lines that run obliquely (a tight turn seen from
+            // above): a ridge either way. A background pixel outside the view does not count,
+            // so that a line running along the view's edge still votes from its inner side.
+            let dy = o * w;
+            let at = |i: Option<usize>| i.filter(|&i| valid.data[i] != 0);
+            let sides = [
+                at((x >= o).then(|| k - o)),
+                at((x + o < w).then_some(k + o)),
+                at((k >= dy).then(|| k - dy)),
+                at((k + dy < n).then_some(k + dy)),
+            ];
+            if v < 3 && sides.iter().any(Option::is_some) {
+                // A channel that already voted by its threshold does not vote twice.
+                let ridge = |c: &Gray, thr: u8| {
+                    let m = c.data[k];
+                    let above = |pair: [Option<usize>; 2]| {
+                        pair.iter().any(Option::is_some)
+                            && pair
+                                .iter()
+                                .flatten()
+                                .all(|&i| m >= c.data[i].saturating_add(r.min_contrast))
+                    };
+                    (only || m < thr)
+                        && (above([sides[0], sides[1]]) || above([sides[2], sides[3]]))
+                };
+                v += u8::from(ridge(lab_b, t.lab_b))
+                    + u8::from(ridge(hsv_v, t.hsv_v))
+                    + u8::from(ridge(hls_l, t.hls_l));
+            }
+        }
         out.data[k] = if valid.data[k] == 0 { 0 } else { v };
     }
 }
@@ -417,4 +478,77 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
         .sum();
     result.residual_m = (ss / total).sqrt();
     Some(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 40x20 channel of grey `ground` with a 3-pixel stripe of `paint` at columns 18..21,
+    /// and an all-valid mask except the first `invalid` columns.
+    fn scene(ground: u8, paint: u8, invalid: usize) -> (Gray, Gray) {
+        let (w, h) = (40, 20);
+        let mut c = Gray::new(w, h);
+        let mut valid = Gray::new(w, h);
+        for r in 0..h {
+            for x in 0..w {
+                c.data[r * w + x] = if (18..21).contains(&x) { paint } else { ground };
+                valid.data[r * w + x] = u8::from(x >= invalid);
+            }
+        }
+        (c, valid)
+    }
+
+    fn votes(c: &Gray, valid: &Gray, ridge: Option<Ridge>) -> Gray {
+        let t = Thresholds {
+            ridge,
+            ..Thresholds::default()
+        };
+        let mut out = Gray::default();
+        vote(c, c, c, valid, &t, 0.05, &mut out);
+        out
+    }
+
+    #[test]
+    fn the_ridge_test_finds_dim_paint_and_ignores_bright_flat_ground() {
+        let ridge = Ridge {
+            offset_m: 0.2,
+            min_contrast: 40,
+            only: true,
+        };
+        // Paint in shadow: 120 on 50, under every absolute threshold.
+        let (c, valid) = scene(50, 120, 0);
+        assert!(votes(&c, &valid, None).data.iter().all(|&v| v == 0));
+        let v = votes(&c, &valid, Some(ridge));
+        assert_eq!(
+            v.data[5 * 40 + 19],
+            3,
+            "the stripe votes in all three channels"
+        );
+        assert_eq!(v.data[5 * 40 + 10], 0, "the ground does not");
+        // A headlight's hot spot: flat 230 passes the thresholds but is no ridge.
+        let (c, valid) = scene(230, 230, 0);
+        assert!(votes(&c, &valid, None).data.iter().all(|&v| v >= 2));
+        assert!(votes(&c, &valid, Some(ridge)).data.iter().all(|&v| v == 0));
+        // Too little contrast is no ridge.
+        let (c, valid) = scene(100, 130, 0);
+        assert!(votes(&c, &valid, Some(ridge)).data.iter().all(|&v| v == 0));
+    }
+
+    #[test]
+    fn a_stripe_along_the_view_edge_votes_from_its_inner_side() {
+        let ridge = Ridge {
+            offset_m: 0.2,
+            min_contrast: 40,
+            only: true,
+        };
+        // The columns left of the stripe's left background pixel are outside the view.
+        let (c, valid) = scene(50, 120, 15);
+        let v = votes(&c, &valid, Some(ridge));
+        assert_eq!(v.data[5 * 40 + 19], 3);
+        assert!(
+            v.data[5 * 40..5 * 40 + 15].iter().all(|&x| x == 0),
+            "invalid is 0"
+        );
+    }
 }

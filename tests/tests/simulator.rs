@@ -20,9 +20,7 @@ fn camera() -> Camera {
 
 fn pipeline_config() -> PipelineConfig {
     let file = root().join("lane-vision/cameras/shuttle-pipeline.ron");
-    fuzzy_engine::ron_options()
-        .from_str(&std::fs::read_to_string(file).unwrap())
-        .unwrap()
+    ron::from_str(&std::fs::read_to_string(file).unwrap()).unwrap()
 }
 
 fn track(arc: Option<f64>) -> Track {

@@ -244,6 +244,8 @@ pub struct SimRun {
     pub camera: lane_vision::Camera,
     /// Far point distance of the pipeline, metres.
     pub far_point_m: f64,
+    /// The bird's-eye view's near and far edges, metres.
+    pub view_m: (f64, f64),
 }
 
 /// Options of a simulated run.
@@ -282,6 +284,10 @@ pub fn run(
     parts.controller = plugin;
     let camera = parts.pipeline.camera().clone();
     let far_point_m = parts.pipeline.config().far_point_m;
+    let view_m = (
+        parts.pipeline.config().birdseye.near_m,
+        parts.pipeline.config().birdseye.far_m,
+    );
     let mut loop_config = parts.config.loop_config;
     loop_config.speed_mps = scenario.speed_mps();
     let period_s = 1.0 / loop_config.rate_hz;
@@ -363,6 +369,7 @@ pub fn run(
         track_geometry,
         camera,
         far_point_m,
+        view_m,
     })
 }
 

@@ -1,4 +1,4 @@
-//! Renderer speed: one 320x240 park camera frame on a straight and in the 5 m turn, by day and
+//! Renderer speed: one 320x240 frame of the shuttle camera (shuttle.ron, all ground) on a straight and in the 5 m turn, by day and
 //! at night with shadows.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -10,8 +10,8 @@ use park_sim::{Renderer, Track};
 fn bench(c: &mut Criterion) {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let camera = Camera::from_ron(
-        &std::fs::read_to_string(root.join("../lane-vision/cameras/park.ron")).unwrap(),
-        "park.ron",
+        &std::fs::read_to_string(root.join("../lane-vision/cameras/shuttle.ron")).unwrap(),
+        "shuttle.ron",
     )
     .unwrap();
     let track = Track::load(&root.join("tracks/turn5.ron")).unwrap();

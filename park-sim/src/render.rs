@@ -201,6 +201,8 @@ pub struct Renderer {
     lines: [(f32, f32, bool); 3],
     road_half: f32,
     noise_sigma: f32,
+    /// Whether anything drawn depends on the arc length (dashes, wear, shadows).
+    needs_s: bool,
     /// The centre line is broken: its dash length and period, metres (always valid numbers,
     /// as the compiler may compute with them before testing `dashed`).
     dashed: bool,
@@ -352,6 +354,11 @@ impl Renderer {
             lines: [(-edge, lw, false), (0.0, lw, true), (edge, lw, false)],
             road_half: edge + 0.35,
             dashed: appearance.centre_dash_m.is_some(),
+            needs_s: appearance.centre_dash_m.is_some()
+                || appearance.wear > 0.0
+                || appearance
+                    .shadows
+                    .is_some_and(|s| s.darkness > 0.0 && s.per_100m > 0.0),
             dash: appearance
                 .centre_dash_m
                 .map_or((1.0, 2.0), |(d, g)| (d, d + g)),
@@ -408,6 +415,15 @@ impl Renderer {
     #[must_use]
     pub fn track(&self) -> &Track {
         &self.track
+    }
+
+    /// The point's place on the track, with the arc length only when something needs it.
+    fn locate(&self, x: f64, y: f64) -> Option<TrackPoint> {
+        if self.needs_s {
+            self.track.locate_approx(x, y)
+        } else {
+            self.track.offset_approx(x, y)
+        }
     }
 
     fn texture(&self, x: f32, y: f32) -> f32 {
@@ -525,7 +541,7 @@ impl Renderer {
 
     /// The colour of the ground at world point `(x, y)`, in daylight.
     fn shade(&self, x: f64, y: f64) -> [f32; 3] {
-        self.shade_at(x, y, self.track.locate(x, y))
+        self.shade_at(x, y, self.locate(x, y))
     }
 
     /// The colour at `(x, y)` whose place on the track is `p`.
@@ -569,7 +585,7 @@ impl Renderer {
                     sky
                 } else {
                     let centre = (!c[0].is_nan()).then(|| to_world([c[0], c[1]]));
-                    let loc = centre.and_then(|(x, y)| self.track.locate(x, y).map(|p| (x, y, p)));
+                    let loc = centre.and_then(|(x, y)| self.locate(x, y).map(|p| (x, y, p)));
                     let edgy = match loc {
                         Some((_, _, p)) => self.edgy(p.s_m, p.d_m as f32, c[2]),
                         None => !c[2].is_finite(),

@@ -95,6 +95,8 @@ struct Segment {
     radial0: (f64, f64),
     /// The start heading as (sin, cos).
     dir0: (f64, f64),
+    /// The arc's span as (cos, sin).
+    span_cs: (f64, f64),
     /// End point.
     end: (f64, f64),
 }
@@ -114,6 +116,12 @@ impl Segment {
 
     /// `(t, d, distance)`: arc length into the segment (clamped), signed offset, distance.
     fn locate(&self, x: f64, y: f64) -> (f64, f64, f64) {
+        self.locate_with::<false, false>(x, y)
+    }
+
+    /// [`Segment::locate`], with the arc's angle from a polynomial `atan2` when `FAST` (within
+    /// 2e-5 rad: 0.4 mm along a 20 m arc; for the renderer, whose every pixel asks).
+    fn locate_with<const FAST: bool, const NO_S: bool>(&self, x: f64, y: f64) -> (f64, f64, f64) {
         if self.curvature == 0.0 {
             let (s, c) = self.dir0;
             let (px, py) = (x - self.x0, y - self.y0);
@@ -136,11 +144,26 @@ impl Segment {
             // the vector rotated back by the start's angle, so no angle needs wrapping twice.
             let (c0, s0) = self.radial0;
             let (rx, ry) = (qx * c0 + qy * s0, qy * c0 - qx * s0);
-            let mut theta = (sign * ry).atan2(rx);
+            let span = self.length / r;
+            if NO_S && span <= std::f64::consts::PI {
+                // Within the span without an angle: on the turning side of the start radius
+                // and not past the end radius. The arc length is then left at NaN: the renderer
+                // asks this way only when nothing it draws depends on it.
+                let ry = sign * ry;
+                let (c1, s1) = self.span_cs;
+                if ry >= 0.0 && ry * c1 - rx * s1 <= 0.0 {
+                    let d = sign * (r - q);
+                    return (f64::NAN, d, d.abs());
+                }
+            }
+            let mut theta = if FAST {
+                atan2_approx(sign * ry, rx)
+            } else {
+                (sign * ry).atan2(rx)
+            };
             if theta < 0.0 {
                 theta += TAU;
             }
-            let span = self.length / r;
             let d = sign * (r - q);
             if theta <= span {
                 (theta * r, d, d.abs())
@@ -156,6 +179,31 @@ impl Segment {
                 }
             }
         }
+    }
+}
+
+/// `atan2(y, x)` from a minimax polynomial of `atan` on [0, 1], within 2e-5 rad (measured
+/// 1.15e-5).
+fn atan2_approx(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = if ax > ay { (ay, ax) } else { (ax, ay) };
+    if hi == 0.0 {
+        return 0.0;
+    }
+    let a = lo / hi;
+    let s = a * a;
+    let mut r =
+        ((((0.020_835_1 * s - 0.085_133) * s + 0.180_141) * s - 0.330_299_5) * s + 0.999_866) * a;
+    if ay > ax {
+        r = std::f64::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = std::f64::consts::PI - r;
+    }
+    if y < 0.0 {
+        -r
+    } else {
+        r
     }
 }
 
@@ -278,6 +326,10 @@ impl Track {
                 cy,
                 radial0: (a0.cos(), a0.sin()),
                 dir0: h.sin_cos(),
+                span_cs: {
+                    let a = length * curvature.abs();
+                    (a.cos(), a.sin())
+                },
                 end: (0.0, 0.0),
             };
             (x, y, h) = seg.at(length);
@@ -378,11 +430,33 @@ impl Track {
     /// `None` farther than [`NEAR_ROAD_M`] from the centre line.
     #[must_use]
     pub fn locate(&self, x: f64, y: f64) -> Option<TrackPoint> {
+        self.locate_with::<false, false>(x, y)
+    }
+
+    /// [`Track::locate`] for the renderer: arc angles from a polynomial `atan2` (arc length
+    /// within 0.4 mm on a 20 m arc; the offset is exact).
+    #[must_use]
+    pub fn locate_approx(&self, x: f64, y: f64) -> Option<TrackPoint> {
+        self.locate_with::<true, false>(x, y)
+    }
+
+    /// [`Track::locate_approx`] when the arc length is not needed: inside an arc of at most
+    /// 180 deg no angle is computed and `s_m` is NaN.
+    #[must_use]
+    pub fn offset_approx(&self, x: f64, y: f64) -> Option<TrackPoint> {
+        self.locate_with::<true, true>(x, y)
+    }
+
+    fn locate_with<const FAST: bool, const NO_S: bool>(
+        &self,
+        x: f64,
+        y: f64,
+    ) -> Option<TrackPoint> {
         let candidates = self.grid.at(x, y)?;
         let mut best: Option<(f64, TrackPoint)> = None;
         for &k in candidates {
             let g = &self.segments[usize::from(k)];
-            let (t, d, dist) = g.locate(x, y);
+            let (t, d, dist) = g.locate_with::<FAST, NO_S>(x, y);
             if best.is_none_or(|b| dist < b.0) {
                 let inside = self.config.closed
                     || !((k == 0 && t <= 0.0)
@@ -530,6 +604,37 @@ mod tests {
                 assert!((p.s_m - s).abs() < 1e-9, "s {s} d {d}: {p:?}");
             }
             s += 0.37;
+        }
+    }
+
+    #[test]
+    fn the_polynomial_atan2_is_within_2e_5() {
+        let mut worst = 0.0f64;
+        for i in 0..3600 {
+            let a = f64::from(i) * 0.1;
+            let (y, x) = a.to_radians().sin_cos();
+            for r in [0.01, 1.0, 300.0] {
+                worst = worst.max((atan2_approx(r * y, r * x) - (r * y).atan2(r * x)).abs());
+            }
+        }
+        assert!(worst < 2e-5, "{worst}");
+        let t = turn();
+        let (x, y, _) = t.pose_at(12.0);
+        let (a, b) = (
+            t.locate(x + 0.3, y + 0.2).unwrap(),
+            t.locate_approx(x + 0.3, y + 0.2).unwrap(),
+        );
+        assert!((a.s_m - b.s_m).abs() < 1e-4 && (a.d_m - b.d_m).abs() < 1e-12);
+        // Without the arc length: the same offset, everywhere around the turn.
+        let mut s = 0.1;
+        while s < t.length_m() {
+            let (x, y, h) = t.pose_at(s);
+            for d in [-2.0, -0.5, 0.0, 1.0, 2.5] {
+                let (px, py) = (x - d * h.sin(), y + d * h.cos());
+                let (e, f) = (t.locate(px, py).unwrap(), t.offset_approx(px, py).unwrap());
+                assert!((e.d_m - f.d_m).abs() < 1e-9, "s {s} d {d}: {e:?} {f:?}");
+            }
+            s += 0.29;
         }
     }
 

@@ -555,7 +555,7 @@ fn steering_png(runs: &[&SimRun], path: &Path) -> Result<()> {
 }
 
 /// A camera frame at twice its size with the tracked line as measured (EOD, EOA and curvature
-/// at the far point, extended 2..12 m) drawn over it.
+/// at the far point, extended over the bird's-eye view's range) drawn over it.
 fn camera_png(run: &SimRun, k: u64, img: &lane_vision::image::Rgb, path: &Path) -> Result<()> {
     crate::plot::register_font();
     let err = plot(path);
@@ -577,7 +577,8 @@ fn camera_png(run: &SimRun, k: u64, img: &lane_vision::image::Rgb, path: &Path) 
                 let (t, c) = (m.eoa_deg.to_radians().tan(), m.curvature_per_m);
                 let pts: Vec<(i32, i32)> = (0..=50)
                     .filter_map(|i| {
-                        let y = 2.0 + 10.0 * f64::from(i) / 50.0;
+                        let (near, far) = run.view_m;
+                        let y = near + (far - near) * f64::from(i) / 50.0;
                         let dy = y - yf;
                         let x = m.eod_m + t * dy + 0.5 * c * dy * dy;
                         run.camera

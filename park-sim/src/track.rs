@@ -62,6 +62,26 @@ pub struct TrackConfig {
     pub closed: bool,
 }
 
+impl TrackConfig {
+    /// An open track of `elements` from the origin heading along x, with the park's road (3.5 m,
+    /// 0.15 m lines).
+    #[must_use]
+    pub fn open(name: &str, elements: Vec<Element>) -> Self {
+        Self {
+            name: name.to_string(),
+            road_width_m: road_width(),
+            line_width_m: line_width(),
+            start: StartPose {
+                x_m: 0.0,
+                y_m: 0.0,
+                yaw_deg: 0.0,
+            },
+            elements,
+            closed: false,
+        }
+    }
+}
+
 fn road_width() -> f64 {
     3.5
 }
@@ -552,16 +572,9 @@ mod tests {
     use super::*;
 
     fn turn() -> Track {
-        Track::new(TrackConfig {
-            name: "t".into(),
-            road_width_m: 3.5,
-            line_width_m: 0.15,
-            start: StartPose {
-                x_m: 0.0,
-                y_m: 0.0,
-                yaw_deg: 0.0,
-            },
-            elements: vec![
+        Track::new(TrackConfig::open(
+            "t",
+            vec![
                 Element::Straight { length_m: 10.0 },
                 Element::Arc {
                     radius_m: 5.0,
@@ -569,8 +582,7 @@ mod tests {
                 },
                 Element::Straight { length_m: 10.0 },
             ],
-            closed: false,
-        })
+        ))
         .unwrap()
     }
 

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use lane_vision::image::Rgb;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
-use park_sim::track::{Element, StartPose, TrackConfig};
+use park_sim::track::{Element, TrackConfig};
 use park_sim::{Renderer, Scenario, Track};
 
 fn root() -> PathBuf {
@@ -33,19 +33,7 @@ fn track(arc: Option<f64>) -> Track {
     } else {
         elements.push(Element::Straight { length_m: 30.0 });
     }
-    Track::new(TrackConfig {
-        name: "agreement".into(),
-        road_width_m: 3.5,
-        line_width_m: 0.15,
-        start: StartPose {
-            x_m: 0.0,
-            y_m: 0.0,
-            yaw_deg: 0.0,
-        },
-        elements,
-        closed: false,
-    })
-    .unwrap()
+    Track::new(TrackConfig::open("agreement", elements)).unwrap()
 }
 
 /// Where the centre line crosses the row `far_m` ahead of the camera, in the camera's ground
@@ -121,16 +109,9 @@ fn a_shortened_set_v_stays_on_the_road() {
     // The 5 m turn of SET-V with short straights, written as a track file beside the scenario.
     let dir = std::env::temp_dir().join(format!("vpt-set-v-short-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let track = TrackConfig {
-        name: "5 m turn, short".into(),
-        road_width_m: 3.5,
-        line_width_m: 0.15,
-        start: StartPose {
-            x_m: 0.0,
-            y_m: 0.0,
-            yaw_deg: 0.0,
-        },
-        elements: vec![
+    let track = TrackConfig::open(
+        "5 m turn, short",
+        vec![
             Element::Straight { length_m: 6.0 },
             Element::Arc {
                 radius_m: 5.0,
@@ -138,8 +119,7 @@ fn a_shortened_set_v_stays_on_the_road() {
             },
             Element::Straight { length_m: 14.0 },
         ],
-        closed: false,
-    };
+    );
     let track_file = dir.join("turn.ron");
     std::fs::write(
         &track_file,

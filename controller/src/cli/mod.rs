@@ -126,19 +126,9 @@ pub enum Command {
         /// Only these experiments, comma-separated (`SET-V,SET-PP`).
         #[arg(long)]
         only: Option<String>,
-        /// Where to write the CSVs and pictures.
-        #[arg(long, default_value = "out/experiments")]
-        out: PathBuf,
-        /// Also write the results, one JSON object an experiment, to this file.
-        #[arg(long, value_name = "FILE.json")]
-        json: Option<PathBuf>,
-        /// Runs at the same time (default: the cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Ideal perception: the controllers get the true EOD and EOA at the far point instead
-        /// of the pipeline's, to tell perception errors from control errors.
-        #[arg(long)]
-        ideal_perception: bool,
+        /// Outputs and how to run.
+        #[command(flatten)]
+        run: SimRunArgs,
     },
     /// Run one scenario with one controller in the virtual park scene, or sweep one parameter.
     #[cfg(feature = "sim")]
@@ -156,20 +146,29 @@ pub enum Command {
         /// kp, ki, kd, speed (km/h), radius (m, every arc), lookahead (m).
         #[arg(long, value_name = "PARAM=V1,V2,...")]
         sweep: Option<String>,
-        /// Where to write the CSVs and pictures.
-        #[arg(long, default_value = "out/sim")]
-        out: PathBuf,
-        /// Also write the results as JSON lines.
-        #[arg(long, value_name = "FILE.json")]
-        json: Option<PathBuf>,
-        /// Runs at the same time (default: the cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Ideal perception: the controllers get the true EOD and EOA at the far point instead
-        /// of the pipeline's, to tell perception errors from control errors.
-        #[arg(long)]
-        ideal_perception: bool,
+        /// Outputs and how to run.
+        #[command(flatten)]
+        run: SimRunArgs,
     },
+}
+
+/// Outputs and options shared by `vpt experiments` and `vpt sim`.
+#[cfg(feature = "sim")]
+#[derive(Debug, Clone, clap::Args)]
+pub struct SimRunArgs {
+    /// Where to write the CSVs and pictures (default: out/experiments, or out/sim for `vpt sim`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the results, one JSON object a run, to this file.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Runs at the same time (default: the cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Ideal perception: the controllers get the true EOD and EOA at the far point instead
+    /// of the pipeline's, to tell perception errors from control errors.
+    #[arg(long)]
+    pub ideal_perception: bool,
 }
 
 /// Where a frame's description comes from (one of the two).
@@ -412,41 +411,22 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             out,
         ),
         #[cfg(feature = "sim")]
-        Command::Experiments {
-            file,
-            only,
-            out: dir,
-            json,
-            jobs,
-            ideal_perception,
-        } => sim::experiments(
-            &file,
-            only.as_deref(),
-            &dir,
-            json.as_deref(),
-            jobs,
-            ideal_perception,
-            out,
-        ),
+        Command::Experiments { file, only, run } => {
+            sim::experiments(&file, only.as_deref(), &run, out)
+        }
         #[cfg(feature = "sim")]
         Command::Sim {
             scenario,
             controller,
             vehicle,
             sweep,
-            out: dir,
-            json,
-            jobs,
-            ideal_perception,
+            run,
         } => sim::sim(
             &scenario,
             &controller,
             &vehicle,
             sweep.as_deref(),
-            &dir,
-            json.as_deref(),
-            jobs,
-            ideal_perception,
+            &run,
             out,
         ),
     }

@@ -12,6 +12,7 @@ use park_sim::track::Element;
 use park_sim::Scenario;
 use plotters::prelude::*;
 
+use super::SimRunArgs;
 use crate::plugins::ControllerConfig;
 use crate::sim::{self, ExperimentFile, PaperFigures, RunOptions, SimRun};
 use crate::{Error, Result};
@@ -151,8 +152,25 @@ fn write_outputs(
     Ok(())
 }
 
-fn threads(jobs: Option<usize>) -> usize {
-    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+/// Runs the jobs and writes what they give.
+fn finish(
+    vehicle: &Path,
+    jobs: Vec<Job>,
+    groups: &[Vec<usize>],
+    args: &SimRunArgs,
+    default_dir: &str,
+    out: &mut dyn Write,
+) -> Result<ExitCode> {
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(default_dir));
+    let threads = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let runs = run_all(vehicle, jobs, threads, args.ideal_perception)?;
+    write_outputs(&runs, groups, &dir, args.json.as_deref(), out)?;
+    Ok(ExitCode::SUCCESS)
 }
 
 /// `vpt experiments`: the experiments of an experiments file (Table 2 by default).
@@ -162,10 +180,7 @@ fn threads(jobs: Option<usize>) -> usize {
 pub fn experiments(
     file: &Path,
     only: Option<&str>,
-    dir: &Path,
-    json: Option<&Path>,
-    jobs: Option<usize>,
-    ideal: bool,
+    args: &SimRunArgs,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let f = ExperimentFile::load(file).map_err(usage)?;
@@ -217,25 +232,19 @@ pub fn experiments(
         }
     }
     groups.retain(|g| g.len() > 1);
-    let runs = run_all(&f.vehicle, list, threads(jobs), ideal)?;
-    write_outputs(&runs, &groups, dir, json, out)?;
-    Ok(ExitCode::SUCCESS)
+    finish(&f.vehicle, list, &groups, args, "out/experiments", out)
 }
 
 /// `vpt sim`: one scenario with one controller, or a sweep of one parameter.
 ///
 /// # Errors
 /// A file that does not load, a bad sweep, a run that fails, unwritable outputs.
-#[allow(clippy::too_many_arguments)]
 pub fn sim(
     scenario: &Path,
     controller: &Path,
     vehicle: &Path,
     sweep: Option<&str>,
-    dir: &Path,
-    json: Option<&Path>,
-    jobs: Option<usize>,
-    ideal: bool,
+    args: &SimRunArgs,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let base = Scenario::load(scenario).map_err(|e| usage(e.to_string()))?;
@@ -275,9 +284,7 @@ pub fn sim(
     } else {
         Vec::new()
     };
-    let runs = run_all(vehicle, list, threads(jobs), ideal)?;
-    write_outputs(&runs, &groups, dir, json, out)?;
-    Ok(ExitCode::SUCCESS)
+    finish(vehicle, list, &groups, args, "out/sim", out)
 }
 
 /// The scenario and controller with one parameter set.

@@ -50,7 +50,8 @@ pub struct PipelineConfig {
     /// Compute LAB b exactly per pixel (slower) instead of from a 6-bit table.
     pub exact_lab: bool,
     /// When the tracked line is seen in too few windows, take the values from the best-seen
-    /// other line, shifted by its `offset_m` (`LaneMeasurement::line` says which).
+    /// other line, shifted by its `offset_m` (`LaneMeasurement::line` says which), and re-seed
+    /// the lines not seen from it. Off by default: it needs lines whose offsets are right.
     pub fallback: bool,
     /// ... from a line whose nearest seen window is at most this far from the far point,
     /// metres.
@@ -86,7 +87,7 @@ impl Default for PipelineConfig {
             ],
             track: "centre".into(),
             exact_lab: false,
-            fallback: true,
+            fallback: false,
             fallback_reach_m: 2.5,
         }
     }

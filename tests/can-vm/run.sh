@@ -53,7 +53,7 @@ cp "$vpt" "$init/bin/vpt"
 
 # The run: the vehicle configuration with paths inside the guest.
 mkdir -p "$init/run/lane-vision/cameras" "$init/run/rulesets" "$init/run/controller/configs" "$init/run/controller/frames"
-cp lane-vision/cameras/park.ron "$init/run/lane-vision/cameras/"
+cp lane-vision/cameras/shuttle.ron lane-vision/cameras/shuttle-pipeline.ron "$init/run/lane-vision/cameras/"
 cp rulesets/park.ron "$init/run/rulesets/"
 cp controller/configs/vehicle.ron "$init/run/controller/configs/"
 cp controller/frames/park_steering.ron "$init/run/controller/frames/"

@@ -217,3 +217,81 @@ fn culane_pictures() {
         println!("{name}: {:?}", r.measurement);
     }
 }
+
+/// The two labelled lines nearest the image centre at their lowest rows, left then right: the
+/// ego lane.
+fn ego_lines(lanes: &[Vec<Option<f64>>], centre_px: f64) -> Vec<Vec<Option<f64>>> {
+    let bottom = |l: &Vec<Option<f64>>| l.iter().rev().flatten().next().copied();
+    let left = lanes
+        .iter()
+        .filter(|l| bottom(l).is_some_and(|x| x < centre_px))
+        .max_by(|a, b| bottom(a).partial_cmp(&bottom(b)).expect("finite"));
+    let right = lanes
+        .iter()
+        .filter(|l| bottom(l).is_some_and(|x| x >= centre_px))
+        .min_by(|a, b| bottom(a).partial_cmp(&bottom(b)).expect("finite"));
+    left.into_iter().chain(right).cloned().collect()
+}
+
+#[test]
+#[ignore = "target not reached yet (see the README's real-image table); run with --ignored while tuning"]
+fn tusimple_frames() {
+    // Scored as the official script does, on the full-resolution labels (20 px tolerance):
+    // predictions at the 512x288 rows, scaled by 2.5.
+    let dir = data().join("tusimple");
+    let text =
+        std::fs::read_to_string(dir.join("label_data_fullres_1280x720.json")).expect("labels");
+    let mut score = Score::default();
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let v: serde_json::Value = serde_json::from_str(line).expect("JSON");
+        let rows: Vec<f64> = v["h_samples"]
+            .as_array()
+            .expect("h_samples")
+            .iter()
+            .filter_map(serde_json::Value::as_f64)
+            .collect();
+        let lanes: Vec<Vec<Option<f64>>> = v["lanes"]
+            .as_array()
+            .expect("lanes")
+            .iter()
+            .map(|l| {
+                l.as_array()
+                    .expect("lane")
+                    .iter()
+                    .map(|x| x.as_f64().filter(|&x| x >= 0.0))
+                    .collect()
+            })
+            .collect();
+        let labels = ego_lines(&lanes, 640.0);
+        let img = Rgb::load(&dir.join(v["raw_file"].as_str().expect("raw_file"))).expect("image");
+        let mut p = pipeline("tusimple.ron", "tusimple-pipeline.ron");
+        let small: Vec<f64> = rows.iter().map(|r| r / 2.5).collect();
+        let preds = predictions(&mut p, &img, &small);
+        score.add(&preds, &labels, &rows, 2.5);
+    }
+    println!("{}", score.line("TuSimple"));
+    assert!(score.labels >= 18);
+    assert!(
+        score.matched as f64 >= 0.9 * score.labels as f64,
+        "{}",
+        score.line("TuSimple")
+    );
+}
+
+#[test]
+fn udacity_straight_lines_are_a_lane_apart() {
+    // udacity.ron is calibrated on straight_lines1.jpg; on straight_lines2.jpg (another
+    // straight stretch) the ego lane's two lines must come out 3.7 m apart and parallel to the
+    // car. Each frame is a fresh start.
+    let img = Rgb::load(&data().join("udacity/test_images/straight_lines2.jpg")).expect("image");
+    let mut p = pipeline("udacity.ron", "tusimple-pipeline.ron");
+    p.process(&img).expect("frame");
+    let fits: Vec<_> = p.fits().iter().flatten().collect();
+    assert_eq!(fits.len(), 2, "both lines fitted");
+    let at = |k: usize| fits[k].x_at(15.0);
+    assert!((at(0) + 1.85).abs() < 0.15, "left line at {:.3} m", at(0));
+    assert!((at(1) - 1.85).abs() < 0.15, "right line at {:.3} m", at(1));
+    for f in &fits {
+        assert!(f.slope_at(15.0).atan().to_degrees().abs() < 1.5, "{f:?}");
+    }
+}

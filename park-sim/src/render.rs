@@ -49,7 +49,8 @@ pub struct Shadows {
 pub struct Night {
     /// Ambient light as a fraction of daylight.
     pub ambient: f64,
-    /// Headlight gain at 5 m on the beam's axis, as a fraction of daylight.
+    /// Headlight gain up to 5 m on the beam's axis, as a fraction of daylight (falling with
+    /// the square of range beyond).
     pub headlight: f64,
     /// Half angle of the headlight cone, degrees.
     pub half_angle_deg: f64,
@@ -312,7 +313,9 @@ impl Renderer {
                         // A soft-edged cone, falling with the square of range past 5 m.
                         let cone =
                             (1.0 - ((bearing - 0.8 * half) / (0.4 * half)).clamp(0.0, 1.0)).powi(2);
-                        let fall = (25.0 / (range * range)).min(1.6);
+                        // Full beam up to 5 m (as bright as daylight at most: the exposure), then
+                        // falling with the square of range.
+                        let fall = (25.0 / (range * range)).min(1.0);
                         night.ambient as f32 + night.headlight as f32 * cone * fall
                     }
                     (Some(night), None) => night.ambient as f32 * 0.5,

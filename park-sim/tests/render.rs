@@ -1,0 +1,136 @@
+//! The renderer draws what the scene says: paint where the lines are, gaps in a broken centre
+//! line, darker frames at night and under trees, and refuses appearances out of range.
+
+use lane_vision::image::Rgb;
+use lane_vision::Camera;
+use park_sim::render::{Appearance, Night, Shadows};
+use park_sim::track::{Element, TrackConfig};
+use park_sim::{Renderer, Track};
+
+const CAMERA_AHEAD_M: f64 = 2.0;
+
+fn camera() -> Camera {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../lane-vision/cameras/shuttle.ron"
+    );
+    Camera::from_ron(
+        &std::fs::read_to_string(file).expect("camera"),
+        "shuttle.ron",
+    )
+    .expect("camera")
+}
+
+fn straight() -> Track {
+    Track::new(TrackConfig::open(
+        "straight",
+        vec![Element::Straight { length_m: 60.0 }],
+    ))
+    .expect("track")
+}
+
+/// The frame at 10 m along the straight, on the centre line.
+fn frame(a: &Appearance) -> Rgb {
+    let mut img = Rgb::default();
+    Renderer::new(&camera(), CAMERA_AHEAD_M, &straight(), a)
+        .expect("renderer")
+        .render((10.0, 0.0, 0.0), 3, &mut img);
+    img
+}
+
+/// Grey level (mean of R, G, B) where the ground point `x_right_m`, `ahead_m` (camera frame)
+/// appears.
+fn grey_at(img: &Rgb, x_right_m: f64, ahead_m: f64) -> f64 {
+    let (u, v) = camera()
+        .ground_to_pixel(x_right_m, ahead_m)
+        .expect("visible");
+    let k = 3 * (v.round() as usize * img.width + u.round() as usize);
+    img.data[k..k + 3]
+        .iter()
+        .map(|&c| f64::from(c))
+        .sum::<f64>()
+        / 3.0
+}
+
+fn mean(img: &Rgb) -> f64 {
+    img.data.iter().map(|&c| f64::from(c)).sum::<f64>() / img.data.len() as f64
+}
+
+#[test]
+fn paint_is_where_the_lines_are() {
+    let img = frame(&Appearance::default());
+    assert!(grey_at(&img, 0.0, 2.0) > 200.0, "centre line");
+    assert!(grey_at(&img, 0.0, 4.0) > 200.0, "centre line, farther");
+    assert!(grey_at(&img, 0.8, 2.0) < 130.0, "asphalt");
+    assert!(grey_at(&img, -1.75, 4.0) > 200.0, "left edge line");
+}
+
+#[test]
+fn a_broken_centre_line_has_gaps() {
+    // Dashes of 1 m every 2 m from the start: the camera is at 12 m, so ground 2.5 m ahead
+    // (s = 14.5, in a dash) is paint and 3.5 m ahead (s = 15.5, in a gap) is asphalt.
+    let img = frame(&Appearance {
+        centre_dash_m: Some((1.0, 1.0)),
+        ..Appearance::default()
+    });
+    assert!(grey_at(&img, 0.0, 2.5) > 200.0);
+    assert!(grey_at(&img, 0.0, 3.5) < 130.0);
+}
+
+#[test]
+fn worn_paint_loses_paint() {
+    let worn = frame(&Appearance {
+        wear: 0.6,
+        ..Appearance::default()
+    });
+    let fresh = frame(&Appearance::default());
+    let painted = |img: &Rgb| {
+        (0..40)
+            .filter(|i| grey_at(img, 0.0, 1.0 + 0.1 * f64::from(*i)) > 200.0)
+            .count()
+    };
+    assert_eq!(painted(&fresh), 40);
+    assert!(painted(&worn) < 30, "{}", painted(&worn));
+}
+
+#[test]
+fn night_is_dark_outside_the_headlights_and_trees_shade_the_road() {
+    let day = frame(&Appearance::default());
+    let night = frame(&Appearance {
+        night: Some(Night::default()),
+        ..Appearance::default()
+    });
+    assert!(mean(&night) < mean(&day), "{} {}", mean(&night), mean(&day));
+    // In the beam (straight ahead) the asphalt is lit; 3 m aside at 4 m ahead (37 deg off the
+    // beam, outside the 32 deg cone) it is dark.
+    assert!(grey_at(&night, 0.8, 2.0) > 2.0 * grey_at(&night, 3.0, 4.0));
+    let shaded = frame(&Appearance {
+        shadows: Some(Shadows {
+            per_100m: 40.0,
+            darkness: 0.6,
+        }),
+        ..Appearance::default()
+    });
+    assert!(mean(&shaded) < mean(&day));
+}
+
+#[test]
+fn appearances_out_of_range_are_refused() {
+    for a in [
+        Appearance {
+            wear: 1.5,
+            ..Appearance::default()
+        },
+        Appearance {
+            samples: 0,
+            ..Appearance::default()
+        },
+        Appearance {
+            centre_dash_m: Some((1.0, -1.0)),
+            ..Appearance::default()
+        },
+    ] {
+        let e = Renderer::new(&camera(), CAMERA_AHEAD_M, &straight(), &a).unwrap_err();
+        assert!(e.starts_with("appearance:"), "{e}");
+    }
+}

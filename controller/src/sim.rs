@@ -230,6 +230,9 @@ pub struct SimRun {
     pub stopped_at_s: Option<f64>,
     /// Frames in which the lane was lost.
     pub lost_frames: u64,
+    /// Steering frames the simulated actuator could not decode (none is expected: the loop
+    /// encodes them; a count here means the frame description and the command disagree).
+    pub decode_errors: u64,
     /// Per-frame processing time (pipeline and controller): median, p99, max, ms.
     pub time_ms: (f64, f64, f64),
     /// Per control period.
@@ -362,6 +365,7 @@ pub fn run(
             .summary(loop_config.rate_hz, loop_config.speed_mps),
         stopped_at_s,
         lost_frames: summary.lost_frames,
+        decode_errors: sink.decode_errors,
         time_ms: (median * 1e3, p99 * 1e3, max * 1e3),
         samples: sim.metrics().samples.clone(),
         records: std::mem::take(&mut source.records),
@@ -452,6 +456,7 @@ impl SimRun {
             "left_road": s.left_road,
             "stopped_at_s": self.stopped_at_s,
             "lost_frames": self.lost_frames,
+            "decode_errors": self.decode_errors,
             "steer_fluctuation_deg": s.steer_fluctuation_deg,
             "tightest_radius_m": num(s.tightest_radius_m),
             "frames": s.frames,

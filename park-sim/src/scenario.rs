@@ -134,7 +134,6 @@ pub struct Simulation {
     frame: u64,
     travelled_m: f64,
     distance_m: f64,
-    last_command_deg: f64,
     metrics: Metrics,
     far_point_m: f64,
 }
@@ -187,7 +186,6 @@ impl Simulation {
             frame: 0,
             travelled_m: 0.0,
             distance_m,
-            last_command_deg: 0.0,
             metrics: Metrics::default(),
             far_point_m: 4.0,
         };
@@ -354,7 +352,6 @@ impl Simulation {
             self.travelled_m += v * dt;
             self.measure();
         }
-        self.last_command_deg = command_deg;
         self.frame += 1;
     }
 }

@@ -149,5 +149,9 @@ fn a_shortened_set_v_stays_on_the_road() {
     // It did turn: the tightest radius driven is near the turn's.
     assert!(s.tightest_radius_m < 8.0, "{s:?}");
     assert!(s.frames > 100, "{s:?}");
+    assert_eq!(
+        run.decode_errors, 0,
+        "every steering frame reached the actuator"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -137,6 +137,14 @@ fn write_outputs(
     }
     let table = sim::table(runs);
     writeln!(out, "{table}").map_err(io(Path::new("stdout")))?;
+    for (r, _) in runs.iter().filter(|(r, _)| r.decode_errors > 0) {
+        writeln!(
+            out,
+            "warning: {}: {} steering frames did not decode at the simulated actuator",
+            r.name, r.decode_errors
+        )
+        .map_err(io(Path::new("stdout")))?;
+    }
     let table_file = dir.join("table.txt");
     std::fs::write(&table_file, &table).map_err(io(&table_file))?;
     if let Some(path) = json {

@@ -558,6 +558,22 @@ impl Loop<'_> {
     }
 }
 
+/// RON text (with the project's options) as `T`, or a message with file, line and column.
+pub(crate) fn parse_ron<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: &Path,
+) -> Result<T, String> {
+    fuzzy_engine::ron_options().from_str(text).map_err(|e| {
+        format!(
+            "{}:{}:{}: {}",
+            file.display(),
+            e.span.start.line,
+            e.span.start.col,
+            e.code
+        )
+    })
+}
+
 /// A vehicle's configuration for `vpt run`, as `controller/configs/vehicle.ron` writes it; paths
 /// are relative to the file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -597,15 +613,7 @@ impl VehicleConfig {
     /// # Errors
     /// ron's message with its position.
     pub fn from_ron(text: &str, file: &Path) -> Result<Self, String> {
-        fuzzy_engine::ron_options().from_str(text).map_err(|e| {
-            format!(
-                "{}:{}:{}: {}",
-                file.display(),
-                e.span.start.line,
-                e.span.start.col,
-                e.code
-            )
-        })
+        parse_ron(text, file)
     }
 
     /// Loads everything the configuration names, relative to `base`.

@@ -59,3 +59,21 @@ pub enum SimError {
         message: String,
     },
 }
+
+/// A file's text, or [`SimError::Io`] naming it.
+fn read(path: &std::path::Path) -> Result<String, SimError> {
+    std::fs::read_to_string(path).map_err(|e| SimError::Io {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// RON text as `T`, or [`SimError::Parse`] with the file, line and column.
+fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, SimError> {
+    ron::from_str(text).map_err(|e| SimError::Parse {
+        file: file.to_string(),
+        line: e.span.start.line,
+        column: e.span.start.col,
+        message: e.code.to_string(),
+    })
+}

@@ -69,6 +69,10 @@ pub struct Summary {
     pub mid_rms_m: f64,
     /// A body corner crossed an edge line.
     pub left_road: bool,
+    /// When it first did, seconds.
+    pub left_road_at_s: Option<f64>,
+    /// Largest lateral offset of a body corner from the path, metres.
+    pub max_corner_m: f64,
     /// Standard deviation of the frame-to-frame change of the commanded angle, degrees.
     pub steer_fluctuation_deg: f64,
     /// The tightest radius driven over any 1 s, metres.
@@ -128,6 +132,8 @@ impl Metrics {
             mid_max_m: self.max[2],
             mid_rms_m: rms(2),
             left_road: self.left_road,
+            left_road_at_s: self.left_road_at_s,
+            max_corner_m: self.max_corner_m,
             steer_fluctuation_deg: fluct,
             tightest_radius_m: tightest,
             frames: self.samples.len(),
@@ -154,7 +160,8 @@ mod tests {
         let s = m.summary(1.0, 1.0);
         assert!((s.front_max_m - 0.4).abs() < 1e-12);
         assert!((s.front_rms_m - 0.125f64.sqrt()).abs() < 1e-12);
-        assert!(s.left_road && m.left_road_at_s == Some(0.1));
+        assert!(s.left_road && s.left_road_at_s == Some(0.1));
+        assert!((s.max_corner_m - 1.9).abs() < 1e-12);
         // Diffs +1, -1, +1: mean 1/3, sample std sqrt(4/3).
         assert!((s.steer_fluctuation_deg - (4.0f64 / 3.0).sqrt()).abs() < 1e-12);
         // 9 deg per 1 m: radius 1 / (9 deg in rad).

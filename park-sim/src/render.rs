@@ -482,16 +482,11 @@ impl Renderer {
             if near(c - hw) || near(c + hw) {
                 return true;
             }
-            if is_centre && (d - c).abs() <= hw + r {
-                if self.dashed {
-                    let (dash, period) = self.dash;
-                    let phase = phase(s, period);
-                    let r = f64::from(r);
-                    if phase < r || (phase - dash).abs() < r || period - phase < r {
-                        return true;
-                    }
-                }
-                if self.appearance.wear > 0.0 {
+            if is_centre && self.dashed && (d - c).abs() <= hw + r {
+                let (dash, period) = self.dash;
+                let phase = phase(s, period);
+                let r = f64::from(r);
+                if phase < r || (phase - dash).abs() < r || period - phase < r {
                     return true;
                 }
             }

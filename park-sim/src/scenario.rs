@@ -75,16 +75,7 @@ impl Scenario {
     /// An unreadable file, a RON error with its position, or values out of range.
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
-        let mut s: Self = ron::from_str(&text).map_err(|e| SimError::Parse {
-            file: file.clone(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
-        })?;
+        let mut s: Self = crate::parse_ron(&crate::read(path)?, &file)?;
         if s.track.is_relative() {
             s.track = path.parent().unwrap_or(Path::new(".")).join(&s.track);
         }

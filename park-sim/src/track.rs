@@ -96,8 +96,6 @@ pub struct TrackPoint {
     pub s_m: f64,
     /// Signed lateral offset, metres, > 0 left of the driving direction.
     pub d_m: f64,
-    /// Whether the nearest point is inside the track (not clamped at an open end).
-    pub inside: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -259,12 +257,7 @@ impl Track {
     /// # Errors
     /// A syntax error with its position, or a geometry the checks of [`Track::new`] refuse.
     pub fn from_ron(text: &str, file: &str) -> Result<Self, SimError> {
-        let config: TrackConfig = ron::from_str(text).map_err(|e| SimError::Parse {
-            file: file.to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
-        })?;
+        let config: TrackConfig = crate::parse_ron(text, file)?;
         Self::new(config).map_err(|e| SimError::Invalid {
             file: file.to_string(),
             message: e,
@@ -276,11 +269,7 @@ impl Track {
     /// # Errors
     /// An unreadable or invalid file.
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
-            file: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_ron(&text, &path.display().to_string())
+        Self::from_ron(&crate::read(path)?, &path.display().to_string())
     }
 
     /// Builds the geometry.
@@ -414,26 +403,6 @@ impl Track {
         g.at((s - g.s0).min(g.length))
     }
 
-    /// The centre line's signed curvature at `s_m`, 1/m, > 0 left.
-    #[must_use]
-    pub fn curvature_at(&self, s_m: f64) -> f64 {
-        let s = s_m.clamp(0.0, self.length_m);
-        let k = self
-            .segments
-            .partition_point(|g| g.s0 <= s)
-            .saturating_sub(1);
-        self.segments[k].curvature
-    }
-
-    /// The smallest radius of the track, metres (infinite for all straights).
-    #[must_use]
-    pub fn min_radius_m(&self) -> f64 {
-        self.segments
-            .iter()
-            .map(|g| 1.0 / g.curvature.abs())
-            .fold(f64::INFINITY, f64::min)
-    }
-
     /// Centre-line points every `step_m` metres, for a reference path.
     #[must_use]
     pub fn polyline(&self, step_m: f64) -> Vec<(f64, f64)> {
@@ -478,15 +447,11 @@ impl Track {
             let g = &self.segments[usize::from(k)];
             let (t, d, dist) = g.locate_with::<FAST, NO_S>(x, y);
             if best.is_none_or(|b| dist < b.0) {
-                let inside = self.config.closed
-                    || !((k == 0 && t <= 0.0)
-                        || (usize::from(k) + 1 == self.segments.len() && t >= g.length));
                 best = Some((
                     dist,
                     TrackPoint {
                         s_m: g.s0 + t,
                         d_m: d,
-                        inside,
                     },
                 ));
             }

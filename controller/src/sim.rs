@@ -192,17 +192,7 @@ impl ExperimentFile {
     /// # Errors
     /// An unreadable file or a RON error with its position.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let mut f: Self = fuzzy_engine::ron_options()
-            .from_str(&read(path)?)
-            .map_err(|e| {
-                format!(
-                    "{}:{}:{}: {}",
-                    path.display(),
-                    e.span.start.line,
-                    e.span.start.col,
-                    e.code
-                )
-            })?;
+        let mut f: Self = crate::run::parse_ron(&read(path)?, path)?;
         let base = path.parent().unwrap_or(Path::new("."));
         f.vehicle = relative(base, &f.vehicle);
         for e in &mut f.experiments {
@@ -454,6 +444,8 @@ impl SimRun {
             "rear": {"max_m": s.rear_max_m, "rms_m": s.rear_rms_m},
             "mid": {"max_m": s.mid_max_m, "rms_m": s.mid_rms_m},
             "left_road": s.left_road,
+            "left_road_at_s": s.left_road_at_s,
+            "max_corner_offset_m": s.max_corner_m,
             "stopped_at_s": self.stopped_at_s,
             "lost_frames": self.lost_frames,
             "decode_errors": self.decode_errors,

@@ -22,6 +22,16 @@ pub struct BirdsEyeConfig {
     pub far_m: f64,
     /// Ground size of one view pixel, metres.
     pub m_per_px: f64,
+    /// Samples per view pixel side (1..=8): each view pixel averages `samples x samples`
+    /// bilinear samples spread over its ground square. A camera whose image is much finer than
+    /// the view on the near ground (a 1640-pixel dashcam seen at 10 cm) aliases paint and guard
+    /// rails into stripes with one sample; the average is the pixel's area. Default 1.
+    #[serde(default = "one")]
+    pub samples: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 impl Default for BirdsEyeConfig {
@@ -33,6 +43,7 @@ impl Default for BirdsEyeConfig {
             near_m: 2.0,
             far_m: 12.0,
             m_per_px: 0.05,
+            samples: 1,
         }
     }
 }
@@ -48,9 +59,11 @@ pub struct BirdsEye {
     height: usize,
     source_width: usize,
     source_height: usize,
-    /// Per view pixel: index of the top-left source pixel, or [`INVALID`].
+    /// Samples per view pixel (`samples^2`).
+    taps: usize,
+    /// Per sample (`taps` per view pixel): index of the top-left source pixel, or [`INVALID`].
     index: Vec<u32>,
-    /// Per view pixel: bilinear weights (x, y) in 1/256.
+    /// Per sample: bilinear weights (x, y) in 1/256.
     weight: Vec<(u16, u16)>,
     valid: Gray,
 }
@@ -74,6 +87,14 @@ impl BirdsEye {
         if width == 0 || height == 0 || width * height > 4_000_000 {
             return Err(bad(format!("bird's-eye view of {width}x{height} pixels")));
         }
+        if !(1..=8).contains(&c.samples) {
+            return Err(bad(format!(
+                "bird's-eye samples per pixel side must be 1..=8, got {}",
+                c.samples
+            )));
+        }
+        let s = c.samples as usize;
+        let taps = s * s;
         if let (Some(h), Some((_, v))) =
             (camera.horizon_row(), camera.ground_to_pixel(0.0, c.far_m))
         {
@@ -86,34 +107,50 @@ impl BirdsEye {
         }
         let (sw, sh) = camera.size();
         let (sw, sh) = (sw as usize, sh as usize);
-        let mut index = vec![INVALID; width * height];
-        let mut weight = vec![(0u16, 0u16); width * height];
+        let mut index = vec![INVALID; width * height * taps];
+        let mut weight = vec![(0u16, 0u16); width * height * taps];
         let mut valid = Gray::new(width, height);
-        for row in 0..height {
-            // Row 0 is the far edge: forward is up in the view.
-            let y = c.far_m - (row as f64 + 0.5) * c.m_per_px;
-            for col in 0..width {
-                let x = c.left_m + (col as f64 + 0.5) * c.m_per_px;
-                let Some((u, v)) = camera.ground_to_pixel(x, y) else {
-                    continue;
-                };
-                if !(u >= 0.0 && v >= 0.0 && u <= (sw - 1) as f64 && v <= (sh - 1) as f64) {
-                    continue;
-                }
-                if camera.horizon_row().is_some_and(|h| v <= h) {
-                    continue;
-                }
-                let (u0, v0) = (
-                    (u.floor() as usize).min(sw - 2),
-                    (v.floor() as usize).min(sh - 2),
-                );
-                let k = row * width + col;
-                index[k] = (v0 * sw + u0) as u32;
-                weight[k] = (
+        let horizon = camera.horizon_row();
+        let tap = |x: f64, y: f64| -> Option<(u32, (u16, u16))> {
+            let (u, v) = camera.ground_to_pixel(x, y)?;
+            if !(u >= 0.0 && v >= 0.0 && u <= (sw - 1) as f64 && v <= (sh - 1) as f64) {
+                return None;
+            }
+            if horizon.is_some_and(|h| v <= h) {
+                return None;
+            }
+            let (u0, v0) = (
+                (u.floor() as usize).min(sw - 2),
+                (v.floor() as usize).min(sh - 2),
+            );
+            Some((
+                (v0 * sw + u0) as u32,
+                (
                     ((u - u0 as f64) * 256.0).round() as u16,
                     ((v - v0 as f64) * 256.0).round() as u16,
-                );
-                valid.data[k] = 255;
+                ),
+            ))
+        };
+        for row in 0..height {
+            for col in 0..width {
+                let k = row * width + col;
+                // Sample (i, j) at the centre of its sub-square; one sample is the pixel centre.
+                // Row 0 is the far edge: forward is up in the view.
+                let all = (0..taps).all(|t| {
+                    let (i, j) = ((t % s) as f64, (t / s) as f64);
+                    let x = c.left_m + (col as f64 + (i + 0.5) / s as f64) * c.m_per_px;
+                    let y = c.far_m - (row as f64 + (j + 0.5) / s as f64) * c.m_per_px;
+                    tap(x, y).is_some_and(|(i, w)| {
+                        index[k * taps + t] = i;
+                        weight[k * taps + t] = w;
+                        true
+                    })
+                });
+                if all {
+                    valid.data[k] = 255;
+                } else {
+                    index[k * taps..(k + 1) * taps].fill(INVALID);
+                }
             }
         }
         Ok(Self {
@@ -122,6 +159,7 @@ impl BirdsEye {
             height,
             source_width: sw,
             source_height: sh,
+            taps,
             index,
             weight,
             valid,
@@ -169,22 +207,41 @@ impl BirdsEye {
         }
         dst.resize(self.width, self.height);
         let stride = src.width * 3;
-        for (k, (&i, &(wx, wy))) in self.index.iter().zip(&self.weight).enumerate() {
-            let out = &mut dst.data[3 * k..3 * k + 3];
-            if i == INVALID {
+        let taps = self.taps;
+        // Bilinear in 1/65536 per sample, summed over the pixel's samples, rounded once.
+        let (shift, half) = (
+            16 + taps.trailing_zeros(),
+            1u32 << (15 + taps.trailing_zeros()),
+        );
+        for (k, out) in dst.data.chunks_exact_mut(3).enumerate() {
+            if self.index[k * taps] == INVALID {
                 out.fill(0);
                 continue;
             }
-            let base = 3 * i as usize;
-            let (wx, wy) = (u32::from(wx), u32::from(wy));
-            for (ch, o) in out.iter_mut().enumerate() {
-                let p00 = u32::from(src.data[base + ch]);
-                let p01 = u32::from(src.data[base + 3 + ch]);
-                let p10 = u32::from(src.data[base + stride + ch]);
-                let p11 = u32::from(src.data[base + stride + 3 + ch]);
-                let top = p00 * (256 - wx) + p01 * wx;
-                let bottom = p10 * (256 - wx) + p11 * wx;
-                *o = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16) as u8;
+            let mut sum = [0u32; 3];
+            for t in k * taps..(k + 1) * taps {
+                let base = 3 * self.index[t] as usize;
+                let (wx, wy) = self.weight[t];
+                let (wx, wy) = (u32::from(wx), u32::from(wy));
+                for (ch, acc) in sum.iter_mut().enumerate() {
+                    let p00 = u32::from(src.data[base + ch]);
+                    let p01 = u32::from(src.data[base + 3 + ch]);
+                    let p10 = u32::from(src.data[base + stride + ch]);
+                    let p11 = u32::from(src.data[base + stride + 3 + ch]);
+                    let top = p00 * (256 - wx) + p01 * wx;
+                    let bottom = p10 * (256 - wx) + p11 * wx;
+                    *acc += top * (256 - wy) + bottom * wy;
+                }
+            }
+            if taps.is_power_of_two() {
+                for (o, acc) in out.iter_mut().zip(sum) {
+                    *o = ((acc + half) >> shift) as u8;
+                }
+            } else {
+                let d = (taps as u32) << 16;
+                for (o, acc) in out.iter_mut().zip(sum) {
+                    *o = ((acc + d / 2) / d) as u8;
+                }
             }
         }
         Ok(())

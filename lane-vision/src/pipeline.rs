@@ -244,6 +244,41 @@ impl LanePipeline {
         &self.camera
     }
 
+    /// A fitted line in the camera image: its column (pixels) at each of `rows`, `None` where
+    /// it is not drawn: the line is drawn from the view's near edge (the ground just ahead is
+    /// always in view, even where the nearest windows miss a dashed line) to `beyond_m` past
+    /// the farthest ground its seen windows cover, within the view and the image. This is what
+    /// lane-detection benchmarks score (TuSimple's `lanes`).
+    #[must_use]
+    pub fn line_in_image(&self, fit: &LineFit, rows: &[f64], beyond_m: f64) -> Vec<Option<f64>> {
+        let view = self.view.config();
+        let (near, far) = (
+            view.near_m,
+            (fit.seen_far_m + beyond_m.max(0.0)).min(view.far_m),
+        );
+        let width = f64::from(self.camera.size().0);
+        // The ground line sampled every few centimetres, as image points.
+        let steps = 400;
+        let pts: Vec<(f64, f64)> = (0..=steps)
+            .filter_map(|k| {
+                let y = near + (far - near) * f64::from(k) / f64::from(steps);
+                self.camera.ground_to_pixel(fit.x_at(y), y)
+            })
+            .collect();
+        rows.iter()
+            .map(|&v| {
+                pts.windows(2)
+                    .find_map(|w| {
+                        let ((u0, v0), (u1, v1)) = (w[0], w[1]);
+                        let (lo, hi) = (v0.min(v1), v0.max(v1));
+                        (v >= lo && v <= hi && hi > lo)
+                            .then(|| u0 + (u1 - u0) * (v - v0) / (v1 - v0))
+                    })
+                    .filter(|u| *u >= 0.0 && *u < width)
+            })
+            .collect()
+    }
+
     /// Forgets every line (the next frame starts up from histograms).
     pub fn reset(&mut self) {
         self.trackers.iter_mut().for_each(LineTracker::reset);
@@ -283,8 +318,21 @@ impl LanePipeline {
         for tracker in &mut self.trackers {
             tracker.track(&self.votes, &self.view, &self.config.windows, min_vote);
         }
-        for (k, (slot, tracker)) in self.fits.iter_mut().zip(&self.trackers).enumerate() {
+        let windows = &self.config.windows;
+        for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
             *slot = fit(tracker, k, self.config.degree);
+            if let Some(max_m) = windows.outlier_m {
+                // At most all but the two windows a line needs.
+                for _ in 0..windows.bands.saturating_sub(2) {
+                    let dropped = slot.is_some_and(|f| {
+                        tracker.drop_outlier(&f, max_m, windows.measurement_noise_m)
+                    });
+                    if !dropped {
+                        break;
+                    }
+                    *slot = fit(tracker, k, self.config.degree);
+                }
+            }
         }
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;

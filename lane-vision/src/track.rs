@@ -134,6 +134,30 @@ pub struct WindowConfig {
     pub min_windows: usize,
     /// How far from its start position start-up searches for a line, metres.
     pub search_m: f64,
+    /// A line seen in fewer than `min_windows` windows this many frames in a row is forgotten
+    /// and searched for afresh from its start position (0: never; its windows keep predicting
+    /// where it was, and only [`LineTracker::reseed`] or a reset moves them).
+    #[serde(default)]
+    pub reacquire_frames: usize,
+    /// A line whose nearest window strays farther than this from its start position is
+    /// forgotten and searched for afresh: for a camera whose lines keep their place in the
+    /// view (a car keeping its lane), so that a window chain caught on a wall or a guard rail
+    /// comes back. `None` (the default): no limit, as a tight turn moves the park's lines
+    /// across the whole view.
+    #[serde(default)]
+    pub anchor_m: Option<f64>,
+    /// The window's measurement is the vote-weighted mean of its pixels in the strip this wide
+    /// (metres, widened like the window for an oblique line) around its strongest columns, not
+    /// of the whole window: a guard rail's foot or a second line inside the window then does
+    /// not pull the mean between the two. `None` (the default): the whole window (the paper's).
+    #[serde(default)]
+    pub peak_m: Option<f64>,
+    /// A window farther than this from the line's fit (metres, across) is an outlier (a car's
+    /// edge, a mark beside the line): the worst one at a time is dropped from the fit, which is
+    /// done again without it, and its filter is moved onto the fit for the next frame. `None`
+    /// (the default): every seen window counts.
+    #[serde(default)]
+    pub outlier_m: Option<f64>,
 }
 
 impl Default for WindowConfig {
@@ -148,6 +172,10 @@ impl Default for WindowConfig {
             measurement_noise_m: 0.05,
             min_windows: 4,
             search_m: 0.8,
+            reacquire_frames: 0,
+            anchor_m: None,
+            peak_m: None,
+            outlier_m: None,
         }
     }
 }
@@ -218,6 +246,10 @@ pub struct LineTracker {
     start_x_m: f64,
     filters: Vec<Option<Kalman>>,
     windows: Vec<Window>,
+    /// Frames in a row in which too few windows saw the line.
+    unseen_frames: usize,
+    /// Vote sums per column of one window (reused).
+    columns: Vec<f64>,
 }
 
 impl LineTracker {
@@ -229,6 +261,8 @@ impl LineTracker {
             start_x_m,
             filters: vec![None; bands],
             windows: Vec::with_capacity(bands),
+            unseen_frames: 0,
+            columns: Vec::new(),
         }
     }
 
@@ -241,6 +275,7 @@ impl LineTracker {
     /// Forgets the line (start-up again on the next frame).
     pub fn reset(&mut self) {
         self.filters.iter_mut().for_each(|f| *f = None);
+        self.unseen_frames = 0;
     }
 
     /// Places every window on `x_at(y)` (metres at distance `y`) with a fresh filter: a line
@@ -253,6 +288,30 @@ impl LineTracker {
                 *f = Some(Kalman::new(x, measurement_noise_m));
                 w.x_m = x;
             }
+        }
+    }
+
+    /// Drops the window farthest from `fit` if it is farther than `max_m`: it no longer counts
+    /// as seen this frame and its filter restarts on the fit. Returns whether one was dropped.
+    pub fn drop_outlier(&mut self, fit: &LineFit, max_m: f64, measurement_noise_m: f64) -> bool {
+        let worst = self
+            .windows
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| w.seen)
+            .map(|(k, w)| (k, (w.x_m - fit.x_at(w.y_m)).abs()))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match worst {
+            Some((k, d)) if d > max_m => {
+                let w = &mut self.windows[k];
+                w.seen = false;
+                w.x_m = fit.x_at(w.y_m);
+                if let Some(f) = self.filters.get_mut(k) {
+                    *f = Some(Kalman::new(w.x_m, measurement_noise_m));
+                }
+                true
+            }
+            _ => false,
         }
     }
 
@@ -306,10 +365,35 @@ impl LineTracker {
             let band_m = band_h * m;
             let slope = (rate_along / band_m).abs().min(1.5);
             let half = 0.5 * (cfg.width_m + band_m * slope);
-            let (c0, c1) = (
+            let (mut c0, mut c1) = (
                 col_of(centre - half).ceil().max(0.0) as usize,
                 (col_of(centre + half).floor().max(-1.0) + 1.0).min(w as f64) as usize,
             );
+            if let Some(peak_m) = cfg.peak_m {
+                let cols = &mut self.columns;
+                cols.clear();
+                cols.extend((c0..c1.max(c0)).map(|c| {
+                    (row_lo..row_hi)
+                        .map(|r| votes.data[r * w + c])
+                        .filter(|&v| v >= min_vote)
+                        .map(f64::from)
+                        .sum::<f64>()
+                }));
+                let strip = (((peak_m + band_m * slope) / m).round() as usize).max(1);
+                if cols.len() > strip {
+                    // The strongest strip of `strip` columns (the first of equals).
+                    let mut sum: f64 = cols[..strip].iter().sum();
+                    let mut best = (sum, 0);
+                    for k in strip..cols.len() {
+                        sum += cols[k] - cols[k - strip];
+                        if sum > best.0 {
+                            best = (sum, k + 1 - strip);
+                        }
+                    }
+                    c0 += best.1;
+                    c1 = c0 + strip;
+                }
+            }
             let (mut n, mut sw, mut sx, mut sxx) = (0usize, 0.0, 0.0, 0.0);
             for r in row_lo..row_hi {
                 for c in c0..c1.max(c0) {
@@ -354,7 +438,26 @@ impl LineTracker {
                 seen,
             });
         }
-        if self.windows.iter().all(|w| !w.seen) {
+        let seen = self.windows.iter().filter(|w| w.seen).count();
+        self.unseen_frames = if seen < cfg.min_windows {
+            self.unseen_frames + 1
+        } else {
+            0
+        };
+        let strayed = cfg.anchor_m.is_some_and(|a| {
+            self.windows
+                .iter()
+                .find(|w| w.seen)
+                .is_some_and(|w| (w.x_m - self.start_x_m).abs() > a)
+        });
+        if strayed {
+            // What the windows saw is not this line: nothing of it this frame.
+            self.windows.iter_mut().for_each(|w| w.seen = false);
+            self.reset();
+        } else if cfg.reacquire_frames > 0 && self.unseen_frames >= cfg.reacquire_frames {
+            // The windows stay for this frame's pictures; the next frame starts up.
+            self.reset();
+        } else if seen == 0 {
             // Nothing of the line in this frame: predictions alone drift; start afresh next time
             // if it stays away (the caller reports `lost`).
             for (f, w) in self.filters.iter_mut().zip(&self.windows) {
@@ -389,6 +492,11 @@ pub struct LineFit {
     pub windows_seen: usize,
     /// Weighted RMS residual of the window centres, metres.
     pub residual_m: f64,
+    /// Nearest ground the seen windows cover (the near edge of the nearest one's band),
+    /// metres ahead: short of it the fit is an extrapolation.
+    pub seen_near_m: f64,
+    /// Farthest ground the seen windows cover, metres ahead.
+    pub seen_far_m: f64,
 }
 
 impl LineFit {
@@ -461,6 +569,15 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
     }
     let c = ata.lu().solve(&atb)?;
     let coefficients = [c[0], c[1], c[2], c[3]];
+    let ws = tracker.windows();
+    let half_band = if ws.len() >= 2 {
+        0.5 * (ws[1].y_m - ws[0].y_m).abs()
+    } else {
+        0.0
+    };
+    let (lo, hi) = seen().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), w| {
+        (lo.min(w.y_m), hi.max(w.y_m))
+    });
     if coefficients.iter().any(|v| !v.is_finite()) {
         return None;
     }
@@ -472,6 +589,8 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
         scale,
         windows_seen: n,
         residual_m: 0.0,
+        seen_near_m: lo - half_band,
+        seen_far_m: hi + half_band,
     };
     let ss: f64 = seen()
         .map(|w| w.pixels as f64 * (w.x_m - result.x_at(w.y_m)).powi(2))

@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 
 use lane_vision::image::Rgb;
-use lane_vision::track::LineFit;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn data() -> PathBuf {
@@ -19,19 +18,6 @@ fn label_x(points: &[(f64, f64)], v: f64) -> Option<f64> {
         let (lo, hi) = (y0.min(y1), y0.max(y1));
         (v >= lo && v <= hi && hi > lo).then(|| x0 + (x1 - x0) * (v - y0) / (y1 - y0))
     })
-}
-
-/// The fitted ground line seen in the image: u at each of `rows`, `None` where it is not seen.
-fn project(camera: &Camera, fit: &LineFit, near: f64, far: f64, rows: &[f64]) -> Vec<Option<f64>> {
-    let pts: Vec<(f64, f64)> = (0..=400)
-        .filter_map(|k| {
-            let y = near + (far - near) * f64::from(k) / 400.0;
-            camera.ground_to_pixel(fit.x_at(y), y)
-        })
-        .collect();
-    rows.iter()
-        .map(|&v| label_x(&pts.iter().map(|&(u, vv)| (u, vv)).collect::<Vec<_>>(), v))
-        .collect()
 }
 
 /// TuSimple accuracy of a prediction against one labelled line over `rows` (scaled by `scale`
@@ -126,14 +112,17 @@ fn pipeline(camera: &str, config: &str) -> LanePipeline {
     LanePipeline::new(cam, cfg).expect("pipeline")
 }
 
+/// How far past its farthest seen window a line is drawn, metres: about one dash and gap of a
+/// broken line, which the labels draw through.
+const BEYOND_M: f64 = 10.0;
+
 fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<f64>>> {
     p.process(img).expect("frame");
-    let (near, far) = (p.view().config().near_m, p.view().config().far_m);
     p.fits()
         .iter()
         .flatten()
         .filter(|f| f.windows_seen >= 3)
-        .map(|f| project(p.camera(), f, near, far, rows))
+        .map(|f| p.line_in_image(f, rows, BEYOND_M))
         .collect()
 }
 
@@ -172,6 +161,9 @@ fn culane_sequence() {
         if labels.is_empty() {
             continue;
         }
+        if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {
+            debug_dump(&p, Path::new(&dir), f, &preds, &labels, &rows);
+        }
         score.add(&preds, &labels, &rows, 1.0);
     }
     println!("{}", score.line("CULane"));
@@ -181,6 +173,51 @@ fn culane_sequence() {
         "{}",
         score.line("CULane")
     );
+}
+
+/// For a person tuning: the vote image with the windows (seen 255, predicted 128) and the
+/// frame's predictions and labels as JSON, into `dir`.
+fn debug_dump(
+    p: &LanePipeline,
+    dir: &Path,
+    frame: &Path,
+    preds: &[Vec<Option<f64>>],
+    labels: &[Vec<Option<f64>>],
+    rows: &[f64],
+) {
+    std::fs::create_dir_all(dir).expect("dir");
+    let name = frame
+        .file_stem()
+        .expect("name")
+        .to_string_lossy()
+        .to_string();
+    let mut v = p.votes().clone();
+    v.data.iter_mut().for_each(|x| *x = x.saturating_mul(60));
+    let cfg = *p.view().config();
+    for t in p.trackers() {
+        for w in t.windows() {
+            let c = ((w.x_m - cfg.left_m) / cfg.m_per_px) as isize;
+            let r = ((cfg.far_m - w.y_m) / cfg.m_per_px) as isize;
+            for dc in -2..=2 {
+                let cc = c + dc;
+                if cc >= 0 && (cc as usize) < v.width && r >= 0 && (r as usize) < v.height {
+                    v.data[r as usize * v.width + cc as usize] = if w.seen { 255 } else { 200 };
+                }
+            }
+        }
+    }
+    v.save_png(&dir.join(format!("{name}-votes.png")))
+        .expect("png");
+    p.birdseye()
+        .save_png(&dir.join(format!("{name}-bird.png")))
+        .expect("png");
+    for (k, c) in p.equalized().iter().enumerate() {
+        c.save_png(&dir.join(format!("{name}-eq{k}.png")))
+            .expect("png");
+    }
+    let json = serde_json::json!({ "preds": preds, "labels": labels, "rows": rows,
+        "frame": frame.to_string_lossy() });
+    std::fs::write(dir.join(format!("{name}.json")), json.to_string()).expect("json");
 }
 
 #[test]

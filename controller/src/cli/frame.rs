@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use lane_vision::image::Rgb;
-use lane_vision::track::LineFit;
 use lane_vision::{Camera, FrameResult, LanePipeline, PipelineConfig};
 use plotters::prelude::*;
 
@@ -163,29 +162,6 @@ pub fn frame(
     Ok(ExitCode::SUCCESS)
 }
 
-/// A fitted ground line at image rows: u per row, -2 where not seen (TuSimple's convention).
-fn lane_in_image(camera: &Camera, f: &LineFit, near: f64, far: f64, rows: &[f64]) -> Vec<f64> {
-    let pts: Vec<(f64, f64)> = (0..=400)
-        .filter_map(|k| {
-            let y = near + (far - near) * f64::from(k) / 400.0;
-            camera.ground_to_pixel(f.x_at(y), y)
-        })
-        .collect();
-    rows.iter()
-        .map(|&v| {
-            pts.windows(2)
-                .find_map(|w| {
-                    let ((u0, v0), (u1, v1)) = (w[0], w[1]);
-                    let (lo, hi) = (v0.min(v1), v0.max(v1));
-                    (v >= lo && v <= hi && hi > lo)
-                        .then(|| (u0 + (u1 - u0) * (v - v0) / (v1 - v0)).round())
-                })
-                .filter(|u| *u >= 0.0 && *u < f64::from(camera.size().0))
-                .unwrap_or(-2.0)
-        })
-        .collect()
-}
-
 /// `vpt frames`: a folder in order (the filters carry over), a CSV of measurements, the timing
 /// summary, and optionally TuSimple-format predictions.
 ///
@@ -279,15 +255,16 @@ pub fn frames(
                     t.total_s() * 1e3
                 ));
                 if lanes_out.is_some() {
-                    let (near, far) = (p.view().config().near_m, p.view().config().far_m);
                     let preds: Vec<String> = p
                         .fits()
                         .iter()
                         .flatten()
                         .map(|fit| {
-                            let xs: Vec<String> = lane_in_image(p.camera(), fit, near, far, &rows)
+                            // TuSimple's convention: whole pixels, -2 where not seen.
+                            let xs: Vec<String> = p
+                                .line_in_image(fit, &rows, f64::INFINITY)
                                 .iter()
-                                .map(|x| format!("{x}"))
+                                .map(|x| format!("{}", x.map_or(-2.0, f64::round)))
                                 .collect();
                             format!("[{}]", xs.join(", "))
                         })

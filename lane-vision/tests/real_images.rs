@@ -186,11 +186,14 @@ fn debug_dump(
     rows: &[f64],
 ) {
     std::fs::create_dir_all(dir).expect("dir");
+    // TuSimple frames are all `20.jpg`: their clip folders name them.
     let name = frame
-        .file_stem()
-        .expect("name")
-        .to_string_lossy()
-        .to_string();
+        .iter()
+        .rev()
+        .take(3)
+        .map(|c| c.to_string_lossy().replace(".jpg", ""))
+        .collect::<Vec<_>>()
+        .join("-");
     let mut v = p.votes().clone();
     v.data.iter_mut().for_each(|x| *x = x.saturating_mul(60));
     let cfg = *p.view().config();
@@ -304,6 +307,17 @@ fn tusimple_frames() {
         let mut p = pipeline("tusimple.ron", "tusimple-pipeline.ron");
         let small: Vec<f64> = rows.iter().map(|r| r / 2.5).collect();
         let preds = predictions(&mut p, &img, &small);
+        if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {
+            // Labels at the 512x288 image's scale, like the predictions.
+            let small_labels: Vec<Vec<Option<f64>>> = labels
+                .iter()
+                .map(|l| l.iter().map(|x| x.map(|x| x / 2.5)).collect())
+                .collect();
+            let frame = data()
+                .join("tusimple")
+                .join(v["raw_file"].as_str().expect("raw_file"));
+            debug_dump(&p, Path::new(&dir), &frame, &preds, &small_labels, &small);
+        }
         score.add(&preds, &labels, &rows, 2.5);
     }
     println!("{}", score.line("TuSimple"));

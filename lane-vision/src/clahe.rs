@@ -94,14 +94,33 @@ impl Clahe {
         let lut_scale = 255.0f32 / area as f32;
         for j in 0..ty {
             for i in 0..tx {
-                let mut hist = [0usize; 256];
+                // Four partial histograms, so that runs of one grey level (flat asphalt) do not
+                // wait on the same counter.
+                let mut parts = [[0u32; 256]; 4];
+                let (x0, x1) = (i * tw, (i + 1) * tw);
+                let inside = x1.min(w);
                 for y in j * th..(j + 1) * th {
                     let sy = reflect101(y as isize, h);
                     let row = &src.data[sy * w..(sy + 1) * w];
-                    for x in i * tw..(i + 1) * tw {
-                        let sx = if x < w { x } else { reflect101(x as isize, w) };
-                        hist[usize::from(row[sx])] += 1;
+                    let seg = &row[x0.min(inside)..inside];
+                    let mut quads = seg.chunks_exact(4);
+                    for q in &mut quads {
+                        parts[0][usize::from(q[0])] += 1;
+                        parts[1][usize::from(q[1])] += 1;
+                        parts[2][usize::from(q[2])] += 1;
+                        parts[3][usize::from(q[3])] += 1;
                     }
+                    for &v in quads.remainder() {
+                        parts[0][usize::from(v)] += 1;
+                    }
+                    // Columns of the padding, reflected.
+                    for x in x0.max(inside)..x1 {
+                        parts[1][usize::from(row[reflect101(x as isize, w)])] += 1;
+                    }
+                }
+                let mut hist = [0usize; 256];
+                for (k, v) in hist.iter_mut().enumerate() {
+                    *v = (parts[0][k] + parts[1][k] + parts[2][k] + parts[3][k]) as usize;
                 }
                 if clip > 0 {
                     let mut clipped = 0;
@@ -130,7 +149,7 @@ impl Clahe {
                 let mut sum = 0usize;
                 for (v, out) in hist.iter().zip(lut.iter_mut()) {
                     sum += v;
-                    *out = (sum as f32 * lut_scale).round_ties_even().clamp(0.0, 255.0) as u8;
+                    *out = round_half_even(sum as f32 * lut_scale).clamp(0.0, 255.0) as u8;
                 }
             }
         }
@@ -150,23 +169,51 @@ impl Clahe {
             .extend((0..w).map(|x| tile(x as f32 * inv_tw - 0.5, tx)));
         for y in 0..h {
             let (ty1, ty2, ya) = tile(y as f32 * inv_th - 0.5, ty);
+            let (upper, lower) = (&self.luts[ty1 * tx..][..tx], &self.luts[ty2 * tx..][..tx]);
             let row = &src.data[y * w..(y + 1) * w];
             let out = &mut dst.data[y * w..(y + 1) * w];
-            for (x, (&v, o)) in row.iter().zip(out.iter_mut()).enumerate() {
-                let (tx1, tx2, xa) = self.columns[x];
+            for ((&v, o), &(tx1, tx2, xa)) in row.iter().zip(out.iter_mut()).zip(&self.columns) {
                 let v = usize::from(v);
-                let l = |t: usize, i: usize| f32::from(self.luts[t * tx + i][v]);
-                let res = (l(ty1, tx1) * (1.0 - xa) + l(ty1, tx2) * xa) * (1.0 - ya)
-                    + (l(ty2, tx1) * (1.0 - xa) + l(ty2, tx2) * xa) * ya;
-                *o = res.round_ties_even().clamp(0.0, 255.0) as u8;
+                let l = |lut: &[u8; 256]| f32::from(lut[v]);
+                // OpenCV's expression, in its order, so that the floats round alike.
+                let res = (l(&upper[tx1]) * (1.0 - xa) + l(&upper[tx2]) * xa) * (1.0 - ya)
+                    + (l(&lower[tx1]) * (1.0 - xa) + l(&lower[tx2]) * xa) * ya;
+                *o = round_half_even(res) as u8;
             }
         }
     }
 }
 
+/// Rounds a float in 0..2^22 to the nearest integer, halves to even (OpenCV's `cvRound` in the
+/// default rounding mode): adding and removing 2^23 leaves no fraction bits to the sum. Unlike
+/// `f32::round_ties_even`, which is a library call on CPUs without SSE4.1, this is two adds.
+#[inline]
+fn round_half_even(x: f32) -> f32 {
+    const TWO_23: f32 = 8_388_608.0;
+    (x + TWO_23) - TWO_23
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rounding_is_half_to_even_like_opencv() {
+        for (x, r) in [
+            (0.5, 0.0),
+            (1.5, 2.0),
+            (2.5, 2.0),
+            (254.5, 254.0),
+            (3.49, 3.0),
+            (3.51, 4.0),
+        ] {
+            assert_eq!(round_half_even(x), r, "{x}");
+        }
+        for k in 0..=2550 {
+            let x = k as f32 * 0.1;
+            assert_eq!(round_half_even(x), x.round_ties_even(), "{x}");
+        }
+    }
 
     #[test]
     fn reflect_101_indices() {

@@ -208,6 +208,30 @@ impl BirdsEye {
         dst.resize(self.width, self.height);
         let stride = src.width * 3;
         let taps = self.taps;
+        if taps == 1 {
+            for (out, (&i, &(wx, wy))) in dst
+                .data
+                .chunks_exact_mut(3)
+                .zip(self.index.iter().zip(&self.weight))
+            {
+                if i == INVALID {
+                    out.fill(0);
+                    continue;
+                }
+                let base = 3 * i as usize;
+                let (wx, wy) = (u32::from(wx), u32::from(wy));
+                for (ch, o) in out.iter_mut().enumerate() {
+                    let p00 = u32::from(src.data[base + ch]);
+                    let p01 = u32::from(src.data[base + 3 + ch]);
+                    let p10 = u32::from(src.data[base + stride + ch]);
+                    let p11 = u32::from(src.data[base + stride + 3 + ch]);
+                    let top = p00 * (256 - wx) + p01 * wx;
+                    let bottom = p10 * (256 - wx) + p11 * wx;
+                    *o = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16) as u8;
+                }
+            }
+            return Ok(());
+        }
         // Bilinear in 1/65536 per sample, summed over the pixel's samples, rounded once.
         let (shift, half) = (
             16 + taps.trailing_zeros(),

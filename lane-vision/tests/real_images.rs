@@ -126,9 +126,9 @@ fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<
         .collect()
 }
 
-#[test]
-#[ignore = "target not reached yet: 24 of 156 ego lines (15%) with these settings; run with --ignored while tuning"]
-fn culane_sequence() {
+/// The CULane sequence through `culane.ron` and `culane-pipeline.ron`, in order (the filters
+/// carry over), scored at rows 330..480.
+fn culane_score() -> Score {
     let dir = data().join("culane-seq");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("culane")
@@ -168,8 +168,27 @@ fn culane_sequence() {
     }
     println!("{}", score.line("CULane"));
     assert!(score.labels > 50);
+    score
+}
+
+#[test]
+#[ignore = "target not reached: 139 of 156 ego lines (89.1%), 141 needed; run with --ignored"]
+fn culane_sequence_reaches_the_target() {
+    let score = culane_score();
     assert!(
         score.matched as f64 >= 0.9 * score.labels as f64,
+        "{}",
+        score.line("CULane")
+    );
+}
+
+#[test]
+fn culane_sequence_keeps_its_level() {
+    // A guard against regressions, not the target (90%, the ignored test above): the settings
+    // matched 139 of 156 when they were written.
+    let score = culane_score();
+    assert!(
+        score.matched as f64 >= 0.85 * score.labels as f64,
         "{}",
         score.line("CULane")
     );
@@ -273,9 +292,8 @@ fn ego_lines(lanes: &[Vec<Option<f64>>], centre_px: f64) -> Vec<Vec<Option<f64>>
     left.into_iter().chain(right).cloned().collect()
 }
 
-#[test]
-#[ignore = "target not reached yet (see the README's real-image table); run with --ignored while tuning"]
-fn tusimple_frames() {
+/// The ten TuSimple frames, each a fresh start, scored on the full-resolution labels.
+fn tusimple_score() -> Score {
     // Scored as the official script does, on the full-resolution labels (20 px tolerance):
     // predictions at the 512x288 rows, scaled by 2.5.
     let dir = data().join("tusimple");
@@ -322,11 +340,26 @@ fn tusimple_frames() {
     }
     println!("{}", score.line("TuSimple"));
     assert!(score.labels >= 18);
+    score
+}
+
+#[test]
+#[ignore = "target not reached: 11 of 20 ego lines (55%), 18 needed; run with --ignored"]
+fn tusimple_frames_reach_the_target() {
+    let score = tusimple_score();
     assert!(
         score.matched as f64 >= 0.9 * score.labels as f64,
         "{}",
         score.line("TuSimple")
     );
+}
+
+#[test]
+fn tusimple_frames_keep_their_level() {
+    // A guard against regressions, not the target (the ignored test above): 11 of 20 when the
+    // settings were written.
+    let score = tusimple_score();
+    assert!(score.matched >= 10, "{}", score.line("TuSimple"));
 }
 
 #[test]

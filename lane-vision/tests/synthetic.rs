@@ -2,7 +2,10 @@
 //! and frames without a line are `lost`, never a confident wrong line.
 
 use lane_vision::image::Rgb;
+use lane_vision::ipm::{BirdsEye, BirdsEyeConfig};
+use lane_vision::pipeline::LineConfig;
 use lane_vision::synthetic::draw_lines as draw;
+use lane_vision::track::WindowConfig;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn camera() -> Camera {
@@ -126,4 +129,207 @@ fn horizon_inside_the_view_is_refused() {
     };
     let e = LanePipeline::new(camera(), cfg).expect_err("horizon");
     assert!(e.to_string().contains("reaches the horizon"), "{e}");
+}
+
+/// The park defaults with one line, `centre`, looked for at `start_x_m`, and `windows` changed.
+fn one_line(start_x_m: f64, windows: &dyn Fn(&mut WindowConfig)) -> PipelineConfig {
+    let mut cfg = PipelineConfig {
+        lines: vec![LineConfig {
+            name: "centre".into(),
+            start_x_m,
+            offset_m: 0.0,
+        }],
+        ..PipelineConfig::default()
+    };
+    windows(&mut cfg.windows);
+    cfg
+}
+
+#[test]
+fn area_samples_average_what_one_sample_aliases() {
+    let cam = camera();
+    // Columns of the image alternately black and white: a pattern finer than the view's 20 cm
+    // pixels on most of the ground.
+    let mut stripes = Rgb::new(320, 240);
+    for (k, px) in stripes.data.chunks_exact_mut(3).enumerate() {
+        px.fill(if k % 2 == 0 { 0 } else { 255 });
+    }
+    let stats = |samples: u32, img: &Rgb| {
+        let cfg = BirdsEyeConfig {
+            m_per_px: 0.2,
+            samples,
+            ..BirdsEyeConfig::default()
+        };
+        let view = BirdsEye::new(&cam, cfg).expect("view");
+        let mut bird = Rgb::default();
+        view.warp(img, &mut bird).expect("warp");
+        let vals: Vec<f64> = bird
+            .data
+            .chunks_exact(3)
+            .zip(&view.valid().data)
+            .filter(|(_, &ok)| ok != 0)
+            .map(|(px, _)| f64::from(px[0]))
+            .collect();
+        let mean = vals.iter().sum::<f64>() / vals.len() as f64;
+        let sd = (vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / vals.len() as f64).sqrt();
+        (mean, sd)
+    };
+    let (_, sd1) = stats(1, &stripes);
+    let (mean4, sd4) = stats(4, &stripes);
+    assert!(
+        sd4 < 0.5 * sd1,
+        "4x4 samples spread {sd4:.1}, one sample {sd1:.1}"
+    );
+    assert!((mean4 - 127.5).abs() < 15.0, "{mean4}");
+    // A flat image stays flat whatever the number of samples (9 is not a power of two).
+    let mut flat = Rgb::new(320, 240);
+    flat.data.fill(77);
+    for s in [2, 3] {
+        assert_eq!(stats(s, &flat), (77.0, 0.0), "{s}x{s} samples");
+    }
+    for s in [0, 9] {
+        let cfg = BirdsEyeConfig {
+            samples: s,
+            ..BirdsEyeConfig::default()
+        };
+        let e = BirdsEye::new(&cam, cfg).expect_err("refused");
+        assert!(e.to_string().contains("samples"), "{e}");
+    }
+}
+
+#[test]
+fn the_peak_strip_measures_the_line_not_the_mark_beside_it() {
+    // A line 0.18 m wide at 0.315 m and a narrower mark at 0.75 m, both inside a 1 m window.
+    let cam = camera();
+    let img = draw(&cam, &|_| vec![0.3, 0.33, 0.75]);
+    let measure = |peak_m: Option<f64>| {
+        let cfg = one_line(0.3, &|w| {
+            w.width_m = 1.0;
+            w.max_spread_m = 0.5;
+            w.peak_m = peak_m;
+        });
+        let mut p = LanePipeline::new(cam.clone(), cfg).expect("pipeline");
+        let mut m = p.process(&img).expect("frame").measurement;
+        for _ in 0..3 {
+            m = p.process(&img).expect("frame").measurement;
+        }
+        m
+    };
+    let whole = measure(None);
+    let strip = measure(Some(0.3));
+    assert!(
+        !strip.lost && (strip.eod_m - 0.315).abs() < 0.04,
+        "{strip:?}"
+    );
+    assert!(
+        (whole.eod_m - 0.315).abs() > 0.1,
+        "the whole window: {whole:?}"
+    );
+}
+
+#[test]
+fn a_window_off_the_fit_is_dropped_from_it() {
+    // The line jogs 0.4 m aside between 7.5 and 9.5 m (where a car's edge would be).
+    let cam = camera();
+    let img = draw(&cam, &|y| {
+        vec![if (7.5..9.5).contains(&y) { 0.6 } else { 0.2 }]
+    });
+    let fit = |outlier_m: Option<f64>| {
+        let cfg = one_line(0.2, &|w| {
+            w.width_m = 1.2;
+            w.outlier_m = outlier_m;
+        });
+        let mut p = LanePipeline::new(cam.clone(), cfg).expect("pipeline");
+        p.process(&img).expect("frame");
+        p.fits()[0].expect("fitted")
+    };
+    let all = fit(None);
+    let robust = fit(Some(0.2));
+    assert!(all.residual_m > 0.05, "{all:?}");
+    assert!(robust.residual_m < 0.02, "{robust:?}");
+    assert!(robust.windows_seen < all.windows_seen, "{robust:?}");
+    assert!((robust.x_at(4.0) - 0.2).abs() < 0.02, "{robust:?}");
+}
+
+#[test]
+fn an_anchored_line_that_strays_is_lost_not_followed() {
+    // The line slides 0.1 m a frame from 0 to 1.2 m.
+    let cam = camera();
+    let frames: Vec<Rgb> = (0..=12)
+        .map(|k| {
+            let x = 0.1 * f64::from(k);
+            draw(&cam, &|_| vec![x])
+        })
+        .collect();
+    let last = |anchor_m: Option<f64>| {
+        let mut p = LanePipeline::new(cam.clone(), one_line(0.0, &|w| w.anchor_m = anchor_m))
+            .expect("pipeline");
+        let mut seen_far = false;
+        let mut m = None;
+        for img in &frames {
+            let r = p.process(img).expect("frame").measurement;
+            seen_far |= !r.lost && r.eod_m.abs() > 0.6;
+            m = Some(r);
+        }
+        (m.expect("frames"), seen_far)
+    };
+    let (free, _) = last(None);
+    assert!(!free.lost && (free.eod_m - 1.2).abs() < 0.05, "{free:?}");
+    let (anchored, seen_far) = last(Some(0.5));
+    assert!(anchored.lost, "{anchored:?}");
+    assert!(
+        !seen_far,
+        "an anchored line never reports a line 0.6 m from its place"
+    );
+}
+
+#[test]
+fn a_lost_line_is_searched_for_afresh_after_reacquire_frames() {
+    let cam = camera();
+    let here = draw(&cam, &|_| vec![0.0]);
+    let gone = draw(&cam, &|_| vec![]);
+    // Back 0.5 m aside: outside the old windows (0.3 m either side), inside the start-up search.
+    let back = draw(&cam, &|_| vec![0.5]);
+    let after = |reacquire_frames: usize| {
+        let cfg = one_line(0.0, &|w| w.reacquire_frames = reacquire_frames);
+        let mut p = LanePipeline::new(cam.clone(), cfg).expect("pipeline");
+        for img in [&here, &here, &gone, &gone] {
+            p.process(img).expect("frame");
+        }
+        p.process(&back).expect("frame").measurement
+    };
+    let kept = after(0);
+    assert!(kept.lost, "the windows wait where the line was: {kept:?}");
+    let found = after(2);
+    assert!(!found.lost && (found.eod_m - 0.5).abs() < 0.05, "{found:?}");
+}
+
+#[test]
+fn a_line_is_drawn_in_the_image_as_far_as_it_was_seen() {
+    // Paint only up to 7 m ahead.
+    let cam = camera();
+    let img = draw(&cam, &|y| if y < 7.0 { vec![0.3] } else { vec![] });
+    let mut p = LanePipeline::new(cam.clone(), one_line(0.3, &|_| {})).expect("pipeline");
+    p.process(&img).expect("frame");
+    let f = p.fits()[0].expect("fitted");
+    assert!(f.seen_far_m > 6.5 && f.seen_far_m < 8.0, "{f:?}");
+    let rows: Vec<f64> = (0..240).map(f64::from).collect();
+    let row_of = |y: f64| cam.ground_to_pixel(0.3, y).expect("in view").1;
+    let short = p.line_in_image(&f, &rows, 0.0);
+    let long = p.line_in_image(&f, &rows, 100.0);
+    for (v, (s, l)) in rows.iter().zip(short.iter().zip(&long)) {
+        if *v > row_of(f.seen_far_m) + 1.0 && *v < row_of(2.0) - 1.0 {
+            let (u, _) = cam.ground_to_pixel(0.3, 5.0).expect("in view");
+            assert!(s.is_some() && l.is_some(), "row {v}");
+            if (*v - row_of(5.0)).abs() < 0.5 {
+                assert!((s.expect("drawn") - u).abs() < 2.0, "row {v}: {s:?} vs {u}");
+            }
+        }
+        if *v < row_of(f.seen_far_m) - 1.0 {
+            assert!(s.is_none(), "row {v} is past what was seen");
+            if *v > row_of(11.9) + 1.0 {
+                assert!(l.is_some(), "row {v} is drawn with 100 m beyond");
+            }
+        }
+    }
 }

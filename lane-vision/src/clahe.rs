@@ -35,8 +35,8 @@ impl Default for ClaheConfig {
 pub struct Clahe {
     config: ClaheConfig,
     luts: Vec<[u8; 256]>,
-    /// Per column: (tile 1, tile 2, weight of tile 2) of the interpolation.
-    columns: Vec<(usize, usize, f32)>,
+    /// Per column: (tile 1, tile 2, weight of tile 2 in 1/2048) of the interpolation.
+    columns: Vec<(usize, usize, u32)>,
 }
 
 /// OpenCV's BORDER_REFLECT_101 index into `0..n`.
@@ -94,46 +94,29 @@ impl Clahe {
         let lut_scale = 255.0f32 / area as f32;
         for j in 0..ty {
             for i in 0..tx {
-                // Four partial histograms, so that runs of one grey level (flat asphalt) do not
-                // wait on the same counter.
-                let mut parts = [[0u32; 256]; 4];
+                // Tiles hold a few hundred pixels: one histogram, and every pass over its 256
+                // bins free of branches, so that they vectorise.
+                let mut hist = [0u32; 256];
                 let (x0, x1) = (i * tw, (i + 1) * tw);
                 let inside = x1.min(w);
                 for y in j * th..(j + 1) * th {
                     let sy = reflect101(y as isize, h);
                     let row = &src.data[sy * w..(sy + 1) * w];
-                    let seg = &row[x0.min(inside)..inside];
-                    let mut quads = seg.chunks_exact(4);
-                    for q in &mut quads {
-                        parts[0][usize::from(q[0])] += 1;
-                        parts[1][usize::from(q[1])] += 1;
-                        parts[2][usize::from(q[2])] += 1;
-                        parts[3][usize::from(q[3])] += 1;
-                    }
-                    for &v in quads.remainder() {
-                        parts[0][usize::from(v)] += 1;
+                    for &v in &row[x0.min(inside)..inside] {
+                        hist[usize::from(v)] += 1;
                     }
                     // Columns of the padding, reflected.
                     for x in x0.max(inside)..x1 {
-                        parts[1][usize::from(row[reflect101(x as isize, w)])] += 1;
+                        hist[usize::from(row[reflect101(x as isize, w)])] += 1;
                     }
-                }
-                let mut hist = [0usize; 256];
-                for (k, v) in hist.iter_mut().enumerate() {
-                    *v = (parts[0][k] + parts[1][k] + parts[2][k] + parts[3][k]) as usize;
                 }
                 if clip > 0 {
-                    let mut clipped = 0;
-                    for v in &mut hist {
-                        if *v > clip {
-                            clipped += *v - clip;
-                            *v = clip;
-                        }
-                    }
+                    let clip = clip as u32;
+                    let clipped: u32 = hist.iter().map(|&v| v.saturating_sub(clip)).sum();
                     let batch = clipped / 256;
-                    let mut residual = clipped - batch * 256;
+                    let mut residual = (clipped - batch * 256) as usize;
                     for v in &mut hist {
-                        *v += batch;
+                        *v = (*v).min(clip) + batch;
                     }
                     if let Some(step) = 256usize.checked_div(residual) {
                         let step = step.max(1);
@@ -146,7 +129,7 @@ impl Clahe {
                     }
                 }
                 let lut = &mut self.luts[j * tx + i];
-                let mut sum = 0usize;
+                let mut sum = 0u32;
                 for (v, out) in hist.iter().zip(lut.iter_mut()) {
                     sum += v;
                     *out = round_half_even(sum as f32 * lut_scale).clamp(0.0, 255.0) as u8;
@@ -154,14 +137,17 @@ impl Clahe {
             }
         }
         let (inv_tw, inv_th) = (1.0f32 / tw as f32, 1.0f32 / th as f32);
-        let tile = |f: f32, n: usize| -> (usize, usize, f32) {
+        // OpenCV's tile coordinates in f32; the weights then in 1/2048, so that the blend is
+        // integer: it differs from OpenCV's float blend by less than 0.12 of a level before
+        // rounding, hence by at most one level after it (tests/opencv.rs counts how often).
+        let tile = |f: f32, n: usize| -> (usize, usize, u32) {
             let f1 = f.floor();
             let a = f - f1;
             let t1 = f1 as isize;
             (
                 (t1.max(0) as usize).min(n - 1),
                 ((t1 + 1).max(0) as usize).min(n - 1),
-                a,
+                (a * ONE as f32).round() as u32,
             )
         };
         self.columns.clear();
@@ -174,15 +160,22 @@ impl Clahe {
             let out = &mut dst.data[y * w..(y + 1) * w];
             for ((&v, o), &(tx1, tx2, xa)) in row.iter().zip(out.iter_mut()).zip(&self.columns) {
                 let v = usize::from(v);
-                let l = |lut: &[u8; 256]| f32::from(lut[v]);
-                // OpenCV's expression, in its order, so that the floats round alike.
-                let res = (l(&upper[tx1]) * (1.0 - xa) + l(&upper[tx2]) * xa) * (1.0 - ya)
-                    + (l(&lower[tx1]) * (1.0 - xa) + l(&lower[tx2]) * xa) * ya;
-                *o = round_half_even(res) as u8;
+                let l = |lut: &[u8; 256]| u32::from(lut[v]);
+                let top = l(&upper[tx1]) * (ONE - xa) + l(&upper[tx2]) * xa;
+                let bottom = l(&lower[tx1]) * (ONE - xa) + l(&lower[tx2]) * xa;
+                // At most 255 * 2^22 < 2^30.
+                *o = ((top * (ONE - ya) + bottom * ya + HALF) >> (2 * SHIFT)) as u8;
             }
         }
     }
 }
+
+/// Bits of the interpolation weights.
+const SHIFT: u32 = 11;
+/// Weight 1 in fixed point.
+const ONE: u32 = 1 << SHIFT;
+/// One half of the blend's unit, for rounding.
+const HALF: u32 = 1 << (2 * SHIFT - 1);
 
 /// Rounds a float in 0..2^22 to the nearest integer, halves to even (OpenCV's `cvRound` in the
 /// default rounding mode): adding and removing 2^23 leaves no fraction bits to the sum. Unlike

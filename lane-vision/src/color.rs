@@ -50,24 +50,41 @@ pub fn channels(
     for g in [&mut *lab_b_out, &mut *hsv_v, &mut *hls_l] {
         g.resize(src.width, src.height);
     }
-    for (k, px) in src.data.chunks_exact(3).enumerate() {
+    if table.exact {
+        convert(src, lab_b_out, hsv_v, hls_l, |r, g, b| {
+            lab_b(r, g, b, &table.linear)
+        });
+    } else {
+        convert(src, lab_b_out, hsv_v, hls_l, |r, g, b| {
+            table.lab_b
+                [(usize::from(r) >> 2) << 12 | (usize::from(g) >> 2) << 6 | usize::from(b) >> 2]
+        });
+    }
+}
+
+/// The per-pixel loop of [`channels`], one copy per way of computing LAB B.
+fn convert(
+    src: &Rgb,
+    lab_b_out: &mut Gray,
+    hsv_v: &mut Gray,
+    hls_l: &mut Gray,
+    lab: impl Fn(u8, u8, u8) -> u8,
+) {
+    let outs = lab_b_out
+        .data
+        .iter_mut()
+        .zip(hsv_v.data.iter_mut())
+        .zip(hls_l.data.iter_mut());
+    for (px, ((ob, ov), ol)) in src.data.chunks_exact(3).zip(outs) {
         let (r, g, b) = (px[0], px[1], px[2]);
         let max = r.max(g).max(b);
         let min = r.min(g).min(b);
-        hsv_v.data[k] = max;
-        // OpenCV computes (max + min) / 2 in floating point and rounds half to even.
+        *ov = max;
+        // OpenCV computes (max + min) / 2 in floating point and rounds half to even: a half
+        // goes up when the floor is odd.
         let sum = u16::from(max) + u16::from(min);
-        hls_l.data[k] = if sum % 2 == 1 && (sum / 2) % 2 == 0 {
-            (sum / 2) as u8
-        } else {
-            sum.div_ceil(2) as u8
-        };
-        lab_b_out.data[k] = if table.exact {
-            lab_b(r, g, b, &table.linear)
-        } else {
-            table.lab_b
-                [(usize::from(r) >> 2) << 12 | (usize::from(g) >> 2) << 6 | usize::from(b) >> 2]
-        };
+        *ol = ((sum + ((sum >> 1) & 1)) >> 1) as u8;
+        *ob = lab(r, g, b);
     }
 }
 

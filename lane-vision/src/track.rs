@@ -67,6 +67,20 @@ pub fn vote(
 ) {
     out.resize(lab_b.width, lab_b.height);
     let w = lab_b.width;
+    if t.ridge.is_none() {
+        // The paper's votes alone: a loop the compiler vectorises.
+        let ins = lab_b
+            .data
+            .iter()
+            .zip(&hsv_v.data)
+            .zip(&hls_l.data)
+            .zip(&valid.data);
+        for (o, (((&b, &v), &l), &ok)) in out.data.iter_mut().zip(ins) {
+            let votes = u8::from(b >= t.lab_b) + u8::from(v >= t.hsv_v) + u8::from(l >= t.hls_l);
+            *o = if ok == 0 { 0 } else { votes };
+        }
+        return;
+    }
     let only = t.ridge.is_some_and(|r| r.only);
     for k in 0..out.data.len() {
         let mut v = if only {

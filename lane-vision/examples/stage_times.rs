@@ -1,0 +1,53 @@
+//! Per-stage time of the pipeline on the bench's 320x240 park frame, over many frames: the
+//! minimum and the median, which a noisy machine disturbs less than a mean.
+//! `cargo run --release -p lane-vision --example stage_times [FRAMES]`
+
+use lane_vision::{Camera, LanePipeline, PipelineConfig};
+
+fn main() {
+    let frames: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(3000);
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/park.ron"))
+        .expect("camera");
+    let cam = Camera::from_ron(&text, "park.ron").expect("camera");
+    // The bench's frame: a left curve of 20 m radius with both edge lines.
+    let img = lane_vision::synthetic::draw_lines(&cam, &|y| {
+        let c = -(20.0 - (400.0 - y * y).max(0.0).sqrt());
+        vec![c, c - 1.75, c + 1.75]
+    });
+    let mut p = LanePipeline::new(cam, PipelineConfig::default()).expect("pipeline");
+    let mut t: [Vec<f64>; 6] = Default::default();
+    for _ in 0..frames {
+        let s = p.process(&img).expect("frame").times;
+        for (k, v) in [
+            s.warp_s,
+            s.channels_s,
+            s.clahe_s,
+            s.vote_s,
+            s.track_s,
+            s.total_s(),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            t[k].push(v * 1e6);
+        }
+    }
+    println!("stage        min us  median us");
+    for (name, v) in [
+        "warp",
+        "channels",
+        "clahe x3",
+        "votes",
+        "track+fit",
+        "whole",
+    ]
+    .iter()
+    .zip(&mut t)
+    {
+        v.sort_by(f64::total_cmp);
+        println!("{name:<10} {:>8.1} {:>10.1}", v[0], v[v.len() / 2]);
+    }
+}

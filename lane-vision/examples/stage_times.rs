@@ -1,6 +1,7 @@
 //! Per-stage time of the pipeline on the bench's 320x240 park frame, over many frames: the
 //! minimum and the median, which a noisy machine disturbs less than a mean.
-//! `cargo run --release -p lane-vision --example stage_times [FRAMES]`
+//! `cargo run --release -p lane-vision --example stage_times [FRAMES [CAMERA PIPELINE]]`
+//! (camera and pipeline settings as RON files; the park camera and the defaults otherwise).
 
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
@@ -9,15 +10,25 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(3000);
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/park.ron"))
-        .expect("camera");
-    let cam = Camera::from_ron(&text, "park.ron").expect("camera");
+    let args: Vec<String> = std::env::args().collect();
+    let camera = args.get(2).map_or(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/park.ron"),
+        String::as_str,
+    );
+    let text = std::fs::read_to_string(camera).expect("camera");
+    let cam = Camera::from_ron(&text, camera).expect("camera");
+    let cfg: PipelineConfig = match args.get(3) {
+        Some(path) => ron::Options::default()
+            .from_str(&std::fs::read_to_string(path).expect("pipeline settings"))
+            .expect("pipeline settings"),
+        None => PipelineConfig::default(),
+    };
     // The bench's frame: a left curve of 20 m radius with both edge lines.
     let img = lane_vision::synthetic::draw_lines(&cam, &|y| {
         let c = -(20.0 - (400.0 - y * y).max(0.0).sqrt());
         vec![c, c - 1.75, c + 1.75]
     });
-    let mut p = LanePipeline::new(cam, PipelineConfig::default()).expect("pipeline");
+    let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
     let mut t: [Vec<f64>; 6] = Default::default();
     for _ in 0..frames {
         let s = p.process(&img).expect("frame").times;

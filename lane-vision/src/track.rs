@@ -81,50 +81,126 @@ pub fn vote(
         }
         return;
     }
-    let only = t.ridge.is_some_and(|r| r.only);
-    for k in 0..out.data.len() {
-        let mut v = if only {
-            0
-        } else {
-            u8::from(lab_b.data[k] >= t.lab_b)
-                + u8::from(hsv_v.data[k] >= t.hsv_v)
-                + u8::from(hls_l.data[k] >= t.hls_l)
+    let Some(r) = t.ridge else { return };
+    let only = r.only;
+    let o = (r.offset_m / m_per_px).round().max(1.0) as usize;
+    let n = out.data.len();
+    let h = if w == 0 { 0 } else { n / w };
+    let general = |k: usize| ridge_vote_at([lab_b, hsv_v, hls_l], valid, t, r, o, k);
+    if w <= 2 * o || h <= 2 * o {
+        for k in 0..n {
+            out.data[k] = general(k);
+        }
+        return;
+    }
+    // Inside, where the four background pixels are in the image: the same rule as row slices,
+    // which the compiler vectorises; pixels beside invalid ones are marked and done by `general`.
+    const REDO: u8 = u8::MAX;
+    let span = w - 2 * o;
+    for row in 0..h {
+        let base = row * w;
+        if row < o || row + o >= h {
+            for k in base..base + w {
+                out.data[k] = general(k);
+            }
+            continue;
+        }
+        let c = base + o;
+        let (up, down) = (c - o * w, c + o * w);
+        let valid_all = |k: usize| valid.data[k..k + span].iter();
+        let vote_ch = |ch: &Gray, thr: u8, dst: &mut [u8]| {
+            let d = &ch.data;
+            let cols = d[c..c + span]
+                .iter()
+                .zip(&d[c - o..c - o + span])
+                .zip(&d[c + o..c + o + span])
+                .zip(&d[up..up + span])
+                .zip(&d[down..down + span]);
+            for (o, ((((&m, &l), &r2), &u), &dn)) in dst.iter_mut().zip(cols) {
+                let across = m >= l.max(r2).saturating_add(r.min_contrast);
+                let along = m >= u.max(dn).saturating_add(r.min_contrast);
+                let by_threshold = m >= thr;
+                let ridge = (only || !by_threshold) && (across || along);
+                *o += u8::from(ridge) + u8::from(!only && by_threshold);
+            }
         };
-        if let Some(r) = t.ridge {
-            let o = (r.offset_m / m_per_px).round().max(1.0) as usize;
-            let (x, n) = (k % w, out.data.len());
-            // Across x, and across y for lines that run obliquely (a tight turn seen from
-            // above): a ridge either way. A background pixel outside the view does not count,
-            // so that a line running along the view's edge still votes from its inner side.
-            let dy = o * w;
-            let at = |i: Option<usize>| i.filter(|&i| valid.data[i] != 0);
-            let sides = [
-                at((x >= o).then(|| k - o)),
-                at((x + o < w).then_some(k + o)),
-                at((k >= dy).then(|| k - dy)),
-                at((k + dy < n).then_some(k + dy)),
-            ];
-            if v < 3 && sides.iter().any(Option::is_some) {
-                // A channel that already voted by its threshold does not vote twice.
-                let ridge = |c: &Gray, thr: u8| {
-                    let m = c.data[k];
-                    let above = |pair: [Option<usize>; 2]| {
-                        pair.iter().any(Option::is_some)
-                            && pair
-                                .iter()
-                                .flatten()
-                                .all(|&i| m >= c.data[i].saturating_add(r.min_contrast))
-                    };
-                    (only || m < thr)
-                        && (above([sides[0], sides[1]]) || above([sides[2], sides[3]]))
-                };
-                v += u8::from(ridge(lab_b, t.lab_b))
-                    + u8::from(ridge(hsv_v, t.hsv_v))
-                    + u8::from(ridge(hls_l, t.hls_l));
+        let dst = &mut out.data[c..c + span];
+        dst.fill(0);
+        vote_ch(lab_b, t.lab_b, dst);
+        vote_ch(hsv_v, t.hsv_v, dst);
+        vote_ch(hls_l, t.hls_l, dst);
+        let valids = valid_all(c)
+            .zip(valid_all(c - o))
+            .zip(valid_all(c + o))
+            .zip(valid_all(up))
+            .zip(valid_all(down));
+        for (v, ((((&a, &b), &cc), &d), &e)) in dst.iter_mut().zip(valids) {
+            if a == 0 || b == 0 || cc == 0 || d == 0 || e == 0 {
+                *v = REDO;
             }
         }
-        out.data[k] = if valid.data[k] == 0 { 0 } else { v };
+        for k in (base..c).chain(c + span..base + w) {
+            out.data[k] = general(k);
+        }
+        for k in c..c + span {
+            if out.data[k] == REDO {
+                out.data[k] = general(k);
+            }
+        }
     }
+}
+
+/// The vote of pixel `k` with the ridge test `r` at `o` pixels, by the rule itself: what
+/// [`vote`] computes at the view's border and beside invalid pixels, and elsewhere as slices.
+fn ridge_vote_at(
+    [lab_b, hsv_v, hls_l]: [&Gray; 3],
+    valid: &Gray,
+    t: &Thresholds,
+    r: Ridge,
+    o: usize,
+    k: usize,
+) -> u8 {
+    let (only, w, n) = (r.only, lab_b.width, lab_b.data.len());
+    if valid.data[k] == 0 {
+        return 0;
+    }
+    let mut v = if only {
+        0
+    } else {
+        u8::from(lab_b.data[k] >= t.lab_b)
+            + u8::from(hsv_v.data[k] >= t.hsv_v)
+            + u8::from(hls_l.data[k] >= t.hls_l)
+    };
+    let x = k % w;
+    // Across x, and across y for lines that run obliquely (a tight turn seen from
+    // above): a ridge either way. A background pixel outside the view does not count,
+    // so that a line running along the view's edge still votes from its inner side.
+    let dy = o * w;
+    let at = |i: Option<usize>| i.filter(|&i| valid.data[i] != 0);
+    let sides = [
+        at((x >= o).then(|| k - o)),
+        at((x + o < w).then_some(k + o)),
+        at((k >= dy).then(|| k - dy)),
+        at((k + dy < n).then_some(k + dy)),
+    ];
+    if v < 3 && sides.iter().any(Option::is_some) {
+        // A channel that already voted by its threshold does not vote twice.
+        let ridge = |c: &Gray, thr: u8| {
+            let m = c.data[k];
+            let above = |pair: [Option<usize>; 2]| {
+                pair.iter().any(Option::is_some)
+                    && pair
+                        .iter()
+                        .flatten()
+                        .all(|&i| m >= c.data[i].saturating_add(r.min_contrast))
+            };
+            (only || m < thr) && (above([sides[0], sides[1]]) || above([sides[2], sides[3]]))
+        };
+        v += u8::from(ridge(lab_b, t.lab_b))
+            + u8::from(ridge(hsv_v, t.hsv_v))
+            + u8::from(ridge(hls_l, t.hls_l));
+    }
+    v
 }
 
 /// Sliding-window search and its Kalman filters.
@@ -666,6 +742,56 @@ mod tests {
         // Too little contrast is no ridge.
         let (c, valid) = scene(100, 130, 0);
         assert!(votes(&c, &valid, Some(ridge)).data.iter().all(|&v| v == 0));
+    }
+
+    #[test]
+    fn the_sliced_ridge_votes_are_the_rule_at_every_pixel() {
+        // Random channels with a few invalid blocks, thresholds that some pixels pass.
+        let (w, h) = (53, 37);
+        let mut seed: u32 = 7;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 24) as u8
+        };
+        let mut chans: Vec<Gray> = (0..3).map(|_| Gray::new(w, h)).collect();
+        for c in &mut chans {
+            c.data.iter_mut().for_each(|v| *v = next());
+        }
+        let mut valid = Gray::new(w, h);
+        for (k, v) in valid.data.iter_mut().enumerate() {
+            let (x, y) = (k % w, k / w);
+            *v = if (10..14).contains(&x) && y > 20 || x + y < 6 {
+                0
+            } else {
+                255
+            };
+        }
+        for only in [false, true] {
+            let r = Ridge {
+                offset_m: 0.1,
+                min_contrast: 30,
+                only,
+            };
+            let t = Thresholds {
+                lab_b: 200,
+                hsv_v: 220,
+                hls_l: 180,
+                min_vote: 1,
+                ridge: Some(r),
+            };
+            let mut out = Gray::default();
+            vote(&chans[0], &chans[1], &chans[2], &valid, &t, 0.05, &mut out);
+            for k in 0..w * h {
+                let want = ridge_vote_at([&chans[0], &chans[1], &chans[2]], &valid, &t, r, 2, k);
+                assert_eq!(
+                    out.data[k],
+                    want,
+                    "pixel {k} ({}, {}), only {only}",
+                    k % w,
+                    k / w
+                );
+            }
+        }
     }
 
     #[test]

@@ -172,23 +172,12 @@ fn culane_score() -> Score {
 }
 
 #[test]
-#[ignore = "target not reached: 139 of 156 ego lines (89.1%), 141 needed; run with --ignored"]
 fn culane_sequence_reaches_the_target() {
+    // 142 of 156 when the settings were written (141 needed); neighbouring settings give 124 to
+    // 142 (README), so a change anywhere in the pipeline can move this by a few lines.
     let score = culane_score();
     assert!(
         score.matched as f64 >= 0.9 * score.labels as f64,
-        "{}",
-        score.line("CULane")
-    );
-}
-
-#[test]
-fn culane_sequence_keeps_its_level() {
-    // A guard against regressions, not the target (90%, the ignored test above): the settings
-    // matched 139 of 156 when they were written.
-    let score = culane_score();
-    assert!(
-        score.matched as f64 >= 0.85 * score.labels as f64,
         "{}",
         score.line("CULane")
     );

@@ -85,7 +85,7 @@ pub fn vote(
     let only = r.only;
     let o = (r.offset_m / m_per_px).round().max(1.0) as usize;
     let n = out.data.len();
-    let h = if w == 0 { 0 } else { n / w };
+    let h = n.checked_div(w).unwrap_or(0);
     let general = |k: usize| ridge_vote_at([lab_b, hsv_v, hls_l], valid, t, r, o, k);
     if w <= 2 * o || h <= 2 * o {
         for k in 0..n {

@@ -39,8 +39,34 @@ fn bench(c: &mut Criterion) {
     g.bench_function("clahe_one_channel", |b| {
         b.iter(|| clahe.apply(black_box(&hv), &mut out))
     });
+    let eq = [hv.clone(), hv.clone(), hl.clone()];
+    let mut votes = Gray::default();
+    g.bench_function("votes", |b| {
+        b.iter(|| {
+            lane_vision::track::vote(
+                black_box(&eq[0]),
+                &eq[1],
+                &eq[2],
+                view.valid(),
+                &cfg.thresholds,
+                cfg.birdseye.m_per_px,
+                &mut votes,
+            );
+        })
+    });
     let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
     g.bench_function("whole_frame", |b| {
+        b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
+    });
+    // The simulated shuttle's camera and settings (ridge votes, three lines).
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/");
+    let text = std::fs::read_to_string(format!("{dir}shuttle.ron")).expect("camera");
+    let cam = Camera::from_ron(&text, "shuttle.ron").expect("camera");
+    let text = std::fs::read_to_string(format!("{dir}shuttle-pipeline.ron")).expect("settings");
+    let cfg: PipelineConfig = ron::Options::default().from_str(&text).expect("settings");
+    let img = frame(&cam);
+    let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
+    g.bench_function("whole_frame_shuttle", |b| {
         b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
     });
     g.finish();

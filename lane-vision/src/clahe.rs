@@ -3,7 +3,10 @@
 //! reflection to a whole number of tiles, as OpenCV pads it), clipping at `max(1, clip x tile area / 256)`, the
 //! clipped count spread evenly with the remainder on every `256 / residual`-th bin, cumulative
 //! look-up tables scaled by `255 / tile area`, and bilinear interpolation between the four
-//! nearest tiles' tables. Hand-written: imageproc has global equalisation only.
+//! nearest tiles' tables. The blend is done in integers with weights in 1/2048 rather than in
+//! OpenCV's floats (a third of the time): every pixel is within one grey level of OpenCV's and
+//! 97.6-99.5% are equal (`tests/opencv.rs`). Hand-written: imageproc has global equalisation
+//! only.
 
 use crate::image::Gray;
 
@@ -128,11 +131,15 @@ impl Clahe {
                         }
                     }
                 }
-                let lut = &mut self.luts[j * tx + i];
+                // The running sum first (serial), then its scaling (vectorised).
                 let mut sum = 0u32;
-                for (v, out) in hist.iter().zip(lut.iter_mut()) {
-                    sum += v;
-                    *out = round_half_even(sum as f32 * lut_scale).clamp(0.0, 255.0) as u8;
+                for v in &mut hist {
+                    sum += *v;
+                    *v = sum;
+                }
+                let lut = &mut self.luts[j * tx + i];
+                for (&c, out) in hist.iter().zip(lut.iter_mut()) {
+                    *out = round_half_even(c as f32 * lut_scale).clamp(0.0, 255.0) as u8;
                 }
             }
         }

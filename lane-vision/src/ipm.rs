@@ -220,14 +220,20 @@ impl BirdsEye {
                 }
                 let base = 3 * i as usize;
                 let (wx, wy) = (u32::from(wx), u32::from(wy));
+                // The two-step blend expanded: the same integers, four products a pixel.
+                let w = [
+                    (256 - wx) * (256 - wy),
+                    wx * (256 - wy),
+                    (256 - wx) * wy,
+                    wx * wy,
+                ];
+                let (top, bottom) = (&src.data[base..base + 6], &src.data[base + stride..][..6]);
                 for (ch, o) in out.iter_mut().enumerate() {
-                    let p00 = u32::from(src.data[base + ch]);
-                    let p01 = u32::from(src.data[base + 3 + ch]);
-                    let p10 = u32::from(src.data[base + stride + ch]);
-                    let p11 = u32::from(src.data[base + stride + 3 + ch]);
-                    let top = p00 * (256 - wx) + p01 * wx;
-                    let bottom = p10 * (256 - wx) + p11 * wx;
-                    *o = ((top * (256 - wy) + bottom * wy + (1 << 15)) >> 16) as u8;
+                    let sum = u32::from(top[ch]) * w[0]
+                        + u32::from(top[ch + 3]) * w[1]
+                        + u32::from(bottom[ch]) * w[2]
+                        + u32::from(bottom[ch + 3]) * w[3];
+                    *o = ((sum + (1 << 15)) >> 16) as u8;
                 }
             }
             return Ok(());

@@ -56,6 +56,9 @@ fn clahe_agrees_with_opencv_to_one_grey_level() {
                 w * h
             ));
             assert!(worst <= 1, "{report:?}");
+            // The integer blend rounds a pixel otherwise only where OpenCV's float blend
+            // lands within 0.12 of a half: 97.6-99.5% equal when it was written.
+            assert!(exact as f64 >= 0.97 * (w * h) as f64, "{report:?}");
         }
     }
     println!("{}", report.join("\n"));

@@ -333,7 +333,7 @@ fn tusimple_score() -> Score {
 }
 
 #[test]
-#[ignore = "target not reached: 11 of 20 ego lines (55%), 18 needed; run with --ignored"]
+#[ignore = "target not reached: 15 of 20 ego lines (75%), 18 needed; run with --ignored"]
 fn tusimple_frames_reach_the_target() {
     let score = tusimple_score();
     assert!(
@@ -345,10 +345,10 @@ fn tusimple_frames_reach_the_target() {
 
 #[test]
 fn tusimple_frames_keep_their_level() {
-    // A guard against regressions, not the target (the ignored test above): 11 of 20 when the
-    // settings were written.
+    // A guard against regressions, not the target (the ignored test above): 15 of 20 when the
+    // settings were written; neighbouring settings give 13 to 15.
     let score = tusimple_score();
-    assert!(score.matched >= 10, "{}", score.line("TuSimple"));
+    assert!(score.matched >= 13, "{}", score.line("TuSimple"));
 }
 
 #[test]

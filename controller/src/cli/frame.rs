@@ -174,8 +174,7 @@ pub fn frames(
     settings: Option<&Path>,
     out_dir: &Path,
     repeat: usize,
-    lanes_out: Option<&Path>,
-    h_samples: Option<&str>,
+    (lanes_out, h_samples, beyond_m): (Option<&Path>, Option<&str>, f64),
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let mut p = pipeline(camera, settings)?;
@@ -262,7 +261,7 @@ pub fn frames(
                         .map(|fit| {
                             // TuSimple's convention: whole pixels, -2 where not seen.
                             let xs: Vec<String> = p
-                                .line_in_image(fit, &rows, f64::INFINITY)
+                                .line_in_image(fit, &rows, beyond_m)
                                 .iter()
                                 .map(|x| format!("{}", x.map_or(-2.0, f64::round)))
                                 .collect();

@@ -71,6 +71,10 @@ pub enum Command {
         /// The image rows of the predictions, comma-separated (default: every 10th row).
         #[arg(long)]
         h_samples: Option<String>,
+        /// Draw each line this far past its farthest seen window, metres (about one dash and
+        /// gap, which labels draw through; what lane-vision's real-image test scores).
+        #[arg(long, default_value_t = 10.0)]
+        beyond_m: f64,
     },
     /// Write test frames drawn through a camera model: a straight line at a lateral offset (to
     /// bench-test `vpt run` and the CAN path without a camera).
@@ -374,14 +378,14 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             repeat,
             lanes_out,
             h_samples,
+            beyond_m,
         } => frame::frames(
             &dir,
             &camera,
             pipeline.as_deref(),
             &out_dir,
             repeat,
-            lanes_out.as_deref(),
-            h_samples.as_deref(),
+            (lanes_out.as_deref(), h_samples.as_deref(), beyond_m),
             out,
         ),
         Command::Synth {

@@ -416,6 +416,12 @@ impl LineTracker {
         let m = view.config().m_per_px;
         let col_of = |x: f64| (x - view.config().left_m) / m - 0.5;
         self.windows.clear();
+        if cfg.peak_m.is_some() {
+            // The widest window (slope capped at 1.5), so that no later frame allocates.
+            let widest = ((cfg.width_m + band_h * m * 1.5) / m).ceil() as usize + 2;
+            self.columns.clear();
+            self.columns.reserve(widest.min(w + 1));
+        }
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
         for band in 0..bands {

@@ -33,16 +33,46 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn frames_after_the_first_allocate_nothing() {
+    frames_allocate_nothing(PipelineConfig::default());
+}
+
+#[test]
+fn frames_allocate_nothing_with_every_option_on() {
+    // Ridge votes, area samples, peak strips, outliers, anchors, re-acquisition, fallback.
+    let mut cfg = PipelineConfig::default();
+    cfg.birdseye.samples = 2;
+    cfg.thresholds.ridge = Some(lane_vision::track::Ridge {
+        offset_m: 0.2,
+        min_contrast: 30,
+        only: true,
+    });
+    cfg.windows.peak_m = Some(0.3);
+    cfg.windows.outlier_m = Some(0.1);
+    cfg.windows.anchor_m = Some(1.0);
+    cfg.windows.reacquire_frames = 2;
+    cfg.fallback = true;
+    frames_allocate_nothing(cfg);
+}
+
+/// Twenty frames after a first, a fifth of them black (lost lines, re-acquired after).
+fn frames_allocate_nothing(cfg: PipelineConfig) {
     let text = std::fs::read_to_string("cameras/park.ron").expect("camera");
     let cam = Camera::from_ron(&text, "park.ron").expect("camera");
-    let line = draw_lines(&cam, &|y| vec![0.2 + 0.02 * y, -1.5, 2.0]);
+    // A line that slants more and more across the view from frame to frame: wider windows.
+    let frames: Vec<_> = (0..20)
+        .map(|k| {
+            let s = 0.02 + 0.01 * f64::from(k);
+            draw_lines(&cam, &|y| vec![0.2 + s * y, -1.5, 2.0])
+        })
+        .collect();
+    let line = &frames[0];
     let black = lane_vision::image::Rgb::new(320, 240);
-    let mut p = LanePipeline::new(cam, PipelineConfig::default()).expect("pipeline");
+    let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
     p.process(&line).expect("frame");
     let before = ALLOCATIONS.with(Cell::get);
     let mut seen = 0;
-    for k in 0..20 {
-        let img = if k % 5 == 4 { &black } else { &line };
+    for (k, line) in frames.iter().enumerate() {
+        let img = if k % 5 == 4 { &black } else { line };
         let r = p.process(img).expect("frame");
         seen += u32::from(!r.measurement.lost);
     }

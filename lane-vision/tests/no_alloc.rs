@@ -68,7 +68,7 @@ fn frames_allocate_nothing(cfg: PipelineConfig) {
     let line = &frames[0];
     let black = lane_vision::image::Rgb::new(320, 240);
     let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
-    p.process(&line).expect("frame");
+    p.process(line).expect("frame");
     let before = ALLOCATIONS.with(Cell::get);
     let mut seen = 0;
     for (k, line) in frames.iter().enumerate() {

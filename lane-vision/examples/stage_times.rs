@@ -3,6 +3,7 @@
 //! `cargo run --release -p lane-vision --example stage_times [FRAMES [CAMERA PIPELINE]]`
 //! (camera and pipeline settings as RON files; the park camera and the defaults otherwise).
 
+use lane_vision::pipeline::StageTimes;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn main() {
@@ -32,32 +33,12 @@ fn main() {
     let mut t: [Vec<f64>; 6] = Default::default();
     for _ in 0..frames {
         let s = p.process(&img).expect("frame").times;
-        for (k, v) in [
-            s.warp_s,
-            s.channels_s,
-            s.clahe_s,
-            s.vote_s,
-            s.track_s,
-            s.total_s(),
-        ]
-        .into_iter()
-        .enumerate()
-        {
+        for (k, v) in s.seconds().into_iter().enumerate() {
             t[k].push(v * 1e6);
         }
     }
     println!("stage        min us  median us");
-    for (name, v) in [
-        "warp",
-        "channels",
-        "clahe x3",
-        "votes",
-        "track+fit",
-        "whole",
-    ]
-    .iter()
-    .zip(&mut t)
-    {
+    for (name, v) in StageTimes::NAMES.iter().zip(&mut t) {
         v.sort_by(f64::total_cmp);
         println!("{name:<10} {:>8.1} {:>10.1}", v[0], v[v.len() / 2]);
     }

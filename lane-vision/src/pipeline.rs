@@ -109,6 +109,29 @@ pub struct StageTimes {
 }
 
 impl StageTimes {
+    /// Names of the stages of [`StageTimes::seconds`], in its order.
+    pub const NAMES: [&'static str; 6] = [
+        "warp",
+        "channels",
+        "clahe x3",
+        "votes",
+        "track+fit",
+        "total",
+    ];
+
+    /// Each stage's time and the whole frame's, seconds, in the order of [`StageTimes::NAMES`].
+    #[must_use]
+    pub fn seconds(&self) -> [f64; 6] {
+        [
+            self.warp_s,
+            self.channels_s,
+            self.clahe_s,
+            self.vote_s,
+            self.track_s,
+            self.total_s(),
+        ]
+    }
+
     /// The whole frame.
     #[must_use]
     pub fn total_s(&self) -> f64 {

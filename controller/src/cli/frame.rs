@@ -227,17 +227,7 @@ pub fn frames(
                 .process(&img)
                 .map_err(|e| usage(format!("{}: {e}", f.display())))?;
             let t = r.times;
-            for (k, v) in [
-                t.warp_s,
-                t.channels_s,
-                t.clahe_s,
-                t.vote_s,
-                t.track_s,
-                t.total_s(),
-            ]
-            .into_iter()
-            .enumerate()
-            {
+            for (k, v) in t.seconds().into_iter().enumerate() {
                 times[k].push(v);
             }
             if pass == 0 {
@@ -288,17 +278,7 @@ pub fn frames(
     }
     writeln!(out, "{n} frames; measurements in {}", csv_path.display()).map_err(Error::stdio)?;
     writeln!(out, "stage        median ms   p99 ms   max ms").map_err(Error::stdio)?;
-    for (name, v) in [
-        "warp",
-        "channels",
-        "clahe x3",
-        "votes",
-        "track+fit",
-        "total",
-    ]
-    .iter()
-    .zip(&times)
-    {
+    for (name, v) in lane_vision::pipeline::StageTimes::NAMES.iter().zip(&times) {
         let (m, p99, x) = stats(v);
         writeln!(
             out,

@@ -208,8 +208,28 @@ impl BirdsEye {
         dst.resize(self.width, self.height);
         let stride = src.width * 3;
         let taps = self.taps;
+        // One bilinear sample, all three channels, in 1/65536: the two-step blend expanded,
+        // the same integers with four products a pixel.
+        let sample = |i: u32, (wx, wy): (u16, u16)| -> [u32; 3] {
+            let base = 3 * i as usize;
+            let (wx, wy) = (u32::from(wx), u32::from(wy));
+            let w = [
+                (256 - wx) * (256 - wy),
+                wx * (256 - wy),
+                (256 - wx) * wy,
+                wx * wy,
+            ];
+            let (top, bottom) = (&src.data[base..base + 6], &src.data[base + stride..][..6]);
+            let channel = |ch: usize| {
+                u32::from(top[ch]) * w[0]
+                    + u32::from(top[ch + 3]) * w[1]
+                    + u32::from(bottom[ch]) * w[2]
+                    + u32::from(bottom[ch + 3]) * w[3]
+            };
+            [channel(0), channel(1), channel(2)]
+        };
         if taps == 1 {
-            for (out, (&i, &(wx, wy))) in dst
+            for (out, (&i, &w)) in dst
                 .data
                 .chunks_exact_mut(3)
                 .zip(self.index.iter().zip(&self.weight))
@@ -218,60 +238,28 @@ impl BirdsEye {
                     out.fill(0);
                     continue;
                 }
-                let base = 3 * i as usize;
-                let (wx, wy) = (u32::from(wx), u32::from(wy));
-                // The two-step blend expanded: the same integers, four products a pixel.
-                let w = [
-                    (256 - wx) * (256 - wy),
-                    wx * (256 - wy),
-                    (256 - wx) * wy,
-                    wx * wy,
-                ];
-                let (top, bottom) = (&src.data[base..base + 6], &src.data[base + stride..][..6]);
-                for (ch, o) in out.iter_mut().enumerate() {
-                    let sum = u32::from(top[ch]) * w[0]
-                        + u32::from(top[ch + 3]) * w[1]
-                        + u32::from(bottom[ch]) * w[2]
-                        + u32::from(bottom[ch + 3]) * w[3];
-                    *o = ((sum + (1 << 15)) >> 16) as u8;
+                for (o, v) in out.iter_mut().zip(sample(i, w)) {
+                    *o = ((v + (1 << 15)) >> 16) as u8;
                 }
             }
             return Ok(());
         }
-        // Bilinear in 1/65536 per sample, summed over the pixel's samples, rounded once.
-        let (shift, half) = (
-            16 + taps.trailing_zeros(),
-            1u32 << (15 + taps.trailing_zeros()),
-        );
+        // The pixel's samples summed, rounded once (at most 64 x 255 x 2^16 < 2^32).
+        let d = (taps as u32) << 16;
         for (k, out) in dst.data.chunks_exact_mut(3).enumerate() {
-            if self.index[k * taps] == INVALID {
+            let taps = k * taps..(k + 1) * taps;
+            if self.index[taps.start] == INVALID {
                 out.fill(0);
                 continue;
             }
             let mut sum = [0u32; 3];
-            for t in k * taps..(k + 1) * taps {
-                let base = 3 * self.index[t] as usize;
-                let (wx, wy) = self.weight[t];
-                let (wx, wy) = (u32::from(wx), u32::from(wy));
-                for (ch, acc) in sum.iter_mut().enumerate() {
-                    let p00 = u32::from(src.data[base + ch]);
-                    let p01 = u32::from(src.data[base + 3 + ch]);
-                    let p10 = u32::from(src.data[base + stride + ch]);
-                    let p11 = u32::from(src.data[base + stride + 3 + ch]);
-                    let top = p00 * (256 - wx) + p01 * wx;
-                    let bottom = p10 * (256 - wx) + p11 * wx;
-                    *acc += top * (256 - wy) + bottom * wy;
+            for t in taps {
+                for (acc, v) in sum.iter_mut().zip(sample(self.index[t], self.weight[t])) {
+                    *acc += v;
                 }
             }
-            if taps.is_power_of_two() {
-                for (o, acc) in out.iter_mut().zip(sum) {
-                    *o = ((acc + half) >> shift) as u8;
-                }
-            } else {
-                let d = (taps as u32) << 16;
-                for (o, acc) in out.iter_mut().zip(sum) {
-                    *o = ((acc + d / 2) / d) as u8;
-                }
+            for (o, acc) in out.iter_mut().zip(sum) {
+                *o = ((acc + d / 2) / d) as u8;
             }
         }
         Ok(())

@@ -84,6 +84,15 @@ impl Score {
         }
     }
 
+    /// The target: at least 90% of the labelled ego lines matched.
+    fn assert_target(&self, name: &str) {
+        assert!(
+            self.matched as f64 >= 0.9 * self.labels as f64,
+            "{}",
+            self.line(name)
+        );
+    }
+
     fn line(&self, name: &str) -> String {
         format!(
             "{name}: {} frames, {}/{} ego lines matched ({:.1}%), accuracy {:.3}, FP {}, FN {}",
@@ -175,12 +184,7 @@ fn culane_score() -> Score {
 fn culane_sequence_reaches_the_target() {
     // 142 of 156 when the settings were written (141 needed); neighbouring settings give 124 to
     // 142 (README), so a change anywhere in the pipeline can move this by a few lines.
-    let score = culane_score();
-    assert!(
-        score.matched as f64 >= 0.9 * score.labels as f64,
-        "{}",
-        score.line("CULane")
-    );
+    culane_score().assert_target("CULane");
 }
 
 /// For a person tuning: the vote image with the windows (seen 255, predicted 128) and the
@@ -335,12 +339,7 @@ fn tusimple_score() -> Score {
 #[test]
 #[ignore = "target not reached: 15 of 20 ego lines (75%), 18 needed; run with --ignored"]
 fn tusimple_frames_reach_the_target() {
-    let score = tusimple_score();
-    assert!(
-        score.matched as f64 >= 0.9 * score.labels as f64,
-        "{}",
-        score.line("TuSimple")
-    );
+    tusimple_score().assert_target("TuSimple");
 }
 
 #[test]

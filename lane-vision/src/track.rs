@@ -588,9 +588,6 @@ pub struct LineFit {
     pub windows_seen: usize,
     /// Weighted RMS residual of the window centres, metres.
     pub residual_m: f64,
-    /// Nearest ground the seen windows cover (the near edge of the nearest one's band),
-    /// metres ahead: short of it the fit is an extrapolation.
-    pub seen_near_m: f64,
     /// Farthest ground the seen windows cover, metres ahead.
     pub seen_far_m: f64,
 }
@@ -671,9 +668,7 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
     } else {
         0.0
     };
-    let (lo, hi) = seen().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), w| {
-        (lo.min(w.y_m), hi.max(w.y_m))
-    });
+    let farthest = seen().map(|w| w.y_m).fold(f64::NEG_INFINITY, f64::max);
     if coefficients.iter().any(|v| !v.is_finite()) {
         return None;
     }
@@ -685,8 +680,7 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
         scale,
         windows_seen: n,
         residual_m: 0.0,
-        seen_near_m: lo - half_band,
-        seen_far_m: hi + half_band,
+        seen_far_m: farthest + half_band,
     };
     let ss: f64 = seen()
         .map(|w| w.pixels as f64 * (w.x_m - result.x_at(w.y_m)).powi(2))

@@ -4,7 +4,7 @@
 //! clipped count spread evenly with the remainder on every `256 / residual`-th bin, cumulative
 //! look-up tables scaled by `255 / tile area`, and bilinear interpolation between the four
 //! nearest tiles' tables. The blend is done in integers with weights in 1/2048 rather than in
-//! OpenCV's floats (a third of the time): every pixel is within one grey level of OpenCV's and
+//! OpenCV's floats (CLAHE x3 on the bench frame: 340 us, 400 with the float blend): every pixel is within one grey level of OpenCV's and
 //! 97.6-99.5% are equal (`tests/opencv.rs`). Hand-written: imageproc has global equalisation
 //! only.
 

@@ -93,8 +93,8 @@ pub fn vote(
         }
         return;
     }
-    // Inside, where the four background pixels are in the image: the same rule as row slices,
-    // which the compiler vectorises; pixels beside invalid ones are marked and done by `general`.
+    // Inside, where the four background pixels are in the image: the same rule over row slices
+    // (no per-pixel index arithmetic or bounds checks); pixels beside invalid ones are marked and done by `general`.
     const REDO: u8 = u8::MAX;
     let span = w - 2 * o;
     for row in 0..h {

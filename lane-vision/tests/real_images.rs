@@ -345,7 +345,7 @@ fn tusimple_frames_reach_the_target() {
 #[test]
 fn tusimple_frames_keep_their_level() {
     // A guard against regressions, not the target (the ignored test above): 15 of 20 when the
-    // settings were written; neighbouring settings give 13 to 15.
+    // settings were written; neighbouring settings give 12 to 15.
     let score = tusimple_score();
     assert!(score.matched >= 13, "{}", score.line("TuSimple"));
 }

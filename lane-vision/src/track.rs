@@ -718,13 +718,16 @@ mod tests {
         out
     }
 
+    /// The ridge test of the shuttle's settings: 40 levels over the ground 0.2 m either side.
+    const RIDGE: Ridge = Ridge {
+        offset_m: 0.2,
+        min_contrast: 40,
+        only: true,
+    };
+
     #[test]
     fn the_ridge_test_finds_dim_paint_and_ignores_bright_flat_ground() {
-        let ridge = Ridge {
-            offset_m: 0.2,
-            min_contrast: 40,
-            only: true,
-        };
+        let ridge = RIDGE;
         // Paint in shadow: 120 on 50, under every absolute threshold.
         let (c, valid) = scene(50, 120, 0);
         assert!(votes(&c, &valid, None).data.iter().all(|&v| v == 0));
@@ -796,11 +799,7 @@ mod tests {
 
     #[test]
     fn a_stripe_along_the_view_edge_votes_from_its_inner_side() {
-        let ridge = Ridge {
-            offset_m: 0.2,
-            min_contrast: 40,
-            only: true,
-        };
+        let ridge = RIDGE;
         // The columns left of the stripe's left background pixel are outside the view.
         let (c, valid) = scene(50, 120, 15);
         let v = votes(&c, &valid, Some(ridge));

@@ -270,10 +270,34 @@ fn culane_pictures() {
     }
 }
 
-/// The two labelled lines nearest the image centre at their lowest rows, left then right: the
-/// ego lane.
-fn ego_lines(lanes: &[Vec<Option<f64>>], centre_px: f64) -> Vec<Vec<Option<f64>>> {
-    let bottom = |l: &Vec<Option<f64>>| l.iter().rev().flatten().next().copied();
+/// The two labelled lines nearest the image centre at the bottom row, left then right: the ego
+/// lane. A line that ends higher up (a road edge leaving the image's side) is extended to the
+/// bottom row along the straight line through its lowest five points, so that it is compared
+/// where the ego lane's lines are, not at its last labelled row.
+fn ego_lines(lanes: &[Vec<Option<f64>>], rows: &[f64], centre_px: f64) -> Vec<Vec<Option<f64>>> {
+    let bottom_row = rows.iter().copied().fold(f64::MIN, f64::max);
+    let bottom = |l: &Vec<Option<f64>>| -> Option<f64> {
+        let pts: Vec<(f64, f64)> = l
+            .iter()
+            .zip(rows)
+            .filter_map(|(x, &y)| x.map(|x| (x, y)))
+            .collect();
+        let low = &pts[pts.len().saturating_sub(5)..];
+        match low {
+            [] => None,
+            [(x, _)] => Some(*x),
+            _ => {
+                let n = low.len() as f64;
+                let (my, mx) = (
+                    low.iter().map(|p| p.1).sum::<f64>() / n,
+                    low.iter().map(|p| p.0).sum::<f64>() / n,
+                );
+                let syy: f64 = low.iter().map(|p| (p.1 - my).powi(2)).sum();
+                let sxy: f64 = low.iter().map(|p| (p.1 - my) * (p.0 - mx)).sum();
+                Some(mx + sxy / syy * (bottom_row - my))
+            }
+        }
+    };
     let left = lanes
         .iter()
         .filter(|l| bottom(l).is_some_and(|x| x < centre_px))
@@ -313,7 +337,7 @@ fn tusimple_score() -> Score {
                     .collect()
             })
             .collect();
-        let labels = ego_lines(&lanes, 640.0);
+        let labels = ego_lines(&lanes, &rows, 640.0);
         let img = Rgb::load(&dir.join(v["raw_file"].as_str().expect("raw_file"))).expect("image");
         let mut p = pipeline("tusimple.ron", "tusimple-pipeline.ron");
         let small: Vec<f64> = rows.iter().map(|r| r / 2.5).collect();
@@ -337,15 +361,15 @@ fn tusimple_score() -> Score {
 }
 
 #[test]
-#[ignore = "target not reached: 15 of 20 ego lines (75%), 18 needed; run with --ignored"]
+#[ignore = "target not reached: 16 of 20 ego lines (80%), 18 needed; run with --ignored"]
 fn tusimple_frames_reach_the_target() {
     tusimple_score().assert_target("TuSimple");
 }
 
 #[test]
 fn tusimple_frames_keep_their_level() {
-    // A guard against regressions, not the target (the ignored test above): 15 of 20 when the
-    // settings were written; neighbouring settings give 12 to 15.
+    // A guard against regressions, not the target (the ignored test above): 16 of 20 when the
+    // settings were written; neighbouring settings give 12 to 16.
     let score = tusimple_score();
     assert!(score.matched >= 13, "{}", score.line("TuSimple"));
 }

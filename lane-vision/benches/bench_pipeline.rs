@@ -24,13 +24,17 @@ fn bench(c: &mut Criterion) {
     let img = frame(&cam);
     let cfg = PipelineConfig::default();
     let view = BirdsEye::new(&cam, cfg.birdseye).expect("view");
+    // Each stage's input made beforehand, so that a filtered run (`cargo bench -- clahe`)
+    // times a real frame, not the empty images of stages it skipped.
     let mut bird = Rgb::default();
+    view.warp(&img, &mut bird).expect("warp");
     let mut g = c.benchmark_group("lane_pipeline");
     g.bench_function("warp", |b| {
         b.iter(|| view.warp(black_box(&img), &mut bird).expect("warp"))
     });
     let tables = ChannelTables::new(false);
     let (mut lb, mut hv, mut hl) = (Gray::default(), Gray::default(), Gray::default());
+    channels(&bird, &mut lb, &mut hv, &mut hl, &tables);
     g.bench_function("channels", |b| {
         b.iter(|| channels(black_box(&bird), &mut lb, &mut hv, &mut hl, &tables))
     });

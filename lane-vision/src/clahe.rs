@@ -139,7 +139,7 @@ impl Clahe {
                 }
                 let lut = &mut self.luts[j * tx + i];
                 for (&c, out) in hist.iter().zip(lut.iter_mut()) {
-                    *out = round_half_even(c as f32 * lut_scale).clamp(0.0, 255.0) as u8;
+                    *out = rounded_level(c as f32 * lut_scale);
                 }
             }
         }
@@ -168,6 +168,8 @@ impl Clahe {
             for ((&v, o), &(tx1, tx2, xa)) in row.iter().zip(out.iter_mut()).zip(&self.columns) {
                 let v = usize::from(v);
                 let l = |lut: &[u8; 256]| u32::from(lut[v]);
+                // `min` tells the compiler the index is in the row: no bounds check a pixel.
+                let (tx1, tx2) = (tx1.min(tx - 1), tx2.min(tx - 1));
                 let top = l(&upper[tx1]) * (ONE - xa) + l(&upper[tx2]) * xa;
                 let bottom = l(&lower[tx1]) * (ONE - xa) + l(&lower[tx2]) * xa;
                 // At most 255 * 2^22 < 2^30.
@@ -184,13 +186,15 @@ const ONE: u32 = 1 << SHIFT;
 /// One half of the blend's unit, for rounding.
 const HALF: u32 = 1 << (2 * SHIFT - 1);
 
-/// Rounds a float in 0..2^22 to the nearest integer, halves to even (OpenCV's `cvRound` in the
-/// default rounding mode): adding and removing 2^23 leaves no fraction bits to the sum. Unlike
-/// `f32::round_ties_even`, which is a library call on CPUs without SSE4.1, this is two adds.
+/// `x` (a table entry before rounding) as a grey level: rounded half to even (OpenCV's
+/// `cvRound` in the default rounding mode) and clamped to 0..=255. Adding 2^23 leaves the
+/// rounded integer in the mantissa, read from the bits: integer steps that vectorise, where
+/// `f32::round_ties_even` is a library call on CPUs without SSE4.1 and a float-to-u8 cast a
+/// scalar conversion per entry.
 #[inline]
-fn round_half_even(x: f32) -> f32 {
+fn rounded_level(x: f32) -> u8 {
     const TWO_23: f32 = 8_388_608.0;
-    (x + TWO_23) - TWO_23
+    ((x.max(0.0) + TWO_23).to_bits() & 0x007F_FFFF).min(255) as u8
 }
 
 #[cfg(test)]
@@ -198,20 +202,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rounding_is_half_to_even_like_opencv() {
+    fn levels_are_rounded_half_to_even_like_opencv_and_clamped() {
         for (x, r) in [
-            (0.5, 0.0),
-            (1.5, 2.0),
-            (2.5, 2.0),
-            (254.5, 254.0),
-            (3.49, 3.0),
-            (3.51, 4.0),
+            (0.5, 0),
+            (1.5, 2),
+            (2.5, 2),
+            (254.5, 254),
+            (255.5, 255),
+            (3.49, 3),
+            (3.51, 4),
+            (300.0, 255),
+            (-0.2, 0),
         ] {
-            assert_eq!(round_half_even(x), r, "{x}");
+            assert_eq!(rounded_level(x), r, "{x}");
         }
-        for k in 0..=2550 {
+        for k in 0..=2600 {
             let x = k as f32 * 0.1;
-            assert_eq!(round_half_even(x), x.round_ties_even(), "{x}");
+            let want = x.round_ties_even().clamp(0.0, 255.0) as u8;
+            assert_eq!(rounded_level(x), want, "{x}");
         }
     }
 

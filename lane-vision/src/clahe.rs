@@ -40,6 +40,10 @@ pub struct Clahe {
     luts: Vec<[u8; 256]>,
     /// Per column: (tile 1, tile 2, weight of tile 2 in 1/2048) of the interpolation.
     columns: Vec<(usize, usize, u32)>,
+    /// The same per row.
+    rows: Vec<(usize, usize, u32)>,
+    /// The image size `columns` and `rows` are for.
+    sized_for: (usize, usize),
 }
 
 /// OpenCV's BORDER_REFLECT_101 index into `0..n`.
@@ -69,6 +73,8 @@ impl Clahe {
             config,
             luts: vec![[0; 256]; config.tiles_x * config.tiles_y],
             columns: Vec::new(),
+            rows: Vec::new(),
+            sized_for: (0, 0),
         }
     }
 
@@ -157,11 +163,17 @@ impl Clahe {
                 (a * ONE as f32).round() as u32,
             )
         };
-        self.columns.clear();
-        self.columns
-            .extend((0..w).map(|x| tile(x as f32 * inv_tw - 0.5, tx)));
-        for y in 0..h {
-            let (ty1, ty2, ya) = tile(y as f32 * inv_th - 0.5, ty);
+        if self.sized_for != (w, h) {
+            // Once per image size (floor and round are library calls here).
+            self.columns.clear();
+            self.columns
+                .extend((0..w).map(|x| tile(x as f32 * inv_tw - 0.5, tx)));
+            self.rows.clear();
+            self.rows
+                .extend((0..h).map(|y| tile(y as f32 * inv_th - 0.5, ty)));
+            self.sized_for = (w, h);
+        }
+        for (y, &(ty1, ty2, ya)) in self.rows.iter().enumerate() {
             let (upper, lower) = (&self.luts[ty1 * tx..][..tx], &self.luts[ty2 * tx..][..tx]);
             let row = &src.data[y * w..(y + 1) * w];
             let out = &mut dst.data[y * w..(y + 1) * w];

@@ -105,19 +105,30 @@ impl Clahe {
             for i in 0..tx {
                 // Tiles hold a few hundred pixels: one histogram, and every pass over its 256
                 // bins free of branches, so that they vectorise.
-                let mut hist = [0u32; 256];
+                // Two histograms, for even and odd pixels, summed after: equal neighbours (a
+                // smooth view has many) then do not wait on each other's increment.
+                let (mut hist, mut odd) = ([0u32; 256], [0u32; 256]);
                 let (x0, x1) = (i * tw, (i + 1) * tw);
                 let inside = x1.min(w);
                 for y in j * th..(j + 1) * th {
                     let sy = reflect101(y as isize, h);
                     let row = &src.data[sy * w..(sy + 1) * w];
-                    for &v in &row[x0.min(inside)..inside] {
+                    let pixels = &row[x0.min(inside)..inside];
+                    let mut pairs = pixels.chunks_exact(2);
+                    for p in &mut pairs {
+                        hist[usize::from(p[0])] += 1;
+                        odd[usize::from(p[1])] += 1;
+                    }
+                    for &v in pairs.remainder() {
                         hist[usize::from(v)] += 1;
                     }
                     // Columns of the padding, reflected.
                     for x in x0.max(inside)..x1 {
                         hist[usize::from(row[reflect101(x as isize, w)])] += 1;
                     }
+                }
+                for (a, b) in hist.iter_mut().zip(odd) {
+                    *a += b;
                 }
                 if clip > 0 {
                     let clip = clip as u32;

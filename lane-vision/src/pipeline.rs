@@ -11,7 +11,7 @@ use crate::clahe::{Clahe, ClaheConfig};
 use crate::color::{channels, ChannelTables};
 use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig};
-use crate::track::{fit, vote, LineFit, LineTracker, Thresholds, WindowConfig};
+use crate::track::{fit, vote, LineFit, LineTracker, Ridge, Thresholds, WindowConfig};
 use crate::LaneMeasurement;
 
 /// A painted line the pipeline tracks.
@@ -160,6 +160,8 @@ pub struct LanePipeline {
     raw: [Gray; 3],
     eq: [Gray; 3],
     votes: Gray,
+    /// Votes at [`Ridge::retry_contrast`], made when a line starting up needs them.
+    retry_votes: Gray,
     trackers: Vec<LineTracker>,
     fits: Vec<Option<LineFit>>,
     tracked: usize,
@@ -195,6 +197,11 @@ impl LanePipeline {
             raw: Default::default(),
             eq: Default::default(),
             votes: Gray::default(),
+            // Sized now, so that the first frame that needs it does not allocate.
+            retry_votes: match config.thresholds.ridge.and_then(|r| r.retry_contrast) {
+                Some(_) => Gray::new(view.size().0, view.size().1),
+                None => Gray::default(),
+            },
             trackers: config
                 .lines
                 .iter()
@@ -338,10 +345,45 @@ impl LanePipeline {
         times.vote_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let min_vote = self.config.thresholds.min_vote;
-        for tracker in &mut self.trackers {
-            tracker.track(&self.votes, &self.view, &self.config.windows, min_vote);
-        }
         let windows = &self.config.windows;
+        let retry = self
+            .config
+            .thresholds
+            .ridge
+            .and_then(|r| r.retry_contrast.map(|c| (r, c)));
+        let mut retry_votes_made = false;
+        for tracker in &mut self.trackers {
+            let (fresh, unseen) = (tracker.is_fresh(), tracker.unseen_frames());
+            tracker.track(&self.votes, &self.view, windows, min_vote);
+            let Some((ridge, contrast)) = retry else {
+                continue;
+            };
+            let seen = tracker.windows().iter().filter(|w| w.seen).count();
+            if !fresh || seen >= windows.min_windows {
+                continue;
+            }
+            if !retry_votes_made {
+                let t = Thresholds {
+                    ridge: Some(Ridge {
+                        min_contrast: contrast,
+                        ..ridge
+                    }),
+                    ..self.config.thresholds
+                };
+                vote(
+                    &self.eq[0],
+                    &self.eq[1],
+                    &self.eq[2],
+                    self.view.valid(),
+                    &t,
+                    self.view.config().m_per_px,
+                    &mut self.retry_votes,
+                );
+                retry_votes_made = true;
+            }
+            tracker.restart(unseen);
+            tracker.track(&self.retry_votes, &self.view, windows, min_vote);
+        }
         for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
             *slot = fit(tracker, k, self.config.degree);
             if let Some(max_m) = windows.outlier_m {

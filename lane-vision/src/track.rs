@@ -39,6 +39,12 @@ pub struct Ridge {
     /// area, like asphalt in the headlights' hot spot, then gives no votes.
     #[serde(default)]
     pub only: bool,
+    /// A line not found at `min_contrast` when it starts up (the first frame, or after it was
+    /// forgotten) is searched for again in the same frame with this lower contrast: faint paint
+    /// and Botts' dots, where a frame's clear lines would pick up texture at so low a level.
+    /// `None` (the default): no second search.
+    #[serde(default)]
+    pub retry_contrast: Option<u8>,
 }
 
 impl Default for Thresholds {
@@ -366,6 +372,25 @@ impl LineTracker {
     pub fn reset(&mut self) {
         self.filters.iter_mut().for_each(|f| *f = None);
         self.unseen_frames = 0;
+    }
+
+    /// Whether the line has no filters: the next frame starts it up.
+    #[must_use]
+    pub fn is_fresh(&self) -> bool {
+        self.filters.iter().all(Option::is_none)
+    }
+
+    /// Frames in a row in which too few windows saw the line.
+    #[must_use]
+    pub fn unseen_frames(&self) -> usize {
+        self.unseen_frames
+    }
+
+    /// Undoes a start-up that found too little, for a second one in the same frame: the
+    /// filters forgotten and the count of unseen frames put back to `unseen_frames`.
+    pub fn restart(&mut self, unseen_frames: usize) {
+        self.filters.iter_mut().for_each(|f| *f = None);
+        self.unseen_frames = unseen_frames;
     }
 
     /// Places every window on `x_at(y)` (metres at distance `y`) with a fresh filter: a line
@@ -723,6 +748,7 @@ mod tests {
         offset_m: 0.2,
         min_contrast: 40,
         only: true,
+        retry_contrast: None,
     };
 
     #[test]
@@ -774,6 +800,7 @@ mod tests {
                 offset_m: 0.1,
                 min_contrast: 30,
                 only,
+                retry_contrast: None,
             };
             let t = Thresholds {
                 lab_b: 200,

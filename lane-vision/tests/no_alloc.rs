@@ -38,13 +38,15 @@ fn frames_after_the_first_allocate_nothing() {
 
 #[test]
 fn frames_allocate_nothing_with_every_option_on() {
-    // Ridge votes, area samples, peak strips, outliers, anchors, re-acquisition, fallback.
+    // Ridge votes with a second search, area samples, peak strips, outliers, anchors,
+    // re-acquisition, fallback.
     let mut cfg = PipelineConfig::default();
     cfg.birdseye.samples = 2;
     cfg.thresholds.ridge = Some(lane_vision::track::Ridge {
         offset_m: 0.2,
         min_contrast: 30,
         only: true,
+        retry_contrast: Some(20),
     });
     cfg.windows.peak_m = Some(0.3);
     cfg.windows.outlier_m = Some(0.1);
@@ -54,7 +56,8 @@ fn frames_allocate_nothing_with_every_option_on() {
     frames_allocate_nothing(cfg);
 }
 
-/// Twenty frames after a first, a fifth of them black (lost lines, re-acquired after).
+/// Twenty frames after a first, a fifth of them black (lost lines, re-acquired after), the
+/// lines forgotten before one of them.
 fn frames_allocate_nothing(cfg: PipelineConfig) {
     let text = std::fs::read_to_string("cameras/park.ron").expect("camera");
     let cam = Camera::from_ron(&text, "park.ron").expect("camera");
@@ -73,6 +76,10 @@ fn frames_allocate_nothing(cfg: PipelineConfig) {
     let mut seen = 0;
     for (k, line) in frames.iter().enumerate() {
         let img = if k % 5 == 4 { &black } else { line };
+        if k == 9 {
+            // Lines starting up in a black frame: the second search runs.
+            p.reset();
+        }
         let r = p.process(img).expect("frame");
         seen += u32::from(!r.measurement.lost);
     }

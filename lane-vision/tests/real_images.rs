@@ -361,17 +361,11 @@ fn tusimple_score() -> Score {
 }
 
 #[test]
-#[ignore = "target not reached: 16 of 20 ego lines (80%), 18 needed; run with --ignored"]
 fn tusimple_frames_reach_the_target() {
+    // 18 of 20 when the settings were written (18 needed): the second search at a lower
+    // contrast finds the Botts' dots of 14900 and 8260; neighbouring settings give 15 to 18
+    // (README), so this margin is thin too.
     tusimple_score().assert_target("TuSimple");
-}
-
-#[test]
-fn tusimple_frames_keep_their_level() {
-    // A guard against regressions, not the target (the ignored test above): 16 of 20 when the
-    // settings were written; neighbouring settings give 12 to 16.
-    let score = tusimple_score();
-    assert!(score.matched >= 13, "{}", score.line("TuSimple"));
 }
 
 #[test]

@@ -333,3 +333,92 @@ fn a_line_is_drawn_in_the_image_as_far_as_it_was_seen() {
         }
     }
 }
+
+/// A frame with a bright line at x = -1 m and a faint one at x = +1 m: the faint one's pixels
+/// lie `alpha` of the way from the asphalt to the paint.
+fn bright_and_faint(cam: &Camera, alpha: f64) -> Rgb {
+    let bright = draw(cam, &|_| vec![-1.0]);
+    let both = draw(cam, &|_| vec![-1.0, 1.0]);
+    let mut img = bright.clone();
+    for ((o, &b), &p) in img.data.iter_mut().zip(&bright.data).zip(&both.data) {
+        *o = (f64::from(b) + alpha * (f64::from(p) - f64::from(b))).round() as u8;
+    }
+    img
+}
+
+/// Two lines at -+1 m found by the ridge test alone (40 levels), `retry` as its second search.
+fn ridge_pair(retry: Option<u8>) -> PipelineConfig {
+    let mut cfg = PipelineConfig {
+        lines: vec![
+            LineConfig {
+                name: "left".into(),
+                start_x_m: -1.0,
+                offset_m: 0.0,
+            },
+            LineConfig {
+                name: "right".into(),
+                start_x_m: 1.0,
+                offset_m: 0.0,
+            },
+        ],
+        track: "left".into(),
+        ..PipelineConfig::default()
+    };
+    cfg.thresholds.min_vote = 1;
+    cfg.thresholds.ridge = Some(lane_vision::track::Ridge {
+        offset_m: 0.2,
+        min_contrast: 40,
+        only: true,
+        retry_contrast: retry,
+    });
+    cfg
+}
+
+#[test]
+fn a_faint_line_is_found_by_the_second_search_and_a_clear_one_is_left_alone() {
+    let cam = camera();
+    // 8% of the way from asphalt to paint: 12 grey levels before CLAHE, under 40 after it.
+    let img = bright_and_faint(&cam, 0.08);
+    let fits = |retry: Option<u8>| {
+        let mut p = LanePipeline::new(cam.clone(), ridge_pair(retry)).expect("pipeline");
+        p.process(&img).expect("frame");
+        (p.fits()[0], p.fits()[1])
+    };
+    let min_windows = WindowConfig::default().min_windows;
+    let (bright, faint) = fits(None);
+    let bright = bright.expect("the bright line at 40 levels");
+    assert!((bright.x_at(4.0) + 1.0).abs() < 0.05, "{bright:?}");
+    assert!(
+        faint.is_none_or(|f| f.windows_seen < min_windows),
+        "the faint line is under 40 levels: {faint:?}"
+    );
+    let (bright_again, faint) = fits(Some(20));
+    assert_eq!(
+        Some(bright),
+        bright_again,
+        "a line found at the first contrast is not searched again"
+    );
+    let faint = faint.expect("found at 20 levels");
+    assert!(faint.windows_seen >= min_windows, "{faint:?}");
+    assert!((faint.x_at(4.0) - 1.0).abs() < 0.05, "{faint:?}");
+}
+
+#[test]
+fn the_second_search_finds_no_line_in_bare_asphalt() {
+    let cam = camera();
+    let bare = draw(&cam, &|_| vec![]);
+    // Down to 5 levels, where the asphalt's texture votes everywhere.
+    for retry in [20, 10, 5] {
+        let mut p = LanePipeline::new(cam.clone(), ridge_pair(Some(retry))).expect("pipeline");
+        for _ in 0..3 {
+            let m = p.process(&bare).expect("frame").measurement;
+            assert!(m.lost, "retry at {retry}: {m:?}");
+        }
+        let min_windows = WindowConfig::default().min_windows;
+        assert!(p
+            .fits()
+            .iter()
+            .flatten()
+            .all(|f| f.windows_seen < min_windows));
+    }
+}

@@ -104,7 +104,8 @@ pub struct StageTimes {
     pub clahe_s: f64,
     /// Thresholds and votes.
     pub vote_s: f64,
-    /// Windows, filters and fits.
+    /// Windows, filters and fits (with the second search's votes, in a frame that needs them:
+    /// [`Ridge::retry_contrast`]).
     pub track_s: f64,
 }
 

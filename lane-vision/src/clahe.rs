@@ -1,4 +1,4 @@
-//! Contrast Limited Adaptive Histogram Equalization (Zuiderveld 1994; paper ref. [17]) with
+//! Contrast Limited Adaptive Histogram Equalization (Zuiderveld 1994; paper ref. \[17\]) with
 //! OpenCV's exact procedure (`cv::createCLAHE`): per-tile histograms (the image padded by
 //! reflection to a whole number of tiles, as OpenCV pads it), clipping at `max(1, clip x tile area / 256)`, the
 //! clipped count spread evenly with the remainder on every `256 / residual`-th bin, cumulative

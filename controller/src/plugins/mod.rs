@@ -1,7 +1,7 @@
 //! Lateral controllers as plugins behind one trait, chosen by name in RON.
 //!
 //! A plugin is one file: a type implementing [`LateralController`] and [`Plugin`] (its typed
-//! configuration and a fallible constructor), and one line in the [`registry!`] below, which
+//! configuration and a fallible constructor), and one line in the `registry!` macro below, which
 //! makes both the RON variant and the constructor. The README shows a new plugin end to end.
 //!
 //! Frames: the vehicle frame is ISO 8855 (x forward, y left, z up); poses and paths are in a

@@ -149,6 +149,12 @@ pub struct FrameResult {
     pub times: StageTimes,
 }
 
+/// The votes of the view's three equalised channels with thresholds `t`.
+fn vote_view(eq: &[Gray; 3], view: &BirdsEye, t: &Thresholds, out: &mut Gray) {
+    let [b, v, l] = eq;
+    vote(b, v, l, view.valid(), t, view.config().m_per_px, out);
+}
+
 /// The pipeline and its buffers.
 #[derive(Debug, Clone)]
 pub struct LanePipeline {
@@ -334,13 +340,10 @@ impl LanePipeline {
         }
         times.clahe_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        vote(
-            &self.eq[0],
-            &self.eq[1],
-            &self.eq[2],
-            self.view.valid(),
+        vote_view(
+            &self.eq,
+            &self.view,
             &self.config.thresholds,
-            self.view.config().m_per_px,
             &mut self.votes,
         );
         times.vote_s = t.elapsed().as_secs_f64();
@@ -371,15 +374,7 @@ impl LanePipeline {
                     }),
                     ..self.config.thresholds
                 };
-                vote(
-                    &self.eq[0],
-                    &self.eq[1],
-                    &self.eq[2],
-                    self.view.valid(),
-                    &t,
-                    self.view.config().m_per_px,
-                    &mut self.retry_votes,
-                );
+                vote_view(&self.eq, &self.view, &t, &mut self.retry_votes);
                 retry_votes_made = true;
             }
             tracker.restart(unseen);

@@ -370,8 +370,7 @@ impl LineTracker {
 
     /// Forgets the line (start-up again on the next frame).
     pub fn reset(&mut self) {
-        self.filters.iter_mut().for_each(|f| *f = None);
-        self.unseen_frames = 0;
+        self.restart(0);
     }
 
     /// Whether the line has no filters: the next frame starts it up.

@@ -235,41 +235,6 @@ fn debug_dump(
     std::fs::write(dir.join(format!("{name}.json")), json.to_string()).expect("json");
 }
 
-#[test]
-#[ignore = "writes pictures for a person to look at"]
-fn culane_pictures() {
-    let mut p = pipeline("culane.ron", "culane-pipeline.ron");
-    let out = std::env::temp_dir().join("vpt-culane");
-    std::fs::create_dir_all(&out).expect("dir");
-    for name in ["00000", "01200", "02400"] {
-        let img = Rgb::load(&data().join(format!("culane-seq/{name}.jpg"))).expect("image");
-        let r = p.process(&img).expect("frame");
-        p.birdseye()
-            .save_png(&out.join(format!("{name}-bird.png")))
-            .expect("png");
-        let mut v = p.votes().clone();
-        v.data.iter_mut().for_each(|x| *x = x.saturating_mul(85));
-        for t in p.trackers() {
-            for w in t.windows() {
-                let (c, row) = (
-                    (w.x_m - p.view().config().left_m) / p.view().config().m_per_px,
-                    (p.view().config().far_m - w.y_m) / p.view().config().m_per_px,
-                );
-                if c >= 0.0 && (c as usize) < v.width && (row as usize) < v.height {
-                    let k = row as usize * v.width + c as usize;
-                    v.data[k] = if w.seen { 255 } else { 128 };
-                }
-            }
-        }
-        v.save_png(&out.join(format!("{name}-votes.png")))
-            .expect("png");
-        p.equalized()[2]
-            .save_png(&out.join(format!("{name}-hls.png")))
-            .expect("png");
-        println!("{name}: {:?}", r.measurement);
-    }
-}
-
 /// The two labelled lines nearest the image centre at the bottom row, left then right: the ego
 /// lane. A line that ends higher up (a road edge leaving the image's side) is extended to the
 /// bottom row along the straight line through its lowest five points, so that it is compared

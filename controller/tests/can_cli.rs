@@ -2,7 +2,7 @@
 
 use std::process::Command;
 
-const PRIUS: &str = "../../shared/data/can/toyota_prius_2010_pt.dbc";
+const PRIUS: &str = "../testdata/can/toyota_prius_2010_pt.dbc";
 
 fn vpt(args: &[&str]) -> (Option<i32>, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_vpt"))

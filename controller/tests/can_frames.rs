@@ -1,12 +1,12 @@
 //! CAN encodings against a production car's DBC and the known-good frames of
-//! `../shared/data/can/README.md` (computed there with cantools).
+//! `testdata/can/README.md` (computed there with cantools).
 
 use std::path::Path;
 
 use controller::can::{CanFrame, ChecksumKind, ChecksumSpec, FrameSpec};
 
-const PRIUS: &str = "../../shared/data/can/toyota_prius_2010_pt.dbc";
-const NODSU: &str = "../../shared/data/can/toyota_nodsu_pt.dbc";
+const PRIUS: &str = "../testdata/can/toyota_prius_2010_pt.dbc";
+const NODSU: &str = "../testdata/can/toyota_nodsu_pt.dbc";
 const KNOWN: [(u64, f64, &str); 5] = [
     (0, -1500.0, "2E4#81FA24008D000000"),
     (1, -1.0, "2E4#83FFFF006F000000"),

@@ -267,7 +267,7 @@ fn diff_of_equivalent_and_edited_rulesets() {
     );
 }
 
-const ENGINES: &str = "../../shared/data/fuzzylite/engines";
+const ENGINES: &str = "../testdata/fuzzylite/engines";
 
 #[test]
 fn import_export_and_verify_foreign_formats() {

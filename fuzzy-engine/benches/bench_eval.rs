@@ -57,7 +57,7 @@ fn bench_defuzzifiers(c: &mut Criterion) {
     let mut group = c.benchmark_group("semantics");
     let tipper = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/data/fuzzylite/engines/tipper.fll"
+        "/../testdata/fuzzylite/engines/tipper.fll"
     ))
     .ok();
     for (semantics, resolution) in [

@@ -1,5 +1,5 @@
 //! The field's formats, proven against the reference engines' outputs in
-//! `../shared/data/fuzzylite` (see its README for the semantics that decide agreement).
+//! `testdata/fuzzylite` (see its README for the semantics that decide agreement).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -8,7 +8,7 @@ use fuzzy_engine::formats::{self, Format, Import};
 use fuzzy_engine::{from_system, Engine, EvalError, Semantics};
 
 fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/fuzzylite")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../testdata/fuzzylite")
 }
 
 fn import(path: &Path) -> Import {

@@ -1,4 +1,4 @@
-//! The pipeline on real road photographs with hand-labelled lanes (`../shared/data/lanes`),
+//! The pipeline on real road photographs with hand-labelled lanes (`testdata/lanes`),
 //! scored with the TuSimple metric: a labelled line is matched when a predicted line is within
 //! 20 px / cos(angle) on at least 85% of its rows.
 
@@ -8,7 +8,7 @@ use lane_vision::image::Rgb;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/lanes")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../testdata/lanes")
 }
 
 /// x of a polyline label at row `v` (linear between labelled points), `None` outside it.

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A real SocketCAN test: boots Debian's kernel (which has vcan) under QEMU's software emulation,
 # creates vcan0, runs a short `vpt run` that sends its steering frames on vcan0 while candump
-# records them, and checks what candump captured. See ../shared/can-vm.md.
+# records them, and checks what candump captured. See docs/can-vm.md.
 #
 # Usage: tests/can-vm/run.sh            (from the repository root; installs what it needs)
 set -euo pipefail

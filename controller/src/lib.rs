@@ -2,7 +2,8 @@
 //!
 //! The lateral controllers as plugins ([`plugins`]: the paper's fuzzy-PID, a crisp PID, pure
 //! pursuit, Stanley), the incremental PID of the paper's eqs 3-6..3-11 ([`pid`]), the steering
-//! limits ([`steering`]), CAN frames and sinks ([`can`]) and the `vpt` command ([`cli`]).
+//! limits ([`steering`]), the safety supervisor that has the last word on every frame
+//! ([`supervisor`]), CAN frames and sinks ([`can`]) and the `vpt` command ([`cli`]).
 
 #![deny(missing_docs)]
 #![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used))]
@@ -17,5 +18,6 @@ pub mod run;
 #[cfg(feature = "sim")]
 pub mod sim;
 pub mod steering;
+pub mod supervisor;
 
 pub use error::{Error, Result};

@@ -1,14 +1,19 @@
 //! The loop on the vehicle (`vpt run`): per frame measure, control, send.
 //!
-//! - A lost lane holds the last command for `lost_hold_frames` frames while the Kalman filters
-//!   predict, then commands straight wheels with the stop-request signal set, until the lane is
-//!   seen again (the controller is then reset, so that no stale PID state kicks).
-//! - A frame whose processing exceeds the control period is counted as a deadline miss.
+//! - Every command passes the [`Supervisor`]: a lost lane, a bad frame, a controller error or a
+//!   caught panic holds the last command for `lost_hold_frames` frames while the Kalman filters
+//!   predict, then commands straight wheels with the stop-request signal set, until a good frame
+//!   comes back (the controller is then reset, so that no stale PID state kicks).
+//! - The loop is time-triggered ([`Pace::Rate`]): frame k starts at start + k x period, the
+//!   frame's read inside the period; a frame whose whole cycle (read to send) exceeds the period
+//!   is counted as a deadline miss, and how late each frame started is reported.
 //! - The ruleset is watched off the control path: a changed file is loaded and validated in a
 //!   thread; a valid one replaces the old one between two frames, an invalid one is reported and
 //!   the old one stays.
-//! - A stop request (Ctrl-C) ends the loop with a straight-wheels frame and a flushed log.
+//! - A stop request (the `vpt` command sets it on SIGINT, SIGTERM, SIGHUP and SIGQUIT) ends
+//!   the loop with a straight-wheels frame with the stop request, and a flushed sink.
 
+use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, TryRecvError};
@@ -22,7 +27,8 @@ use serde::{Deserialize, Serialize};
 use crate::can::sink::{send_within, CanSink, SendStats};
 use crate::can::{CanFrame, FrameSpec};
 use crate::plugins::{LateralController, Observation, Pose, ReferencePath};
-use crate::steering::{SteeringLimits, SteeringStage};
+use crate::steering::SteeringLimits;
+use crate::supervisor::{Fault, FaultCounts, Supervisor};
 
 /// Which angle the CAN signal carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -228,10 +234,22 @@ pub struct RulesetWatcher {
     stop: Arc<AtomicBool>,
 }
 
+/// A check a reloaded ruleset must pass before it reaches the controller (see
+/// [`LateralController::ruleset_check`]).
+pub type RulesetCheck = fn(&fuzzy_engine::Loaded) -> Result<(), String>;
+
 impl RulesetWatcher {
-    /// Starts a thread polling `path` every `every`.
+    /// Starts a thread polling `path` every `every`; a changed file must load.
     #[must_use]
     pub fn start(path: PathBuf, every: Duration) -> Self {
+        Self::start_checked(path, every, |_| Ok(()))
+    }
+
+    /// Starts a thread polling `path` every `every`; a changed file must load and pass `check`
+    /// (run in the thread, off the control path). A panic while loading is caught and
+    /// reported as a refusal, so the watcher goes on watching.
+    #[must_use]
+    pub fn start_checked(path: PathBuf, every: Duration, check: RulesetCheck) -> Self {
         let (tx, rx) = mpsc::channel();
         let stop = Arc::new(AtomicBool::new(false));
         let stop_thread = Arc::clone(&stop);
@@ -242,9 +260,18 @@ impl RulesetWatcher {
                 let now = std::fs::read(&path).ok();
                 if now.is_some() && now != last {
                     last.clone_from(&now);
-                    let result = fuzzy_engine::load_path(&path)
-                        .map(|l| l.engine)
-                        .map_err(|e| e.to_string());
+                    let result = std::panic::catch_unwind(|| {
+                        let loaded = fuzzy_engine::load_path(&path).map_err(|e| e.to_string())?;
+                        check(&loaded)?;
+                        Ok(loaded.engine)
+                    })
+                    .unwrap_or_else(|p| {
+                        Err(format!(
+                            "{}: panic while loading: {}",
+                            path.display(),
+                            panic_text(&*p)
+                        ))
+                    });
                     if tx.send(result).is_err() {
                         return;
                     }
@@ -275,6 +302,10 @@ impl Drop for RulesetWatcher {
 /// Per-frame times of one run, seconds, for the summary.
 #[derive(Debug, Clone, Default)]
 pub struct Timings {
+    /// Reading (and decoding) the camera frame.
+    pub read_s: Vec<f64>,
+    /// How late each frame started against its slot (start + k x period), when time-triggered.
+    pub start_error_s: Vec<f64>,
     /// Lane pipeline per frame.
     pub vision_s: Vec<f64>,
     /// Controller and limits per frame.
@@ -302,11 +333,11 @@ pub fn stats(v: &[f64]) -> (f64, f64, f64) {
 pub struct RunSummary {
     /// Frames processed.
     pub frames: u64,
-    /// Frames that could not be read or measured.
+    /// Frames that could not be read or measured (a caught panic included).
     pub bad_frames: u64,
     /// Frames whose processing exceeded the period.
     pub deadline_misses: u64,
-    /// Frames the lane was lost.
+    /// Frames without a lane (lost, or a bad frame).
     pub lost_frames: u64,
     /// Frames sent with the stop request.
     pub stop_frames: u64,
@@ -316,20 +347,67 @@ pub struct RunSummary {
     pub reload_errors: u64,
     /// CAN send counters.
     pub can: SendStats,
+    /// Commands that could not be encoded into the frame (not sent).
+    pub encode_errors: u64,
+    /// Whether flushing the sink at the end failed (frames may be lost).
+    pub flush_failed: bool,
+    /// The supervisor's faults in this run, by kind.
+    pub faults: FaultCounts,
+    /// How the frames were paced.
+    pub pace: Pace,
+    /// Slots of the time-triggered schedule skipped after an overrun.
+    pub skipped_slots: u64,
+    /// Seconds from the first frame's start to the last's.
+    pub wall_s: f64,
     /// Per-frame times.
     pub timings: Timings,
 }
 
 impl RunSummary {
+    /// The frame rate achieved, Hz, from the first frame's start to the last's.
+    #[must_use]
+    pub fn rate_hz(&self) -> f64 {
+        if self.frames < 2 || self.wall_s <= 0.0 {
+            return f64::NAN;
+        }
+        (self.frames - 1) as f64 / self.wall_s
+    }
+
+    /// Whether every frame reached the sink: nothing failed to send or encode, the flush
+    /// succeeded.
+    #[must_use]
+    pub fn all_sent(&self) -> bool {
+        self.can.failed == 0 && self.encode_errors == 0 && !self.flush_failed
+    }
+
     /// The exit summary as text.
     #[must_use]
     pub fn report(&self) -> String {
+        let f = &self.faults;
         let mut s = format!(
             "frames {} (bad {}, lost {}, stop {}), deadline misses {}, reloads {} (refused {}), CAN sent {} retried {} failed {}\n",
             self.frames, self.bad_frames, self.lost_frames, self.stop_frames, self.deadline_misses, self.reloads, self.reload_errors, self.can.sent, self.can.retries, self.can.failed
         );
+        s.push_str(&format!(
+            "faults: bad frame {}, lane lost {}, controller {}, non-finite {}, panic {}; encode errors {}{}\n",
+            f.bad_frame, f.lane_lost, f.controller, f.non_finite, f.panic, self.encode_errors,
+            if self.flush_failed { ", flush FAILED" } else { "" }
+        ));
+        let (m, p, x) = stats(&self.timings.start_error_s);
+        match self.pace {
+            Pace::Rate => s.push_str(&format!(
+                "pace: rate, {:.2} Hz over {:.2} s, start jitter median {:.3} ms p99 {:.3} ms max {:.3} ms, skipped slots {}\n",
+                self.rate_hz(), self.wall_s, m * 1e3, p * 1e3, x * 1e3, self.skipped_slots
+            )),
+            Pace::None => s.push_str(&format!(
+                "pace: none (as fast as possible), {:.2} Hz over {:.2} s\n",
+                self.rate_hz(),
+                self.wall_s
+            )),
+        }
         s.push_str("stage        median ms   p99 ms   max ms\n");
         for (name, v) in [
+            ("read", &self.timings.read_s),
             ("vision", &self.timings.vision_s),
             ("control", &self.timings.control_s),
             ("send", &self.timings.send_s),
@@ -347,14 +425,36 @@ impl RunSummary {
     }
 }
 
+/// How the loop paces its frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pace {
+    /// Time-triggered at the configured rate: frame k starts at start + k x period, the read
+    /// included (a camera, or a folder replayed as the camera would deliver it).
+    #[default]
+    Rate,
+    /// Back to back, as fast as the frames can be processed (a folder, the simulator).
+    None,
+}
+
+impl Pace {
+    /// The name the summary and the command line use.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rate => "rate",
+            Self::None => "none",
+        }
+    }
+}
+
 /// The parts of the loop, assembled by `vpt run` or a test.
 pub struct Loop<'a> {
     /// Lane pipeline.
     pub pipeline: LanePipeline,
     /// The controller plugin.
     pub controller: Box<dyn LateralController>,
-    /// Steering limits.
-    pub steering: SteeringStage,
+    /// The last word on every frame: limits, holds and stops (see [`Supervisor`]).
+    pub supervisor: Supervisor,
     /// Steering ratio (for the steering-wheel angle).
     pub limits: SteeringLimits,
     /// The CAN frame and how the command fills it.
@@ -369,8 +469,17 @@ pub struct Loop<'a> {
     pub watcher: Option<RulesetWatcher>,
     /// Messages (status lines, reload reports) go here.
     pub log: &'a mut dyn FnMut(&str),
-    /// Wait for each period (a camera does); off, frames from a folder run back to back.
-    pub pace: bool,
+    /// Time-triggered at the configured rate, or back to back.
+    pub pace: Pace,
+}
+
+/// The text of a caught panic's payload.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".to_string())
 }
 
 impl Loop<'_> {
@@ -388,141 +497,191 @@ impl Loop<'_> {
             .map_err(|e| e.to_string())
     }
 
-    /// Runs until the source ends or `stop` is set; always ends with a straight-wheels frame.
+    fn send(&mut self, road_wheel_deg: f64, stop: bool, counter: u64, summary: &mut RunSummary) {
+        let deadline = Duration::from_secs_f64(self.period_s());
+        match self.encode(road_wheel_deg, stop, counter) {
+            Ok(f) => {
+                if let Err(e) = send_within(self.sink, &f, deadline, &mut summary.can) {
+                    (self.log)(&e.to_string());
+                }
+            }
+            Err(e) => {
+                summary.encode_errors += 1;
+                (self.log)(&format!("cannot encode the command: {e}"));
+            }
+        }
+    }
+
+    fn period_s(&self) -> f64 {
+        // Configurations are validated on load (rate in (0, 1000] Hz); a loop assembled in
+        // code with a rate that is not positive runs at 1 mHz rather than dividing by zero.
+        1.0 / self.config.rate_hz.max(1e-3)
+    }
+
+    fn reload(&mut self, summary: &mut RunSummary) {
+        let Some(w) = &mut self.watcher else {
+            return;
+        };
+        let Some(update) = w.take() else {
+            return;
+        };
+        let result = update.and_then(|engine| {
+            std::panic::catch_unwind(AssertUnwindSafe(|| self.controller.replace_ruleset(engine)))
+                .map_err(|p| format!("panic while replacing the ruleset: {}", panic_text(&*p)))?
+                .map_err(|e| e.to_string())
+        });
+        match result {
+            Ok(()) => {
+                summary.reloads += 1;
+                (self.log)("ruleset reloaded");
+            }
+            Err(e) => {
+                summary.reload_errors += 1;
+                (self.log)(&format!("ruleset refused, the old one stays: {e}"));
+            }
+        }
+    }
+
+    /// The frame's lane measurement, or the fault that stands for it.
+    fn measure(&mut self, frame: Result<Rgb, String>) -> Result<LaneMeasurement, (Fault, String)> {
+        let img = frame.map_err(|e| (Fault::BadFrame, format!("bad frame: {e}")))?;
+        match std::panic::catch_unwind(AssertUnwindSafe(|| self.pipeline.process(&img))) {
+            Ok(Ok(r)) => Ok(r.measurement),
+            Ok(Err(e)) => Err((Fault::BadFrame, format!("bad frame: {e}"))),
+            Err(p) => {
+                self.pipeline.reset();
+                Err((
+                    Fault::Panic,
+                    format!("panic in the lane pipeline (reset): {}", panic_text(&*p)),
+                ))
+            }
+        }
+    }
+
+    /// The controller's request for `obs`, a caught panic resetting it.
+    fn control(&mut self, obs: &Observation<'_>) -> Result<f64, (Fault, String)> {
+        let period = self.period_s();
+        match std::panic::catch_unwind(AssertUnwindSafe(|| self.controller.update(obs, period))) {
+            Ok(Ok(deg)) => Ok(deg),
+            Ok(Err(e)) => Err((Fault::Controller, format!("controller: {e}"))),
+            Err(p) => {
+                self.controller.reset();
+                Err((
+                    Fault::Panic,
+                    format!("panic in the controller (reset): {}", panic_text(&*p)),
+                ))
+            }
+        }
+    }
+
+    /// Sleeps until `until`, waking early when `stop` is set.
+    fn sleep_until(until: Instant, stop: &AtomicBool) {
+        loop {
+            let now = Instant::now();
+            if now >= until || stop.load(Ordering::Relaxed) {
+                return;
+            }
+            std::thread::sleep((until - now).min(Duration::from_millis(20)));
+        }
+    }
+
+    /// Runs until the source ends or `stop` is set; always ends with a straight-wheels frame
+    /// with the stop request, and a flushed sink.
     pub fn run(&mut self, source: &mut dyn FrameSource, stop: &AtomicBool) -> RunSummary {
-        let mut summary = RunSummary::default();
-        let period = 1.0 / self.config.rate_hz.max(1e-3);
-        let deadline = Duration::from_secs_f64(period);
-        let mut lost_for = 0u32;
-        let mut last_cmd = 0.0;
+        let mut summary = RunSummary {
+            pace: self.pace,
+            ..RunSummary::default()
+        };
+        let period_s = self.period_s();
         let mut counter = 0u64;
         let mut last_status = Instant::now();
         let mut frames_since_status = 0u32;
         let mut last_lane: Option<LaneMeasurement> = None;
+        let faults_before = self.supervisor.counts();
+        let t0 = Instant::now();
+        let mut slot = 0u64;
+        let mut first_last_start: Option<(Instant, Instant)> = None;
         while !stop.load(Ordering::Relaxed) {
+            let start = Instant::now();
+            if self.pace == Pace::Rate {
+                let scheduled = t0 + Duration::from_secs_f64(period_s * slot as f64);
+                summary
+                    .timings
+                    .start_error_s
+                    .push(start.saturating_duration_since(scheduled).as_secs_f64());
+            }
             let Some(frame) = source.next_frame() else {
                 break;
             };
-            let start = Instant::now();
-            if let Some(w) = &mut self.watcher {
-                match w.take() {
-                    Some(Ok(engine)) => match self.controller.replace_ruleset(engine) {
-                        Ok(()) => {
-                            summary.reloads += 1;
-                            (self.log)("ruleset reloaded");
-                        }
-                        Err(e) => {
-                            summary.reload_errors += 1;
-                            (self.log)(&format!("ruleset refused, the old one stays: {e}"));
-                        }
-                    },
-                    Some(Err(e)) => {
-                        summary.reload_errors += 1;
-                        (self.log)(&format!("ruleset refused, the old one stays: {e}"));
-                    }
-                    None => {}
-                }
-            }
+            first_last_start = Some((first_last_start.map_or(start, |(f, _)| f), start));
+            let read = start.elapsed().as_secs_f64();
+            self.reload(&mut summary);
             summary.frames += 1;
-            let measurement = match frame
-                .map_err(|e| e.to_string())
-                .and_then(|img| self.pipeline.process(&img).map_err(|e| e.to_string()))
-            {
-                Ok(r) => Some(r.measurement),
-                Err(e) => {
-                    summary.bad_frames += 1;
-                    (self.log)(&format!("bad frame: {e}"));
-                    None
-                }
-            };
-            let measurement = source.ideal_lane().or(measurement);
-            let vision = start.elapsed().as_secs_f64();
             let t = Instant::now();
-            let lane = measurement.filter(|m| !m.lost);
-            let mut stopping = false;
+            let measured = self.measure(frame);
+            let measurement = source.ideal_lane().or(measured.as_ref().ok().copied());
+            let vision = t.elapsed().as_secs_f64();
+            let t = Instant::now();
             let located = if self.controller.needs_lane() {
                 None
             } else {
                 source.pose().zip(source.path())
             };
-            let request = if let Some((pose, path)) = located {
+            let proposal = if let Some((pose, path)) = located {
                 // Localization-based: the camera's lane does not matter.
+                let lane = measurement.filter(|m| !m.lost);
                 let obs = Observation {
                     lane: lane.as_ref(),
                     pose: Some(pose),
                     speed_mps: self.config.speed_mps,
                     path: Some(path),
                 };
-                match self.controller.update(&obs, period) {
-                    Ok(deg) => deg,
-                    Err(e) => {
-                        (self.log)(&format!("controller: {e}"));
-                        last_cmd
-                    }
-                }
+                self.control(&obs)
             } else {
-                match lane {
-                    Some(m) => {
-                        if lost_for > self.config.lost_hold_frames {
+                match (measurement, measured) {
+                    (Some(m), _) if !m.lost => {
+                        if self.supervisor.stopped() {
                             // Back from a stop: start the controller afresh.
                             self.controller.reset();
                         }
-                        lost_for = 0;
                         last_lane = Some(m);
                         let obs = Observation {
                             lane: Some(&m),
                             speed_mps: self.config.speed_mps,
                             ..Observation::default()
                         };
-                        match self.controller.update(&obs, period) {
-                            Ok(deg) => deg,
-                            Err(e) => {
-                                (self.log)(&format!("controller: {e}"));
-                                last_cmd
-                            }
-                        }
+                        self.control(&obs)
                     }
-                    None => {
-                        summary.lost_frames += 1;
-                        lost_for += 1;
-                        if lost_for <= self.config.lost_hold_frames {
-                            last_cmd
-                        } else {
-                            stopping = true;
-                            0.0
-                        }
-                    }
+                    (Some(_), _) | (None, Ok(_)) => Err((Fault::LaneLost, String::new())),
+                    (None, Err(fault)) => Err(fault),
                 }
             };
-            let cmd = self.steering.apply(request, period);
-            last_cmd = cmd.road_wheel_deg;
+            let proposal = proposal.map_err(|(fault, message)| {
+                if !message.is_empty() {
+                    (self.log)(&message);
+                }
+                fault
+            });
+            let decision = self.supervisor.decide(proposal, period_s);
+            let cmd = decision.command;
             let control = t.elapsed().as_secs_f64();
             let t = Instant::now();
-            if stopping {
-                summary.stop_frames += 1;
-            }
-            match self.encode(cmd.road_wheel_deg, stopping, counter) {
-                Ok(f) => {
-                    if let Err(e) = send_within(self.sink, &f, deadline, &mut summary.can) {
-                        (self.log)(&e.to_string());
-                    }
-                }
-                Err(e) => (self.log)(&format!("cannot encode the command: {e}")),
-            }
+            self.send(cmd.road_wheel_deg, decision.stopping, counter, &mut summary);
             counter += 1;
             source.observe(&FrameRecord {
                 measurement,
                 cte: self.controller.last_cte(),
                 command_deg: cmd.road_wheel_deg,
-                stopping,
+                stopping: decision.stopping,
                 vision_s: vision,
                 control_s: control,
             });
             let send = t.elapsed().as_secs_f64();
             let total = start.elapsed().as_secs_f64();
-            if total > period {
+            if total > period_s {
                 summary.deadline_misses += 1;
             }
+            summary.timings.read_s.push(read);
             summary.timings.vision_s.push(vision);
             summary.timings.control_s.push(control);
             summary.timings.send_s.push(send);
@@ -534,25 +693,50 @@ impl Loop<'_> {
                 last_status = Instant::now();
                 let (eod, eoa) = last_lane.map_or((f64::NAN, f64::NAN), |m| (m.eod_m, m.eoa_deg));
                 (self.log)(&format!(
-                    "{fps:.1} fps  EOD {eod:+.3} m  EOA {eoa:+.2} deg  CTE {}  steer {:+.2} deg  {:.2} ms",
+                    "{fps:.1} fps  EOD {eod:+.3} m  EOA {eoa:+.2} deg  CTE {}  steer {:+.2} deg{}  {:.2} ms",
                     self.controller.last_cte().map_or_else(|| "-".to_string(), |c| format!("{c:+.3}")),
                     cmd.road_wheel_deg,
+                    if decision.stopping { " STOP" } else { "" },
                     total * 1e3
                 ));
             }
-            let left = period - start.elapsed().as_secs_f64();
-            if left > 0.0 && self.pace {
-                std::thread::sleep(Duration::from_secs_f64(left));
+            slot += 1;
+            if self.pace == Pace::Rate {
+                let next = t0 + Duration::from_secs_f64(period_s * slot as f64);
+                let now = Instant::now();
+                if now > next {
+                    // Overran: start the next frame now, in the slot it falls in, rather than
+                    // bursting through the missed slots to catch up.
+                    let behind = ((now - t0).as_secs_f64() / period_s).floor() as u64;
+                    summary.skipped_slots += behind.saturating_sub(slot);
+                    slot = behind.max(slot);
+                } else {
+                    Self::sleep_until(next, stop);
+                }
             }
         }
-        // The last word is straight wheels: a command the actuator can safely hold.
-        if let Ok(f) = self.encode(0.0, true, counter) {
-            if let Err(e) = send_within(self.sink, &f, deadline, &mut summary.can) {
-                (self.log)(&e.to_string());
-            }
+        if let Some((first, last)) = first_last_start {
+            summary.wall_s = (last - first).as_secs_f64();
         }
+        let faults = self.supervisor.counts();
+        summary.faults = FaultCounts {
+            bad_frame: faults.bad_frame - faults_before.bad_frame,
+            lane_lost: faults.lane_lost - faults_before.lane_lost,
+            controller: faults.controller - faults_before.controller,
+            non_finite: faults.non_finite - faults_before.non_finite,
+            panic: faults.panic - faults_before.panic,
+            stop_frames: faults.stop_frames - faults_before.stop_frames,
+        };
+        summary.bad_frames = summary.faults.bad_frame + summary.faults.panic;
+        summary.lost_frames = summary.faults.lane_lost + summary.faults.bad_frame;
+        summary.stop_frames = summary.faults.stop_frames;
+        // The last word is straight wheels with the stop request: a command the actuator can
+        // safely hold, whatever ended the run.
+        let last = Supervisor::final_command();
+        self.send(last.road_wheel_deg, true, counter, &mut summary);
         if let Err(e) = self.sink.flush() {
-            (self.log)(&format!("flushing the CAN log: {e}"));
+            summary.flush_failed = true;
+            (self.log)(&format!("flushing the CAN sink: {e}"));
         }
         summary
     }

@@ -19,9 +19,9 @@ use crate::can::sink::CanSink;
 use crate::can::{CanFrame, FrameSpec};
 use crate::plugins::{ControllerConfig, Pose, ReferencePath};
 use crate::run::{
-    stats, AngleKind, CanCommandConfig, FrameRecord, FrameSource, Loop, VehicleConfig,
+    stats, AngleKind, CanCommandConfig, FrameRecord, FrameSource, Loop, Pace, VehicleConfig,
 };
-use crate::steering::SteeringStage;
+use crate::supervisor::Supervisor;
 
 /// The camera of the simulated vehicle, with the true pose at the localization rate.
 pub struct SimSource {
@@ -325,7 +325,7 @@ pub fn run(
         let mut l = Loop {
             pipeline: parts.pipeline,
             controller: parts.controller,
-            steering: SteeringStage::new(parts.config.steering),
+            supervisor: Supervisor::new(parts.config.steering, loop_config.lost_hold_frames),
             limits: parts.config.steering,
             frame: parts.frame,
             command: parts.config.can.clone(),
@@ -333,7 +333,7 @@ pub fn run(
             config: loop_config,
             watcher: None,
             log: &mut log,
-            pace: false,
+            pace: Pace::None,
         };
         l.run(&mut source, &AtomicBool::new(false))
     };

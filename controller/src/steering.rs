@@ -15,6 +15,26 @@ pub struct SteeringLimits {
     pub steering_ratio: f64,
 }
 
+impl SteeringLimits {
+    /// Checks that the limits can steer a vehicle: finite, positive, within physical ranges.
+    /// Returns the offending field's name and why, for a located message.
+    ///
+    /// # Errors
+    /// `(field, reason)` of the first limit out of range.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        let range = |field: &'static str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && v > lo && v <= hi {
+                Ok(())
+            } else {
+                Err((field, format!("{v} is not in ({lo}, {hi}]")))
+            }
+        };
+        range("max_road_wheel_deg", self.max_road_wheel_deg, 0.0, 90.0)?;
+        range("max_rate_deg_s", self.max_rate_deg_s, 0.0, 2000.0)?;
+        range("steering_ratio", self.steering_ratio, 0.0, 100.0)
+    }
+}
+
 impl Default for SteeringLimits {
     /// The park shuttle of design.md: 35 deg, 30 deg/s, ratio 16.
     fn default() -> Self {
@@ -64,9 +84,14 @@ impl SteeringStage {
             0.0
         };
         let step = l.max_rate_deg_s * dt_s.max(0.0);
+        // min/max rather than clamp: limits are validated on load, but a NaN or inverted limit
+        // must still give a bounded angle here, never a panic on the control path.
         let out = request
-            .clamp(-l.max_road_wheel_deg, l.max_road_wheel_deg)
-            .clamp(self.last_deg - step, self.last_deg + step);
+            .min(l.max_road_wheel_deg)
+            .max(-l.max_road_wheel_deg)
+            .min(self.last_deg + step)
+            .max(self.last_deg - step);
+        let out = if out.is_finite() { out } else { 0.0 };
         self.last_deg = out;
         SteeringCommand {
             road_wheel_deg: out,

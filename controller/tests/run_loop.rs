@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use controller::can::sink::MemorySink;
 use controller::can::{CanFrame, FrameSpec};
-use controller::run::{FrameSource, Loop, RulesetWatcher, RunSummary, VehicleConfig};
-use controller::steering::SteeringStage;
+use controller::run::{FrameSource, Loop, Pace, RulesetWatcher, RunSummary, VehicleConfig};
+use controller::supervisor::Supervisor;
 use lane_vision::image::Rgb;
 use lane_vision::synthetic::draw_lines;
 use lane_vision::Camera;
@@ -53,7 +53,7 @@ fn run_with(
         let mut lp = Loop {
             pipeline: parts.pipeline,
             controller: parts.controller,
-            steering: SteeringStage::new(limits),
+            supervisor: Supervisor::new(limits, parts.config.loop_config.lost_hold_frames),
             limits,
             frame: parts.frame,
             command: parts.config.can.clone(),
@@ -61,7 +61,7 @@ fn run_with(
             config: parts.config.loop_config,
             watcher,
             log: &mut log,
-            pace: false,
+            pace: Pace::None,
         };
         match between {
             None => lp.run(&mut Frames(frames, 0), &AtomicBool::new(false)),

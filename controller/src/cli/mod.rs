@@ -116,8 +116,12 @@ pub enum Command {
         /// The interface name written in the log.
         #[arg(long, default_value = "can0")]
         log_iface: String,
-        /// Run the frames back to back instead of at the configured rate.
-        #[arg(long)]
+        /// How to pace the frames: `rate` (time-triggered at the configured rate, the read
+        /// included) or `none` (back to back, as fast as possible).
+        #[arg(long, value_enum, default_value = "rate")]
+        pace: run::PaceArg,
+        /// The same as `--pace none`.
+        #[arg(long, conflicts_with = "pace")]
         fast: bool,
     },
     /// Run the paper's Table 2 experiments in the virtual park scene through the vehicle's own
@@ -402,6 +406,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             can,
             log,
             log_iface,
+            pace,
             fast,
         } => run::vehicle(
             &config,
@@ -411,7 +416,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             can.as_deref(),
             log.as_deref(),
             &log_iface,
-            fast,
+            if fast { run::PaceArg::None } else { pace },
             out,
         ),
         #[cfg(feature = "sim")]

@@ -3,17 +3,61 @@
 use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 
 use crate::can::sink::{CanSink, CandumpLog, SocketCanSink};
-use crate::run::{FolderSource, Loop, RulesetWatcher, VehicleConfig};
-use crate::steering::SteeringStage;
+use crate::run::{FolderSource, Loop, Pace, RulesetWatcher, VehicleConfig};
+use crate::supervisor::Supervisor;
 use crate::{Error, Result};
 
-static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+/// The stop flag and the number of the signal that set it, for the whole process: signal
+/// handlers are process-wide, so they are installed once.
+struct StopSignals {
+    flag: Arc<AtomicBool>,
+    signal: Arc<AtomicUsize>,
+}
 
-/// Runs the loop over a folder of frames.
+static STOP: OnceLock<StopSignals> = OnceLock::new();
+
+/// The signals that end a run with the safe frame: Ctrl-C, systemd's stop, a closed terminal,
+/// Ctrl-\.
+const STOP_SIGNALS: [(i32, &str); 4] = [
+    (signal_hook::consts::SIGINT, "SIGINT"),
+    (signal_hook::consts::SIGTERM, "SIGTERM"),
+    (signal_hook::consts::SIGHUP, "SIGHUP"),
+    (signal_hook::consts::SIGQUIT, "SIGQUIT"),
+];
+
+fn stop_signals() -> std::io::Result<&'static StopSignals> {
+    if let Some(s) = STOP.get() {
+        return Ok(s);
+    }
+    let s = StopSignals {
+        flag: Arc::new(AtomicBool::new(false)),
+        signal: Arc::new(AtomicUsize::new(0)),
+    };
+    for (sig, _) in STOP_SIGNALS {
+        // The number first, so that whoever sees the flag also sees which signal set it.
+        signal_hook::flag::register_usize(sig, Arc::clone(&s.signal), sig as usize)?;
+        signal_hook::flag::register(sig, Arc::clone(&s.flag))?;
+    }
+    Ok(STOP.get_or_init(|| s))
+}
+
+/// How `vpt run` paces a folder of frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PaceArg {
+    /// At the configured rate, time-triggered, as the camera would deliver them.
+    Rate,
+    /// As fast as they can be processed.
+    None,
+}
+
+/// Runs the loop over a folder of frames or a camera.
+///
+/// Exit status: 0 when every frame reached the sink; 1 when the configuration does not load
+/// or frames failed to send, encode or flush (the run still ends with the safe frame).
 ///
 /// # Errors
 /// A configuration that does not load, no sink, an unopenable sink.
@@ -26,7 +70,7 @@ pub fn vehicle(
     can: Option<&str>,
     log: Option<&Path>,
     log_iface: &str,
-    fast: bool,
+    pace: PaceArg,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let usage = |m: String| Error::Usage(m);
@@ -57,23 +101,28 @@ pub fn vehicle(
         (None, Some(dev)) => camera_source(dev, parts.pipeline.camera().size()).map_err(usage)?,
         _ => return Err(usage("give --frames DIR or --device /dev/videoN".into())),
     };
-    let stop = STOP.get_or_init(|| {
-        let flag = Arc::new(AtomicBool::new(false));
-        let f = Arc::clone(&flag);
-        // Without a handler (another one installed), Ctrl-C ends the process the usual way.
-        let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
-        flag
+    let stop = stop_signals().map_err(|e| usage(format!("cannot install signal handlers: {e}")))?;
+    let watcher = parts.controller.ruleset_path().map(|p| {
+        RulesetWatcher::start_checked(
+            p.to_path_buf(),
+            std::time::Duration::from_millis(200),
+            parts.controller.ruleset_check(),
+        )
     });
-    let watcher = parts
-        .controller
-        .ruleset_path()
-        .map(|p| RulesetWatcher::start(p.to_path_buf(), std::time::Duration::from_millis(200)));
-    let mut print = |m: &str| eprintln!("{m}");
+    // The status line's reader may go away (a closed pipe): the loop goes on, counting what
+    // could not be written, instead of dying on the first line.
+    let mut log_failures = 0u64;
+    let mut print = |m: &str| {
+        if writeln!(std::io::stderr(), "{m}").is_err() {
+            log_failures += 1;
+        }
+    };
     let limits = parts.config.steering;
+    let hold = parts.config.loop_config.lost_hold_frames;
     let mut lp = Loop {
         pipeline: parts.pipeline,
         controller: parts.controller,
-        steering: SteeringStage::new(limits),
+        supervisor: Supervisor::new(limits, hold),
         limits,
         frame: parts.frame,
         command: parts.config.can.clone(),
@@ -81,12 +130,39 @@ pub fn vehicle(
         config: parts.config.loop_config,
         watcher,
         log: &mut print,
-        pace: !fast,
+        pace: match pace {
+            PaceArg::Rate => Pace::Rate,
+            PaceArg::None => Pace::None,
+        },
     };
-    let summary = lp.run(source.as_mut(), stop);
-    out.write_all(summary.report().as_bytes())
-        .map_err(Error::stdio)?;
-    Ok(ExitCode::SUCCESS)
+    let summary = lp.run(source.as_mut(), &stop.flag);
+    drop(lp);
+    let mut report = summary.report();
+    let signal = stop.signal.load(Ordering::Relaxed);
+    if let Some((_, name)) = STOP_SIGNALS.iter().find(|(s, _)| *s as usize == signal) {
+        report.push_str(&format!("stopped by {name}: the safe frame was sent\n"));
+    }
+    if log_failures > 0 {
+        report.push_str(&format!("status lines not written: {log_failures}\n"));
+    }
+    // The summary goes to stdout; a closed stdout loses it but not the exit status.
+    let _ = out.write_all(report.as_bytes()).and_then(|()| out.flush());
+    if summary.all_sent() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        let _ = writeln!(
+            std::io::stderr(),
+            "vpt: {} frames failed to send, {} could not be encoded{}",
+            summary.can.failed,
+            summary.encode_errors,
+            if summary.flush_failed {
+                ", and the sink did not flush"
+            } else {
+                ""
+            }
+        );
+        Ok(ExitCode::from(1))
+    }
 }
 
 /// Writes `count` frames of a straight line at `offset_m` drawn through `camera`.

@@ -31,6 +31,72 @@ fn wheelbase() -> f64 {
     2.0
 }
 
+/// The output the PID acts on.
+const OUTPUT: &str = "CTE";
+
+/// What a ruleset needs to steer the vehicle, beyond loading: the inputs EOD and EOA and the one
+/// output CTE, and coverage: every input point in the universe fires some rule, unless the
+/// output has a default (a gap without one is an error on every frame it is reached).
+///
+/// # Errors
+/// The first requirement that fails, in words, with the file.
+pub fn vehicle_check(loaded: &fuzzy_engine::Loaded) -> Result<(), String> {
+    let file = loaded.file.display();
+    input_order(&loaded.engine).map_err(|e| format!("{file}: {e}"))?;
+    if loaded.engine.outputs()[0].default.is_some() {
+        return Ok(());
+    }
+    let options = fuzzy_engine::analysis::Options {
+        grid: 41,
+        ..fuzzy_engine::analysis::Options::default()
+    };
+    let analysis = fuzzy_engine::analysis::Analysis::of(loaded, options)
+        .map_err(|e| format!("{file}: {e}"))?;
+    let c = &analysis.coverage;
+    if c.worst_strength > 0.0 {
+        return Ok(());
+    }
+    let at: Vec<String> = c.worst_point.iter().map(|x| format!("{x}")).collect();
+    Err(format!(
+        "{file}: no rule fires at ({}) and {OUTPUT} has no default: the vehicle needs every input \
+         point covered ({})",
+        at.join(", "),
+        c.method
+    ))
+}
+
+/// The evaluation slots of EOD and EOA, once the engine is checked to have exactly those
+/// inputs and the one output CTE.
+fn input_order(engine: &Engine) -> Result<[usize; 2], ControlError> {
+    let find = |n: &str| {
+        engine.input_index(n).ok_or_else(|| {
+            ControlError::Config(format!("the ruleset {} has no input {n}", engine.name()))
+        })
+    };
+    let order = [find("EOD")?, find("EOA")?];
+    if engine.inputs().len() != 2 {
+        return Err(ControlError::Config(format!(
+            "the ruleset {} must have exactly the inputs EOD and EOA",
+            engine.name()
+        )));
+    }
+    // The PID steers from the first output: with another output first, or several, the
+    // car would silently steer from the wrong number.
+    let outputs: Vec<&str> = engine
+        .outputs()
+        .iter()
+        .map(|o| o.var.name.as_str())
+        .collect();
+    if outputs != [OUTPUT] {
+        return Err(ControlError::Config(format!(
+            "the ruleset {} must have exactly one output, {OUTPUT} (it has: {})",
+            engine.name(),
+            outputs.join(", ")
+        )));
+    }
+    Ok(order)
+}
+
 /// The fuzzy-PID controller.
 #[derive(Debug, Clone)]
 pub struct FuzzyPid {
@@ -44,10 +110,11 @@ pub struct FuzzyPid {
 }
 
 impl FuzzyPid {
-    /// A controller over an already loaded engine (inputs named EOD and EOA).
+    /// A controller over an already loaded engine (inputs EOD and EOA, the one output CTE);
+    /// coverage is not checked here ([`vehicle_check`] does it on a loaded ruleset).
     ///
     /// # Errors
-    /// An engine without inputs EOD and EOA, or a bad PID configuration.
+    /// An engine without exactly those inputs and output, or a bad PID configuration.
     pub fn new(
         engine: Arc<Engine>,
         pid: PidConfig,
@@ -55,18 +122,7 @@ impl FuzzyPid {
         wheelbase_m: f64,
     ) -> Result<Self, ControlError> {
         pid.validate().map_err(ControlError::Config)?;
-        let find = |n: &str| {
-            engine.input_index(n).ok_or_else(|| {
-                ControlError::Config(format!("the ruleset {} has no input {n}", engine.name()))
-            })
-        };
-        let order = [find("EOD")?, find("EOA")?];
-        if engine.inputs().len() != 2 {
-            return Err(ControlError::Config(format!(
-                "the ruleset {} must have exactly the inputs EOD and EOA",
-                engine.name()
-            )));
-        }
+        let order = input_order(&engine)?;
         Ok(Self {
             evaluator: Evaluator::new(engine),
             order,
@@ -105,6 +161,7 @@ impl Plugin for FuzzyPid {
             base_dir.join(&c.ruleset)
         };
         let loaded = fuzzy_engine::load_path(&path)?;
+        vehicle_check(&loaded).map_err(ControlError::Config)?;
         let mut plugin = Self::new(loaded.engine, c.pid, c.feed_forward, c.wheelbase_m)?;
         plugin.ruleset = Some(path);
         Ok(plugin)
@@ -146,6 +203,10 @@ impl LateralController for FuzzyPid {
 
     fn ruleset_path(&self) -> Option<&Path> {
         self.ruleset.as_deref()
+    }
+
+    fn ruleset_check(&self) -> crate::run::RulesetCheck {
+        vehicle_check
     }
 
     fn replace_ruleset(&mut self, engine: Arc<Engine>) -> Result<(), ControlError> {

@@ -196,6 +196,12 @@ pub trait LateralController: Send {
         None
     }
 
+    /// What a reloaded ruleset must pass before [`LateralController::replace_ruleset`] sees it
+    /// (run off the control path by the watcher); the default accepts any that loads.
+    fn ruleset_check(&self) -> crate::run::RulesetCheck {
+        |_| Ok(())
+    }
+
     /// Replaces the ruleset between frames (hot reload); the default refuses.
     ///
     /// # Errors

@@ -29,6 +29,7 @@ use crate::can::{CanFrame, FrameSpec};
 use crate::plugins::{LateralController, Observation, Pose, ReferencePath};
 use crate::steering::SteeringLimits;
 use crate::supervisor::{Fault, FaultCounts, Supervisor};
+use fuzzy_engine::span::Seg;
 
 /// Which angle the CAN signal carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -149,6 +150,8 @@ impl FolderSource {
             .map_err(|e| format!("{}: {e}", dir.display()))?
             .filter_map(Result::ok)
             .map(|e| e.path())
+            // Only regular files: a FIFO or a device named .png would block the loop forever.
+            .filter(|p| p.is_file())
             .filter(|p| {
                 p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
                     matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png")
@@ -797,7 +800,81 @@ impl VehicleConfig {
     /// # Errors
     /// ron's message with its position.
     pub fn from_ron(text: &str, file: &Path) -> Result<Self, String> {
-        parse_ron(text, file)
+        let config: Self = parse_ron(text, file)?;
+        config.check().map_err(|(path, message)| {
+            let at = fuzzy_engine::span::SourceMap::new(text).locate(&path);
+            let name: Vec<&str> = path
+                .iter()
+                .filter_map(|s| match s {
+                    Seg::Field(f) => Some(*f),
+                    Seg::Index(_) => None,
+                })
+                .collect();
+            format!(
+                "{}:{}:{}: {}: {message}",
+                file.display(),
+                at.line,
+                at.column,
+                name.join(".")
+            )
+        })?;
+        Ok(config)
+    }
+
+    /// Checks the values that parsing cannot: rates, limits, ratios and speeds that a vehicle
+    /// can run with. Returns the offending field's path and why.
+    fn check(&self) -> Result<(), (Vec<Seg>, String)> {
+        let at = |fields: &[&'static str], message: String| {
+            (fields.iter().map(|f| Seg::Field(f)).collect(), message)
+        };
+        let l = &self.loop_config;
+        if !(l.rate_hz.is_finite() && l.rate_hz > 0.0 && l.rate_hz <= 1000.0) {
+            return Err(at(
+                &["loop", "rate_hz"],
+                format!("{} is not a control rate in (0, 1000] Hz", l.rate_hz),
+            ));
+        }
+        if !(l.speed_mps.is_finite() && (0.0..=50.0).contains(&l.speed_mps)) {
+            return Err(at(
+                &["loop", "speed_mps"],
+                format!("{} is not a speed in [0, 50] m/s", l.speed_mps),
+            ));
+        }
+        if l.lost_hold_frames > 1000 {
+            return Err(at(
+                &["loop", "lost_hold_frames"],
+                format!(
+                    "{} frames is too long to hold a command blind (at most 1000)",
+                    l.lost_hold_frames
+                ),
+            ));
+        }
+        self.steering
+            .check()
+            .map_err(|(field, message)| at(&["steering", field], message))?;
+        let d = self.can.degrees_per_unit;
+        if !(d.is_finite() && d > 0.0) {
+            return Err(at(
+                &["can", "degrees_per_unit"],
+                format!("{d} must be a finite number > 0 (a negative one would invert steering)"),
+            ));
+        }
+        if let Some((signal, normal, stopping)) = &self.can.stop_signal {
+            if !(normal.is_finite() && stopping.is_finite()) || normal == stopping {
+                return Err(at(
+                    &["can", "stop_signal"],
+                    format!(
+                        "{signal}: the normal ({normal}) and stopping ({stopping}) values must be finite and differ"
+                    ),
+                ));
+            }
+        }
+        if let crate::plugins::ControllerConfig::FuzzyPid(c) = &self.controller {
+            c.pid
+                .validate()
+                .map_err(|m| at(&["controller", "pid"], m))?;
+        }
+        Ok(())
     }
 
     /// Loads everything the configuration names, relative to `base`.

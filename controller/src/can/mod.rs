@@ -359,6 +359,24 @@ impl FrameSpec {
                 }
             }
         }
+        // Two signals on one bit would each overwrite the other: a stop flag moved onto the
+        // angle's bits sends a wrong angle and a wrong "safe" frame.
+        let mut owner: [Option<&str>; 64] = [None; 64];
+        for (k, s) in self.signals.iter().enumerate() {
+            if self.signals[..k].iter().any(|o| o.name == s.name) {
+                return Err(err(format!("signal {} is described twice", s.name)));
+            }
+            for pos in bit_positions(s) {
+                let slot = &mut owner[pos as usize];
+                if let Some(other) = slot {
+                    return Err(err(format!(
+                        "signals {other} and {} overlap at bit {pos}",
+                        s.name
+                    )));
+                }
+                *slot = Some(s.name.as_str());
+            }
+        }
         let find = |name: &str| self.signals.iter().find(|s| s.name == name);
         if let Some(c) = &self.counter {
             find(c)

@@ -81,7 +81,7 @@ pub fn send_within(
                 return Ok(());
             }
             Err(e) => {
-                if start.elapsed() >= deadline {
+                if !transient(&e) || start.elapsed() >= deadline {
                     stats.failed += 1;
                     stats.retries += u64::from(attempts - 1);
                     return Err(SinkError::Send {
@@ -94,6 +94,17 @@ pub fn send_within(
             }
         }
     }
+}
+
+/// Whether a failed send may succeed if tried again within the period: a full transmit queue
+/// (`EAGAIN`, `ENOBUFS`) or an interrupted call. A full disk, a closed pipe or an interface
+/// that is down fails the frame at once, so that the loop keeps its rate.
+fn transient(e: &std::io::Error) -> bool {
+    const ENOBUFS: i32 = 105;
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::Interrupted
+    ) || e.raw_os_error() == Some(ENOBUFS)
 }
 
 /// Keeps frames in memory (tests, the simulator).
@@ -121,22 +132,24 @@ impl CanSink for MemorySink {
 
 /// Writes frames in the text format of can-utils' `candump -l`:
 /// `(1436509052.249713) can0 2E4#81FA24008D000000`, readable by `canplayer` and `log2asc`.
+///
+/// Each frame is one write of its whole line, flushed, so a frame counts as sent only once the
+/// operating system took it: a full disk or a closed pipe fails that frame (and is counted),
+/// and at most the failing frame's line is lost or cut.
 #[derive(Debug)]
 pub struct CandumpLog<W: Write> {
     out: W,
     iface: String,
+    line: String,
 }
 
-impl CandumpLog<std::io::BufWriter<std::fs::File>> {
+impl CandumpLog<std::fs::File> {
     /// Creates (truncates) the log file at `path`; frames are logged as sent on `iface`.
     ///
     /// # Errors
     /// When the file cannot be created.
     pub fn create(path: &Path, iface: &str) -> std::io::Result<Self> {
-        Ok(Self::new(
-            std::io::BufWriter::new(std::fs::File::create(path)?),
-            iface,
-        ))
+        Ok(Self::new(std::fs::File::create(path)?, iface))
     }
 }
 
@@ -146,6 +159,7 @@ impl<W: Write> CandumpLog<W> {
         Self {
             out,
             iface: iface.to_string(),
+            line: String::with_capacity(64),
         }
     }
 
@@ -160,13 +174,17 @@ impl<W: Write> CanSink for CandumpLog<W> {
         let t = SystemTime::now()
             .duration_since(UNIX_EPOCH)
             .unwrap_or_default();
-        writeln!(
-            self.out,
+        use std::fmt::Write as _;
+        self.line.clear();
+        let _ = writeln!(
+            self.line,
             "({}.{:06}) {} {frame}",
             t.as_secs(),
             t.subsec_micros(),
             self.iface
-        )
+        );
+        self.out.write_all(self.line.as_bytes())?;
+        self.out.flush()
     }
 
     fn flush(&mut self) -> std::io::Result<()> {

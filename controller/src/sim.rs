@@ -187,12 +187,59 @@ fn relative(base: &Path, p: &Path) -> PathBuf {
 }
 
 impl ExperimentFile {
+    /// Names become output file names: each must be non-empty, of letters, digits, `-`, `_`
+    /// and `.` (no path), and unique without regard to case, so that no run overwrites
+    /// another's output.
+    fn check_names(&self) -> Result<(), (usize, String)> {
+        for (k, e) in self.experiments.iter().enumerate() {
+            let n = &e.name;
+            if n.is_empty()
+                || n.starts_with('.')
+                || !n
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+            {
+                return Err((
+                    k,
+                    format!(
+                        "'{n}' must be letters, digits, '-', '_' or '.' (it names output files)"
+                    ),
+                ));
+            }
+            if let Some(j) = self.experiments[..k]
+                .iter()
+                .position(|o| o.name.eq_ignore_ascii_case(n))
+            {
+                return Err((
+                    k,
+                    format!("'{n}' is already the name of experiments[{j}]; their outputs would overwrite each other"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Reads an experiments file, resolving its paths against its folder.
     ///
     /// # Errors
     /// An unreadable file or a RON error with its position.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let mut f: Self = crate::run::parse_ron(&read(path)?, path)?;
+        let text = read(path)?;
+        let mut f: Self = crate::run::parse_ron(&text, path)?;
+        f.check_names().map_err(|(k, message)| {
+            use fuzzy_engine::span::{Seg, SourceMap};
+            let at = SourceMap::new(&text).locate(&[
+                Seg::Field("experiments"),
+                Seg::Index(k),
+                Seg::Field("name"),
+            ]);
+            format!(
+                "{}:{}:{}: experiments[{k}].name: {message}",
+                path.display(),
+                at.line,
+                at.column
+            )
+        })?;
         let base = path.parent().unwrap_or(Path::new("."));
         f.vehicle = relative(base, &f.vehicle);
         for e in &mut f.experiments {

@@ -557,3 +557,78 @@ fn the_stop_flag_set_before_the_run_still_sends_the_safe_frame() {
     assert_eq!(sink.frames.len(), 1);
     assert_eq!(angle_and_stop(&parts.frame, &sink.frames[0]), (0.0, 1.0));
 }
+
+/// A plugin that panics on every third frame and asks for 1e300 degrees on the others.
+struct Unruly(u32);
+
+impl controller::plugins::LateralController for Unruly {
+    fn name(&self) -> &'static str {
+        "Unruly"
+    }
+
+    fn update(
+        &mut self,
+        _: &controller::plugins::Observation<'_>,
+        _: f64,
+    ) -> Result<f64, controller::plugins::ControlError> {
+        self.0 += 1;
+        assert!(self.0 % 3 != 0, "a bug in a plugin");
+        Ok(1e300)
+    }
+}
+
+#[test]
+fn a_panicking_plugin_is_caught_and_its_frames_are_faults() {
+    let img = draw_lines(&camera(), &|_| vec![0.2]);
+    let (summary, sent, spec) = run_loop(
+        vec![img; 9],
+        Duration::ZERO,
+        Pace::None,
+        |_| {},
+        Some(Box::new(Unruly(0))),
+    );
+    assert_eq!(summary.frames, 9);
+    assert_eq!(summary.faults.panic, 3);
+    assert_eq!(sent.len(), 10, "every frame and the final one were sent");
+    for f in &sent {
+        let (angle, _) = angle_and_stop(&spec, f);
+        assert!(angle.abs() <= 35.0 * 16.0, "within the limits: {angle}");
+    }
+    assert_eq!(
+        angle_and_stop(&spec, sent.last().expect("final")),
+        (0.0, 1.0)
+    );
+}
+
+#[cfg(feature = "sim")]
+#[test]
+fn experiment_names_that_would_overwrite_outputs_are_refused() {
+    let file = Path::new("experiments/table2.ron");
+    let text = std::fs::read_to_string(file).expect("table2.ron");
+    controller::sim::ExperimentFile::load(file).expect("the shipped file is valid");
+    let dir = temp_dir("experiments");
+    for (from, to, expect) in [
+        (
+            "name: \"SE-NFC\"",
+            "name: \"se-fc\"",
+            "already the name of experiments[0]",
+        ),
+        (
+            "name: \"SE-NFC\"",
+            "name: \"../x\"",
+            "it names output files",
+        ),
+        ("name: \"SE-NFC\"", "name: \"\"", "it names output files"),
+    ] {
+        let bad = text.replacen(from, to, 1);
+        assert_ne!(bad, text);
+        let line = bad.lines().position(|l| l.contains(to)).expect("line") + 1;
+        let path = dir.join("table2.ron");
+        std::fs::write(&path, &bad).expect("writes");
+        let e = controller::sim::ExperimentFile::load(&path).expect_err(to);
+        assert!(
+            e.starts_with(&format!("{}:{line}:", path.display())) && e.contains(expect),
+            "{to}: {e}"
+        );
+    }
+}

@@ -112,3 +112,44 @@ fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
         "{err}"
     );
 }
+
+#[test]
+fn frames_reports_a_bad_frame_and_goes_on() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-bad-{}", std::process::id()));
+    let frames = dir.join("in");
+    let (code, _, err) = vpt(&[
+        "synth",
+        "--camera",
+        "lane-vision/cameras/park.ron",
+        "--out",
+        frames.to_str().expect("utf-8"),
+        "--count",
+        "3",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    // A truncated PNG between the good ones.
+    let good = std::fs::read(frames.join("00000.png")).expect("png");
+    std::fs::write(frames.join("00001.png"), &good[..good.len() / 2]).expect("writes");
+    let (code, out, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--out",
+        dir.join("m").to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, Some(1), "a bad frame fails the run: {out} {err}");
+    assert!(out.starts_with("3 frames (1 bad, left empty)"), "{out}");
+    assert!(
+        err.contains("bad frame") && err.contains("00001.png"),
+        "{err}"
+    );
+    let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    assert!(rows[2].ends_with("00001.png,,,,,,,"), "{}", rows[2]);
+    let eod: f64 = rows[3]
+        .split(',')
+        .nth(2)
+        .and_then(|v| v.parse().ok())
+        .expect("the frame after it is measured");
+    assert!((eod - 0.3).abs() < 0.05, "{}", rows[3]);
+}

@@ -79,13 +79,49 @@ cat /run/vpt.out
 echo "CANDUMP-BEGIN"
 cat /run/candump.log
 echo "CANDUMP-END"
+# SIGTERM mid-run (systemd's stop): the last frame on the bus is straight with the stop request.
+candump -L vcan0 > /run/term.log &
+dump=$!
+sleep 1
+vpt run --config vehicle.ron --frames /run/frames --can vcan0 --repeat 1000 > /run/term.out 2>&1 &
+v=$!
+sleep 3
+kill -TERM $v
+wait $v
+echo "TERM-STATUS $?"
+sleep 1
+kill $dump
+cat /run/term.out
+echo "TERM-BEGIN"
+cat /run/term.log
+echo "TERM-END"
+# vcan0 down and up mid-run: failed sends reported, the loop resumes, the final frame arrives.
+vpt run --config vehicle.ron --frames /run/frames --can vcan0 --repeat 1000 > /run/down.out 2>&1 &
+v=$!
+sleep 2
+ip link set vcan0 down
+sleep 1
+ip link set vcan0 up
+candump -L vcan0 > /run/down.log &
+dump=$!
+sleep 2
+kill -TERM $v
+wait $v
+echo "DOWN-STATUS $?"
+sleep 1
+kill $dump
+grep -c 'CAN send failed' /run/down.out | sed 's/^/DOWN-FAILED-LINES /'
+tail -n 8 /run/down.out
+echo "DOWN-BEGIN"
+cat /run/down.log
+echo "DOWN-END"
 poweroff -f
 INIT
 chmod +x "$init/init"
 (cd "$init" && find . | cpio -o -H newc 2>/dev/null | gzip -1) > "$work/initrd.gz"
 
 echo "booting $kernel under TCG"
-timeout 240 qemu-system-x86_64 -machine q35,accel=tcg -m 512 -smp 1 -kernel "$kernel" -initrd "$work/initrd.gz" \
+timeout 300 qemu-system-x86_64 -machine q35,accel=tcg -m 512 -smp 1 -kernel "$kernel" -initrd "$work/initrd.gz" \
   -append "console=ttyS0 quiet loglevel=3 panic=-1 rdinit=/init" -nographic -no-reboot -nic none > "$work/console.log" 2>&1 || true
 tr -d '\r' < "$work/console.log" > "$work/console.txt"
 
@@ -102,4 +138,32 @@ last=$(sed -n '/CANDUMP-BEGIN/,/CANDUMP-END/p' "$work/console.txt" | grep ' vcan
 decoded=$("$vpt" can decode --frame controller/frames/park_steering.ron "$last")
 echo "$decoded" | grep -q '^STEER_ANGLE_CMD=0$' && echo "$decoded" | grep -q '^STOP_REQUEST=1$' && echo "$decoded" | grep -q '^checksum ok$' \
   || { echo "FAILED: the last frame $last decodes as: $decoded"; exit 1; }
-echo "CAN VM test passed: 1 passed, 0 failed"
+
+# The safe frame of a section of the console: the last steering frame between its markers.
+last_of() {
+  sed -n "/$1-BEGIN/,/$1-END/p" "$work/console.txt" | grep ' vcan0 120#' | tail -n 1 | awk '{print $3}'
+}
+is_safe() {
+  local d
+  d=$("$vpt" can decode --frame controller/frames/park_steering.ron "$1")
+  echo "$d" | grep -q '^STEER_ANGLE_CMD=0$' && echo "$d" | grep -q '^STOP_REQUEST=1$' && echo "$d" | grep -q '^checksum ok$'
+}
+term_status=$(grep -o 'TERM-STATUS [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
+term_frames=$(sed -n '/TERM-BEGIN/,/TERM-END/p' "$work/console.txt" | grep -c ' vcan0 120#' || true)
+echo "SIGTERM mid-run: vpt exit status ${term_status:-none}; frames on vcan0: $term_frames"
+if [ "${term_status:-1}" != 0 ] || [ "$term_frames" -lt 5 ] || ! grep -q 'stopped by SIGTERM' "$work/console.txt" \
+  || ! is_safe "$(last_of TERM)"; then
+  echo "FAILED: SIGTERM mid-run should end with exit 0, 'stopped by SIGTERM' and the safe frame last"
+  sed -n '/TERM-BEGIN/,/TERM-END/p' "$work/console.txt" | tail -n 5
+  exit 1
+fi
+down_status=$(grep -o 'DOWN-STATUS [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
+down_failed=$(grep -o 'DOWN-FAILED-LINES [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
+down_frames=$(sed -n '/DOWN-BEGIN/,/DOWN-END/p' "$work/console.txt" | grep -c ' vcan0 120#' || true)
+echo "vcan0 down for 1 s: vpt exit status ${down_status:-none}; failed sends reported: ${down_failed:-0}; frames after it came back: $down_frames"
+if [ "${down_status:-0}" != 1 ] || [ "${down_failed:-0}" -lt 1 ] || [ "$down_frames" -lt 5 ] || ! is_safe "$(last_of DOWN)"; then
+  echo "FAILED: with vcan0 down mid-run vpt should report the failed sends, resume, end with the safe frame and exit 1"
+  sed -n '/DOWN-STATUS/,/DOWN-END/p' "$work/console.txt" | tail -n 12
+  exit 1
+fi
+echo "CAN VM test passed: 3 passed, 0 failed"

@@ -165,8 +165,11 @@ pub fn frame(
 /// `vpt frames`: a folder in order (the filters carry over), a CSV of measurements, the timing
 /// summary, and optionally TuSimple-format predictions.
 ///
+/// A bad frame (unreadable, or not the camera's size) is reported on stderr and counted, its
+/// CSV row is left empty, and the others go on; the exit status is then 1.
+///
 /// # Errors
-/// An unreadable folder or image, unwritable outputs.
+/// An unreadable folder, unwritable outputs.
 #[allow(clippy::too_many_arguments)]
 pub fn frames(
     dir: &Path,
@@ -185,6 +188,8 @@ pub fn frames(
         })?
         .filter_map(std::result::Result::ok)
         .map(|e| e.path())
+        // Only regular files: a FIFO named .png would block the command for ever.
+        .filter(|f| f.is_file())
         .filter(|f| {
             f.extension()
                 .and_then(|e| e.to_str())
@@ -220,12 +225,31 @@ pub fn frames(
     let mut lanes = String::new();
     let mut times: [Vec<f64>; 6] = Default::default();
     let mut n = 0usize;
+    let mut bad = 0usize;
     for pass in 0..repeat.max(1) {
         for f in &files {
-            let img = Rgb::load(f).map_err(|e| usage(e.to_string()))?;
-            let r = p
-                .process(&img)
-                .map_err(|e| usage(format!("{}: {e}", f.display())))?;
+            // A bad frame is reported and counted, and its row left empty; the others go on.
+            let r = match Rgb::load(f)
+                .map_err(|e| e.to_string())
+                .and_then(|img| p.process(&img).map_err(|e| e.to_string()))
+            {
+                Ok(r) => r,
+                Err(e) => {
+                    if pass == 0 {
+                        bad += 1;
+                        let _ = writeln!(std::io::stderr(), "bad frame {}: {e}", f.display());
+                        csv.push_str(&format!("{n},{},,,,,,,\n", f.display()));
+                        if lanes_out.is_some() {
+                            let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
+                            lanes.push_str(&format!(
+                                "{{\"raw_file\": {raw:?}, \"lanes\": [], \"h_samples\": [], \"run_time\": 0}}\n"
+                            ));
+                        }
+                    }
+                    n += 1;
+                    continue;
+                }
+            };
             let t = r.times;
             for (k, v) in t.seconds().into_iter().enumerate() {
                 times[k].push(v);
@@ -276,7 +300,17 @@ pub fn frames(
             source,
         })?;
     }
-    writeln!(out, "{n} frames; measurements in {}", csv_path.display()).map_err(Error::stdio)?;
+    let bad_text = if bad > 0 {
+        format!(" ({bad} bad, left empty)")
+    } else {
+        String::new()
+    };
+    writeln!(
+        out,
+        "{n} frames{bad_text}; measurements in {}",
+        csv_path.display()
+    )
+    .map_err(Error::stdio)?;
     writeln!(out, "stage        median ms   p99 ms   max ms").map_err(Error::stdio)?;
     for (name, v) in lane_vision::pipeline::StageTimes::NAMES.iter().zip(&times) {
         let (m, p99, x) = stats(v);
@@ -289,5 +323,9 @@ pub fn frames(
         )
         .map_err(Error::stdio)?;
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(if bad > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }

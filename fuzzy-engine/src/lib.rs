@@ -69,7 +69,7 @@ pub use operators::{Aggregation, Implication, Operators, SNorm, TNorm};
 pub use surface::{Surface, SurfaceTable};
 pub use system::{
     Antecedent, Defuzzifier, Hedge, InputVariable, OutputVariable, Promises, Rule, RuleItem,
-    RuleTable, Semantics, System, Term, Universe,
+    RuleTable, Semantics, System, Term, Universe, MAX_NESTING,
 };
 pub use validate::MAX_RESOLUTION;
 

@@ -270,6 +270,12 @@ pub struct Rule {
     pub weight: f64,
 }
 
+/// Deepest nesting of a rule condition: NOTs, hedges and AND/OR groups above its deepest
+/// proposition, and parentheses in the text formats. Conditions are walked recursively when
+/// they are validated, compiled and described; beyond this a written rule would only be a way
+/// to exhaust the stack (a hot-reloaded file must not abort the vehicle loop).
+pub const MAX_NESTING: usize = 64;
+
 /// The condition of a rule: clauses joined by AND, OR and NOT, with hedges.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Antecedent {
@@ -339,6 +345,25 @@ impl Hedge {
 }
 
 impl Antecedent {
+    /// How many NOTs, hedges and AND/OR groups lie above the deepest proposition (`x is A` is
+    /// 0, `x is very A` 1). Counted without recursion, so any depth can be measured.
+    #[must_use]
+    pub fn nesting(&self) -> usize {
+        let mut deepest = 0;
+        let mut pending = vec![(self, 0usize)];
+        while let Some((a, depth)) = pending.pop() {
+            deepest = deepest.max(depth);
+            match a {
+                Self::Is(..) | Self::Any(_) => {}
+                Self::Not(inner) | Self::Hedge(_, inner) => pending.push((inner, depth + 1)),
+                Self::And(items) | Self::Or(items) => {
+                    pending.extend(items.iter().map(|i| (i, depth + 1)));
+                }
+            }
+        }
+        deepest
+    }
+
     /// For a chain of hedges and NOTs over one `Is`: the variable, the words in reading order
     /// and the term (`x is very not A`).
     #[must_use]

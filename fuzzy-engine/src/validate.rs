@@ -4,7 +4,9 @@ use std::collections::HashSet;
 
 use crate::error::{Problem, Warning};
 use crate::span::{Seg, SourceMap};
-use crate::system::{Antecedent, RuleItem, RuleTable, System, Term, Universe, EMPTY_CELL};
+use crate::system::{
+    Antecedent, RuleItem, RuleTable, System, Term, Universe, EMPTY_CELL, MAX_NESTING,
+};
 
 /// Largest sampling resolution accepted: beyond it a typo would allocate gigabytes.
 pub const MAX_RESOLUTION: usize = 1_000_000;
@@ -150,14 +152,28 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
             RuleItem::Rule(r) => {
                 let mut s = segs.clone();
                 s.push(Seg::Field("if"));
-                check_antecedent(
-                    &mut c,
-                    system,
-                    &r.antecedent,
-                    &s,
-                    &format!("rules[{i}].if"),
-                    &mut used_inputs,
-                );
+                // Measured first and without recursion: the checks below, compilation and
+                // descriptions walk the condition recursively.
+                let nesting = r.antecedent.nesting();
+                if nesting > MAX_NESTING {
+                    c.problem(
+                        &s,
+                        format!("rules[{i}].if"),
+                        format!(
+                            "the condition is nested {nesting} levels deep, deeper than {MAX_NESTING}"
+                        ),
+                    );
+                    mark_used(system, &r.antecedent, &mut used_inputs);
+                } else {
+                    check_antecedent(
+                        &mut c,
+                        system,
+                        &r.antecedent,
+                        &s,
+                        &format!("rules[{i}].if"),
+                        &mut used_inputs,
+                    );
+                }
                 if r.then.is_empty() {
                     let mut s = segs.clone();
                     s.push(Seg::Field("then"));
@@ -399,6 +415,22 @@ fn check_antecedent(
                 s.extend([Seg::Index(0), Seg::Index(k)]);
                 check_antecedent(c, system, item, &s, &format!("{path}[{k}]"), used);
             }
+        }
+    }
+}
+
+/// Marks the inputs `a` names, without recursion (for a condition too deep to check).
+fn mark_used(system: &System, a: &Antecedent, used: &mut [bool]) {
+    let mut pending = vec![a];
+    while let Some(a) = pending.pop() {
+        match a {
+            Antecedent::Is(var, _) | Antecedent::Any(var) => {
+                if let Some(i) = input_index(system, var) {
+                    used[i] = true;
+                }
+            }
+            Antecedent::Not(inner) | Antecedent::Hedge(_, inner) => pending.push(inner),
+            Antecedent::And(items) | Antecedent::Or(items) => pending.extend(items.iter()),
         }
     }
 }

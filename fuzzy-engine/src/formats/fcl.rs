@@ -8,8 +8,8 @@
 use std::path::Path;
 
 use super::fll::{parse_term, DEFAULT_RESOLUTION};
-use super::rules::parse_rule;
-use super::{lookup, parse_num, syntax, Import};
+use super::rules::{column_in, parse_rule};
+use super::{lookup, parse_num, syntax, syntax_at, Import};
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
 use crate::operators::{Aggregation, Implication, Operators, SNorm, TNorm};
@@ -347,9 +347,13 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     }
     // The FCL files of this field come from fuzzylite: its rule-trigger epsilon applies.
     system.operators.activation_threshold = super::fll::FUZZYLITE_EPSILON;
+    let lines: Vec<&str> = text.lines().collect();
     for (line_no, body) in rules {
-        let rule =
-            parse_rule(&body, &system).map_err(|m| syntax(file, line_no, format!("RULE: {m}")))?;
+        let rule = parse_rule(&body, &system).map_err(|e| {
+            let raw = lines.get(line_no - 1).copied().unwrap_or("");
+            let column = column_in(raw, &body, e.at);
+            syntax_at(file, line_no, column, format!("RULE: {}", e.message))
+        })?;
         system.rules.push(RuleItem::Rule(rule));
     }
     Ok(Import { system, notes })

@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
-use super::rules::{parse_rule, write_antecedent};
+use super::rules::{column_in, parse_rule, write_antecedent};
 use super::{
-    lookup, name_of, num, parse_num, syntax, ExportError, Import, AGGREGATIONS, IMPLICATIONS,
-    S_NORMS, T_NORMS,
+    lookup, name_of, num, parse_num, syntax, syntax_at, ExportError, Import, AGGREGATIONS,
+    IMPLICATIONS, S_NORMS, T_NORMS,
 };
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
@@ -327,7 +327,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     };
     let mut notes = Vec::new();
     let mut section = Section::None;
-    let mut rule_lines: Vec<(usize, String)> = Vec::new();
+    // Each rule with its line number and the line as written (for the column of an error).
+    let mut rule_lines: Vec<(usize, &str, String)> = Vec::new();
     let mut block_ops: Option<(usize, Operators)> = None;
     let mut current_ops = Operators::default();
     let mut aggregation: Option<(usize, crate::operators::Aggregation)> = None;
@@ -495,7 +496,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     )));
                 }
             }
-            (Section::Rules, "rule") => rule_lines.push((line_no, value.to_string())),
+            (Section::Rules, "rule") => rule_lines.push((line_no, raw, value.to_string())),
             (_, other) => return Err(err(format!("unexpected '{other}' here"))),
         }
     }
@@ -503,9 +504,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     system.operators.and = current_ops.and;
     system.operators.or = current_ops.or;
     system.operators.implication = current_ops.implication;
-    for (line_no, text) in rule_lines {
-        let rule =
-            parse_rule(&text, &system).map_err(|m| syntax(file, line_no, format!("rule: {m}")))?;
+    for (line_no, raw, text) in rule_lines {
+        let rule = parse_rule(&text, &system).map_err(|e| {
+            let column = column_in(raw, &text, e.at);
+            syntax_at(file, line_no, column, format!("rule: {}", e.message))
+        })?;
         system.rules.push(RuleItem::Rule(rule));
     }
     Ok(Import { system, notes })

@@ -183,10 +183,20 @@ pub fn export(system: &System, format: Format) -> Result<String, ExportError> {
 }
 
 pub(crate) fn syntax(file: &Path, line: usize, message: impl Into<String>) -> LoadError {
+    syntax_at(file, line, 1, message)
+}
+
+/// A syntax error at a known column.
+pub(crate) fn syntax_at(
+    file: &Path,
+    line: usize,
+    column: usize,
+    message: impl Into<String>,
+) -> LoadError {
     LoadError::Syntax {
         file: PathBuf::from(file),
         line,
-        column: 1,
+        column,
         message: message.into(),
     }
 }

@@ -1,0 +1,270 @@
+//! Inputs that used to overflow the stack: deeply nested and long-hedged rules in every format.
+//! Each is refused with its file, line and column.
+//!
+//! The cases run on a thread with a small stack (256 KiB, like a worker thread that reloads a
+//! ruleset), so that a recursion which the limits do not stop fails here instead of passing on
+//! the main thread's 8 MiB.
+
+use std::path::Path;
+
+use fuzzy_engine::formats::{import_str, Format};
+use fuzzy_engine::{from_system, load_str, Antecedent, MAX_NESTING};
+
+const STACK: usize = 256 * 1024;
+
+/// Runs `f` on a thread with a small stack and returns its result.
+fn small_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    std::thread::Builder::new()
+        .stack_size(STACK)
+        .spawn(f)
+        .expect("spawns")
+        .join()
+        .expect("no panic")
+}
+
+/// A one-input FLL system whose only rule has the condition `condition` (on line 12).
+fn fll(condition: &str) -> String {
+    format!(
+        "Engine: deep
+InputVariable: x
+  range: 0 1
+  term: lo Ramp 1 0
+  term: hi Ramp 0 1
+OutputVariable: y
+  range: 0 1
+  defuzzifier: Centroid 100
+  default: nan
+  term: a Triangle 0 0.5 1
+RuleBlock: r
+  rule: if {condition} then y is a
+"
+    )
+}
+
+/// The same system in FCL, the rule on line 19.
+fn fcl(condition: &str) -> String {
+    format!(
+        "FUNCTION_BLOCK deep
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0 .. 1);
+  TERM lo := Ramp 1 0;
+  TERM hi := Ramp 0 1;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0 .. 1);
+  TERM a := Triangle 0 0.5 1;
+  METHOD : COG;
+END_DEFUZZIFY
+RULEBLOCK
+  RULE 1 : if {condition} then y is a
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"
+    )
+}
+
+fn parens(n: usize) -> String {
+    format!("{}x is hi{}", "(".repeat(n), ")".repeat(n))
+}
+
+fn hedges(n: usize) -> String {
+    format!("x is {}hi", "very ".repeat(n))
+}
+
+/// `x is hi and (x is hi and (... x is hi and x is lo))`: `n` parentheses, nesting `n + 1`.
+fn groups(n: usize) -> String {
+    let mut s = "x is hi and x is lo".to_string();
+    for _ in 0..n {
+        s = format!("x is hi and ({s})");
+    }
+    s
+}
+
+/// The error of importing `text` as `format`, as shown to the user, or "loads".
+fn import_message(text: String, format: Format, file: &'static str) -> String {
+    small_stack(move || {
+        match import_str(&text, format, Path::new(file))
+            .and_then(|i| from_system(i.system, "", file))
+        {
+            Ok(loaded) => {
+                let mut ev = loaded.evaluator();
+                // At 1 every hedge of `hi` is 1, at 0.5 `hi and lo` is 0.5: one of them fires.
+                assert!(ev.evaluate(&[1.0]).is_ok() || ev.evaluate(&[0.5]).is_ok());
+                "loads".to_string()
+            }
+            Err(e) => e.to_string(),
+        }
+    })
+}
+
+/// The 1-based column of the `nth` (from 1) occurrence of `needle` in `line`.
+fn column(line: &str, needle: &str, nth: usize) -> usize {
+    let at = line
+        .match_indices(needle)
+        .nth(nth - 1)
+        .map(|(i, _)| i)
+        .expect("occurs");
+    line[..at].chars().count() + 1
+}
+
+#[test]
+fn fll_rule_with_3000_parentheses_is_refused_at_the_65th() {
+    let text = fll(&parens(3000));
+    let line = text.lines().nth(11).expect("rule line").to_string();
+    let col = column(&line, "(", MAX_NESTING + 1);
+    assert_eq!(
+        import_message(text, Format::Fll, "deep.fll"),
+        format!("deep.fll:12:{col}: rule: parentheses nested deeper than 64 levels")
+    );
+    // The limit itself is allowed.
+    assert_eq!(
+        import_message(fll(&parens(64)), Format::Fll, "deep.fll"),
+        "loads"
+    );
+    assert_eq!(
+        import_message(fll(&parens(65)), Format::Fll, "deep.fll"),
+        format!("deep.fll:12:{col}: rule: parentheses nested deeper than 64 levels")
+    );
+}
+
+#[test]
+fn fll_rule_with_6000_hedges_is_refused_at_the_65th() {
+    let text = fll(&hedges(6000));
+    let line = text.lines().nth(11).expect("rule line").to_string();
+    let col = column(&line, "very", MAX_NESTING + 1);
+    assert_eq!(
+        import_message(text, Format::Fll, "deep.fll"),
+        format!("deep.fll:12:{col}: rule: hedges on 'x' nested deeper than 64 levels")
+    );
+    assert_eq!(
+        import_message(fll(&hedges(64)), Format::Fll, "deep.fll"),
+        "loads"
+    );
+    // NOT counts like a hedge.
+    let nots = format!("x is {}hi", "not ".repeat(6000));
+    let message = import_message(fll(&nots), Format::Fll, "deep.fll");
+    assert!(
+        message.starts_with("deep.fll:12:") && message.ends_with("nested deeper than 64 levels"),
+        "{message}"
+    );
+}
+
+#[test]
+fn fll_rule_whose_groups_nest_deeper_than_64_is_refused() {
+    assert_eq!(
+        import_message(fll(&groups(63)), Format::Fll, "deep.fll"),
+        "loads"
+    );
+    // 64 parentheses are allowed, but the and-groups inside them nest 65 deep.
+    assert_eq!(
+        import_message(fll(&groups(64)), Format::Fll, "deep.fll"),
+        "deep.fll:12:12: rule: the condition is nested deeper than 64 levels"
+    );
+}
+
+#[test]
+fn fcl_rules_nested_too_deep_are_refused_with_their_column() {
+    let text = fcl(&parens(3000));
+    let line = text.lines().nth(18).expect("rule line").to_string();
+    let col = column(&line, "(", MAX_NESTING + 1);
+    assert_eq!(
+        import_message(text, Format::Fcl, "deep.fcl"),
+        format!("deep.fcl:19:{col}: RULE: parentheses nested deeper than 64 levels")
+    );
+    let text = fcl(&hedges(6000));
+    let line = text.lines().nth(18).expect("rule line").to_string();
+    let col = column(&line, "very", MAX_NESTING + 1);
+    assert_eq!(
+        import_message(text, Format::Fcl, "deep.fcl"),
+        format!("deep.fcl:19:{col}: RULE: hedges on 'x' nested deeper than 64 levels")
+    );
+    assert_eq!(
+        import_message(fcl(&parens(64)), Format::Fcl, "deep.fcl"),
+        "loads"
+    );
+}
+
+/// A RON system whose one list rule has `condition`.
+fn ron(condition: &str) -> String {
+    format!(
+        r#"(
+    name: "deep",
+    inputs: [(name: "x", universe: (min: 0.0, max: 1.0), terms: [
+        (name: "lo", mf: Ramp(start: 1.0, end: 0.0)),
+        (name: "hi", mf: Ramp(start: 0.0, end: 1.0)),
+    ])],
+    outputs: [(name: "y", universe: (min: 0.0, max: 1.0), defuzzifier: Centroid(resolution: 100),
+        terms: [(name: "a", mf: Triangle(a: 0.0, b: 0.5, c: 1.0))])],
+    rules: [
+        Rule(if: {condition}, then: [("y", "a")]),
+    ],
+)"#
+    )
+}
+
+fn nots(n: usize) -> String {
+    format!("{}Is(\"x\", \"hi\"){}", "Not(".repeat(n), ")".repeat(n))
+}
+
+#[test]
+fn ron_condition_nested_3000_deep_is_a_located_syntax_error() {
+    let text = ron(&nots(3000));
+    let e = small_stack(move || {
+        load_str(&text, "deep.ron")
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    })
+    .expect_err("refused");
+    // ron stops at its recursion limit, on the rule's line, inside the nesting.
+    assert!(e.starts_with("deep.ron:10:"), "{e}");
+    assert!(e.contains("recursion limit"), "{e}");
+}
+
+#[test]
+fn ron_stops_nesting_before_the_engine_limit() {
+    // Each Not( is two of ron's 128 recursion levels: ron refuses a condition ~60 deep
+    // itself, so from RON only code-built systems can reach MAX_NESTING (next test).
+    let text = ron(&nots(50));
+    let loads = small_stack(move || {
+        load_str(&text, "deep.ron")
+            .map(|l| l.system.rules.len())
+            .map_err(|e| e.to_string())
+    });
+    assert_eq!(loads, Ok(1));
+    let text = ron(&nots(MAX_NESTING + 1));
+    let e = small_stack(move || {
+        load_str(&text, "deep.ron")
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    })
+    .expect_err("refused");
+    assert!(e.starts_with("deep.ron:10:"), "{e}");
+    assert!(e.contains("recursion limit"), "{e}");
+}
+
+#[test]
+fn a_deep_condition_built_in_code_is_refused_by_from_system() {
+    let system = small_stack(|| {
+        let mut loaded = load_str(&ron(&nots(1)), "deep.ron").expect("loads");
+        let mut a = Antecedent::Is("x".into(), "hi".into());
+        for _ in 0..2000 {
+            a = Antecedent::Not(Box::new(a));
+        }
+        assert_eq!(a.nesting(), 2000);
+        if let fuzzy_engine::RuleItem::Rule(r) = &mut loaded.system.rules[0] {
+            r.antecedent = a;
+        }
+        let e = from_system(loaded.system, "", "built").expect_err("refused");
+        e.to_string()
+    });
+    assert!(
+        system.contains("rules[0].if: the condition is nested 2000 levels deep"),
+        "{system}"
+    );
+}

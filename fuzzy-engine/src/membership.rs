@@ -533,17 +533,27 @@ impl MembershipFunction {
         }
     }
 
+    /// Checks that every parameter the shape computes with is a finite number (a Binary's
+    /// direction may be infinite: it only says which side).
+    ///
+    /// # Errors
+    /// A sentence naming the shape and the value.
+    pub fn check_finite(&self) -> Result<(), String> {
+        match self.parameters().into_iter().find(|p| !p.is_finite()) {
+            Some(bad) => Err(format!(
+                "{} has a parameter that is not a finite number ({bad})",
+                self.kind()
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Checks the parameters: finite, ordered where the shape needs it, widths positive.
     ///
     /// # Errors
     /// A sentence naming the broken condition and the values involved.
     pub fn validate(&self) -> Result<(), String> {
-        if let Some(bad) = self.parameters().into_iter().find(|p| !p.is_finite()) {
-            return Err(format!(
-                "{} has a parameter that is not a finite number ({bad})",
-                self.kind()
-            ));
-        }
+        self.check_finite()?;
         let ordered = |names: &str, values: &[f64]| -> Result<(), String> {
             if values.windows(2).all(|w| w[0] <= w[1]) && values[0] < values[values.len() - 1] {
                 Ok(())
@@ -658,6 +668,10 @@ fn points_eval(points: &[(f64, f64)], x: f64) -> f64 {
     }
     // Validated points are few and sorted: a binary search keeps long tables cheap.
     let i = points.partition_point(|p| p.0 < x);
+    if i == 0 {
+        // Only a NaN x gets here (it is neither <= x0 nor > any point): no membership.
+        return 0.0;
+    }
     if i >= points.len() {
         return points[points.len() - 1].1;
     }

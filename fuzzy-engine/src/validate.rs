@@ -234,15 +234,29 @@ fn check_variable(
     if name.trim().is_empty() {
         c.problem(&at(&[Seg::Field("name")]), path, "a variable needs a name");
     }
-    let universe_ok =
+    let ordered =
         universe.min.is_finite() && universe.max.is_finite() && universe.min < universe.max;
-    if !universe_ok {
+    // Two finite ends can still be inf apart (-1e308 and 1e308): every sampling step would
+    // then be inf and every sample NaN.
+    let universe_ok = ordered && universe.width().is_finite();
+    if !ordered {
         c.problem(
             &at(&[Seg::Field("universe")]),
             format!("{path}.universe"),
             format!(
                 "universe must have finite min < max, got [{}, {}]",
                 universe.min, universe.max
+            ),
+        );
+    } else if !universe_ok {
+        c.problem(
+            &at(&[Seg::Field("universe")]),
+            format!("{path}.universe"),
+            format!(
+                "universe must have a finite width, got [{:?}, {:?}] (max - min overflows to {})",
+                universe.min,
+                universe.max,
+                universe.width()
             ),
         );
     }

@@ -1,5 +1,6 @@
-//! Inputs that used to overflow the stack: deeply nested and long-hedged rules in every format.
-//! Each is refused with its file, line and column.
+//! Inputs that used to overflow the stack or panic: deeply nested and long-hedged rules in every
+//! format, universes too wide to sample, and values that are not finite. Each is refused with
+//! its file, line and column, or evaluates without a panic.
 //!
 //! The cases run on a thread with a small stack (256 KiB, like a worker thread that reloads a
 //! ruleset), so that a recursion which the limits do not stop fails here instead of passing on
@@ -8,7 +9,7 @@
 use std::path::Path;
 
 use fuzzy_engine::formats::{import_str, Format};
-use fuzzy_engine::{from_system, load_str, Antecedent, MAX_NESTING};
+use fuzzy_engine::{from_system, load_str, Antecedent, LoadError, MembershipFunction, MAX_NESTING};
 
 const STACK: usize = 256 * 1024;
 
@@ -267,4 +268,139 @@ fn a_deep_condition_built_in_code_is_refused_by_from_system() {
         system.contains("rules[0].if: the condition is nested 2000 levels deep"),
         "{system}"
     );
+}
+
+#[test]
+fn a_universe_1e308_wide_is_refused_in_every_format() {
+    // RON: at the universe, with its path.
+    let text = ron("Is(\"x\", \"hi\")").replace(
+        "universe: (min: 0.0, max: 1.0), terms: [\n",
+        "universe: (min: -1e308, max: 1e308), terms: [\n",
+    );
+    match load_str(&text, "wide.ron") {
+        Err(LoadError::Invalid { problems, .. }) => {
+            assert_eq!(problems.len(), 1, "{problems:#?}");
+            let p = &problems[0];
+            assert_eq!(p.path, "inputs[0] 'x'.universe");
+            assert!(
+                p.message.contains("finite width, got [-1e308, 1e308]"),
+                "{}",
+                p.message
+            );
+            let line = text.lines().nth(2).expect("line 3");
+            assert_eq!((p.line, p.column), (3, column(line, "(min: -1e308", 1)));
+        }
+        other => panic!("expected a validation error, got {other:?}"),
+    }
+    let fll_text = fll("x is hi").replace(
+        "  range: 0 1\n  term: lo",
+        "  range: -1e308 1e308\n  term: lo",
+    );
+    assert_eq!(
+        import_message(fll_text, Format::Fll, "wide.fll"),
+        "wide.fll:3:1: range [-1e308, 1e308] is too wide: max - min overflows to inf"
+    );
+    let fcl_text = fcl("x is hi").replacen("RANGE := (0 .. 1);", "RANGE := (-1e308 .. 1e308);", 1);
+    assert_eq!(
+        import_message(fcl_text, Format::Fcl, "wide.fcl"),
+        "wide.fcl:9:1: RANGE: range [-1e308, 1e308] is too wide: max - min overflows to inf"
+    );
+    let fis_text = "[System]\nName='w'\nType='mamdani'\n\n[Input1]\nName='x'\nRange=[-1e308 1e308]\nNumMFs=1\nMF1='a':'trimf',[0 0.5 1]\n";
+    assert_eq!(
+        import_message(fis_text.to_string(), Format::Fis, "wide.fis"),
+        "wide.fis:7:1: range [-1e308, 1e308] is too wide: max - min overflows to inf"
+    );
+}
+
+#[test]
+fn a_1e308_wide_universe_with_points_is_refused_not_a_panic() {
+    // Sampling such a universe steps by inf: every sample was NaN, and Points indexed with it.
+    let text = ron("Is(\"x\", \"hi\")")
+        .replace(
+            "universe: (min: 0.0, max: 1.0), terms: [\n",
+            "universe: (min: -1e308, max: 1e308), terms: [\n",
+        )
+        .replace(
+            "mf: Ramp(start: 0.0, end: 1.0)",
+            "mf: Points([(0.0, 0.0), (1.0, 1.0)])",
+        );
+    let e = small_stack(move || {
+        load_str(&text, "wide.ron")
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    })
+    .expect_err("refused");
+    assert!(
+        e.contains("wide.ron:3:")
+            && e.contains("inputs[0] 'x'.universe: universe must have a finite width"),
+        "{e}"
+    );
+}
+
+#[test]
+fn numbers_that_are_not_finite_are_refused_at_their_line() {
+    let text = fll("x is hi").replace("term: a Triangle 0 0.5 1", "term: a Triangle 0 0.5 inf");
+    assert_eq!(
+        import_message(text, Format::Fll, "inf.fll"),
+        "inf.fll:10:1: term 'a': Triangle has a parameter that is not a finite number (inf)"
+    );
+    let text = fll("x is hi").replace("range: 0 1\n  term: lo", "range: nan 1\n  term: lo");
+    assert_eq!(
+        import_message(text, Format::Fll, "nan.fll"),
+        "nan.fll:3:1: range [NaN, 1.0] must have finite min < max"
+    );
+    let text = fll("x is hi").replace("default: nan", "default: -inf");
+    assert_eq!(
+        import_message(text, Format::Fll, "inf.fll"),
+        "inf.fll:9:1: default '-inf' is not a finite number (nan means none)"
+    );
+    let text = fcl("x is hi").replace("TERM a := Triangle 0 0.5 1;", "TERM a := (0, 0) (nan, 1);");
+    assert_eq!(
+        import_message(text, Format::Fcl, "nan.fcl"),
+        "nan.fcl:15:1: TERM a: Points has a parameter that is not a finite number (NaN)"
+    );
+    let fis = "[System]\nName='w'\nType='mamdani'\n\n[Input1]\nName='x'\nRange=[0 1]\nNumMFs=1\nMF1='a':'gaussmf',[inf 0.5]\n";
+    assert_eq!(
+        import_message(fis.to_string(), Format::Fis, "inf.fis"),
+        "inf.fis:9:1: MF1 'a': Gaussian has a parameter that is not a finite number (inf)"
+    );
+}
+
+#[test]
+fn points_membership_of_nan_is_zero_not_a_panic() {
+    let p = MembershipFunction::Points(vec![(0.0, 0.0), (1.0, 1.0), (2.0, 0.0)]);
+    assert_eq!(p.eval(f64::NAN), 0.0);
+    assert_eq!(p.eval(f64::INFINITY), 0.0);
+    assert_eq!(p.eval(f64::NEG_INFINITY), 0.0);
+    assert!((p.eval(0.5) - 0.5).abs() < 1e-12);
+}
+
+#[test]
+fn a_widest_finite_universe_evaluates_at_any_input() {
+    // max - min = 1.6e308 is finite: sampled and evaluated without NaN or panic.
+    let text = fll("x is hi").replace(
+        "range: 0 1\n  term: lo Ramp 1 0\n  term: hi Ramp 0 1",
+        "range: -8e307 8e307\n  term: lo Ramp 1 0\n  term: hi Discrete -8e307 0 0 0.5 8e307 1",
+    );
+    let ok = small_stack(move || {
+        let loaded = import_str(&text, Format::Fll, Path::new("wide.fll"))
+            .and_then(|i| from_system(i.system, "", "wide.fll"))
+            .expect("loads");
+        let mut ev = loaded.evaluator();
+        for x in [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            1e308,
+            -1e308,
+            0.0,
+            8e307,
+        ] {
+            if let Ok(y) = ev.evaluate(&[x]) {
+                assert!(y[0].is_finite(), "{x} -> {y:?}");
+            }
+        }
+        ev.evaluate(&[f64::NAN]).is_err()
+    });
+    assert!(ok, "a NaN input is an error");
 }

@@ -237,12 +237,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         let (a, b) = inner
                             .split_once("..")
                             .ok_or_else(|| err(format!("RANGE '{body}' is not (min .. max)")))?;
-                        let u = Universe {
-                            min: parse_num(a)
-                                .ok_or_else(|| err(format!("'{a}' is not a number")))?,
-                            max: parse_num(b)
-                                .ok_or_else(|| err(format!("'{b}' is not a number")))?,
-                        };
+                        let u = super::universe(
+                            parse_num(a).ok_or_else(|| err(format!("'{a}' is not a number")))?,
+                            parse_num(b).ok_or_else(|| err(format!("'{b}' is not a number")))?,
+                        )
+                        .map_err(|m| err(format!("RANGE: {m}")))?;
                         if input {
                             system.inputs[i].universe = u;
                         } else {
@@ -257,7 +256,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             .nth(1)
                             .ok_or_else(|| err("TERM needs a name".into()))?
                             .to_string();
-                        let mf = term_body(body).map_err(|m| err(format!("TERM {name}: {m}")))?;
+                        let mf = term_body(body)
+                            .and_then(|mf| mf.check_finite().map(|()| mf))
+                            .map_err(|m| err(format!("TERM {name}: {m}")))?;
                         let t = Term { name, mf };
                         if input {
                             system.inputs[i].terms.push(t);
@@ -301,6 +302,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         let v = v.split('|').next().unwrap_or("").trim();
                         let value = parse_num(v)
                             .ok_or_else(|| err(format!("DEFAULT '{v}' is not a number")))?;
+                        if value.is_infinite() {
+                            return Err(err(format!(
+                                "DEFAULT '{v}' is not a finite number (NAN means none)"
+                            )));
+                        }
                         system.outputs[i].default = if value.is_nan() { None } else { Some(value) };
                     } else if !input && head == "LOCK" {
                         system.outputs[i].lock_range = stmt.to_ascii_uppercase().contains("RANGE");

@@ -437,7 +437,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 match key {
                     "Name" => *name = unquote(value).to_string(),
                     "Range" => match numbers(value).as_deref() {
-                        Some([a, b]) => *universe = Universe { min: *a, max: *b },
+                        Some([a, b]) => *universe = super::universe(*a, *b).map_err(err)?,
                         _ => return Err(err(format!("Range '{value}' is not [min max]"))),
                     },
                     "NumMFs" => {}
@@ -454,6 +454,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             err(format!("{k}: parameters '{params}' are not numbers"))
                         })?;
                         let mf = parse_mf(unquote(kind), &params)
+                            .and_then(|mf| mf.check_finite().map(|()| mf))
                             .map_err(|m| err(format!("{k} '{tname}': {m}")))?;
                         terms.push(Term {
                             name: tname.to_string(),

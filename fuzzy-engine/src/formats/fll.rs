@@ -286,10 +286,7 @@ fn range(value: &str) -> Result<Universe, String> {
         .collect::<Option<_>>()
         .ok_or_else(|| format!("range '{value}' is not two numbers"))?;
     match v.as_slice() {
-        [min, max] => Ok(Universe {
-            min: *min,
-            max: *max,
-        }),
+        [min, max] => super::universe(*min, *max),
         _ => Err(format!("range '{value}' is not two numbers")),
     }
 }
@@ -433,8 +430,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             .ok_or_else(|| err(format!("term '{name}': '{p}' is not a number")))
                     })
                     .collect::<Result<_, _>>()?;
-                let mf =
-                    parse_term(kind, &params).map_err(|m| err(format!("term '{name}': {m}")))?;
+                let mf = parse_term(kind, &params)
+                    .and_then(|mf| mf.check_finite().map(|()| mf))
+                    .map_err(|m| err(format!("term '{name}': {m}")))?;
                 let term = Term { name, mf };
                 match section {
                     Section::Input => system.inputs.last_mut().map(|v| v.terms.push(term)),
@@ -463,6 +461,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             (Section::Output, "default") => {
                 let v = parse_num(value)
                     .ok_or_else(|| err(format!("default '{value}' is not a number")))?;
+                if v.is_infinite() {
+                    return Err(err(format!(
+                        "default '{value}' is not a finite number (nan means none)"
+                    )));
+                }
                 if let Some(o) = system.outputs.last_mut() {
                     o.default = if v.is_nan() { None } else { Some(v) };
                 }

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::LoadError;
 use crate::operators::{Aggregation, Implication, SNorm, TNorm};
-use crate::system::{Defuzzifier, Semantics, System};
+use crate::system::{Defuzzifier, Semantics, System, Universe};
 use crate::Loaded;
 
 /// A ruleset file format, known by its extension.
@@ -198,6 +198,24 @@ pub(crate) fn syntax_at(
         line,
         column,
         message: message.into(),
+    }
+}
+
+/// A variable's range as a format writes it, refused where evaluation could not sample it:
+/// ends that are not finite or not ordered, or a width that overflows (`-1e308 1e308`).
+pub(crate) fn universe(min: f64, max: f64) -> Result<Universe, String> {
+    let u = Universe { min, max };
+    if !(min.is_finite() && max.is_finite() && min < max) {
+        Err(format!(
+            "range [{min:?}, {max:?}] must have finite min < max"
+        ))
+    } else if !u.width().is_finite() {
+        Err(format!(
+            "range [{min:?}, {max:?}] is too wide: max - min overflows to {}",
+            u.width()
+        ))
+    } else {
+        Ok(u)
     }
 }
 

@@ -404,3 +404,21 @@ fn a_widest_finite_universe_evaluates_at_any_input() {
     });
     assert!(ok, "a NaN input is an error");
 }
+
+#[test]
+fn fis_rule_indices_that_are_not_term_numbers_are_refused() {
+    let fis = "[System]\nName='w'\nType='mamdani'\n\n[Input1]\nName='x'\nRange=[0 1]\nNumMFs=1\nMF1='a':'trimf',[0 0.5 1]\n\n[Output1]\nName='y'\nRange=[0 1]\nNumMFs=1\nMF1='b':'trimf',[0 0.5 1]\n\n[Rules]\nINDEX, 1 (1) : 1\n";
+    // -1e308 became i64::MIN, whose absolute value overflowed in the message: a panic.
+    for (index, why) in [
+        ("-1e308", "'-1e308' is not an index"),
+        ("inf", "'inf' is not an index"),
+        ("nan", "'nan' is not an index"),
+        ("-2", "input 'x' has no term 2"),
+    ] {
+        let text = fis.replace("INDEX", index);
+        assert_eq!(
+            import_message(text, Format::Fis, "i.fis"),
+            format!("i.fis:18:1: rule '{index}, 1 (1) : 1': {why}")
+        );
+    }
+}

@@ -500,6 +500,10 @@ fn parse_fis_rule(line: &str, system: &System) -> Result<Rule, String> {
     let conn = conn.trim().trim_start_matches(':').trim();
     let index = |v: &str| -> Result<i64, String> {
         let x = parse_num(v).ok_or_else(|| format!("'{v}' is not an index"))?;
+        // Beyond any term count (and i64's range, where -x would overflow): not an index.
+        if x.is_nan() || x.abs() > 1e9 {
+            return Err(format!("'{v}' is not an index"));
+        }
         if x.fract() != 0.0 {
             return Err(format!(
                 "fractional index {v} (a hedge encoding) is not supported"

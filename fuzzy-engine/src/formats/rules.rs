@@ -4,7 +4,7 @@
 //!
 //! The parser descends once per parenthesis, so it counts them and refuses a rule nested
 //! deeper than [`MAX_NESTING`] before the descent could exhaust the stack; hedge chains and
-//! and/or groups count towards the same limit, which [`crate::validate`] applies again to
+//! and/or groups count towards the same limit, which validation applies again to
 //! conditions that come from RON or from code.
 
 use crate::system::{Antecedent, Hedge, Rule, System, MAX_NESTING};

@@ -8,8 +8,8 @@
 use std::path::Path;
 
 use super::fll::{parse_term, DEFAULT_RESOLUTION};
-use super::rules::parse_rule;
-use super::{lookup, parse_num, syntax, Import};
+use super::rules::{column_in, parse_rule};
+use super::{lookup, parse_num, syntax, syntax_at, Import};
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
 use crate::operators::{Aggregation, Implication, Operators, SNorm, TNorm};
@@ -237,12 +237,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         let (a, b) = inner
                             .split_once("..")
                             .ok_or_else(|| err(format!("RANGE '{body}' is not (min .. max)")))?;
-                        let u = Universe {
-                            min: parse_num(a)
-                                .ok_or_else(|| err(format!("'{a}' is not a number")))?,
-                            max: parse_num(b)
-                                .ok_or_else(|| err(format!("'{b}' is not a number")))?,
-                        };
+                        let u = super::universe(
+                            parse_num(a).ok_or_else(|| err(format!("'{a}' is not a number")))?,
+                            parse_num(b).ok_or_else(|| err(format!("'{b}' is not a number")))?,
+                        )
+                        .map_err(|m| err(format!("RANGE: {m}")))?;
                         if input {
                             system.inputs[i].universe = u;
                         } else {
@@ -257,7 +256,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             .nth(1)
                             .ok_or_else(|| err("TERM needs a name".into()))?
                             .to_string();
-                        let mf = term_body(body).map_err(|m| err(format!("TERM {name}: {m}")))?;
+                        let mf = term_body(body)
+                            .and_then(|mf| mf.check_finite().map(|()| mf))
+                            .map_err(|m| err(format!("TERM {name}: {m}")))?;
                         let t = Term { name, mf };
                         if input {
                             system.inputs[i].terms.push(t);
@@ -301,6 +302,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         let v = v.split('|').next().unwrap_or("").trim();
                         let value = parse_num(v)
                             .ok_or_else(|| err(format!("DEFAULT '{v}' is not a number")))?;
+                        if value.is_infinite() {
+                            return Err(err(format!(
+                                "DEFAULT '{v}' is not a finite number (NAN means none)"
+                            )));
+                        }
                         system.outputs[i].default = if value.is_nan() { None } else { Some(value) };
                     } else if !input && head == "LOCK" {
                         system.outputs[i].lock_range = stmt.to_ascii_uppercase().contains("RANGE");
@@ -347,9 +353,13 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     }
     // The FCL files of this field come from fuzzylite: its rule-trigger epsilon applies.
     system.operators.activation_threshold = super::fll::FUZZYLITE_EPSILON;
+    let lines: Vec<&str> = text.lines().collect();
     for (line_no, body) in rules {
-        let rule =
-            parse_rule(&body, &system).map_err(|m| syntax(file, line_no, format!("RULE: {m}")))?;
+        let rule = parse_rule(&body, &system).map_err(|e| {
+            let raw = lines.get(line_no - 1).copied().unwrap_or("");
+            let column = column_in(raw, &body, e.at);
+            syntax_at(file, line_no, column, format!("RULE: {}", e.message))
+        })?;
         system.rules.push(RuleItem::Rule(rule));
     }
     Ok(Import { system, notes })

@@ -437,7 +437,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 match key {
                     "Name" => *name = unquote(value).to_string(),
                     "Range" => match numbers(value).as_deref() {
-                        Some([a, b]) => *universe = Universe { min: *a, max: *b },
+                        Some([a, b]) => *universe = super::universe(*a, *b).map_err(err)?,
                         _ => return Err(err(format!("Range '{value}' is not [min max]"))),
                     },
                     "NumMFs" => {}
@@ -454,6 +454,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             err(format!("{k}: parameters '{params}' are not numbers"))
                         })?;
                         let mf = parse_mf(unquote(kind), &params)
+                            .and_then(|mf| mf.check_finite().map(|()| mf))
                             .map_err(|m| err(format!("{k} '{tname}': {m}")))?;
                         terms.push(Term {
                             name: tname.to_string(),
@@ -499,6 +500,10 @@ fn parse_fis_rule(line: &str, system: &System) -> Result<Rule, String> {
     let conn = conn.trim().trim_start_matches(':').trim();
     let index = |v: &str| -> Result<i64, String> {
         let x = parse_num(v).ok_or_else(|| format!("'{v}' is not an index"))?;
+        // Beyond any term count (and i64's range, where -x would overflow): not an index.
+        if x.is_nan() || x.abs() > 1e9 {
+            return Err(format!("'{v}' is not an index"));
+        }
         if x.fract() != 0.0 {
             return Err(format!(
                 "fractional index {v} (a hedge encoding) is not supported"

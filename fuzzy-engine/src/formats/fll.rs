@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
-use super::rules::{parse_rule, write_antecedent};
+use super::rules::{column_in, parse_rule, write_antecedent};
 use super::{
-    lookup, name_of, num, parse_num, syntax, ExportError, Import, AGGREGATIONS, IMPLICATIONS,
-    S_NORMS, T_NORMS,
+    lookup, name_of, num, parse_num, syntax, syntax_at, ExportError, Import, AGGREGATIONS,
+    IMPLICATIONS, S_NORMS, T_NORMS,
 };
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
@@ -286,10 +286,7 @@ fn range(value: &str) -> Result<Universe, String> {
         .collect::<Option<_>>()
         .ok_or_else(|| format!("range '{value}' is not two numbers"))?;
     match v.as_slice() {
-        [min, max] => Ok(Universe {
-            min: *min,
-            max: *max,
-        }),
+        [min, max] => super::universe(*min, *max),
         _ => Err(format!("range '{value}' is not two numbers")),
     }
 }
@@ -327,7 +324,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     };
     let mut notes = Vec::new();
     let mut section = Section::None;
-    let mut rule_lines: Vec<(usize, String)> = Vec::new();
+    // Each rule with its line number and the line as written (for the column of an error).
+    let mut rule_lines: Vec<(usize, &str, String)> = Vec::new();
     let mut block_ops: Option<(usize, Operators)> = None;
     let mut current_ops = Operators::default();
     let mut aggregation: Option<(usize, crate::operators::Aggregation)> = None;
@@ -432,8 +430,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             .ok_or_else(|| err(format!("term '{name}': '{p}' is not a number")))
                     })
                     .collect::<Result<_, _>>()?;
-                let mf =
-                    parse_term(kind, &params).map_err(|m| err(format!("term '{name}': {m}")))?;
+                let mf = parse_term(kind, &params)
+                    .and_then(|mf| mf.check_finite().map(|()| mf))
+                    .map_err(|m| err(format!("term '{name}': {m}")))?;
                 let term = Term { name, mf };
                 match section {
                     Section::Input => system.inputs.last_mut().map(|v| v.terms.push(term)),
@@ -462,6 +461,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             (Section::Output, "default") => {
                 let v = parse_num(value)
                     .ok_or_else(|| err(format!("default '{value}' is not a number")))?;
+                if v.is_infinite() {
+                    return Err(err(format!(
+                        "default '{value}' is not a finite number (nan means none)"
+                    )));
+                }
                 if let Some(o) = system.outputs.last_mut() {
                     o.default = if v.is_nan() { None } else { Some(v) };
                 }
@@ -495,7 +499,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     )));
                 }
             }
-            (Section::Rules, "rule") => rule_lines.push((line_no, value.to_string())),
+            (Section::Rules, "rule") => rule_lines.push((line_no, raw, value.to_string())),
             (_, other) => return Err(err(format!("unexpected '{other}' here"))),
         }
     }
@@ -503,9 +507,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     system.operators.and = current_ops.and;
     system.operators.or = current_ops.or;
     system.operators.implication = current_ops.implication;
-    for (line_no, text) in rule_lines {
-        let rule =
-            parse_rule(&text, &system).map_err(|m| syntax(file, line_no, format!("rule: {m}")))?;
+    for (line_no, raw, text) in rule_lines {
+        let rule = parse_rule(&text, &system).map_err(|e| {
+            let column = column_in(raw, &text, e.at);
+            syntax_at(file, line_no, column, format!("rule: {}", e.message))
+        })?;
         system.rules.push(RuleItem::Rule(rule));
     }
     Ok(Import { system, notes })

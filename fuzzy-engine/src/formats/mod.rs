@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::LoadError;
 use crate::operators::{Aggregation, Implication, SNorm, TNorm};
-use crate::system::{Defuzzifier, Semantics, System};
+use crate::system::{Defuzzifier, Semantics, System, Universe};
 use crate::Loaded;
 
 /// A ruleset file format, known by its extension.
@@ -183,11 +183,39 @@ pub fn export(system: &System, format: Format) -> Result<String, ExportError> {
 }
 
 pub(crate) fn syntax(file: &Path, line: usize, message: impl Into<String>) -> LoadError {
+    syntax_at(file, line, 1, message)
+}
+
+/// A syntax error at a known column.
+pub(crate) fn syntax_at(
+    file: &Path,
+    line: usize,
+    column: usize,
+    message: impl Into<String>,
+) -> LoadError {
     LoadError::Syntax {
         file: PathBuf::from(file),
         line,
-        column: 1,
+        column,
         message: message.into(),
+    }
+}
+
+/// A variable's range as a format writes it, refused where evaluation could not sample it:
+/// ends that are not finite or not ordered, or a width that overflows (`-1e308 1e308`).
+pub(crate) fn universe(min: f64, max: f64) -> Result<Universe, String> {
+    let u = Universe { min, max };
+    if !(min.is_finite() && max.is_finite() && min < max) {
+        Err(format!(
+            "range [{min:?}, {max:?}] must have finite min < max"
+        ))
+    } else if !u.width().is_finite() {
+        Err(format!(
+            "range [{min:?}, {max:?}] is too wide: max - min overflows to {}",
+            u.width()
+        ))
+    } else {
+        Ok(u)
     }
 }
 

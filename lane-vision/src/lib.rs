@@ -19,11 +19,13 @@ pub mod color;
 pub mod image;
 pub mod ipm;
 pub mod pipeline;
+pub mod span;
 pub mod synthetic;
 pub mod track;
 
 pub use camera::Camera;
 pub use pipeline::{FrameResult, LanePipeline, PipelineConfig};
+pub use span::{Problem, Seg};
 
 use serde::{Deserialize, Serialize};
 

@@ -1,0 +1,508 @@
+//! Source positions of values inside a RON document, for validation messages.
+//!
+//! serde forgets where a value came from, so after `ron` has parsed a document successfully we
+//! scan it once more with this small structural reader and look up the line and column of the
+//! value a validation message is about (`birdseye.m_per_px`, `elements[3].length_m`).
+//!
+//! This is a copy of `fuzzy_engine::span` (lane-vision and park-sim do not depend on
+//! fuzzy-engine), with one addition: a field is also found through a one-element wrapper such
+//! as `Some((offset_m: 0.2))`. The two copies belong in one shared crate.
+
+/// A 1-based line and column in a text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Position {
+    /// Line, from 1.
+    pub line: usize,
+    /// Column in characters, from 1.
+    pub column: usize,
+}
+
+/// One step of a path into a RON document.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Seg {
+    /// A named field of a struct.
+    Field(&'static str),
+    /// An element of a list or tuple.
+    Index(usize),
+}
+
+/// The path as written in messages: `elements[3].length_m`.
+#[must_use]
+pub fn path_name(path: &[Seg]) -> String {
+    let mut s = String::new();
+    for seg in path {
+        match seg {
+            Seg::Field(name) => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                s.push_str(name);
+            }
+            Seg::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    s
+}
+
+/// A value that failed validation: where it is in the document and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Problem {
+    /// The value's path from the document's root.
+    pub path: Vec<Seg>,
+    /// What is wrong, with the value.
+    pub message: String,
+}
+
+impl Problem {
+    /// A problem of the value at `path`.
+    #[must_use]
+    pub fn new(path: Vec<Seg>, message: impl Into<String>) -> Self {
+        Self {
+            path,
+            message: message.into(),
+        }
+    }
+
+    /// The same problem one level down, under `parent` (`vehicle` + `wheelbase_m`).
+    #[must_use]
+    pub fn under(mut self, parent: &[Seg]) -> Self {
+        self.path.splice(0..0, parent.iter().cloned());
+        self
+    }
+
+    /// The field's name as messages write it.
+    #[must_use]
+    pub fn field(&self) -> String {
+        path_name(&self.path)
+    }
+}
+
+impl std::fmt::Display for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field(), self.message)
+    }
+}
+
+/// Nesting deeper than this is not followed (ron itself refuses far less deep documents).
+const MAX_DEPTH: usize = 256;
+
+#[derive(Debug)]
+enum Kind {
+    Scalar,
+    Struct(Vec<(String, Node)>),
+    Seq(Vec<Node>),
+}
+
+#[derive(Debug)]
+struct Node {
+    pos: Position,
+    kind: Kind,
+}
+
+/// The structure of a RON document with the position of every value.
+#[derive(Debug)]
+pub struct SourceMap {
+    root: Option<Node>,
+}
+
+impl SourceMap {
+    /// Scans `text`; a document the scanner cannot follow yields a map that finds nothing.
+    #[must_use]
+    pub fn new(text: &str) -> Self {
+        let mut r = Reader {
+            chars: text.chars().collect(),
+            i: 0,
+            line: 1,
+            column: 1,
+        };
+        r.skip_trivia();
+        while r.peek() == Some('#') {
+            r.skip_attribute();
+            r.skip_trivia();
+        }
+        Self { root: r.value(0) }
+    }
+
+    /// The position of the value at `path`, or of its deepest ancestor that exists.
+    #[must_use]
+    pub fn locate(&self, path: &[Seg]) -> Position {
+        let Some(mut node) = self.root.as_ref() else {
+            return Position { line: 1, column: 1 };
+        };
+        for seg in path {
+            let next = match (seg, &node.kind) {
+                (Seg::Field(name), Kind::Struct(fields)) => {
+                    fields.iter().find(|(n, _)| n == name).map(|(_, v)| v)
+                }
+                (Seg::Index(i), Kind::Seq(items)) => items.get(*i),
+                // `Some((a: 1))` and newtype variants wrap the struct in a one-element tuple:
+                // a field is looked up inside it.
+                (Seg::Field(name), Kind::Seq(items)) if items.len() == 1 => match &items[0].kind {
+                    Kind::Struct(fields) => fields.iter().find(|(n, _)| n == name).map(|(_, v)| v),
+                    _ => None,
+                },
+                _ => None,
+            };
+            match next {
+                Some(n) => node = n,
+                None => break,
+            }
+        }
+        node.pos
+    }
+}
+
+struct Reader {
+    chars: Vec<char>,
+    i: usize,
+    line: usize,
+    column: usize,
+}
+
+impl Reader {
+    fn peek(&self) -> Option<char> {
+        self.chars.get(self.i).copied()
+    }
+
+    fn peek_at(&self, k: usize) -> Option<char> {
+        self.chars.get(self.i + k).copied()
+    }
+
+    fn bump(&mut self) -> Option<char> {
+        let c = self.peek()?;
+        self.i += 1;
+        if c == '\n' {
+            self.line += 1;
+            self.column = 1;
+        } else {
+            self.column += 1;
+        }
+        Some(c)
+    }
+
+    fn pos(&self) -> Position {
+        Position {
+            line: self.line,
+            column: self.column,
+        }
+    }
+
+    fn skip_trivia(&mut self) {
+        loop {
+            match (self.peek(), self.peek_at(1)) {
+                (Some(c), _) if c.is_whitespace() => {
+                    self.bump();
+                }
+                (Some('/'), Some('/')) => {
+                    while let Some(c) = self.bump() {
+                        if c == '\n' {
+                            break;
+                        }
+                    }
+                }
+                (Some('/'), Some('*')) => {
+                    self.bump();
+                    self.bump();
+                    let mut depth = 1usize;
+                    while depth > 0 {
+                        match (self.bump(), self.peek()) {
+                            (None, _) => return,
+                            (Some('*'), Some('/')) => {
+                                self.bump();
+                                depth -= 1;
+                            }
+                            (Some('/'), Some('*')) => {
+                                self.bump();
+                                depth += 1;
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+                _ => return,
+            }
+        }
+    }
+
+    fn skip_attribute(&mut self) {
+        let mut depth = 0usize;
+        while let Some(c) = self.bump() {
+            match c {
+                '[' => depth += 1,
+                ']' => {
+                    depth = depth.saturating_sub(1);
+                    if depth == 0 {
+                        return;
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn ident(&mut self) -> String {
+        let mut s = String::new();
+        while let Some(c) = self.peek() {
+            if c.is_alphanumeric() || c == '_' {
+                s.push(c);
+                self.bump();
+            } else {
+                break;
+            }
+        }
+        s
+    }
+
+    fn string(&mut self) {
+        self.bump();
+        while let Some(c) = self.bump() {
+            match c {
+                '\\' => {
+                    self.bump();
+                }
+                '"' => return,
+                _ => {}
+            }
+        }
+    }
+
+    fn raw_string(&mut self) {
+        self.bump(); // r
+        let mut hashes = 0usize;
+        while self.peek() == Some('#') {
+            self.bump();
+            hashes += 1;
+        }
+        self.bump(); // opening quote
+        while let Some(c) = self.bump() {
+            if c == '"' && (0..hashes).all(|k| self.peek_at(k) == Some('#')) {
+                for _ in 0..hashes {
+                    self.bump();
+                }
+                return;
+            }
+        }
+    }
+
+    fn value(&mut self, depth: usize) -> Option<Node> {
+        if depth > MAX_DEPTH {
+            return None;
+        }
+        self.skip_trivia();
+        let pos = self.pos();
+        let c = self.peek()?;
+        let kind = match c {
+            '"' => {
+                self.string();
+                Kind::Scalar
+            }
+            'r' if matches!(self.peek_at(1), Some('#' | '"')) => {
+                self.raw_string();
+                Kind::Scalar
+            }
+            '\'' => {
+                self.bump();
+                if self.bump() == Some('\\') {
+                    self.bump();
+                }
+                self.bump();
+                Kind::Scalar
+            }
+            '[' => {
+                self.bump();
+                Kind::Seq(self.elements(']', depth)?)
+            }
+            '{' => {
+                self.bump();
+                // Maps are located by entry index; keys and values alternate.
+                Kind::Seq(self.map_entries(depth)?)
+            }
+            '(' => self.parens(depth)?,
+            c if c.is_alphabetic() || c == '_' => {
+                self.ident();
+                self.skip_trivia();
+                if self.peek() == Some('(') {
+                    self.parens(depth)?
+                } else {
+                    Kind::Scalar
+                }
+            }
+            _ => {
+                while let Some(c) = self.peek() {
+                    if c.is_alphanumeric() || matches!(c, '.' | '+' | '-' | '_') {
+                        self.bump();
+                    } else {
+                        break;
+                    }
+                }
+                if self.pos() == pos {
+                    return None;
+                }
+                Kind::Scalar
+            }
+        };
+        Some(Node { pos, kind })
+    }
+
+    /// `( ... )`: named fields make a struct, anything else a tuple.
+    fn parens(&mut self, depth: usize) -> Option<Kind> {
+        self.bump();
+        self.skip_trivia();
+        let save = (self.i, self.line, self.column);
+        let first = self.ident();
+        self.skip_trivia();
+        let is_struct =
+            !first.is_empty() && self.peek() == Some(':') && self.peek_at(1) != Some(':');
+        (self.i, self.line, self.column) = save;
+        if !is_struct {
+            return Some(Kind::Seq(self.elements(')', depth)?));
+        }
+        let mut fields = Vec::new();
+        loop {
+            self.skip_trivia();
+            if self.peek() == Some(')') {
+                self.bump();
+                return Some(Kind::Struct(fields));
+            }
+            let name = self.ident();
+            if name.is_empty() {
+                return None;
+            }
+            self.skip_trivia();
+            if self.bump() != Some(':') {
+                return None;
+            }
+            let v = self.value(depth + 1)?;
+            fields.push((name, v));
+            self.skip_trivia();
+            match self.peek() {
+                Some(',') => {
+                    self.bump();
+                }
+                Some(')') => {}
+                _ => return None,
+            }
+        }
+    }
+
+    fn elements(&mut self, close: char, depth: usize) -> Option<Vec<Node>> {
+        let mut items = Vec::new();
+        loop {
+            self.skip_trivia();
+            if self.peek() == Some(close) {
+                self.bump();
+                return Some(items);
+            }
+            items.push(self.value(depth + 1)?);
+            self.skip_trivia();
+            match self.peek() {
+                Some(',') => {
+                    self.bump();
+                }
+                Some(c) if c == close => {}
+                _ => return None,
+            }
+        }
+    }
+
+    fn map_entries(&mut self, depth: usize) -> Option<Vec<Node>> {
+        let mut items = Vec::new();
+        loop {
+            self.skip_trivia();
+            if self.peek() == Some('}') {
+                self.bump();
+                return Some(items);
+            }
+            items.push(self.value(depth + 1)?);
+            self.skip_trivia();
+            if self.bump() != Some(':') {
+                return None;
+            }
+            items.push(self.value(depth + 1)?);
+            self.skip_trivia();
+            match self.peek() {
+                Some(',') => {
+                    self.bump();
+                }
+                Some('}') => {}
+                _ => return None,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Position, Seg, SourceMap};
+
+    #[test]
+    fn locates_fields_elements_and_tuples() {
+        let text = "// header\n(\n  name: \"x\",\n  items: [\n    A(v: 1),\n    B(v: \"two\", w: [3, 4]),\n  ],\n  pairs: [(\"k\", [\"a\", \"b\"])],\n)";
+        let map = SourceMap::new(text);
+        assert_eq!(
+            map.locate(&[Seg::Field("name")]),
+            Position { line: 3, column: 9 }
+        );
+        assert_eq!(
+            map.locate(&[
+                Seg::Field("items"),
+                Seg::Index(1),
+                Seg::Field("w"),
+                Seg::Index(1)
+            ]),
+            Position {
+                line: 6,
+                column: 24
+            }
+        );
+        assert_eq!(
+            map.locate(&[
+                Seg::Field("pairs"),
+                Seg::Index(0),
+                Seg::Index(1),
+                Seg::Index(1)
+            ]),
+            Position {
+                line: 8,
+                column: 23
+            }
+        );
+        // A missing field falls back to its parent.
+        assert_eq!(
+            map.locate(&[Seg::Field("items"), Seg::Index(0), Seg::Field("nope")]),
+            Position { line: 5, column: 5 }
+        );
+    }
+
+    #[test]
+    fn finds_fields_inside_some_and_names_paths() {
+        let text = "(\n  ridge: Some((offset_m: 0.2, min_contrast: 40)),\n)";
+        let map = SourceMap::new(text);
+        let path = [Seg::Field("ridge"), Seg::Field("min_contrast")];
+        assert_eq!(
+            map.locate(&path),
+            Position {
+                line: 2,
+                column: 45
+            }
+        );
+        assert_eq!(super::path_name(&path), "ridge.min_contrast");
+        assert_eq!(
+            super::path_name(&[
+                Seg::Field("elements"),
+                Seg::Index(3),
+                Seg::Field("length_m")
+            ]),
+            "elements[3].length_m"
+        );
+    }
+
+    #[test]
+    fn survives_garbage() {
+        let map = SourceMap::new("(a: [1, 2");
+        assert_eq!(
+            map.locate(&[Seg::Field("a")]),
+            Position { line: 1, column: 1 }
+        );
+    }
+}

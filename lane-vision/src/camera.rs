@@ -15,6 +15,8 @@ use std::f64::consts::FRAC_PI_2;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::span::{Problem, Seg, SourceMap};
+
 /// Errors of camera descriptions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CameraError {
@@ -30,9 +32,187 @@ pub enum CameraError {
         /// ron's message.
         message: String,
     },
-    /// A value that makes no camera.
+    /// A value that makes no camera (or pipeline), in a description not read from a file.
     #[error("{0}")]
     Invalid(String),
+    /// A value that makes no camera or pipeline, where its file has it.
+    #[error("{file}:{line}:{column}: {field}: {message}")]
+    Value {
+        /// File name.
+        file: String,
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// The value's path (`birdseye.m_per_px`).
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+}
+
+impl CameraError {
+    /// `problem` located in `text`, the RON it was read from (`file` names it).
+    #[must_use]
+    pub fn located(text: &str, file: &str, problem: &Problem) -> Self {
+        let at = SourceMap::new(text).locate(&problem.path);
+        Self::Value {
+            file: file.to_string(),
+            line: at.line,
+            column: at.column,
+            field: problem.field(),
+            message: problem.message.clone(),
+        }
+    }
+
+    /// RON's error, with its position.
+    pub(crate) fn syntax(file: &str, e: &ron::error::SpannedError) -> Self {
+        Self::Syntax {
+            file: file.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        }
+    }
+}
+
+/// Largest image side a camera may have, pixels: the remap tables and the simulator's
+/// renderer are per pixel, and a mistyped size would allocate gigabytes.
+pub const MAX_IMAGE_SIDE_PX: u32 = 4096;
+
+/// `name` finite, or the problem naming it.
+pub(crate) fn finite(name: &'static str, v: f64) -> Result<(), Problem> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Problem::new(
+            vec![Seg::Field(name)],
+            format!("must be finite, got {v}"),
+        ))
+    }
+}
+
+/// `name` within `lo..=hi` (finite), or the problem naming it.
+pub(crate) fn within(name: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), Problem> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(Problem::new(
+            vec![Seg::Field(name)],
+            format!("must lie in [{lo}, {hi}], got {v}"),
+        ))
+    }
+}
+
+fn image_size(width_px: u32, height_px: u32) -> Result<(), Problem> {
+    for (name, v) in [("width_px", width_px), ("height_px", height_px)] {
+        if v < 2 {
+            return Err(Problem::new(
+                vec![Seg::Field(name)],
+                format!("image must be at least 2x2 pixels, got {width_px}x{height_px}"),
+            ));
+        }
+        if v > MAX_IMAGE_SIDE_PX {
+            return Err(Problem::new(
+                vec![Seg::Field(name)],
+                format!(
+                    "image must be at most {MAX_IMAGE_SIDE_PX}x{MAX_IMAGE_SIDE_PX} pixels, got {width_px}x{height_px}"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl MountedCamera {
+    /// Checks the numbers: finite, a height of (0, 50] m, positions within 100 m, yaw and
+    /// pitch within 90 deg, half fields of view in (0, 90) deg that see some ground, and an
+    /// image of 2..=4096 pixels a side.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        let c = self;
+        for (name, v) in [
+            ("d_m", c.d_m),
+            ("l_m", c.l_m),
+            ("h_m", c.h_m),
+            ("yaw_deg", c.yaw_deg),
+            ("pitch_deg", c.pitch_deg),
+            ("half_fov_u_deg", c.half_fov_u_deg),
+            ("half_fov_v_deg", c.half_fov_v_deg),
+        ] {
+            finite(name, v)?;
+        }
+        within("d_m", c.d_m, -100.0, 100.0)?;
+        within("l_m", c.l_m, -100.0, 100.0)?;
+        if c.h_m <= 0.0 {
+            return Err(Problem::new(
+                vec![Seg::Field("h_m")],
+                format!("camera height must be > 0 m, got {}", c.h_m),
+            ));
+        }
+        within("h_m", c.h_m, 0.0, 50.0)?;
+        within("yaw_deg", c.yaw_deg, -90.0, 90.0)?;
+        within("pitch_deg", c.pitch_deg, -90.0, 90.0)?;
+        for (name, v) in [
+            ("half_fov_u_deg", c.half_fov_u_deg),
+            ("half_fov_v_deg", c.half_fov_v_deg),
+        ] {
+            if !(0.0 < v && v < 90.0) {
+                return Err(Problem::new(
+                    vec![Seg::Field(name)],
+                    format!(
+                        "half fields of view must lie in (0, 90) deg, got {} and {}",
+                        c.half_fov_u_deg, c.half_fov_v_deg
+                    ),
+                ));
+            }
+        }
+        image_size(c.width_px, c.height_px)?;
+        if c.pitch_deg + c.half_fov_v_deg <= 0.0 {
+            return Err(Problem::new(
+                vec![Seg::Field("pitch_deg")],
+                format!(
+                    "pitch {} deg and half vertical FOV {} deg see no ground",
+                    c.pitch_deg, c.half_fov_v_deg
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl HomographyCamera {
+    /// Checks the numbers: an image of 2..=4096 pixels a side and exactly four finite
+    /// points of each kind.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        image_size(self.width_px, self.height_px)?;
+        for (name, points) in [
+            ("image_points", &self.image_points),
+            ("ground_points", &self.ground_points),
+        ] {
+            if points.len() != 4 {
+                return Err(Problem::new(
+                    vec![Seg::Field(name)],
+                    format!("needs exactly 4 points, got {}", points.len()),
+                ));
+            }
+            for (k, &(x, y)) in points.iter().enumerate() {
+                // Points far outside any image or park make a homography of no precision.
+                if !(x.abs() <= 1e6 && y.abs() <= 1e6) {
+                    return Err(Problem::new(
+                        vec![Seg::Field(name), Seg::Index(k)],
+                        format!("must be finite and within 1e6, got ({x}, {y})"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A camera mounted as the paper describes it (degrees and metres, as written in RON).
@@ -105,6 +285,9 @@ pub enum Camera {
 
 fn homography(from: &[(f64, f64)], to: &[(f64, f64)]) -> Option<Matrix3<f64>> {
     // The direct linear transform with h33 = 1: eight equations in eight unknowns.
+    if from.len() != 4 || to.len() != 4 {
+        return None;
+    }
     let mut a = SMatrix::<f64, 8, 8>::zeros();
     let mut b = SVector::<f64, 8>::zeros();
     for (k, (&(x, y), &(u, v))) in from.iter().zip(to).enumerate() {
@@ -122,20 +305,18 @@ fn homography(from: &[(f64, f64)], to: &[(f64, f64)]) -> Option<Matrix3<f64>> {
 }
 
 impl Camera {
-    /// Reads a camera description from RON; `file` names it in messages.
+    /// Reads a camera description from RON and checks it; `file` names it in messages.
     ///
     /// # Errors
-    /// ron's message with its position, or an invalid camera.
+    /// ron's message with its position, or the value that makes no camera with its file,
+    /// line, column and field ([`CameraError::Value`]).
     pub fn from_ron(text: &str, file: &str) -> Result<Self, CameraError> {
         let options = ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
-        let config: CameraConfig = options.from_str(text).map_err(|e| CameraError::Syntax {
-            file: file.to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
-        })?;
-        Self::new(config).map_err(|e| CameraError::Invalid(format!("{file}: {e}")))
+        let config: CameraConfig = options
+            .from_str(text)
+            .map_err(|e| CameraError::syntax(file, &e))?;
+        Self::build(config).map_err(|p| CameraError::located(text, file, &p))
     }
 
     /// Validates a description.
@@ -143,46 +324,13 @@ impl Camera {
     /// # Errors
     /// Non-finite or impossible values, named.
     pub fn new(config: CameraConfig) -> Result<Self, CameraError> {
-        let bad = |m: String| CameraError::Invalid(m);
+        Self::build(config).map_err(|p| CameraError::Invalid(p.to_string()))
+    }
+
+    fn build(config: CameraConfig) -> Result<Self, Problem> {
         match config {
             CameraConfig::Mounted(c) => {
-                let values = [
-                    c.d_m,
-                    c.l_m,
-                    c.h_m,
-                    c.yaw_deg,
-                    c.pitch_deg,
-                    c.half_fov_u_deg,
-                    c.half_fov_v_deg,
-                ];
-                if values.iter().any(|v| !v.is_finite()) {
-                    return Err(bad(format!("camera values must be finite: {c:?}")));
-                }
-                if c.h_m <= 0.0 {
-                    return Err(bad(format!("camera height must be > 0 m, got {}", c.h_m)));
-                }
-                if !(0.0 < c.half_fov_u_deg
-                    && c.half_fov_u_deg < 90.0
-                    && 0.0 < c.half_fov_v_deg
-                    && c.half_fov_v_deg < 90.0)
-                {
-                    return Err(bad(format!(
-                        "half fields of view must lie in (0, 90) deg, got {} and {}",
-                        c.half_fov_u_deg, c.half_fov_v_deg
-                    )));
-                }
-                if c.width_px < 2 || c.height_px < 2 {
-                    return Err(bad(format!(
-                        "image must be at least 2x2 pixels, got {}x{}",
-                        c.width_px, c.height_px
-                    )));
-                }
-                if c.pitch_deg + c.half_fov_v_deg <= 0.0 {
-                    return Err(bad(format!(
-                        "pitch {} deg and half vertical FOV {} deg see no ground",
-                        c.pitch_deg, c.half_fov_v_deg
-                    )));
-                }
+                c.check()?;
                 let angles = (
                     c.yaw_deg.to_radians(),
                     c.pitch_deg.to_radians(),
@@ -192,16 +340,17 @@ impl Camera {
                 Ok(Self::Mounted { config: c, angles })
             }
             CameraConfig::Homography(c) => {
-                if c.width_px < 2 || c.height_px < 2 {
-                    return Err(bad(format!(
-                        "image must be at least 2x2 pixels, got {}x{}",
-                        c.width_px, c.height_px
-                    )));
-                }
-                let to_ground = homography(&c.image_points, &c.ground_points).ok_or_else(|| bad("the four point pairs do not define a homography (three of them in a line?)".into()))?;
+                c.check()?;
+                let points = || vec![Seg::Field("image_points")];
+                let to_ground = homography(&c.image_points, &c.ground_points).ok_or_else(|| {
+                    Problem::new(
+                        points(),
+                        "the four point pairs do not define a homography (three of them in a line?)",
+                    )
+                })?;
                 let to_image = to_ground
                     .try_inverse()
-                    .ok_or_else(|| bad("the homography is singular".into()))?;
+                    .ok_or_else(|| Problem::new(points(), "the homography is singular"))?;
                 Ok(Self::Homography {
                     config: c,
                     to_ground,

@@ -8,7 +8,9 @@
 //! 97.6-99.5% are equal (`tests/opencv.rs`). Hand-written: imageproc has global equalisation
 //! only.
 
+use crate::camera::within;
 use crate::image::Gray;
+use crate::span::{Problem, Seg};
 
 /// CLAHE parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -30,6 +32,29 @@ impl Default for ClaheConfig {
             tiles_x: 8,
             tiles_y: 8,
         }
+    }
+}
+
+/// Most tiles CLAHE may use across or down: each tile has a 256-entry table.
+pub const MAX_TILES: usize = 64;
+
+impl ClaheConfig {
+    /// Checks the numbers: a finite clip limit in [0, 256] (0: no clipping) and 1 to
+    /// [`MAX_TILES`] tiles each way. Paths are relative to the settings (`tiles_x`).
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        within("clip_limit", self.clip_limit, 0.0, 256.0)?;
+        for (name, v) in [("tiles_x", self.tiles_x), ("tiles_y", self.tiles_y)] {
+            if !(1..=MAX_TILES).contains(&v) {
+                return Err(Problem::new(
+                    vec![Seg::Field(name)],
+                    format!("must be 1..={MAX_TILES} tiles, got {v}"),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -5,8 +5,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::camera::{Camera, CameraError};
+use crate::camera::{finite, within, Camera, CameraError};
 use crate::image::{Gray, Rgb};
+use crate::span::{Problem, Seg};
 
 /// The ground area the bird's-eye view shows, metres in the W frame, and its resolution.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -48,6 +49,96 @@ impl Default for BirdsEyeConfig {
     }
 }
 
+/// Most pixels a bird's-eye view may have.
+pub const MAX_VIEW_PIXELS: f64 = 4_000_000.0;
+/// Most bilinear samples (pixels x `samples^2`) a view's remap table may hold: 4096 x 4096,
+/// 128 MiB of table.
+pub const MAX_VIEW_SAMPLES: f64 = 16_777_216.0;
+/// Farthest a view's edge may lie from the camera, metres.
+pub const MAX_VIEW_EXTENT_M: f64 = 2000.0;
+
+impl BirdsEyeConfig {
+    /// The view's size in pixels, as floats: a mistyped `m_per_px` makes sizes no integer
+    /// holds.
+    fn pixels(&self) -> (f64, f64) {
+        (
+            ((self.right_m - self.left_m) / self.m_per_px).round(),
+            ((self.far_m - self.near_m) / self.m_per_px).round(),
+        )
+    }
+
+    /// Checks the numbers: finite, left < right, 0 < near < far, every edge within
+    /// [`MAX_VIEW_EXTENT_M`], samples 1..=8, and a view of at least one and at most
+    /// [`MAX_VIEW_PIXELS`] pixels and [`MAX_VIEW_SAMPLES`] samples. Paths are relative to the
+    /// view (`m_per_px`).
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        let c = self;
+        let at = |name| vec![Seg::Field(name)];
+        for (name, v) in [
+            ("left_m", c.left_m),
+            ("right_m", c.right_m),
+            ("near_m", c.near_m),
+            ("far_m", c.far_m),
+            ("m_per_px", c.m_per_px),
+        ] {
+            finite(name, v)?;
+            if name != "m_per_px" {
+                within(name, v, -MAX_VIEW_EXTENT_M, MAX_VIEW_EXTENT_M)?;
+            }
+        }
+        let order = |name| {
+            Problem::new(
+                at(name),
+                format!(
+                    "bird's-eye view needs left < right, 0 < near < far and m_per_px > 0, got {c:?}"
+                ),
+            )
+        };
+        if c.m_per_px <= 0.0 {
+            return Err(order("m_per_px"));
+        }
+        if c.right_m <= c.left_m {
+            return Err(order("right_m"));
+        }
+        if c.near_m <= 0.0 {
+            return Err(order("near_m"));
+        }
+        if c.far_m <= c.near_m {
+            return Err(order("far_m"));
+        }
+        let (w, h) = c.pixels();
+        if w < 1.0 || h < 1.0 || w * h > MAX_VIEW_PIXELS {
+            return Err(Problem::new(
+                at("m_per_px"),
+                format!("bird's-eye view of {w}x{h} pixels (1 to {MAX_VIEW_PIXELS} pixels)"),
+            ));
+        }
+        if !(1..=8).contains(&c.samples) {
+            return Err(Problem::new(
+                at("samples"),
+                format!(
+                    "bird's-eye samples per pixel side must be 1..=8, got {}",
+                    c.samples
+                ),
+            ));
+        }
+        let samples = w * h * f64::from(c.samples * c.samples);
+        if samples > MAX_VIEW_SAMPLES {
+            return Err(Problem::new(
+                at("samples"),
+                format!(
+                    "bird's-eye view of {w}x{h} pixels with {0}x{0} samples each: {samples} samples, more than {MAX_VIEW_SAMPLES}",
+                    c.samples
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Marks a view pixel that sees nothing of the image.
 const INVALID: u32 = u32::MAX;
 
@@ -77,22 +168,10 @@ impl BirdsEye {
     pub fn new(camera: &Camera, config: BirdsEyeConfig) -> Result<Self, CameraError> {
         let bad = |m: String| CameraError::Invalid(m);
         let c = config;
-        if !(c.m_per_px > 0.0 && c.right_m > c.left_m && c.far_m > c.near_m && c.near_m > 0.0) {
-            return Err(bad(format!(
-                "bird's-eye view needs left < right, 0 < near < far and m_per_px > 0, got {c:?}"
-            )));
-        }
-        let width = ((c.right_m - c.left_m) / c.m_per_px).round() as usize;
-        let height = ((c.far_m - c.near_m) / c.m_per_px).round() as usize;
-        if width == 0 || height == 0 || width * height > 4_000_000 {
-            return Err(bad(format!("bird's-eye view of {width}x{height} pixels")));
-        }
-        if !(1..=8).contains(&c.samples) {
-            return Err(bad(format!(
-                "bird's-eye samples per pixel side must be 1..=8, got {}",
-                c.samples
-            )));
-        }
+        c.check().map_err(|p| bad(p.to_string()))?;
+        // Whole numbers within the checked bounds.
+        let (width, height) = c.pixels();
+        let (width, height) = (width as usize, height as usize);
         let s = c.samples as usize;
         let taps = s * s;
         if let (Some(h), Some((_, v))) =
@@ -203,6 +282,16 @@ impl BirdsEye {
             return Err(CameraError::Invalid(format!(
                 "frame of {}x{} pixels, the camera gives {}x{}",
                 src.width, src.height, self.source_width, self.source_height
+            )));
+        }
+        // The fields are public: a buffer shorter than its size says would be read past.
+        if src.data.len() != 3 * src.width * src.height {
+            return Err(CameraError::Invalid(format!(
+                "frame of {}x{} pixels holds {} bytes, not {}",
+                src.width,
+                src.height,
+                src.data.len(),
+                3 * src.width * src.height
             )));
         }
         dst.resize(self.width, self.height);

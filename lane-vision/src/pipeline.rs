@@ -6,12 +6,14 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::camera::within;
 use crate::camera::{Camera, CameraError};
 use crate::clahe::{Clahe, ClaheConfig};
 use crate::color::{channels, ChannelTables};
 use crate::image::{Gray, Rgb};
-use crate::ipm::{BirdsEye, BirdsEyeConfig};
-use crate::track::{fit, vote, LineFit, LineTracker, Ridge, Thresholds, WindowConfig};
+use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
+use crate::span::{Problem, Seg};
+use crate::track::{fit, vote, LineFit, LineTracker, Ridge, Thresholds, WindowConfig, MAX_DEGREE};
 use crate::LaneMeasurement;
 
 /// A painted line the pipeline tracks.
@@ -90,6 +92,85 @@ impl Default for PipelineConfig {
             fallback: false,
             fallback_reach_m: 2.5,
         }
+    }
+}
+
+/// Most lines a pipeline may track.
+pub const MAX_LINES: usize = 16;
+
+impl PipelineConfig {
+    /// Reads pipeline settings from RON (fields left out take their defaults) and checks
+    /// them; `file` names it in messages. What `ron::Options::default().from_str` reads, and
+    /// the checks of [`PipelineConfig::check`].
+    ///
+    /// # Errors
+    /// ron's message with its position, or the value out of range with its file, line,
+    /// column and field ([`CameraError::Value`]).
+    pub fn from_ron(text: &str, file: &str) -> Result<Self, CameraError> {
+        let config: Self = ron::Options::default()
+            .from_str(text)
+            .map_err(|e| CameraError::syntax(file, &e))?;
+        config
+            .check()
+            .map_err(|p| CameraError::located(text, file, &p))?;
+        Ok(config)
+    }
+
+    /// Checks every number that does not depend on the camera (the view's horizon is checked
+    /// by [`LanePipeline::new`]): the view's, CLAHE's, the thresholds' and the windows' own
+    /// checks, a degree of 1..=3, distances within the view's bounds, 1 to [`MAX_LINES`] lines
+    /// with distinct names and finite positions within 100 m, and a tracked line that is one
+    /// of them.
+    ///
+    /// # Errors
+    /// The first value out of range, with its path (`birdseye.m_per_px`).
+    pub fn check(&self) -> Result<(), Problem> {
+        let at = |name| vec![Seg::Field(name)];
+        self.birdseye
+            .check()
+            .map_err(|p| p.under(&at("birdseye")))?;
+        self.clahe.check().map_err(|p| p.under(&at("clahe")))?;
+        self.thresholds
+            .check()
+            .map_err(|p| p.under(&at("thresholds")))?;
+        self.windows.check().map_err(|p| p.under(&at("windows")))?;
+        if !(1..=MAX_DEGREE).contains(&self.degree) {
+            return Err(Problem::new(
+                at("degree"),
+                format!("fit degree must be 1..={MAX_DEGREE}, got {}", self.degree),
+            ));
+        }
+        within("far_point_m", self.far_point_m, 0.0, MAX_VIEW_EXTENT_M)?;
+        within(
+            "fallback_reach_m",
+            self.fallback_reach_m,
+            0.0,
+            MAX_VIEW_EXTENT_M,
+        )?;
+        if !(1..=MAX_LINES).contains(&self.lines.len()) {
+            return Err(Problem::new(
+                at("lines"),
+                format!("needs 1 to {MAX_LINES} lines, got {}", self.lines.len()),
+            ));
+        }
+        for (k, line) in self.lines.iter().enumerate() {
+            let here = [Seg::Field("lines"), Seg::Index(k)];
+            within("start_x_m", line.start_x_m, -100.0, 100.0).map_err(|p| p.under(&here))?;
+            within("offset_m", line.offset_m, -100.0, 100.0).map_err(|p| p.under(&here))?;
+            if self.lines[..k].iter().any(|l| l.name == line.name) {
+                return Err(Problem::new(
+                    vec![Seg::Field("lines"), Seg::Index(k), Seg::Field("name")],
+                    format!("a second line named '{}'", line.name),
+                ));
+            }
+        }
+        if !self.lines.iter().any(|l| l.name == self.track) {
+            return Err(Problem::new(
+                at("track"),
+                format!("track '{}' names none of the lines", self.track),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -179,9 +260,12 @@ impl LanePipeline {
     /// Builds the pipeline for `camera`.
     ///
     /// # Errors
-    /// A view the camera cannot give (horizon inside it), an unknown tracked line, a degree
-    /// outside 1..=3.
+    /// Settings [`PipelineConfig::check`] refuses, or a view the camera cannot give (horizon
+    /// inside it).
     pub fn new(camera: Camera, config: PipelineConfig) -> Result<Self, CameraError> {
+        config
+            .check()
+            .map_err(|p| CameraError::Invalid(p.to_string()))?;
         let view = BirdsEye::new(&camera, config.birdseye)?;
         let tracked = config
             .lines
@@ -190,12 +274,6 @@ impl LanePipeline {
             .ok_or_else(|| {
                 CameraError::Invalid(format!("track '{}' names none of the lines", config.track))
             })?;
-        if !(1..=3).contains(&config.degree) {
-            return Err(CameraError::Invalid(format!(
-                "fit degree must be 1..=3, got {}",
-                config.degree
-            )));
-        }
         let bands = config.windows.bands.max(1);
         Ok(Self {
             tables: ChannelTables::new(config.exact_lab),

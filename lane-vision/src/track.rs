@@ -4,8 +4,10 @@
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 
+use crate::camera::within;
 use crate::image::Gray;
 use crate::ipm::BirdsEye;
+use crate::span::{Problem, Seg};
 
 /// Thresholds of the three channels and the vote needed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -57,6 +59,31 @@ impl Default for Thresholds {
             min_vote: 2,
             ridge: None,
         }
+    }
+}
+
+impl Thresholds {
+    /// Checks the numbers: a vote of 1..=3 and a ridge test whose offset is finite and in
+    /// (0, 5] m. Paths are relative to the thresholds (`ridge.offset_m`).
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        if !(1..=3).contains(&self.min_vote) {
+            return Err(Problem::new(
+                vec![Seg::Field("min_vote")],
+                format!("must be 1..=3 votes, got {}", self.min_vote),
+            ));
+        }
+        if let Some(r) = self.ridge {
+            if !(r.offset_m > 0.0 && r.offset_m <= 5.0) {
+                return Err(Problem::new(
+                    vec![Seg::Field("ridge"), Seg::Field("offset_m")],
+                    format!("must lie in (0, 5] m, got {}", r.offset_m),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -273,6 +300,61 @@ impl Default for WindowConfig {
             peak_m: None,
             outlier_m: None,
         }
+    }
+}
+
+/// Most sliding windows (bands) a line may have.
+pub const MAX_BANDS: usize = 256;
+
+impl WindowConfig {
+    /// Checks the numbers: 1 to [`MAX_BANDS`] bands, at most `bands` windows needed, widths,
+    /// distances and noises finite and positive (the spread and search may be 0) and at most
+    /// 100 m. Paths are relative to the windows (`width_m`).
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        let at = |name| vec![Seg::Field(name)];
+        if !(1..=MAX_BANDS).contains(&self.bands) {
+            return Err(Problem::new(
+                at("bands"),
+                format!("must be 1..={MAX_BANDS}, got {}", self.bands),
+            ));
+        }
+        if self.min_windows > self.bands {
+            return Err(Problem::new(
+                at("min_windows"),
+                format!(
+                    "needs at most the {} bands, got {}",
+                    self.bands, self.min_windows
+                ),
+            ));
+        }
+        let positive = [
+            ("width_m", Some(self.width_m)),
+            ("process_noise_m", Some(self.process_noise_m)),
+            ("measurement_noise_m", Some(self.measurement_noise_m)),
+            ("anchor_m", self.anchor_m),
+            ("peak_m", self.peak_m),
+            ("outlier_m", self.outlier_m),
+        ];
+        for (name, v) in positive {
+            if let Some(v) = v {
+                if !(v > 0.0 && v <= 100.0) {
+                    return Err(Problem::new(
+                        at(name),
+                        format!("must lie in (0, 100] m, got {v}"),
+                    ));
+                }
+            }
+        }
+        for (name, v) in [
+            ("max_spread_m", self.max_spread_m),
+            ("search_m", self.search_m),
+        ] {
+            within(name, v, 0.0, 100.0)?;
+        }
+        Ok(())
     }
 }
 

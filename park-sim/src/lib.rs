@@ -27,6 +27,8 @@ pub use scenario::{Scenario, Simulation};
 pub use track::Track;
 pub use vehicle::{Vehicle, VehicleParams, VehicleState};
 
+use lane_vision::span::{Problem, Seg};
+
 /// Why a track or scenario did not load.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
@@ -58,6 +60,47 @@ pub enum SimError {
         /// What is wrong.
         message: String,
     },
+    /// A value out of range, where its file has it.
+    #[error("{file}:{line}:{column}: {field}: {message}")]
+    Value {
+        /// The file.
+        file: String,
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// The value's path (`elements[3].length_m`).
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+}
+
+impl SimError {
+    /// `problem` located in `text`, the RON it was read from (`file` names it).
+    #[must_use]
+    pub fn located(text: &str, file: &str, problem: &Problem) -> Self {
+        let at = lane_vision::span::SourceMap::new(text).locate(&problem.path);
+        Self::Value {
+            file: file.to_string(),
+            line: at.line,
+            column: at.column,
+            field: problem.field(),
+            message: problem.message.clone(),
+        }
+    }
+}
+
+/// `v` within `lo..=hi` (so finite), or the problem naming `name`.
+fn within(name: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), Problem> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(Problem::new(
+            vec![Seg::Field(name)],
+            format!("must lie in [{lo}, {hi}], got {v}"),
+        ))
+    }
 }
 
 /// A file's text, or [`SimError::Io`] naming it.

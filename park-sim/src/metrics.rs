@@ -118,7 +118,8 @@ impl Metrics {
         };
         let window = (rate_hz.round() as usize).max(1);
         let mut tightest = f64::INFINITY;
-        for w in self.yaws.windows(window + 1) {
+        // Saturating: an infinite rate makes a window of `usize::MAX` frames.
+        for w in self.yaws.windows(window.saturating_add(1)) {
             let turn = (w[window] - w[0]).abs();
             if turn > 1e-6 {
                 tightest = tightest.min(speed_mps * window as f64 / rate_hz / turn);

@@ -14,6 +14,8 @@ use lane_vision::image::Rgb;
 use lane_vision::Camera;
 
 use crate::track::{Track, TrackPoint};
+use crate::within;
+use lane_vision::span::{Problem, Seg};
 
 /// A paint colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -117,49 +119,66 @@ impl Default for Appearance {
     }
 }
 
+/// Most samples (camera pixels x `samples^2`) a renderer's tables may hold: 4096 x 4096, about
+/// 128 MiB of ground points.
+pub const MAX_RENDER_SAMPLES: usize = 16_777_216;
+
 impl Appearance {
-    /// Checks the numbers.
+    /// Checks the numbers: wear and darkness in [0, 1], grey levels and noise in [0, 255],
+    /// samples 1..=8, dashes and gaps of [0.01, 1000] m, at most 100 trees per 100 m, and a
+    /// night of finite light (ambient and headlight in [0, 10]) with a cone of (0, 90) deg.
+    /// Paths are relative to the appearance (`shadows.per_100m`).
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        within("wear", self.wear, 0.0, 1.0)?;
+        within("asphalt_grey", self.asphalt_grey, 0.0, 255.0)?;
+        within("texture", self.texture, 0.0, 255.0)?;
+        within("noise_sigma", self.noise_sigma, 0.0, 255.0)?;
+        if !(1..=8).contains(&self.samples) {
+            return Err(Problem::new(
+                vec![Seg::Field("samples")],
+                format!("must be 1..=8, got {}", self.samples),
+            ));
+        }
+        if let Some((dash, gap)) = self.centre_dash_m {
+            for (k, v) in [dash, gap].into_iter().enumerate() {
+                if !(0.01..=1000.0).contains(&v) {
+                    return Err(Problem::new(
+                        vec![Seg::Field("centre_dash_m"), Seg::Index(0), Seg::Index(k)],
+                        format!("dash and gap must lie in [0.01, 1000] m, got {v}"),
+                    ));
+                }
+            }
+        }
+        if let Some(sh) = self.shadows {
+            let here = [Seg::Field("shadows")];
+            // One tree a metre is a forest; more would only cost time.
+            within("per_100m", sh.per_100m, 0.0, 100.0).map_err(|p| p.under(&here))?;
+            within("darkness", sh.darkness, 0.0, 1.0).map_err(|p| p.under(&here))?;
+        }
+        if let Some(n) = self.night {
+            let here = [Seg::Field("night")];
+            within("ambient", n.ambient, 0.0, 10.0).map_err(|p| p.under(&here))?;
+            within("headlight", n.headlight, 0.0, 10.0).map_err(|p| p.under(&here))?;
+            within("noise_sigma", n.noise_sigma, 0.0, 255.0).map_err(|p| p.under(&here))?;
+            if !(n.half_angle_deg > 0.0 && n.half_angle_deg < 90.0) {
+                return Err(Problem::new(
+                    vec![Seg::Field("night"), Seg::Field("half_angle_deg")],
+                    format!("must lie in (0, 90) deg, got {}", n.half_angle_deg),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Appearance::check`] as a message starting `appearance:`.
     ///
     /// # Errors
     /// A value out of its range, named.
     pub fn validate(&self) -> Result<(), String> {
-        let bad = |what: &str, v: f64| Err(format!("appearance: {what} out of range: {v}"));
-        if !(0.0..=1.0).contains(&self.wear) {
-            return bad("wear (0..1)", self.wear);
-        }
-        if !(0.0..=255.0).contains(&self.asphalt_grey) {
-            return bad("asphalt_grey (0..255)", self.asphalt_grey);
-        }
-        if !(self.texture >= 0.0 && self.noise_sigma >= 0.0) {
-            return bad(
-                "texture / noise_sigma (>= 0)",
-                self.texture.min(self.noise_sigma),
-            );
-        }
-        if !(1..=8).contains(&self.samples) {
-            return bad("samples (1..=8)", f64::from(self.samples));
-        }
-        if let Some((dash, gap)) = self.centre_dash_m {
-            if !(dash > 0.0 && gap > 0.0) {
-                return bad("centre_dash_m (> 0)", dash.min(gap));
-            }
-        }
-        if let Some(s) = self.shadows {
-            if !(s.per_100m >= 0.0 && (0.0..=1.0).contains(&s.darkness)) {
-                return bad("shadows", s.darkness);
-            }
-        }
-        if let Some(n) = self.night {
-            if !(n.ambient >= 0.0
-                && n.headlight >= 0.0
-                && n.noise_sigma >= 0.0
-                && n.half_angle_deg > 0.0
-                && n.half_angle_deg < 90.0)
-            {
-                return bad("night", n.ambient);
-            }
-        }
-        Ok(())
+        self.check().map_err(|p| format!("appearance: {p}"))
     }
 }
 
@@ -249,7 +268,7 @@ impl Renderer {
     /// the vehicle's centreline (the camera description's own `d`, `l` offsets are kept).
     ///
     /// # Errors
-    /// An appearance out of range.
+    /// An appearance out of range, or more than [`MAX_RENDER_SAMPLES`] samples.
     pub fn new(
         camera: &Camera,
         camera_ahead_m: f64,
@@ -260,6 +279,11 @@ impl Renderer {
         let (w, h) = camera.size();
         let (w, h) = (w as usize, h as usize);
         let n = appearance.samples as usize;
+        if w * h * n * n > MAX_RENDER_SAMPLES {
+            return Err(format!(
+                "appearance: samples: {n}x{n} samples per pixel of a {w}x{h} camera: more than {MAX_RENDER_SAMPLES} samples"
+            ));
+        }
         // Camera W frame (x right, y forward) to vehicle frame (x forward, y left).
         let ground = |u: f64, v: f64| -> Option<[f32; 2]> {
             camera

@@ -13,7 +13,8 @@ use crate::metrics::{Metrics, Sample};
 use crate::render::{Appearance, Renderer};
 use crate::track::Track;
 use crate::vehicle::{Vehicle, VehicleParams};
-use crate::SimError;
+use crate::{within, SimError};
+use lane_vision::span::{Problem, Seg};
 
 /// Where the vehicle starts, relative to the track's centre line.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -68,19 +69,42 @@ fn one() -> f64 {
     1.0
 }
 
+/// Slowest speed a scenario may ask for, km/h: slower runs last hours.
+pub const MIN_SPEED_KMH: f64 = 1.0;
+/// Fastest speed, km/h.
+pub const MAX_SPEED_KMH: f64 = 60.0;
+/// Most laps of a closed track.
+pub const MAX_LAPS: f64 = 100.0;
+/// Longest run, simulated seconds: [`Simulation::with_track`] refuses a track and speed
+/// that would take longer.
+pub const MAX_RUN_S: f64 = 3600.0;
+/// Longest control period [`Simulation::step`] takes, seconds.
+pub const MAX_PERIOD_S: f64 = 1.0;
+
 impl Scenario {
-    /// Reads a scenario file.
+    /// Reads a scenario from RON and checks it; `file` names it in messages (the track path
+    /// is left as written).
     ///
     /// # Errors
-    /// An unreadable file, a RON error with its position, or values out of range.
+    /// A RON error with its position, or a value out of range with its file, line, column
+    /// and field ([`SimError::Value`]).
+    pub fn from_ron(text: &str, file: &str) -> Result<Self, SimError> {
+        let s: Self = crate::parse_ron(text, file)?;
+        s.check().map_err(|p| SimError::located(text, file, &p))?;
+        Ok(s)
+    }
+
+    /// Reads a scenario file; a relative track path is taken relative to it.
+    ///
+    /// # Errors
+    /// An unreadable file, a RON error with its position, or values out of range with
+    /// theirs.
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let file = path.display().to_string();
-        let mut s: Self = crate::parse_ron(&crate::read(path)?, &file)?;
+        let mut s = Self::from_ron(&crate::read(path)?, &file)?;
         if s.track.is_relative() {
             s.track = path.parent().unwrap_or(Path::new(".")).join(&s.track);
         }
-        s.validate()
-            .map_err(|message| SimError::Invalid { file, message })?;
         Ok(s)
     }
 
@@ -90,28 +114,63 @@ impl Scenario {
         self.speed_kmh / 3.6
     }
 
-    /// Checks the numbers.
+    /// Checks the numbers: a speed of [`MIN_SPEED_KMH`] to [`MAX_SPEED_KMH`], a physics step
+    /// of [1e-4, 0.01] s, 0 to [`MAX_LAPS`] laps (not 0), an end margin of [0, 1000] m, a
+    /// finite start on the road (at most [`crate::track::MAX_TRACK_LENGTH_M`] along, 12 m
+    /// aside, 180 deg), and the appearance's and vehicle's own checks.
+    ///
+    /// # Errors
+    /// The first value out of range, with its path (`vehicle.wheelbase_m`).
+    pub fn check(&self) -> Result<(), Problem> {
+        let at = |name| vec![Seg::Field(name)];
+        if !(MIN_SPEED_KMH..=MAX_SPEED_KMH).contains(&self.speed_kmh) {
+            return Err(Problem::new(
+                at("speed_kmh"),
+                format!(
+                    "speed_kmh must be in [{MIN_SPEED_KMH}, {MAX_SPEED_KMH}] (got {})",
+                    self.speed_kmh
+                ),
+            ));
+        }
+        if !(1e-4..=0.01).contains(&self.physics_step_s) {
+            return Err(Problem::new(
+                at("physics_step_s"),
+                format!(
+                    "physics_step_s must be in [0.0001, 0.01] (got {})",
+                    self.physics_step_s
+                ),
+            ));
+        }
+        if !(self.laps > 0.0 && self.laps <= MAX_LAPS) {
+            return Err(Problem::new(
+                at("laps"),
+                format!("laps must be in (0, {MAX_LAPS}] (got {})", self.laps),
+            ));
+        }
+        within("end_margin_m", self.end_margin_m, 0.0, 1000.0)?;
+        let start = [Seg::Field("start")];
+        within("s_m", self.start.s_m, 0.0, crate::track::MAX_TRACK_LENGTH_M)
+            .map_err(|p| p.under(&start))?;
+        within(
+            "offset_m",
+            self.start.offset_m,
+            -crate::track::NEAR_ROAD_M,
+            crate::track::NEAR_ROAD_M,
+        )
+        .map_err(|p| p.under(&start))?;
+        within("yaw_deg", self.start.yaw_deg, -180.0, 180.0).map_err(|p| p.under(&start))?;
+        self.appearance
+            .check()
+            .map_err(|p| p.under(&at("appearance")))?;
+        self.vehicle.check().map_err(|p| p.under(&at("vehicle")))
+    }
+
+    /// [`Scenario::check`] as a message.
     ///
     /// # Errors
     /// A value out of range, named.
     pub fn validate(&self) -> Result<(), String> {
-        if !(self.speed_kmh > 0.0 && self.speed_kmh <= 60.0) {
-            return Err(format!(
-                "speed_kmh must be in (0, 60] (got {})",
-                self.speed_kmh
-            ));
-        }
-        if !(self.physics_step_s > 0.0 && self.physics_step_s <= 0.01) {
-            return Err(format!(
-                "physics_step_s must be in (0, 0.01] (got {})",
-                self.physics_step_s
-            ));
-        }
-        if !(self.laps > 0.0 && self.end_margin_m >= 0.0) {
-            return Err("laps must be > 0 and end_margin_m >= 0".into());
-        }
-        self.appearance.validate()?;
-        self.vehicle.validate()
+        self.check().map_err(|p| p.to_string())
     }
 }
 
@@ -127,6 +186,8 @@ pub struct Simulation {
     distance_m: f64,
     metrics: Metrics,
     far_point_m: f64,
+    /// Why the run ended early (a control period it could not step).
+    fault: Option<String>,
 }
 
 impl Simulation {
@@ -169,6 +230,14 @@ impl Simulation {
         } else {
             (track.length_m() - scenario.end_margin_m - scenario.start.s_m).max(0.0)
         };
+        let run_s = distance_m / scenario.speed_mps();
+        if !(0.0..=MAX_RUN_S).contains(&run_s) {
+            return Err(invalid(format!(
+                "{distance_m:.1} m of {} at {} km/h take {run_s:.0} s, more than {MAX_RUN_S} s",
+                track.config().name,
+                scenario.speed_kmh
+            )));
+        }
         let mut sim = Self {
             scenario,
             renderer,
@@ -179,6 +248,7 @@ impl Simulation {
             distance_m,
             metrics: Metrics::default(),
             far_point_m: 4.0,
+            fault: None,
         };
         sim.measure();
         Ok(sim)
@@ -220,10 +290,17 @@ impl Simulation {
         (self.travelled_m / self.distance_m.max(1e-9)).min(1.0)
     }
 
-    /// Whether the run has covered its distance.
+    /// Whether the run has covered its distance, or ended on a fault ([`Simulation::fault`]).
     #[must_use]
     pub fn finished(&self) -> bool {
-        self.travelled_m >= self.distance_m
+        self.travelled_m >= self.distance_m || self.fault.is_some()
+    }
+
+    /// Why the run ended before covering its distance: a control period [`Simulation::step`]
+    /// could not take. `None` while it runs normally.
+    #[must_use]
+    pub fn fault(&self) -> Option<&str> {
+        self.fault.as_deref()
     }
 
     /// The rear axle's pose `(x_m, y_m, yaw_rad)`.
@@ -310,8 +387,17 @@ impl Simulation {
     }
 
     /// Applies `command_deg` (road-wheel, > 0 left) for one control period of `period_s`,
-    /// stepping the physics at the scenario's step, and records the period.
+    /// stepping the physics at the scenario's step, and records the period. A period that is
+    /// not in (0, [`MAX_PERIOD_S`]] (a control rate of 0, negative or not a number) moves
+    /// nothing and ends the run with a [`Simulation::fault`]: run backwards, the actuator's
+    /// rate limit is no range, and a period of hours would step for hours.
     pub fn step(&mut self, command_deg: f64, period_s: f64) {
+        if !(period_s > 0.0 && period_s <= MAX_PERIOD_S) {
+            self.fault.get_or_insert_with(|| {
+                format!("a control period of {period_s} s is not in (0, {MAX_PERIOD_S}] s")
+            });
+            return;
+        }
         let truth = self.true_line(self.far_point_m);
         let v = self.scenario.speed_mps();
         let dt = self.scenario.physics_step_s;

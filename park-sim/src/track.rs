@@ -10,7 +10,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::SimError;
+use crate::{within, SimError};
+use lane_vision::span::{Problem, Seg};
 
 /// One piece of the centre line.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -79,6 +80,108 @@ impl TrackConfig {
             elements,
             closed: false,
         }
+    }
+}
+
+/// Longest track, metres: a run's time, the renderer's shadow tables and the reference path
+/// grow with it (the park loop is 558.5 m).
+pub const MAX_TRACK_LENGTH_M: f64 = 10_000.0;
+/// Most elements a track may have.
+pub const MAX_ELEMENTS: usize = 1000;
+/// Most 1 m cells of the grid that locates points (the track's bounding box grown by
+/// [`NEAR_ROAD_M`] and a little more): 32 MiB of ranges.
+pub const MAX_GRID_CELLS: usize = 4_000_000;
+/// Most cell-segment distances the grid is built from (cells x elements), so that no track
+/// takes more than a second or so to build.
+pub const MAX_GRID_WORK: usize = 100_000_000;
+
+impl TrackConfig {
+    /// Checks the numbers (the geometry that depends on them, the closure and the grid's
+    /// size, is checked by [`Track::new`]): a road 4 line widths to 20 m wide with lines of
+    /// (0, 1] m, a finite start within 1000 km, 1 to [`MAX_ELEMENTS`] elements of positive
+    /// finite length, arcs of a radius above half the road and at most 100 km turning at most
+    /// a full turn, and at most [`MAX_TRACK_LENGTH_M`] in all.
+    ///
+    /// # Errors
+    /// The first value out of range, with its path (`elements[3].length_m`).
+    pub fn check(&self) -> Result<(), Problem> {
+        let c = self;
+        let at = |name| vec![Seg::Field(name)];
+        if !(c.line_width_m > 0.0 && c.line_width_m <= 1.0) {
+            return Err(Problem::new(
+                at("line_width_m"),
+                format!("must lie in (0, 1] m, got {}", c.line_width_m),
+            ));
+        }
+        if !(c.road_width_m > 4.0 * c.line_width_m && c.road_width_m <= 20.0) {
+            return Err(Problem::new(
+                at("road_width_m"),
+                format!(
+                    "road_width_m {} must be finite, at most 20 m and more than four line widths ({} m)",
+                    c.road_width_m, c.line_width_m
+                ),
+            ));
+        }
+        let start = [Seg::Field("start")];
+        within("x_m", c.start.x_m, -1e6, 1e6).map_err(|p| p.under(&start))?;
+        within("y_m", c.start.y_m, -1e6, 1e6).map_err(|p| p.under(&start))?;
+        within("yaw_deg", c.start.yaw_deg, -360.0, 360.0).map_err(|p| p.under(&start))?;
+        if c.elements.is_empty() || c.elements.len() > MAX_ELEMENTS {
+            return Err(Problem::new(
+                at("elements"),
+                format!(
+                    "a track needs 1 to {MAX_ELEMENTS} elements, got {}",
+                    c.elements.len()
+                ),
+            ));
+        }
+        let mut total = 0.0;
+        for (i, e) in c.elements.iter().enumerate() {
+            let here = |name| vec![Seg::Field("elements"), Seg::Index(i), Seg::Field(name)];
+            let length = match *e {
+                Element::Straight { length_m } => {
+                    if !(length_m > 0.0 && length_m <= MAX_TRACK_LENGTH_M) {
+                        return Err(Problem::new(
+                            here("length_m"),
+                            format!(
+                                "length must be finite and in (0, {MAX_TRACK_LENGTH_M}] m (got {length_m} m)"
+                            ),
+                        ));
+                    }
+                    length_m
+                }
+                Element::Arc {
+                    radius_m,
+                    angle_deg,
+                } => {
+                    if !(radius_m > c.road_width_m / 2.0 && radius_m <= 100_000.0) {
+                        return Err(Problem::new(
+                            here("radius_m"),
+                            format!(
+                                "radius_m {radius_m} must exceed half the road width and be at most 100 km"
+                            ),
+                        ));
+                    }
+                    if !(angle_deg != 0.0 && angle_deg.abs() <= 360.0) {
+                        return Err(Problem::new(
+                            here("angle_deg"),
+                            format!("must be non-zero and turn at most 360 deg, got {angle_deg}"),
+                        ));
+                    }
+                    radius_m * angle_deg.to_radians().abs()
+                }
+            };
+            total += length;
+            if !(length > 0.0 && total <= MAX_TRACK_LENGTH_M) {
+                return Err(Problem::new(
+                    vec![Seg::Field("elements"), Seg::Index(i)],
+                    format!(
+                        "the track is {total} m long up to here, more than {MAX_TRACK_LENGTH_M} m (or an element of length {length} m)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -258,10 +361,7 @@ impl Track {
     /// A syntax error with its position, or a geometry the checks of [`Track::new`] refuse.
     pub fn from_ron(text: &str, file: &str) -> Result<Self, SimError> {
         let config: TrackConfig = crate::parse_ron(text, file)?;
-        Self::new(config).map_err(|e| SimError::Invalid {
-            file: file.to_string(),
-            message: e,
-        })
+        Self::build(config).map_err(|p| SimError::located(text, file, &p))
     }
 
     /// Reads a track file.
@@ -275,48 +375,30 @@ impl Track {
     /// Builds the geometry.
     ///
     /// # Errors
-    /// No elements, a non-positive length or radius, a non-finite number, a road too narrow
-    /// for its lines, or a `closed` track whose end misses its start by more than 1 cm.
+    /// What [`TrackConfig::check`] refuses, a `closed` track whose end misses its start by
+    /// more than 1 cm, or one whose grid would exceed [`MAX_GRID_CELLS`] or
+    /// [`MAX_GRID_WORK`].
     pub fn new(config: TrackConfig) -> Result<Self, String> {
-        if config.elements.is_empty() {
-            return Err("a track needs at least one element".into());
-        }
-        if !(config.road_width_m.is_finite()
-            && config.line_width_m > 0.0
-            && config.road_width_m > 4.0 * config.line_width_m)
-        {
-            return Err(format!(
-                "road_width_m {} must be finite and more than four line widths ({} m)",
-                config.road_width_m, config.line_width_m
-            ));
-        }
+        Self::build(config).map_err(|p| p.to_string())
+    }
+
+    fn build(config: TrackConfig) -> Result<Self, Problem> {
+        config.check()?;
         let mut segments = Vec::with_capacity(config.elements.len());
         let (mut x, mut y) = (config.start.x_m, config.start.y_m);
         let mut h = config.start.yaw_deg.to_radians();
         let mut s0 = 0.0;
-        for (i, e) in config.elements.iter().enumerate() {
+        for e in &config.elements {
             let (length, curvature) = match *e {
                 Element::Straight { length_m } => (length_m, 0.0),
                 Element::Arc {
                     radius_m,
                     angle_deg,
-                } => {
-                    if !(radius_m > config.road_width_m / 2.0 && radius_m.is_finite()) {
-                        return Err(format!(
-                            "elements[{i}]: radius_m {radius_m} must exceed half the road width"
-                        ));
-                    }
-                    (
-                        radius_m * angle_deg.to_radians().abs(),
-                        angle_deg.signum() / radius_m,
-                    )
-                }
+                } => (
+                    radius_m * angle_deg.to_radians().abs(),
+                    angle_deg.signum() / radius_m,
+                ),
             };
-            if !(length > 0.0 && length.is_finite()) {
-                return Err(format!(
-                    "elements[{i}]: length must be finite and > 0 (got {length} m)"
-                ));
-            }
             let (cx, cy) = if curvature == 0.0 {
                 (0.0, 0.0)
             } else {
@@ -346,20 +428,21 @@ impl Track {
             s0 += length;
             segments.push(seg);
         }
-        if segments.len() > usize::from(u16::MAX) {
-            return Err("too many elements".into());
-        }
         if config.closed {
             let gap = (x - config.start.x_m).hypot(y - config.start.y_m);
             let turn = (h - config.start.yaw_deg.to_radians() + PI).rem_euclid(TAU) - PI;
             if gap > 0.01 || turn.abs() > 1e-4 {
-                return Err(format!(
-                    "closed: the last element ends {gap:.3} m and {:.3} deg away from the start",
-                    turn.to_degrees()
+                return Err(Problem::new(
+                    vec![Seg::Field("closed")],
+                    format!(
+                        "the last element ends {gap:.3} m and {:.3} deg away from the start",
+                        turn.to_degrees()
+                    ),
                 ));
             }
         }
-        let grid = Grid::build(&segments);
+        let grid =
+            Grid::build(&segments).map_err(|m| Problem::new(vec![Seg::Field("elements")], m))?;
         Ok(Self {
             config,
             segments,
@@ -463,7 +546,9 @@ impl Track {
 impl Grid {
     const CELL_M: f64 = 1.0;
 
-    fn build(segments: &[Segment]) -> Self {
+    /// # Errors
+    /// A grid of more than [`MAX_GRID_CELLS`] cells or [`MAX_GRID_WORK`] distances to build.
+    fn build(segments: &[Segment]) -> Result<Self, String> {
         // Bounding box of the centre line, grown by the near-road margin.
         let (mut xmin, mut ymin, mut xmax, mut ymax) = (
             f64::INFINITY,
@@ -484,8 +569,22 @@ impl Grid {
         let m = NEAR_ROAD_M + 2.0;
         let (x0, y0) = (xmin - m, ymin - m);
         let cell = Self::CELL_M;
-        let nx = ((xmax + m - x0) / cell).ceil() as usize + 1;
-        let ny = ((ymax + m - y0) / cell).ceil() as usize + 1;
+        let (nxf, nyf) = (
+            ((xmax + m - x0) / cell).ceil() + 1.0,
+            ((ymax + m - y0) / cell).ceil() + 1.0,
+        );
+        // In floats: a track spread over kilometres gives more cells than the budget long
+        // before any integer overflows.
+        let cells = nxf * nyf;
+        if !(cells <= MAX_GRID_CELLS as f64
+            && cells * segments.len() as f64 <= MAX_GRID_WORK as f64)
+        {
+            return Err(format!(
+                "the track spreads over {nxf} x {nyf} m: a grid of {cells} cells for {} elements (at most {MAX_GRID_CELLS} cells and {MAX_GRID_WORK} cells x elements)",
+                segments.len()
+            ));
+        }
+        let (nx, ny) = (nxf as usize, nyf as usize);
         let mut ranges = Vec::with_capacity(nx * ny);
         let mut items = Vec::new();
         // A point in a cell is within half a diagonal of its centre: any segment that can be
@@ -509,7 +608,7 @@ impl Grid {
                 ranges.push((start, items.len() as u32));
             }
         }
-        Self {
+        Ok(Self {
             x0,
             y0,
             inv_cell: 1.0 / cell,
@@ -517,7 +616,7 @@ impl Grid {
             ny,
             ranges,
             items,
-        }
+        })
     }
 
     fn at(&self, x: f64, y: f64) -> Option<&[u16]> {

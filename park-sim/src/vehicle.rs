@@ -3,7 +3,10 @@
 //!
 //! The state's pose is the rear axle's, in the world frame; a road-wheel angle > 0 turns left.
 
+use lane_vision::span::{Problem, Seg};
 use serde::{Deserialize, Serialize};
+
+use crate::within;
 
 /// Which equations move the vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -67,25 +70,39 @@ impl Default for VehicleParams {
 }
 
 impl VehicleParams {
-    /// Checks the numbers.
+    /// Checks the numbers: a wheelbase and width of (0, 20] m, overhangs of [0, 20] m, the
+    /// camera within 20 m of the rear axle, a steering limit of (0, 89) deg, a rate limit of
+    /// (0, 10000] deg/s, a lag of [0, 10] s, and a dynamic model's finite positive mass,
+    /// inertia and stiffnesses with the centre of mass between the axles. Paths are relative
+    /// to the parameters (`wheelbase_m`).
     ///
     /// # Errors
-    /// A non-positive dimension or a limit out of range, named.
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("wheelbase_m", self.wheelbase_m),
-            ("width_m", self.width_m),
-            ("max_steer_deg", self.max_steer_deg),
-            ("actuator_rate_deg_s", self.actuator_rate_deg_s),
-        ];
-        for (name, v) in positive {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(format!("vehicle: {name} must be finite and > 0 (got {v})"));
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        let at = |name| vec![Seg::Field(name)];
+        for (name, v, hi) in [
+            ("wheelbase_m", self.wheelbase_m, 20.0),
+            ("width_m", self.width_m, 20.0),
+            ("max_steer_deg", self.max_steer_deg, 89.0),
+            ("actuator_rate_deg_s", self.actuator_rate_deg_s, 10_000.0),
+        ] {
+            if !(v > 0.0 && v <= hi) {
+                return Err(Problem::new(
+                    at(name),
+                    format!("must be finite, > 0 and at most {hi} (got {v})"),
+                ));
             }
         }
-        if !(self.actuator_lag_s >= 0.0 && self.max_steer_deg < 89.0) {
-            return Err("vehicle: actuator_lag_s >= 0 and max_steer_deg < 89".into());
+        if self.max_steer_deg >= 89.0 {
+            return Err(Problem::new(
+                at("max_steer_deg"),
+                format!("must be < 89 deg (got {})", self.max_steer_deg),
+            ));
         }
+        within("front_overhang_m", self.front_overhang_m, 0.0, 20.0)?;
+        within("rear_overhang_m", self.rear_overhang_m, 0.0, 20.0)?;
+        within("camera_ahead_m", self.camera_ahead_m, -20.0, 20.0)?;
+        within("actuator_lag_s", self.actuator_lag_s, 0.0, 10.0)?;
         if let Model::Dynamic {
             mass_kg,
             yaw_inertia_kg_m2,
@@ -94,17 +111,30 @@ impl VehicleParams {
             rear_stiffness_n_per_rad,
         } = self.model
         {
-            if !(mass_kg > 0.0
-                && yaw_inertia_kg_m2 > 0.0
-                && cg_ahead_of_rear_m > 0.0
-                && cg_ahead_of_rear_m < self.wheelbase_m
-                && front_stiffness_n_per_rad > 0.0
-                && rear_stiffness_n_per_rad > 0.0)
-            {
-                return Err("vehicle: Dynamic needs positive mass, inertia and stiffnesses and the centre of mass between the axles".into());
+            let ok = [
+                mass_kg,
+                yaw_inertia_kg_m2,
+                front_stiffness_n_per_rad,
+                rear_stiffness_n_per_rad,
+            ]
+            .iter()
+            .all(|v| *v > 0.0 && v.is_finite());
+            if !(ok && cg_ahead_of_rear_m > 0.0 && cg_ahead_of_rear_m < self.wheelbase_m) {
+                return Err(Problem::new(
+                    at("model"),
+                    "Dynamic needs finite positive mass, inertia and stiffnesses and the centre of mass between the axles",
+                ));
             }
         }
         Ok(())
+    }
+
+    /// [`VehicleParams::check`] as a message starting `vehicle:`.
+    ///
+    /// # Errors
+    /// A value out of range, named.
+    pub fn validate(&self) -> Result<(), String> {
+        self.check().map_err(|p| format!("vehicle: {p}"))
     }
 }
 
@@ -177,11 +207,17 @@ impl Vehicle {
         ]
     }
 
-    /// Advances by `dt_s` at `speed_mps` with the actuator asked for `command_deg`.
+    /// Advances by `dt_s` at `speed_mps` with the actuator asked for `command_deg`; a
+    /// negative or non-finite step does nothing (time does not run backwards).
     pub fn step(&mut self, command_deg: f64, speed_mps: f64, dt_s: f64) {
+        if !(dt_s >= 0.0 && dt_s.is_finite()) {
+            return;
+        }
         let p = self.params;
         let s = &mut self.state;
-        let max = p.max_steer_deg.to_radians();
+        // `clamp` panics on bounds out of order or NaN: parameters that skipped
+        // `VehicleParams::check` give a zero range instead.
+        let max = p.max_steer_deg.to_radians().abs().max(0.0);
         let target = if command_deg.is_finite() {
             command_deg.to_radians().clamp(-max, max)
         } else {
@@ -193,7 +229,7 @@ impl Vehicle {
         } else {
             target - s.steer_rad
         };
-        let rate = p.actuator_rate_deg_s.to_radians() * dt_s;
+        let rate = (p.actuator_rate_deg_s.to_radians() * dt_s).abs().max(0.0);
         s.steer_rad = (s.steer_rad + want.clamp(-rate, rate)).clamp(-max, max);
         let v = speed_mps;
         match p.model {

@@ -898,9 +898,10 @@ impl VehicleConfig {
         )
         .map_err(|e| e.to_string())?;
         let pipeline_config = match &self.pipeline {
-            Some(p) => ron::Options::default()
-                .from_str(&read(p)?)
-                .map_err(|e| format!("{}: {e}", at(p).display()))?,
+            Some(p) => {
+                lane_vision::PipelineConfig::from_ron(&read(p)?, &at(p).display().to_string())
+                    .map_err(|e| e.to_string())?
+            }
             None => lane_vision::PipelineConfig::default(),
         };
         let pipeline = LanePipeline::new(camera, pipeline_config).map_err(|e| e.to_string())?;

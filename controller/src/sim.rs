@@ -391,6 +391,9 @@ pub fn run(
         .collect();
     let (median, p99, max) = stats(&times);
     let sim = sim.borrow();
+    if let Some(fault) = sim.fault() {
+        return Err(format!("{name}: the simulation ended on a fault: {fault}"));
+    }
     let stopped_at_s = *stopped.borrow();
     Ok(SimRun {
         name: name.to_string(),

@@ -30,9 +30,8 @@ pub fn pipeline(camera: &Path, settings: Option<&Path>) -> Result<LanePipeline> 
     let cam = Camera::from_ron(&read(camera)?, &camera.display().to_string())
         .map_err(|e| usage(e.to_string()))?;
     let cfg = match settings {
-        Some(p) => ron::Options::default()
-            .from_str(&read(p)?)
-            .map_err(|e| usage(format!("{}: {e}", p.display())))?,
+        Some(p) => PipelineConfig::from_ron(&read(p)?, &p.display().to_string())
+            .map_err(|e| usage(e.to_string()))?,
         None => PipelineConfig::default(),
     };
     LanePipeline::new(cam, cfg).map_err(|e| usage(e.to_string()))

@@ -150,7 +150,8 @@ impl std::str::FromStr for CanFrame {
         let extended = id.len() > 3;
         let id =
             u32::from_str_radix(id, 16).map_err(|_| bad("the identifier is not hexadecimal"))?;
-        if data.len() % 2 != 0 || data.len() > 16 {
+        // ASCII first: the byte pairs below are sliced by byte index.
+        if !data.bytes().all(|b| b.is_ascii_hexdigit()) || data.len() % 2 != 0 || data.len() > 16 {
             return Err(bad("the data is not 0 to 8 bytes of hexadecimal"));
         }
         let data = (0..data.len() / 2)
@@ -610,6 +611,9 @@ mod tests {
         assert_eq!(e.to_string(), "18DAF110#0102");
         assert!("2E4#8".parse::<CanFrame>().is_err());
         assert!("nothing".parse::<CanFrame>().is_err());
+        // Found by tests/fuzz_inputs.rs: a non-ASCII character inside the data panicked.
+        assert!("120#00\u{fffd}0".parse::<CanFrame>().is_err());
+        assert!("120#+1".parse::<CanFrame>().is_err());
     }
 
     #[test]

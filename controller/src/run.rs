@@ -29,7 +29,7 @@ use crate::can::{CanFrame, FrameSpec};
 use crate::plugins::{LateralController, Observation, Pose, ReferencePath};
 use crate::steering::SteeringLimits;
 use crate::supervisor::{Fault, FaultCounts, Supervisor};
-use fuzzy_engine::span::Seg;
+use fuzzy_engine::span::{Problem, Seg};
 
 /// Which angle the CAN signal carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -146,28 +146,38 @@ impl FolderSource {
     /// # Errors
     /// An unreadable folder, or one without images.
     pub fn new(dir: &Path, repeat: usize) -> Result<Self, String> {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|e| format!("{}: {e}", dir.display()))?
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            // Only regular files: a FIFO or a device named .png would block the loop forever.
-            .filter(|p| p.is_file())
-            .filter(|p| {
-                p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-                    matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png")
-                })
-            })
-            .collect();
-        files.sort();
-        if files.is_empty() {
-            return Err(format!("{}: no .jpg or .png frames", dir.display()));
-        }
+        let files = image_files(dir)?;
         Ok(Self {
             files,
             next: 0,
             repeat: repeat.max(1),
         })
     }
+}
+
+/// The regular `.jpg`, `.jpeg` and `.png` files of `dir`, sorted by name: the frames of a
+/// folder, for `vpt run --frames` and `vpt frames`.
+///
+/// # Errors
+/// An unreadable folder, or one without images.
+pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        // Only regular files: a FIFO or a device named .png would block the reader for ever.
+        .filter(|p| p.is_file())
+        .filter(|p| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(format!("{}: no .jpg or .png frames", dir.display()));
+    }
+    Ok(files)
 }
 
 impl FrameSource for FolderSource {
@@ -336,14 +346,8 @@ pub fn stats(v: &[f64]) -> (f64, f64, f64) {
 pub struct RunSummary {
     /// Frames processed.
     pub frames: u64,
-    /// Frames that could not be read or measured (a caught panic included).
-    pub bad_frames: u64,
     /// Frames whose processing exceeded the period.
     pub deadline_misses: u64,
-    /// Frames without a lane (lost, or a bad frame).
-    pub lost_frames: u64,
-    /// Frames sent with the stop request.
-    pub stop_frames: u64,
     /// Rulesets replaced while running.
     pub reloads: u64,
     /// Rulesets refused while running (the old one stayed).
@@ -367,6 +371,24 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
+    /// Frames that could not be read or measured (a caught panic included).
+    #[must_use]
+    pub fn bad_frames(&self) -> u64 {
+        self.faults.bad_frame + self.faults.panic
+    }
+
+    /// Frames without a lane (lost, or a bad frame).
+    #[must_use]
+    pub fn lost_frames(&self) -> u64 {
+        self.faults.lane_lost + self.faults.bad_frame
+    }
+
+    /// Frames sent with the stop request.
+    #[must_use]
+    pub fn stop_frames(&self) -> u64 {
+        self.faults.stop_frames
+    }
+
     /// The frame rate achieved, Hz, from the first frame's start to the last's.
     #[must_use]
     pub fn rate_hz(&self) -> f64 {
@@ -389,7 +411,7 @@ impl RunSummary {
         let f = &self.faults;
         let mut s = format!(
             "frames {} (bad {}, lost {}, stop {}), deadline misses {}, reloads {} (refused {}), CAN sent {} retried {} failed {}\n",
-            self.frames, self.bad_frames, self.lost_frames, self.stop_frames, self.deadline_misses, self.reloads, self.reload_errors, self.can.sent, self.can.retries, self.can.failed
+            self.frames, self.bad_frames(), self.lost_frames(), self.stop_frames(), self.deadline_misses, self.reloads, self.reload_errors, self.can.sent, self.can.retries, self.can.failed
         );
         s.push_str(&format!(
             "faults: bad frame {}, lane lost {}, controller {}, non-finite {}, panic {}; encode errors {}{}\n",
@@ -458,8 +480,6 @@ pub struct Loop<'a> {
     pub controller: Box<dyn LateralController>,
     /// The last word on every frame: limits, holds and stops (see [`Supervisor`]).
     pub supervisor: Supervisor,
-    /// Steering ratio (for the steering-wheel angle).
-    pub limits: SteeringLimits,
     /// The CAN frame and how the command fills it.
     pub frame: FrameSpec,
     /// How the command fills the frame.
@@ -488,7 +508,7 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 impl Loop<'_> {
     fn encode(&self, road_wheel_deg: f64, stop: bool, counter: u64) -> Result<CanFrame, String> {
         let angle = match self.command.angle {
-            AngleKind::SteeringWheel => road_wheel_deg * self.limits.steering_ratio,
+            AngleKind::SteeringWheel => road_wheel_deg * self.supervisor.limits().steering_ratio,
             AngleKind::RoadWheel => road_wheel_deg,
         } / self.command.degrees_per_unit;
         let mut values: Vec<(&str, f64)> = vec![(self.command.angle_signal.as_str(), angle)];
@@ -730,9 +750,6 @@ impl Loop<'_> {
             panic: faults.panic - faults_before.panic,
             stop_frames: faults.stop_frames - faults_before.stop_frames,
         };
-        summary.bad_frames = summary.faults.bad_frame + summary.faults.panic;
-        summary.lost_frames = summary.faults.lane_lost + summary.faults.bad_frame;
-        summary.stop_frames = summary.faults.stop_frames;
         // The last word is straight wheels with the stop request: a command the actuator can
         // safely hold, whatever ended the run.
         let last = Supervisor::final_command();
@@ -801,31 +818,17 @@ impl VehicleConfig {
     /// ron's message with its position.
     pub fn from_ron(text: &str, file: &Path) -> Result<Self, String> {
         let config: Self = parse_ron(text, file)?;
-        config.check().map_err(|(path, message)| {
-            let at = fuzzy_engine::span::SourceMap::new(text).locate(&path);
-            let name: Vec<&str> = path
-                .iter()
-                .filter_map(|s| match s {
-                    Seg::Field(f) => Some(*f),
-                    Seg::Index(_) => None,
-                })
-                .collect();
-            format!(
-                "{}:{}:{}: {}: {message}",
-                file.display(),
-                at.line,
-                at.column,
-                name.join(".")
-            )
-        })?;
+        config
+            .check()
+            .map_err(|p| p.locate(text, &file.display().to_string()).to_string())?;
         Ok(config)
     }
 
     /// Checks the values that parsing cannot: rates, limits, ratios and speeds that a vehicle
     /// can run with. Returns the offending field's path and why.
-    fn check(&self) -> Result<(), (Vec<Seg>, String)> {
+    fn check(&self) -> Result<(), Problem> {
         let at = |fields: &[&'static str], message: String| {
-            (fields.iter().map(|f| Seg::Field(f)).collect(), message)
+            Problem::new(fields.iter().map(|f| Seg::Field(f)).collect(), message)
         };
         let l = &self.loop_config;
         if !(l.rate_hz.is_finite() && l.rate_hz > 0.0 && l.rate_hz <= 1000.0) {

@@ -190,7 +190,14 @@ impl ExperimentFile {
     /// Names become output file names: each must be non-empty, of letters, digits, `-`, `_`
     /// and `.` (no path), and unique without regard to case, so that no run overwrites
     /// another's output.
-    fn check_names(&self) -> Result<(), (usize, String)> {
+    fn check_names(&self) -> Result<(), fuzzy_engine::span::Problem> {
+        use fuzzy_engine::span::{Problem, Seg};
+        let at = |k: usize, message: String| {
+            Problem::new(
+                vec![Seg::Field("experiments"), Seg::Index(k), Seg::Field("name")],
+                message,
+            )
+        };
         for (k, e) in self.experiments.iter().enumerate() {
             let n = &e.name;
             if n.is_empty()
@@ -199,7 +206,7 @@ impl ExperimentFile {
                     .chars()
                     .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
             {
-                return Err((
+                return Err(at(
                     k,
                     format!(
                         "'{n}' must be letters, digits, '-', '_' or '.' (it names output files)"
@@ -210,7 +217,7 @@ impl ExperimentFile {
                 .iter()
                 .position(|o| o.name.eq_ignore_ascii_case(n))
             {
-                return Err((
+                return Err(at(
                     k,
                     format!("'{n}' is already the name of experiments[{j}]; their outputs would overwrite each other"),
                 ));
@@ -226,20 +233,8 @@ impl ExperimentFile {
     pub fn load(path: &Path) -> Result<Self, String> {
         let text = read(path)?;
         let mut f: Self = crate::run::parse_ron(&text, path)?;
-        f.check_names().map_err(|(k, message)| {
-            use fuzzy_engine::span::{Seg, SourceMap};
-            let at = SourceMap::new(&text).locate(&[
-                Seg::Field("experiments"),
-                Seg::Index(k),
-                Seg::Field("name"),
-            ]);
-            format!(
-                "{}:{}:{}: experiments[{k}].name: {message}",
-                path.display(),
-                at.line,
-                at.column
-            )
-        })?;
+        f.check_names()
+            .map_err(|p| p.locate(&text, &path.display().to_string()).to_string())?;
         let base = path.parent().unwrap_or(Path::new("."));
         f.vehicle = relative(base, &f.vehicle);
         for e in &mut f.experiments {
@@ -373,7 +368,6 @@ pub fn run(
             pipeline: parts.pipeline,
             controller: parts.controller,
             supervisor: Supervisor::new(parts.config.steering, loop_config.lost_hold_frames),
-            limits: parts.config.steering,
             frame: parts.frame,
             command: parts.config.can.clone(),
             sink: &mut sink,
@@ -404,7 +398,7 @@ pub fn run(
             .metrics()
             .summary(loop_config.rate_hz, loop_config.speed_mps),
         stopped_at_s,
-        lost_frames: summary.lost_frames,
+        lost_frames: summary.lost_frames(),
         decode_errors: sink.decode_errors,
         time_ms: (median * 1e3, p99 * 1e3, max * 1e3),
         samples: sim.metrics().samples.clone(),

@@ -100,6 +100,12 @@ impl SteeringStage {
         }
     }
 
+    /// The limits applied.
+    #[must_use]
+    pub fn limits(&self) -> &SteeringLimits {
+        &self.limits
+    }
+
     /// The last command's road-wheel angle.
     #[must_use]
     pub fn last_deg(&self) -> f64 {

@@ -132,6 +132,12 @@ impl Supervisor {
         self.faults_in_row > self.hold_frames
     }
 
+    /// The steering limits every command is held to.
+    #[must_use]
+    pub fn limits(&self) -> &SteeringLimits {
+        self.steering.limits()
+    }
+
     /// The counts so far.
     #[must_use]
     pub fn counts(&self) -> FaultCounts {

@@ -92,7 +92,6 @@ fn run_loop(
         pipeline: parts.pipeline,
         controller: controller.unwrap_or(parts.controller),
         supervisor: Supervisor::new(limits, parts.config.loop_config.lost_hold_frames),
-        limits,
         frame: parts.frame,
         command: parts.config.can.clone(),
         sink: &mut sink,
@@ -185,7 +184,7 @@ fn a_controller_that_keeps_failing_ends_in_straight_wheels_with_the_stop_request
     for (k, f) in sent.iter().enumerate().skip(3) {
         assert_eq!(angle_and_stop(&spec, f).1, 1.0, "frame {k} stops");
     }
-    assert_eq!(summary.stop_frames, 9);
+    assert_eq!(summary.stop_frames(), 9);
     assert_eq!(
         angle_and_stop(&spec, sent.last().expect("final")),
         (0.0, 1.0)
@@ -536,7 +535,6 @@ fn the_stop_flag_set_before_the_run_still_sends_the_safe_frame() {
         pipeline: parts.pipeline,
         controller: parts.controller,
         supervisor: Supervisor::new(limits, 2),
-        limits,
         frame: parts.frame.clone(),
         command: parts.config.can.clone(),
         sink: &mut sink,

@@ -54,7 +54,6 @@ fn run_with(
             pipeline: parts.pipeline,
             controller: parts.controller,
             supervisor: Supervisor::new(limits, parts.config.loop_config.lost_hold_frames),
-            limits,
             frame: parts.frame,
             command: parts.config.can.clone(),
             sink: &mut sink,
@@ -141,8 +140,8 @@ fn a_lost_lane_holds_then_stops_straight() {
     assert!(a.abs() < held.abs(), "{a} vs {held}");
     let (_, stop) = angle(&spec, &sent[12]);
     assert_eq!(stop, 0.0, "the lane is back");
-    assert_eq!(summary.lost_frames, 8);
-    assert_eq!(summary.stop_frames, 5);
+    assert_eq!(summary.lost_frames(), 8);
+    assert_eq!(summary.stop_frames(), 5);
 }
 
 #[test]

@@ -52,7 +52,8 @@ pub mod error;
 pub mod formats;
 pub mod membership;
 pub mod operators;
-pub mod span;
+/// Source positions of RON values (the workspace's `ron-span` crate).
+pub use ron_span as span;
 pub mod surface;
 pub mod system;
 mod validate;

@@ -15,7 +15,7 @@ use std::f64::consts::FRAC_PI_2;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::span::{Problem, Seg, SourceMap};
+use crate::span::{Problem, Seg};
 
 /// Errors of camera descriptions.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,33 +36,15 @@ pub enum CameraError {
     #[error("{0}")]
     Invalid(String),
     /// A value that makes no camera or pipeline, where its file has it.
-    #[error("{file}:{line}:{column}: {field}: {message}")]
-    Value {
-        /// File name.
-        file: String,
-        /// Line, from 1.
-        line: usize,
-        /// Column, from 1.
-        column: usize,
-        /// The value's path (`birdseye.m_per_px`).
-        field: String,
-        /// What is wrong with it.
-        message: String,
-    },
+    #[error(transparent)]
+    Value(crate::span::Located),
 }
 
 impl CameraError {
     /// `problem` located in `text`, the RON it was read from (`file` names it).
     #[must_use]
     pub fn located(text: &str, file: &str, problem: &Problem) -> Self {
-        let at = SourceMap::new(text).locate(&problem.path);
-        Self::Value {
-            file: file.to_string(),
-            line: at.line,
-            column: at.column,
-            field: problem.field(),
-            message: problem.message.clone(),
-        }
+        Self::Value(problem.locate(text, file))
     }
 
     /// RON's error, with its position.

@@ -19,7 +19,8 @@ pub mod color;
 pub mod image;
 pub mod ipm;
 pub mod pipeline;
-pub mod span;
+/// Source positions of RON values (the workspace's `ron-span` crate).
+pub use ron_span as span;
 pub mod synthetic;
 pub mod track;
 

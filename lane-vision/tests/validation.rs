@@ -39,13 +39,13 @@ fn edited(file: &str, from: &str, to: &str) -> (String, (usize, usize)) {
 /// Asserts that `e` is a located value error at `at` naming `field`, and returns its message.
 fn assert_located(e: &CameraError, file: &str, field: &str, at: (usize, usize)) -> String {
     match e {
-        CameraError::Value {
+        CameraError::Value(lane_vision::span::Located {
             file: f,
             line,
             column,
             field: got,
             message,
-        } => {
+        }) => {
             assert_eq!(
                 (f.as_str(), got.as_str(), (*line, *column)),
                 (file, field, at),

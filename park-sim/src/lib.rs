@@ -61,33 +61,15 @@ pub enum SimError {
         message: String,
     },
     /// A value out of range, where its file has it.
-    #[error("{file}:{line}:{column}: {field}: {message}")]
-    Value {
-        /// The file.
-        file: String,
-        /// Line, from 1.
-        line: usize,
-        /// Column, from 1.
-        column: usize,
-        /// The value's path (`elements[3].length_m`).
-        field: String,
-        /// What is wrong with it.
-        message: String,
-    },
+    #[error(transparent)]
+    Value(lane_vision::span::Located),
 }
 
 impl SimError {
     /// `problem` located in `text`, the RON it was read from (`file` names it).
     #[must_use]
     pub fn located(text: &str, file: &str, problem: &Problem) -> Self {
-        let at = lane_vision::span::SourceMap::new(text).locate(&problem.path);
-        Self::Value {
-            file: file.to_string(),
-            line: at.line,
-            column: at.column,
-            field: problem.field(),
-            message: problem.message.clone(),
-        }
+        Self::Value(problem.locate(text, file))
     }
 }
 

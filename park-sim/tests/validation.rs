@@ -38,13 +38,13 @@ fn edited(text: &str, from: &str, to: &str) -> (String, (usize, usize)) {
 
 fn assert_located(e: &SimError, file: &str, field: &str, at: (usize, usize)) -> String {
     match e {
-        SimError::Value {
+        SimError::Value(lane_vision::span::Located {
             file: f,
             line,
             column,
             field: got,
             message,
-        } => {
+        }) => {
             assert_eq!(
                 (f.as_str(), got.as_str(), (*line, *column)),
                 (file, field, at),

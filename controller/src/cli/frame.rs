@@ -2,7 +2,7 @@
 //! at, a CSV of measurements, stage timing, and TuSimple-format predictions.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 
 use lane_vision::image::Rgb;
@@ -180,25 +180,7 @@ pub fn frames(
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let mut p = pipeline(camera, settings)?;
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|source| Error::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?
-        .filter_map(std::result::Result::ok)
-        .map(|e| e.path())
-        // Only regular files: a FIFO named .png would block the command for ever.
-        .filter(|f| f.is_file())
-        .filter(|f| {
-            f.extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
-        })
-        .collect();
-    files.sort();
-    if files.is_empty() {
-        return Err(usage(format!("{}: no .jpg or .png frames", dir.display())));
-    }
+    let files = crate::run::image_files(dir).map_err(usage)?;
     let rows: Vec<f64> = match h_samples {
         Some(text) => text
             .split(',')

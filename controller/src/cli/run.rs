@@ -123,7 +123,6 @@ pub fn vehicle(
         pipeline: parts.pipeline,
         controller: parts.controller,
         supervisor: Supervisor::new(limits, hold),
-        limits,
         frame: parts.frame,
         command: parts.config.can.clone(),
         sink: sink.as_mut(),

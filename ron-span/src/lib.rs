@@ -4,9 +4,13 @@
 //! scan it once more with this small structural reader and look up the line and column of the
 //! value a validation message is about (`birdseye.m_per_px`, `elements[3].length_m`).
 //!
-//! This is a copy of `fuzzy_engine::span` (lane-vision and park-sim do not depend on
-//! fuzzy-engine), with one addition: a field is also found through a one-element wrapper such
-//! as `Some((offset_m: 0.2))`. The two copies belong in one shared crate.
+//! Hand-written: neither `ron` nor serde offer spans of deserialized values. One crate for the
+//! whole workspace, since fuzzy-engine, lane-vision and park-sim may not depend on each other:
+//! rulesets (`rules[0].cells[3].1[5]`), cameras and pipelines (`birdseye.m_per_px`, a field
+//! inside `Some((offset_m: 0.2))`), scenarios and tracks (`elements[3].length_m`), and the
+//! controller's own files all locate their values here.
+
+#![deny(missing_docs)]
 
 /// A 1-based line and column in a text.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -76,6 +80,49 @@ impl Problem {
         path_name(&self.path)
     }
 }
+
+impl Problem {
+    /// This problem at its line and column in `text`, the RON it was read from (`file` names
+    /// it in messages).
+    #[must_use]
+    pub fn locate(&self, text: &str, file: &str) -> Located {
+        let at = SourceMap::new(text).locate(&self.path);
+        Located {
+            file: file.to_string(),
+            line: at.line,
+            column: at.column,
+            field: self.field(),
+            message: self.message.clone(),
+        }
+    }
+}
+
+/// A [`Problem`] where its file has it: `file:line:column: field: message`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Located {
+    /// File name.
+    pub file: String,
+    /// Line, from 1.
+    pub line: usize,
+    /// Column, from 1.
+    pub column: usize,
+    /// The value's path (`birdseye.m_per_px`, `elements[3].length_m`).
+    pub field: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+impl std::fmt::Display for Located {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}: {}",
+            self.file, self.line, self.column, self.field, self.message
+        )
+    }
+}
+
+impl std::error::Error for Located {}
 
 impl std::fmt::Display for Problem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

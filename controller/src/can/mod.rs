@@ -344,7 +344,11 @@ impl FrameSpec {
                     s.name, s.scale, s.offset
                 )));
             }
-            if s.byte_order == ByteOrder::LittleEndian && s.start_bit + s.length > bits {
+            // The start bit first: with it inside the frame (< 64) and the length at most 64,
+            // the sums below cannot overflow (a start bit of 4294967295 did).
+            if s.start_bit >= bits
+                || (s.byte_order == ByteOrder::LittleEndian && s.start_bit + s.length > bits)
+            {
                 return Err(err(format!(
                     "signal {} runs past the {} bytes of the frame",
                     s.name, self.dlc
@@ -352,7 +356,7 @@ impl FrameSpec {
             }
             if s.byte_order == ByteOrder::BigEndian {
                 let last = bit_positions(s).into_iter().max().unwrap_or(0);
-                if last >= bits || s.start_bit >= bits {
+                if last >= bits {
                     return Err(err(format!(
                         "signal {} runs past the {} bytes of the frame",
                         s.name, self.dlc
@@ -614,6 +618,18 @@ mod tests {
         // Found by tests/fuzz_inputs.rs: a non-ASCII character inside the data panicked.
         assert!("120#00\u{fffd}0".parse::<CanFrame>().is_err());
         assert!("120#+1".parse::<CanFrame>().is_err());
+    }
+
+    #[test]
+    fn a_start_bit_past_the_frame_is_refused_not_an_overflow() {
+        // Found by tests/fuzz_inputs.rs: start_bit + length overflowed u32.
+        for order in ["LittleEndian", "BigEndian"] {
+            let text = format!(
+                "(name: \"F\", id: 0x120, dlc: 8, signals: [(name: \"A\", start_bit: 4294967295, length: 8, byte_order: {order})])"
+            );
+            let e = FrameSpec::from_ron(&text).expect_err(order);
+            assert!(e.to_string().contains("runs past the 8 bytes"), "{e}");
+        }
     }
 
     #[test]

@@ -630,3 +630,43 @@ fn experiment_names_that_would_overwrite_outputs_are_refused() {
         );
     }
 }
+
+#[test]
+fn a_reload_without_coverage_is_refused_by_the_watcher() {
+    let dir = temp_dir("reload-coverage");
+    let file = dir.join("park.ron");
+    std::fs::write(&file, park()).expect("writes");
+    let mut watcher = controller::run::RulesetWatcher::start_checked(
+        file.clone(),
+        Duration::from_millis(20),
+        vehicle_check,
+    );
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(watcher.take().is_none(), "nothing changed yet");
+    std::fs::write(&file, park_with_one_rule()).expect("writes");
+    let started = Instant::now();
+    let update = loop {
+        if let Some(u) = watcher.take() {
+            break u;
+        }
+        assert!(started.elapsed() < Duration::from_secs(10), "no update");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let e = update.expect_err("refused before it reaches the controller");
+    assert!(e.contains("no rule fires at"), "{e}");
+    // The watcher goes on: a valid edit afterwards arrives as an engine.
+    std::fs::write(
+        &file,
+        park().replacen("Fuzzy stage", "Fuzzy stage (edited)", 1),
+    )
+    .expect("writes");
+    let started = Instant::now();
+    loop {
+        if let Some(u) = watcher.take() {
+            u.expect("a valid ruleset");
+            break;
+        }
+        assert!(started.elapsed() < Duration::from_secs(10), "no update");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}

@@ -2,6 +2,10 @@
 //! refused with its file, line, column and field; and a built pipeline does not panic on the
 //! frames it is given.
 
+mod located;
+
+use located::line_column;
+
 use lane_vision::camera::CameraError;
 use lane_vision::image::Rgb;
 use lane_vision::synthetic::draw_lines;
@@ -16,48 +20,15 @@ fn read(name: &str) -> String {
     .expect("camera file")
 }
 
-/// Line and column (from 1, in characters) of byte offset `at` of `text`.
-fn line_column(text: &str, at: usize) -> (usize, usize) {
-    let before = &text[..at];
-    let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().unwrap_or("").chars().count() + 1;
-    (line, column)
-}
-
 /// `file`'s text with `from` replaced by `to` (`key: value`), and where the value now is.
 fn edited(file: &str, from: &str, to: &str) -> (String, (usize, usize)) {
-    let text = read(file);
-    let at = text
-        .find(from)
-        .unwrap_or_else(|| panic!("{from:?} not in {file}"));
-    let new = format!("{}{}{}", &text[..at], to, &text[at + from.len()..]);
-    let value = at + to.find(": ").map_or(0, |k| k + 2);
-    let position = line_column(&new, value);
-    (new, position)
+    located::edited(&read(file), from, to)
 }
 
 /// Asserts that `e` is a located value error at `at` naming `field`, and returns its message.
 fn assert_located(e: &CameraError, file: &str, field: &str, at: (usize, usize)) -> String {
     match e {
-        CameraError::Value(lane_vision::span::Located {
-            file: f,
-            line,
-            column,
-            field: got,
-            message,
-        }) => {
-            assert_eq!(
-                (f.as_str(), got.as_str(), (*line, *column)),
-                (file, field, at),
-                "{e}"
-            );
-            assert!(
-                e.to_string()
-                    .starts_with(&format!("{file}:{}:{}: {field}: ", at.0, at.1)),
-                "{e}"
-            );
-            message.clone()
-        }
+        CameraError::Value(l) => located::assert_located(l, file, field, at),
         other => panic!("not a located value error: {other}"),
     }
 }

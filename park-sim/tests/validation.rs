@@ -2,6 +2,9 @@
 //! with its file, line, column and field, and a run cannot be made to allocate gigabytes, last
 //! for hours or panic on a control period it cannot step.
 
+#[path = "../../lane-vision/tests/located/mod.rs"]
+mod located;
+
 use std::path::{Path, PathBuf};
 
 use lane_vision::Camera;
@@ -17,46 +20,12 @@ fn read(sub: &str, name: &str) -> String {
     std::fs::read_to_string(dir(sub).join(name)).expect("file")
 }
 
-/// Line and column (from 1) of byte offset `at` of `text`.
-fn line_column(text: &str, at: usize) -> (usize, usize) {
-    let before = &text[..at];
-    let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().unwrap_or("").chars().count() + 1;
-    (line, column)
-}
+use located::{edited, line_column};
 
-/// `text` with `from` replaced by `to` (`key: value`), and where the value now is.
-fn edited(text: &str, from: &str, to: &str) -> (String, (usize, usize)) {
-    let at = text
-        .find(from)
-        .unwrap_or_else(|| panic!("{from:?} not found"));
-    let new = format!("{}{}{}", &text[..at], to, &text[at + from.len()..]);
-    let value = at + to.find(": ").map_or(0, |k| k + 2);
-    let position = line_column(&new, value);
-    (new, position)
-}
-
+/// Asserts that `e` is a located value error at `at` naming `field`, and returns its message.
 fn assert_located(e: &SimError, file: &str, field: &str, at: (usize, usize)) -> String {
     match e {
-        SimError::Value(lane_vision::span::Located {
-            file: f,
-            line,
-            column,
-            field: got,
-            message,
-        }) => {
-            assert_eq!(
-                (f.as_str(), got.as_str(), (*line, *column)),
-                (file, field, at),
-                "{e}"
-            );
-            assert!(
-                e.to_string()
-                    .starts_with(&format!("{file}:{}:{}: {field}: ", at.0, at.1)),
-                "{e}"
-            );
-            message.clone()
-        }
+        SimError::Value(l) => located::assert_located(l, file, field, at),
         other => panic!("not a located value error: {other}"),
     }
 }

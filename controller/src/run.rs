@@ -63,6 +63,31 @@ fn one() -> f64 {
     1.0
 }
 
+impl CanCommandConfig {
+    /// The frame that commands `road_wheel_deg` (and the stop request when `stop`).
+    ///
+    /// # Errors
+    /// A value the frame cannot carry (its bits or its declared range).
+    pub fn encode(
+        &self,
+        frame: &FrameSpec,
+        steering_ratio: f64,
+        road_wheel_deg: f64,
+        stop: bool,
+        counter: u64,
+    ) -> Result<CanFrame, crate::can::CanError> {
+        let angle = match self.angle {
+            AngleKind::SteeringWheel => road_wheel_deg * steering_ratio,
+            AngleKind::RoadWheel => road_wheel_deg,
+        } / self.degrees_per_unit;
+        let mut values: Vec<(&str, f64)> = vec![(self.angle_signal.as_str(), angle)];
+        if let Some((signal, normal, stopping)) = &self.stop_signal {
+            values.push((signal.as_str(), if stop { *stopping } else { *normal }));
+        }
+        frame.encode(&values, counter)
+    }
+}
+
 /// Loop timing and safety parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -507,16 +532,14 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 
 impl Loop<'_> {
     fn encode(&self, road_wheel_deg: f64, stop: bool, counter: u64) -> Result<CanFrame, String> {
-        let angle = match self.command.angle {
-            AngleKind::SteeringWheel => road_wheel_deg * self.supervisor.limits().steering_ratio,
-            AngleKind::RoadWheel => road_wheel_deg,
-        } / self.command.degrees_per_unit;
-        let mut values: Vec<(&str, f64)> = vec![(self.command.angle_signal.as_str(), angle)];
-        if let Some((signal, normal, stopping)) = &self.command.stop_signal {
-            values.push((signal.as_str(), if stop { *stopping } else { *normal }));
-        }
-        self.frame
-            .encode(&values, counter)
+        self.command
+            .encode(
+                &self.frame,
+                self.supervisor.limits().steering_ratio,
+                road_wheel_deg,
+                stop,
+                counter,
+            )
             .map_err(|e| e.to_string())
     }
 
@@ -923,6 +946,22 @@ impl VehicleConfig {
             if !names.contains(&stop.as_str()) {
                 return Err(format!("the CAN frame {} has no signal {stop}", frame.name));
             }
+        }
+        // Every command the supervisor can let through must be a frame: the steering limit
+        // either way, with and without the stop request, and the safe frame. A limit beyond the
+        // signal's range would otherwise surface only on the road, as failed sends.
+        let limit = self.steering.max_road_wheel_deg;
+        for (angle, stop) in [(limit, false), (-limit, false), (0.0, false), (0.0, true)] {
+            self.can
+                .encode(&frame, self.steering.steering_ratio, angle, stop, 0)
+                .map_err(|e| {
+                    format!(
+                        "{}: the steering limit of {limit} deg road-wheel (ratio {}) does not fit \
+                         the CAN frame: {e}",
+                        at(&self.can.frame).display(),
+                        self.steering.steering_ratio
+                    )
+                })?;
         }
         Ok(Assembled {
             pipeline,

@@ -141,3 +141,78 @@ fn bad_descriptions_are_refused_with_the_reason() {
     let e = FrameSpec::from_dbc_file(Path::new(PRIUS), "NO_SUCH").expect_err("missing message");
     assert!(e.to_string().contains("no message NO_SUCH"), "{e}");
 }
+
+#[test]
+fn a_dbc_range_is_enforced_where_it_fits_the_signal() {
+    // STEER_ANGLE_CMD is [-540|540] on 16 signed bits of 0.0573 deg (+-1877 deg).
+    let spec = FrameSpec::from_dbc_file(Path::new(NODSU), "STEERING_LTA").expect("STEERING_LTA");
+    let angle = spec
+        .signals
+        .iter()
+        .find(|s| s.name == "STEER_ANGLE_CMD")
+        .expect("signal");
+    assert_eq!(angle.range, Some((-540.0, 540.0)));
+    // The same file's COUNTER says [0|255] on 6 bits: wider than its bits, so not enforced.
+    assert!(
+        spec.notes
+            .iter()
+            .any(|n| n.starts_with("signal COUNTER: the DBC's range [0|255]")),
+        "{:?}",
+        spec.notes
+    );
+    spec.encode(&[("STEER_ANGLE_CMD", 540.0)], 0)
+        .expect("the limit itself");
+    spec.encode(&[("STEER_ANGLE_CMD", -540.0)], 0)
+        .expect("the limit itself");
+    let e = spec
+        .encode(&[("STEER_ANGLE_CMD", 600.0)], 0)
+        .expect_err("beyond the DBC's range");
+    assert_eq!(
+        e.to_string(),
+        "frame STEERING_LTA, signal STEER_ANGLE_CMD: 600 is outside the signal's range [-540, 540]"
+    );
+}
+
+#[test]
+fn a_dbc_range_that_contradicts_its_type_is_noted_not_enforced() {
+    let spec = FrameSpec::from_dbc_file(Path::new(PRIUS), "STEERING_LKA").expect("STEERING_LKA");
+    let torque = spec
+        .signals
+        .iter()
+        .find(|s| s.name == "STEER_TORQUE_CMD")
+        .expect("signal");
+    assert_eq!(torque.range, None);
+    assert_eq!(
+        spec.notes,
+        ["signal STEER_TORQUE_CMD: the DBC's range [0|65535] does not fit its signed 16-bit type \
+          (values [-32768, 32767]), so only the bits bound it"]
+    );
+    // The other signals keep theirs: COUNTER is [0|63].
+    let counter = spec
+        .signals
+        .iter()
+        .find(|s| s.name == "COUNTER")
+        .expect("COUNTER");
+    assert_eq!(counter.range, Some((0.0, 63.0)));
+}
+
+#[test]
+fn a_described_range_must_be_an_interval_the_bits_carry() {
+    let text = std::fs::read_to_string("frames/park_steering.ron").expect("frame description");
+    let spec = FrameSpec::from_ron(&text).expect("valid");
+    let e = spec
+        .encode(&[("STEER_ANGLE_CMD", 720.1)], 0)
+        .expect_err("past two turns");
+    assert!(
+        e.to_string()
+            .contains("outside the signal's range [-720, 720]"),
+        "{e}"
+    );
+    for bad in ["(720.0, -720.0)", "(-4000.0, 720.0)", "(-720.0, inf)"] {
+        let e = FrameSpec::from_ron(&text.replace("(-720.0, 720.0)", bad)).expect_err(bad);
+        assert!(
+            e.to_string().contains("signal STEER_ANGLE_CMD has range"),
+            "{bad}: {e}"
+        );
+    }
+}

@@ -670,3 +670,20 @@ fn a_reload_without_coverage_is_refused_by_the_watcher() {
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+#[test]
+fn a_steering_limit_the_frame_cannot_carry_is_refused_on_load() {
+    // 35 deg x 16 = 560 deg fits PARK_STEERING's +-720; 50 deg x 16 = 800 does not, and would
+    // only have shown on the road as failed sends at full lock.
+    let text = vehicle_text().replace("max_road_wheel_deg: 35.0", "max_road_wheel_deg: 50.0");
+    let cfg = VehicleConfig::from_ron(&text, Path::new(CONFIG)).expect("parses");
+    let e = cfg
+        .assemble(Path::new("configs"))
+        .err()
+        .expect("the limit is refused");
+    assert!(
+        e.contains("park_steering.ron: the steering limit of 50 deg road-wheel (ratio 16)")
+            && e.contains("800 is outside the signal's range [-720, 720]"),
+        "{e}"
+    );
+}

@@ -45,6 +45,26 @@ pub struct SignalSpec {
     /// Physical value = raw x scale + offset.
     #[serde(default)]
     pub offset: f64,
+    /// The physical range `(minimum, maximum)` a value must lie in to be encoded (a DBC's
+    /// `[min|max]`); none when only the bits bound it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<(f64, f64)>,
+}
+
+impl SignalSpec {
+    /// The physical values the signal's bits can carry, `(lowest, highest)`.
+    pub fn bit_range(&self) -> (f64, f64) {
+        let (lo, hi) = if self.signed {
+            (
+                -(2f64.powi(self.length as i32 - 1)),
+                2f64.powi(self.length as i32 - 1) - 1.0,
+            )
+        } else {
+            (0.0, 2f64.powi(self.length as i32) - 1.0)
+        };
+        let (a, b) = (lo * self.scale + self.offset, hi * self.scale + self.offset);
+        (a.min(b), a.max(b))
+    }
 }
 
 fn one() -> f64 {
@@ -95,6 +115,10 @@ pub struct FrameSpec {
     /// Constant values of signals not set per frame (`SET_ME_1: 1`).
     #[serde(default)]
     pub constants: BTreeMap<String, f64>,
+    /// What loading left out and why (a DBC range that contradicts its signal's type), for the
+    /// user to read; not part of the description.
+    #[serde(skip)]
+    pub notes: Vec<String>,
 }
 
 /// The physical values of a received frame.
@@ -224,6 +248,36 @@ fn get_bit(data: &[u8], pos: u32) -> bool {
     data[(pos / 8) as usize] & (1 << (pos % 8)) != 0
 }
 
+/// A DBC number as a float (integers beyond 2^53 round, as in every DBC tool).
+fn number(v: &can_dbc::NumericValue) -> f64 {
+    match *v {
+        can_dbc::NumericValue::Uint(u) => u as f64,
+        can_dbc::NumericValue::Int(i) => i as f64,
+        can_dbc::NumericValue::Double(d) => d,
+    }
+}
+
+/// The range a DBC's `[min|max]` gives a signal, by the rule of [`FrameSpec::from_dbc`].
+fn dbc_range(s: &SignalSpec, min: f64, max: f64, notes: &mut Vec<String>) -> Option<(f64, f64)> {
+    if min == 0.0 && max == 0.0 {
+        return None;
+    }
+    let (lo, hi) = s.bit_range();
+    // Half a step of slack: DBC writers round their limits to a few decimals.
+    let slack = s.scale.abs() / 2.0;
+    if !(min.is_finite() && max.is_finite()) || min > max || min < lo - slack || max > hi + slack {
+        notes.push(format!(
+            "signal {}: the DBC's range [{min}|{max}] does not fit its {}{}-bit type \
+             (values [{lo}, {hi}]), so only the bits bound it",
+            s.name,
+            if s.signed { "signed " } else { "" },
+            s.length
+        ));
+        return None;
+    }
+    Some((min, max))
+}
+
 impl FrameSpec {
     /// Reads a frame description from RON text.
     ///
@@ -242,6 +296,12 @@ impl FrameSpec {
     }
 
     /// Reads message `name` of a DBC text as a frame description.
+    ///
+    /// A signal's `[min|max]` becomes its [`SignalSpec::range`], enforced on encoding, with two
+    /// exceptions: `[0|0]` is the DBC convention for "no range", and a range that reaches
+    /// outside what the signal's bits can carry contradicts its declared type (the Prius'
+    /// STEER_TORQUE_CMD is signed 16-bit with `[0|65535]`, while cantools' reference encodings
+    /// send -1500 in it): such a range is not enforced, and [`FrameSpec::notes`] says so.
     ///
     /// # Errors
     /// A DBC that does not parse, or one without that message.
@@ -268,20 +328,26 @@ impl FrameSpec {
             can_dbc::MessageId::Standard(id) => (u32::from(id), false),
             can_dbc::MessageId::Extended(id) => (id, true),
         };
+        let mut notes = Vec::new();
         let signals = message
             .signals
             .iter()
-            .map(|s| SignalSpec {
-                name: s.name.clone(),
-                start_bit: s.start_bit as u32,
-                length: s.size as u32,
-                byte_order: match s.byte_order {
-                    can_dbc::ByteOrder::LittleEndian => ByteOrder::LittleEndian,
-                    can_dbc::ByteOrder::BigEndian => ByteOrder::BigEndian,
-                },
-                signed: matches!(s.value_type, can_dbc::ValueType::Signed),
-                scale: s.factor,
-                offset: s.offset,
+            .map(|s| {
+                let mut spec = SignalSpec {
+                    name: s.name.clone(),
+                    start_bit: s.start_bit as u32,
+                    length: s.size as u32,
+                    byte_order: match s.byte_order {
+                        can_dbc::ByteOrder::LittleEndian => ByteOrder::LittleEndian,
+                        can_dbc::ByteOrder::BigEndian => ByteOrder::BigEndian,
+                    },
+                    signed: matches!(s.value_type, can_dbc::ValueType::Signed),
+                    scale: s.factor,
+                    offset: s.offset,
+                    range: None,
+                };
+                spec.range = dbc_range(&spec, number(&s.min), number(&s.max), &mut notes);
+                spec
             })
             .collect();
         let spec = Self {
@@ -293,6 +359,7 @@ impl FrameSpec {
             counter: None,
             checksum: None,
             constants: BTreeMap::new(),
+            notes,
         };
         spec.validate()?;
         Ok(spec)
@@ -343,6 +410,20 @@ impl FrameSpec {
                     "signal {} has scale {} and offset {}",
                     s.name, s.scale, s.offset
                 )));
+            }
+            if let Some((min, max)) = s.range {
+                let (lo, hi) = s.bit_range();
+                let slack = s.scale.abs() / 2.0;
+                if !(min.is_finite() && max.is_finite() && min <= max)
+                    || min < lo - slack
+                    || max > hi + slack
+                {
+                    return Err(err(format!(
+                        "signal {} has range ({min}, {max}), which is not an interval within \
+                         the values its bits carry [{lo}, {hi}]",
+                        s.name
+                    )));
+                }
             }
             // The start bit first: with it inside the frame (< 64) and the length at most 64,
             // the sums below cannot overflow (a start bit of 4294967295 did).
@@ -439,6 +520,13 @@ impl FrameSpec {
         };
         if !value.is_finite() {
             return Err(err(format!("{value} is not a finite value")));
+        }
+        if let Some((min, max)) = s.range {
+            if value < min || value > max {
+                return Err(err(format!(
+                    "{value} is outside the signal's range [{min}, {max}]"
+                )));
+            }
         }
         let raw = ((value - s.offset) / s.scale).round();
         let (lo, hi) = if s.signed {
@@ -589,6 +677,7 @@ mod tests {
             signed: true,
             scale: 1.0,
             offset: 0.0,
+            range: None,
         };
         let p = bit_positions(&s);
         assert_eq!(&p[..9], &[15, 14, 13, 12, 11, 10, 9, 8, 23]);
@@ -647,10 +736,12 @@ mod tests {
                 signed: true,
                 scale: 0.1,
                 offset: 0.0,
+                range: None,
             }],
             counter: None,
             checksum: None,
             constants: BTreeMap::new(),
+            notes: Vec::new(),
         };
         for v in [-819.2, -12.3, 0.0, 45.6, 819.1] {
             let f = spec.encode(&[("angle", v)], 0).expect("encodes");

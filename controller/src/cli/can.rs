@@ -11,7 +11,11 @@ fn spec(source: &FrameSource) -> Result<FrameSpec> {
     let usage = |m: String| Error::Usage(m);
     let mut spec = match (&source.dbc, &source.message, &source.frame) {
         (Some(dbc), Some(message), None) => {
-            FrameSpec::from_dbc_file(dbc, message).map_err(|e| usage(e.to_string()))?
+            let spec = FrameSpec::from_dbc_file(dbc, message).map_err(|e| usage(e.to_string()))?;
+            for note in &spec.notes {
+                let _ = writeln!(std::io::stderr(), "note: {}: {note}", dbc.display());
+            }
+            spec
         }
         (None, _, Some(frame)) => {
             let text = std::fs::read_to_string(frame).map_err(|source| Error::Io {

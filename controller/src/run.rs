@@ -216,55 +216,6 @@ impl FrameSource for FolderSource {
     }
 }
 
-/// A V4L2 camera (a webcam at /dev/video0) delivering MJPEG frames (feature `v4l2`).
-#[cfg(feature = "v4l2")]
-pub struct V4l2Source {
-    stream: linuxvideo::stream::ReadStream,
-}
-
-#[cfg(feature = "v4l2")]
-impl V4l2Source {
-    /// Opens `device` and asks for MJPEG frames of `width x height`.
-    ///
-    /// # Errors
-    /// A device that does not open or does not stream MJPEG.
-    pub fn open(device: &Path, width: u32, height: u32) -> Result<Self, String> {
-        use linuxvideo::format::{PixFormat, PixelFormat};
-        let err = |e: std::io::Error| format!("{}: {e}", device.display());
-        let dev = linuxvideo::Device::open(device).map_err(err)?;
-        let capture = dev
-            .video_capture(PixFormat::new(width, height, PixelFormat::MJPG))
-            .map_err(err)?;
-        let stream = capture.into_stream().map_err(err)?;
-        Ok(Self { stream })
-    }
-}
-
-#[cfg(feature = "v4l2")]
-impl FrameSource for V4l2Source {
-    fn next_frame(&mut self) -> Option<Result<Rgb, String>> {
-        let mut bytes = Vec::new();
-        if let Err(e) = self.stream.dequeue(|buf| {
-            bytes.extend_from_slice(&buf);
-            Ok(())
-        }) {
-            return Some(Err(format!("camera: {e}")));
-        }
-        Some(
-            image::load_from_memory_with_format(&bytes, image::ImageFormat::Jpeg)
-                .map(|img| {
-                    let img = img.to_rgb8();
-                    Rgb {
-                        width: img.width() as usize,
-                        height: img.height() as usize,
-                        data: img.into_raw(),
-                    }
-                })
-                .map_err(|e| format!("camera frame: {e}")),
-        )
-    }
-}
-
 /// Watches a ruleset file and loads it off the control path when its contents change.
 #[derive(Debug)]
 pub struct RulesetWatcher {

@@ -687,3 +687,44 @@ fn a_steering_limit_the_frame_cannot_carry_is_refused_on_load() {
         "{e}"
     );
 }
+
+#[test]
+fn a_log_whose_reader_leaves_is_reported_not_a_sigpipe_death() {
+    let frames = frames_dir("fifo", 4);
+    let fifo = frames.with_file_name("log.fifo");
+    let _ = std::fs::remove_file(&fifo);
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success());
+    // The reader takes 300 bytes (a few candump lines) and leaves.
+    let reader = Command::new("head")
+        .args(["-c", "300"])
+        .arg(&fifo)
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("head");
+    let child = vpt_run(&frames, &fifo, &["--repeat", "1000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("vpt starts");
+    let mut reader = reader;
+    assert!(reader.wait().expect("head ends").success());
+    std::thread::sleep(Duration::from_millis(500));
+    let status = Command::new("kill")
+        .args(["-s", "TERM", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let out = child.wait_with_output().expect("vpt ends");
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    // 141 would be a death by SIGPIPE: no summary, no count.
+    assert_eq!(out.status.code(), Some(1), "{stdout} {stderr}");
+    assert!(stderr.contains("CAN send failed"), "{stderr}");
+    assert!(
+        stdout.contains("stopped by SIGTERM") && !stdout.contains("failed 0"),
+        "{stdout}"
+    );
+}

@@ -36,8 +36,16 @@ vpt=target/static/x86_64-unknown-linux-gnu/release/vpt
 init=$work/initramfs
 mkdir -p "$init"/{bin,dev,proc,sys,lib64,lib/x86_64-linux-gnu,mods,run/frames,run/configs,run/frames-src}
 cp /bin/busybox "$init/bin/"
-for t in sh mount insmod ip sleep cat kill poweroff grep wc; do ln -s busybox "$init/bin/$t"; done
-for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko; do
+for t in sh mount insmod ip sleep cat kill poweroff grep wc mkfifo head ls; do ln -s busybox "$init/bin/$t"; done
+# The CAN modules, and vivid (the kernel's virtual video test driver) with what it needs, in
+# load order: the camera path through a real V4L2 driver.
+v4l2_mods="drivers/media/mc/mc.ko drivers/media/v4l2-core/videodev.ko drivers/media/rc/rc-core.ko
+  drivers/media/cec/core/cec.ko drivers/media/v4l2-core/v4l2-dv-timings.ko
+  drivers/media/common/v4l2-tpg/v4l2-tpg.ko drivers/media/common/videobuf2/videobuf2-common.ko
+  drivers/media/common/videobuf2/videobuf2-memops.ko drivers/media/common/videobuf2/videobuf2-v4l2.ko
+  drivers/media/common/videobuf2/videobuf2-vmalloc.ko drivers/media/common/videobuf2/videobuf2-dma-contig.ko
+  drivers/media/test-drivers/vivid/vivid.ko"
+for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko drivers/net/can/vcan.ko $v4l2_mods; do
   f=$mods/$m
   [ -f "$f" ] || f=$(ls "$f".* 2>/dev/null | head -n 1)
   case "$f" in
@@ -115,6 +123,42 @@ tail -n 8 /run/down.out
 echo "DOWN-BEGIN"
 cat /run/down.log
 echo "DOWN-END"
+# The reader of the log gone: a FIFO whose reader takes 300 bytes and leaves. The writes fail
+# (EPIPE, not a SIGPIPE death): counted, reported, exit 1.
+mkfifo /run/log.fifo
+head -c 300 /run/log.fifo > /dev/null &
+vpt run --config vehicle.ron --frames /run/frames --log /run/log.fifo --repeat 1000 > /run/pipe.out 2>&1 &
+v=$!
+sleep 3
+kill -TERM $v
+wait $v
+echo "PIPE-STATUS $?"
+grep -c 'CAN send failed' /run/pipe.out | sed 's/^/PIPE-FAILED-LINES /'
+tail -n 8 /run/pipe.out
+# The camera through vivid: /dev/video0 offers YUYV at webcam sizes, none of them 320x240, so
+# vpt takes 640x480 and scales it down. Its test pattern has no lane: the loop holds, then
+# stops, and SIGTERM ends it with the safe frame.
+insmod /mods/mc.ko; insmod /mods/videodev.ko; insmod /mods/rc-core.ko; insmod /mods/cec.ko
+insmod /mods/v4l2-dv-timings.ko; insmod /mods/v4l2-tpg.ko; insmod /mods/videobuf2-common.ko
+insmod /mods/videobuf2-memops.ko; insmod /mods/videobuf2-v4l2.ko; insmod /mods/videobuf2-vmalloc.ko
+insmod /mods/videobuf2-dma-contig.ko
+insmod /mods/vivid.ko n_devs=1 node_types=0x1 num_inputs=1 input_types=0x0
+ls /dev/video*
+candump -L vcan0 > /run/cam.log &
+dump=$!
+sleep 1
+vpt run --config vehicle.ron --device /dev/video0 --can vcan0 > /run/cam.out 2>&1 &
+v=$!
+sleep 6
+kill -TERM $v
+wait $v
+echo "CAM-STATUS $?"
+sleep 1
+kill $dump
+cat /run/cam.out
+echo "CAM-BEGIN"
+cat /run/cam.log
+echo "CAM-END"
 poweroff -f
 INIT
 chmod +x "$init/init"
@@ -166,4 +210,23 @@ if [ "${down_status:-0}" != 1 ] || [ "${down_failed:-0}" -lt 1 ] || [ "$down_fra
   sed -n '/DOWN-STATUS/,/DOWN-END/p' "$work/console.txt" | tail -n 12
   exit 1
 fi
-echo "CAN VM test passed: 3 passed, 0 failed"
+pipe_status=$(grep -o 'PIPE-STATUS [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
+pipe_failed=$(grep -o 'PIPE-FAILED-LINES [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
+echo "log reader gone: vpt exit status ${pipe_status:-none}; failed writes reported: ${pipe_failed:-0}"
+if [ "${pipe_status:-0}" != 1 ] || [ "${pipe_failed:-0}" -lt 1 ]; then
+  echo "FAILED: with the log's reader gone vpt should report the failed writes and exit 1 (141 is a SIGPIPE death)"
+  sed -n '/PIPE-STATUS/,/CAM-STATUS/p' "$work/console.txt" | head -n 12
+  exit 1
+fi
+cam_status=$(grep -o 'CAM-STATUS [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
+cam_frames=$(sed -n '/CAM-BEGIN/,/CAM-END/p' "$work/console.txt" | grep -c ' vcan0 120#' || true)
+cam_summary=$(sed -n '/CAM-STATUS/,/CAM-BEGIN/p' "$work/console.txt" | grep -m1 '^frames ' || true)
+cam_format=$(sed -n '/CAM-STATUS/,/CAM-BEGIN/p' "$work/console.txt" | grep -m1 '^camera /dev/video0' || true)
+echo "camera through vivid: vpt exit status ${cam_status:-none}; ${cam_format:-no camera line}; frames on vcan0: $cam_frames; summary: ${cam_summary:-none}"
+if [ "${cam_status:-1}" != 0 ] || [ "$cam_frames" -lt 5 ] || ! echo "$cam_summary" | grep -q '(bad 0,' \
+  || ! echo "$cam_format" | grep -q 'YUYV 640x480, scaled to 320x240' || ! is_safe "$(last_of CAM)"; then
+  echo "FAILED: vpt run --device /dev/video0 should read vivid's frames (none bad), send a frame for each and end with the safe frame"
+  sed -n '/CAM-STATUS/,/CAM-END/p' "$work/console.txt" | head -n 30
+  exit 1
+fi
+echo "CAN VM test passed: 5 passed, 0 failed"

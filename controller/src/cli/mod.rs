@@ -100,7 +100,8 @@ pub enum Command {
         /// A folder of frames (.jpg, .png) played in name order at the configured rate.
         #[arg(long, required_unless_present = "device", conflicts_with = "device")]
         frames: Option<PathBuf>,
-        /// A V4L2 camera (`/dev/video0`) delivering MJPEG at the camera's size (needs the
+        /// A V4L2 camera (`/dev/video0`): MJPEG, YUYV or RGB at the camera description's size,
+        /// or at the smallest larger size of its aspect ratio, scaled down (Linux, the default
         /// `v4l2` cargo feature).
         #[arg(long)]
         device: Option<PathBuf>,

@@ -98,7 +98,13 @@ pub fn vehicle(
         };
     let mut source: Box<dyn crate::run::FrameSource> = match (frames, device) {
         (Some(dir), None) => Box::new(FolderSource::new(dir, repeat).map_err(usage)?),
-        (None, Some(dev)) => camera_source(dev, parts.pipeline.camera().size()).map_err(usage)?,
+        (None, Some(dev)) => {
+            let (source, what) =
+                camera_source(dev, parts.pipeline.camera().size()).map_err(usage)?;
+            // Which format and size the driver gave is the first thing to check on a new car.
+            let _ = writeln!(out, "camera {}: {what}", dev.display());
+            source
+        }
         _ => return Err(usage("give --frames DIR or --device /dev/videoN".into())),
     };
     let stop = stop_signals().map_err(|e| usage(format!("cannot install signal handlers: {e}")))?;
@@ -197,21 +203,32 @@ pub fn synth(
     Ok(ExitCode::SUCCESS)
 }
 
-#[cfg(feature = "v4l2")]
+#[cfg(all(feature = "v4l2", target_os = "linux"))]
 fn camera_source(
     device: &Path,
     (w, h): (u32, u32),
-) -> std::result::Result<Box<dyn crate::run::FrameSource>, String> {
-    Ok(Box::new(crate::run::V4l2Source::open(device, w, h)?))
+) -> std::result::Result<(Box<dyn crate::run::FrameSource>, String), String> {
+    let source = crate::camera::V4l2Source::open(device, w, h)?;
+    let f = source.format();
+    let mut what = format!(
+        "{} {}x{}",
+        String::from_utf8_lossy(&f.layout.fourcc()),
+        f.width,
+        f.height
+    );
+    if (f.width, f.height) != (w, h) {
+        what.push_str(&format!(", scaled to {w}x{h}"));
+    }
+    Ok((Box::new(source), what))
 }
 
-#[cfg(not(feature = "v4l2"))]
+#[cfg(not(all(feature = "v4l2", target_os = "linux")))]
 fn camera_source(
     device: &Path,
     _size: (u32, u32),
-) -> std::result::Result<Box<dyn crate::run::FrameSource>, String> {
+) -> std::result::Result<(Box<dyn crate::run::FrameSource>, String), String> {
     Err(format!(
-        "{}: this vpt was built without the v4l2 feature (cargo build --features v4l2)",
+        "{}: this vpt was built without the v4l2 feature (it is Linux-only; cargo build --features v4l2)",
         device.display()
     ))
 }

@@ -15,7 +15,9 @@ pub mod error;
 pub mod pid;
 pub mod plot;
 pub mod plugins;
+pub mod record;
 pub mod run;
+pub mod sidecar;
 #[cfg(feature = "sim")]
 pub mod sim;
 pub mod steering;

@@ -155,6 +155,12 @@ pub trait FrameSource {
     fn observe(&mut self, record: &FrameRecord) {
         let _ = record;
     }
+
+    /// Told the CAN frame the loop just encoded for the sink: once per camera frame, before
+    /// [`FrameSource::observe`], and once more for the final safe frame after the last.
+    fn sent(&mut self, frame: &CanFrame) {
+        let _ = frame;
+    }
 }
 
 /// A folder of image files played in name order.
@@ -494,17 +500,26 @@ impl Loop<'_> {
             .map_err(|e| e.to_string())
     }
 
-    fn send(&mut self, road_wheel_deg: f64, stop: bool, counter: u64, summary: &mut RunSummary) {
+    /// Encodes and sends one command; the frame, when it encoded (sent or not).
+    fn send(
+        &mut self,
+        road_wheel_deg: f64,
+        stop: bool,
+        counter: u64,
+        summary: &mut RunSummary,
+    ) -> Option<CanFrame> {
         let deadline = Duration::from_secs_f64(self.period_s());
         match self.encode(road_wheel_deg, stop, counter) {
             Ok(f) => {
                 if let Err(e) = send_within(self.sink, &f, deadline, &mut summary.can) {
                     (self.log)(&e.to_string());
                 }
+                Some(f)
             }
             Err(e) => {
                 summary.encode_errors += 1;
                 (self.log)(&format!("cannot encode the command: {e}"));
+                None
             }
         }
     }
@@ -663,7 +678,10 @@ impl Loop<'_> {
             let cmd = decision.command;
             let control = t.elapsed().as_secs_f64();
             let t = Instant::now();
-            self.send(cmd.road_wheel_deg, decision.stopping, counter, &mut summary);
+            if let Some(f) = self.send(cmd.road_wheel_deg, decision.stopping, counter, &mut summary)
+            {
+                source.sent(&f);
+            }
             counter += 1;
             source.observe(&FrameRecord {
                 measurement,
@@ -727,7 +745,9 @@ impl Loop<'_> {
         // The last word is straight wheels with the stop request: a command the actuator can
         // safely hold, whatever ended the run.
         let last = Supervisor::final_command();
-        self.send(last.road_wheel_deg, true, counter, &mut summary);
+        if let Some(f) = self.send(last.road_wheel_deg, true, counter, &mut summary) {
+            source.sent(&f);
+        }
         if let Err(e) = self.sink.flush() {
             summary.flush_failed = true;
             (self.log)(&format!("flushing the CAN sink: {e}"));

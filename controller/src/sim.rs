@@ -281,6 +281,8 @@ pub struct SimRun {
     pub far_point_m: f64,
     /// The bird's-eye view's near and far edges, metres.
     pub view_m: (f64, f64),
+    /// What the recording wrote, when the run was recorded.
+    pub recorded: Option<String>,
 }
 
 /// Options of a simulated run.
@@ -295,6 +297,8 @@ pub struct RunOptions {
     /// Ideal perception: the controller gets the true EOD and EOA at the far point instead of
     /// the pipeline's (which still runs), to tell perception errors from control errors.
     pub ideal_perception: bool,
+    /// Record the run into this new folder (see [`crate::record`]).
+    pub record: Option<std::path::PathBuf>,
 }
 
 /// Runs `scenario` with `controller` (built relative to `controller_dir`) on the vehicle
@@ -363,6 +367,7 @@ pub fn run(
         decode_errors: 0,
     };
     let mut log = |_: &str| {};
+    let mut recorded = None;
     let summary = {
         let mut l = Loop {
             pipeline: parts.pipeline,
@@ -376,7 +381,21 @@ pub fn run(
             log: &mut log,
             pace: Pace::None,
         };
-        l.run(&mut source, &AtomicBool::new(false))
+        match &options.record {
+            Some(dir) => {
+                let camera_file = if parts.config.camera.is_absolute() {
+                    parts.config.camera.clone()
+                } else {
+                    base.join(&parts.config.camera)
+                };
+                let mut rec =
+                    crate::record::Recording::start(&mut source, dir, &read(&camera_file)?)?;
+                let summary = l.run(&mut rec, &AtomicBool::new(false));
+                recorded = Some(rec.finish().report(dir));
+                summary
+            }
+            None => l.run(&mut source, &AtomicBool::new(false)),
+        }
     };
     let times: Vec<f64> = source
         .records
@@ -408,6 +427,7 @@ pub fn run(
         camera,
         far_point_m,
         view_m,
+        recorded,
     })
 }
 

@@ -16,19 +16,52 @@ fn usage(m: impl Into<String>) -> Error {
     Error::Usage(m.into())
 }
 
+/// The camera the command uses when none is given and the frames' folder names none.
+pub const DEFAULT_CAMERA: &str = "lane-vision/cameras/park.ron";
+
+/// The camera to measure the frames of `folder` with: `given`, which must agree with the
+/// folder's `camera.ron` when it has one; else the folder's own; else [`DEFAULT_CAMERA`].
+///
+/// # Errors
+/// Unreadable or invalid descriptions, or a given camera the folder says is not its own.
+pub fn camera_for(folder: &Path, given: Option<&Path>) -> Result<Camera> {
+    let load = |p: &Path| -> Result<Camera> {
+        let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
+            path: p.to_path_buf(),
+            source,
+        })?;
+        Camera::from_ron(&text, &p.display().to_string()).map_err(|e| usage(e.to_string()))
+    };
+    match given {
+        Some(p) => {
+            let cam = load(p)?;
+            crate::sidecar::check(folder, &cam, &p.display().to_string()).map_err(usage)?;
+            Ok(cam)
+        }
+        None => match crate::sidecar::read(folder).map_err(usage)? {
+            Some((_, cam)) => Ok(cam),
+            None if Path::new(DEFAULT_CAMERA).is_file() => load(Path::new(DEFAULT_CAMERA)),
+            None => Err(usage(format!(
+                "{} has no {} and no --camera was given (the default {DEFAULT_CAMERA} is \
+                 found only from the repository's root)",
+                folder.display(),
+                crate::sidecar::FILE
+            ))),
+        },
+    }
+}
+
 /// The pipeline for a camera and optional pipeline settings.
 ///
 /// # Errors
-/// Unreadable or invalid descriptions.
-pub fn pipeline(camera: &Path, settings: Option<&Path>) -> Result<LanePipeline> {
+/// Unreadable or invalid settings.
+pub fn pipeline(cam: Camera, settings: Option<&Path>) -> Result<LanePipeline> {
     let read = |p: &Path| {
         std::fs::read_to_string(p).map_err(|source| Error::Io {
             path: p.to_path_buf(),
             source,
         })
     };
-    let cam = Camera::from_ron(&read(camera)?, &camera.display().to_string())
-        .map_err(|e| usage(e.to_string()))?;
     let cfg = match settings {
         Some(p) => PipelineConfig::from_ron(&read(p)?, &p.display().to_string())
             .map_err(|e| usage(e.to_string()))?,
@@ -117,12 +150,13 @@ fn overlay(p: &LanePipeline, r: &FrameResult, path: &Path) -> Result<()> {
 /// An unreadable image, a frame of the wrong size, unwritable pictures.
 pub fn frame(
     image: &Path,
-    camera: &Path,
+    camera: Option<&Path>,
     settings: Option<&Path>,
     out_dir: &Path,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
-    let mut p = pipeline(camera, settings)?;
+    let folder = image.parent().unwrap_or(Path::new("."));
+    let mut p = pipeline(camera_for(folder, camera)?, settings)?;
     let img = Rgb::load(image).map_err(|e| usage(e.to_string()))?;
     let r = p.process(&img).map_err(|e| usage(e.to_string()))?;
     std::fs::create_dir_all(out_dir).map_err(|source| Error::Io {
@@ -172,14 +206,14 @@ pub fn frame(
 #[allow(clippy::too_many_arguments)]
 pub fn frames(
     dir: &Path,
-    camera: &Path,
+    camera: Option<&Path>,
     settings: Option<&Path>,
     out_dir: &Path,
     repeat: usize,
     (lanes_out, h_samples, beyond_m): (Option<&Path>, Option<&str>, f64),
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
-    let mut p = pipeline(camera, settings)?;
+    let mut p = pipeline(camera_for(dir, camera)?, settings)?;
     let files = crate::run::image_files(dir).map_err(usage)?;
     let rows: Vec<f64> = match h_samples {
         Some(text) => text

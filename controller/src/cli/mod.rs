@@ -38,9 +38,10 @@ pub enum Command {
     Frame {
         /// The image.
         image: PathBuf,
-        /// The camera description.
-        #[arg(long, default_value = "lane-vision/cameras/park.ron")]
-        camera: PathBuf,
+        /// The camera description; by default the frames' own (`camera.ron` in their folder,
+        /// written by `vpt synth` and `vpt run --record`), else lane-vision/cameras/park.ron.
+        #[arg(long)]
+        camera: Option<PathBuf>,
         /// Pipeline settings (lane-vision RON); the park defaults when absent.
         #[arg(long)]
         pipeline: Option<PathBuf>,
@@ -53,9 +54,10 @@ pub enum Command {
     Frames {
         /// The folder.
         dir: PathBuf,
-        /// The camera description.
-        #[arg(long, default_value = "lane-vision/cameras/park.ron")]
-        camera: PathBuf,
+        /// The camera description; by default the frames' own (`camera.ron` in their folder,
+        /// written by `vpt synth` and `vpt run --record`), else lane-vision/cameras/park.ron.
+        #[arg(long)]
+        camera: Option<PathBuf>,
         /// Pipeline settings (lane-vision RON).
         #[arg(long)]
         pipeline: Option<PathBuf>,
@@ -124,6 +126,10 @@ pub enum Command {
         /// The same as `--pace none`.
         #[arg(long, conflicts_with = "pace")]
         fast: bool,
+        /// Record the run into this new folder: the frames (PNG), `camera.ron`, `run.csv` and
+        /// `run.mcap`; `vpt run --frames DIR` replays it.
+        #[arg(long)]
+        record: Option<PathBuf>,
     },
     /// Run the paper's Table 2 experiments in the virtual park scene through the vehicle's own
     /// loop: a table beside the paper's figures, per-frame CSVs and pictures.
@@ -178,6 +184,10 @@ pub struct SimRunArgs {
     /// of the pipeline's, to tell perception errors from control errors.
     #[arg(long)]
     pub ideal_perception: bool,
+    /// Record each run into DIR/NAME (its camera frames, `camera.ron`, `run.csv` and
+    /// `run.mcap`, as `vpt run --record`); `vpt run --frames DIR/NAME` replays its frames.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
 }
 
 /// Where a frame's description comes from (one of the two).
@@ -374,7 +384,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             camera,
             pipeline,
             out: dir,
-        } => frame::frame(&image, &camera, pipeline.as_deref(), &dir, out),
+        } => frame::frame(&image, camera.as_deref(), pipeline.as_deref(), &dir, out),
         Command::Frames {
             dir,
             camera,
@@ -386,7 +396,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             beyond_m,
         } => frame::frames(
             &dir,
-            &camera,
+            camera.as_deref(),
             pipeline.as_deref(),
             &out_dir,
             repeat,
@@ -409,6 +419,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             log_iface,
             pace,
             fast,
+            record,
         } => run::vehicle(
             &config,
             frames.as_deref(),
@@ -418,6 +429,7 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             log.as_deref(),
             &log_iface,
             if fast { run::PaceArg::None } else { pace },
+            record.as_deref(),
             out,
         ),
         #[cfg(feature = "sim")]

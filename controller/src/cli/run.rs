@@ -71,6 +71,7 @@ pub fn vehicle(
     log: Option<&Path>,
     log_iface: &str,
     pace: PaceArg,
+    record: Option<&Path>,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let usage = |m: String| Error::Usage(m);
@@ -96,8 +97,21 @@ pub fn vehicle(
             )?),
             _ => return Err(usage("give --can IFACE or --log FILE".into())),
         };
+    let camera_path = if parts.config.camera.is_absolute() {
+        parts.config.camera.clone()
+    } else {
+        base.join(&parts.config.camera)
+    };
     let mut source: Box<dyn crate::run::FrameSource> = match (frames, device) {
-        (Some(dir), None) => Box::new(FolderSource::new(dir, repeat).map_err(usage)?),
+        (Some(dir), None) => {
+            crate::sidecar::check(
+                dir,
+                parts.pipeline.camera(),
+                &camera_path.display().to_string(),
+            )
+            .map_err(usage)?;
+            Box::new(FolderSource::new(dir, repeat).map_err(usage)?)
+        }
         (None, Some(dev)) => {
             let (source, what) =
                 camera_source(dev, parts.pipeline.camera().size()).map_err(usage)?;
@@ -140,9 +154,25 @@ pub fn vehicle(
             PaceArg::None => Pace::None,
         },
     };
-    let summary = lp.run(source.as_mut(), &stop.flag);
+    let (summary, recorded) = match record {
+        Some(dir) => {
+            let camera_ron = std::fs::read_to_string(&camera_path).map_err(|source| Error::Io {
+                path: camera_path.clone(),
+                source,
+            })?;
+            let mut rec = crate::record::Recording::start(source.as_mut(), dir, &camera_ron)
+                .map_err(usage)?;
+            let summary = lp.run(&mut rec, &stop.flag);
+            (summary, Some(rec.finish().report(dir)))
+        }
+        None => (lp.run(source.as_mut(), &stop.flag), None),
+    };
     drop(lp);
     let mut report = summary.report();
+    if let Some(line) = recorded {
+        report.push_str(&line);
+        report.push('\n');
+    }
     let signal = stop.signal.load(Ordering::Relaxed);
     if let Some((_, name)) = STOP_SIGNALS.iter().find(|(s, _)| *s as usize == signal) {
         report.push_str(&format!("stopped by {name}: the safe frame was sent\n"));
@@ -194,6 +224,7 @@ pub fn synth(
     let img = lane_vision::synthetic::draw_lines(&cam, &|_| {
         vec![offset_m, offset_m - 1.75, offset_m + 1.75]
     });
+    crate::sidecar::write(dir, &text).map_err(Error::Usage)?;
     for k in 0..count {
         let path = dir.join(format!("{k:05}.png"));
         img.save_png(&path)

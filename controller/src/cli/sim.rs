@@ -52,6 +52,7 @@ fn run_all(
     jobs: Vec<Job>,
     threads: usize,
     ideal: bool,
+    record: Option<&Path>,
 ) -> Result<Vec<(SimRun, Option<PaperFigures>)>> {
     let multi = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:>10} [{bar:40}] {percent:>3}% {elapsed}")
@@ -87,6 +88,7 @@ fn run_all(
                         keep_frames: KEEP.to_vec(),
                         progress: Some(progress),
                         ideal_perception: ideal,
+                        record: record.map(|d| d.join(&job.name)),
                     },
                 );
                 bars[i].finish();
@@ -176,8 +178,19 @@ fn finish(
     let threads = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let runs = run_all(vehicle, jobs, threads, args.ideal_perception)?;
+    let runs = run_all(
+        vehicle,
+        jobs,
+        threads,
+        args.ideal_perception,
+        args.record.as_deref(),
+    )?;
     write_outputs(&runs, groups, &dir, args.json.as_deref(), out)?;
+    for (r, _) in &runs {
+        if let Some(line) = &r.recorded {
+            writeln!(out, "{}: {line}", r.name).map_err(Error::stdio)?;
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }
 

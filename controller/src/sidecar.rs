@@ -64,11 +64,12 @@ fn differences(a: &Camera, b: &Camera) -> String {
         .zip(&lb)
         .filter(|(x, y)| x != y)
         .map(|(x, y)| {
-            format!(
-                "{} here, {} there",
+            let (x, y) = (
+                x.trim().trim_end_matches(','),
                 y.trim().trim_end_matches(','),
-                x.trim().trim_end_matches(',')
-            )
+            );
+            let value = y.split_once(':').map_or(y, |(_, v)| v.trim());
+            format!("{x} against {value}")
         })
         .collect::<Vec<_>>()
         .join("; ")
@@ -82,8 +83,8 @@ fn differences(a: &Camera, b: &Camera) -> String {
 pub fn check(dir: &Path, camera: &Camera, name: &str) -> Result<(), String> {
     match read(dir)? {
         Some((path, theirs)) if theirs != *camera => Err(format!(
-            "{}: these frames were taken with another camera than {name} ({}); measure them \
-             through their own camera (leave the camera out) or re-take them",
+            "{}: these frames were taken with another camera than {name} (theirs has {}); \
+             measure them through their own camera (leave the camera out) or re-take them",
             path.display(),
             differences(&theirs, camera)
         )),

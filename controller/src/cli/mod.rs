@@ -15,9 +15,45 @@ use clap::{Parser, Subcommand};
 
 use crate::Result;
 
+// The features as text, for the version line.
+#[cfg(feature = "sim")]
+macro_rules! sim_feature {
+    () => {
+        " sim"
+    };
+}
+#[cfg(not(feature = "sim"))]
+macro_rules! sim_feature {
+    () => {
+        ""
+    };
+}
+#[cfg(all(feature = "v4l2", target_os = "linux"))]
+macro_rules! v4l2_feature {
+    () => {
+        " v4l2"
+    };
+}
+#[cfg(not(all(feature = "v4l2", target_os = "linux")))]
+macro_rules! v4l2_feature {
+    () => {
+        ""
+    };
+}
+
+/// The version line: the crate's version and the cargo features this binary was built with
+/// (a vehicle build without `v4l2` cannot read a camera).
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (features:",
+    sim_feature!(),
+    v4l2_feature!(),
+    ")"
+);
+
 /// vpt: visual path tracking for the park shuttle.
 #[derive(Debug, Parser)]
-#[command(name = "vpt", version, about, long_about = None)]
+#[command(name = "vpt", version = VERSION, about, long_about = None)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -27,6 +63,12 @@ pub struct Cli {
 /// The top-level commands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Print a shell completion script: `vpt completions bash > /etc/bash_completion.d/vpt`
+    /// (zsh: into a folder of `$fpath` as `_vpt`; fish: `~/.config/fish/completions/vpt.fish`).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
     /// Check, evaluate, plot and compare fuzzy rulesets.
     #[command(subcommand)]
     Rules(RulesCommand),
@@ -377,6 +419,14 @@ pub enum ExportFormat {
 /// Any failure of the command, with a message for the user.
 pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<ExitCode> {
     match cli.command {
+        Command::Completions { shell } => {
+            let mut cmd = <Cli as clap::CommandFactory>::command();
+            // Into memory first: the generator panics on a failed write (a closed pipe).
+            let mut script = Vec::new();
+            clap_complete::generate(shell, &mut cmd, "vpt", &mut script);
+            out.write_all(&script).map_err(crate::Error::stdio)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Rules(cmd) => rules::run(cmd, input, out),
         Command::Can(cmd) => can::run(cmd, out),
         Command::Frame {

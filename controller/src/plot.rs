@@ -28,6 +28,37 @@ pub(crate) fn register_font() {
     });
 }
 
+/// Checks that a picture can be written at `path` before drawing it: the drawing library
+/// reports these as its own debug structures, which say nothing to a person.
+///
+/// # Errors
+/// A name that does not end in `.png`, or a folder that does not exist.
+pub fn check_png_path(path: &Path) -> Result<()> {
+    let err = |message: String| Error::Plot {
+        path: path.to_path_buf(),
+        message,
+    };
+    let png = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !png {
+        return Err(err(
+            "pictures are written as PNG: name the file NAME.png".into()
+        ));
+    }
+    if path.is_dir() {
+        return Err(err("this is a folder; name a file NAME.png in it".into()));
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
+    if let Some(dir) = parent {
+        if !dir.is_dir() {
+            return Err(err(format!("the folder {} does not exist", dir.display())));
+        }
+    }
+    Ok(())
+}
+
 fn plot_err(path: &Path) -> impl Fn(String) -> Error + '_ {
     move |message| Error::Plot {
         path: path.to_path_buf(),
@@ -52,6 +83,7 @@ pub fn diverging(t: f64) -> RGBColor {
 /// # Errors
 /// When the picture cannot be drawn or written.
 pub fn surface_png(surface: &Surface, path: &Path) -> Result<()> {
+    check_png_path(path)?;
     register_font();
     let err = plot_err(path);
     let root = BitMapBackend::new(path, (900, 760)).into_drawing_area();
@@ -147,6 +179,7 @@ pub fn surface_png(surface: &Surface, path: &Path) -> Result<()> {
 /// # Errors
 /// When the picture cannot be drawn or written.
 pub fn memberships_png(engine: &Engine, path: &Path) -> Result<()> {
+    check_png_path(path)?;
     register_font();
     let err = plot_err(path);
     let vars: Vec<(&fuzzy_engine::engine::Variable, &str)> = engine

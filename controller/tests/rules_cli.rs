@@ -351,3 +351,128 @@ fn import_export_and_verify_foreign_formats() {
         .expect("number");
     assert!(err < 1e-8, "{s}");
 }
+
+#[test]
+fn diff_compares_rules_by_meaning_and_exits_on_the_surfaces() {
+    // The FIS export writes each rule's clauses in input order (`EOD is .. and EOA is ..`),
+    // park.ron's table the other way round: the same 49 rules.
+    let dir = temp_dir("meaning");
+    let fis = dir.join("park.fis");
+    let out = vpt(
+        &[
+            "rules",
+            "export",
+            PARK,
+            "--to",
+            "fis",
+            "-o",
+            fis.to_str().expect("utf-8"),
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = vpt(&["rules", "diff", PARK, fis.to_str().expect("utf-8")], None);
+    let s = text(&out.stdout);
+    assert!(out.status.success(), "{s}");
+    assert!(
+        s.starts_with("rules: 0 only in ../rulesets/park.ron, 0 only in"),
+        "{s}"
+    );
+
+    // JSON and CSV of an edited cell: the rule on each side, the surfaces, exit 1.
+    let edited = dir.join("edited.ron");
+    let park = std::fs::read_to_string(PARK).expect("park.ron");
+    let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
+    std::fs::write(
+        &edited,
+        park.replacen(row, &row.replacen(r#"  "PS","#, r#" "PMS","#, 1), 1),
+    )
+    .expect("writes");
+    let e = edited.to_str().expect("utf-8");
+    // The cell changes the surface near EOD 0.35, which the default 21-point grid samples.
+    let out = vpt(&["rules", "diff", PARK, e, "--format", "json"], None);
+    assert_eq!(out.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["surfaces_equal"], false);
+    assert_eq!(v["rules_only_in_a"].as_array().map(Vec::len), Some(1));
+    assert_eq!(v["rules_only_in_b"].as_array().map(Vec::len), Some(1));
+    let cte = &v["outputs"][0];
+    assert_eq!(cte["output"], "CTE");
+    assert_eq!(cte["points"], 441);
+    assert_eq!(cte["changed"], 13);
+    assert_eq!(cte["a"]["values"].as_array().map(Vec::len), Some(21));
+    let out = vpt(&["rules", "diff", PARK, e, "--format", "csv"], None);
+    let csv = text(&out.stdout);
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("output,EOD,EOA,a,b,b_minus_a"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .skip(1)
+                .map(|c| c.parse().expect("number"))
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 441);
+    assert_eq!(rows.iter().filter(|r| r[4].abs() > 1e-9).count(), 13);
+    for r in &rows {
+        assert!((r[4] - (r[3] - r[2])).abs() < 1e-12, "{r:?}");
+    }
+}
+
+#[test]
+fn surfaces_print_as_csv_and_json() {
+    let out = vpt(
+        &["rules", "surface", PARK, "--n", "4", "--format", "csv"],
+        None,
+    );
+    assert!(out.status.success());
+    let csv = text(&out.stdout);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "EOD,EOA,CTE");
+    assert_eq!(lines.len(), 1 + 16);
+    let out = vpt(
+        &["rules", "surface", PARK, "--n", "4", "--format", "json"],
+        None,
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["x"]["name"], "EOD");
+    assert_eq!(v["y"]["name"], "EOA");
+    // The JSON and the CSV carry the same numbers.
+    let first: f64 = lines[1]
+        .split(',')
+        .nth(2)
+        .expect("cell")
+        .parse()
+        .expect("number");
+    assert_eq!(v["values"][0][0].as_f64(), Some(first));
+}
+
+#[test]
+fn a_picture_that_cannot_be_written_is_said_in_words() {
+    let dir = temp_dir("png-errors");
+    let missing = dir.join("no-such-folder").join("x.png");
+    let jpeg = dir.join("x.jpg");
+    for (path, want) in [
+        (missing.as_path(), "does not exist"),
+        (
+            jpeg.as_path(),
+            "pictures are written as PNG: name the file NAME.png",
+        ),
+        (dir.as_path(), "pictures are written as PNG"),
+    ] {
+        let out = vpt(
+            &[
+                "rules",
+                "surface",
+                PARK,
+                "--png",
+                path.to_str().expect("utf-8"),
+            ],
+            None,
+        );
+        assert_eq!(out.status.code(), Some(1));
+        let e = text(&out.stderr);
+        assert!(e.contains(want) && !e.contains("Error("), "{e}");
+    }
+}

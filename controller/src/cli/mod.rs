@@ -329,6 +329,9 @@ pub enum RulesCommand {
         /// variable beside it (`NAME.memberships.png`).
         #[arg(long, value_name = "OUT.png")]
         png: Option<PathBuf>,
+        /// How to print the surface: a table, CSV (one grid point a row) or JSON.
+        #[arg(long, value_enum, default_value = "text")]
+        format: TableFormat,
     },
     /// Show where two rulesets' surfaces differ, and by how much, and which rules changed.
     Diff {
@@ -342,6 +345,10 @@ pub enum RulesCommand {
         /// Differences at or below this are reported as equal.
         #[arg(long, default_value_t = 1e-9)]
         tolerance: f64,
+        /// How to print the difference: words and a table, CSV (per output and grid point: A,
+        /// B and B - A) or JSON (rules on one side only, and per output both surfaces).
+        #[arg(long, value_enum, default_value = "text")]
+        format: TableFormat,
     },
     /// Read a fuzzylite (.fll), MATLAB (.fis) or IEC 61131-7 (.fcl) system and write it as a
     /// vpt RON ruleset.
@@ -381,6 +388,17 @@ pub enum RulesCommand {
         #[arg(long)]
         resolution: Option<usize>,
     },
+}
+
+/// How `vpt rules surface` and `diff` print.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TableFormat {
+    /// Words and aligned tables, for a person.
+    Text,
+    /// Comma-separated values, one grid point a row, for a spreadsheet or pandas.
+    Csv,
+    /// JSON, for a program.
+    Json,
 }
 
 /// `--semantics` values.

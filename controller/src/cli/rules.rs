@@ -42,6 +42,7 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
             output,
             decimals,
             png,
+            format,
         } => {
             let loaded = load_file(&file)?;
             let surface = surface_of(
@@ -51,7 +52,7 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
                 output.as_deref(),
                 n,
             )?;
-            write!(out, "{}", surface.to_text(decimals)).map_err(Error::stdio)?;
+            write_surface(&surface, format, decimals, out)?;
             if let Some(png) = png {
                 crate::plot::surface_png(&surface, &png)?;
                 let mf = memberships_path(&png);
@@ -61,7 +62,13 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
             }
             Ok(ExitCode::SUCCESS)
         }
-        RulesCommand::Diff { a, b, n, tolerance } => diff(&a, &b, n, tolerance, out),
+        RulesCommand::Diff {
+            a,
+            b,
+            n,
+            tolerance,
+            format,
+        } => diff(&a, &b, n, tolerance, format, out),
         RulesCommand::Import {
             file,
             output,
@@ -646,7 +653,113 @@ pub fn surface_of(
     Ok(Surface::compute(engine, xi, yi, oi, n, n)?)
 }
 
-fn diff(a: &Path, b: &Path, n: usize, tolerance: f64, out: &mut dyn Write) -> Result<ExitCode> {
+/// A rule's meaning, for comparing rule bases written differently: a plain conjunction of
+/// `input is term` clauses is its clauses sorted by input name, then its consequents and
+/// weight (so `EOA is NB and EOD is PS` is `EOD is PS and EOA is NB`); any other rule is its
+/// words.
+fn rule_meaning(e: &Engine, r: usize) -> Option<String> {
+    let shape = e.rule_shape(r)?;
+    let Some(clauses) = &shape.clauses else {
+        return Some(shape.text);
+    };
+    let mut ifs: Vec<String> = clauses
+        .iter()
+        .map(|&(i, t)| format!("{} is {}", e.inputs()[i].name, e.inputs()[i].terms[t].name))
+        .collect();
+    ifs.sort();
+    let mut thens: Vec<String> = shape
+        .consequents
+        .iter()
+        .map(|&(o, t)| {
+            let v = &e.outputs()[o].var;
+            format!("{} is {}", v.name, v.terms[t].name)
+        })
+        .collect();
+    thens.sort();
+    Some(format!(
+        "if {} then {} with {}",
+        ifs.join(" and "),
+        thens.join(" and "),
+        shape.weight
+    ))
+}
+
+/// Every rule of `e` by its meaning: its words and where it stands.
+fn rule_meanings(e: &Engine) -> BTreeMap<String, (String, String)> {
+    (0..e.rule_count())
+        .filter_map(|r| {
+            let shape = e.rule_shape(r)?;
+            Some((rule_meaning(e, r)?, (shape.text, shape.origin.to_string())))
+        })
+        .collect()
+}
+
+/// A surface as CSV, one grid point a row: `x_name,y_name,output` (a one-input system has no
+/// y column); an empty cell where no rule fired.
+fn surface_csv(s: &Surface) -> String {
+    let mut text = match &s.y_name {
+        Some(y) => format!("{},{y},{}\n", s.x_name, s.output_name),
+        None => format!("{},{}\n", s.x_name, s.output_name),
+    };
+    for (r, y) in s.ys.iter().enumerate() {
+        for (c, x) in s.xs.iter().enumerate() {
+            let v = s.values[r][c];
+            let v = if v.is_finite() {
+                v.to_string()
+            } else {
+                String::new()
+            };
+            match s.y_name {
+                Some(_) => text.push_str(&format!("{x},{y},{v}\n")),
+                None => text.push_str(&format!("{x},{v}\n")),
+            }
+        }
+    }
+    text
+}
+
+/// A finite number as JSON, else null (no rule fired).
+fn json_num(v: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
+}
+
+/// A surface as JSON: `{output, x: {name, values}, y: {name, values} | null, values: [[...]]}`
+/// with `values[row][column]`, null where no rule fired.
+fn surface_json(s: &Surface) -> serde_json::Value {
+    serde_json::json!({
+        "output": s.output_name,
+        "x": {"name": s.x_name, "values": s.xs},
+        "y": s.y_name.as_ref().map(|name| serde_json::json!({"name": name, "values": s.ys})),
+        "values": s.values.iter().map(|row| row.iter().map(|&v| json_num(v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+    })
+}
+
+/// Writes a surface in `format`.
+///
+/// # Errors
+/// A failed write.
+pub fn write_surface(
+    s: &Surface,
+    format: super::TableFormat,
+    decimals: usize,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let text = match format {
+        super::TableFormat::Text => s.to_text(decimals),
+        super::TableFormat::Csv => surface_csv(s),
+        super::TableFormat::Json => format!("{:#}\n", surface_json(s)),
+    };
+    write_all(out, &text)
+}
+
+fn diff(
+    a: &Path,
+    b: &Path,
+    n: usize,
+    tolerance: f64,
+    format: super::TableFormat,
+    out: &mut dyn Write,
+) -> Result<ExitCode> {
     let la = load_file(a)?;
     let lb = load_file(b)?;
     let (ea, eb) = (&la.engine, &lb.engine);
@@ -667,18 +780,19 @@ fn diff(a: &Path, b: &Path, n: usize, tolerance: f64, out: &mut dyn Write) -> Re
     }
     let mut report = String::new();
     // Rules that exist on one side only, in words: what a reviewer reads first.
-    // Compared by meaning (the rule in words), shown with where each stands in its file.
-    let rules_a: BTreeMap<&str, String> = ea.rules().map(|(o, t)| (t, o.to_string())).collect();
-    let rules_b: BTreeMap<&str, String> = eb.rules().map(|(o, t)| (t, o.to_string())).collect();
+    // Compared by meaning (a conjunction's clauses in any order; see `rule_meaning`), shown in
+    // their own file's words with where each stands there.
+    let rules_a = rule_meanings(ea);
+    let rules_b = rule_meanings(eb);
     let removed: Vec<String> = rules_a
         .iter()
-        .filter(|(t, _)| !rules_b.contains_key(*t))
-        .map(|(t, o)| format!("{t}  [{o}]"))
+        .filter(|(k, _)| !rules_b.contains_key(*k))
+        .map(|(_, (t, o))| format!("{t}  [{o}]"))
         .collect();
     let added: Vec<String> = rules_b
         .iter()
-        .filter(|(t, _)| !rules_a.contains_key(*t))
-        .map(|(t, o)| format!("{t}  [{o}]"))
+        .filter(|(k, _)| !rules_a.contains_key(*k))
+        .map(|(_, (t, o))| format!("{t}  [{o}]"))
         .collect();
     report.push_str(&format!(
         "rules: {} only in {}, {} only in {}\n",
@@ -693,7 +807,11 @@ fn diff(a: &Path, b: &Path, n: usize, tolerance: f64, out: &mut dyn Write) -> Re
     for r in &added {
         report.push_str(&format!("  + {r}\n"));
     }
-    let mut differs = !removed.is_empty() || !added.is_empty();
+    // The exit status follows the surfaces: rules written differently that infer the same
+    // surface are listed, and are not a difference.
+    let mut differs = false;
+    let mut json_outputs = Vec::new();
+    let mut csv = String::new();
     for (o, out_a) in ea.outputs().iter().enumerate() {
         let yi = (ea.inputs().len() > 1).then_some(1);
         let sa = Surface::compute(ea, 0, yi, o, n, n)?;
@@ -705,6 +823,9 @@ fn diff(a: &Path, b: &Path, n: usize, tolerance: f64, out: &mut dyn Write) -> Re
                     "{}: the universes differ, surfaces not compared\n",
                     out_a.var.name
                 ));
+                json_outputs.push(serde_json::json!({
+                    "output": out_a.var.name, "compared": false, "equal": false,
+                }));
                 differs = true;
                 continue;
             }
@@ -721,7 +842,44 @@ fn diff(a: &Path, b: &Path, n: usize, tolerance: f64, out: &mut dyn Write) -> Re
                 }
             }
         }
-        match sa.max_difference(&sb) {
+        for (r, yv) in sa.ys.iter().enumerate() {
+            for (c, xv) in sa.xs.iter().enumerate() {
+                let cell = |v: f64| {
+                    if v.is_finite() {
+                        v.to_string()
+                    } else {
+                        String::new()
+                    }
+                };
+                let (va, vb) = (sa.values[r][c], sb.values[r][c]);
+                let y = if sa.y_name.is_some() {
+                    yv.to_string()
+                } else {
+                    String::new()
+                };
+                csv.push_str(&format!(
+                    "{},{xv},{y},{},{},{}\n",
+                    out_a.var.name,
+                    cell(va),
+                    cell(vb),
+                    cell(vb - va)
+                ));
+            }
+        }
+        let largest = sa.max_difference(&sb);
+        json_outputs.push(serde_json::json!({
+            "output": out_a.var.name,
+            "compared": true,
+            "equal": !largest.is_some_and(|(d, ..)| d > tolerance),
+            "points": sa.xs.len() * sa.ys.len(),
+            "changed": changed,
+            "largest": largest.map(|(d, x, y, va, vb)| serde_json::json!({
+                "difference": json_num(d), "x": json_num(x), "y": json_num(y), "a": json_num(va), "b": json_num(vb),
+            })),
+            "a": surface_json(&sa),
+            "b": surface_json(&sb),
+        }));
+        match largest {
             Some((d, x, y, va, vb)) if d > tolerance => {
                 differs = true;
                 let at = if y.is_nan() {
@@ -752,7 +910,31 @@ fn diff(a: &Path, b: &Path, n: usize, tolerance: f64, out: &mut dyn Write) -> Re
             )),
         }
     }
-    write_all(out, &report)?;
+    match format {
+        super::TableFormat::Text => write_all(out, &report)?,
+        super::TableFormat::Csv => write_all(
+            out,
+            &format!(
+                "output,{},{},a,b,b_minus_a\n{csv}",
+                ea.inputs()[0].name,
+                ea.inputs().get(1).map_or("", |v| v.name.as_str())
+            ),
+        )?,
+        super::TableFormat::Json => {
+            let rules = |list: &[String]| list.to_vec();
+            let value = serde_json::json!({
+                "a": a.display().to_string(),
+                "b": b.display().to_string(),
+                "tolerance": tolerance,
+                "grid": n,
+                "rules_only_in_a": rules(&removed),
+                "rules_only_in_b": rules(&added),
+                "outputs": json_outputs,
+                "surfaces_equal": !differs,
+            });
+            write_all(out, &format!("{value:#}\n"))?;
+        }
+    }
     Ok(if differs {
         ExitCode::from(1)
     } else {

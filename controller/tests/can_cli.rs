@@ -63,11 +63,11 @@ fn decode_reports_values_and_checksum() {
         "2E4#83FFFF006F000000",
     ]);
     assert_eq!(code, Some(0));
-    assert!(
-        out.contains("STEER_TORQUE_CMD=-1\n")
-            && out.contains("COUNTER=1\n")
-            && out.ends_with("checksum ok\n"),
-        "{out}"
+    assert_eq!(
+        out,
+        "2E4#83FFFF006F000000 ::\nSTEERING_LKA(\n    STEER_REQUEST: 1,\n    COUNTER: 1,\n    \
+         SET_ME_1: 1,\n    STEER_TORQUE_CMD: -1,\n    LKA_STATE: 0,\n    CHECKSUM: 111\n\
+         ) checksum ok\n"
     );
     let (code, out, _) = vpt(&[
         "can",
@@ -77,7 +77,7 @@ fn decode_reports_values_and_checksum() {
         "2E4#83FFFF0070000000",
     ]);
     assert_eq!(code, Some(1));
-    assert!(out.ends_with("checksum WRONG\n"), "{out}");
+    assert!(out.ends_with(") checksum WRONG\n"), "{out}");
 }
 
 #[test]

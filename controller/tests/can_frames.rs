@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use controller::can::{CanFrame, ChecksumKind, ChecksumSpec, FrameSpec};
+use controller::can::{CanError, CanFrame, ChecksumKind, ChecksumSpec, FrameSpec};
 
 const PRIUS: &str = "../testdata/can/toyota_prius_2010_pt.dbc";
 const NODSU: &str = "../testdata/can/toyota_nodsu_pt.dbc";
@@ -33,6 +33,26 @@ fn lka_from_dbc() -> FrameSpec {
     .collect();
     spec.validate().expect("valid");
     spec
+}
+
+/// `given`, and 0 for every other signal of STEERING_LTA (which no default fills).
+fn lta_values(spec: &FrameSpec, given: (&'static str, f64)) -> Vec<(String, f64)> {
+    spec.signals
+        .iter()
+        .map(|s| {
+            if s.name == given.0 {
+                (s.name.clone(), given.1)
+            } else {
+                (s.name.clone(), 0.0)
+            }
+        })
+        .collect()
+}
+
+fn encode_lta(spec: &FrameSpec, given: (&'static str, f64)) -> Result<CanFrame, CanError> {
+    let values = lta_values(spec, given);
+    let refs: Vec<(&str, f64)> = values.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+    spec.encode(&refs, 0)
 }
 
 fn lka_from_ron() -> FrameSpec {
@@ -101,9 +121,7 @@ fn the_counter_wraps_at_its_width() {
 fn steering_angle_frame_with_a_scale() {
     let spec = FrameSpec::from_dbc_file(Path::new(NODSU), "STEERING_LTA").expect("STEERING_LTA");
     assert_eq!(spec.id, 401);
-    let f = spec
-        .encode(&[("STEER_ANGLE_CMD", -90.0)], 0)
-        .expect("encodes");
+    let f = encode_lta(&spec, ("STEER_ANGLE_CMD", -90.0)).expect("encodes");
     let angle = spec
         .decode(&f)
         .expect("decodes")
@@ -111,9 +129,7 @@ fn steering_angle_frame_with_a_scale() {
         .expect("angle");
     // Quantised to the 0.0573 deg step.
     assert!((angle + 90.0).abs() <= 0.0573 / 2.0 + 1e-9, "{angle}");
-    let e = spec
-        .encode(&[("STEER_ANGLE_CMD", 2000.0)], 0)
-        .expect_err("beyond 16 signed bits");
+    let e = encode_lta(&spec, ("STEER_ANGLE_CMD", 2000.0)).expect_err("beyond 16 signed bits");
     assert!(e.to_string().contains("STEER_ANGLE_CMD"), "{e}");
 }
 
@@ -160,13 +176,9 @@ fn a_dbc_range_is_enforced_where_it_fits_the_signal() {
         "{:?}",
         spec.notes
     );
-    spec.encode(&[("STEER_ANGLE_CMD", 540.0)], 0)
-        .expect("the limit itself");
-    spec.encode(&[("STEER_ANGLE_CMD", -540.0)], 0)
-        .expect("the limit itself");
-    let e = spec
-        .encode(&[("STEER_ANGLE_CMD", 600.0)], 0)
-        .expect_err("beyond the DBC's range");
+    encode_lta(&spec, ("STEER_ANGLE_CMD", 540.0)).expect("the limit itself");
+    encode_lta(&spec, ("STEER_ANGLE_CMD", -540.0)).expect("the limit itself");
+    let e = encode_lta(&spec, ("STEER_ANGLE_CMD", 600.0)).expect_err("beyond the DBC's range");
     assert_eq!(
         e.to_string(),
         "frame STEERING_LTA, signal STEER_ANGLE_CMD: 600 is outside the signal's range [-540, 540]"
@@ -215,4 +227,60 @@ fn a_described_range_must_be_an_interval_the_bits_carry() {
             "{bad}: {e}"
         );
     }
+}
+
+#[test]
+fn an_omitted_signal_is_refused_by_name_unless_something_fills_it() {
+    let spec = FrameSpec::from_dbc_file(Path::new(NODSU), "STEERING_LTA").expect("STEERING_LTA");
+    // Only the angle: every other signal would have been sent as 0 without a word.
+    let e = spec
+        .encode(&[("STEER_ANGLE_CMD", 10.0)], 0)
+        .expect_err("the other signals have no value");
+    let CanError::Missing { signals, .. } = &e else {
+        panic!("{e}");
+    };
+    assert_eq!(
+        signals,
+        &[
+            "CHECKSUM",
+            "SETME_X3",
+            "PERCENTAGE",
+            "TORQUE_WIND_DOWN",
+            "ANGLE",
+            "STEER_REQUEST_2",
+            "LKA_ACTIVE",
+            "CLEAR_HOLD_STEERING_ALERT",
+            "COUNTER",
+            "STEER_REQUEST",
+            "SETME_X1"
+        ]
+    );
+    assert!(
+        e.to_string()
+            .starts_with("frame STEERING_LTA: no value for CHECKSUM, SETME_X3,"),
+        "{e}"
+    );
+    // A start value fills a signal: the same frame with start values for all but the angle.
+    let mut with_starts = spec.clone();
+    for s in &mut with_starts.signals {
+        if s.name != "STEER_ANGLE_CMD" {
+            s.start = Some(0.0);
+        }
+    }
+    let a = with_starts
+        .encode(&[("STEER_ANGLE_CMD", 10.0)], 0)
+        .expect("start values fill the rest");
+    let b = encode_lta(&spec, ("STEER_ANGLE_CMD", 10.0)).expect("all given");
+    assert_eq!(a, b);
+    // The shipped frames are filled by their constants, counter and checksum: the run loop
+    // gives only the angle (and the stop request).
+    let park =
+        FrameSpec::from_ron(&std::fs::read_to_string("frames/park_steering.ron").expect("frame"))
+            .expect("valid");
+    park.encode(&[("STEER_ANGLE_CMD", 1.0), ("STOP_REQUEST", 0.0)], 3)
+        .expect("the run loop's values suffice");
+    let e = park
+        .encode(&[("STEER_ANGLE_CMD", 1.0)], 3)
+        .expect_err("the stop request has no default");
+    assert!(e.to_string().contains("no value for STOP_REQUEST"), "{e}");
 }

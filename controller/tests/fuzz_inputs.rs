@@ -10,6 +10,8 @@ mod mutate;
 use std::path::Path;
 use std::time::Duration;
 
+use controller::can::candump::{self, Line};
+use controller::can::dbc::Database;
 use controller::can::{CanFrame, FrameSpec};
 use controller::run::VehicleConfig;
 
@@ -29,12 +31,25 @@ fn seeds(paths: &[&str]) -> Vec<(String, String)> {
 }
 
 fn use_frame(spec: &FrameSpec) {
+    // Each signal in turn at a few values, the others at 0 (an omitted one is refused); and
+    // each signal alone, which is refused unless something fills the rest.
     for s in &spec.signals {
         for v in [0.0, 1.0, -1.0, 1e308, f64::NAN] {
-            if let Ok(f) = spec.encode(&[(s.name.as_str(), v)], 3) {
+            let values: Vec<(&str, f64)> = spec
+                .signals
+                .iter()
+                .map(|o| (o.name.as_str(), if o.name == s.name { v } else { 0.0 }))
+                .collect();
+            if let Ok(f) = spec.encode(&values, 3) {
                 let _ = spec.decode(&f);
+                for o in &spec.signals {
+                    let _ = o.format_value(spec.get(&f.data, &o.name).unwrap_or(v));
+                }
             }
+            let _ = spec.encode(&[(s.name.as_str(), v)], 3);
         }
+        let _ = s.parse_value("1");
+        let _ = s.parse_value("D");
     }
 }
 
@@ -93,6 +108,15 @@ fn mutated_dbc_files_never_panic() {
                 used = true;
             }
         }
+        // The whole file as `vpt can decode` and `vpt can dump` read it.
+        if let Ok(db) = Database::parse(text) {
+            for m in &db.messages {
+                let _ = db.by_id(m.id, m.extended);
+                if let Err(e) = &m.spec {
+                    let _ = e.to_string();
+                }
+            }
+        }
         if used {
             Outcome::Used
         } else {
@@ -104,12 +128,26 @@ fn mutated_dbc_files_never_panic() {
 
 #[test]
 fn mutated_candump_frames_never_panic() {
+    // Every format `vpt can decode` reads: cansend's ID#DATA, `candump -l`/`-L` log lines,
+    // candump's default output (with timestamps, -a's ASCII, -x's columns), and the frames it
+    // sets aside (remote, CAN FD, error frames).
     let seeds: Vec<(String, String)> = [
         "2E4#81FA24008D000000",
         "120#0000010000000A5C",
         "1FFFFFFF#",
         "000002E4#8500000073000000",
         "7FF#00",
+        "2E4#81.FA.24.00",
+        "(1436509052.249713) vcan0 2E4#81FA24008D000000",
+        "(1436509052.249713) can0 120#0000010000000A5C R",
+        "  vcan0  2E4   [8]  81 FA 24 00 8D 00 00 00",
+        "  vcan0  127   [8]  00 00 00 00 00 30 00 00   '.....0..'",
+        " (000.000000)  vcan0  0C8   [8]  F0 00 00 00 00 00 00 00",
+        " (2020-12-19 12:04:45.485261)  vcan0  120   [2]  00 01",
+        "  can0  TX - -  000002E4   [3]  11 22 33",
+        "  can0  20000004   [8]  00 00 00 00 00 00 00 00   ERRORFRAME",
+        "(1.0) can0 14C##16A0FFE00606E02",
+        "(1.0) can0 2E4#R8",
     ]
     .iter()
     .map(|s| ("candump".to_string(), (*s).to_string()))
@@ -118,21 +156,33 @@ fn mutated_candump_frames_never_panic() {
         &std::fs::read_to_string("frames/park_steering.ron").expect("frame description"),
     )
     .expect("the shipped frame description");
+    let db = Database::from_file(Path::new("../testdata/can/toyota_prius_2010_pt.dbc"))
+        .expect("the Prius DBC");
     let seed = 0xCA4D_0001;
-    let report = mutate::run(
-        "candump",
-        &seeds,
-        CASES,
-        seed,
-        LIMIT,
-        move |_, _, text| match text.parse::<CanFrame>() {
-            Ok(f) => {
-                let _ = spec.decode(&f);
-                let _ = f.to_string();
+    let report = mutate::run("candump", &seeds, CASES, seed, LIMIT, move |_, _, text| {
+        let _ = text.parse::<CanFrame>().map(|f| f.to_string());
+        match candump::parse_line(text) {
+            Ok(Line::Frame(f)) => {
+                for spec in [
+                    Some(&spec),
+                    db.by_id(f.frame.id, f.frame.extended)
+                        .and_then(|m| m.spec.as_ref().ok()),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    if let Ok(d) = spec.decode(&f.frame) {
+                        for (s, (_, v)) in spec.signals.iter().zip(&d.values) {
+                            let _ = s.format_value(*v);
+                        }
+                    }
+                }
+                let _ = f.frame.to_string();
                 Outcome::Used
             }
+            Ok(_) => Outcome::Used,
             Err(_) => Outcome::Refused,
-        },
-    );
+        }
+    });
     mutate::assert_clean("candump", &report, &seeds, seed, CASES / 50);
 }

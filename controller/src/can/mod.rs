@@ -6,7 +6,13 @@
 //! the "sawtooth" numbering (bit 7 of byte 0 is bit 7, bit 0 of byte 1 is bit 8), and its bits
 //! run towards bit 0 of each byte, then on to bit 7 of the next. Hand-written: `can-dbc` parses
 //! DBC files but does not encode.
+//!
+//! A signal given no value is never sent as 0 by accident: [`FrameSpec::encode`] fills it from
+//! a constant, the counter, the checksum or its start value (a DBC's `GenSigStartValue`), and
+//! refuses the frame, naming the signals, when none of them applies (as cantools does).
 
+pub mod candump;
+pub mod dbc;
 pub mod sink;
 
 use std::collections::BTreeMap;
@@ -49,6 +55,17 @@ pub struct SignalSpec {
     /// `[min|max]`); none when only the bits bound it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub range: Option<(f64, f64)>,
+    /// Unit of the physical value (`deg`, `km/h`); empty when it has none.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub unit: String,
+    /// Names of raw values (a DBC's `VAL_`: `3: "D"`), accepted by name on encoding and
+    /// printed by name on decoding.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub choices: BTreeMap<i64, String>,
+    /// The physical value sent when the signal is given none (a DBC's `GenSigStartValue`, a
+    /// raw value there); without one an omitted signal is refused.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<f64>,
 }
 
 impl SignalSpec {
@@ -64,6 +81,84 @@ impl SignalSpec {
         };
         let (a, b) = (lo * self.scale + self.offset, hi * self.scale + self.offset);
         (a.min(b), a.max(b))
+    }
+
+    /// Decimal places of the signal's resolution: those of its scale and offset (0.0573 gives
+    /// 4, 0.1 gives 1, 1 gives 0), at most 9.
+    #[must_use]
+    pub fn decimals(&self) -> usize {
+        fn places(x: f64) -> usize {
+            (0..9)
+                .find(|&d| {
+                    let v = x * 10f64.powi(d as i32);
+                    (v - v.round()).abs() <= 1e-6 * v.abs().max(1.0)
+                })
+                .unwrap_or(9)
+        }
+        places(self.scale).max(places(self.offset))
+    }
+
+    /// The raw value that physical `value` is sent as (before it is checked against the bits).
+    #[must_use]
+    pub fn raw_of(&self, value: f64) -> f64 {
+        ((value - self.offset) / self.scale).round()
+    }
+
+    /// A physical value as text: its value name when it has one, else the number at the
+    /// signal's resolution followed by the unit (`-89.9610 deg`, `1500`).
+    #[must_use]
+    pub fn format_value(&self, value: f64) -> String {
+        let raw = self.raw_of(value);
+        if raw.abs() < 9.0e15 {
+            if let Some(name) = self.choices.get(&(raw as i64)) {
+                return name.clone();
+            }
+        }
+        let text = self.format_number(value);
+        if self.unit.is_empty() {
+            text
+        } else {
+            format!("{text} {}", self.unit)
+        }
+    }
+
+    /// A number at the signal's resolution (`-89.9610`, `1500`), without unit.
+    #[must_use]
+    pub fn format_number(&self, value: f64) -> String {
+        let mut text = format!("{value:.*}", self.decimals());
+        // -0.0 is 0.0 to whoever reads it.
+        if text.starts_with('-') && text[1..].bytes().all(|b| b == b'0' || b == b'.') {
+            text.remove(0);
+        }
+        text
+    }
+
+    /// Reads a physical value given as text: a number, or one of the signal's value names.
+    ///
+    /// # Errors
+    /// Text that is neither, with the names the signal has.
+    pub fn parse_value(&self, text: &str) -> Result<f64, String> {
+        if let Ok(v) = text.trim().parse::<f64>() {
+            return Ok(v);
+        }
+        if let Some((raw, _)) = self.choices.iter().find(|(_, n)| n.as_str() == text) {
+            return Ok(*raw as f64 * self.scale + self.offset);
+        }
+        if self.choices.is_empty() {
+            Err(format!(
+                "'{text}' is not a number (the signal has no value names)"
+            ))
+        } else {
+            let names: Vec<String> = self
+                .choices
+                .iter()
+                .map(|(raw, n)| format!("{n} ({raw})"))
+                .collect();
+            Err(format!(
+                "'{text}' is neither a number nor one of its value names: {}",
+                names.join(", ")
+            ))
+        }
     }
 }
 
@@ -167,13 +262,43 @@ impl fmt::Display for CanFrame {
 impl std::str::FromStr for CanFrame {
     type Err = CanError;
 
-    /// Reads candump's `ID#DATA`.
+    /// Reads a frame as cansend takes it and `candump -l` writes it: `ID#DATA`, with an
+    /// identifier of 3 hex digits (standard, up to 7FF) or 8 (extended, up to 1FFFFFFF), and
+    /// 0 to 8 data bytes in hex, optionally separated by dots (`2E4#81.FA.24`). Remote
+    /// (`ID#R`), CAN FD (`ID##...`) and error frames are refused, each by name.
     fn from_str(s: &str) -> Result<Self, CanError> {
         let bad = |why: &str| CanError::Frame(format!("'{s}' is not ID#DATA: {why}"));
         let (id, data) = s.trim().split_once('#').ok_or_else(|| bad("no '#'"))?;
-        let extended = id.len() > 3;
+        if !id.bytes().all(|b| b.is_ascii_hexdigit()) {
+            return Err(bad("the identifier is not hexadecimal"));
+        }
+        let extended = match id.len() {
+            3 => false,
+            8 => true,
+            _ => {
+                return Err(bad(
+                    "the identifier must be 3 hex digits (standard) or 8 (extended)",
+                ))
+            }
+        };
         let id =
             u32::from_str_radix(id, 16).map_err(|_| bad("the identifier is not hexadecimal"))?;
+        if extended && id & CAN_ERR_FLAG != 0 {
+            return Err(bad("it is an error frame (identifier flag 20000000)"));
+        }
+        if extended && id > 0x1FFF_FFFF {
+            return Err(bad("an extended identifier has 29 bits (at most 1FFFFFFF)"));
+        }
+        if !extended && id > 0x7FF {
+            return Err(bad("a standard identifier has 11 bits (at most 7FF)"));
+        }
+        if data.starts_with('#') {
+            return Err(bad("CAN FD frames (ID##FLAGS DATA) are not supported"));
+        }
+        if data.starts_with(['R', 'r']) {
+            return Err(bad("it is a remote frame, which carries no data"));
+        }
+        let data: String = data.chars().filter(|&c| c != '.').collect();
         // ASCII first: the byte pairs below are sliced by byte index.
         if !data.bytes().all(|b| b.is_ascii_hexdigit()) || data.len() % 2 != 0 || data.len() > 16 {
             return Err(bad("the data is not 0 to 8 bytes of hexadecimal"));
@@ -185,6 +310,9 @@ impl std::str::FromStr for CanFrame {
         Ok(Self { id, extended, data })
     }
 }
+
+/// SocketCAN's error-frame flag in an identifier (`linux/can.h`), as candump logs it.
+pub const CAN_ERR_FLAG: u32 = 0x2000_0000;
 
 /// Errors of frame description, encoding and decoding.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -210,6 +338,28 @@ pub enum CanError {
     /// A DBC file could not be read or lacks the message.
     #[error("{0}")]
     Dbc(String),
+    /// A DBC file does not parse, at this place.
+    #[error("{line}:{column}: {message}")]
+    DbcAt {
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// What is wrong, in words.
+        message: String,
+    },
+    /// Signals that were given no value and have no constant or start value to fill them.
+    #[error(
+        "frame {frame}: no value for {}: give each as SIGNAL=VALUE (an omitted signal is \
+         filled only from a constant of the description or a DBC start value, GenSigStartValue)",
+        signals.join(", ")
+    )]
+    Missing {
+        /// Frame name.
+        frame: String,
+        /// The signals, in the description's order.
+        signals: Vec<String>,
+    },
     /// Text that is not a frame.
     #[error("{0}")]
     Frame(String),
@@ -248,36 +398,6 @@ fn get_bit(data: &[u8], pos: u32) -> bool {
     data[(pos / 8) as usize] & (1 << (pos % 8)) != 0
 }
 
-/// A DBC number as a float (integers beyond 2^53 round, as in every DBC tool).
-fn number(v: &can_dbc::NumericValue) -> f64 {
-    match *v {
-        can_dbc::NumericValue::Uint(u) => u as f64,
-        can_dbc::NumericValue::Int(i) => i as f64,
-        can_dbc::NumericValue::Double(d) => d,
-    }
-}
-
-/// The range a DBC's `[min|max]` gives a signal, by the rule of [`FrameSpec::from_dbc`].
-fn dbc_range(s: &SignalSpec, min: f64, max: f64, notes: &mut Vec<String>) -> Option<(f64, f64)> {
-    if min == 0.0 && max == 0.0 {
-        return None;
-    }
-    let (lo, hi) = s.bit_range();
-    // Half a step of slack: DBC writers round their limits to a few decimals.
-    let slack = s.scale.abs() / 2.0;
-    if !(min.is_finite() && max.is_finite()) || min > max || min < lo - slack || max > hi + slack {
-        notes.push(format!(
-            "signal {}: the DBC's range [{min}|{max}] does not fit its {}{}-bit type \
-             (values [{lo}, {hi}]), so only the bits bound it",
-            s.name,
-            if s.signed { "signed " } else { "" },
-            s.length
-        ));
-        return None;
-    }
-    Some((min, max))
-}
-
 impl FrameSpec {
     /// Reads a frame description from RON text.
     ///
@@ -295,89 +415,25 @@ impl FrameSpec {
         Ok(spec)
     }
 
-    /// Reads message `name` of a DBC text as a frame description.
-    ///
-    /// A signal's `[min|max]` becomes its [`SignalSpec::range`], enforced on encoding, with two
-    /// exceptions: `[0|0]` is the DBC convention for "no range", and a range that reaches
-    /// outside what the signal's bits can carry contradicts its declared type (the Prius'
-    /// STEER_TORQUE_CMD is signed 16-bit with `[0|65535]`, while cantools' reference encodings
-    /// send -1500 in it): such a range is not enforced, and [`FrameSpec::notes`] says so.
+    /// Reads message `name` of a DBC text as a frame description (see
+    /// [`dbc::Database::parse`] for how a DBC's signals are read).
     ///
     /// # Errors
-    /// A DBC that does not parse, or one without that message.
+    /// A DBC that does not parse (with line and column), one without that message, or a
+    /// message that is not a valid frame (with the line of its `BO_`).
     pub fn from_dbc(dbc_text: &str, name: &str) -> Result<Self, CanError> {
-        let dbc = can_dbc::Dbc::try_from(dbc_text)
-            .map_err(|e| CanError::Dbc(format!("DBC does not parse: {e:?}")))?;
-        let message = dbc
-            .messages
-            .iter()
-            .find(|m| m.name == name)
-            .ok_or_else(|| {
-                let names: Vec<&str> = dbc
-                    .messages
-                    .iter()
-                    .map(|m| m.name.as_str())
-                    .take(20)
-                    .collect();
-                CanError::Dbc(format!(
-                    "no message {name} in the DBC (first messages: {})",
-                    names.join(", ")
-                ))
-            })?;
-        let (id, extended) = match message.id {
-            can_dbc::MessageId::Standard(id) => (u32::from(id), false),
-            can_dbc::MessageId::Extended(id) => (id, true),
-        };
-        let mut notes = Vec::new();
-        let signals = message
-            .signals
-            .iter()
-            .map(|s| {
-                let mut spec = SignalSpec {
-                    name: s.name.clone(),
-                    start_bit: s.start_bit as u32,
-                    length: s.size as u32,
-                    byte_order: match s.byte_order {
-                        can_dbc::ByteOrder::LittleEndian => ByteOrder::LittleEndian,
-                        can_dbc::ByteOrder::BigEndian => ByteOrder::BigEndian,
-                    },
-                    signed: matches!(s.value_type, can_dbc::ValueType::Signed),
-                    scale: s.factor,
-                    offset: s.offset,
-                    range: None,
-                };
-                spec.range = dbc_range(&spec, number(&s.min), number(&s.max), &mut notes);
-                spec
-            })
-            .collect();
-        let spec = Self {
-            name: message.name.clone(),
-            id,
-            extended,
-            dlc: u8::try_from(message.size).unwrap_or(8),
-            signals,
-            counter: None,
-            checksum: None,
-            constants: BTreeMap::new(),
-            notes,
-        };
-        spec.validate()?;
-        Ok(spec)
+        dbc::Database::parse(dbc_text)?.message(name).cloned()
     }
 
     /// Reads a DBC file's message.
     ///
     /// # Errors
-    /// An unreadable file, or as [`FrameSpec::from_dbc`].
+    /// An unreadable file, or as [`FrameSpec::from_dbc`], prefixed with the file's path.
     pub fn from_dbc_file(path: &Path, name: &str) -> Result<Self, CanError> {
-        let text =
-            std::fs::read(path).map_err(|e| CanError::Dbc(format!("{}: {e}", path.display())))?;
-        // DBC files are often Windows-1252; bytes outside ASCII only occur in comments.
-        let text: String = text
-            .iter()
-            .map(|&b| if b.is_ascii() { b as char } else { '?' })
-            .collect();
-        Self::from_dbc(&text, name).map_err(|e| CanError::Dbc(format!("{}: {e}", path.display())))
+        dbc::Database::from_file(path)?
+            .message(name)
+            .cloned()
+            .map_err(|e| dbc::at_file(path, e))
     }
 
     /// Checks that every signal fits the frame and that counter and checksum name signals.
@@ -423,6 +479,11 @@ impl FrameSpec {
                          the values its bits carry [{lo}, {hi}]",
                         s.name
                     )));
+                }
+            }
+            if let Some(v) = s.start {
+                if !v.is_finite() {
+                    return Err(err(format!("signal {} has start value {v}", s.name)));
                 }
             }
             // The start bit first: with it inside the frame (< 64) and the length at most 64,
@@ -496,7 +557,11 @@ impl FrameSpec {
         Ok(())
     }
 
-    fn signal(&self, name: &str) -> Result<&SignalSpec, CanError> {
+    /// The signal called `name`.
+    ///
+    /// # Errors
+    /// No such signal, with the names the frame has.
+    pub fn signal(&self, name: &str) -> Result<&SignalSpec, CanError> {
         self.signals.iter().find(|s| s.name == name).ok_or_else(|| {
             let names: Vec<&str> = self.signals.iter().map(|s| s.name.as_str()).collect();
             CanError::Value {
@@ -604,10 +669,12 @@ impl FrameSpec {
     }
 
     /// Encodes a frame from physical `values` (by signal name), the constants, the counter
-    /// value and the checksum.
+    /// value and the checksum. A signal none of these gives is filled from its start value;
+    /// one without a start value is refused (no signal is sent as 0 unless asked for).
     ///
     /// # Errors
-    /// As [`FrameSpec::put`].
+    /// As [`FrameSpec::put`], and [`CanError::Missing`] naming every signal left without a
+    /// value.
     pub fn encode(&self, values: &[(&str, f64)], counter: u64) -> Result<CanFrame, CanError> {
         let mut data = vec![0u8; usize::from(self.dlc)];
         for (name, v) in &self.constants {
@@ -615,6 +682,26 @@ impl FrameSpec {
         }
         for (name, v) in values {
             self.put(&mut data, name, *v)?;
+        }
+        let mut missing = Vec::new();
+        for s in &self.signals {
+            let filled = values.iter().any(|(n, _)| *n == s.name)
+                || self.constants.contains_key(&s.name)
+                || self.counter.as_deref() == Some(s.name.as_str())
+                || self.checksum.as_ref().is_some_and(|c| c.signal == s.name);
+            if filled {
+                continue;
+            }
+            match s.start {
+                Some(v) => self.put(&mut data, &s.name, v)?,
+                None => missing.push(s.name.clone()),
+            }
+        }
+        if !missing.is_empty() {
+            return Err(CanError::Missing {
+                frame: self.name.clone(),
+                signals: missing,
+            });
         }
         if let Some(c) = &self.counter {
             let len = self.signal(c)?.length;
@@ -637,10 +724,20 @@ impl FrameSpec {
     /// # Errors
     /// A frame of another identifier or length.
     pub fn decode(&self, frame: &CanFrame) -> Result<Decoded, CanError> {
-        if frame.id != self.id || frame.data.len() != usize::from(self.dlc) {
+        if frame.id != self.id
+            || frame.extended != self.extended
+            || frame.data.len() != usize::from(self.dlc)
+        {
             return Err(CanError::Frame(format!(
-                "frame {frame} is not {} ({:X}, {} bytes)",
-                self.name, self.id, self.dlc
+                "frame {frame} is not {} ({:X} {}, {} bytes)",
+                self.name,
+                self.id,
+                if self.extended {
+                    "extended"
+                } else {
+                    "standard"
+                },
+                self.dlc
             )));
         }
         let values = self
@@ -678,6 +775,9 @@ mod tests {
             scale: 1.0,
             offset: 0.0,
             range: None,
+            unit: String::new(),
+            choices: BTreeMap::new(),
+            start: None,
         };
         let p = bit_positions(&s);
         assert_eq!(&p[..9], &[15, 14, 13, 12, 11, 10, 9, 8, 23]);
@@ -737,6 +837,9 @@ mod tests {
                 scale: 0.1,
                 offset: 0.0,
                 range: None,
+                unit: "deg".into(),
+                choices: BTreeMap::new(),
+                start: None,
             }],
             counter: None,
             checksum: None,

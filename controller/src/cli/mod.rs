@@ -183,17 +183,18 @@ pub struct SimRunArgs {
 /// Where a frame's description comes from (one of the two).
 #[derive(Debug, Clone, clap::Args)]
 pub struct FrameSource {
-    /// A DBC file (with --message).
-    #[arg(long, requires = "message", conflicts_with = "frame")]
+    /// A DBC file (`vpt can encode` needs --message; decode finds each frame's message by
+    /// its identifier).
+    #[arg(long, conflicts_with = "frame")]
     pub dbc: Option<PathBuf>,
-    /// The message's name in the DBC.
+    /// The message's name in the DBC (for decode: only this message's frames are decoded).
     #[arg(long)]
     pub message: Option<String>,
     /// A RON frame description (as controller/frames/*.ron).
     #[arg(long)]
     pub frame: Option<PathBuf>,
     /// The checksum field and kind, for a DBC (which does not say): `CHECKSUM=toyota` or
-    /// `CHECKSUM=xor`.
+    /// `CHECKSUM=xor`; decode checks it in every message that has that signal.
     #[arg(long, value_name = "SIGNAL=KIND")]
     pub checksum: Option<String>,
 }
@@ -213,14 +214,34 @@ pub enum CanCommand {
         #[arg(value_name = "SIGNAL=VALUE")]
         values: Vec<String>,
     },
-    /// Print the signal values of a frame given as candump writes it.
+    /// Decode frames as cantools does: given as arguments, or read from candump log files or
+    /// from standard input (`candump -L can0 | vpt can decode --dbc car.dbc`). Each frame is
+    /// found in the DBC by its identifier; lines that are not frames of a known message are
+    /// echoed unchanged. Values are printed at the signal's resolution, with units and value
+    /// names.
     Decode {
         /// The frame description.
         #[command(flatten)]
         source: FrameSource,
-        /// The frame: `ID#DATA`.
-        #[arg(value_name = "ID#DATA")]
-        data: String,
+        /// Print each message on one line.
+        #[arg(short = 's', long)]
+        single_line: bool,
+        /// A candump log file (`candump -l`, `-L` or the default format); may be repeated.
+        #[arg(long, value_name = "FILE")]
+        log: Vec<PathBuf>,
+        /// Frames as candump or cansend write them (`2E4#81FA24008D000000`); standard input
+        /// when neither frames nor --log are given.
+        #[arg(value_name = "FRAME")]
+        frames: Vec<String>,
+    },
+    /// List a DBC's messages (or a RON frame description's) with their signals: bits, byte
+    /// order, type, scale, offset, range, unit, start value and value names.
+    Dump {
+        /// The DBC file, or a RON frame description (`.ron`).
+        file: PathBuf,
+        /// Only this message.
+        #[arg(long)]
+        message: Option<String>,
     },
 }
 
@@ -368,7 +389,7 @@ pub enum ExportFormat {
 pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<ExitCode> {
     match cli.command {
         Command::Rules(cmd) => rules::run(cmd, input, out),
-        Command::Can(cmd) => can::run(cmd, out),
+        Command::Can(cmd) => can::run(cmd, input, out),
         Command::Frame {
             image,
             camera,

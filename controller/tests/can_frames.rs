@@ -232,7 +232,8 @@ fn a_described_range_must_be_an_interval_the_bits_carry() {
 #[test]
 fn an_omitted_signal_is_refused_by_name_unless_something_fills_it() {
     let spec = FrameSpec::from_dbc_file(Path::new(NODSU), "STEERING_LTA").expect("STEERING_LTA");
-    // Only the angle: every other signal would have been sent as 0 without a word.
+    // Only the angle: every other signal would have been sent as 0 without a word. (The
+    // signals are in cantools' order, by their first bit.)
     let e = spec
         .encode(&[("STEER_ANGLE_CMD", 10.0)], 0)
         .expect_err("the other signals have no value");
@@ -242,22 +243,22 @@ fn an_omitted_signal_is_refused_by_name_unless_something_fills_it() {
     assert_eq!(
         signals,
         &[
-            "CHECKSUM",
+            "SETME_X1",
+            "COUNTER",
+            "STEER_REQUEST",
+            "CLEAR_HOLD_STEERING_ALERT",
             "SETME_X3",
+            "LKA_ACTIVE",
+            "STEER_REQUEST_2",
             "PERCENTAGE",
             "TORQUE_WIND_DOWN",
             "ANGLE",
-            "STEER_REQUEST_2",
-            "LKA_ACTIVE",
-            "CLEAR_HOLD_STEERING_ALERT",
-            "COUNTER",
-            "STEER_REQUEST",
-            "SETME_X1"
+            "CHECKSUM",
         ]
     );
     assert!(
         e.to_string()
-            .starts_with("frame STEERING_LTA: no value for CHECKSUM, SETME_X3,"),
+            .starts_with("frame STEERING_LTA: no value for SETME_X1, COUNTER,"),
         "{e}"
     );
     // A start value fills a signal: the same frame with start values for all but the angle.
@@ -283,4 +284,86 @@ fn an_omitted_signal_is_refused_by_name_unless_something_fills_it() {
         .encode(&[("STEER_ANGLE_CMD", 1.0)], 3)
         .expect_err("the stop request has no default");
     assert!(e.to_string().contains("no value for STOP_REQUEST"), "{e}");
+}
+
+#[test]
+fn the_park_frame_as_dbc_encodes_as_its_ron_description() {
+    let ron =
+        FrameSpec::from_ron(&std::fs::read_to_string("frames/park_steering.ron").expect("frame"))
+            .expect("valid");
+    let mut dbc = FrameSpec::from_dbc_file(Path::new("frames/park_steering.dbc"), "PARK_STEERING")
+        .expect("the park DBC");
+    assert!(dbc.notes.is_empty(), "{:?}", dbc.notes);
+    // What a DBC cannot say: the checksum's kind (given as --checksum on the command line).
+    dbc.checksum = Some(ChecksumSpec {
+        signal: "CHECKSUM".into(),
+        kind: ChecksumKind::Xor,
+    });
+    assert_eq!(
+        (dbc.id, dbc.extended, dbc.dlc),
+        (ron.id, ron.extended, ron.dlc)
+    );
+    for (a, b) in dbc.signals.iter().zip(&ron.signals) {
+        assert_eq!(
+            (
+                &a.name,
+                a.start_bit,
+                a.length,
+                a.byte_order,
+                a.signed,
+                a.scale,
+                a.offset,
+                &a.unit,
+                &a.choices
+            ),
+            (
+                &b.name,
+                b.start_bit,
+                b.length,
+                b.byte_order,
+                b.signed,
+                b.scale,
+                b.offset,
+                &b.unit,
+                &b.choices
+            )
+        );
+        // The DBC declares [0|1] where the RON leaves the bits to bound a signal.
+        assert_eq!(
+            a.range.unwrap_or(a.bit_range()),
+            b.range.unwrap_or(b.bit_range()),
+            "{}",
+            a.name
+        );
+    }
+    assert_eq!(dbc.signals.len(), ron.signals.len());
+    let mut frames = 0;
+    for angle in [-720.0, -12.3, 0.0, 0.1, 45.6, 720.0] {
+        for stop in [0.0, 1.0] {
+            for counter in [0u64, 5, 15, 16, 33] {
+                // The DBC's STEER_REQUEST comes from its start value (GenSigStartValue 1), the
+                // RON's from its constant; the counter is a plain signal of the DBC.
+                let a = dbc
+                    .encode(
+                        &[
+                            ("STEER_ANGLE_CMD", angle),
+                            ("STOP_REQUEST", stop),
+                            ("COUNTER", (counter % 16) as f64),
+                        ],
+                        0,
+                    )
+                    .expect("DBC encodes");
+                let b = ron
+                    .encode(
+                        &[("STEER_ANGLE_CMD", angle), ("STOP_REQUEST", stop)],
+                        counter,
+                    )
+                    .expect("RON encodes");
+                assert_eq!(a, b, "angle {angle}, stop {stop}, counter {counter}");
+                assert_eq!(ron.decode(&a).expect("decodes").checksum_ok, Some(true));
+                frames += 1;
+            }
+        }
+    }
+    assert_eq!(frames, 60);
 }

@@ -64,7 +64,7 @@ mkdir -p "$init/run/lane-vision/cameras" "$init/run/rulesets" "$init/run/control
 cp lane-vision/cameras/shuttle.ron lane-vision/cameras/shuttle-pipeline.ron "$init/run/lane-vision/cameras/"
 cp rulesets/park.ron "$init/run/rulesets/"
 cp controller/configs/vehicle.ron "$init/run/controller/configs/"
-cp controller/frames/park_steering.ron "$init/run/controller/frames/"
+cp controller/frames/park_steering.ron controller/frames/park_steering.dbc "$init/run/controller/frames/"
 "$vpt" synth --camera lane-vision/cameras/shuttle.ron --out "$init/run/frames" --count 6 >/dev/null
 frames=$(ls "$init/run/frames" | wc -l)
 
@@ -159,6 +159,20 @@ cat /run/cam.out
 echo "CAM-BEGIN"
 cat /run/cam.log
 echo "CAM-END"
+# candump piped into vpt can decode, as into cantools decode: a short run's frames decoded by
+# identifier from the park DBC as they arrive. The group keeps candump's pid, to stop it.
+{ candump -L vcan0 & echo $! > /run/pipe-dump.pid; wait; } \
+  | vpt can decode -s --dbc /run/controller/frames/park_steering.dbc --checksum CHECKSUM=xor > /run/decode.out 2> /run/decode.err &
+dec=$!
+sleep 1
+vpt run --config vehicle.ron --frames /run/frames --can vcan0 --fast > /run/decode-run.out 2>&1
+sleep 1
+kill $(cat /run/pipe-dump.pid)
+wait $dec
+echo "DECODE-STATUS $?"
+echo "DECODE-BEGIN"
+cat /run/decode.out /run/decode.err
+echo "DECODE-END"
 poweroff -f
 INIT
 chmod +x "$init/init"
@@ -179,9 +193,12 @@ if [ "${status:-1}" != 0 ] || [ "$captured" -ne $((frames + 1)) ]; then
 fi
 # The frames decode as the vehicle's description says: the last one is straight with the stop request.
 last=$(sed -n '/CANDUMP-BEGIN/,/CANDUMP-END/p' "$work/console.txt" | grep ' vcan0 120#' | tail -n 1 | awk '{print $3}')
-decoded=$("$vpt" can decode --frame controller/frames/park_steering.ron "$last")
-echo "$decoded" | grep -q '^STEER_ANGLE_CMD=0$' && echo "$decoded" | grep -q '^STOP_REQUEST=1$' && echo "$decoded" | grep -q '^checksum ok$' \
-  || { echo "FAILED: the last frame $last decodes as: $decoded"; exit 1; }
+# The safe frame, decoded: straight, the stop request, a valid checksum.
+safe_line() {
+  echo "$1" | grep -q 'STEER_ANGLE_CMD: 0.0 deg,' && echo "$1" | grep -q 'STOP_REQUEST: stop,' && echo "$1" | grep -q ') checksum ok$'
+}
+decoded=$("$vpt" can decode -s --frame controller/frames/park_steering.ron "$last")
+safe_line "$decoded" || { echo "FAILED: the last frame $last decodes as: $decoded"; exit 1; }
 
 # The safe frame of a section of the console: the last steering frame between its markers.
 last_of() {
@@ -189,8 +206,8 @@ last_of() {
 }
 is_safe() {
   local d
-  d=$("$vpt" can decode --frame controller/frames/park_steering.ron "$1")
-  echo "$d" | grep -q '^STEER_ANGLE_CMD=0$' && echo "$d" | grep -q '^STOP_REQUEST=1$' && echo "$d" | grep -q '^checksum ok$'
+  d=$("$vpt" can decode -s --frame controller/frames/park_steering.ron "$1")
+  safe_line "$d"
 }
 term_status=$(grep -o 'TERM-STATUS [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
 term_frames=$(sed -n '/TERM-BEGIN/,/TERM-END/p' "$work/console.txt" | grep -c ' vcan0 120#' || true)
@@ -229,4 +246,14 @@ if [ "${cam_status:-1}" != 0 ] || [ "$cam_frames" -lt 5 ] || ! echo "$cam_summar
   sed -n '/CAM-STATUS/,/CAM-END/p' "$work/console.txt" | head -n 30
   exit 1
 fi
-echo "CAN VM test passed: 5 passed, 0 failed"
+dec_status=$(grep -o 'DECODE-STATUS [0-9]*' "$work/console.txt" | awk '{print $2}' || true)
+dec_lines=$(sed -n '/DECODE-BEGIN/,/DECODE-END/p' "$work/console.txt" | grep -c ' vcan0 120#[0-9A-F]* :: PARK_STEERING(' || true)
+dec_last=$(sed -n '/DECODE-BEGIN/,/DECODE-END/p' "$work/console.txt" | grep ' :: PARK_STEERING(' | tail -n 1)
+echo "candump -L vcan0 | vpt can decode --dbc park_steering.dbc: exit status ${dec_status:-none}; frames decoded: $dec_lines"
+echo "  last: $dec_last"
+if [ "${dec_status:-1}" != 0 ] || [ "$dec_lines" -ne $((frames + 1)) ] || ! safe_line "$dec_last"; then
+  echo "FAILED: candump piped into vpt can decode should decode each of the $((frames + 1)) frames by identifier, the last one safe"
+  sed -n '/DECODE-BEGIN/,/DECODE-END/p' "$work/console.txt" | head -n 20
+  exit 1
+fi
+echo "CAN VM test passed: 6 passed, 0 failed"

@@ -5,7 +5,7 @@
 //! of a signal: start bit, length, byte order, signedness, scale, offset, `[min|max]` (see
 //! [`Database::parse`]), unit, the value names of its `VAL_` and its start value, the
 //! `GenSigStartValue` attribute given to that signal (a raw value; the attribute's default of
-//! `BA_DEF_DEF_` is not a start value, as in cantools). A message the frame model cannot carry
+//! `BA_DEF_DEF_` is not a start value, as in cantools). Signals are in cantools' order. A message the frame model cannot carry
 //! (multiplexed or floating-point signals, more than 8 bytes, signals past its end) is kept
 //! with the reason, so that the rest of the file stays usable.
 
@@ -187,6 +187,13 @@ fn spec_of(dbc: &can_dbc::Dbc, message: &can_dbc::Message) -> Result<FrameSpec, 
         }
         signals.push(spec);
     }
+    // In cantools' order (by the position of the first bit, counted from byte 0's bit 0 for
+    // little-endian signals and byte 0's bit 7 for big-endian ones), so that decoded values
+    // read as cantools prints them.
+    signals.sort_by_key(|s: &SignalSpec| match s.byte_order {
+        ByteOrder::LittleEndian => u64::from(s.start_bit),
+        ByteOrder::BigEndian => u64::from(s.start_bit / 8 * 8 + (7 - s.start_bit % 8)),
+    });
     let spec = FrameSpec {
         name: message.name.clone(),
         id,

@@ -334,16 +334,14 @@ fn dump_spec(spec: &FrameSpec, out: &mut dyn Write) -> std::io::Result<()> {
     ]
     .map(String::from)];
     for s in &spec.signals {
-        let (range, by_bits) = match s.range {
-            Some(r) => (r, false),
-            None => (s.bit_range(), true),
+        // A declared range as written; one the bits set at the signal's resolution.
+        let range = match s.range {
+            Some((lo, hi)) => format!("[{lo}, {hi}]"),
+            None => {
+                let (lo, hi) = s.bit_range();
+                format!("bits [{}, {}]", s.format_number(lo), s.format_number(hi))
+            }
         };
-        let range = format!(
-            "{}[{}, {}]",
-            if by_bits { "bits " } else { "" },
-            s.format_number(range.0),
-            s.format_number(range.1)
-        );
         let values: Vec<String> = s
             .choices
             .iter()

@@ -585,3 +585,46 @@ fn decode_agrees_with_cantools_where_it_is_installed() {
     eprintln!("{compared} signal values agree with cantools");
     assert!(compared > 1000, "{compared}");
 }
+
+#[test]
+fn the_readme_decode_examples_print_what_the_readme_shows() {
+    // The lines the README shows, candump's -L and default formats, each followed by its
+    // decoding: what vpt reads is each line up to " :: ".
+    let shown = "\
+(1436509052.249713) can0 2E4#81FA24008D000000 :: STEERING_LKA(SET_ME_1: 1, COUNTER: 0, STEER_REQUEST: 1, STEER_TORQUE_CMD: -1500, LKA_STATE: 0, CHECKSUM: 141)
+  can0  127   [8]  00 00 00 00 00 30 00 00 :: GEAR_PACKET(CAR_MOVEMENT: 0, GEAR: D, COUNTER: 0, CHECKSUM: 0)
+";
+    let input: String = shown
+        .lines()
+        .map(|l| format!("{}\n", l.split(" :: ").next().expect("line")))
+        .collect();
+    let (code, out, err) = vpt_in(&["can", "decode", "-s", "--dbc", PRIUS], &input);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(out, shown);
+    // vpt can decode -s --dbc controller/frames/park_steering.dbc --checksum CHECKSUM=xor
+    //     --log candump-2026-12-16.log, on a log that vpt run's CandumpLog writes.
+    let log = temp_file(
+        "readme",
+        "candump-2026-12-16.log",
+        "(1765872000.000000) can0 120#7B0001000000057F\n(1765872000.050000) can0 120#0000030000000605\n",
+    );
+    let (code, out, err) = vpt(&[
+        "can",
+        "decode",
+        "-s",
+        "--dbc",
+        PARK_DBC,
+        "--checksum",
+        "CHECKSUM=xor",
+        "--log",
+        log.to_str().expect("utf-8 path"),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(
+        out,
+        "(1765872000.000000) can0 120#7B0001000000057F :: PARK_STEERING(STEER_ANGLE_CMD: 12.3 deg, \
+         STEER_REQUEST: 1, STOP_REQUEST: drive, COUNTER: 5, CHECKSUM: 127) checksum ok\n\
+         (1765872000.050000) can0 120#0000030000000605 :: PARK_STEERING(STEER_ANGLE_CMD: 0.0 deg, \
+         STEER_REQUEST: 1, STOP_REQUEST: stop, COUNTER: 6, CHECKSUM: 5) checksum ok\n"
+    );
+}

@@ -367,3 +367,46 @@ fn the_park_frame_as_dbc_encodes_as_its_ron_description() {
     }
     assert_eq!(frames, 60);
 }
+
+#[test]
+fn vpt_run_refuses_on_load_a_frame_with_a_signal_it_does_not_fill() {
+    // The run loop gives the angle and the stop request; a frame with another signal that no
+    // constant, counter, checksum or start value fills is refused when the vehicle loads, not
+    // sent as 0 on the road.
+    let dir = std::env::temp_dir().join(format!("vpt-can-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let frame = std::fs::read_to_string("frames/park_steering.ron").expect("frame").replace(
+        "        (name: \"COUNTER\"",
+        "        (name: \"HORN\", start_bit: 24, length: 1, byte_order: LittleEndian),\n        (name: \"COUNTER\"",
+    );
+    assert!(frame.contains("HORN"));
+    let vehicle = std::fs::read_to_string("configs/vehicle.ron").expect("vehicle");
+    for (name, text, refused) in [
+        ("horn.ron", frame.clone(), true),
+        (
+            "horn-start.ron",
+            frame.replace(
+                "byte_order: LittleEndian),\n        (name: \"COUNTER\"",
+                "byte_order: LittleEndian, start: 0.0),\n        (name: \"COUNTER\"",
+            ),
+            false,
+        ),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).expect("frame written");
+        let cfg_text = vehicle.replace(
+            "../frames/park_steering.ron",
+            path.to_str().expect("utf-8 path"),
+        );
+        let cfg =
+            controller::run::VehicleConfig::from_ron(&cfg_text, Path::new("configs/vehicle.ron"))
+                .expect("the configuration reads");
+        match cfg.assemble(Path::new("configs")) {
+            Err(e) => {
+                assert!(refused, "{name}: {e}");
+                assert!(e.contains("frame PARK_STEERING: no value for HORN"), "{e}");
+            }
+            Ok(_) => assert!(!refused, "{name} was accepted"),
+        }
+    }
+}

@@ -30,7 +30,7 @@ pub enum Command {
     /// Check, evaluate, plot and compare fuzzy rulesets.
     #[command(subcommand)]
     Rules(RulesCommand),
-    /// Encode and decode CAN frames from a DBC file or a RON frame description.
+    /// Encode, decode and list CAN frames of a DBC file or a RON frame description.
     #[command(subcommand)]
     Can(CanCommand),
     /// Run the lane pipeline on one image and write its pictures (bird's-eye view, channels
@@ -203,6 +203,10 @@ pub struct FrameSource {
 #[derive(Debug, Subcommand)]
 pub enum CanCommand {
     /// Print the frame for the given signal values, as candump writes it (`2E4#81FA24008D000000`).
+    ///
+    /// A value may be a number or one of the signal's value names (`GEAR=D`). A signal left out
+    /// is filled from a constant of the description, the counter, the checksum or the DBC's
+    /// start value (GenSigStartValue); any other is refused, by name.
     Encode {
         /// The frame description.
         #[command(flatten)]
@@ -210,15 +214,16 @@ pub enum CanCommand {
         /// The alive counter's value, when the description names a counter.
         #[arg(long, default_value_t = 0)]
         count: u64,
-        /// Physical signal values.
+        /// Physical signal values, or value names.
         #[arg(value_name = "SIGNAL=VALUE")]
         values: Vec<String>,
     },
-    /// Decode frames as cantools does: given as arguments, or read from candump log files or
-    /// from standard input (`candump -L can0 | vpt can decode --dbc car.dbc`). Each frame is
-    /// found in the DBC by its identifier; lines that are not frames of a known message are
-    /// echoed unchanged. Values are printed at the signal's resolution, with units and value
-    /// names.
+    /// Decode frames as cantools does (`candump -L can0 | vpt can decode --dbc car.dbc`).
+    ///
+    /// Frames are given as arguments, or read from candump log files or from standard input.
+    /// Each frame is found in the DBC by its identifier; lines that are not frames of a known
+    /// message are echoed unchanged. Values are printed at the signal's resolution, with units
+    /// and value names.
     Decode {
         /// The frame description.
         #[command(flatten)]
@@ -234,8 +239,10 @@ pub enum CanCommand {
         #[arg(value_name = "FRAME")]
         frames: Vec<String>,
     },
-    /// List a DBC's messages (or a RON frame description's) with their signals: bits, byte
-    /// order, type, scale, offset, range, unit, start value and value names.
+    /// List a DBC's messages (or a RON frame description) with their signals.
+    ///
+    /// Each signal's start bit, length, byte order, type, scale, offset, range, unit, start
+    /// value and value names; a message that cannot be a frame is listed with the reason.
     Dump {
         /// The DBC file, or a RON frame description (`.ron`).
         file: PathBuf,

@@ -927,10 +927,11 @@ impl VehicleConfig {
                 .encode(&frame, self.steering.steering_ratio, angle, stop, 0)
                 .map_err(|e| {
                     format!(
-                        "{}: the steering limit of {limit} deg road-wheel (ratio {}) does not fit \
+                        "{}: the command {angle} deg road-wheel (ratio {}){} does not encode in \
                          the CAN frame: {e}",
                         at(&self.can.frame).display(),
-                        self.steering.steering_ratio
+                        self.steering.steering_ratio,
+                        if stop { " with the stop request" } else { "" }
                     )
                 })?;
         }

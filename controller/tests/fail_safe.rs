@@ -682,7 +682,7 @@ fn a_steering_limit_the_frame_cannot_carry_is_refused_on_load() {
         .err()
         .expect("the limit is refused");
     assert!(
-        e.contains("park_steering.ron: the steering limit of 50 deg road-wheel (ratio 16)")
+        e.contains("park_steering.ron: the command 50 deg road-wheel (ratio 16) does not encode")
             && e.contains("800 is outside the signal's range [-720, 720]"),
         "{e}"
     );

@@ -476,3 +476,57 @@ fn a_picture_that_cannot_be_written_is_said_in_words() {
         assert!(e.contains(want) && !e.contains("Error("), "{e}");
     }
 }
+
+/// The width and height of a PNG file.
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).expect("png");
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is a PNG",
+        path.display()
+    );
+    let be = |k: usize| u32::from_be_bytes([bytes[k], bytes[k + 1], bytes[k + 2], bytes[k + 3]]);
+    (be(16), be(20))
+}
+
+#[test]
+fn a_diff_is_drawn_as_a_b_and_their_difference_and_one_input_as_a_curve() {
+    let dir = temp_dir("diff-png");
+    let edited = dir.join("edited.ron");
+    let park = std::fs::read_to_string(PARK).expect("park.ron");
+    let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
+    std::fs::write(
+        &edited,
+        park.replacen(row, &row.replacen(r#"  "PS","#, r#" "PMS","#, 1), 1),
+    )
+    .expect("writes");
+    let png = dir.join("diff.png");
+    let out = vpt(
+        &[
+            "rules",
+            "diff",
+            PARK,
+            edited.to_str().expect("utf-8"),
+            "--png",
+            png.to_str().expect("utf-8"),
+        ],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(png_size(&png), (1800, 620));
+    // SimpleDimmer has one input: its surface is a curve, not a one-row heat map.
+    let dimmer = dir.join("dimmer.png");
+    let out = vpt(
+        &[
+            "rules",
+            "surface",
+            &format!("{ENGINES}/SimpleDimmer.fll"),
+            "--png",
+            dimmer.to_str().expect("utf-8"),
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(png_size(&dimmer), (940, 760));
+}

@@ -377,6 +377,10 @@ pub enum RulesCommand {
         /// B and B - A) or JSON (rules on one side only, and per output both surfaces).
         #[arg(long, value_enum, default_value = "text")]
         format: TableFormat,
+        /// Draw A, B and B - A side by side into this PNG (`OUT.OUTPUT.png` per output when
+        /// there are several).
+        #[arg(long, value_name = "OUT.png")]
+        png: Option<PathBuf>,
     },
     /// Read a fuzzylite (.fll), MATLAB (.fis) or IEC 61131-7 (.fcl) system and write it as a
     /// vpt RON ruleset.

@@ -54,7 +54,8 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
             )?;
             write_surface(&surface, format, decimals, out)?;
             if let Some(png) = png {
-                crate::plot::surface_png(&surface, &png)?;
+                let axes = crate::plot::SurfaceAxes::of(&loaded.engine, &surface);
+                crate::plot::surface_png(&surface, &axes, &png)?;
                 let mf = memberships_path(&png);
                 crate::plot::memberships_png(&loaded.engine, &mf)?;
                 writeln!(out, "wrote {} and {}", png.display(), mf.display())
@@ -68,7 +69,8 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
             n,
             tolerance,
             format,
-        } => diff(&a, &b, n, tolerance, format, out),
+            png,
+        } => diff(&a, &b, n, tolerance, format, png.as_deref(), out),
         RulesCommand::Import {
             file,
             output,
@@ -758,6 +760,7 @@ fn diff(
     n: usize,
     tolerance: f64,
     format: super::TableFormat,
+    png: Option<&Path>,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let la = load_file(a)?;
@@ -865,6 +868,15 @@ fn diff(
                     cell(vb - va)
                 ));
             }
+        }
+        if let Some(png) = png {
+            let path = if ea.outputs().len() > 1 {
+                png.with_extension(format!("{}.png", out_a.var.name))
+            } else {
+                png.to_path_buf()
+            };
+            let axes = crate::plot::SurfaceAxes::of(ea, &sa);
+            crate::plot::surface_diff_png(&sa, &sb, &axes, &path)?;
         }
         let largest = sa.max_difference(&sb);
         json_outputs.push(serde_json::json!({

@@ -381,7 +381,38 @@ const RUN_COLOURS: [RGBColor; 4] = [
     RGBColor(150, 50, 150),
 ];
 
-/// The road from above and each run's midpoint path coloured by its cross-track error.
+/// A legend beside a plot (never over its data): a line of each entry's colour and its name.
+fn side_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(String, RGBColor)],
+    err: &dyn Fn(String) -> Error,
+) -> Result<()> {
+    for (k, (name, colour)) in entries.iter().enumerate() {
+        let y = 20 + 26 * k as i32;
+        area.draw(&PathElement::new(
+            vec![(8, y), (36, y)],
+            colour.stroke_width(6),
+        ))
+        .map_err(|e| err(e.to_string()))?;
+        area.draw(&Text::new(name.clone(), (44, y - 8), ("sans-serif", 15)))
+            .map_err(|e| err(e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// Each run's midpoint path (front axle + 1 m along the heading) with its error, metres.
+fn midpoint_path(r: &SimRun) -> Vec<(f64, f64, f64)> {
+    r.samples
+        .iter()
+        .map(|s| {
+            let (sy, cy) = s.yaw_deg.to_radians().sin_cos();
+            (s.x_m + cy, s.y_m + sy, s.mid_m)
+        })
+        .collect()
+}
+
+/// The trajectories over the track: each run's path in its own colour with its error along it
+/// (a colour bar in metres), a zoom on the place of the largest error, and the legend beside.
 fn trajectory_png(runs: &[&SimRun], path: &Path) -> Result<()> {
     crate::plot::register_font();
     let err = plot(path);
@@ -397,6 +428,7 @@ fn trajectory_png(runs: &[&SimRun], path: &Path) -> Result<()> {
             })
             .collect()
     };
+    let edges = [edge(-half), edge(half)];
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in &centre {
         x0 = x0.min(x);
@@ -407,96 +439,128 @@ fn trajectory_png(runs: &[&SimRun], path: &Path) -> Result<()> {
     let m = 4.0;
     let (x0, x1, y0, y1) = (x0 - m, x1 + m, y0 - m, y1 + m);
     let plot_w = 900u32;
-    let plot_h = ((f64::from(plot_w) * (y1 - y0) / (x1 - x0)) as u32).clamp(300, 1400);
-    let root = BitMapBackend::new(path, (plot_w + 130, plot_h + 60)).into_drawing_area();
+    let plot_h = ((f64::from(plot_w) * (y1 - y0) / (x1 - x0)) as u32).clamp(420, 1400);
+    let side_w = 400u32;
+    let root = BitMapBackend::new(path, (plot_w + 40 + side_w, plot_h + 60)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let (main, bar) = root.split_horizontally(plot_w + 40);
+    let (main, side) = root.split_horizontally(plot_w + 40);
+    let (zoom_area, lower) = side.split_vertically(side_w);
+    let (legend_area, bar) = lower.split_horizontally(side_w - 130);
     let vmax = runs
         .iter()
         .map(|r| r.summary.mid_max_m)
         .fold(0.05, f64::max);
-    let mut chart = ChartBuilder::on(&main)
-        .caption(
-            format!(
-                "{} — midpoint path coloured by |cross-track error|",
-                runs.iter()
-                    .map(|r| r.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(" vs ")
-            ),
-            ("sans-serif", 18),
-        )
-        .margin(8)
-        .x_label_area_size(30)
-        .y_label_area_size(40)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .light_line_style(WHITE)
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    for side in [-half, half] {
-        chart
-            .draw_series(LineSeries::new(
-                edge(side),
-                RGBColor(120, 120, 120).stroke_width(1),
-            ))
-            .map_err(|e| err(e.to_string()))?;
-    }
-    chart
-        .draw_series(LineSeries::new(
-            centre.clone(),
-            RGBColor(190, 190, 190).stroke_width(1),
-        ))
-        .map_err(|e| err(e.to_string()))?;
     let colour = |e: f64| {
         let t = (e.abs() / vmax).clamp(0.0, 1.0);
         ViridisRGB::get_color(t)
     };
-    for (k, r) in runs.iter().enumerate() {
-        let pts: Vec<(f64, f64, f64)> = r
-            .samples
-            .iter()
-            .map(|s| {
-                let (sy, cy) = s.yaw_deg.to_radians().sin_cos();
-                (s.x_m + cy, s.y_m + sy, s.mid_m)
-            })
-            .collect();
-        // A run's own colour edges its path, so that overlapping runs stay apart.
-        let own = RUN_COLOURS[k % 4];
+    let paths: Vec<Vec<(f64, f64, f64)>> = runs.iter().map(|r| midpoint_path(r)).collect();
+    // Draws the track and every run into a chart over the given ranges.
+    let draw = |area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+                caption: String,
+                (xa, xb, ya, yb): (f64, f64, f64, f64),
+                with_error: bool|
+     -> Result<()> {
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 17))
+            .margin(8)
+            .x_label_area_size(34)
+            .y_label_area_size(44)
+            .build_cartesian_2d(xa..xb, ya..yb)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for e in &edges {
+            chart
+                .draw_series(LineSeries::new(
+                    e.clone(),
+                    RGBColor(120, 120, 120).stroke_width(1),
+                ))
+                .map_err(|e| err(e.to_string()))?;
+        }
         chart
             .draw_series(LineSeries::new(
-                pts.iter().map(|p| (p.0, p.1)),
-                own.stroke_width(7),
+                centre.clone(),
+                RGBColor(190, 190, 190).stroke_width(1),
             ))
-            .map_err(|e| err(e.to_string()))?
-            .label(format!("{} ({})", r.name, r.controller))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], own.stroke_width(7)));
-        chart
-            .draw_series(pts.windows(2).map(|w| {
-                PathElement::new(
-                    vec![(w[0].0, w[0].1), (w[1].0, w[1].1)],
-                    colour(w[1].2).stroke_width(3),
-                )
-            }))
             .map_err(|e| err(e.to_string()))?;
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font(("sans-serif", 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    // Colour bar.
+        for (k, pts) in paths.iter().enumerate() {
+            // The run's own colour edges its path, so that overlapping runs stay apart; the
+            // error's colour runs along its middle.
+            let own = RUN_COLOURS[k % 4];
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().map(|p| (p.0, p.1)),
+                    own.stroke_width(if with_error { 7 } else { 3 }),
+                ))
+                .map_err(|e| err(e.to_string()))?;
+            if with_error {
+                chart
+                    .draw_series(pts.windows(2).map(|w| {
+                        PathElement::new(
+                            vec![(w[0].0, w[0].1), (w[1].0, w[1].1)],
+                            colour(w[1].2).stroke_width(3),
+                        )
+                    }))
+                    .map_err(|e| err(e.to_string()))?;
+            }
+        }
+        Ok(())
+    };
+    draw(
+        &main,
+        format!(
+            "{}: midpoint paths, coloured by |cross-track error|",
+            runs.iter()
+                .map(|r| r.name.as_str())
+                .collect::<Vec<_>>()
+                .join(" vs ")
+        ),
+        (x0, x1, y0, y1),
+        true,
+    )?;
+    // The zoom: 12 m around the largest error of any run.
+    let worst = paths
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|p| p.2.is_finite())
+        .max_by(|a, b| a.2.abs().total_cmp(&b.2.abs()))
+        .unwrap_or((0.0, 0.0, 0.0));
+    let z = 6.0;
+    draw(
+        &zoom_area,
+        format!(
+            "zoom: 12 m around the largest error ({:.2} m)",
+            worst.2.abs()
+        ),
+        (worst.0 - z, worst.0 + z, worst.1 - z, worst.1 + z),
+        false,
+    )?;
+    let entries: Vec<(String, RGBColor)> = runs
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            (
+                format!(
+                    "{} ({}), max {:.2} m",
+                    r.name, r.controller, r.summary.mid_max_m
+                ),
+                RUN_COLOURS[k % 4],
+            )
+        })
+        .collect();
+    side_legend(&legend_area.margin(20, 0, 0, 0), &entries, &err)?;
     let mut cb = ChartBuilder::on(&bar)
-        .margin_top(40)
+        .margin_top(20)
         .margin_bottom(40)
-        .y_label_area_size(50)
+        .margin_right(30)
+        .y_label_area_size(70)
         .build_cartesian_2d(0.0..1.0, 0.0..vmax)
         .map_err(|e| err(e.to_string()))?;
     cb.configure_mesh()
@@ -517,68 +581,69 @@ fn trajectory_png(runs: &[&SimRun], path: &Path) -> Result<()> {
     root.present().map_err(|e| err(e.to_string()))
 }
 
-/// The commanded road-wheel angle over frames for the runs compared (as the paper's Figure 6).
+/// The commanded road-wheel angle over simulated time, seconds, for the runs compared (as the
+/// paper's Figure 6), with the legend beside.
 fn steering_png(runs: &[&SimRun], path: &Path) -> Result<()> {
     crate::plot::register_font();
     let err = plot(path);
-    let root = BitMapBackend::new(path, (1000, 420)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1240, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let frames = runs
+    let (main, legend) = root.split_horizontally(1000);
+    let series: Vec<Vec<(f64, f64)>> = runs
         .iter()
-        .map(|r| r.records.len())
-        .max()
-        .unwrap_or(1)
-        .max(2);
-    let lim = runs
+        .map(|r| {
+            r.samples
+                .iter()
+                .zip(&r.records)
+                .map(|(s, x)| (s.time_s, x.command_deg))
+                .collect()
+        })
+        .collect();
+    let t_end = series
         .iter()
-        .flat_map(|r| r.records.iter().map(|x| x.command_deg.abs()))
+        .filter_map(|s| s.last().map(|p| p.0))
+        .fold(1.0, f64::max);
+    let lim = series
+        .iter()
+        .flatten()
+        .map(|p| p.1.abs())
         .fold(1.0, f64::max)
         * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "steering angle — {}",
-                runs.iter()
-                    .map(|r| format!(
-                        "{} (fluctuation {:.3} deg)",
-                        r.name, r.summary.steer_fluctuation_deg
-                    ))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            ("sans-serif", 18),
-        )
+    let mut chart = ChartBuilder::on(&main)
+        .caption("steering command", ("sans-serif", 18))
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(50)
-        .build_cartesian_2d(0..frames, -lim..lim)
+        .build_cartesian_2d(0.0..t_end, -lim..lim)
         .map_err(|e| err(e.to_string()))?;
     chart
         .configure_mesh()
-        .x_desc("frame")
+        .x_desc("time (s)")
         .y_desc("road-wheel angle (deg, > 0 left)")
         .draw()
         .map_err(|e| err(e.to_string()))?;
-    for (k, r) in runs.iter().enumerate() {
-        let c = RUN_COLOURS[k % 4];
+    for (k, s) in series.iter().enumerate() {
         chart
             .draw_series(LineSeries::new(
-                r.records
-                    .iter()
-                    .enumerate()
-                    .map(|(i, x)| (i, x.command_deg)),
-                c.stroke_width(2),
+                s.iter().copied(),
+                RUN_COLOURS[k % 4].stroke_width(2),
             ))
-            .map_err(|e| err(e.to_string()))?
-            .label(format!("{} ({})", r.name, r.controller))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            .map_err(|e| err(e.to_string()))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
+    let entries: Vec<(String, RGBColor)> = runs
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            (
+                format!(
+                    "{} ({}), fluct. {:.3} deg",
+                    r.name, r.controller, r.summary.steer_fluctuation_deg
+                ),
+                RUN_COLOURS[k % 4],
+            )
+        })
+        .collect();
+    side_legend(&legend.margin(40, 0, 0, 0), &entries, &err)?;
     root.present().map_err(|e| err(e.to_string()))
 }
 

@@ -109,7 +109,8 @@ fn image_size(width_px: u32, height_px: u32) -> Result<(), Problem> {
 impl MountedCamera {
     /// Checks the numbers: finite, a height of (0, 50] m, positions within 100 m, yaw and
     /// pitch within 90 deg, half fields of view in (0, 90) deg that see some ground, and an
-    /// image of 2..=4096 pixels a side.
+    /// image of 2..=4096 pixels a side, and a mask whose polygons have 3 or more points near the
+    /// image.
     ///
     /// # Errors
     /// The first value out of range, with its field.
@@ -152,6 +153,7 @@ impl MountedCamera {
             }
         }
         image_size(c.width_px, c.height_px)?;
+        check_mask(&c.mask, c.width_px, c.height_px)?;
         if c.pitch_deg + c.half_fov_v_deg <= 0.0 {
             return Err(Problem::new(
                 vec![Seg::Field("pitch_deg")],
@@ -166,13 +168,14 @@ impl MountedCamera {
 }
 
 impl HomographyCamera {
-    /// Checks the numbers: an image of 2..=4096 pixels a side and exactly four finite
-    /// points of each kind.
+    /// Checks the numbers: an image of 2..=4096 pixels a side, exactly four finite points of
+    /// each kind, and a mask whose polygons have 3 or more points near the image.
     ///
     /// # Errors
     /// The first value out of range, with its field.
     pub fn check(&self) -> Result<(), Problem> {
         image_size(self.width_px, self.height_px)?;
+        check_mask(&self.mask, self.width_px, self.height_px)?;
         for (name, points) in [
             ("image_points", &self.image_points),
             ("ground_points", &self.ground_points),
@@ -197,8 +200,54 @@ impl HomographyCamera {
     }
 }
 
+/// Image regions of a camera that show no road (the car's hood, the dark border outside the
+/// lens): polygons of `(u, v)` image points, pixels; a pixel inside any of them (even-odd rule)
+/// is no evidence of a line, and its edge is no edge of the view ([`crate::ipm::BirdsEye`]).
+pub type ImageMask = Vec<Vec<(f64, f64)>>;
+
+/// Checks a mask of a `width` x `height` image: each polygon has at least 3 points, each
+/// finite and within one image size of the image (a polygon may reach past the border to
+/// cover it). Paths are relative to the camera (`mask[0][2]`).
+fn check_mask(mask: &ImageMask, width: u32, height: u32) -> Result<(), Problem> {
+    let (w, h) = (f64::from(width), f64::from(height));
+    for (k, polygon) in mask.iter().enumerate() {
+        if polygon.len() < 3 {
+            return Err(Problem::new(
+                vec![Seg::Field("mask"), Seg::Index(k)],
+                format!("a polygon needs at least 3 points, got {}", polygon.len()),
+            ));
+        }
+        for (j, &(u, v)) in polygon.iter().enumerate() {
+            if !((-w..=2.0 * w).contains(&u) && (-h..=2.0 * h).contains(&v)) {
+                return Err(Problem::new(
+                    vec![Seg::Field("mask"), Seg::Index(k), Seg::Index(j)],
+                    format!(
+                        "must be finite and within one image size of the {width}x{height} image, got ({u}, {v})"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether `(u, v)` lies inside any polygon of `mask` (even-odd rule).
+fn in_mask(mask: &ImageMask, u: f64, v: f64) -> bool {
+    mask.iter().any(|poly| {
+        let mut inside = false;
+        let n = poly.len();
+        for k in 0..n {
+            let ((u0, v0), (u1, v1)) = (poly[k], poly[(k + 1) % n]);
+            if (v0 > v) != (v1 > v) && u < u0 + (u1 - u0) * (v - v0) / (v1 - v0) {
+                inside = !inside;
+            }
+        }
+        inside
+    })
+}
+
 /// A camera mounted as the paper describes it (degrees and metres, as written in RON).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MountedCamera {
     /// Lateral position d, metres (W frame x).
@@ -219,6 +268,9 @@ pub struct MountedCamera {
     pub width_px: u32,
     /// Image height R_v, pixels.
     pub height_px: u32,
+    /// Regions that show no road ([`ImageMask`]); none by default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mask: ImageMask,
 }
 
 /// A camera known only by where four image points lie on the ground.
@@ -233,6 +285,9 @@ pub struct HomographyCamera {
     pub image_points: Vec<(f64, f64)>,
     /// The same four points on the ground, `(x, y)` metres in the W frame.
     pub ground_points: Vec<(f64, f64)>,
+    /// Regions that show no road ([`ImageMask`]); none by default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mask: ImageMask,
 }
 
 /// A camera description, as `cameras/*.ron` write it.
@@ -342,6 +397,15 @@ impl Camera {
         }
     }
 
+    /// Whether image point `(u, v)` (pixels) lies in the camera's mask: it shows no road.
+    #[must_use]
+    pub fn masked(&self, u: f64, v: f64) -> bool {
+        match self {
+            Self::Mounted { config, .. } => in_mask(&config.mask, u, v),
+            Self::Homography { config, .. } => in_mask(&config.mask, u, v),
+        }
+    }
+
     /// Image size `(width, height)` in pixels.
     #[must_use]
     pub fn size(&self) -> (u32, u32) {
@@ -443,6 +507,7 @@ mod tests {
             half_fov_v_deg: 22.5,
             width_px: 320,
             height_px: 240,
+            mask: Vec::new(),
         }))
         .expect("valid camera")
     }
@@ -522,6 +587,7 @@ mod tests {
             height_px: 240,
             image_points: px.to_vec(),
             ground_points: ground.to_vec(),
+            mask: Vec::new(),
         }))
         .expect("homography");
         for (u, v) in px {
@@ -534,6 +600,7 @@ mod tests {
             height_px: 240,
             image_points: vec![(0.0, 0.0), (1.0, 1.0), (2.0, 2.0), (3.0, 3.0)],
             ground_points: ground.to_vec(),
+            mask: Vec::new(),
         }));
         assert!(e.is_err());
     }

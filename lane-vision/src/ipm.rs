@@ -142,6 +142,14 @@ impl BirdsEyeConfig {
 /// Marks a view pixel that sees nothing of the image.
 const INVALID: u32 = u32::MAX;
 
+/// [`BirdsEye::valid`] of a pixel that sees the road.
+pub const VALID: u8 = 255;
+
+/// [`BirdsEye::valid`] of a pixel that sees the camera's mask (its hood): in the image, but no
+/// evidence of a line, and no edge of the view either (the votes' ridge test does not take it
+/// as background, nor the view's edge beside it).
+pub const MASKED: u8 = 1;
+
 /// The remap table of one camera and view.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BirdsEye {
@@ -190,7 +198,8 @@ impl BirdsEye {
         let mut weight = vec![(0u16, 0u16); width * height * taps];
         let mut valid = Gray::new(width, height);
         let horizon = camera.horizon_row();
-        let tap = |x: f64, y: f64| -> Option<(u32, (u16, u16))> {
+        // The source pixel, its weights and whether the camera's mask covers it.
+        let tap = |x: f64, y: f64| -> Option<(u32, (u16, u16), bool)> {
             let (u, v) = camera.ground_to_pixel(x, y)?;
             if !(u >= 0.0 && v >= 0.0 && u <= (sw - 1) as f64 && v <= (sh - 1) as f64) {
                 return None;
@@ -208,6 +217,7 @@ impl BirdsEye {
                     ((u - u0 as f64) * 256.0).round() as u16,
                     ((v - v0 as f64) * 256.0).round() as u16,
                 ),
+                camera.masked(u, v),
             ))
         };
         for row in 0..height {
@@ -215,18 +225,24 @@ impl BirdsEye {
                 let k = row * width + col;
                 // Sample (i, j) at the centre of its sub-square; one sample is the pixel centre.
                 // Row 0 is the far edge: forward is up in the view.
+                let mut masked = false;
                 let all = (0..taps).all(|t| {
                     let (i, j) = ((t % s) as f64, (t / s) as f64);
                     let x = c.left_m + (col as f64 + (i + 0.5) / s as f64) * c.m_per_px;
                     let y = c.far_m - (row as f64 + (j + 0.5) / s as f64) * c.m_per_px;
-                    tap(x, y).is_some_and(|(i, w)| {
+                    tap(x, y).is_some_and(|(i, w, m)| {
                         index[k * taps + t] = i;
                         weight[k * taps + t] = w;
+                        masked |= m;
                         true
                     })
                 });
                 if all {
-                    valid.data[k] = 255;
+                    valid.data[k] = if masked {
+                        MASKED
+                    } else {
+                        VALID
+                    };
                 } else {
                     index[k * taps..(k + 1) * taps].fill(INVALID);
                 }
@@ -257,7 +273,8 @@ impl BirdsEye {
         (self.width, self.height)
     }
 
-    /// 255 where the view sees the image, 0 elsewhere.
+    /// [`VALID`] where the view sees the road, [`MASKED`] where it sees the camera's mask, 0
+    /// where it sees nothing of the image.
     #[must_use]
     pub fn valid(&self) -> &Gray {
         &self.valid

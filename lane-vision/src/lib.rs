@@ -52,6 +52,13 @@ pub struct LaneMeasurement {
     /// or, when it was seen in too few windows, the best-seen other line through its offset.
     #[serde(default)]
     pub line: u32,
+    /// How much evidence the values rest on, 0..=1: the share of the sliding windows that saw
+    /// the line and agree with its fit (the consensus's support where the pipeline uses one).
+    /// 0 when `lost`; 1 when every window agrees. A controller may hold or slow down below a
+    /// threshold of its own. A record written before the field existed reads as 0 (no evidence
+    /// recorded).
+    #[serde(default)]
+    pub confidence: f64,
 }
 
 impl LaneMeasurement {
@@ -68,6 +75,7 @@ impl LaneMeasurement {
             residual_m: 0.0,
             lost: false,
             line: 0,
+            confidence: 1.0,
         }
     }
 }

@@ -13,7 +13,9 @@ use crate::color::{channels, ChannelTables};
 use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
 use crate::span::{Problem, Seg};
-use crate::track::{fit, vote, LineFit, LineTracker, Ridge, Thresholds, WindowConfig, MAX_DEGREE};
+use crate::track::{
+    fit, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds, WindowConfig, MAX_DEGREE,
+};
 use crate::LaneMeasurement;
 
 /// A painted line the pipeline tracks.
@@ -303,6 +305,7 @@ impl LanePipeline {
                 residual_m: 0.0,
                 lost: true,
                 line: 0,
+                confidence: 0.0,
             },
             camera,
             config,
@@ -459,6 +462,11 @@ impl LanePipeline {
             tracker.track(&self.retry_votes, &self.view, windows, min_vote);
         }
         for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
+            if let Some(c) = &windows.consensus {
+                *slot =
+                    tracker.consensus_fit(k, self.config.degree, c, windows.measurement_noise_m);
+                continue;
+            }
             *slot = fit(tracker, k, self.config.degree);
             if let Some(max_m) = windows.outlier_m {
                 // At most all but the two windows a line needs.
@@ -472,6 +480,9 @@ impl LanePipeline {
                     *slot = fit(tracker, k, self.config.degree);
                 }
             }
+        }
+        if let Some(c) = self.config.windows.consensus {
+            self.choose_lines(&c);
         }
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;
@@ -541,6 +552,7 @@ impl LanePipeline {
                     residual_m: f.residual_m,
                     lost: false,
                     line: source as u32,
+                    confidence: (f.windows_seen as f64 / f64::from(bands)).clamp(0.0, 1.0),
                 };
                 if [m.eod_m, m.eoa_deg, m.curvature_per_m, m.residual_m]
                     .iter()
@@ -567,7 +579,75 @@ impl LanePipeline {
             windows_seen: 0,
             windows_total: bands,
             lost: true,
+            confidence: 0.0,
             ..self.last
+        }
+    }
+
+    /// The ego lines of [`Consensus`]: each line's fit must lie on its start position's side of
+    /// the vehicle within the lateral range at the view's near edge and head within the angle
+    /// limit, or it is dropped (`lost`) and its line searched for afresh. A line that crossed
+    /// under the vehicle into the other side's range (a lane change) becomes that side's inner
+    /// line, unless that one already has a nearer plausible fit.
+    fn choose_lines(&mut self, c: &Consensus) {
+        let near = self.config.birdseye.near_m;
+        let (lo, hi) = c.lateral_m;
+        let side = |x: f64| {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        };
+        let n = self.fits.len();
+        // Per line: Ok(()) plausible, Err(Some(x)) crossed to the other side at x, Err(None) not
+        // plausible.
+        let mut verdicts = [Ok(()); MAX_LINES];
+        for (k, verdict) in verdicts.iter_mut().enumerate().take(n) {
+            let Some(f) = self.fits[k] else { continue };
+            let s = side(self.config.lines[k].start_x_m);
+            let x = f.x_at(near);
+            let heading_deg = f.slope_at(near).atan().to_degrees().abs();
+            *verdict = if !x.is_finite() || heading_deg > c.max_heading_deg {
+                Err(None)
+            } else if s == 0.0 {
+                if x.abs() <= hi { Ok(()) } else { Err(None) }
+            } else if (lo..=hi).contains(&(s * x)) {
+                Ok(())
+            } else if (lo..=hi).contains(&(-s * x)) {
+                Err(Some(x))
+            } else {
+                Err(None)
+            };
+        }
+        for k in 0..n {
+            let Err(crossed) = verdicts[k] else { continue };
+            let f = self.fits[k].take();
+            self.trackers[k].reset();
+            let (Some(f), Some(x)) = (f, crossed) else {
+                continue;
+            };
+            // The inner line of the other side takes it over.
+            let other = (0..n)
+                .filter(|&j| side(self.config.lines[j].start_x_m) == side(x))
+                .min_by(|&a, &b| {
+                    let (xa, xb) = (
+                        self.config.lines[a].start_x_m.abs(),
+                        self.config.lines[b].start_x_m.abs(),
+                    );
+                    xa.total_cmp(&xb)
+                });
+            let Some(j) = other else { continue };
+            let keeps_own = verdicts[j].is_ok()
+                && self.fits[j].is_some_and(|g| g.x_at(near).abs() <= x.abs());
+            if keeps_own {
+                continue;
+            }
+            self.trackers[j].reseed(&|y| f.x_at(y), self.config.windows.measurement_noise_m);
+            self.fits[j] = Some(LineFit { line: j, ..f });
+            verdicts[j] = Ok(());
         }
     }
 }

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::within;
 use crate::image::Gray;
-use crate::ipm::BirdsEye;
+use crate::ipm::{BirdsEye, VALID};
 use crate::span::{Problem, Seg};
 
 /// Thresholds of the three channels and the vote needed.
@@ -88,7 +88,7 @@ impl Thresholds {
 }
 
 /// The vote image: per pixel, how many channels are at or above their threshold (0..=3), 0
-/// where the view is invalid.
+/// where the view is not [`VALID`] (outside the image or in the camera's mask).
 pub fn vote(
     lab_b: &Gray,
     hsv_v: &Gray,
@@ -110,7 +110,7 @@ pub fn vote(
             .zip(&valid.data);
         for (o, (((&b, &v), &l), &ok)) in out.data.iter_mut().zip(ins) {
             let votes = u8::from(b >= t.lab_b) + u8::from(v >= t.hsv_v) + u8::from(l >= t.hls_l);
-            *o = if ok == 0 { 0 } else { votes };
+            *o = if ok == VALID { votes } else { 0 };
         }
         return;
     }
@@ -168,7 +168,7 @@ pub fn vote(
             .zip(valid_all(up))
             .zip(valid_all(down));
         for (v, ((((&a, &b), &cc), &d), &e)) in dst.iter_mut().zip(valids) {
-            if a == 0 || b == 0 || cc == 0 || d == 0 || e == 0 {
+            if [a, b, cc, d, e].iter().any(|&x| x != VALID) {
                 *v = REDO;
             }
         }
@@ -194,7 +194,7 @@ fn ridge_vote_at(
     k: usize,
 ) -> u8 {
     let (only, w, n) = (r.only, lab_b.width, lab_b.data.len());
-    if valid.data[k] == 0 {
+    if valid.data[k] != VALID {
         return 0;
     }
     let mut v = if only {
@@ -207,7 +207,9 @@ fn ridge_vote_at(
     let x = k % w;
     // Across x, and across y for lines that run obliquely (a tight turn seen from
     // above): a ridge either way. A background pixel outside the view does not count,
-    // so that a line running along the view's edge still votes from its inner side.
+    // so that a line running along the view's edge still votes from its inner side; one in
+    // the camera's mask is no background and no edge: that side fails (a mask's edge is not
+    // a line's).
     let dy = o * w;
     let at = |i: Option<usize>| i.filter(|&i| valid.data[i] != 0);
     let sides = [
@@ -222,10 +224,9 @@ fn ridge_vote_at(
             let m = c.data[k];
             let above = |pair: [Option<usize>; 2]| {
                 pair.iter().any(Option::is_some)
-                    && pair
-                        .iter()
-                        .flatten()
-                        .all(|&i| m >= c.data[i].saturating_add(r.min_contrast))
+                    && pair.iter().flatten().all(|&i| {
+                        valid.data[i] == VALID && m >= c.data[i].saturating_add(r.min_contrast)
+                    })
             };
             (only || m < thr) && (above([sides[0], sides[1]]) || above([sides[2], sides[3]]))
         };
@@ -281,6 +282,96 @@ pub struct WindowConfig {
     /// (the default): every seen window counts.
     #[serde(default)]
     pub outlier_m: Option<f64>,
+    /// The robust lane model ([`Consensus`]): a consensus fit of the windows, curvature only
+    /// with enough support, unseen windows decaying onto the fit, and lines chosen by their
+    /// place beside the vehicle instead of a band around their start positions. `None` (the
+    /// default): the paper's least-squares fit of every seen window (with `outlier_m` and
+    /// `anchor_m` if set).
+    #[serde(default)]
+    pub consensus: Option<Consensus>,
+}
+
+/// The robust lane model of [`WindowConfig::consensus`].
+///
+/// Each frame the windows that saw the line are fitted by consensus: every pair of them
+/// proposes a straight line, the one that most windows (weighted by their pixels) lie within
+/// `inlier_m` of wins, and it is refitted on those windows by least squares; the others are
+/// outliers (a hood reflection, a car's edge) and do not count as seen. A curve (degree 2 or
+/// more) replaces the straight line only when at least `curve_min_windows` windows spanning at
+/// least `curve_min_span_m` lie within `inlier_m` of it and it explains more of them than the
+/// straight line (or the same ones markedly better), and only after `curve_frames` frames in a
+/// row say so (as many say it off again), so that a curve does not flicker on and off or loop
+/// through three windows. Windows that did not see the line move `decay` of the way onto the
+/// fit each frame and lose as much of their rate, instead of drifting on it.
+///
+/// A line with a start position left (right) of the vehicle is searched for on that side only,
+/// `lateral_m.0` to `lateral_m.1` from the vehicle's axis, at the strongest evidence nearest
+/// the vehicle; its fit must stay on that side within that range at the view's near edge, and
+/// head within `max_heading_deg` of the vehicle, or it is `lost` (and searched for afresh).
+/// A line that crosses under the vehicle to the other side (a lane change) is handed over to
+/// the line on that side ([`crate::LanePipeline`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Consensus {
+    /// A window this close to a candidate line (metres, across) supports it.
+    pub inlier_m: f64,
+    /// Windows a curve needs in its support.
+    pub curve_min_windows: usize,
+    /// Distance ahead the curve's support must span, metres.
+    pub curve_min_span_m: f64,
+    /// Frames in a row that switch the curve on or off (1: no hysteresis).
+    pub curve_frames: usize,
+    /// Share (0..=1) of the way onto the fit an unseen window moves each frame.
+    pub decay: f64,
+    /// Nearest and farthest lateral distance from the vehicle's axis of a line's fit at the
+    /// view's near edge, metres (both >= 0).
+    pub lateral_m: (f64, f64),
+    /// Largest angle of a line's fit to the vehicle's heading at the view's near edge, degrees.
+    pub max_heading_deg: f64,
+}
+
+impl Consensus {
+    /// Checks the numbers: distances finite in (0, 100] m (the nearest lateral distance may be
+    /// 0 and must not exceed the farthest), at least 3 windows and 1 frame for a curve, a decay
+    /// in [0, 1] and a heading in (0, 90) deg. Paths are relative to the consensus.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        let at = |name| vec![Seg::Field(name)];
+        for (name, v) in [
+            ("inlier_m", self.inlier_m),
+            ("curve_min_span_m", self.curve_min_span_m),
+        ] {
+            if !(v > 0.0 && v <= 100.0) {
+                return Err(Problem::new(at(name), format!("must lie in (0, 100] m, got {v}")));
+            }
+        }
+        if self.curve_min_windows < 3 {
+            return Err(Problem::new(
+                at("curve_min_windows"),
+                format!("a curve needs at least 3 windows, got {}", self.curve_min_windows),
+            ));
+        }
+        if self.curve_frames < 1 {
+            return Err(Problem::new(at("curve_frames"), "must be at least 1 frame, got 0"));
+        }
+        within("decay", self.decay, 0.0, 1.0)?;
+        let (near, far) = self.lateral_m;
+        if !(near >= 0.0 && near <= far && far <= 100.0) {
+            return Err(Problem::new(
+                at("lateral_m"),
+                format!("must be (near, far) with 0 <= near <= far <= 100 m, got ({near}, {far})"),
+            ));
+        }
+        if !(self.max_heading_deg > 0.0 && self.max_heading_deg < 90.0) {
+            return Err(Problem::new(
+                at("max_heading_deg"),
+                format!("must lie in (0, 90) deg, got {}", self.max_heading_deg),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for WindowConfig {
@@ -299,6 +390,7 @@ impl Default for WindowConfig {
             anchor_m: None,
             peak_m: None,
             outlier_m: None,
+            consensus: None,
         }
     }
 }
@@ -353,6 +445,18 @@ impl WindowConfig {
             ("search_m", self.search_m),
         ] {
             within(name, v, 0.0, 100.0)?;
+        }
+        if let Some(c) = &self.consensus {
+            c.check().map_err(|p| p.under(&at("consensus")))?;
+            if c.curve_min_windows > self.bands {
+                return Err(Problem::new(
+                    vec![Seg::Field("consensus"), Seg::Field("curve_min_windows")],
+                    format!(
+                        "needs at most the {} bands, got {}",
+                        self.bands, c.curve_min_windows
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -428,6 +532,12 @@ pub struct LineTracker {
     unseen_frames: usize,
     /// Vote sums per column of one window (reused).
     columns: Vec<f64>,
+    /// Whether the fit is curved ([`Consensus`]'s hysteresis).
+    curve_on: bool,
+    /// Frames in a row whose evidence disagreed with `curve_on`.
+    curve_streak: usize,
+    /// Whether a consensus fit was made since the line was last started up.
+    fitted_before: bool,
 }
 
 impl LineTracker {
@@ -441,7 +551,16 @@ impl LineTracker {
             windows: Vec::with_capacity(bands),
             unseen_frames: 0,
             columns: Vec::new(),
+            curve_on: false,
+            curve_streak: 0,
+            fitted_before: false,
         }
+    }
+
+    /// The start position: where start-up looks for the line, metres (W frame x).
+    #[must_use]
+    pub fn start_x_m(&self) -> f64 {
+        self.start_x_m
     }
 
     /// The windows of the last frame, nearest first.
@@ -472,6 +591,9 @@ impl LineTracker {
     pub fn restart(&mut self, unseen_frames: usize) {
         self.filters.iter_mut().for_each(|f| *f = None);
         self.unseen_frames = unseen_frames;
+        self.curve_on = false;
+        self.curve_streak = 0;
+        self.fitted_before = false;
     }
 
     /// Places every window on `x_at(y)` (metres at distance `y`) with a fresh filter: a line
@@ -530,6 +652,8 @@ impl LineTracker {
         }
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
+        // Where start-up puts a window chain without a filter (found once a frame).
+        let mut startup: Option<StartLine> = None;
         for band in 0..bands {
             // Band 0 is the nearest, at the bottom of the view.
             let r1 = h as f64 - band as f64 * band_h;
@@ -542,24 +666,13 @@ impl LineTracker {
                     f.x
                 }
                 None => match last_seen {
-                    Some((b, x)) => x + rate_along * (band - b) as f64,
-                    None => {
-                        // Start-up: the peak of the column histogram of the lower half, near
-                        // the line's start position.
-                        let lo = col_of(self.start_x_m - cfg.search_m).max(0.0) as usize;
-                        let hi = (col_of(self.start_x_m + cfg.search_m).max(0.0) as usize)
-                            .min(w.saturating_sub(1));
-                        let mut best = (0usize, self.start_x_m);
-                        for c in lo..=hi {
-                            let n = (h / 2..h)
-                                .filter(|&r| votes.data[r * w + c] >= min_vote)
-                                .count();
-                            if n > best.0 {
-                                best = (n, view.config().left_m + (c as f64 + 0.5) * m);
-                            }
-                        }
-                        best.1
-                    }
+                    // The robust model follows the start-up's line, slant and all.
+                    Some((b, x)) if cfg.consensus.is_none() => x + rate_along * (band - b) as f64,
+                    _ => startup
+                        .get_or_insert_with(|| {
+                            start_up(votes, view, cfg, self.start_x_m, min_vote)
+                        })
+                        .x_at(y_m),
                 },
             };
             // An oblique line crosses the band over its height times its slope: the window
@@ -671,6 +784,153 @@ impl LineTracker {
     }
 }
 
+/// Steepest start-up line, metres across per metre ahead: about 3 deg off the vehicle's heading.
+const MAX_START_SLOPE: f64 = 0.05;
+
+/// A straight line where start-up puts a line's windows: `x = x_m + slope * (y - y_m)`, metres
+/// (W frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StartLine {
+    x_m: f64,
+    y_m: f64,
+    slope: f64,
+}
+
+impl StartLine {
+    fn x_at(&self, y: f64) -> f64 {
+        self.x_m + self.slope * (y - self.y_m)
+    }
+}
+
+/// Where start-up puts a line's windows. Without [`WindowConfig::consensus`], the strongest
+/// column of the view's lower half within `search_m` of `start_x_m` (the paper's histogram),
+/// straight ahead. With it, every straight line on the start position's side of the vehicle
+/// (between the consensus's lateral distances over the view's depth, heading up to
+/// [`MAX_START_SLOPE`] off the vehicle's) is a candidate, scored by the rows in which it has a
+/// line pixel within 0.1 m; of the candidates that are the best of their neighbours (0.1 m either
+/// side) and score at least half the side's best, the one nearest the start position: a strong
+/// line where the ego lane's is expected, not the car ahead, nor a fence or kerb beyond it. A line seen slanted (an imperfect
+/// homography makes parallel lines converge) is then one candidate, not a smear.
+fn start_up(
+    votes: &Gray,
+    view: &BirdsEye,
+    cfg: &WindowConfig,
+    start_x_m: f64,
+    min_vote: u8,
+) -> StartLine {
+    let (w, h) = (votes.width, votes.height);
+    let vc = view.config();
+    let m = vc.m_per_px;
+    let col_of = |x: f64| (x - vc.left_m) / m - 0.5;
+    let x_of = |c: usize| vc.left_m + (c as f64 + 0.5) * m;
+    let straight = |x_m: f64| StartLine {
+        x_m,
+        y_m: vc.near_m,
+        slope: 0.0,
+    };
+    let side = if start_x_m > 0.0 {
+        1.0
+    } else if start_x_m < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    match cfg.consensus {
+        Some(c) if side != 0.0 && w > 0 && h > 0 => {
+            let (near, far) = c.lateral_m;
+            let (a, b) = (side * near, side * far);
+            let lo = col_of(a.min(b)).ceil().max(0.0) as usize;
+            let hi = (col_of(a.max(b)).floor().max(0.0) as usize).min(w - 1);
+            if lo > hi {
+                return straight(start_x_m);
+            }
+            let depth = (vc.far_m - vc.near_m).max(m);
+            let strip = ((0.1 / m).round() as isize).max(1);
+            // Slopes a strip apart at the far edge, up to 0.05 m/m (3 deg).
+            let step = (2.0 * strip as f64 * m / depth).max(1e-3);
+            let n_slopes = (MAX_START_SLOPE / step).floor() as isize;
+            let (range_lo, range_hi) = (a.min(b), a.max(b));
+            // Every fourth row (about 1 200 pixels a candidate at most).
+            let row_step = 4;
+            // The rows in which the line has a line pixel within the strip: a line crossing
+            // others or a textured fence slantwise scores a row per crossing, a line along it
+            // most rows. A line that leaves its side's range within the view is no candidate.
+            let score = |x0: f64, slope: f64| -> usize {
+                let x_far = x0 + slope * depth;
+                if !(range_lo..=range_hi).contains(&x_far) {
+                    return 0;
+                }
+                let mut n = 0;
+                for r in (0..h).step_by(row_step) {
+                    let y = vc.far_m - (r as f64 + 0.5) * m;
+                    let c = col_of(x0 + slope * (y - vc.near_m)).round() as isize;
+                    let hit = ((c - strip).max(0)..=(c + strip).min(w as isize - 1))
+                        .any(|cc| votes.data[r * w + cc as usize] >= min_vote);
+                    n += usize::from(hit);
+                }
+                n
+            };
+            // Per start column, the best slope (a fixed pass per column: nothing stored).
+            let best_at = |col: usize| -> (usize, f64) {
+                let x0 = x_of(col);
+                (-n_slopes..=n_slopes)
+                    .map(|k| {
+                        let slope = k as f64 * step;
+                        (score(x0, slope), slope)
+                    })
+                    .fold((0, 0.0), |acc, v| if v.0 > acc.0 { v } else { acc })
+            };
+            let mut top = 0usize;
+            for col in lo..=hi {
+                top = top.max(best_at(col).0);
+            }
+            let floor = cfg.min_pixels.max(top.div_ceil(2)).max(1);
+            let reach = strip as usize;
+            let mut chosen: Option<(f64, StartLine)> = None;
+            for col in lo..=hi {
+                let (v, slope) = best_at(col);
+                if v < floor {
+                    continue;
+                }
+                let neighbours = (col.saturating_sub(reach)..=(col + reach).min(w - 1))
+                    .filter(|&cc| cc != col)
+                    .all(|cc| best_at(cc).0 <= v);
+                let d = (x_of(col) - start_x_m).abs();
+                if neighbours && chosen.is_none_or(|(best, _)| d < best) {
+                    let line = StartLine {
+                        x_m: x_of(col),
+                        y_m: vc.near_m,
+                        slope,
+                    };
+                    chosen = Some((d, line));
+                }
+            }
+            if let Some((_, line)) = chosen {
+                return line;
+            }
+            straight(start_x_m)
+        }
+        _ => {
+            let count = |c: usize| {
+                (h / 2..h)
+                    .filter(|&r| votes.data[r * w + c] >= min_vote)
+                    .count()
+            };
+            let lo = col_of(start_x_m - cfg.search_m).max(0.0) as usize;
+            let hi =
+                (col_of(start_x_m + cfg.search_m).max(0.0) as usize).min(w.saturating_sub(1));
+            let mut best = (0usize, start_x_m);
+            for col in lo..=hi {
+                let n = count(col);
+                if n > best.0 {
+                    best = (n, x_of(col));
+                }
+            }
+            straight(best.1)
+        }
+    }
+}
+
 /// Highest polynomial degree of a fit.
 pub const MAX_DEGREE: usize = 3;
 
@@ -735,13 +995,26 @@ impl LineFit {
 /// normal equations in a fixed-size nalgebra matrix, so that no frame allocates.
 #[must_use]
 pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit> {
-    let seen = || tracker.windows().iter().filter(|w| w.seen);
+    let ws = tracker.windows();
+    let mut used = [false; MAX_BANDS];
+    for (u, w) in used.iter_mut().zip(ws) {
+        *u = w.seen;
+    }
+    fit_windows(ws, &used, line, degree)
+}
+
+/// [`fit`] through the windows `used` marks (any of them, seen or not).
+fn fit_windows(ws: &[Window], used: &[bool], line: usize, degree: usize) -> Option<LineFit> {
+    let seen = || ws.iter().zip(used).filter(|(_, &u)| u).map(|(w, _)| w);
     let n = seen().count();
     if n < 2 {
         return None;
     }
     let degree = degree.clamp(1, MAX_DEGREE).min(n - 1);
     let total: f64 = seen().map(|w| w.pixels as f64).sum();
+    if total <= 0.0 {
+        return None;
+    }
     let y0 = seen().map(|w| w.pixels as f64 * w.y_m).sum::<f64>() / total;
     let spread = (seen()
         .map(|w| w.pixels as f64 * (w.y_m - y0).powi(2))
@@ -768,7 +1041,6 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
     }
     let c = ata.lu().solve(&atb)?;
     let coefficients = [c[0], c[1], c[2], c[3]];
-    let ws = tracker.windows();
     let half_band = if ws.len() >= 2 {
         0.5 * (ws[1].y_m - ws[0].y_m).abs()
     } else {
@@ -793,6 +1065,179 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
         .sum();
     result.residual_m = (ss / total).sqrt();
     Some(result)
+}
+
+/// The windows within `inlier_m` of `x_at`, among those `candidates` marks: (marks, their
+/// pixels, the pixel-weighted sum of their squared distances).
+fn support(
+    ws: &[Window],
+    candidates: &[bool],
+    inlier_m: f64,
+    x_at: impl Fn(f64) -> f64,
+) -> ([bool; MAX_BANDS], f64, f64) {
+    let mut marks = [false; MAX_BANDS];
+    let (mut weight, mut ss) = (0.0, 0.0);
+    for ((m, w), &c) in marks.iter_mut().zip(ws).zip(candidates) {
+        let d = (w.x_m - x_at(w.y_m)).abs();
+        if c && d <= inlier_m {
+            *m = true;
+            weight += w.pixels as f64;
+            ss += w.pixels as f64 * d * d;
+        }
+    }
+    (marks, weight, ss)
+}
+
+/// Whether support `(weight, ss)` beats `best` (more pixels; of equal pixels, nearer).
+fn better(weight: f64, ss: f64, best: Option<(f64, f64)>) -> bool {
+    best.is_none_or(|(bw, bss)| weight > bw + 1e-9 || (weight > bw - 1e-9 && ss < bss))
+}
+
+/// The extent ahead of the windows `marks` marks, metres.
+fn span_m(ws: &[Window], marks: &[bool]) -> f64 {
+    let ys = || ws.iter().zip(marks).filter(|(_, &m)| m).map(|(w, _)| w.y_m);
+    ys().fold(f64::NEG_INFINITY, f64::max) - ys().fold(f64::INFINITY, f64::min)
+}
+
+/// How many windows `marks` marks.
+fn count(marks: &[bool]) -> usize {
+    marks.iter().filter(|&&m| m).count()
+}
+
+impl LineTracker {
+    /// The fit of [`Consensus`]: a straight consensus line of the seen windows, a curve of
+    /// `degree` (2..=3) in its place only when enough windows over enough distance support it
+    /// (with the hysteresis over frames), refitted by least squares on its support. Windows
+    /// outside the support no longer count as seen this frame and restart on the fit; windows
+    /// that did not see the line move `decay` of the way onto it. `None` when fewer than two
+    /// windows saw the line.
+    pub fn consensus_fit(
+        &mut self,
+        line: usize,
+        degree: usize,
+        c: &Consensus,
+        measurement_noise_m: f64,
+    ) -> Option<LineFit> {
+        let ws = &self.windows;
+        let mut seen = [false; MAX_BANDS];
+        for (s, w) in seen.iter_mut().zip(ws) {
+            *s = w.seen;
+        }
+        let idx = || (0..ws.len()).filter(|&k| ws[k].seen);
+        // Straight: every pair proposes a line.
+        let mut best: Option<(f64, f64)> = None;
+        let mut marks = [false; MAX_BANDS];
+        for i in idx() {
+            for j in idx().filter(|&j| j > i) {
+                let (a, b) = (ws[i], ws[j]);
+                if (b.y_m - a.y_m).abs() < 1e-9 {
+                    continue;
+                }
+                let slope = (b.x_m - a.x_m) / (b.y_m - a.y_m);
+                let (m, wt, ss) = support(ws, &seen, c.inlier_m, |y| a.x_m + slope * (y - a.y_m));
+                if better(wt, ss, best) {
+                    best = Some((wt, ss));
+                    marks = m;
+                }
+            }
+        }
+        best?;
+        // Refitted on its support, whose support is taken again once.
+        let mut straight = fit_windows(ws, &marks, line, 1)?;
+        let (m, _, _) = support(ws, &seen, c.inlier_m, |y| straight.x_at(y));
+        if count(&m) >= 2 {
+            marks = m;
+            straight = fit_windows(ws, &marks, line, 1)?;
+        }
+        let straight_marks = marks;
+        // A curve: every triple proposes a parabola, when there could be enough support.
+        let mut curve: Option<(LineFit, [bool; MAX_BANDS])> = None;
+        if degree >= 2 && count(&seen) >= c.curve_min_windows {
+            let mut best: Option<(f64, f64)> = None;
+            let mut cmarks = [false; MAX_BANDS];
+            for i in idx() {
+                for j in idx().filter(|&j| j > i) {
+                    for k in idx().filter(|&k| k > j) {
+                        // The parabola through the three window centres (Lagrange's form).
+                        let (a, b, d) = (ws[i], ws[j], ws[k]);
+                        let (ab, ad, bd) = (a.y_m - b.y_m, a.y_m - d.y_m, b.y_m - d.y_m);
+                        if ab.abs() < 1e-9 || ad.abs() < 1e-9 || bd.abs() < 1e-9 {
+                            continue;
+                        }
+                        let p = |y: f64| {
+                            a.x_m * (y - b.y_m) * (y - d.y_m) / (ab * ad)
+                                - b.x_m * (y - a.y_m) * (y - d.y_m) / (ab * bd)
+                                + d.x_m * (y - a.y_m) * (y - b.y_m) / (ad * bd)
+                        };
+                        let (m, wt, ss) = support(ws, &seen, c.inlier_m, p);
+                        if better(wt, ss, best) {
+                            best = Some((wt, ss));
+                            cmarks = m;
+                        }
+                    }
+                }
+            }
+            if count(&cmarks) >= c.curve_min_windows {
+                if let Some(f) = fit_windows(ws, &cmarks, line, degree) {
+                    let (m, _, _) = support(ws, &seen, c.inlier_m, |y| f.x_at(y));
+                    let f = if count(&m) >= c.curve_min_windows {
+                        cmarks = m;
+                        fit_windows(ws, &cmarks, line, degree).unwrap_or(f)
+                    } else {
+                        f
+                    };
+                    curve = Some((f, cmarks));
+                }
+            }
+        }
+        // The curve is supported when it holds enough windows over enough distance and explains
+        // more of them than the straight line, or the straight line's own windows markedly
+        // better (a gentle bend that stays within `inlier_m` of a straight line).
+        let wants_curve = curve.as_ref().is_some_and(|(f, m)| {
+            let n = count(m);
+            let straight_n = count(&straight_marks);
+            n >= c.curve_min_windows
+                && span_m(ws, m) >= c.curve_min_span_m
+                && (n > straight_n || (n == straight_n && f.residual_m < 0.5 * straight.residual_m))
+        });
+        if !self.fitted_before {
+            // No history to hold against: the evidence decides.
+            self.curve_on = wants_curve;
+            self.curve_streak = 0;
+        } else if wants_curve == self.curve_on {
+            self.curve_streak = 0;
+        } else {
+            self.curve_streak += 1;
+            if self.curve_streak >= c.curve_frames {
+                self.curve_on = wants_curve;
+                self.curve_streak = 0;
+            }
+        }
+        let (chosen, marks) = match curve {
+            Some((f, m)) if self.curve_on => (f, m),
+            _ => (straight, straight_marks),
+        };
+        self.fitted_before = true;
+        let keep = 1.0 - c.decay;
+        for (k, w) in self.windows.iter_mut().enumerate() {
+            let on_fit = chosen.x_at(w.y_m);
+            if w.seen && !marks[k] {
+                // An outlier: not this line; its filter restarts on the fit.
+                w.seen = false;
+                w.x_m = on_fit;
+                if let Some(f) = self.filters.get_mut(k) {
+                    *f = Some(Kalman::new(on_fit, measurement_noise_m));
+                }
+            } else if !w.seen {
+                if let Some(Some(f)) = self.filters.get_mut(k) {
+                    f.x += c.decay * (on_fit - f.x);
+                    f.rate *= keep;
+                    w.x_m = f.x;
+                }
+            }
+        }
+        Some(chosen)
+    }
 }
 
 #[cfg(test)]

@@ -84,10 +84,16 @@ impl Score {
         }
     }
 
-    /// The target: at least 90% of the labelled ego lines matched.
+    /// Mean TuSimple accuracy of the labelled ego lines (rows right of all rows scored).
+    fn accuracy(&self) -> f64 {
+        self.accuracy_sum / self.labels.max(1) as f64
+    }
+
+    /// The target: at least 90% of the labelled ego lines matched and a mean accuracy
+    /// of at least 0.90.
     fn assert_target(&self, name: &str) {
         assert!(
-            self.matched as f64 >= 0.9 * self.labels as f64,
+            self.matched as f64 >= 0.9 * self.labels as f64 && self.accuracy() >= 0.9,
             "{}",
             self.line(name)
         );
@@ -100,7 +106,7 @@ impl Score {
             self.matched,
             self.labels,
             100.0 * self.matched as f64 / self.labels.max(1) as f64,
-            self.accuracy_sum / self.labels.max(1) as f64,
+            self.accuracy(),
             self.predictions - self.matched.min(self.predictions),
             self.labels - self.matched
         )
@@ -135,9 +141,38 @@ fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<
         .collect()
 }
 
+/// A labelled set scored in its two parts: `tune`, the frames the settings were chosen on, and
+/// `validate`, frames no setting was chosen on.
+#[derive(Debug, Default)]
+struct Split {
+    tune: Score,
+    validate: Score,
+}
+
+impl Split {
+    /// Prints both parts; asserts the target on the validation part and that the two parts'
+    /// accuracies lie within 0.05 of each other (settings that only fit the tuning frames
+    /// show as a gap).
+    fn report_and_assert(&self, name: &str) {
+        println!("{}", self.tune.line(&format!("{name} tuning part")));
+        println!("{}", self.validate.line(&format!("{name} validation part")));
+        self.validate.assert_target(&format!("{name} validation part"));
+        let gap = (self.tune.accuracy() - self.validate.accuracy()).abs();
+        assert!(
+            gap <= 0.05,
+            "{name}: tuning {:.3} and validation {:.3} differ by {gap:.3}",
+            self.tune.accuracy(),
+            self.validate.accuracy()
+        );
+    }
+}
+
+/// The last CULane frame of the tuning part: frames 00000-01320 tune, 01350-02670 validate.
+const CULANE_LAST_TUNING_FRAME: u32 = 1320;
+
 /// The CULane sequence through `culane.ron` and `culane-pipeline.ron`, in order (the filters
-/// carry over), scored at rows 330..480.
-fn culane_score() -> Score {
+/// carry over), scored at rows 330..480, split at [`CULANE_LAST_TUNING_FRAME`].
+fn culane_score() -> Split {
     let dir = data().join("culane-seq");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("culane")
@@ -147,7 +182,7 @@ fn culane_score() -> Score {
     files.sort();
     let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
     let mut p = pipeline("culane.ron", "culane-pipeline.ron");
-    let mut score = Score::default();
+    let mut split = Split::default();
     for f in &files {
         let img = Rgb::load(f).expect("image");
         let preds = predictions(&mut p, &img, &rows);
@@ -173,18 +208,30 @@ fn culane_score() -> Score {
         if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {
             debug_dump(&p, Path::new(&dir), f, &preds, &labels, &rows);
         }
-        score.add(&preds, &labels, &rows, 1.0);
+        let frame: u32 = f
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .and_then(|s| s.parse().ok())
+            .expect("frames are named by number");
+        let part = if frame <= CULANE_LAST_TUNING_FRAME {
+            &mut split.tune
+        } else {
+            &mut split.validate
+        };
+        let before = part.matched;
+        part.add(&preds, &labels, &rows, 1.0);
+        if std::env::var_os("VPT_REAL_FRAMES").is_some() {
+            // For a person tuning: each frame's matched lines.
+            println!("{}: {}/{}", f.display(), part.matched - before, labels.len());
+        }
     }
-    println!("{}", score.line("CULane"));
-    assert!(score.labels > 50);
-    score
+    assert!(split.tune.labels > 50 && split.validate.labels > 50);
+    split
 }
 
 #[test]
 fn culane_sequence_reaches_the_target() {
-    // 142 of 156 when the settings were written (141 needed); neighbouring settings give 124 to
-    // 142 (README), so a change anywhere in the pipeline can move this by a few lines.
-    culane_score().assert_target("CULane");
+    culane_score().report_and_assert("CULane");
 }
 
 /// For a person tuning: the vote image with the windows (seen 255, predicted 128) and the
@@ -230,8 +277,13 @@ fn debug_dump(
         c.save_png(&dir.join(format!("{name}-eq{k}.png")))
             .expect("png");
     }
+    let windows: Vec<Vec<(f64, f64, bool)>> = p
+        .trackers()
+        .iter()
+        .map(|t| t.windows().iter().map(|w| (w.x_m, w.y_m, w.seen)).collect())
+        .collect();
     let json = serde_json::json!({ "preds": preds, "labels": labels, "rows": rows,
-        "frame": frame.to_string_lossy() });
+        "frame": frame.to_string_lossy(), "windows": windows });
     std::fs::write(dir.join(format!("{name}.json")), json.to_string()).expect("json");
 }
 
@@ -274,14 +326,19 @@ fn ego_lines(lanes: &[Vec<Option<f64>>], rows: &[f64], centre_px: f64) -> Vec<Ve
     left.into_iter().chain(right).cloned().collect()
 }
 
-/// The ten TuSimple frames, each a fresh start, scored on the full-resolution labels.
-fn tusimple_score() -> Score {
+/// The TuSimple clip the settings were chosen on (and `tusimple.ron` calibrated on, frame
+/// 33600): its 4 frames are the tuning part, the 6 frames of clip 0313-2 the validation part.
+const TUSIMPLE_TUNING_CLIP: &str = "clips/0313-1/";
+
+/// The ten TuSimple frames, each a fresh start, scored on the full-resolution labels, split by
+/// clip ([`TUSIMPLE_TUNING_CLIP`]).
+fn tusimple_score() -> Split {
     // Scored as the official script does, on the full-resolution labels (20 px tolerance):
     // predictions at the 512x288 rows, scaled by 2.5.
     let dir = data().join("tusimple");
     let text =
         std::fs::read_to_string(dir.join("label_data_fullres_1280x720.json")).expect("labels");
-    let mut score = Score::default();
+    let mut split = Split::default();
     for line in text.lines().filter(|l| !l.trim().is_empty()) {
         let v: serde_json::Value = serde_json::from_str(line).expect("JSON");
         let rows: Vec<f64> = v["h_samples"]
@@ -318,19 +375,21 @@ fn tusimple_score() -> Score {
                 .join(v["raw_file"].as_str().expect("raw_file"));
             debug_dump(&p, Path::new(&dir), &frame, &preds, &small_labels, &small);
         }
-        score.add(&preds, &labels, &rows, 2.5);
+        let raw = v["raw_file"].as_str().expect("raw_file");
+        let part = if raw.starts_with(TUSIMPLE_TUNING_CLIP) {
+            &mut split.tune
+        } else {
+            &mut split.validate
+        };
+        part.add(&preds, &labels, &rows, 2.5);
     }
-    println!("{}", score.line("TuSimple"));
-    assert!(score.labels >= 18);
-    score
+    assert!(split.tune.labels >= 8 && split.validate.labels >= 12);
+    split
 }
 
 #[test]
 fn tusimple_frames_reach_the_target() {
-    // 18 of 20 when the settings were written (18 needed): the second search at a lower
-    // contrast finds the Botts' dots of 14900 and 8260; neighbouring settings give 15 to 18
-    // (README), so this margin is thin too.
-    tusimple_score().assert_target("TuSimple");
+    tusimple_score().report_and_assert("TuSimple");
 }
 
 #[test]

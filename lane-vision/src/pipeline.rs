@@ -14,7 +14,7 @@ use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    fit, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds, WindowConfig, MAX_DEGREE,
+    coverage, fit, start_up, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds, WindowConfig, MAX_DEGREE,
 };
 use crate::LaneMeasurement;
 
@@ -96,6 +96,10 @@ impl Default for PipelineConfig {
         }
     }
 }
+
+/// How many times better seen ([`crate::track`]'s coverage) a candidate line must be than the
+/// tracked one to take its place under [`Consensus`].
+const SWITCH_RATIO: f64 = 1.5;
 
 /// Most lines a pipeline may track.
 pub const MAX_LINES: usize = 16;
@@ -463,8 +467,30 @@ impl LanePipeline {
         }
         for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
             if let Some(c) = &windows.consensus {
-                *slot =
-                    tracker.consensus_fit(k, self.config.degree, c, windows.measurement_noise_m);
+                let noise = windows.measurement_noise_m;
+                *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
+                // The tracked line against the best candidate where it is expected: a
+                // candidate seen along clearly more of the view than the tracked line (a chain
+                // caught on a shadow's stripes, a line lost in a 1 m jump between frames) takes
+                // its place; the tracked one keeps it otherwise (persistence).
+                let start_x = tracker.start_x_m();
+                if start_x != 0.0 {
+                    let candidate = start_up(&self.votes, &self.view, windows, start_x, min_vote);
+                    let near = self.view.config().near_m;
+                    let seen = |x_at: &dyn Fn(f64) -> f64| {
+                        coverage(&self.votes, &self.view, min_vote, x_at)
+                    };
+                    let challenger = seen(&|y| candidate.x_at(y));
+                    let holder = slot.map_or(0, |f| seen(&|y| f.x_at(y)));
+                    let elsewhere = slot.is_none_or(|f| {
+                        (f.x_at(near) - candidate.x_at(near)).abs() > 0.5 * windows.width_m
+                    });
+                    if elsewhere && challenger as f64 > SWITCH_RATIO * holder as f64 {
+                        tracker.reset();
+                        tracker.track(&self.votes, &self.view, windows, min_vote);
+                        *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
+                    }
+                }
                 continue;
             }
             *slot = fit(tracker, k, self.config.degree);

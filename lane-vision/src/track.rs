@@ -784,20 +784,46 @@ impl LineTracker {
     }
 }
 
+/// Rows of the view sampled by [`coverage`]: every fourth.
+const COVERAGE_ROW_STEP: usize = 4;
+
+/// How well a line `x_at(y)` (metres) is seen in `votes`: of every fourth row of the view, the
+/// rows with a line pixel within 0.1 m of it. A line crossing others or a textured fence
+/// slantwise scores a row per crossing; paint along it, most rows (a dashed line, half).
+pub(crate) fn coverage(votes: &Gray, view: &BirdsEye, min_vote: u8, x_at: impl Fn(f64) -> f64) -> usize {
+    let (w, h) = (votes.width, votes.height);
+    let vc = view.config();
+    let m = vc.m_per_px;
+    let strip = ((0.1 / m).round() as isize).max(1);
+    let mut n = 0;
+    for r in (0..h).step_by(COVERAGE_ROW_STEP) {
+        let y = vc.far_m - (r as f64 + 0.5) * m;
+        let c = ((x_at(y) - vc.left_m) / m - 0.5).round();
+        if !c.is_finite() {
+            continue;
+        }
+        let c = c as isize;
+        let hit = ((c - strip).max(0)..=(c + strip).min(w as isize - 1))
+            .any(|cc| votes.data[r * w + cc as usize] >= min_vote);
+        n += usize::from(hit);
+    }
+    n
+}
+
 /// Steepest start-up line, metres across per metre ahead: about 3 deg off the vehicle's heading.
 const MAX_START_SLOPE: f64 = 0.05;
 
 /// A straight line where start-up puts a line's windows: `x = x_m + slope * (y - y_m)`, metres
 /// (W frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct StartLine {
+pub(crate) struct StartLine {
     x_m: f64,
     y_m: f64,
     slope: f64,
 }
 
 impl StartLine {
-    fn x_at(&self, y: f64) -> f64 {
+    pub(crate) fn x_at(&self, y: f64) -> f64 {
         self.x_m + self.slope * (y - self.y_m)
     }
 }
@@ -811,7 +837,7 @@ impl StartLine {
 /// side) and score at least half the side's best, the one nearest the start position: a strong
 /// line where the ego lane's is expected, not the car ahead, nor a fence or kerb beyond it. A line seen slanted (an imperfect
 /// homography makes parallel lines converge) is then one candidate, not a smear.
-fn start_up(
+pub(crate) fn start_up(
     votes: &Gray,
     view: &BirdsEye,
     cfg: &WindowConfig,
@@ -850,25 +876,13 @@ fn start_up(
             let step = (2.0 * strip as f64 * m / depth).max(1e-3);
             let n_slopes = (MAX_START_SLOPE / step).floor() as isize;
             let (range_lo, range_hi) = (a.min(b), a.max(b));
-            // Every fourth row (about 1 200 pixels a candidate at most).
-            let row_step = 4;
-            // The rows in which the line has a line pixel within the strip: a line crossing
-            // others or a textured fence slantwise scores a row per crossing, a line along it
-            // most rows. A line that leaves its side's range within the view is no candidate.
+            // A line that leaves its side's range within the view is no candidate.
             let score = |x0: f64, slope: f64| -> usize {
                 let x_far = x0 + slope * depth;
                 if !(range_lo..=range_hi).contains(&x_far) {
                     return 0;
                 }
-                let mut n = 0;
-                for r in (0..h).step_by(row_step) {
-                    let y = vc.far_m - (r as f64 + 0.5) * m;
-                    let c = col_of(x0 + slope * (y - vc.near_m)).round() as isize;
-                    let hit = ((c - strip).max(0)..=(c + strip).min(w as isize - 1))
-                        .any(|cc| votes.data[r * w + cc as usize] >= min_vote);
-                    n += usize::from(hit);
-                }
-                n
+                coverage(votes, view, min_vote, |y| x0 + slope * (y - vc.near_m))
             };
             // Per start column, the best slope (a fixed pass per column: nothing stored).
             let best_at = |col: usize| -> (usize, f64) {

@@ -441,7 +441,9 @@ impl LanePipeline {
             .ridge
             .and_then(|r| r.retry_contrast.map(|c| (r, c)));
         let mut retry_votes_made = false;
-        for tracker in &mut self.trackers {
+        // Which lines were found in the retry's votes (their candidates are judged there too).
+        let mut retried = [false; MAX_LINES];
+        for (k, tracker) in self.trackers.iter_mut().enumerate() {
             let (fresh, unseen) = (tracker.is_fresh(), tracker.unseen_frames());
             tracker.track(&self.votes, &self.view, windows, min_vote);
             let Some((ridge, contrast)) = retry else {
@@ -464,6 +466,7 @@ impl LanePipeline {
             }
             tracker.restart(unseen);
             tracker.track(&self.retry_votes, &self.view, windows, min_vote);
+            retried[k] = true;
         }
         for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
             if let Some(c) = &windows.consensus {
@@ -475,11 +478,15 @@ impl LanePipeline {
                 // its place; the tracked one keeps it otherwise (persistence).
                 let start_x = tracker.start_x_m();
                 if start_x != 0.0 {
-                    let candidate = start_up(&self.votes, &self.view, windows, start_x, min_vote);
-                    let near = self.view.config().near_m;
-                    let seen = |x_at: &dyn Fn(f64) -> f64| {
-                        coverage(&self.votes, &self.view, min_vote, x_at)
+                    let votes = if retried[k] {
+                        &self.retry_votes
+                    } else {
+                        &self.votes
                     };
+                    let candidate = start_up(votes, &self.view, windows, start_x, min_vote);
+                    let near = self.view.config().near_m;
+                    let seen =
+                        |x_at: &dyn Fn(f64) -> f64| coverage(votes, &self.view, min_vote, x_at);
                     let challenger = seen(&|y| candidate.x_at(y));
                     let holder = slot.map_or(0, |f| seen(&|y| f.x_at(y)));
                     let elsewhere = slot.is_none_or(|f| {
@@ -487,7 +494,7 @@ impl LanePipeline {
                     });
                     if elsewhere && challenger as f64 > SWITCH_RATIO * holder as f64 {
                         tracker.reset();
-                        tracker.track(&self.votes, &self.view, windows, min_vote);
+                        tracker.track(votes, &self.view, windows, min_vote);
                         *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
                     }
                 }

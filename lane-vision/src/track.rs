@@ -810,6 +810,10 @@ pub(crate) fn coverage(votes: &Gray, view: &BirdsEye, min_vote: u8, x_at: impl F
     n
 }
 
+/// Standard deviation of the start-up's prior on a line's place around its start position,
+/// metres.
+const START_PRIOR_M: f64 = 0.6;
+
 /// Steepest start-up line, metres across per metre ahead: about 3 deg off the vehicle's heading.
 const MAX_START_SLOPE: f64 = 0.05;
 
@@ -909,7 +913,8 @@ pub(crate) fn start_up(
                 let neighbours = (col.saturating_sub(reach)..=(col + reach).min(w - 1))
                     .filter(|&cc| cc != col)
                     .all(|cc| best_at(cc).0 <= v);
-                let d = (x_of(col) - start_x_m).abs();
+                let off = (x_of(col) - start_x_m) / START_PRIOR_M;
+                let d = -(v as f64) * (-0.5 * off * off).exp();
                 if neighbours && chosen.is_none_or(|(best, _)| d < best) {
                     let line = StartLine {
                         x_m: x_of(col),

@@ -381,7 +381,11 @@ fn tusimple_score() -> Split {
         } else {
             &mut split.validate
         };
+        let before = part.matched;
         part.add(&preds, &labels, &rows, 2.5);
+        if std::env::var_os("VPT_REAL_FRAMES").is_some() {
+            println!("{raw}: {}/{}", part.matched - before, labels.len());
+        }
     }
     assert!(split.tune.labels >= 8 && split.validate.labels >= 12);
     split

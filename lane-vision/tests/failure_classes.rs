@@ -1,0 +1,289 @@
+//! The failure classes of issue 13, drawn through the CULane camera (`cameras/culane.ron`) and
+//! run through its shipped pipeline (`cameras/culane-pipeline.ron`): an off-centre car, a lane
+//! change, a widening lane, a reflection in the hood, a curve seen in three windows and a faint
+//! line beside a bright kerb. In each, a line the pipeline reports is the line that is there,
+//! or it is `lost`; never a confident wrong line.
+//!
+//! Only the public API that predates the robust lane model is used, so that the same file
+//! shows what the pipeline did before it.
+
+use std::path::Path;
+
+use lane_vision::image::Rgb;
+use lane_vision::track::LineFit;
+use lane_vision::{Camera, LanePipeline, PipelineConfig};
+
+fn read(name: &str) -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras").join(name))
+        .expect("shipped file")
+}
+
+fn camera() -> Camera {
+    Camera::from_ron(&read("culane.ron"), "culane.ron").expect("camera")
+}
+
+fn pipeline() -> LanePipeline {
+    let cfg = PipelineConfig::from_ron(&read("culane-pipeline.ron"), "culane-pipeline.ron")
+        .expect("pipeline");
+    LanePipeline::new(camera(), cfg).expect("pipeline")
+}
+
+/// The hood of the CULane car in its images: below this polyline (pixels), drawn 8 px under
+/// the edge `culane.ron`'s mask traces, so that all of it lies in the mask.
+const HOOD: [(f64, f64); 14] = [
+    (240.0, 599.0),
+    (300.0, 563.0),
+    (400.0, 520.0),
+    (500.0, 490.0),
+    (600.0, 471.0),
+    (700.0, 460.0),
+    (800.0, 455.0),
+    (1000.0, 455.0),
+    (1100.0, 463.0),
+    (1200.0, 473.0),
+    (1300.0, 488.0),
+    (1400.0, 510.0),
+    (1500.0, 535.0),
+    (1640.0, 563.0),
+];
+
+fn in_hood(u: f64, v: f64) -> bool {
+    if u < HOOD[0].0 {
+        return v >= 590.0;
+    }
+    HOOD.windows(2).any(|s| {
+        let ((u0, v0), (u1, v1)) = (s[0], s[1]);
+        u >= u0 && u <= u1 && v >= v0 + (v1 - v0) * (u - u0) / (u1 - u0)
+    })
+}
+
+/// One painted line: centre `x(y)` metres, `width_m` wide, `grey` level, and painted where
+/// `painted(y)` (dashes).
+struct Paint<'a> {
+    x: &'a dyn Fn(f64) -> f64,
+    width_m: f64,
+    grey: u8,
+    painted: &'a dyn Fn(f64) -> bool,
+}
+
+fn solid(_: f64) -> bool {
+    true
+}
+
+/// A frame of the CULane camera: asphalt with a fixed texture, the `lines`, and the car's hood
+/// (dark green) in which `reflection(y)` (metres, at the ground point the pixel would see)
+/// draws a bright streak where the hood mirrors a line.
+fn frame(lines: &[Paint], reflection: Option<&dyn Fn(f64) -> f64>) -> Rgb {
+    let cam = camera();
+    let (w, h) = cam.size();
+    let (w, h) = (w as usize, h as usize);
+    let mut img = Rgb::new(w, h);
+    for v in 0..h {
+        for u in 0..w {
+            let k = 3 * (v * w + u);
+            let noise = ((u * 7919 + v * 104_729) % 23) as u8;
+            let ground = cam.pixel_to_ground(u as f64, v as f64);
+            let px = match ground {
+                _ if in_hood(u as f64, v as f64) => {
+                    let streak = reflection.zip(ground).is_some_and(|(r, (x, y))| {
+                        (x - r(y)).abs() < 0.1
+                    });
+                    if streak {
+                        [200, 220, 200]
+                    } else {
+                        [20 + noise / 2, 45 + noise / 2, 30 + noise / 2]
+                    }
+                }
+                None => [180, 180, 185],
+                Some((x, y)) => {
+                    let paint = lines
+                        .iter()
+                        .filter(|l| (l.painted)(y) && (x - (l.x)(y)).abs() < 0.5 * l.width_m)
+                        .map(|l| l.grey)
+                        .max();
+                    match paint {
+                        Some(g) => [g + noise / 2, g + noise / 2, g.saturating_sub(4) + noise / 2],
+                        None => [80 + noise, 80 + noise, 82 + noise],
+                    }
+                }
+            };
+            img.data[k..k + 3].copy_from_slice(&px);
+        }
+    }
+    img
+}
+
+/// A white line of 0.15 m at `x(y)`.
+fn white(x: &dyn Fn(f64) -> f64) -> Paint<'_> {
+    Paint {
+        x,
+        width_m: 0.15,
+        grey: 210,
+        painted: &solid,
+    }
+}
+
+/// The fit of line `name` (`left`, `right`) if the pipeline reports it: at least the 3
+/// windows the real-image scoring draws a line from.
+fn reported<'a>(p: &'a LanePipeline, name: &str) -> Option<&'a LineFit> {
+    let k = p.config().lines.iter().position(|l| l.name == name)?;
+    p.fits()[k].as_ref().filter(|f| f.windows_seen >= 3)
+}
+
+/// The worst lateral error of `fit` against `truth` over the view, metres.
+fn worst_error(p: &LanePipeline, fit: &LineFit, truth: &dyn Fn(f64) -> f64) -> f64 {
+    let v = p.view().config();
+    (0..=20)
+        .map(|k| v.near_m + (v.far_m - v.near_m) * f64::from(k) / 20.0)
+        .map(|y| (fit.x_at(y) - truth(y)).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn an_off_centre_car_keeps_both_lines() {
+    // The car drives 0.9 m left of its lane's centre: the lines lie at -0.975 m and 2.775 m,
+    // 0.9 m from where a centred car sees them.
+    let (left, right) = (|_: f64| -0.975, |_: f64| 2.775);
+    let img = frame(&[white(&left), white(&right)], None);
+    let mut p = pipeline();
+    for k in 0..4 {
+        p.process(&img).expect("frame");
+        for (name, truth) in [("left", &left as &dyn Fn(f64) -> f64), ("right", &right)] {
+            let f = reported(&p, name).unwrap_or_else(|| panic!("frame {k}: {name} lost"));
+            let e = worst_error(&p, f, truth);
+            assert!(e < 0.15, "frame {k}: {name} off by {e:.2} m: {f:?}");
+        }
+    }
+}
+
+#[test]
+fn a_lane_change_hands_the_line_over() {
+    // Lines every 3.75 m; the car moves right by 0.25 m a frame, over one whole lane: the
+    // right line passes under it (never exactly under its axis) and becomes the left one.
+    let mut p = pipeline();
+    let mut both = 0;
+    let steps = 15;
+    for k in 0..=steps {
+        let d = 3.75 * f64::from(k) / f64::from(steps);
+        let xs: Vec<f64> = [-5.625, -1.875, 1.875, 5.625, 9.375]
+            .iter()
+            .map(|x| x - d)
+            .collect();
+        let fs: Vec<Box<dyn Fn(f64) -> f64>> = xs
+            .iter()
+            .map(|&x| Box::new(move |_: f64| x) as Box<dyn Fn(f64) -> f64>)
+            .collect();
+        let paints: Vec<Paint> = fs.iter().map(|f| white(f.as_ref())).collect();
+        p.process(&frame(&paints, None)).expect("frame");
+        let ego_left = xs.iter().copied().filter(|&x| x < 0.0).fold(f64::MIN, f64::max);
+        let ego_right = xs.iter().copied().filter(|&x| x > 0.0).fold(f64::MAX, f64::min);
+        let mut found = 0;
+        for (name, want) in [("left", ego_left), ("right", ego_right)] {
+            if let Some(f) = reported(&p, name) {
+                // A line beside the car whose fit is another painted line (the neighbour
+                // lane's) is as wrong as one on the asphalt: only the ego line is right.
+                let e = worst_error(&p, f, &|_| want);
+                assert!(e < 0.2, "offset {d:.2} m: {name} at {:.2} m, the ego line at {want:.2} m", f.x_at(20.0));
+                found += 1;
+            }
+        }
+        if found == 2 {
+            both += 1;
+        }
+    }
+    assert!(both >= 12, "both ego lines in only {both} of {} frames", steps + 1);
+}
+
+#[test]
+fn a_widening_lane_keeps_its_right_line() {
+    // At a junction the right line moves out by 0.15 m a frame, to 1.2 m beyond its place.
+    let left = |_: f64| -1.875;
+    let mut p = pipeline();
+    for k in 0..=8 {
+        let x = 1.875 + 0.15 * f64::from(k);
+        let right = move |_: f64| x;
+        p.process(&frame(&[white(&left), white(&right)], None)).expect("frame");
+        let f = reported(&p, "right").unwrap_or_else(|| panic!("lost at {x:.2} m"));
+        let e = worst_error(&p, f, &right);
+        assert!(e < 0.15, "right line at {x:.2} m fitted {e:.2} m off: {f:?}");
+    }
+}
+
+#[test]
+fn a_reflection_in_the_hood_does_not_bend_the_line() {
+    // The hood mirrors the right line 0.15 m outside it, where the hood hides the road.
+    let (left, right) = (|_: f64| -1.875, |_: f64| 1.875);
+    let mirror = |_: f64| 2.025;
+    let img = frame(&[white(&left), white(&right)], Some(&mirror));
+    let mut p = pipeline();
+    for _ in 0..3 {
+        p.process(&img).expect("frame");
+    }
+    let f = reported(&p, "right").expect("right line");
+    let e = worst_error(&p, f, &right);
+    assert!(e < 0.05, "right line bent {e:.3} m towards the reflection: {f:?}");
+}
+
+#[test]
+fn a_curve_seen_in_three_windows_does_not_loop() {
+    // A gentle right curve (3 km radius) whose worn, wavy paint (+-6 cm) is visible over only
+    // the three nearest bands' ground, 11 m to 23 m.
+    let curve = |y: f64| 1.875 + (y - 11.0).powi(2) / 6000.0;
+    let wavy = move |y: f64| curve(y) + 0.06 * (y * std::f64::consts::TAU / 8.0).sin();
+    let near = |y: f64| y < 23.0;
+    let left = |_: f64| -1.875;
+    let right = Paint {
+        x: &wavy,
+        width_m: 0.15,
+        grey: 210,
+        painted: &near,
+    };
+    let mut p = pipeline();
+    for _ in 0..3 {
+        p.process(&frame(&[white(&left), right_ref(&right)], None))
+            .expect("frame");
+        if let Some(f) = reported(&p, "right") {
+            let e = worst_error(&p, f, &curve);
+            assert!(e < 0.6, "a fit through three windows is {e:.2} m off the curve: {f:?}");
+        }
+    }
+}
+
+/// The same paint again (a `Paint` is not `Clone`: it borrows closures).
+fn right_ref<'a>(p: &'a Paint<'a>) -> Paint<'a> {
+    Paint {
+        x: p.x,
+        width_m: p.width_m,
+        grey: p.grey,
+        painted: p.painted,
+    }
+}
+
+#[test]
+fn a_faint_line_beside_a_bright_kerb_is_the_line() {
+    // The right line is faint (a few grey levels over the asphalt's texture); a bright kerb
+    // runs 0.5 m beyond it. The ego line is the faint one.
+    let (left, right, kerb) = (|_: f64| -1.875, |_: f64| 1.875, |_: f64| 2.375);
+    let faint = Paint {
+        x: &right,
+        width_m: 0.15,
+        grey: 100,
+        painted: &solid,
+    };
+    let bright = Paint {
+        x: &kerb,
+        width_m: 0.15,
+        grey: 230,
+        painted: &solid,
+    };
+    let img = frame(&[white(&left), faint, bright], None);
+    let mut p = pipeline();
+    for k in 0..3 {
+        p.process(&img).expect("frame");
+        if let Some(f) = reported(&p, "right") {
+            let e = worst_error(&p, f, &right);
+            assert!(e < 0.15, "frame {k}: the right line fitted {e:.2} m off (on the kerb?): {f:?}");
+        }
+    }
+    assert!(reported(&p, "right").is_some(), "the faint line is found");
+}

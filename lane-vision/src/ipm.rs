@@ -238,11 +238,7 @@ impl BirdsEye {
                     })
                 });
                 if all {
-                    valid.data[k] = if masked {
-                        MASKED
-                    } else {
-                        VALID
-                    };
+                    valid.data[k] = if masked { MASKED } else { VALID };
                 } else {
                     index[k * taps..(k + 1) * taps].fill(INVALID);
                 }

@@ -14,7 +14,8 @@ use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, start_up, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds, WindowConfig, MAX_DEGREE,
+    coverage, fit, start_up, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds,
+    WindowConfig, MAX_DEGREE,
 };
 use crate::LaneMeasurement;
 
@@ -646,7 +647,11 @@ impl LanePipeline {
             *verdict = if !x.is_finite() || heading_deg > c.max_heading_deg {
                 Err(None)
             } else if s == 0.0 {
-                if x.abs() <= hi { Ok(()) } else { Err(None) }
+                if x.abs() <= hi {
+                    Ok(())
+                } else {
+                    Err(None)
+                }
             } else if (lo..=hi).contains(&(s * x)) {
                 Ok(())
             } else if (lo..=hi).contains(&(-s * x)) {
@@ -673,8 +678,8 @@ impl LanePipeline {
                     xa.total_cmp(&xb)
                 });
             let Some(j) = other else { continue };
-            let keeps_own = verdicts[j].is_ok()
-                && self.fits[j].is_some_and(|g| g.x_at(near).abs() <= x.abs());
+            let keeps_own =
+                verdicts[j].is_ok() && self.fits[j].is_some_and(|g| g.x_at(near).abs() <= x.abs());
             if keeps_own {
                 continue;
             }

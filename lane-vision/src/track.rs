@@ -344,17 +344,26 @@ impl Consensus {
             ("curve_min_span_m", self.curve_min_span_m),
         ] {
             if !(v > 0.0 && v <= 100.0) {
-                return Err(Problem::new(at(name), format!("must lie in (0, 100] m, got {v}")));
+                return Err(Problem::new(
+                    at(name),
+                    format!("must lie in (0, 100] m, got {v}"),
+                ));
             }
         }
         if self.curve_min_windows < 3 {
             return Err(Problem::new(
                 at("curve_min_windows"),
-                format!("a curve needs at least 3 windows, got {}", self.curve_min_windows),
+                format!(
+                    "a curve needs at least 3 windows, got {}",
+                    self.curve_min_windows
+                ),
             ));
         }
         if self.curve_frames < 1 {
-            return Err(Problem::new(at("curve_frames"), "must be at least 1 frame, got 0"));
+            return Err(Problem::new(
+                at("curve_frames"),
+                "must be at least 1 frame, got 0",
+            ));
         }
         within("decay", self.decay, 0.0, 1.0)?;
         let (near, far) = self.lateral_m;
@@ -669,9 +678,7 @@ impl LineTracker {
                     // The robust model follows the start-up's line, slant and all.
                     Some((b, x)) if cfg.consensus.is_none() => x + rate_along * (band - b) as f64,
                     _ => startup
-                        .get_or_insert_with(|| {
-                            start_up(votes, view, cfg, self.start_x_m, min_vote)
-                        })
+                        .get_or_insert_with(|| start_up(votes, view, cfg, self.start_x_m, min_vote))
                         .x_at(y_m),
                 },
             };
@@ -790,7 +797,12 @@ const COVERAGE_ROW_STEP: usize = 4;
 /// How well a line `x_at(y)` (metres) is seen in `votes`: of every fourth row of the view, the
 /// rows with a line pixel within 0.1 m of it. A line crossing others or a textured fence
 /// slantwise scores a row per crossing; paint along it, most rows (a dashed line, half).
-pub(crate) fn coverage(votes: &Gray, view: &BirdsEye, min_vote: u8, x_at: impl Fn(f64) -> f64) -> usize {
+pub(crate) fn coverage(
+    votes: &Gray,
+    view: &BirdsEye,
+    min_vote: u8,
+    x_at: impl Fn(f64) -> f64,
+) -> usize {
     let (w, h) = (votes.width, votes.height);
     let vc = view.config();
     let m = vc.m_per_px;
@@ -936,8 +948,7 @@ pub(crate) fn start_up(
                     .count()
             };
             let lo = col_of(start_x_m - cfg.search_m).max(0.0) as usize;
-            let hi =
-                (col_of(start_x_m + cfg.search_m).max(0.0) as usize).min(w.saturating_sub(1));
+            let hi = (col_of(start_x_m + cfg.search_m).max(0.0) as usize).min(w.saturating_sub(1));
             let mut best = (0usize, start_x_m);
             for col in lo..=hi {
                 let n = count(col);
@@ -1272,7 +1283,7 @@ mod tests {
         for r in 0..h {
             for x in 0..w {
                 c.data[r * w + x] = if (18..21).contains(&x) { paint } else { ground };
-                valid.data[r * w + x] = u8::from(x >= invalid);
+                valid.data[r * w + x] = if x >= invalid { VALID } else { 0 };
             }
         }
         (c, valid)
@@ -1367,6 +1378,43 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_mask_edge_is_no_view_edge() {
+        // Glare on the asphalt along the hood: a bright band 0.3 m wide beside the masked
+        // columns. Were the mask the view's edge, its pixels would pass the one-sided ridge
+        // test against the asphalt on their other side.
+        let (w, h) = (40, 20);
+        let mut c = Gray::new(w, h);
+        let mut valid = Gray::new(w, h);
+        for r in 0..h {
+            for x in 0..w {
+                c.data[r * w + x] = if (15..21).contains(&x) { 120 } else { 50 };
+                valid.data[r * w + x] = if x < 15 { crate::ipm::MASKED } else { VALID };
+            }
+        }
+        let v = votes(&c, &valid, Some(RIDGE));
+        for x in 0..21 {
+            assert_eq!(v.data[5 * w + x], 0, "column {x} votes");
+        }
+        // The same columns outside the image: the band's edge along the view's edge votes.
+        for r in 0..h {
+            for x in 0..15 {
+                valid.data[r * w + x] = 0;
+            }
+        }
+        let v = votes(&c, &valid, Some(RIDGE));
+        assert!((15..21).any(|x| v.data[5 * w + x] > 0));
+        // A line in the open still votes beside the mask.
+        for r in 0..h {
+            for x in 0..w {
+                c.data[r * w + x] = if (25..28).contains(&x) { 120 } else { 50 };
+                valid.data[r * w + x] = if x < 15 { crate::ipm::MASKED } else { VALID };
+            }
+        }
+        let v = votes(&c, &valid, Some(RIDGE));
+        assert_eq!(v.data[5 * w + 26], 3);
     }
 
     #[test]

@@ -14,8 +14,12 @@ use lane_vision::track::LineFit;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn read(name: &str) -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras").join(name))
-        .expect("shipped file")
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("cameras")
+            .join(name),
+    )
+    .expect("shipped file")
 }
 
 fn camera() -> Camera {
@@ -85,9 +89,9 @@ fn frame(lines: &[Paint], reflection: Option<&dyn Fn(f64) -> f64>) -> Rgb {
             let ground = cam.pixel_to_ground(u as f64, v as f64);
             let px = match ground {
                 _ if in_hood(u as f64, v as f64) => {
-                    let streak = reflection.zip(ground).is_some_and(|(r, (x, y))| {
-                        (x - r(y)).abs() < 0.1
-                    });
+                    let streak = reflection
+                        .zip(ground)
+                        .is_some_and(|(r, (x, y))| (x - r(y)).abs() < 0.1);
                     if streak {
                         [200, 220, 200]
                     } else {
@@ -102,7 +106,11 @@ fn frame(lines: &[Paint], reflection: Option<&dyn Fn(f64) -> f64>) -> Rgb {
                         .map(|l| l.grey)
                         .max();
                     match paint {
-                        Some(g) => [g + noise / 2, g + noise / 2, g.saturating_sub(4) + noise / 2],
+                        Some(g) => [
+                            g + noise / 2,
+                            g + noise / 2,
+                            g.saturating_sub(4) + noise / 2,
+                        ],
                         None => [80 + noise, 80 + noise, 82 + noise],
                     }
                 }
@@ -175,15 +183,27 @@ fn a_lane_change_hands_the_line_over() {
             .collect();
         let paints: Vec<Paint> = fs.iter().map(|f| white(f.as_ref())).collect();
         p.process(&frame(&paints, None)).expect("frame");
-        let ego_left = xs.iter().copied().filter(|&x| x < 0.0).fold(f64::MIN, f64::max);
-        let ego_right = xs.iter().copied().filter(|&x| x > 0.0).fold(f64::MAX, f64::min);
+        let ego_left = xs
+            .iter()
+            .copied()
+            .filter(|&x| x < 0.0)
+            .fold(f64::MIN, f64::max);
+        let ego_right = xs
+            .iter()
+            .copied()
+            .filter(|&x| x > 0.0)
+            .fold(f64::MAX, f64::min);
         let mut found = 0;
         for (name, want) in [("left", ego_left), ("right", ego_right)] {
             if let Some(f) = reported(&p, name) {
                 // A line beside the car whose fit is another painted line (the neighbour
                 // lane's) is as wrong as one on the asphalt: only the ego line is right.
                 let e = worst_error(&p, f, &|_| want);
-                assert!(e < 0.2, "offset {d:.2} m: {name} at {:.2} m, the ego line at {want:.2} m", f.x_at(20.0));
+                assert!(
+                    e < 0.2,
+                    "offset {d:.2} m: {name} at {:.2} m, the ego line at {want:.2} m",
+                    f.x_at(20.0)
+                );
                 found += 1;
             }
         }
@@ -191,7 +211,11 @@ fn a_lane_change_hands_the_line_over() {
             both += 1;
         }
     }
-    assert!(both >= 12, "both ego lines in only {both} of {} frames", steps + 1);
+    assert!(
+        both >= 12,
+        "both ego lines in only {both} of {} frames",
+        steps + 1
+    );
 }
 
 #[test]
@@ -202,10 +226,14 @@ fn a_widening_lane_keeps_its_right_line() {
     for k in 0..=8 {
         let x = 1.875 + 0.15 * f64::from(k);
         let right = move |_: f64| x;
-        p.process(&frame(&[white(&left), white(&right)], None)).expect("frame");
+        p.process(&frame(&[white(&left), white(&right)], None))
+            .expect("frame");
         let f = reported(&p, "right").unwrap_or_else(|| panic!("lost at {x:.2} m"));
         let e = worst_error(&p, f, &right);
-        assert!(e < 0.15, "right line at {x:.2} m fitted {e:.2} m off: {f:?}");
+        assert!(
+            e < 0.15,
+            "right line at {x:.2} m fitted {e:.2} m off: {f:?}"
+        );
     }
 }
 
@@ -221,7 +249,10 @@ fn a_reflection_in_the_hood_does_not_bend_the_line() {
     }
     let f = reported(&p, "right").expect("right line");
     let e = worst_error(&p, f, &right);
-    assert!(e < 0.05, "right line bent {e:.3} m towards the reflection: {f:?}");
+    assert!(
+        e < 0.05,
+        "right line bent {e:.3} m towards the reflection: {f:?}"
+    );
 }
 
 #[test]
@@ -244,7 +275,10 @@ fn a_curve_seen_in_three_windows_does_not_loop() {
             .expect("frame");
         if let Some(f) = reported(&p, "right") {
             let e = worst_error(&p, f, &curve);
-            assert!(e < 0.6, "a fit through three windows is {e:.2} m off the curve: {f:?}");
+            assert!(
+                e < 0.6,
+                "a fit through three windows is {e:.2} m off the curve: {f:?}"
+            );
         }
     }
 }
@@ -282,7 +316,10 @@ fn a_faint_line_beside_a_bright_kerb_is_the_line() {
         p.process(&img).expect("frame");
         if let Some(f) = reported(&p, "right") {
             let e = worst_error(&p, f, &right);
-            assert!(e < 0.15, "frame {k}: the right line fitted {e:.2} m off (on the kerb?): {f:?}");
+            assert!(
+                e < 0.15,
+                "frame {k}: the right line fitted {e:.2} m off (on the kerb?): {f:?}"
+            );
         }
     }
     assert!(reported(&p, "right").is_some(), "the faint line is found");

@@ -156,7 +156,8 @@ impl Split {
     fn report_and_assert(&self, name: &str) {
         println!("{}", self.tune.line(&format!("{name} tuning part")));
         println!("{}", self.validate.line(&format!("{name} validation part")));
-        self.validate.assert_target(&format!("{name} validation part"));
+        self.validate
+            .assert_target(&format!("{name} validation part"));
         let gap = (self.tune.accuracy() - self.validate.accuracy()).abs();
         assert!(
             gap <= 0.05,
@@ -222,7 +223,12 @@ fn culane_score() -> Split {
         part.add(&preds, &labels, &rows, 1.0);
         if std::env::var_os("VPT_REAL_FRAMES").is_some() {
             // For a person tuning: each frame's matched lines.
-            println!("{}: {}/{}", f.display(), part.matched - before, labels.len());
+            println!(
+                "{}: {}/{}",
+                f.display(),
+                part.matched - before,
+                labels.len()
+            );
         }
     }
     assert!(split.tune.labels > 50 && split.validate.labels > 50);

@@ -422,3 +422,62 @@ fn the_second_search_finds_no_line_in_bare_asphalt() {
             .all(|f| f.windows_seen < min_windows));
     }
 }
+
+#[test]
+fn confidence_says_how_much_evidence_there_was() {
+    let cam = camera();
+    let mut p = LanePipeline::new(cam.clone(), PipelineConfig::default()).expect("pipeline");
+    let full = draw(&cam, &|_| vec![0.0, -1.75, 1.75]);
+    let m = p.process(&full).expect("frame").measurement;
+    assert!(!m.lost, "{m:?}");
+    assert!(
+        (m.confidence - f64::from(m.windows_seen) / f64::from(m.windows_total)).abs() < 1e-12,
+        "{m:?}"
+    );
+    assert!(m.confidence > 0.8, "{m:?}");
+    // The centre line painted over the near half of the view only.
+    p.reset();
+    let near = draw(&cam, &|y| {
+        if y < 2.5 {
+            vec![0.0, -1.75, 1.75]
+        } else {
+            vec![-1.75, 1.75]
+        }
+    });
+    let half = p.process(&near).expect("frame").measurement;
+    assert!(
+        half.confidence < m.confidence && (half.lost || half.confidence > 0.0),
+        "{half:?} against {m:?}"
+    );
+    p.reset();
+    let lost = p.process(&Rgb::new(320, 240)).expect("frame").measurement;
+    assert!(lost.lost && lost.confidence == 0.0, "{lost:?}");
+}
+
+#[test]
+fn the_culane_hood_is_masked_in_the_view() {
+    use lane_vision::ipm::{MASKED, VALID};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras");
+    let cam = Camera::from_ron(
+        &std::fs::read_to_string(dir.join("culane.ron")).expect("camera"),
+        "culane.ron",
+    )
+    .expect("camera");
+    let cfg = PipelineConfig::from_ron(
+        &std::fs::read_to_string(dir.join("culane-pipeline.ron")).expect("pipeline"),
+        "culane-pipeline.ron",
+    )
+    .expect("pipeline");
+    let p = LanePipeline::new(cam, cfg).expect("pipeline");
+    let view = p.view();
+    let at = |x: f64, y: f64| {
+        let c = view.config();
+        let col = ((x - c.left_m) / c.m_per_px) as usize;
+        let row = ((c.far_m - y) / c.m_per_px) as usize;
+        view.valid().data[row * view.size().0 + col]
+    };
+    // The hood hides the ground 12 m ahead in front of the car, not 30 m ahead.
+    assert_eq!(at(1.0, 12.0), MASKED);
+    assert_eq!(at(1.0, 30.0), VALID);
+    assert_eq!(at(-1.875, 30.0), VALID);
+}

@@ -126,6 +126,27 @@ fn camera_mountings_out_of_range_are_refused() {
 }
 
 #[test]
+fn camera_masks_out_of_range_are_refused_where_they_are_written() {
+    // A point far below the image, and a polygon of two points.
+    camera_error(
+        "culane.ron",
+        "(-1.0, 591.0), (240.0, 591.0)",
+        "(-1.0, 5910.0), (240.0, 591.0)",
+        "mask[0][0]",
+    );
+    let text = read("culane.ron");
+    let start = text.find("mask: [[").expect("mask") + "mask: [".len();
+    let end = start + text[start..].find("]]").expect("end") + 1;
+    let short = format!(
+        "{}[(0.0, 590.0), (100.0, 590.0)]{}",
+        &text[..start],
+        &text[end..]
+    );
+    let e = Camera::from_ron(&short, "culane.ron").expect_err("refused");
+    assert_located(&e, "culane.ron", "mask[0]", line_column(&short, start));
+}
+
+#[test]
 fn a_homography_of_five_points_is_refused_not_a_panic() {
     // Before the check, the fifth pair indexed a ninth row of the 8x8 system: a panic.
     let m = camera_error(
@@ -271,8 +292,8 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
-            "anchor_m: Some(0.6)",
-            "anchor_m: Some(0.0)",
+            "peak_m: Some(0.3)",
+            "anchor_m: Some(0.0), peak_m: Some(0.3)",
             "windows.anchor_m",
         ),
         (
@@ -283,9 +304,57 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
-            "outlier_m: Some(0.2)",
-            "outlier_m: Some(NaN)",
+            "peak_m: Some(0.3)",
+            "outlier_m: Some(NaN), peak_m: Some(0.3)",
             "windows.outlier_m",
+        ),
+        (
+            "culane-pipeline.ron",
+            "inlier_m: 0.2",
+            "inlier_m: NaN",
+            "windows.consensus.inlier_m",
+        ),
+        (
+            "culane-pipeline.ron",
+            "curve_min_windows: 6",
+            "curve_min_windows: 13",
+            "windows.consensus.curve_min_windows",
+        ),
+        (
+            "culane-pipeline.ron",
+            "curve_min_windows: 6",
+            "curve_min_windows: 2",
+            "windows.consensus.curve_min_windows",
+        ),
+        (
+            "culane-pipeline.ron",
+            "curve_min_span_m: 25.0",
+            "curve_min_span_m: -1.0",
+            "windows.consensus.curve_min_span_m",
+        ),
+        (
+            "culane-pipeline.ron",
+            "curve_frames: 2",
+            "curve_frames: 0",
+            "windows.consensus.curve_frames",
+        ),
+        (
+            "culane-pipeline.ron",
+            "decay: 0.5",
+            "decay: 1.5",
+            "windows.consensus.decay",
+        ),
+        (
+            "culane-pipeline.ron",
+            "lateral_m: (0.0, 3.5)",
+            "lateral_m: (3.0, 1.0)",
+            "windows.consensus.lateral_m",
+        ),
+        (
+            "culane-pipeline.ron",
+            "max_heading_deg: 15.0",
+            "max_heading_deg: 90.0",
+            "windows.consensus.max_heading_deg",
         ),
         (
             "culane-pipeline.ron",

@@ -622,7 +622,8 @@ impl LanePipeline {
     /// the vehicle within the lateral range at the view's near edge and head within the angle
     /// limit, or it is dropped (`lost`) and its line searched for afresh. A line that crossed
     /// under the vehicle into the other side's range (a lane change) becomes that side's inner
-    /// line, unless that one already has a nearer plausible fit.
+    /// line, unless that one already has a nearer plausible fit; the line it was looks for the
+    /// next one a lane's width (its start positions' spacing) beyond it.
     fn choose_lines(&mut self, c: &Consensus) {
         let near = self.config.birdseye.near_m;
         let (lo, hi) = c.lateral_m;
@@ -683,9 +684,15 @@ impl LanePipeline {
             if keeps_own {
                 continue;
             }
-            self.trackers[j].reseed(&|y| f.x_at(y), self.config.windows.measurement_noise_m);
+            let noise = self.config.windows.measurement_noise_m;
+            self.trackers[j].reseed(&|y| f.x_at(y), noise);
             self.fits[j] = Some(LineFit { line: j, ..f });
             verdicts[j] = Ok(());
+            // The line that handed over looks next frame where its next line should be: as far
+            // beyond the one it handed over as the two lines' start positions lie apart (the
+            // lane's width).
+            let apart = self.config.lines[k].start_x_m - self.config.lines[j].start_x_m;
+            self.trackers[k].reseed(&|y| f.x_at(y) + apart, noise);
         }
     }
 }

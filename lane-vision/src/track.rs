@@ -846,12 +846,14 @@ impl StartLine {
 
 /// Where start-up puts a line's windows. Without [`WindowConfig::consensus`], the strongest
 /// column of the view's lower half within `search_m` of `start_x_m` (the paper's histogram),
-/// straight ahead. With it, every straight line on the start position's side of the vehicle
-/// (between the consensus's lateral distances over the view's depth, heading up to
+/// straight ahead. With it, every straight line within `search_m` of the start position and on
+/// its side of the vehicle (between the consensus's lateral distances) over the view's whole
+/// depth, heading up to
 /// [`MAX_START_SLOPE`] off the vehicle's) is a candidate, scored by the rows in which it has a
 /// line pixel within 0.1 m; of the candidates that are the best of their neighbours (0.1 m either
-/// side) and score at least half the side's best, the one nearest the start position: a strong
-/// line where the ego lane's is expected, not the car ahead, nor a fence or kerb beyond it. A line seen slanted (an imperfect
+/// side) and score at least half the side's best, the one whose score weighted by a prior on
+/// its place (a normal of [`START_PRIOR_M`] around the start position) is highest: a strong line
+/// where the ego lane's is expected, rather than a fence or kerb beside it. A line seen slanted (an imperfect
 /// homography makes parallel lines converge) is then one candidate, not a smear.
 pub(crate) fn start_up(
     votes: &Gray,
@@ -880,10 +882,15 @@ pub(crate) fn start_up(
     match cfg.consensus {
         Some(c) if side != 0.0 && w > 0 && h > 0 => {
             let (near, far) = c.lateral_m;
+            // Within `search_m` of the start position, on its side of the vehicle.
             let (a, b) = (side * near, side * far);
-            let lo = col_of(a.min(b)).ceil().max(0.0) as usize;
-            let hi = (col_of(a.max(b)).floor().max(0.0) as usize).min(w - 1);
-            if lo > hi {
+            let (a, b) = (
+                a.min(b).max(start_x_m - cfg.search_m),
+                a.max(b).min(start_x_m + cfg.search_m),
+            );
+            let lo = col_of(a).ceil().max(0.0) as usize;
+            let hi = (col_of(b).floor().max(0.0) as usize).min(w - 1);
+            if a > b || lo > hi {
                 return straight(start_x_m);
             }
             let depth = (vc.far_m - vc.near_m).max(m);

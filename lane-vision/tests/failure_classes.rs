@@ -149,12 +149,30 @@ fn worst_error(p: &LanePipeline, fit: &LineFit, truth: &dyn Fn(f64) -> f64) -> f
 
 #[test]
 fn an_off_centre_car_keeps_both_lines() {
-    // The car drives 0.9 m left of its lane's centre: the lines lie at -0.975 m and 2.775 m,
-    // 0.9 m from where a centred car sees them.
-    let (left, right) = (|_: f64| -0.975, |_: f64| 2.775);
+    // The car drifts left of its lane's centre by 0.15 m a frame, to 1.2 m (its wheel on the
+    // left line's paint); the lines stay where they are on the road.
+    let mut p = pipeline();
+    for k in 0..=8 {
+        let d = 0.15 * f64::from(k);
+        let (left, right) = (move |_: f64| -1.875 + d, move |_: f64| 1.875 + d);
+        p.process(&frame(&[white(&left), white(&right)], None))
+            .expect("frame");
+        for (name, truth) in [("left", &left as &dyn Fn(f64) -> f64), ("right", &right)] {
+            let f = reported(&p, name).unwrap_or_else(|| panic!("{d:.2} m off: {name} lost"));
+            let e = worst_error(&p, f, truth);
+            assert!(e < 0.15, "{d:.2} m off: {name} off by {e:.2} m: {f:?}");
+        }
+    }
+}
+
+#[test]
+fn an_off_centre_car_finds_both_lines_from_the_start() {
+    // Started up 0.7 m left of the lane's centre (within the 0.8 m start-up search of
+    // culane-pipeline.ron, beyond the 0.6 m anchor it had before).
+    let (left, right) = (|_: f64| -1.175, |_: f64| 2.575);
     let img = frame(&[white(&left), white(&right)], None);
     let mut p = pipeline();
-    for k in 0..4 {
+    for k in 0..3 {
         p.process(&img).expect("frame");
         for (name, truth) in [("left", &left as &dyn Fn(f64) -> f64), ("right", &right)] {
             let f = reported(&p, name).unwrap_or_else(|| panic!("frame {k}: {name} lost"));

@@ -73,6 +73,17 @@ fn bench(c: &mut Criterion) {
     g.bench_function("whole_frame_shuttle", |b| {
         b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
     });
+    // The CULane camera and settings (1640x590, the robust lane model), a frame of the ego
+    // lane's two lines drawn through the camera.
+    let text = std::fs::read_to_string(format!("{dir}culane.ron")).expect("camera");
+    let cam = Camera::from_ron(&text, "culane.ron").expect("camera");
+    let text = std::fs::read_to_string(format!("{dir}culane-pipeline.ron")).expect("settings");
+    let cfg: PipelineConfig = ron::Options::default().from_str(&text).expect("settings");
+    let img = lane_vision::synthetic::draw_lines(&cam, &|_| vec![-1.875, 1.875]);
+    let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
+    g.bench_function("whole_frame_culane", |b| {
+        b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
+    });
     g.finish();
 }
 

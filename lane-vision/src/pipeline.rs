@@ -14,8 +14,8 @@ use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, start_up, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds,
-    WindowConfig, MAX_DEGREE,
+    coverage, fit, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds, WindowConfig,
+    MAX_DEGREE,
 };
 use crate::LaneMeasurement;
 
@@ -484,7 +484,7 @@ impl LanePipeline {
                     } else {
                         &self.votes
                     };
-                    let candidate = start_up(votes, &self.view, windows, start_x, min_vote);
+                    let candidate = tracker.candidate(votes, &self.view, windows, min_vote);
                     let near = self.view.config().near_m;
                     let seen =
                         |x_at: &dyn Fn(f64) -> f64| coverage(votes, &self.view, min_vote, x_at);

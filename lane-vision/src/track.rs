@@ -547,6 +547,8 @@ pub struct LineTracker {
     curve_streak: usize,
     /// Whether a consensus fit was made since the line was last started up.
     fitted_before: bool,
+    /// Start-up's candidate scores per column (reused).
+    best: Vec<(usize, f64)>,
 }
 
 impl LineTracker {
@@ -563,7 +565,22 @@ impl LineTracker {
             curve_on: false,
             curve_streak: 0,
             fitted_before: false,
+            best: Vec::new(),
         }
+    }
+
+    /// Where start-up would put the line in `votes` this frame ([`Consensus`]'s candidate for
+    /// it), without changing its windows.
+    pub(crate) fn candidate(
+        &mut self,
+        votes: &Gray,
+        view: &BirdsEye,
+        cfg: &WindowConfig,
+        min_vote: u8,
+    ) -> StartLine {
+        self.best.clear();
+        self.best.reserve(votes.width);
+        start_up(votes, view, cfg, self.start_x_m, min_vote, &mut self.best)
     }
 
     /// The start position: where start-up looks for the line, metres (W frame x).
@@ -659,6 +676,11 @@ impl LineTracker {
             self.columns.clear();
             self.columns.reserve(widest.min(w + 1));
         }
+        if cfg.consensus.is_some() {
+            // Start-up's scores, one a column at most.
+            self.best.clear();
+            self.best.reserve(w);
+        }
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
         // Where start-up puts a window chain without a filter (found once a frame).
@@ -678,7 +700,9 @@ impl LineTracker {
                     // The robust model follows the start-up's line, slant and all.
                     Some((b, x)) if cfg.consensus.is_none() => x + rate_along * (band - b) as f64,
                     _ => startup
-                        .get_or_insert_with(|| start_up(votes, view, cfg, self.start_x_m, min_vote))
+                        .get_or_insert_with(|| {
+                            start_up(votes, view, cfg, self.start_x_m, min_vote, &mut self.best)
+                        })
                         .x_at(y_m),
                 },
             };
@@ -855,12 +879,16 @@ impl StartLine {
 /// its place (a normal of [`START_PRIOR_M`] around the start position) is highest: a strong line
 /// where the ego lane's is expected, rather than a fence or kerb beside it. A line seen slanted (an imperfect
 /// homography makes parallel lines converge) is then one candidate, not a smear.
-pub(crate) fn start_up(
+///
+/// `best` is scratch space for the candidates' scores (kept between frames, so that only the
+/// first frame allocates).
+fn start_up(
     votes: &Gray,
     view: &BirdsEye,
     cfg: &WindowConfig,
     start_x_m: f64,
     min_vote: u8,
+    best: &mut Vec<(usize, f64)>,
 ) -> StartLine {
     let (w, h) = (votes.width, votes.height);
     let vc = view.config();
@@ -917,24 +945,23 @@ pub(crate) fn start_up(
                     })
                     .fold((0, 0.0), |acc, v| if v.0 > acc.0 { v } else { acc })
             };
-            let mut top = 0usize;
-            for col in lo..=hi {
-                top = top.max(best_at(col).0);
-            }
+            best.clear();
+            best.extend((lo..=hi).map(best_at));
+            let top = best.iter().map(|b| b.0).max().unwrap_or(0);
             let floor = cfg.min_pixels.max(top.div_ceil(2)).max(1);
             let reach = strip as usize;
             let mut chosen: Option<(f64, StartLine)> = None;
-            for col in lo..=hi {
-                let (v, slope) = best_at(col);
+            for (i, &(v, slope)) in best.iter().enumerate() {
                 if v < floor {
                     continue;
                 }
-                let neighbours = (col.saturating_sub(reach)..=(col + reach).min(w - 1))
-                    .filter(|&cc| cc != col)
-                    .all(|cc| best_at(cc).0 <= v);
+                let col = lo + i;
+                let neighbours = (i.saturating_sub(reach)..=(i + reach).min(best.len() - 1))
+                    .filter(|&j| j != i)
+                    .all(|j| best[j].0 <= v);
                 let off = (x_of(col) - start_x_m) / START_PRIOR_M;
                 let d = -(v as f64) * (-0.5 * off * off).exp();
-                if neighbours && chosen.is_none_or(|(best, _)| d < best) {
+                if neighbours && chosen.is_none_or(|(b, _)| d < b) {
                     let line = StartLine {
                         x_m: x_of(col),
                         y_m: vc.near_m,

@@ -56,6 +56,30 @@ fn frames_allocate_nothing_with_every_option_on() {
     frames_allocate_nothing(cfg);
 }
 
+#[test]
+fn frames_allocate_nothing_with_the_robust_lane_model() {
+    // The consensus fit, its start-up among candidate lines and the lines' choice, with the
+    // second search.
+    let mut cfg = PipelineConfig::default();
+    cfg.thresholds.ridge = Some(lane_vision::track::Ridge {
+        offset_m: 0.2,
+        min_contrast: 30,
+        only: true,
+        retry_contrast: Some(20),
+    });
+    cfg.windows.reacquire_frames = 1;
+    cfg.windows.consensus = Some(lane_vision::track::Consensus {
+        inlier_m: 0.2,
+        curve_min_windows: 6,
+        curve_min_span_m: 2.0,
+        curve_frames: 2,
+        decay: 0.5,
+        lateral_m: (0.0, 3.0),
+        max_heading_deg: 40.0,
+    });
+    frames_allocate_nothing(cfg);
+}
+
 /// Twenty frames after a first, a fifth of them black (lost lines, re-acquired after), the
 /// lines forgotten before one of them.
 fn frames_allocate_nothing(cfg: PipelineConfig) {

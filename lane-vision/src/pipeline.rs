@@ -623,7 +623,9 @@ impl LanePipeline {
     /// limit, or it is dropped (`lost`) and its line searched for afresh. A line that crossed
     /// under the vehicle into the other side's range (a lane change) becomes that side's inner
     /// line, unless that one already has a nearer plausible fit; the line it was looks for the
-    /// next one a lane's width (its start positions' spacing) beyond it.
+    /// next one a lane's width (its start positions' spacing) beyond it. With a lane width
+    /// range, of two ego lines too close or too far apart the one seen in fewer windows is
+    /// dropped.
     fn choose_lines(&mut self, c: &Consensus) {
         let near = self.config.birdseye.near_m;
         let (lo, hi) = c.lateral_m;
@@ -660,6 +662,27 @@ impl LanePipeline {
             } else {
                 Err(None)
             };
+        }
+        if let Some((narrowest, widest)) = c.lane_width_m {
+            // The inner line of each side, among those plausible.
+            let inner = |s: f64| {
+                (0..n)
+                    .filter(|&k| side(self.config.lines[k].start_x_m) == s)
+                    .filter(|&k| verdicts[k].is_ok() && self.fits[k].is_some())
+                    .min_by(|&a, &b| {
+                        let x = |k: usize| self.fits[k].map_or(f64::INFINITY, |f| f.x_at(near).abs());
+                        x(a).total_cmp(&x(b))
+                    })
+            };
+            if let (Some(l), Some(r)) = (inner(-1.0), inner(1.0)) {
+                if let (Some(fl), Some(fr)) = (self.fits[l], self.fits[r]) {
+                    let width = fr.x_at(near) - fl.x_at(near);
+                    if !(narrowest..=widest).contains(&width) {
+                        let weaker = if fl.windows_seen < fr.windows_seen { l } else { r };
+                        verdicts[weaker] = Err(None);
+                    }
+                }
+            }
         }
         for k in 0..n {
             let Err(crossed) = verdicts[k] else { continue };

@@ -328,12 +328,19 @@ pub struct Consensus {
     pub lateral_m: (f64, f64),
     /// Largest angle of a line's fit to the vehicle's heading at the view's near edge, degrees.
     pub max_heading_deg: f64,
+    /// Narrowest and widest plausible lane between the ego lines (the inner lines left and
+    /// right of the vehicle) at the view's near edge, metres: outside it, the one seen in fewer
+    /// windows is `lost`. Lenient on purpose until the cameras are calibrated (a homography
+    /// from one frame makes parallel lines converge, so widths are only right near the
+    /// calibration's rows) and parallelism is not checked. `None` (the default): no check.
+    #[serde(default)]
+    pub lane_width_m: Option<(f64, f64)>,
 }
 
 impl Consensus {
     /// Checks the numbers: distances finite in (0, 100] m (the nearest lateral distance may be
-    /// 0 and must not exceed the farthest), at least 3 windows and 1 frame for a curve, a decay
-    /// in [0, 1] and a heading in (0, 90) deg. Paths are relative to the consensus.
+    /// 0 and must not exceed the farthest; a lane width range narrowest first), at least 3
+    /// windows and 1 frame for a curve, a decay in [0, 1] and a heading in (0, 90) deg. Paths are relative to the consensus.
     ///
     /// # Errors
     /// The first value out of range, with its field.
@@ -372,6 +379,14 @@ impl Consensus {
                 at("lateral_m"),
                 format!("must be (near, far) with 0 <= near <= far <= 100 m, got ({near}, {far})"),
             ));
+        }
+        if let Some((lo, hi)) = self.lane_width_m {
+            if !(lo > 0.0 && lo <= hi && hi <= 100.0) {
+                return Err(Problem::new(
+                    at("lane_width_m"),
+                    format!("must be (narrowest, widest) with 0 < narrowest <= widest <= 100 m, got ({lo}, {hi})"),
+                ));
+            }
         }
         if !(self.max_heading_deg > 0.0 && self.max_heading_deg < 90.0) {
             return Err(Problem::new(

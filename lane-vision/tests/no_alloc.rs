@@ -76,6 +76,7 @@ fn frames_allocate_nothing_with_the_robust_lane_model() {
         decay: 0.5,
         lateral_m: (0.0, 3.0),
         max_heading_deg: 40.0,
+        lane_width_m: Some((2.0, 5.0)),
     });
     frames_allocate_nothing(cfg);
 }

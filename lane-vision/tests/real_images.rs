@@ -147,6 +147,10 @@ fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<
 struct Split {
     tune: Score,
     validate: Score,
+    /// The validation part without the frames of one near-stationary scene that fill a third
+    /// of it (CULane 01530-02310, issue 13); printed only, so that the scene does not hide
+    /// the rest.
+    validate_moving: Option<Score>,
 }
 
 impl Split {
@@ -156,6 +160,9 @@ impl Split {
     fn report_and_assert(&self, name: &str) {
         println!("{}", self.tune.line(&format!("{name} tuning part")));
         println!("{}", self.validate.line(&format!("{name} validation part")));
+        if let Some(m) = &self.validate_moving {
+            println!("{}", m.line(&format!("{name} validation part without 01530-02310")));
+        }
         self.validate
             .assert_target(&format!("{name} validation part"));
         let gap = (self.tune.accuracy() - self.validate.accuracy()).abs();
@@ -214,6 +221,12 @@ fn culane_score() -> Split {
             .and_then(|s| s.to_str())
             .and_then(|s| s.parse().ok())
             .expect("frames are named by number");
+        if frame > CULANE_LAST_TUNING_FRAME && !(1530..=2310).contains(&frame) {
+            split
+                .validate_moving
+                .get_or_insert_with(Score::default)
+                .add(&preds, &labels, &rows, 1.0);
+        }
         let part = if frame <= CULANE_LAST_TUNING_FRAME {
             &mut split.tune
         } else {

@@ -670,7 +670,8 @@ impl LanePipeline {
                     .filter(|&k| side(self.config.lines[k].start_x_m) == s)
                     .filter(|&k| verdicts[k].is_ok() && self.fits[k].is_some())
                     .min_by(|&a, &b| {
-                        let x = |k: usize| self.fits[k].map_or(f64::INFINITY, |f| f.x_at(near).abs());
+                        let x =
+                            |k: usize| self.fits[k].map_or(f64::INFINITY, |f| f.x_at(near).abs());
                         x(a).total_cmp(&x(b))
                     })
             };
@@ -678,7 +679,11 @@ impl LanePipeline {
                 if let (Some(fl), Some(fr)) = (self.fits[l], self.fits[r]) {
                     let width = fr.x_at(near) - fl.x_at(near);
                     if !(narrowest..=widest).contains(&width) {
-                        let weaker = if fl.windows_seen < fr.windows_seen { l } else { r };
+                        let weaker = if fl.windows_seen < fr.windows_seen {
+                            l
+                        } else {
+                            r
+                        };
                         verdicts[weaker] = Err(None);
                     }
                 }

@@ -256,7 +256,8 @@ pub struct WindowConfig {
     pub measurement_noise_m: f64,
     /// Fewer windows seeing the line than this make the measurement `lost`.
     pub min_windows: usize,
-    /// How far from its start position start-up searches for a line, metres.
+    /// How far from its start position start-up searches for a line, metres (with
+    /// [`WindowConfig::consensus`], the band its candidate lines' near ends lie in).
     pub search_m: f64,
     /// A line seen in fewer than `min_windows` windows this many frames in a row is forgotten
     /// and searched for afresh from its start position (0: never; its windows keep predicting
@@ -267,7 +268,8 @@ pub struct WindowConfig {
     /// forgotten and searched for afresh: for a camera whose lines keep their place in the
     /// view (a car keeping its lane), so that a window chain caught on a wall or a guard rail
     /// comes back. `None` (the default): no limit, as a tight turn moves the park's lines
-    /// across the whole view.
+    /// across the whole view. [`WindowConfig::consensus`] replaces it by the plausibility of
+    /// the line's place beside the vehicle (it still applies if both are set).
     #[serde(default)]
     pub anchor_m: Option<f64>,
     /// The window's measurement is the vote-weighted mean of its pixels in the strip this wide
@@ -279,7 +281,8 @@ pub struct WindowConfig {
     /// A window farther than this from the line's fit (metres, across) is an outlier (a car's
     /// edge, a mark beside the line): the worst one at a time is dropped from the fit, which is
     /// done again without it, and its filter is moved onto the fit for the next frame. `None`
-    /// (the default): every seen window counts.
+    /// (the default): every seen window counts. Not used with [`WindowConfig::consensus`],
+    /// whose consensus leaves the outliers out itself.
     #[serde(default)]
     pub outlier_m: Option<f64>,
     /// The robust lane model ([`Consensus`]): a consensus fit of the windows, curvature only
@@ -305,11 +308,15 @@ pub struct WindowConfig {
 /// fit each frame and lose as much of their rate, instead of drifting on it.
 ///
 /// A line with a start position left (right) of the vehicle is searched for on that side only,
-/// `lateral_m.0` to `lateral_m.1` from the vehicle's axis, at the strongest evidence nearest
-/// the vehicle; its fit must stay on that side within that range at the view's near edge, and
-/// head within `max_heading_deg` of the vehicle, or it is `lost` (and searched for afresh).
-/// A line that crosses under the vehicle to the other side (a lane change) is handed over to
-/// the line on that side ([`crate::LanePipeline`]).
+/// `lateral_m.0` to `lateral_m.1` from the vehicle's axis and within `search_m` of its start
+/// position, among candidate straight lines scored by how much of the view they are seen along
+/// (`start_up`); each frame the best candidate takes the tracked line's place if it is seen
+/// along 1.5 times more of the view (persistence otherwise). Once found, the line is followed
+/// wherever it goes as long as its fit stays on its side within the lateral range at the
+/// view's near edge and heads within `max_heading_deg` of the vehicle; otherwise it is `lost`
+/// (and searched for afresh). A line that crosses under the vehicle to the other side (a lane
+/// change) is handed over to the line on that side, and `lane_width_m` drops the weaker of two
+/// ego lines an implausible lane apart ([`crate::LanePipeline`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Consensus {

@@ -161,7 +161,10 @@ impl Split {
         println!("{}", self.tune.line(&format!("{name} tuning part")));
         println!("{}", self.validate.line(&format!("{name} validation part")));
         if let Some(m) = &self.validate_moving {
-            println!("{}", m.line(&format!("{name} validation part without 01530-02310")));
+            println!(
+                "{}",
+                m.line(&format!("{name} validation part without 01530-02310"))
+            );
         }
         self.validate
             .assert_target(&format!("{name} validation part"));

@@ -14,8 +14,8 @@ use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds, WindowConfig,
-    MAX_DEGREE,
+    coverage, fit, place_prior, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds,
+    WindowConfig, MAX_DEGREE,
 };
 use crate::LaneMeasurement;
 
@@ -488,12 +488,17 @@ impl LanePipeline {
                     let near = self.view.config().near_m;
                     let seen =
                         |x_at: &dyn Fn(f64) -> f64| coverage(votes, &self.view, min_vote, x_at);
-                    let challenger = seen(&|y| candidate.x_at(y));
-                    let holder = slot.map_or(0, |f| seen(&|y| f.x_at(y)));
+                    // Scored as start-up scores its candidates: seen rows weighted by the prior
+                    // on the line's place.
+                    let prior = |x: f64| place_prior(x - start_x);
+                    let challenger =
+                        seen(&|y| candidate.x_at(y)) as f64 * prior(candidate.x_at(near));
+                    let holder =
+                        slot.map_or(0.0, |f| seen(&|y| f.x_at(y)) as f64 * prior(f.x_at(near)));
                     let elsewhere = slot.is_none_or(|f| {
                         (f.x_at(near) - candidate.x_at(near)).abs() > 0.5 * windows.width_m
                     });
-                    if elsewhere && challenger as f64 > SWITCH_RATIO * holder as f64 {
+                    if elsewhere && challenger > SWITCH_RATIO * holder {
                         tracker.reset();
                         tracker.track(votes, &self.view, windows, min_vote);
                         *slot = tracker.consensus_fit(k, self.config.degree, c, noise);

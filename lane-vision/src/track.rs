@@ -872,6 +872,13 @@ pub(crate) fn coverage(
 /// metres.
 const START_PRIOR_M: f64 = 0.6;
 
+/// The prior on a line's place `off_m` from its start position (1 there): a normal of
+/// [`START_PRIOR_M`].
+pub(crate) fn place_prior(off_m: f64) -> f64 {
+    let z = off_m / START_PRIOR_M;
+    (-0.5 * z * z).exp()
+}
+
 /// Steepest start-up line, metres across per metre ahead: about 3 deg off the vehicle's heading.
 const MAX_START_SLOPE: f64 = 0.05;
 
@@ -981,8 +988,7 @@ fn start_up(
                 let neighbours = (i.saturating_sub(reach)..=(i + reach).min(best.len() - 1))
                     .filter(|&j| j != i)
                     .all(|j| best[j].0 <= v);
-                let off = (x_of(col) - start_x_m) / START_PRIOR_M;
-                let d = -(v as f64) * (-0.5 * off * off).exp();
+                let d = -(v as f64) * place_prior(x_of(col) - start_x_m);
                 if neighbours && chosen.is_none_or(|(b, _)| d < b) {
                     let line = StartLine {
                         x_m: x_of(col),

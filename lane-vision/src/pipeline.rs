@@ -13,7 +13,10 @@ use crate::color::{channels, ChannelTables};
 use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
 use crate::span::{Problem, Seg};
-use crate::track::{fit, vote, LineFit, LineTracker, Ridge, Thresholds, WindowConfig, MAX_DEGREE};
+use crate::track::{
+    coverage, fit, place_prior, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds,
+    WindowConfig, MAX_DEGREE,
+};
 use crate::LaneMeasurement;
 
 /// A painted line the pipeline tracks.
@@ -94,6 +97,10 @@ impl Default for PipelineConfig {
         }
     }
 }
+
+/// How many times better seen ([`crate::track`]'s coverage) a candidate line must be than the
+/// tracked one to take its place under [`Consensus`].
+const SWITCH_RATIO: f64 = 1.5;
 
 /// Most lines a pipeline may track.
 pub const MAX_LINES: usize = 16;
@@ -303,6 +310,7 @@ impl LanePipeline {
                 residual_m: 0.0,
                 lost: true,
                 line: 0,
+                confidence: 0.0,
             },
             camera,
             config,
@@ -434,7 +442,9 @@ impl LanePipeline {
             .ridge
             .and_then(|r| r.retry_contrast.map(|c| (r, c)));
         let mut retry_votes_made = false;
-        for tracker in &mut self.trackers {
+        // Which lines were found in the retry's votes (their candidates are judged there too).
+        let mut retried = [false; MAX_LINES];
+        for (k, tracker) in self.trackers.iter_mut().enumerate() {
             let (fresh, unseen) = (tracker.is_fresh(), tracker.unseen_frames());
             tracker.track(&self.votes, &self.view, windows, min_vote);
             let Some((ridge, contrast)) = retry else {
@@ -457,8 +467,45 @@ impl LanePipeline {
             }
             tracker.restart(unseen);
             tracker.track(&self.retry_votes, &self.view, windows, min_vote);
+            retried[k] = true;
         }
         for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
+            if let Some(c) = &windows.consensus {
+                let noise = windows.measurement_noise_m;
+                *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
+                // The tracked line against the best candidate where it is expected: a
+                // candidate seen along clearly more of the view than the tracked line (a chain
+                // caught on a shadow's stripes, a line lost in a 1 m jump between frames) takes
+                // its place; the tracked one keeps it otherwise (persistence).
+                let start_x = tracker.start_x_m();
+                if start_x != 0.0 {
+                    let votes = if retried[k] {
+                        &self.retry_votes
+                    } else {
+                        &self.votes
+                    };
+                    let candidate = tracker.candidate(votes, &self.view, windows, min_vote);
+                    let near = self.view.config().near_m;
+                    let seen =
+                        |x_at: &dyn Fn(f64) -> f64| coverage(votes, &self.view, min_vote, x_at);
+                    // Scored as start-up scores its candidates: seen rows weighted by the prior
+                    // on the line's place.
+                    let prior = |x: f64| place_prior(x - start_x);
+                    let challenger =
+                        seen(&|y| candidate.x_at(y)) as f64 * prior(candidate.x_at(near));
+                    let holder =
+                        slot.map_or(0.0, |f| seen(&|y| f.x_at(y)) as f64 * prior(f.x_at(near)));
+                    let elsewhere = slot.is_none_or(|f| {
+                        (f.x_at(near) - candidate.x_at(near)).abs() > 0.5 * windows.width_m
+                    });
+                    if elsewhere && challenger > SWITCH_RATIO * holder {
+                        tracker.reset();
+                        tracker.track(votes, &self.view, windows, min_vote);
+                        *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
+                    }
+                }
+                continue;
+            }
             *slot = fit(tracker, k, self.config.degree);
             if let Some(max_m) = windows.outlier_m {
                 // At most all but the two windows a line needs.
@@ -472,6 +519,9 @@ impl LanePipeline {
                     *slot = fit(tracker, k, self.config.degree);
                 }
             }
+        }
+        if let Some(c) = self.config.windows.consensus {
+            self.choose_lines(&c);
         }
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;
@@ -541,6 +591,7 @@ impl LanePipeline {
                     residual_m: f.residual_m,
                     lost: false,
                     line: source as u32,
+                    confidence: (f.windows_seen as f64 / f64::from(bands)).clamp(0.0, 1.0),
                 };
                 if [m.eod_m, m.eoa_deg, m.curvature_per_m, m.residual_m]
                     .iter()
@@ -567,7 +618,114 @@ impl LanePipeline {
             windows_seen: 0,
             windows_total: bands,
             lost: true,
+            confidence: 0.0,
             ..self.last
+        }
+    }
+
+    /// The ego lines of [`Consensus`]: each line's fit must lie on its start position's side of
+    /// the vehicle within the lateral range at the view's near edge and head within the angle
+    /// limit, or it is dropped (`lost`) and its line searched for afresh. A line that crossed
+    /// under the vehicle into the other side's range (a lane change) becomes that side's inner
+    /// line, unless that one already has a nearer plausible fit; the line it was looks for the
+    /// next one a lane's width (its start positions' spacing) beyond it. With a lane width
+    /// range, of two ego lines too close or too far apart the one seen in fewer windows is
+    /// dropped.
+    fn choose_lines(&mut self, c: &Consensus) {
+        let near = self.config.birdseye.near_m;
+        let (lo, hi) = c.lateral_m;
+        let side = |x: f64| {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        };
+        let n = self.fits.len();
+        // Per line: Ok(()) plausible, Err(Some(x)) crossed to the other side at x, Err(None) not
+        // plausible.
+        let mut verdicts = [Ok(()); MAX_LINES];
+        for (k, verdict) in verdicts.iter_mut().enumerate().take(n) {
+            let Some(f) = self.fits[k] else { continue };
+            let s = side(self.config.lines[k].start_x_m);
+            let x = f.x_at(near);
+            let heading_deg = f.slope_at(near).atan().to_degrees().abs();
+            *verdict = if !x.is_finite() || heading_deg > c.max_heading_deg {
+                Err(None)
+            } else if s == 0.0 {
+                if x.abs() <= hi {
+                    Ok(())
+                } else {
+                    Err(None)
+                }
+            } else if (lo..=hi).contains(&(s * x)) {
+                Ok(())
+            } else if (lo..=hi).contains(&(-s * x)) {
+                Err(Some(x))
+            } else {
+                Err(None)
+            };
+        }
+        if let Some((narrowest, widest)) = c.lane_width_m {
+            // The inner line of each side, among those plausible.
+            let inner = |s: f64| {
+                (0..n)
+                    .filter(|&k| side(self.config.lines[k].start_x_m) == s)
+                    .filter(|&k| verdicts[k].is_ok() && self.fits[k].is_some())
+                    .min_by(|&a, &b| {
+                        let x =
+                            |k: usize| self.fits[k].map_or(f64::INFINITY, |f| f.x_at(near).abs());
+                        x(a).total_cmp(&x(b))
+                    })
+            };
+            if let (Some(l), Some(r)) = (inner(-1.0), inner(1.0)) {
+                if let (Some(fl), Some(fr)) = (self.fits[l], self.fits[r]) {
+                    let width = fr.x_at(near) - fl.x_at(near);
+                    if !(narrowest..=widest).contains(&width) {
+                        let weaker = if fl.windows_seen < fr.windows_seen {
+                            l
+                        } else {
+                            r
+                        };
+                        verdicts[weaker] = Err(None);
+                    }
+                }
+            }
+        }
+        for k in 0..n {
+            let Err(crossed) = verdicts[k] else { continue };
+            let f = self.fits[k].take();
+            self.trackers[k].reset();
+            let (Some(f), Some(x)) = (f, crossed) else {
+                continue;
+            };
+            // The inner line of the other side takes it over.
+            let other = (0..n)
+                .filter(|&j| side(self.config.lines[j].start_x_m) == side(x))
+                .min_by(|&a, &b| {
+                    let (xa, xb) = (
+                        self.config.lines[a].start_x_m.abs(),
+                        self.config.lines[b].start_x_m.abs(),
+                    );
+                    xa.total_cmp(&xb)
+                });
+            let Some(j) = other else { continue };
+            let keeps_own =
+                verdicts[j].is_ok() && self.fits[j].is_some_and(|g| g.x_at(near).abs() <= x.abs());
+            if keeps_own {
+                continue;
+            }
+            let noise = self.config.windows.measurement_noise_m;
+            self.trackers[j].reseed(&|y| f.x_at(y), noise);
+            self.fits[j] = Some(LineFit { line: j, ..f });
+            verdicts[j] = Ok(());
+            // The line that handed over looks next frame where its next line should be: as far
+            // beyond the one it handed over as the two lines' start positions lie apart (the
+            // lane's width).
+            let apart = self.config.lines[k].start_x_m - self.config.lines[j].start_x_m;
+            self.trackers[k].reseed(&|y| f.x_at(y) + apart, noise);
         }
     }
 }

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::within;
 use crate::image::Gray;
-use crate::ipm::BirdsEye;
+use crate::ipm::{BirdsEye, VALID};
 use crate::span::{Problem, Seg};
 
 /// Thresholds of the three channels and the vote needed.
@@ -88,7 +88,7 @@ impl Thresholds {
 }
 
 /// The vote image: per pixel, how many channels are at or above their threshold (0..=3), 0
-/// where the view is invalid.
+/// where the view is not [`VALID`] (outside the image or in the camera's mask).
 pub fn vote(
     lab_b: &Gray,
     hsv_v: &Gray,
@@ -110,7 +110,7 @@ pub fn vote(
             .zip(&valid.data);
         for (o, (((&b, &v), &l), &ok)) in out.data.iter_mut().zip(ins) {
             let votes = u8::from(b >= t.lab_b) + u8::from(v >= t.hsv_v) + u8::from(l >= t.hls_l);
-            *o = if ok == 0 { 0 } else { votes };
+            *o = if ok == VALID { votes } else { 0 };
         }
         return;
     }
@@ -168,7 +168,7 @@ pub fn vote(
             .zip(valid_all(up))
             .zip(valid_all(down));
         for (v, ((((&a, &b), &cc), &d), &e)) in dst.iter_mut().zip(valids) {
-            if a == 0 || b == 0 || cc == 0 || d == 0 || e == 0 {
+            if [a, b, cc, d, e].iter().any(|&x| x != VALID) {
                 *v = REDO;
             }
         }
@@ -194,7 +194,7 @@ fn ridge_vote_at(
     k: usize,
 ) -> u8 {
     let (only, w, n) = (r.only, lab_b.width, lab_b.data.len());
-    if valid.data[k] == 0 {
+    if valid.data[k] != VALID {
         return 0;
     }
     let mut v = if only {
@@ -207,7 +207,9 @@ fn ridge_vote_at(
     let x = k % w;
     // Across x, and across y for lines that run obliquely (a tight turn seen from
     // above): a ridge either way. A background pixel outside the view does not count,
-    // so that a line running along the view's edge still votes from its inner side.
+    // so that a line running along the view's edge still votes from its inner side; one in
+    // the camera's mask is no background and no edge: that side fails (a mask's edge is not
+    // a line's).
     let dy = o * w;
     let at = |i: Option<usize>| i.filter(|&i| valid.data[i] != 0);
     let sides = [
@@ -222,10 +224,9 @@ fn ridge_vote_at(
             let m = c.data[k];
             let above = |pair: [Option<usize>; 2]| {
                 pair.iter().any(Option::is_some)
-                    && pair
-                        .iter()
-                        .flatten()
-                        .all(|&i| m >= c.data[i].saturating_add(r.min_contrast))
+                    && pair.iter().flatten().all(|&i| {
+                        valid.data[i] == VALID && m >= c.data[i].saturating_add(r.min_contrast)
+                    })
             };
             (only || m < thr) && (above([sides[0], sides[1]]) || above([sides[2], sides[3]]))
         };
@@ -255,7 +256,8 @@ pub struct WindowConfig {
     pub measurement_noise_m: f64,
     /// Fewer windows seeing the line than this make the measurement `lost`.
     pub min_windows: usize,
-    /// How far from its start position start-up searches for a line, metres.
+    /// How far from its start position start-up searches for a line, metres (with
+    /// [`WindowConfig::consensus`], the band its candidate lines' near ends lie in).
     pub search_m: f64,
     /// A line seen in fewer than `min_windows` windows this many frames in a row is forgotten
     /// and searched for afresh from its start position (0: never; its windows keep predicting
@@ -266,7 +268,8 @@ pub struct WindowConfig {
     /// forgotten and searched for afresh: for a camera whose lines keep their place in the
     /// view (a car keeping its lane), so that a window chain caught on a wall or a guard rail
     /// comes back. `None` (the default): no limit, as a tight turn moves the park's lines
-    /// across the whole view.
+    /// across the whole view. [`WindowConfig::consensus`] replaces it by the plausibility of
+    /// the line's place beside the vehicle (it still applies if both are set).
     #[serde(default)]
     pub anchor_m: Option<f64>,
     /// The window's measurement is the vote-weighted mean of its pixels in the strip this wide
@@ -278,9 +281,128 @@ pub struct WindowConfig {
     /// A window farther than this from the line's fit (metres, across) is an outlier (a car's
     /// edge, a mark beside the line): the worst one at a time is dropped from the fit, which is
     /// done again without it, and its filter is moved onto the fit for the next frame. `None`
-    /// (the default): every seen window counts.
+    /// (the default): every seen window counts. Not used with [`WindowConfig::consensus`],
+    /// whose consensus leaves the outliers out itself.
     #[serde(default)]
     pub outlier_m: Option<f64>,
+    /// The robust lane model ([`Consensus`]): a consensus fit of the windows, curvature only
+    /// with enough support, unseen windows decaying onto the fit, and lines chosen by their
+    /// place beside the vehicle instead of a band around their start positions. `None` (the
+    /// default): the paper's least-squares fit of every seen window (with `outlier_m` and
+    /// `anchor_m` if set).
+    #[serde(default)]
+    pub consensus: Option<Consensus>,
+}
+
+/// The robust lane model of [`WindowConfig::consensus`].
+///
+/// Each frame the windows that saw the line are fitted by consensus: every pair of them
+/// proposes a straight line, the one that most windows (weighted by their pixels) lie within
+/// `inlier_m` of wins, and it is refitted on those windows by least squares; the others are
+/// outliers (a hood reflection, a car's edge) and do not count as seen. A curve (degree 2 or
+/// more) replaces the straight line only when at least `curve_min_windows` windows spanning at
+/// least `curve_min_span_m` lie within `inlier_m` of it and it explains more of them than the
+/// straight line (or the same ones markedly better), and only after `curve_frames` frames in a
+/// row say so (as many say it off again), so that a curve does not flicker on and off or loop
+/// through three windows. Windows that did not see the line move `decay` of the way onto the
+/// fit each frame and lose as much of their rate, instead of drifting on it.
+///
+/// A line with a start position left (right) of the vehicle is searched for on that side only,
+/// `lateral_m.0` to `lateral_m.1` from the vehicle's axis and within `search_m` of its start
+/// position, among candidate straight lines scored by how much of the view they are seen along
+/// (`start_up`); each frame the best candidate takes the tracked line's place if it is seen
+/// along 1.5 times more of the view (persistence otherwise). Once found, the line is followed
+/// wherever it goes as long as its fit stays on its side within the lateral range at the
+/// view's near edge and heads within `max_heading_deg` of the vehicle; otherwise it is `lost`
+/// (and searched for afresh). A line that crosses under the vehicle to the other side (a lane
+/// change) is handed over to the line on that side, and `lane_width_m` drops the weaker of two
+/// ego lines an implausible lane apart ([`crate::LanePipeline`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Consensus {
+    /// A window this close to a candidate line (metres, across) supports it.
+    pub inlier_m: f64,
+    /// Windows a curve needs in its support.
+    pub curve_min_windows: usize,
+    /// Distance ahead the curve's support must span, metres.
+    pub curve_min_span_m: f64,
+    /// Frames in a row that switch the curve on or off (1: no hysteresis).
+    pub curve_frames: usize,
+    /// Share (0..=1) of the way onto the fit an unseen window moves each frame.
+    pub decay: f64,
+    /// Nearest and farthest lateral distance from the vehicle's axis of a line's fit at the
+    /// view's near edge, metres (both >= 0).
+    pub lateral_m: (f64, f64),
+    /// Largest angle of a line's fit to the vehicle's heading at the view's near edge, degrees.
+    pub max_heading_deg: f64,
+    /// Narrowest and widest plausible lane between the ego lines (the inner lines left and
+    /// right of the vehicle) at the view's near edge, metres: outside it, the one seen in fewer
+    /// windows is `lost`. Lenient on purpose until the cameras are calibrated (a homography
+    /// from one frame makes parallel lines converge, so widths are only right near the
+    /// calibration's rows) and parallelism is not checked. `None` (the default): no check.
+    #[serde(default)]
+    pub lane_width_m: Option<(f64, f64)>,
+}
+
+impl Consensus {
+    /// Checks the numbers: distances finite in (0, 100] m (the nearest lateral distance may be
+    /// 0 and must not exceed the farthest; a lane width range narrowest first), at least 3
+    /// windows and 1 frame for a curve, a decay in [0, 1] and a heading in (0, 90) deg. Paths are relative to the consensus.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        let at = |name| vec![Seg::Field(name)];
+        for (name, v) in [
+            ("inlier_m", self.inlier_m),
+            ("curve_min_span_m", self.curve_min_span_m),
+        ] {
+            if !(v > 0.0 && v <= 100.0) {
+                return Err(Problem::new(
+                    at(name),
+                    format!("must lie in (0, 100] m, got {v}"),
+                ));
+            }
+        }
+        if self.curve_min_windows < 3 {
+            return Err(Problem::new(
+                at("curve_min_windows"),
+                format!(
+                    "a curve needs at least 3 windows, got {}",
+                    self.curve_min_windows
+                ),
+            ));
+        }
+        if self.curve_frames < 1 {
+            return Err(Problem::new(
+                at("curve_frames"),
+                "must be at least 1 frame, got 0",
+            ));
+        }
+        within("decay", self.decay, 0.0, 1.0)?;
+        let (near, far) = self.lateral_m;
+        if !(near >= 0.0 && near <= far && far <= 100.0) {
+            return Err(Problem::new(
+                at("lateral_m"),
+                format!("must be (near, far) with 0 <= near <= far <= 100 m, got ({near}, {far})"),
+            ));
+        }
+        if let Some((lo, hi)) = self.lane_width_m {
+            if !(lo > 0.0 && lo <= hi && hi <= 100.0) {
+                return Err(Problem::new(
+                    at("lane_width_m"),
+                    format!("must be (narrowest, widest) with 0 < narrowest <= widest <= 100 m, got ({lo}, {hi})"),
+                ));
+            }
+        }
+        if !(self.max_heading_deg > 0.0 && self.max_heading_deg < 90.0) {
+            return Err(Problem::new(
+                at("max_heading_deg"),
+                format!("must lie in (0, 90) deg, got {}", self.max_heading_deg),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for WindowConfig {
@@ -299,6 +421,7 @@ impl Default for WindowConfig {
             anchor_m: None,
             peak_m: None,
             outlier_m: None,
+            consensus: None,
         }
     }
 }
@@ -353,6 +476,18 @@ impl WindowConfig {
             ("search_m", self.search_m),
         ] {
             within(name, v, 0.0, 100.0)?;
+        }
+        if let Some(c) = &self.consensus {
+            c.check().map_err(|p| p.under(&at("consensus")))?;
+            if c.curve_min_windows > self.bands {
+                return Err(Problem::new(
+                    vec![Seg::Field("consensus"), Seg::Field("curve_min_windows")],
+                    format!(
+                        "needs at most the {} bands, got {}",
+                        self.bands, c.curve_min_windows
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -428,6 +563,14 @@ pub struct LineTracker {
     unseen_frames: usize,
     /// Vote sums per column of one window (reused).
     columns: Vec<f64>,
+    /// Whether the fit is curved ([`Consensus`]'s hysteresis).
+    curve_on: bool,
+    /// Frames in a row whose evidence disagreed with `curve_on`.
+    curve_streak: usize,
+    /// Whether a consensus fit was made since the line was last started up.
+    fitted_before: bool,
+    /// Start-up's candidate scores per column (reused).
+    best: Vec<(usize, f64)>,
 }
 
 impl LineTracker {
@@ -441,7 +584,31 @@ impl LineTracker {
             windows: Vec::with_capacity(bands),
             unseen_frames: 0,
             columns: Vec::new(),
+            curve_on: false,
+            curve_streak: 0,
+            fitted_before: false,
+            best: Vec::new(),
         }
+    }
+
+    /// Where start-up would put the line in `votes` this frame ([`Consensus`]'s candidate for
+    /// it), without changing its windows.
+    pub(crate) fn candidate(
+        &mut self,
+        votes: &Gray,
+        view: &BirdsEye,
+        cfg: &WindowConfig,
+        min_vote: u8,
+    ) -> StartLine {
+        self.best.clear();
+        self.best.reserve(votes.width);
+        start_up(votes, view, cfg, self.start_x_m, min_vote, &mut self.best)
+    }
+
+    /// The start position: where start-up looks for the line, metres (W frame x).
+    #[must_use]
+    pub fn start_x_m(&self) -> f64 {
+        self.start_x_m
     }
 
     /// The windows of the last frame, nearest first.
@@ -472,6 +639,9 @@ impl LineTracker {
     pub fn restart(&mut self, unseen_frames: usize) {
         self.filters.iter_mut().for_each(|f| *f = None);
         self.unseen_frames = unseen_frames;
+        self.curve_on = false;
+        self.curve_streak = 0;
+        self.fitted_before = false;
     }
 
     /// Places every window on `x_at(y)` (metres at distance `y`) with a fresh filter: a line
@@ -528,8 +698,15 @@ impl LineTracker {
             self.columns.clear();
             self.columns.reserve(widest.min(w + 1));
         }
+        if cfg.consensus.is_some() {
+            // Start-up's scores, one a column at most.
+            self.best.clear();
+            self.best.reserve(w);
+        }
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
+        // Where start-up puts a window chain without a filter (found once a frame).
+        let mut startup: Option<StartLine> = None;
         for band in 0..bands {
             // Band 0 is the nearest, at the bottom of the view.
             let r1 = h as f64 - band as f64 * band_h;
@@ -542,24 +719,13 @@ impl LineTracker {
                     f.x
                 }
                 None => match last_seen {
-                    Some((b, x)) => x + rate_along * (band - b) as f64,
-                    None => {
-                        // Start-up: the peak of the column histogram of the lower half, near
-                        // the line's start position.
-                        let lo = col_of(self.start_x_m - cfg.search_m).max(0.0) as usize;
-                        let hi = (col_of(self.start_x_m + cfg.search_m).max(0.0) as usize)
-                            .min(w.saturating_sub(1));
-                        let mut best = (0usize, self.start_x_m);
-                        for c in lo..=hi {
-                            let n = (h / 2..h)
-                                .filter(|&r| votes.data[r * w + c] >= min_vote)
-                                .count();
-                            if n > best.0 {
-                                best = (n, view.config().left_m + (c as f64 + 0.5) * m);
-                            }
-                        }
-                        best.1
-                    }
+                    // The robust model follows the start-up's line, slant and all.
+                    Some((b, x)) if cfg.consensus.is_none() => x + rate_along * (band - b) as f64,
+                    _ => startup
+                        .get_or_insert_with(|| {
+                            start_up(votes, view, cfg, self.start_x_m, min_vote, &mut self.best)
+                        })
+                        .x_at(y_m),
                 },
             };
             // An oblique line crosses the band over its height times its slope: the window
@@ -671,6 +837,192 @@ impl LineTracker {
     }
 }
 
+/// Rows of the view sampled by [`coverage`]: every fourth.
+const COVERAGE_ROW_STEP: usize = 4;
+
+/// How well a line `x_at(y)` (metres) is seen in `votes`: of every fourth row of the view, the
+/// rows with a line pixel within 0.1 m of it. A line crossing others or a textured fence
+/// slantwise scores a row per crossing; paint along it, most rows (a dashed line, half).
+pub(crate) fn coverage(
+    votes: &Gray,
+    view: &BirdsEye,
+    min_vote: u8,
+    x_at: impl Fn(f64) -> f64,
+) -> usize {
+    let (w, h) = (votes.width, votes.height);
+    let vc = view.config();
+    let m = vc.m_per_px;
+    let strip = ((0.1 / m).round() as isize).max(1);
+    let mut n = 0;
+    for r in (0..h).step_by(COVERAGE_ROW_STEP) {
+        let y = vc.far_m - (r as f64 + 0.5) * m;
+        let c = ((x_at(y) - vc.left_m) / m - 0.5).round();
+        if !c.is_finite() {
+            continue;
+        }
+        let c = c as isize;
+        let hit = ((c - strip).max(0)..=(c + strip).min(w as isize - 1))
+            .any(|cc| votes.data[r * w + cc as usize] >= min_vote);
+        n += usize::from(hit);
+    }
+    n
+}
+
+/// Standard deviation of the start-up's prior on a line's place around its start position,
+/// metres.
+const START_PRIOR_M: f64 = 0.6;
+
+/// The prior on a line's place `off_m` from its start position (1 there): a normal of
+/// [`START_PRIOR_M`].
+pub(crate) fn place_prior(off_m: f64) -> f64 {
+    let z = off_m / START_PRIOR_M;
+    (-0.5 * z * z).exp()
+}
+
+/// Steepest start-up line, metres across per metre ahead: about 3 deg off the vehicle's heading.
+const MAX_START_SLOPE: f64 = 0.05;
+
+/// A straight line where start-up puts a line's windows: `x = x_m + slope * (y - y_m)`, metres
+/// (W frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct StartLine {
+    x_m: f64,
+    y_m: f64,
+    slope: f64,
+}
+
+impl StartLine {
+    pub(crate) fn x_at(&self, y: f64) -> f64 {
+        self.x_m + self.slope * (y - self.y_m)
+    }
+}
+
+/// Where start-up puts a line's windows. Without [`WindowConfig::consensus`], the strongest
+/// column of the view's lower half within `search_m` of `start_x_m` (the paper's histogram),
+/// straight ahead. With it, every straight line within `search_m` of the start position and on
+/// its side of the vehicle (between the consensus's lateral distances) over the view's whole
+/// depth, heading up to
+/// [`MAX_START_SLOPE`] off the vehicle's) is a candidate, scored by the rows in which it has a
+/// line pixel within 0.1 m; of the candidates that are the best of their neighbours (0.1 m either
+/// side) and score at least half the side's best, the one whose score weighted by a prior on
+/// its place (a normal of [`START_PRIOR_M`] around the start position) is highest: a strong line
+/// where the ego lane's is expected, rather than a fence or kerb beside it. A line seen slanted (an imperfect
+/// homography makes parallel lines converge) is then one candidate, not a smear.
+///
+/// `best` is scratch space for the candidates' scores (kept between frames, so that only the
+/// first frame allocates).
+fn start_up(
+    votes: &Gray,
+    view: &BirdsEye,
+    cfg: &WindowConfig,
+    start_x_m: f64,
+    min_vote: u8,
+    best: &mut Vec<(usize, f64)>,
+) -> StartLine {
+    let (w, h) = (votes.width, votes.height);
+    let vc = view.config();
+    let m = vc.m_per_px;
+    let col_of = |x: f64| (x - vc.left_m) / m - 0.5;
+    let x_of = |c: usize| vc.left_m + (c as f64 + 0.5) * m;
+    let straight = |x_m: f64| StartLine {
+        x_m,
+        y_m: vc.near_m,
+        slope: 0.0,
+    };
+    let side = if start_x_m > 0.0 {
+        1.0
+    } else if start_x_m < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    match cfg.consensus {
+        Some(c) if side != 0.0 && w > 0 && h > 0 => {
+            let (near, far) = c.lateral_m;
+            // Within `search_m` of the start position, on its side of the vehicle.
+            let (a, b) = (side * near, side * far);
+            let (a, b) = (
+                a.min(b).max(start_x_m - cfg.search_m),
+                a.max(b).min(start_x_m + cfg.search_m),
+            );
+            let lo = col_of(a).ceil().max(0.0) as usize;
+            let hi = (col_of(b).floor().max(0.0) as usize).min(w - 1);
+            if a > b || lo > hi {
+                return straight(start_x_m);
+            }
+            let depth = (vc.far_m - vc.near_m).max(m);
+            let strip = ((0.1 / m).round() as isize).max(1);
+            // Slopes a strip apart at the far edge, up to 0.05 m/m (3 deg).
+            let step = (2.0 * strip as f64 * m / depth).max(1e-3);
+            let n_slopes = (MAX_START_SLOPE / step).floor() as isize;
+            let (range_lo, range_hi) = (a.min(b), a.max(b));
+            // A line that leaves its side's range within the view is no candidate.
+            let score = |x0: f64, slope: f64| -> usize {
+                let x_far = x0 + slope * depth;
+                if !(range_lo..=range_hi).contains(&x_far) {
+                    return 0;
+                }
+                coverage(votes, view, min_vote, |y| x0 + slope * (y - vc.near_m))
+            };
+            // Per start column, the best slope (a fixed pass per column: nothing stored).
+            let best_at = |col: usize| -> (usize, f64) {
+                let x0 = x_of(col);
+                (-n_slopes..=n_slopes)
+                    .map(|k| {
+                        let slope = k as f64 * step;
+                        (score(x0, slope), slope)
+                    })
+                    .fold((0, 0.0), |acc, v| if v.0 > acc.0 { v } else { acc })
+            };
+            best.clear();
+            best.extend((lo..=hi).map(best_at));
+            let top = best.iter().map(|b| b.0).max().unwrap_or(0);
+            let floor = cfg.min_pixels.max(top.div_ceil(2)).max(1);
+            let reach = strip as usize;
+            let mut chosen: Option<(f64, StartLine)> = None;
+            for (i, &(v, slope)) in best.iter().enumerate() {
+                if v < floor {
+                    continue;
+                }
+                let col = lo + i;
+                let neighbours = (i.saturating_sub(reach)..=(i + reach).min(best.len() - 1))
+                    .filter(|&j| j != i)
+                    .all(|j| best[j].0 <= v);
+                let d = -(v as f64) * place_prior(x_of(col) - start_x_m);
+                if neighbours && chosen.is_none_or(|(b, _)| d < b) {
+                    let line = StartLine {
+                        x_m: x_of(col),
+                        y_m: vc.near_m,
+                        slope,
+                    };
+                    chosen = Some((d, line));
+                }
+            }
+            if let Some((_, line)) = chosen {
+                return line;
+            }
+            straight(start_x_m)
+        }
+        _ => {
+            let count = |c: usize| {
+                (h / 2..h)
+                    .filter(|&r| votes.data[r * w + c] >= min_vote)
+                    .count()
+            };
+            let lo = col_of(start_x_m - cfg.search_m).max(0.0) as usize;
+            let hi = (col_of(start_x_m + cfg.search_m).max(0.0) as usize).min(w.saturating_sub(1));
+            let mut best = (0usize, start_x_m);
+            for col in lo..=hi {
+                let n = count(col);
+                if n > best.0 {
+                    best = (n, x_of(col));
+                }
+            }
+            straight(best.1)
+        }
+    }
+}
+
 /// Highest polynomial degree of a fit.
 pub const MAX_DEGREE: usize = 3;
 
@@ -735,13 +1087,26 @@ impl LineFit {
 /// normal equations in a fixed-size nalgebra matrix, so that no frame allocates.
 #[must_use]
 pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit> {
-    let seen = || tracker.windows().iter().filter(|w| w.seen);
+    let ws = tracker.windows();
+    let mut used = [false; MAX_BANDS];
+    for (u, w) in used.iter_mut().zip(ws) {
+        *u = w.seen;
+    }
+    fit_windows(ws, &used, line, degree)
+}
+
+/// [`fit`] through the windows `used` marks (any of them, seen or not).
+fn fit_windows(ws: &[Window], used: &[bool], line: usize, degree: usize) -> Option<LineFit> {
+    let seen = || ws.iter().zip(used).filter(|(_, &u)| u).map(|(w, _)| w);
     let n = seen().count();
     if n < 2 {
         return None;
     }
     let degree = degree.clamp(1, MAX_DEGREE).min(n - 1);
     let total: f64 = seen().map(|w| w.pixels as f64).sum();
+    if total <= 0.0 {
+        return None;
+    }
     let y0 = seen().map(|w| w.pixels as f64 * w.y_m).sum::<f64>() / total;
     let spread = (seen()
         .map(|w| w.pixels as f64 * (w.y_m - y0).powi(2))
@@ -768,7 +1133,6 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
     }
     let c = ata.lu().solve(&atb)?;
     let coefficients = [c[0], c[1], c[2], c[3]];
-    let ws = tracker.windows();
     let half_band = if ws.len() >= 2 {
         0.5 * (ws[1].y_m - ws[0].y_m).abs()
     } else {
@@ -795,6 +1159,179 @@ pub fn fit(tracker: &LineTracker, line: usize, degree: usize) -> Option<LineFit>
     Some(result)
 }
 
+/// The windows within `inlier_m` of `x_at`, among those `candidates` marks: (marks, their
+/// pixels, the pixel-weighted sum of their squared distances).
+fn support(
+    ws: &[Window],
+    candidates: &[bool],
+    inlier_m: f64,
+    x_at: impl Fn(f64) -> f64,
+) -> ([bool; MAX_BANDS], f64, f64) {
+    let mut marks = [false; MAX_BANDS];
+    let (mut weight, mut ss) = (0.0, 0.0);
+    for ((m, w), &c) in marks.iter_mut().zip(ws).zip(candidates) {
+        let d = (w.x_m - x_at(w.y_m)).abs();
+        if c && d <= inlier_m {
+            *m = true;
+            weight += w.pixels as f64;
+            ss += w.pixels as f64 * d * d;
+        }
+    }
+    (marks, weight, ss)
+}
+
+/// Whether support `(weight, ss)` beats `best` (more pixels; of equal pixels, nearer).
+fn better(weight: f64, ss: f64, best: Option<(f64, f64)>) -> bool {
+    best.is_none_or(|(bw, bss)| weight > bw + 1e-9 || (weight > bw - 1e-9 && ss < bss))
+}
+
+/// The extent ahead of the windows `marks` marks, metres.
+fn span_m(ws: &[Window], marks: &[bool]) -> f64 {
+    let ys = || ws.iter().zip(marks).filter(|(_, &m)| m).map(|(w, _)| w.y_m);
+    ys().fold(f64::NEG_INFINITY, f64::max) - ys().fold(f64::INFINITY, f64::min)
+}
+
+/// How many windows `marks` marks.
+fn count(marks: &[bool]) -> usize {
+    marks.iter().filter(|&&m| m).count()
+}
+
+impl LineTracker {
+    /// The fit of [`Consensus`]: a straight consensus line of the seen windows, a curve of
+    /// `degree` (2..=3) in its place only when enough windows over enough distance support it
+    /// (with the hysteresis over frames), refitted by least squares on its support. Windows
+    /// outside the support no longer count as seen this frame and restart on the fit; windows
+    /// that did not see the line move `decay` of the way onto it. `None` when fewer than two
+    /// windows saw the line.
+    pub fn consensus_fit(
+        &mut self,
+        line: usize,
+        degree: usize,
+        c: &Consensus,
+        measurement_noise_m: f64,
+    ) -> Option<LineFit> {
+        let ws = &self.windows;
+        let mut seen = [false; MAX_BANDS];
+        for (s, w) in seen.iter_mut().zip(ws) {
+            *s = w.seen;
+        }
+        let idx = || (0..ws.len()).filter(|&k| ws[k].seen);
+        // Straight: every pair proposes a line.
+        let mut best: Option<(f64, f64)> = None;
+        let mut marks = [false; MAX_BANDS];
+        for i in idx() {
+            for j in idx().filter(|&j| j > i) {
+                let (a, b) = (ws[i], ws[j]);
+                if (b.y_m - a.y_m).abs() < 1e-9 {
+                    continue;
+                }
+                let slope = (b.x_m - a.x_m) / (b.y_m - a.y_m);
+                let (m, wt, ss) = support(ws, &seen, c.inlier_m, |y| a.x_m + slope * (y - a.y_m));
+                if better(wt, ss, best) {
+                    best = Some((wt, ss));
+                    marks = m;
+                }
+            }
+        }
+        best?;
+        // Refitted on its support, whose support is taken again once.
+        let mut straight = fit_windows(ws, &marks, line, 1)?;
+        let (m, _, _) = support(ws, &seen, c.inlier_m, |y| straight.x_at(y));
+        if count(&m) >= 2 {
+            marks = m;
+            straight = fit_windows(ws, &marks, line, 1)?;
+        }
+        let straight_marks = marks;
+        // A curve: every triple proposes a parabola, when there could be enough support.
+        let mut curve: Option<(LineFit, [bool; MAX_BANDS])> = None;
+        if degree >= 2 && count(&seen) >= c.curve_min_windows {
+            let mut best: Option<(f64, f64)> = None;
+            let mut cmarks = [false; MAX_BANDS];
+            for i in idx() {
+                for j in idx().filter(|&j| j > i) {
+                    for k in idx().filter(|&k| k > j) {
+                        // The parabola through the three window centres (Lagrange's form).
+                        let (a, b, d) = (ws[i], ws[j], ws[k]);
+                        let (ab, ad, bd) = (a.y_m - b.y_m, a.y_m - d.y_m, b.y_m - d.y_m);
+                        if ab.abs() < 1e-9 || ad.abs() < 1e-9 || bd.abs() < 1e-9 {
+                            continue;
+                        }
+                        let p = |y: f64| {
+                            a.x_m * (y - b.y_m) * (y - d.y_m) / (ab * ad)
+                                - b.x_m * (y - a.y_m) * (y - d.y_m) / (ab * bd)
+                                + d.x_m * (y - a.y_m) * (y - b.y_m) / (ad * bd)
+                        };
+                        let (m, wt, ss) = support(ws, &seen, c.inlier_m, p);
+                        if better(wt, ss, best) {
+                            best = Some((wt, ss));
+                            cmarks = m;
+                        }
+                    }
+                }
+            }
+            if count(&cmarks) >= c.curve_min_windows {
+                if let Some(f) = fit_windows(ws, &cmarks, line, degree) {
+                    let (m, _, _) = support(ws, &seen, c.inlier_m, |y| f.x_at(y));
+                    let f = if count(&m) >= c.curve_min_windows {
+                        cmarks = m;
+                        fit_windows(ws, &cmarks, line, degree).unwrap_or(f)
+                    } else {
+                        f
+                    };
+                    curve = Some((f, cmarks));
+                }
+            }
+        }
+        // The curve is supported when it holds enough windows over enough distance and explains
+        // more of them than the straight line, or the straight line's own windows markedly
+        // better (a gentle bend that stays within `inlier_m` of a straight line).
+        let wants_curve = curve.as_ref().is_some_and(|(f, m)| {
+            let n = count(m);
+            let straight_n = count(&straight_marks);
+            n >= c.curve_min_windows
+                && span_m(ws, m) >= c.curve_min_span_m
+                && (n > straight_n || (n == straight_n && f.residual_m < 0.5 * straight.residual_m))
+        });
+        if !self.fitted_before {
+            // No history to hold against: the evidence decides.
+            self.curve_on = wants_curve;
+            self.curve_streak = 0;
+        } else if wants_curve == self.curve_on {
+            self.curve_streak = 0;
+        } else {
+            self.curve_streak += 1;
+            if self.curve_streak >= c.curve_frames {
+                self.curve_on = wants_curve;
+                self.curve_streak = 0;
+            }
+        }
+        let (chosen, marks) = match curve {
+            Some((f, m)) if self.curve_on => (f, m),
+            _ => (straight, straight_marks),
+        };
+        self.fitted_before = true;
+        let keep = 1.0 - c.decay;
+        for (k, w) in self.windows.iter_mut().enumerate() {
+            let on_fit = chosen.x_at(w.y_m);
+            if w.seen && !marks[k] {
+                // An outlier: not this line; its filter restarts on the fit.
+                w.seen = false;
+                w.x_m = on_fit;
+                if let Some(f) = self.filters.get_mut(k) {
+                    *f = Some(Kalman::new(on_fit, measurement_noise_m));
+                }
+            } else if !w.seen {
+                if let Some(Some(f)) = self.filters.get_mut(k) {
+                    f.x += c.decay * (on_fit - f.x);
+                    f.rate *= keep;
+                    w.x_m = f.x;
+                }
+            }
+        }
+        Some(chosen)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -808,7 +1345,7 @@ mod tests {
         for r in 0..h {
             for x in 0..w {
                 c.data[r * w + x] = if (18..21).contains(&x) { paint } else { ground };
-                valid.data[r * w + x] = u8::from(x >= invalid);
+                valid.data[r * w + x] = if x >= invalid { VALID } else { 0 };
             }
         }
         (c, valid)
@@ -903,6 +1440,43 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_mask_edge_is_no_view_edge() {
+        // Glare on the asphalt along the hood: a bright band 0.3 m wide beside the masked
+        // columns. Were the mask the view's edge, its pixels would pass the one-sided ridge
+        // test against the asphalt on their other side.
+        let (w, h) = (40, 20);
+        let mut c = Gray::new(w, h);
+        let mut valid = Gray::new(w, h);
+        for r in 0..h {
+            for x in 0..w {
+                c.data[r * w + x] = if (15..21).contains(&x) { 120 } else { 50 };
+                valid.data[r * w + x] = if x < 15 { crate::ipm::MASKED } else { VALID };
+            }
+        }
+        let v = votes(&c, &valid, Some(RIDGE));
+        for x in 0..21 {
+            assert_eq!(v.data[5 * w + x], 0, "column {x} votes");
+        }
+        // The same columns outside the image: the band's edge along the view's edge votes.
+        for r in 0..h {
+            for x in 0..15 {
+                valid.data[r * w + x] = 0;
+            }
+        }
+        let v = votes(&c, &valid, Some(RIDGE));
+        assert!((15..21).any(|x| v.data[5 * w + x] > 0));
+        // A line in the open still votes beside the mask.
+        for r in 0..h {
+            for x in 0..w {
+                c.data[r * w + x] = if (25..28).contains(&x) { 120 } else { 50 };
+                valid.data[r * w + x] = if x < 15 { crate::ipm::MASKED } else { VALID };
+            }
+        }
+        let v = votes(&c, &valid, Some(RIDGE));
+        assert_eq!(v.data[5 * w + 26], 3);
     }
 
     #[test]

@@ -38,7 +38,7 @@ use crate::run::{FrameRecord, FrameSource};
 
 /// The columns of `run.csv`.
 pub const CSV_HEADER: &str = "frame,time_s,bad,lost,eod_m,eoa_deg,curvature_per_m,windows_seen,\
-windows_total,cte,command_deg,stopping,can,read_ms,vision_ms,control_ms,error";
+windows_total,confidence,cte,command_deg,stopping,can,read_ms,vision_ms,control_ms,error";
 
 /// Frames the writer thread may lag behind the loop before frames are dropped (about 3 s at
 /// 20 Hz).
@@ -267,7 +267,7 @@ struct Writer {
 }
 
 const IMAGE_SCHEMA: &str = r#"{"title":"foxglove.CompressedImage","type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},"frame_id":{"type":"string"},"data":{"type":"string","contentEncoding":"base64"},"format":{"type":"string"}}}"#;
-const LANE_SCHEMA: &str = r#"{"title":"vpt.LaneMeasurement","type":"object","properties":{"frame":{"type":"integer"},"lost":{"type":"boolean"},"eod_m":{"type":"number"},"eoa_deg":{"type":"number"},"curvature_per_m":{"type":"number"},"windows_seen":{"type":"integer"},"windows_total":{"type":"integer"},"residual_m":{"type":"number"}}}"#;
+const LANE_SCHEMA: &str = r#"{"title":"vpt.LaneMeasurement","type":"object","properties":{"frame":{"type":"integer"},"lost":{"type":"boolean"},"eod_m":{"type":"number"},"eoa_deg":{"type":"number"},"curvature_per_m":{"type":"number"},"windows_seen":{"type":"integer"},"windows_total":{"type":"integer"},"residual_m":{"type":"number"},"confidence":{"type":"number","description":"share of the windows that saw the line and agree with its fit, 0..=1"}}}"#;
 const CONTROL_SCHEMA: &str = r#"{"title":"vpt.Control","type":"object","properties":{"frame":{"type":"integer"},"bad":{"type":"boolean"},"cte":{"type":["number","null"]},"command_deg":{"type":"number","description":"road-wheel angle, degrees, > 0 left"},"stopping":{"type":"boolean"},"read_ms":{"type":"number"},"vision_ms":{"type":"number"},"control_ms":{"type":"number"}}}"#;
 const CAN_SCHEMA: &str = r#"{"title":"vpt.CanFrame","type":"object","properties":{"frame":{"type":"integer"},"id":{"type":"integer"},"extended":{"type":"boolean"},"data":{"type":"string","description":"the data bytes in hexadecimal"},"text":{"type":"string","description":"candump's ID#DATA"}}}"#;
 
@@ -398,6 +398,7 @@ impl Writer {
                 "windows_seen": m.windows_seen,
                 "windows_total": m.windows_total,
                 "residual_m": json_num(m.residual_m),
+                "confidence": json_num(m.confidence),
             });
             self.message(self.channels.lane, f.wall_ns, &value);
         }
@@ -421,7 +422,7 @@ impl Writer {
             .map(|e| format!("\"{}\"", e.replace('"', "'")))
             .unwrap_or_default();
         let row = format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             f.index,
             f.time_s,
             u8::from(m.is_none()),
@@ -431,6 +432,7 @@ impl Writer {
             num(seen.map(|m| m.curvature_per_m)),
             m.map_or(String::new(), |m| m.windows_seen.to_string()),
             m.map_or(String::new(), |m| m.windows_total.to_string()),
+            num(m.map(|m| m.confidence)),
             num(r.cte),
             num(Some(r.command_deg)),
             u8::from(r.stopping),

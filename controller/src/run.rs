@@ -98,6 +98,12 @@ pub struct LoopConfig {
     pub lost_hold_frames: u32,
     /// Vehicle speed given to the plugins, m/s (the shuttle runs at a set speed).
     pub speed_mps: f64,
+    /// The least [`LaneMeasurement::confidence`] (share of the windows that saw the line and
+    /// agree with its fit, 0..=1) the loop steers on; a measurement below it is a fault like a
+    /// lost lane (hold, then straight with the stop request), counted as `low confidence`. 0
+    /// (the default) steers on every measurement that is not lost.
+    #[serde(default)]
+    pub min_confidence: f64,
 }
 
 impl Default for LoopConfig {
@@ -107,6 +113,7 @@ impl Default for LoopConfig {
             rate_hz: 20.0,
             lost_hold_frames: 5,
             speed_mps: 10.0 / 3.6,
+            min_confidence: 0.0,
         }
     }
 }
@@ -396,8 +403,8 @@ impl RunSummary {
             self.frames, self.bad_frames(), self.lost_frames(), self.stop_frames(), self.deadline_misses, self.reloads, self.reload_errors, self.can.sent, self.can.retries, self.can.failed
         );
         s.push_str(&format!(
-            "faults: bad frame {}, lane lost {}, controller {}, non-finite {}, panic {}; encode errors {}{}\n",
-            f.bad_frame, f.lane_lost, f.controller, f.non_finite, f.panic, self.encode_errors,
+            "faults: bad frame {}, lane lost {}, low confidence {}, controller {}, non-finite {}, panic {}; encode errors {}{}\n",
+            f.bad_frame, f.lane_lost, f.low_confidence, f.controller, f.non_finite, f.panic, self.encode_errors,
             if self.flush_failed { ", flush FAILED" } else { "" }
         ));
         let (m, p, x) = stats(&self.timings.start_error_s);
@@ -651,6 +658,9 @@ impl Loop<'_> {
                 self.control(&obs)
             } else {
                 match (measurement, measured) {
+                    (Some(m), _) if !m.lost && m.confidence < self.config.min_confidence => {
+                        Err((Fault::LowConfidence, String::new()))
+                    }
                     (Some(m), _) if !m.lost => {
                         if self.supervisor.stopped() {
                             // Back from a stop: start the controller afresh.
@@ -737,6 +747,7 @@ impl Loop<'_> {
         summary.faults = FaultCounts {
             bad_frame: faults.bad_frame - faults_before.bad_frame,
             lane_lost: faults.lane_lost - faults_before.lane_lost,
+            low_confidence: faults.low_confidence - faults_before.low_confidence,
             controller: faults.controller - faults_before.controller,
             non_finite: faults.non_finite - faults_before.non_finite,
             panic: faults.panic - faults_before.panic,
@@ -835,6 +846,12 @@ impl VehicleConfig {
             return Err(at(
                 &["loop", "speed_mps"],
                 format!("{} is not a speed in [0, 50] m/s", l.speed_mps),
+            ));
+        }
+        if !(l.min_confidence.is_finite() && (0.0..=1.0).contains(&l.min_confidence)) {
+            return Err(at(
+                &["loop", "min_confidence"],
+                format!("{} is not a share of windows in [0, 1]", l.min_confidence),
             ));
         }
         if l.lost_hold_frames > 1000 {

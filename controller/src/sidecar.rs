@@ -44,7 +44,7 @@ pub fn read(dir: &Path) -> Result<Option<(PathBuf, Camera)>, String> {
 
 fn config(c: &Camera) -> CameraConfig {
     match c {
-        Camera::Mounted { config, .. } => CameraConfig::Mounted(*config),
+        Camera::Mounted { config, .. } => CameraConfig::Mounted(config.clone()),
         Camera::Homography { config, .. } => CameraConfig::Homography(config.clone()),
     }
 }

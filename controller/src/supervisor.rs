@@ -18,6 +18,8 @@ pub enum Fault {
     BadFrame,
     /// The lane measurement says the lane is lost.
     LaneLost,
+    /// The lane was measured on less evidence than the loop's `min_confidence` asks for.
+    LowConfidence,
     /// The controller returned an error (no rule fired, a missing input, ...).
     Controller,
     /// The controller returned a NaN or infinite angle.
@@ -33,6 +35,8 @@ pub struct FaultCounts {
     pub bad_frame: u64,
     /// Frames with a lost lane.
     pub lane_lost: u64,
+    /// Frames whose lane rested on less evidence than `min_confidence`.
+    pub low_confidence: u64,
     /// Frames whose controller returned an error.
     pub controller: u64,
     /// Frames whose controller returned a non-finite angle.
@@ -48,6 +52,7 @@ impl FaultCounts {
         match fault {
             Fault::BadFrame => self.bad_frame += 1,
             Fault::LaneLost => self.lane_lost += 1,
+            Fault::LowConfidence => self.low_confidence += 1,
             Fault::Controller => self.controller += 1,
             Fault::NonFinite => self.non_finite += 1,
             Fault::Panic => self.panic += 1,

@@ -335,3 +335,52 @@ fn ctrl_c_ends_with_a_straight_frame_the_summary_and_a_flushed_log() {
         "straight wheels with the stop request"
     );
 }
+
+#[test]
+fn a_lane_on_too_little_evidence_is_a_fault_below_min_confidence() {
+    let cam = camera();
+    let good = draw_lines(&cam, &|_| vec![0.3]);
+    // The same line with the far third of the image blacked out: fewer windows see it.
+    let mut partial = good.clone();
+    for y in 0..70 {
+        for x in 0..320 {
+            let k = 3 * (y * 320 + x);
+            partial.data[k..k + 3].copy_from_slice(&[0, 0, 0]);
+        }
+    }
+    let vehicle = VehicleConfig::from_ron(
+        &std::fs::read_to_string(CONFIG).expect("vehicle config"),
+        Path::new(CONFIG),
+    )
+    .expect("parses");
+    let parts = vehicle.assemble(Path::new("configs")).expect("assembles");
+    // As in the run: the line is found on good frames, then seen in fewer windows.
+    let mut p = parts.pipeline;
+    for _ in 0..3 {
+        assert_eq!(p.process(&good).expect("frame").measurement.confidence, 1.0);
+    }
+    let m = p.process(&partial).expect("frame").measurement;
+    assert!(!m.lost && m.confidence < 1.0, "{m:?}");
+    let threshold = 0.5 * (m.confidence + 1.0);
+
+    let mut frames = vec![good.clone(); 3];
+    frames.extend(vec![partial; 8]);
+    frames.push(good);
+    let (summary, sent, spec, _) = run_with(
+        frames,
+        |c| {
+            c.loop_config.lost_hold_frames = 3;
+            c.loop_config.min_confidence = threshold;
+        },
+        None,
+        None,
+    );
+    assert_eq!(summary.faults.low_confidence, 8, "{}", summary.report());
+    assert_eq!(summary.faults.lane_lost, 0);
+    // Held for 3 frames, then straight with the stop request, until the good frame.
+    assert_eq!(angle(&spec, &sent[5]).1, 0.0);
+    assert_eq!(angle(&spec, &sent[6]).1, 1.0);
+    assert_eq!(angle(&spec, &sent[10]).1, 1.0);
+    assert_eq!(angle(&spec, &sent[11]).1, 0.0, "enough evidence again");
+    assert!(summary.report().contains("low confidence 8"));
+}

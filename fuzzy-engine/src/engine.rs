@@ -6,10 +6,14 @@
 
 use crate::error::EvalError;
 use crate::membership::MembershipFunction;
-use crate::operators::{Aggregation, Operators};
-use crate::system::{Antecedent, Defuzzifier, RuleItem, System, Universe, EMPTY_CELL};
+use crate::operators::{
+    is_eq, is_ge, is_gt, is_lt, Activation, Aggregation, Implication, Operators, SNorm, TNorm,
+};
+use crate::system::{
+    Antecedent, Defuzzifier, RuleItem, Semantics, System, Universe, Weighting, EMPTY_CELL,
+};
 
-/// fuzzylite's tolerance when comparing sampled memberships for the maxima defuzzifiers.
+/// The tolerance of the maxima defuzzifiers under [`Semantics::Matlab`].
 const MAX_TOLERANCE: f64 = 1e-9;
 /// MATLAB's `evalfis` samples the output universe at this many points, ends included.
 const MATLAB_POINTS: usize = 101;
@@ -72,6 +76,13 @@ pub struct Output {
     pub semantics: crate::system::Semantics,
     /// Clamp the value to the universe.
     pub lock_range: bool,
+    /// Keep the last value when no rule fires.
+    pub lock_previous: bool,
+    /// How its implied sets combine.
+    pub aggregation: Aggregation,
+    /// Weighted defuzzifiers read each fired conclusion (fuzzylite's Takagi-Sugeno and
+    /// Tsukamoto) rather than the term peaks.
+    pub per_rule: bool,
 }
 
 /// Where a compiled rule came from in the ruleset.
@@ -91,6 +102,13 @@ pub enum RuleOrigin {
         /// Index in the ruleset's `rules` list.
         item: usize,
     },
+    /// Rule `rule` of the further rule block `blocks[block]`.
+    BlockRule {
+        /// Index in the ruleset's `blocks` list.
+        block: usize,
+        /// Index in that block's `rules`.
+        rule: usize,
+    },
 }
 
 impl std::fmt::Display for RuleOrigin {
@@ -100,6 +118,7 @@ impl std::fmt::Display for RuleOrigin {
                 write!(f, "rules[{item}].cells[{row}][{column}]")
             }
             Self::ListRule { item } => write!(f, "rules[{item}]"),
+            Self::BlockRule { block, rule } => write!(f, "blocks[{block}].rules[{rule}]"),
         }
     }
 }
@@ -132,6 +151,28 @@ struct HotRule {
     conjunction: bool,
     consequents: (u32, u32),
     weight: f64,
+    /// Index of its rule block.
+    block: u32,
+}
+
+/// A compiled rule block: its operators, activation method and range of rules.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Block {
+    and: TNorm,
+    or: SNorm,
+    implication: Implication,
+    activation: Activation,
+    rules: (u32, u32),
+}
+
+/// One fired conclusion: fuzzylite's `Activated` term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Fired {
+    output: u32,
+    /// Index of the term within its output.
+    term: u32,
+    degree: f64,
+    implication: Implication,
 }
 
 /// What a person needs of a rule.
@@ -165,7 +206,10 @@ pub struct Engine {
     /// Capacity of the exact integration's breakpoint buffer.
     max_points: usize,
     max_activated: usize,
-    all_maximum: bool,
+    blocks: Vec<Block>,
+    /// Every block implies by Minimum or every block by Product: with Maximum aggregation
+    /// an output's set is then the implication of each term's largest degree.
+    one_monotone_implication: Option<Implication>,
 }
 
 /// The reusable buffers of evaluation; make one with [`Engine::scratch`].
@@ -179,8 +223,16 @@ pub struct Scratch {
     aggregate: Vec<f64>,
     /// Breakpoints of the exact integration.
     points: Vec<f64>,
-    /// `(term index in its output, activation)` of the terms the rules concluded.
-    activated: Vec<(usize, f64)>,
+    /// `(term index in its output, activation, implication)` of the terms concluded.
+    activated: Vec<(usize, f64, Implication)>,
+    /// The fired conclusions of the last evaluation, in firing order.
+    fired: Vec<Fired>,
+    /// The inputs as used (clamped), for Takagi-Sugeno planes.
+    inputs: Vec<f64>,
+    /// Rule indices of the Highest and Lowest activation methods' heap.
+    heap: Vec<u32>,
+    /// Each output's last finite value, for `lock_previous` (NaN before the first).
+    previous: Vec<f64>,
 }
 
 impl Scratch {
@@ -244,6 +296,17 @@ impl Engine {
                     default: v.default,
                     semantics: v.semantics,
                     lock_range: v.lock_range,
+                    lock_previous: v.lock_previous,
+                    aggregation: v.aggregation.unwrap_or(system.operators.aggregation),
+                    per_rule: match v.weighting {
+                        Weighting::Peaks => false,
+                        Weighting::PerRule => true,
+                        Weighting::Auto => {
+                            v.terms.iter().any(|t| t.mf.is_sugeno())
+                                || (!v.terms.is_empty()
+                                    && v.terms.iter().all(|t| t.mf.is_monotonic()))
+                        }
+                    },
                 }
             })
             .collect();
@@ -266,7 +329,8 @@ impl Engine {
             max_resolution: 0,
             max_points: 0,
             max_activated: 0,
-            all_maximum: system.operators.aggregation == Aggregation::Maximum,
+            blocks: Vec::new(),
+            one_monotone_implication: None,
         };
         engine.max_resolution = engine
             .outputs
@@ -293,6 +357,14 @@ impl Engine {
             .unwrap_or(0);
         engine.max_points = 4 + 2 * breakpoints + EXACT_CROSSINGS * (breakpoints + 2);
 
+        let ops = system.operators;
+        engine.blocks.push(Block {
+            and: ops.and,
+            or: ops.or,
+            implication: ops.implication,
+            activation: system.activation,
+            rules: (0, 0),
+        });
         for (item, rule) in system.rules.iter().enumerate() {
             match rule {
                 RuleItem::Table(t) => {
@@ -332,6 +404,36 @@ impl Engine {
                 }
             }
         }
+        engine.blocks[0].rules.1 = engine.hot.len() as u32;
+        for (b, block) in system.blocks.iter().enumerate() {
+            let start = engine.hot.len() as u32;
+            engine.blocks.push(Block {
+                and: block.and.unwrap_or(ops.and),
+                or: block.or.unwrap_or(ops.or),
+                implication: block.implication.unwrap_or(ops.implication),
+                activation: block.activation,
+                rules: (start, start),
+            });
+            for (item, r) in block.rules.iter().enumerate() {
+                engine.push_rule(
+                    &r.antecedent,
+                    &r.then,
+                    r.weight,
+                    RuleOrigin::BlockRule {
+                        block: b,
+                        rule: item,
+                    },
+                );
+            }
+            if let Some(last) = engine.blocks.last_mut() {
+                last.rules.1 = engine.hot.len() as u32;
+            }
+        }
+        let first = engine.blocks[0].implication;
+        engine.one_monotone_implication =
+            (matches!(first, Implication::Minimum | Implication::Product)
+                && engine.blocks.iter().all(|b| b.implication == first))
+            .then_some(first);
         // Activated terms: one per term (Maximum) or one per fired consequent.
         engine.max_activated = engine.consequents.len().max(n_output_terms).max(1);
         engine
@@ -382,6 +484,7 @@ impl Engine {
             conjunction,
             consequents,
             weight,
+            block: self.blocks.len().saturating_sub(1) as u32,
         };
         self.hot.push(hot);
         self.rules.push(CompiledRule { hot, origin, text });
@@ -552,6 +655,10 @@ impl Engine {
             aggregate: vec![0.0; self.max_resolution],
             points: Vec::with_capacity(self.max_points),
             activated: Vec::with_capacity(self.max_activated),
+            fired: Vec::with_capacity(self.consequents.len()),
+            inputs: vec![0.0; self.inputs.len()],
+            heap: Vec::with_capacity(self.rules.len()),
+            previous: vec![f64::NAN; self.outputs.len()],
         }
     }
 
@@ -577,18 +684,35 @@ impl Engine {
         }
         let mut first_error = None;
         for (o, slot) in outputs.iter_mut().enumerate() {
-            match self.defuzzify(o, scratch) {
-                Some(v) => *slot = v,
-                None => match self.outputs[o].default {
-                    Some(d) => *slot = d,
+            let out = &self.outputs[o];
+            let value = match self.defuzzify(o, scratch) {
+                Some(v) if v.is_nan() && !out.default.is_some_and(f64::is_nan) => {
+                    first_error.get_or_insert_with(|| EvalError::EmptySet {
+                        output: out.var.name.clone(),
+                    });
+                    v
+                }
+                Some(v) => v,
+                None if out.lock_previous && !scratch.previous[o].is_nan() => scratch.previous[o],
+                None => match out.default {
+                    Some(d) => d,
                     None => {
-                        *slot = f64::NAN;
                         first_error.get_or_insert_with(|| EvalError::NoRuleFired {
-                            output: self.outputs[o].var.name.clone(),
+                            output: out.var.name.clone(),
                         });
+                        f64::NAN
                     }
                 },
+            };
+            let value = if out.lock_range {
+                bound(value, out.var.universe)
+            } else {
+                value
+            };
+            if value.is_finite() {
+                scratch.previous[o] = value;
             }
+            *slot = value;
         }
         match first_error {
             Some(e) => Err(e),
@@ -629,50 +753,137 @@ impl Engine {
             if xc != x {
                 status.clamped |= 1 << i.min(63);
             }
+            s.inputs[i] = xc;
             for (k, t) in var.terms.iter().enumerate() {
                 s.memberships[var.offset + k] = t.mf.eval(xc);
             }
         }
         s.term_activation.fill(0.0);
-        let (and, agg) = (self.operators.and, self.operators.aggregation);
-        for (r, rule) in self.hot.iter().enumerate() {
-            let (start, end) = (rule.code.0 as usize, rule.code.1 as usize);
-            let strength = if rule.conjunction {
-                let clauses = &self.clauses[start..end];
-                let mut acc = s.memberships[clauses[0] as usize];
-                if acc > 0.0 {
-                    for &k in &clauses[1..] {
-                        let mu = s.memberships[k as usize];
-                        if mu == 0.0 {
-                            acc = 0.0;
-                            break;
-                        }
-                        acc = and.apply(acc, mu);
-                    }
-                }
-                acc
-            } else {
-                self.run_program(&self.ops[start..end], s)
-            };
-            let activation = strength * rule.weight;
-            s.strengths[r] = strength;
-            s.activations[r] = activation;
-            // fuzzylite triggers a rule only above its machine epsilon; the default is 0.
-            if activation > self.operators.activation_threshold {
-                for &(_, t) in
-                    &self.consequents[rule.consequents.0 as usize..rule.consequents.1 as usize]
-                {
-                    let k = &mut s.term_activation[t as usize];
-                    *k = agg.apply(*k, activation);
-                }
-            }
+        s.fired.clear();
+        for (b, block) in self.blocks.iter().enumerate() {
+            self.fire_block(b, block, s);
         }
         Ok(status)
     }
 
+    /// The activation (firing strength times weight) of rule `r`, recorded in `s`.
+    fn activate(&self, r: usize, block: &Block, s: &mut Scratch) -> f64 {
+        let rule = &self.hot[r];
+        let (start, end) = (rule.code.0 as usize, rule.code.1 as usize);
+        let strength = if rule.conjunction {
+            let clauses = &self.clauses[start..end];
+            let mut acc = s.memberships[clauses[0] as usize];
+            if acc > 0.0 {
+                for &k in &clauses[1..] {
+                    let mu = s.memberships[k as usize];
+                    if mu == 0.0 {
+                        acc = 0.0;
+                        break;
+                    }
+                    acc = block.and.apply(acc, mu);
+                }
+            }
+            acc
+        } else {
+            self.run_program(&self.ops[start..end], block, s)
+        };
+        let activation = rule.weight * strength;
+        s.strengths[r] = strength;
+        s.activations[r] = activation;
+        activation
+    }
+
+    /// Fires rule `r` with `activation`: each consequent joins its output's conclusions. A
+    /// rule fires only when its activation is positive and not below the threshold
+    /// (fuzzylite: not within its epsilon of 0).
+    fn trigger(&self, r: usize, activation: f64, block: &Block, s: &mut Scratch) {
+        let threshold = self.operators.activation_threshold;
+        if !(activation > 0.0 && activation >= threshold) {
+            return;
+        }
+        let rule = &self.hot[r];
+        for &(o, t) in &self.consequents[rule.consequents.0 as usize..rule.consequents.1 as usize] {
+            let out = &self.outputs[o as usize];
+            let k = &mut s.term_activation[t as usize];
+            *k = out.aggregation.apply(*k, activation);
+            s.fired.push(Fired {
+                output: o,
+                term: t - out.var.offset as u32,
+                degree: activation,
+                implication: block.implication,
+            });
+        }
+    }
+
+    /// Activates the rules of one block by its activation method (fuzzylite 6's `General`,
+    /// `First`, `Last`, `Highest`, `Lowest`, `Proportional`, `Threshold`).
+    fn fire_block(&self, _b: usize, block: &Block, s: &mut Scratch) {
+        let (start, end) = (block.rules.0 as usize, block.rules.1 as usize);
+        match block.activation {
+            Activation::General => {
+                for r in start..end {
+                    let a = self.activate(r, block, s);
+                    self.trigger(r, a, block, s);
+                }
+            }
+            Activation::First { rules, threshold } | Activation::Last { rules, threshold } => {
+                let mut fired = 0usize;
+                let forward = matches!(block.activation, Activation::First { .. });
+                for k in 0..end - start {
+                    let r = if forward { start + k } else { end - 1 - k };
+                    let a = self.activate(r, block, s);
+                    if fired < rules && is_gt(a, 0.0) && is_ge(a, threshold) {
+                        self.trigger(r, a, block, s);
+                        fired += 1;
+                    }
+                }
+            }
+            Activation::Highest { rules } | Activation::Lowest { rules } => {
+                let highest = matches!(block.activation, Activation::Highest { .. });
+                // std::priority_queue as libstdc++ keeps it, so that ties pop in fuzzylite's
+                // order: Highest pops the largest activation, Lowest the smallest.
+                let mut heap = std::mem::take(&mut s.heap);
+                heap.clear();
+                for r in start..end {
+                    let a = self.activate(r, block, s);
+                    if is_gt(a, 0.0) {
+                        heap_push(&mut heap, r as u32, &s.activations, highest);
+                    }
+                }
+                let mut fired = 0usize;
+                while !heap.is_empty() && fired < rules {
+                    fired += 1;
+                    let r = heap[0] as usize;
+                    self.trigger(r, s.activations[r], block, s);
+                    heap_pop(&mut heap, &s.activations, highest);
+                }
+                s.heap = heap;
+            }
+            Activation::Proportional => {
+                let mut sum = 0.0;
+                for r in start..end {
+                    sum += self.activate(r, block, s);
+                }
+                for r in start..end {
+                    let a = s.activations[r] / sum;
+                    s.activations[r] = a;
+                    self.trigger(r, a, block, s);
+                }
+            }
+            Activation::Threshold { comparison, value } => {
+                for r in start..end {
+                    let a = self.activate(r, block, s);
+                    if comparison.holds(a, value) {
+                        self.trigger(r, a, block, s);
+                    }
+                }
+            }
+        }
+    }
+
     /// Runs a postfix antecedent program on the memberships in `s`; its firing strength.
-    fn run_program(&self, ops: &[Op], s: &mut Scratch) -> f64 {
-        let (and, or) = (self.operators.and, self.operators.or);
+    fn run_program(&self, ops: &[Op], block: &Block, s: &mut Scratch) -> f64 {
+        let (and, or) = (block.and, block.or);
         s.stack.clear();
         for op in ops {
             match *op {
@@ -736,20 +947,20 @@ impl Engine {
         let Scratch {
             aggregate,
             term_activation,
-            activations,
+            fired,
             ..
         } = s;
         let buf = &mut aggregate[..grid.n];
         buf.fill(0.0);
-        let imp = self.operators.implication;
-        let agg = self.operators.aggregation;
+        let agg = out.aggregation;
         let view = ScratchView {
             term_activation,
-            activations,
+            fired,
         };
-        self.for_each_activated_view(o, &view, |k, activation| {
+        self.for_each_activated_view(o, &view, |k, activation, imp| {
             let term = &out.var.terms[k];
-            // Only the samples inside the term's support can change the aggregate.
+            // Only the samples inside the term's support can change the aggregate: every
+            // implication maps membership 0 to 0 and every aggregation keeps a 0 out.
             let (lo, hi) = match term.support {
                 Some((a, b)) => {
                     let lo = ((a - grid.min) / grid.dx - grid.offset).ceil().max(0.0);
@@ -769,45 +980,48 @@ impl Engine {
         });
     }
 
-    /// Calls `f(term, activation)` for every activated term of output `o`: once per term with
-    /// its aggregated activation when aggregation is Maximum (max_r imp(a_r, mu) =
-    /// imp(max_r a_r, mu)), else once per fired rule consequent.
+    /// Calls `f(term, activation, implication)` for every activated term of output `o`: once
+    /// per term with its aggregated activation when aggregation is Maximum and one monotone
+    /// implication serves every block (max_r imp(a_r, mu) = imp(max_r a_r, mu)), else once
+    /// per fired conclusion, in firing order.
     fn for_each_activated_view(
         &self,
         o: usize,
         s: &ScratchView<'_>,
-        mut f: impl FnMut(usize, f64),
+        mut f: impl FnMut(usize, f64, Implication),
     ) {
         let out = &self.outputs[o];
-        if self.all_maximum {
-            for k in 0..out.var.terms.len() {
-                let a = s.term_activation[out.var.offset + k];
-                if a > 0.0 {
-                    f(k, a);
+        match self.one_monotone_implication {
+            Some(imp) if out.aggregation == Aggregation::Maximum => {
+                for k in 0..out.var.terms.len() {
+                    let a = s.term_activation[out.var.offset + k];
+                    if a > 0.0 {
+                        f(k, a, imp);
+                    }
                 }
             }
-        } else {
-            for (rule, &a) in self.hot.iter().zip(s.activations.iter()) {
-                if a <= self.operators.activation_threshold {
-                    continue;
-                }
-                for &(co, t) in
-                    &self.consequents[rule.consequents.0 as usize..rule.consequents.1 as usize]
-                {
-                    if co as usize == o {
-                        f(t as usize - out.var.offset, a);
-                    }
+            _ => {
+                for c in s.fired.iter().filter(|c| c.output as usize == o) {
+                    f(c.term as usize, c.degree, c.implication);
                 }
             }
         }
     }
 
-    /// The crisp value of output `o` from the fired rules in `s`; `None` when no rule fired.
+    /// The crisp value of output `o` from the fired rules in `s`, before `lock_range`;
+    /// `None` when no rule concluding it fired; NaN when rules fired but the defuzzifier
+    /// found nothing (an aggregated set that is zero at every sample, as fuzzylite gives).
     fn defuzzify(&self, o: usize, s: &mut Scratch) -> Option<f64> {
         let out = &self.outputs[o];
-        let acts = &s.term_activation[out.var.offset..out.var.offset + out.var.terms.len()];
-        let value = match out.defuzzifier {
+        if !s.fired.iter().any(|c| c.output as usize == o) {
+            return None;
+        }
+        match out.defuzzifier {
+            Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum if out.per_rule => {
+                Some(self.weighted_per_rule(o, s))
+            }
             Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum => {
+                let acts = &s.term_activation[out.var.offset..out.var.offset + out.var.terms.len()];
                 let (mut num, mut den) = (0.0, 0.0);
                 for (t, &k) in out.var.terms.iter().zip(acts) {
                     num += t.peak * k;
@@ -822,27 +1036,50 @@ impl Engine {
                 }
             }
             d => {
-                if acts.iter().all(|&k| k <= 0.0) {
-                    return None;
-                }
-                let exact = out.semantics == crate::system::Semantics::Exact
+                let exact = out.semantics == Semantics::Exact
                     && matches!(
                         d,
                         Defuzzifier::Centroid { .. } | Defuzzifier::Bisector { .. }
                     );
-                if exact {
+                let value = if exact {
                     self.exact_defuzzify(o, s)
                 } else {
                     let grid = self.samples(o);
                     self.aggregate(o, grid, s);
-                    integral_defuzzify(d, &s.aggregate[..grid.n], grid)
-                }
+                    integral_defuzzify(d, &s.aggregate[..grid.n], grid, out.semantics)
+                };
+                Some(value.unwrap_or(f64::NAN))
             }
-        };
-        if out.lock_range {
-            value.map(|v| out.var.universe.clamp(v))
+        }
+    }
+
+    /// fuzzylite 6's WeightedAverage and WeightedSum over output `o`'s fired conclusions:
+    /// Takagi-Sugeno when the first is a Constant or Linear term (z = the term's value),
+    /// Tsukamoto otherwise (z = the inverse of a monotonic term at w).
+    fn weighted_per_rule(&self, o: usize, s: &Scratch) -> f64 {
+        let out = &self.outputs[o];
+        let u = out.var.universe;
+        let mut fired = s.fired.iter().filter(|c| c.output as usize == o);
+        let sugeno = fired
+            .clone()
+            .next()
+            .is_some_and(|c| out.var.terms[c.term as usize].mf.is_sugeno());
+        let (mut sum, mut weights) = (0.0, 0.0);
+        for c in fired.by_ref() {
+            let mf = &out.var.terms[c.term as usize].mf;
+            let w = c.degree;
+            let z = if sugeno || !mf.is_monotonic() {
+                mf.value_at(w, &s.inputs)
+            } else {
+                mf.tsukamoto(w, u.min, u.max)
+            };
+            sum += w * z;
+            weights += w;
+        }
+        if matches!(out.defuzzifier, Defuzzifier::WeightedAverage) {
+            sum / weights
         } else {
-            value
+            sum
         }
     }
 
@@ -884,7 +1121,13 @@ impl Engine {
             .collect();
         let mut outputs = Vec::new();
         for (o, out) in self.outputs.iter().enumerate() {
-            let value = self.defuzzify(o, &mut s).or(out.default);
+            let value = self.defuzzify(o, &mut s).or(out.default).map(|v| {
+                if out.lock_range {
+                    bound(v, out.var.universe)
+                } else {
+                    v
+                }
+            });
             let grid = self.samples(o);
             let mut scratch = s.clone();
             scratch
@@ -972,11 +1215,96 @@ impl Samples {
 /// The parts of the scratch that activation enumeration reads, borrowed apart from the rest.
 struct ScratchView<'a> {
     term_activation: &'a [f64],
-    activations: &'a [f64],
+    fired: &'a [Fired],
+}
+
+/// fuzzylite's `Op::bound`: `x` limited to the universe, with its tolerance.
+fn bound(x: f64, u: Universe) -> f64 {
+    if is_gt(x, u.max) {
+        u.max
+    } else if is_lt(x, u.min) {
+        u.min
+    } else {
+        x
+    }
+}
+
+/// libstdc++'s `std::push_heap` of rule `r` (by activation; a max-heap when `highest`).
+fn heap_push(heap: &mut Vec<u32>, r: u32, key: &[f64], highest: bool) {
+    let less = |a: u32, b: u32| {
+        let (x, y) = (key[a as usize], key[b as usize]);
+        if highest {
+            x < y
+        } else {
+            x > y
+        }
+    };
+    heap.push(r);
+    let mut hole = heap.len() - 1;
+    while hole > 0 {
+        let parent = (hole - 1) / 2;
+        if !less(heap[parent], r) {
+            break;
+        }
+        heap[hole] = heap[parent];
+        hole = parent;
+    }
+    heap[hole] = r;
+}
+
+/// libstdc++'s `std::pop_heap` then `pop_back`.
+fn heap_pop(heap: &mut Vec<u32>, key: &[f64], highest: bool) {
+    let less = |a: u32, b: u32| {
+        let (x, y) = (key[a as usize], key[b as usize]);
+        if highest {
+            x < y
+        } else {
+            x > y
+        }
+    };
+    let len = heap.len();
+    if len > 1 {
+        let last = len - 1;
+        let value = heap[last];
+        heap[last] = heap[0];
+        // __adjust_heap(first, 0, last, value)
+        let n = last;
+        let mut hole = 0usize;
+        let mut child = 0usize;
+        while child < n.saturating_sub(1) / 2 {
+            child = 2 * (child + 1);
+            if less(heap[child], heap[child - 1]) {
+                child -= 1;
+            }
+            heap[hole] = heap[child];
+            hole = child;
+        }
+        if n & 1 == 0 && n >= 2 && child == (n - 2) / 2 {
+            child = 2 * (child + 1);
+            heap[hole] = heap[child - 1];
+            hole = child - 1;
+        }
+        // __push_heap(first, hole, 0, value)
+        while hole > 0 {
+            let parent = (hole - 1) / 2;
+            if !less(heap[parent], value) {
+                break;
+            }
+            heap[hole] = heap[parent];
+            hole = parent;
+        }
+        heap[hole] = value;
+    }
+    heap.pop();
 }
 
 /// Defuzzifies a sampled set `y` at the points of `grid`; `None` when the set is empty.
-fn integral_defuzzify(d: Defuzzifier, y: &[f64], grid: Samples) -> Option<f64> {
+fn integral_defuzzify(
+    d: Defuzzifier,
+    y: &[f64],
+    grid: Samples,
+    semantics: Semantics,
+) -> Option<f64> {
     let n = y.len();
     let x = |i: usize| grid.x(i);
     match d {
@@ -1021,6 +1349,49 @@ fn integral_defuzzify(d: Defuzzifier, y: &[f64], grid: Samples) -> Option<f64> {
             }
             let total = left_area + right_area;
             (total > 0.0).then(|| (left_area * x_right + right_area * x_left) / total)
+        }
+        Defuzzifier::SmallestOfMaximum { .. } if semantics != Semantics::Matlab => {
+            // fuzzylite 6: a later sample replaces the maximum only when it is higher by
+            // more than its tolerance, so ties within 1e-6 go to the first.
+            let (mut ymax, mut best) = (-1.0, grid.min);
+            for (i, &mu) in y.iter().enumerate() {
+                if is_gt(mu, ymax) {
+                    ymax = mu;
+                    best = x(i);
+                }
+            }
+            // An all-zero set still has a first sample, as in fuzzylite.
+            Some(best)
+        }
+        Defuzzifier::LargestOfMaximum { .. } if semantics != Semantics::Matlab => {
+            // fuzzylite 6: any sample not below the running maximum by its tolerance takes
+            // over (and becomes the maximum), so ties within 1e-6 go to the last.
+            let (mut ymax, mut best) = (-1.0, x(n - 1));
+            for (i, &mu) in y.iter().enumerate() {
+                if is_ge(mu, ymax) {
+                    ymax = mu;
+                    best = x(i);
+                }
+            }
+            Some(best)
+        }
+        Defuzzifier::MeanOfMaximum { .. } if semantics != Semantics::Matlab => {
+            // fuzzylite 6: the middle of the first plateau of maximal samples.
+            let (mut ymax, mut small, mut large) = (-1.0, grid.min, grid.min);
+            let mut plateau = false;
+            for (i, &mu) in y.iter().enumerate() {
+                if is_gt(mu, ymax) {
+                    ymax = mu;
+                    small = x(i);
+                    large = x(i);
+                    plateau = true;
+                } else if is_eq(mu, ymax) && plateau {
+                    large = x(i);
+                } else if is_lt(mu, ymax) {
+                    plateau = false;
+                }
+            }
+            Some(0.5 * (large + small))
         }
         Defuzzifier::MeanOfMaximum { .. }
         | Defuzzifier::SmallestOfMaximum { .. }

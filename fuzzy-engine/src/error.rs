@@ -107,6 +107,13 @@ pub enum EvalError {
         /// How many were given.
         got: usize,
     },
+    /// Rules concluding this output fired but its defuzzifier found no value (an aggregated
+    /// set that is zero at every sample): the output is NaN, as fuzzylite computes it.
+    #[error("rules fired for output '{output}' but its aggregated set is empty: its value is NaN")]
+    EmptySet {
+        /// The output's name.
+        output: String,
+    },
     /// No rule concluding this output fired and the output has no default value.
     #[error("no rule fired for output '{output}' and it has no default")]
     NoRuleFired {

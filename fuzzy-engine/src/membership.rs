@@ -184,6 +184,19 @@ pub enum MembershipFunction {
     },
     /// Piecewise-linear through `(x, mu)` points with increasing x; constant beyond the ends.
     Points(Vec<(f64, f64)>),
+    /// A Takagi-Sugeno output level: the value itself, whatever the inputs (fuzzylite's
+    /// Constant).
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// A Takagi-Sugeno output plane: c_0 x_0 + ... + c_{n-1} x_{n-1} (+ c_n) over the inputs
+    /// in input order (fuzzylite's Linear: one coefficient per input, and an optional
+    /// constant after them).
+    Linear {
+        /// The coefficients.
+        coefficients: Vec<f64>,
+    },
 }
 
 /// Where a membership function is non-zero: `None` when the support is the whole real line.
@@ -242,6 +255,8 @@ impl MembershipFunction {
             Self::SemiEllipse { .. } => "SemiEllipse",
             Self::Singleton { .. } => "Singleton",
             Self::Points(_) => "Points",
+            Self::Constant { .. } => "Constant",
+            Self::Linear { .. } => "Linear",
         }
     }
 
@@ -370,6 +385,9 @@ impl MembershipFunction {
             }
             Self::Singleton { value } => f64::from(u8::from(x == value)),
             Self::Points(ref points) => points_eval(points, x),
+            Self::Constant { value } => value,
+            // A plane needs the inputs: the engine evaluates it with [`Self::linear`].
+            Self::Linear { .. } => f64::NAN,
         }
     }
 
@@ -409,7 +427,93 @@ impl MembershipFunction {
             | Self::SigmoidDifference { .. }
             | Self::SigmoidProduct { .. }
             | Self::Concave { .. }
-            | Self::Spike { .. } => None,
+            | Self::Spike { .. }
+            | Self::Constant { .. }
+            | Self::Linear { .. } => None,
+        }
+    }
+
+    /// True for the Takagi-Sugeno terms (Constant, Linear), whose value is not a membership.
+    #[must_use]
+    pub fn is_sugeno(&self) -> bool {
+        matches!(self, Self::Constant { .. } | Self::Linear { .. })
+    }
+
+    /// True for the shapes fuzzylite inverts in Tsukamoto inference (Ramp, Sigmoid, SShape,
+    /// ZShape, Concave).
+    #[must_use]
+    pub fn is_monotonic(&self) -> bool {
+        matches!(
+            self,
+            Self::Ramp { .. }
+                | Self::Sigmoid { .. }
+                | Self::SShape { .. }
+                | Self::ZShape { .. }
+                | Self::Concave { .. }
+        )
+    }
+
+    /// The value of a Takagi-Sugeno term at the (clamped) inputs; the membership at `x` for
+    /// the other shapes.
+    #[must_use]
+    #[inline]
+    pub fn value_at(&self, x: f64, inputs: &[f64]) -> f64 {
+        match self {
+            Self::Linear { coefficients } => linear(coefficients, inputs),
+            other => other.eval(x),
+        }
+    }
+
+    /// fuzzylite 6's Tsukamoto value of a monotonic term at activation `w`: the z with
+    /// mu(z) = w, as its `WeightedDefuzzifier::tsukamoto` computes it (its Concave formula
+    /// included); the membership at `w` for the other shapes.
+    #[must_use]
+    pub fn tsukamoto(&self, w: f64, min: f64, max: f64) -> f64 {
+        use crate::operators::{is_eq, is_ge};
+        match *self {
+            // Op::scale(w, 0, 1, start, end), term by term as fuzzylite writes it.
+            Self::Ramp { start, end } => (end - start) / (1.0 - 0.0) * (w - 0.0) + start,
+            Self::Sigmoid { inflection, slope } => {
+                if is_eq(w, 1.0) {
+                    if is_ge(slope, 0.0) {
+                        max
+                    } else {
+                        min
+                    }
+                } else if is_eq(w, 0.0) {
+                    if is_ge(slope, 0.0) {
+                        min
+                    } else {
+                        max
+                    }
+                } else {
+                    inflection + ((1.0 / w - 1.0).ln() / -slope)
+                }
+            }
+            Self::SShape { start, end } => {
+                let d = end - start;
+                let a = start + (w * d * d / 2.0).sqrt();
+                let b = end + (d * d * (w - 1.0) / -2.0).sqrt();
+                if (w - self.eval(a)).abs() < (w - self.eval(b)).abs() {
+                    a
+                } else {
+                    b
+                }
+            }
+            Self::ZShape { start, end } => {
+                let d = end - start;
+                let a = start + (d * d * (w - 1.0) / -2.0).sqrt();
+                let b = end + (w * d * d / 2.0).sqrt();
+                if (w - self.eval(a)).abs() < (w - self.eval(b)).abs() {
+                    a
+                } else {
+                    b
+                }
+            }
+            Self::Concave { inflection, end } => {
+                (inflection - end) / self.eval(w) + 2.0 * end - inflection
+            }
+            _ => self.eval(w),
         }
     }
 
@@ -427,7 +531,8 @@ impl MembershipFunction {
             Self::PiShape { b, c, .. } => 0.5 * (b + c),
             Self::Cosine { center, .. } | Self::Spike { center, .. } => center,
             Self::SemiEllipse { start, end } => 0.5 * (start + end),
-            Self::Singleton { value } => value,
+            Self::Singleton { value } | Self::Constant { value } => value,
+            Self::Linear { .. } => 0.5 * (min + max),
             _ => self.sampled_peak(min, max),
         }
     }
@@ -530,6 +635,8 @@ impl MembershipFunction {
             Self::Binary { start, .. } => vec![start],
             Self::Singleton { value } => vec![value],
             Self::Points(ref points) => points.iter().flat_map(|&(x, y)| [x, y]).collect(),
+            Self::Constant { value } => vec![value],
+            Self::Linear { ref coefficients } => coefficients.clone(),
         }
     }
 
@@ -636,7 +743,15 @@ impl MembershipFunction {
             Self::Sigmoid { .. }
             | Self::SigmoidDifference { .. }
             | Self::SigmoidProduct { .. }
-            | Self::Singleton { .. } => Ok(()),
+            | Self::Singleton { .. }
+            | Self::Constant { .. } => Ok(()),
+            Self::Linear { ref coefficients } => {
+                if coefficients.is_empty() {
+                    Err("Linear needs at least one coefficient".into())
+                } else {
+                    Ok(())
+                }
+            }
             Self::Points(ref points) => {
                 if points.is_empty() {
                     return Err("Points needs at least one (x, mu) point".into());
@@ -657,6 +772,21 @@ impl MembershipFunction {
             }
         }
     }
+}
+
+/// fuzzylite's Linear: one coefficient per input, a last extra coefficient as the constant.
+#[inline]
+fn linear(coefficients: &[f64], inputs: &[f64]) -> f64 {
+    let mut result = 0.0;
+    for (c, x) in coefficients.iter().zip(inputs) {
+        result += c * x;
+    }
+    if coefficients.len() > inputs.len() {
+        if let Some(last) = coefficients.last() {
+            result += last;
+        }
+    }
+    result
 }
 
 fn points_eval(points: &[(f64, f64)], x: f64) -> f64 {

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::membership::MembershipFunction;
-use crate::operators::Operators;
+use crate::operators::{Activation, Aggregation, Implication, Operators, SNorm, TNorm};
 
 /// A Mamdani fuzzy system: variables, operators and rules.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -24,11 +24,42 @@ pub struct System {
     pub inputs: Vec<InputVariable>,
     /// Output linguistic variables, in the order of evaluation results.
     pub outputs: Vec<OutputVariable>,
-    /// Rules, as tables and single rules in any mix.
+    /// Rules, as tables and single rules in any mix: the first rule block, joined by
+    /// `operators`.
     pub rules: Vec<RuleItem>,
+    /// How the first rule block chooses the rules that fire (fuzzylite's activation methods).
+    #[serde(default)]
+    pub activation: Activation,
+    /// Further rule blocks, each with its own operators and activation method, evaluated
+    /// after `rules` in order (fuzzylite's several `RuleBlock:` sections).
+    #[serde(default)]
+    pub blocks: Vec<RuleBlock>,
     /// Properties the author promises; `vpt rules check --strict` fails when one does not hold.
     #[serde(default)]
     pub properties: Option<Promises>,
+}
+
+/// A further rule block: list-form rules with their own operators and activation method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuleBlock {
+    /// Name, for messages.
+    #[serde(default)]
+    pub name: String,
+    /// t-norm for AND; the system's when absent.
+    #[serde(default)]
+    pub and: Option<TNorm>,
+    /// s-norm for OR; the system's when absent.
+    #[serde(default)]
+    pub or: Option<SNorm>,
+    /// Implication of the block's consequents; the system's when absent.
+    #[serde(default)]
+    pub implication: Option<Implication>,
+    /// Which of the block's rules fire.
+    #[serde(default)]
+    pub activation: Activation,
+    /// The rules.
+    pub rules: Vec<Rule>,
 }
 
 /// Properties a ruleset promises about itself (see [`crate::analysis`]).
@@ -124,9 +155,21 @@ pub struct OutputVariable {
     pub terms: Vec<Term>,
     /// How the aggregated set becomes one crisp value.
     pub defuzzifier: Defuzzifier,
-    /// Value returned when no rule fires; with none, that case is an evaluation error.
+    /// Value returned when no rule fires; with none, that case is an evaluation error. NaN
+    /// is a valid declared default (fuzzylite's `default: nan`): the output is then NaN.
     #[serde(default)]
     pub default: Option<f64>,
+    /// When no rule fires, keep the last value computed instead of the default (fuzzylite's
+    /// `lock-previous`); the evaluator remembers it in its scratch.
+    #[serde(default)]
+    pub lock_previous: bool,
+    /// This output's aggregation; the system's `operators.aggregation` when absent.
+    #[serde(default)]
+    pub aggregation: Option<Aggregation>,
+    /// How [`Defuzzifier::WeightedAverage`] and [`Defuzzifier::WeightedSum`] read the fired
+    /// rules.
+    #[serde(default)]
+    pub weighting: Weighting,
     /// How integral defuzzifiers sample or integrate the aggregated set.
     #[serde(default)]
     pub semantics: Semantics,
@@ -135,11 +178,33 @@ pub struct OutputVariable {
     pub lock_range: bool,
 }
 
+/// How the weighted defuzzifiers read an output's conclusions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Weighting {
+    /// [`Weighting::Peaks`] when every term of the output is a Mamdani shape that is not
+    /// monotonic; [`Weighting::PerRule`] when a term is Takagi-Sugeno (Constant, Linear) or
+    /// every term is monotonic (Tsukamoto).
+    #[default]
+    Auto,
+    /// sum(u_i K_i) / sum(K_i) over the output's terms, u_i a term's peak and K_i its
+    /// aggregated activation (the paper's eq 3-5).
+    Peaks,
+    /// fuzzylite 6: each fired conclusion counts on its own, sum(w z) / sum(w), w its degree
+    /// and z the term's value: a Takagi-Sugeno term's value at the inputs, the inverse of a
+    /// monotonic term at w (Tsukamoto: Ramp, Sigmoid, SShape, ZShape, Concave) unless the
+    /// first fired term is Takagi-Sugeno, and otherwise the membership at w (as fuzzylite
+    /// computes it).
+    PerRule,
+}
+
 /// How an integral defuzzifier reads the aggregated set: which reference engine it agrees with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Semantics {
-    /// fuzzylite 7 and later: `resolution` samples at the midpoints
-    /// `min + (i + 0.5) (max - min) / resolution`; MeanOfMaximum averages all maximal samples.
+    /// fuzzylite 6.0: `resolution` samples at the midpoints
+    /// `min + (i + 0.5) (max - min) / resolution`; the maxima defuzzifiers compare memberships
+    /// with its tolerance 1e-6 exactly as its loops do (SmallestOfMaximum keeps the first
+    /// sample above the running maximum by more than 1e-6, LargestOfMaximum the last one not
+    /// below it by 1e-6, MeanOfMaximum the middle of the first maximal plateau).
     #[default]
     Fuzzylite,
     /// MATLAB's `evalfis`: 101 points from min to max inclusive, whatever the resolution;

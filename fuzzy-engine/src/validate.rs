@@ -61,7 +61,7 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
             "a system needs at least one output",
         );
     }
-    if system.rules.is_empty() {
+    if system.rules.is_empty() && system.blocks.iter().all(|b| b.rules.is_empty()) {
         c.problem(
             &[Seg::Field("rules")],
             "rules",
@@ -111,11 +111,38 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
             }
         }
         if let Some(d) = v.default {
-            if !d.is_finite() {
+            // NaN is a declared "no value" (fuzzylite's `default: nan`); infinities are not.
+            if d.is_infinite() {
                 c.problem(
                     &[segs[0].clone(), segs[1].clone(), Seg::Field("default")],
                     format!("{path}.default"),
-                    format!("the default value must be a finite number, got {d}"),
+                    format!("the default value must be a finite number or NaN, got {d}"),
+                );
+            }
+        }
+        let aggregation = v.aggregation.unwrap_or(system.operators.aggregation);
+        let integral = v.defuzzifier.resolution().is_some();
+        if integral && aggregation == crate::operators::Aggregation::None {
+            c.problem(
+                &[segs[0].clone(), segs[1].clone(), Seg::Field("aggregation")],
+                format!("{path}.aggregation"),
+                format!(
+                    "the {} defuzzifier needs an aggregation to build the output set (None is for weighted defuzzifiers)",
+                    v.defuzzifier.kind()
+                ),
+            );
+        }
+        let peaks = matches!(v.weighting, crate::system::Weighting::Peaks);
+        if let Some(t) = v
+            .terms
+            .iter()
+            .find(|t| matches!(t.mf, crate::membership::MembershipFunction::Linear { .. }))
+        {
+            if integral || peaks {
+                c.problem(
+                    &[segs[0].clone(), segs[1].clone(), Seg::Field("terms")],
+                    format!("{path}.terms '{}'", t.name),
+                    "a Linear term has a value, not a membership: only WeightedAverage or WeightedSum read by rule can use it",
                 );
             }
         }
@@ -190,6 +217,61 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
                     check_output_term(&mut c, system, out, term, &s, &path, &mut used_outputs);
                 }
                 check_weight(&mut c, r.weight, &segs, &format!("rules[{i}]"));
+            }
+        }
+    }
+    for (b, block) in system.blocks.iter().enumerate() {
+        for (i, r) in block.rules.iter().enumerate() {
+            let segs = vec![
+                Seg::Field("blocks"),
+                Seg::Index(b),
+                Seg::Field("rules"),
+                Seg::Index(i),
+            ];
+            let path = format!("blocks[{b}].rules[{i}]");
+            let mut s = segs.clone();
+            s.push(Seg::Field("if"));
+            let nesting = r.antecedent.nesting();
+            if nesting > MAX_NESTING {
+                c.problem(
+                    &s,
+                    format!("{path}.if"),
+                    format!(
+                        "the condition is nested {nesting} levels deep, deeper than {MAX_NESTING}"
+                    ),
+                );
+                mark_used(system, &r.antecedent, &mut used_inputs);
+            } else {
+                check_antecedent(
+                    &mut c,
+                    system,
+                    &r.antecedent,
+                    &s,
+                    &format!("{path}.if"),
+                    &mut used_inputs,
+                );
+            }
+            if r.then.is_empty() {
+                c.problem(
+                    &segs,
+                    format!("{path}.then"),
+                    "a rule needs at least one consequent",
+                );
+            }
+            for (k, (out, term)) in r.then.iter().enumerate() {
+                let mut s = segs.clone();
+                s.extend([Seg::Field("then"), Seg::Index(k)]);
+                let p = format!("{path}.then[{k}]");
+                check_output_term(&mut c, system, out, term, &s, &p, &mut used_outputs);
+            }
+            check_weight(&mut c, r.weight, &segs, &path);
+        }
+    }
+    // A Takagi-Sugeno plane reads the inputs it has coefficients for.
+    for t in system.outputs.iter().flat_map(|o| &o.terms) {
+        if let crate::membership::MembershipFunction::Linear { coefficients } = &t.mf {
+            for (u, _) in used_inputs.iter_mut().zip(coefficients) {
+                *u = true;
             }
         }
     }

@@ -303,7 +303,13 @@ fn exercise(loaded: &Loaded) -> Result<(), String> {
     }
     for p in &points {
         if let Ok(y) = ev.evaluate(p) {
-            if let Some(bad) = y.iter().find(|v| v.is_nan()) {
+            // NaN is an output only where the file declares it as the default (`default: nan`).
+            let declared = |o: usize| engine.outputs()[o].default.is_some_and(f64::is_nan);
+            if let Some((_, bad)) = y
+                .iter()
+                .enumerate()
+                .find(|(o, v)| v.is_nan() && !declared(*o))
+            {
                 return Err(format!("evaluating {p:?} gave {bad}"));
             }
         }

@@ -13,8 +13,19 @@ fn data() -> PathBuf {
 
 fn import(path: &Path) -> Import {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    formats::import_str(&text, Format::of(path).expect("known format"), path)
-        .unwrap_or_else(|e| panic!("{e}"))
+    let imported = formats::import_str(&text, Format::of(path).expect("known format"), path)
+        .unwrap_or_else(|e| panic!("{e}"));
+    // terms/ holds pyfuzzylite 8's outputs, which read a bare `Centroid` at 1000 samples
+    // (the importer reads it as fuzzylite 6 does, 100); engines/ states its resolutions.
+    if path
+        .parent()
+        .and_then(Path::file_name)
+        .is_some_and(|d| d == "terms")
+    {
+        imported.with_semantics(Semantics::Fuzzylite, Some(1000))
+    } else {
+        imported
+    }
 }
 
 fn engine(import: Import) -> Arc<Engine> {
@@ -418,18 +429,17 @@ fn exact_agrees_with_fine_sampling_on_piecewise_linear_systems() {
 
 #[test]
 fn unsupported_constructs_are_refused_by_name_with_their_line() {
-    let sugeno = "Engine: s\nInputVariable: x\n  range: 0 1\n  term: a Triangle 0 0.5 1\nOutputVariable: y\n  range: 0 1\n  term: k Constant 0.5\n";
-    let e =
-        formats::import_str(sugeno, Format::Fll, Path::new("s.fll")).expect_err("Takagi-Sugeno");
+    let function = "Engine: s\nInputVariable: x\n  range: 0 1\n  term: a Triangle 0 0.5 1\nOutputVariable: y\n  range: 0 1\n  term: k Function sin(x)\n";
+    let e = formats::import_str(function, Format::Fll, Path::new("s.fll")).expect_err("Function");
     assert_eq!(
         e.to_string(),
-        "s.fll:7:1: term 'k': Constant is a Takagi-Sugeno term, not Mamdani: not supported"
+        "s.fll:7:1: term 'k': 'sin(x)' is not a number"
     );
-    let fis = "[System]\nName='s'\nType='sugeno'\n";
-    let e = formats::import_str(fis, Format::Fis, Path::new("s.fis")).expect_err("sugeno");
+    let fis = "[System]\nName='s'\nType='tsk'\n";
+    let e = formats::import_str(fis, Format::Fis, Path::new("s.fis")).expect_err("tsk");
     assert_eq!(
         e.to_string(),
-        "s.fis:3:1: Type 'sugeno' is not supported: only mamdani systems"
+        "s.fis:3:1: Type 'tsk' is not supported: only mamdani and sugeno systems"
     );
     let bad_rule = "Engine: s\nInputVariable: x\n  range: 0 1\n  term: a Triangle 0 0.5 1\nOutputVariable: y\n  range: 0 1\n  term: b Triangle 0 0.5 1\nRuleBlock: r\n  rule: if x is c then y is b\n";
     let e =
@@ -438,14 +448,10 @@ fn unsupported_constructs_are_refused_by_name_with_their_line() {
         e.to_string(),
         "r.fll:9:1: rule: unknown term 'c' of 'x' (terms: a)"
     );
-    let activation = bad_rule.replace("  rule: if x is c then y is b\n", "  activation: Highest\n");
+    let activation = bad_rule.replace("  rule: if x is c then y is b\n", "  activation: Best 2\n");
     let e =
         formats::import_str(&activation, Format::Fll, Path::new("r.fll")).expect_err("activation");
-    assert!(
-        e.to_string()
-            .contains("r.fll:9:1: activation 'Highest' is not supported"),
-        "{e}"
-    );
+    assert_eq!(e.to_string(), "r.fll:9:1: unknown activation method 'Best'");
 }
 
 #[test]

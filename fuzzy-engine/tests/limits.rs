@@ -352,7 +352,7 @@ fn numbers_that_are_not_finite_are_refused_at_their_line() {
     let text = fll("x is hi").replace("default: nan", "default: -inf");
     assert_eq!(
         import_message(text, Format::Fll, "inf.fll"),
-        "inf.fll:9:1: default '-inf' is not a finite number (nan means none)"
+        "inf.fll:9:1: default '-inf' is not a finite number or nan"
     );
     let text = fcl("x is hi").replace("TERM a := Triangle 0 0.5 1;", "TERM a := (0, 0) (nan, 1);");
     assert_eq!(
@@ -396,8 +396,10 @@ fn a_widest_finite_universe_evaluates_at_any_input() {
             0.0,
             8e307,
         ] {
+            // The file declares `default: nan`: NaN where no rule fires, finite elsewhere.
+            let declared_nan = loaded.engine.outputs()[0].default.is_some_and(f64::is_nan);
             if let Ok(y) = ev.evaluate(&[x]) {
-                assert!(y[0].is_finite(), "{x} -> {y:?}");
+                assert!(y[0].is_finite() || declared_nan, "{x} -> {y:?}");
             }
         }
         ev.evaluate(&[f64::NAN]).is_err()

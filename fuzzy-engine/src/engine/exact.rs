@@ -88,7 +88,7 @@ impl Engine {
         let (min, max) = (out.var.universe.min, out.var.universe.max);
         let Scratch {
             term_activation,
-            activations,
+            fired,
             activated,
             points,
             ..
@@ -96,21 +96,23 @@ impl Engine {
         activated.clear();
         let view = ScratchView {
             term_activation,
-            activations,
+            fired,
         };
-        self.for_each_activated_view(o, &view, |k, a| activated.push((k, a)));
+        self.for_each_activated_view(o, &view, |k, a, imp| activated.push((k, a, imp)));
         if activated.is_empty() {
             return None;
         }
         let terms = &out.var.terms;
-        let imp = self.operators.implication;
-        let agg = self.operators.aggregation;
-        let linear = activated
-            .iter()
-            .all(|&(k, _)| terms[k].mf.is_piecewise_linear());
+        let agg = out.aggregation;
+        // Minimum and Product keep a piecewise-linear term piecewise polynomial of degree 1
+        // (clipped) or 1 (scaled); the other t-norms do not.
+        let linear = activated.iter().all(|&(k, _, imp)| {
+            terms[k].mf.is_piecewise_linear()
+                && matches!(imp, Implication::Minimum | Implication::Product)
+        });
         points.clear();
         points.extend([min, max]);
-        for &(k, a) in activated.iter() {
+        for &(k, a, imp) in activated.iter() {
             let t = &terms[k];
             points.extend(
                 t.breakpoints
@@ -131,7 +133,8 @@ impl Engine {
             }
         }
         sort_dedup(points);
-        let implied = |k: usize, a: f64, x: f64| imp.apply(a, terms[k].mf.eval(x));
+        let implied =
+            |k: usize, a: f64, imp: Implication, x: f64| imp.apply(a, terms[k].mf.eval(x));
         if linear && matches!(agg, Aggregation::Maximum | Aggregation::BoundedSum) {
             let n = points.len();
             for i in 0..n - 1 {
@@ -139,13 +142,18 @@ impl Engine {
                 if agg == Aggregation::BoundedSum {
                     let list = &*activated;
                     crossing(points, lo, hi, |x| {
-                        list.iter().map(|&(k, a)| implied(k, a, x)).sum::<f64>() - 1.0
+                        list.iter()
+                            .map(|&(k, a, i)| implied(k, a, i, x))
+                            .sum::<f64>()
+                            - 1.0
                     });
                     continue;
                 }
-                for (j, &(kj, aj)) in activated.iter().enumerate() {
-                    for &(kk, ak) in &activated[j + 1..] {
-                        crossing(points, lo, hi, |x| implied(kj, aj, x) - implied(kk, ak, x));
+                for (j, &(kj, aj, ij)) in activated.iter().enumerate() {
+                    for &(kk, ak, ik) in &activated[j + 1..] {
+                        crossing(points, lo, hi, |x| {
+                            implied(kj, aj, ij, x) - implied(kk, ak, ik, x)
+                        });
                     }
                 }
             }
@@ -154,7 +162,7 @@ impl Engine {
         let list = &*activated;
         let mu = |x: f64| {
             list.iter()
-                .fold(0.0, |y, &(k, a)| agg.apply(y, implied(k, a, x)))
+                .fold(0.0, |y, &(k, a, i)| agg.apply(y, implied(k, a, i, x)))
         };
         let tol = TOLERANCE * (max - min);
         let piece = |lo: f64, hi: f64| {

@@ -95,6 +95,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         inputs: Vec::new(),
         outputs: Vec::new(),
         rules: Vec::new(),
+        activation: crate::operators::Activation::General,
+        blocks: Vec::new(),
         properties: None,
     };
     let mut notes = Vec::new();
@@ -223,6 +225,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             default: None,
                             semantics: Semantics::Fuzzylite,
                             lock_range: false,
+                            lock_previous: false,
+                            aggregation: None,
+                            weighting: crate::system::Weighting::Auto,
                         });
                     }
                 }

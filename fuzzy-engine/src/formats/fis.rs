@@ -223,10 +223,17 @@ fn parse_mf(kind: &str, p: &[f64]) -> Result<Mf, String> {
             }
             Mf::Points(p.chunks(2).map(|c| (c[0], c[1])).collect())
         }
-        "constant" | "linear" => {
-            return Err(format!(
-                "'{kind}' is a Sugeno output function, not Mamdani: not supported"
-            ))
+        "constant" => {
+            need(1)?;
+            Mf::Constant { value: p[0] }
+        }
+        "linear" => {
+            if p.is_empty() {
+                return Err("linear takes one coefficient per input and a constant".into());
+            }
+            Mf::Linear {
+                coefficients: p.to_vec(),
+            }
         }
         other => return Err(format!("unknown membership function type '{other}'")),
     })
@@ -234,6 +241,8 @@ fn parse_mf(kind: &str, p: &[f64]) -> Result<Mf, String> {
 
 fn mf_text(mf: &Mf) -> (&'static str, Vec<f64>) {
     match mf {
+        Mf::Constant { value } => ("constant", vec![*value]),
+        Mf::Linear { coefficients } => ("linear", coefficients.clone()),
         Mf::Triangle { a, b, c } => ("trimf", vec![*a, *b, *c]),
         Mf::Trapezoid { a, b, c, d } => ("trapmf", vec![*a, *b, *c, *d]),
         Mf::Gaussian { mean, sigma } => ("gaussmf", vec![*sigma, *mean]),
@@ -300,6 +309,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         inputs: Vec::new(),
         outputs: Vec::new(),
         rules: Vec::new(),
+        activation: crate::operators::Activation::General,
+        blocks: Vec::new(),
         properties: None,
     };
     let mut notes = Vec::new();
@@ -359,6 +370,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     default: None,
                     semantics: Semantics::Matlab,
                     lock_range: false,
+                    lock_previous: false,
+                    aggregation: None,
+                    weighting: crate::system::Weighting::Auto,
                 });
                 Section::Output(n - 1)
             } else {
@@ -379,9 +393,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         match section {
             Section::System => match key {
                 "Name" => system.name = unquote(value).to_string(),
-                "Type" if unquote(value) != "mamdani" => {
+                // A sugeno system's constant and linear outputs are read per rule by its
+                // weighted defuzzifier (`Weighting::Auto` sees the Sugeno terms).
+                "Type" if !matches!(unquote(value), "mamdani" | "sugeno") => {
                     return Err(err(format!(
-                        "Type '{}' is not supported: only mamdani systems",
+                        "Type '{}' is not supported: only mamdani and sugeno systems",
                         unquote(value)
                     )));
                 }
@@ -734,8 +750,18 @@ pub fn export(system: &System) -> Result<String, ExportError> {
     if let Some(r) = resolutions.first() {
         s.push_str(&format!("{RESOLUTION_COMMENT}{r}\n"));
     }
+    let kind = if system
+        .outputs
+        .iter()
+        .flat_map(|o| &o.terms)
+        .any(|t| t.mf.is_sugeno())
+    {
+        "sugeno"
+    } else {
+        "mamdani"
+    };
     s.push_str(&format!(
-        "\n[System]\nName='{}'\nType='mamdani'\nVersion=2.0\nNumInputs={}\nNumOutputs={}\nNumRules={}\nAndMethod='{}'\nOrMethod='{}'\nImpMethod='{}'\nAggMethod='{}'\nDefuzzMethod='{defuzz}'\n",
+        "\n[System]\nName='{}'\nType='{kind}'\nVersion=2.0\nNumInputs={}\nNumOutputs={}\nNumRules={}\nAndMethod='{}'\nOrMethod='{}'\nImpMethod='{}'\nAggMethod='{}'\nDefuzzMethod='{defuzz}'\n",
         system.name,
         system.inputs.len(),
         system.outputs.len(),

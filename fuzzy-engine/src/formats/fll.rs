@@ -10,17 +10,18 @@ use super::{
 };
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
-use crate::operators::Operators;
+use crate::operators::{Activation, Comparison, Operators};
 use crate::system::{
-    Defuzzifier, InputVariable, OutputVariable, RuleItem, Semantics, System, Term, Universe,
-    EMPTY_CELL,
+    Defuzzifier, InputVariable, OutputVariable, RuleBlock, RuleItem, Semantics, System, Term,
+    Universe, EMPTY_CELL,
 };
 
 /// fuzzylite triggers a rule only when its activation exceeds this (its `macheps`).
 pub const FUZZYLITE_EPSILON: f64 = 1e-6;
 
-/// fuzzylite 7 and later read a bare integral defuzzifier name with this resolution.
-pub const DEFAULT_RESOLUTION: usize = 1000;
+/// fuzzylite 6.0 (Debian's `fuzzylite`) reads a bare integral defuzzifier name with this
+/// resolution (fuzzylite 7 and later read 1000).
+pub const DEFAULT_RESOLUTION: usize = 100;
 
 /// Parses `TYPE p1 p2 ...` (fuzzylite term syntax) into a membership function.
 pub(crate) fn parse_term(kind: &str, params: &[f64]) -> Result<Mf, String> {
@@ -192,10 +193,17 @@ pub(crate) fn parse_term(kind: &str, params: &[f64]) -> Result<Mf, String> {
             }
             Mf::Points(params.chunks(2).map(|c| (c[0], c[1])).collect())
         }
-        "Constant" | "Linear" | "Function" => {
-            return Err(format!(
-                "{kind} is a Takagi-Sugeno term, not Mamdani: not supported"
-            ));
+        "Constant" => match params {
+            [v] => Mf::Constant { value: *v },
+            _ => return Err(format!("Constant takes 1 parameter, got {}", params.len())),
+        },
+        "Linear" => Mf::Linear {
+            coefficients: params.to_vec(),
+        },
+        "Function" => {
+            return Err(
+                "Function terms (formulas) are not supported: use Constant or Linear".into(),
+            );
         }
         other => return Err(format!("unknown term type '{other}'")),
     })
@@ -204,6 +212,8 @@ pub(crate) fn parse_term(kind: &str, params: &[f64]) -> Result<Mf, String> {
 /// The fuzzylite name and parameters of a membership function.
 pub(crate) fn term_text(mf: &Mf) -> (&'static str, Vec<f64>) {
     match mf {
+        Mf::Constant { value } => ("Constant", vec![*value]),
+        Mf::Linear { coefficients } => ("Linear", coefficients.clone()),
         Mf::Triangle { a, b, c } => ("Triangle", vec![*a, *b, *c]),
         Mf::Trapezoid { a, b, c, d } => ("Trapezoid", vec![*a, *b, *c, *d]),
         Mf::Rectangle { start, end } => ("Rectangle", vec![*start, *end]),
@@ -263,7 +273,7 @@ pub(crate) fn parse_defuzzifier(text: &str) -> Result<(Defuzzifier, Option<Strin
     };
     let note = arg.is_none().then(|| {
         format!(
-            "{name} without a resolution: {DEFAULT_RESOLUTION}, as fuzzylite 7 and later read it"
+            "{name} without a resolution: {DEFAULT_RESOLUTION}, as fuzzylite 6 reads it (fuzzylite 7 and later read 1000)"
         )
     });
     let d = match name {
@@ -272,11 +282,79 @@ pub(crate) fn parse_defuzzifier(text: &str) -> Result<(Defuzzifier, Option<Strin
         "MeanOfMaximum" => Defuzzifier::MeanOfMaximum { resolution },
         "SmallestOfMaximum" => Defuzzifier::SmallestOfMaximum { resolution },
         "LargestOfMaximum" => Defuzzifier::LargestOfMaximum { resolution },
+        // The optional type (Automatic, TakagiSugeno, Tsukamoto) is inferred per rule as
+        // fuzzylite's Automatic does.
         "WeightedAverage" => return Ok((Defuzzifier::WeightedAverage, None)),
         "WeightedSum" => return Ok((Defuzzifier::WeightedSum, None)),
         other => return Err(format!("unknown defuzzifier '{other}'")),
     };
     Ok((d, note))
+}
+
+/// Parses fuzzylite's `activation:` value (`General`, `First 1 0.0`, `Highest 2`,
+/// `Threshold >= 0.5`, ...), with fuzzylite's defaults for missing parameters.
+pub(crate) fn parse_activation(value: &str) -> Result<Activation, String> {
+    let mut parts = value.split_whitespace();
+    let name = parts.next().unwrap_or("General");
+    let args: Vec<&str> = parts.collect();
+    let count = |i: usize| -> Result<usize, String> {
+        args.get(i).map_or(Ok(1), |a| {
+            parse_num(a)
+                .filter(|v| v.is_finite() && *v >= 0.0)
+                .map(|v| v as usize)
+                .ok_or_else(|| format!("activation {name}: '{a}' is not a number of rules"))
+        })
+    };
+    let number = |i: usize| -> Result<f64, String> {
+        args.get(i).map_or(Ok(0.0), |a| {
+            parse_num(a)
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("activation {name}: '{a}' is not a number"))
+        })
+    };
+    Ok(match name {
+        "General" | "none" => Activation::General,
+        "First" => Activation::First {
+            rules: count(0)?,
+            threshold: number(1)?,
+        },
+        "Last" => Activation::Last {
+            rules: count(0)?,
+            threshold: number(1)?,
+        },
+        "Highest" => Activation::Highest { rules: count(0)? },
+        "Lowest" => Activation::Lowest { rules: count(0)? },
+        "Proportional" => Activation::Proportional,
+        "Threshold" => {
+            let comparison = match args.first() {
+                None => Comparison::GreaterThanOrEqualTo,
+                Some(c) => Comparison::ALL
+                    .into_iter()
+                    .find(|k| k.symbol() == *c)
+                    .ok_or_else(|| format!("activation Threshold: unknown comparison '{c}'"))?,
+            };
+            Activation::Threshold {
+                comparison,
+                value: number(1)?,
+            }
+        }
+        other => return Err(format!("unknown activation method '{other}'")),
+    })
+}
+
+/// The FLL text of an activation method.
+pub(crate) fn activation_text(a: Activation) -> String {
+    match a {
+        Activation::General => "General".into(),
+        Activation::First { rules, threshold } => format!("First {rules} {}", num(threshold)),
+        Activation::Last { rules, threshold } => format!("Last {rules} {}", num(threshold)),
+        Activation::Highest { rules } => format!("Highest {rules}"),
+        Activation::Lowest { rules } => format!("Lowest {rules}"),
+        Activation::Proportional => "Proportional".into(),
+        Activation::Threshold { comparison, value } => {
+            format!("Threshold {} {}", comparison.symbol(), num(value))
+        }
+    }
 }
 
 fn range(value: &str) -> Result<Universe, String> {
@@ -320,15 +398,16 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         inputs: Vec::new(),
         outputs: Vec::new(),
         rules: Vec::new(),
+        activation: crate::operators::Activation::General,
+        blocks: Vec::new(),
         properties: None,
     };
     let mut notes = Vec::new();
     let mut section = Section::None;
-    // Each rule with its line number and the line as written (for the column of an error).
-    let mut rule_lines: Vec<(usize, &str, String)> = Vec::new();
-    let mut block_ops: Option<(usize, Operators)> = None;
-    let mut current_ops = Operators::default();
-    let mut aggregation: Option<(usize, crate::operators::Aggregation)> = None;
+    // Each block: its name, operators, activation method and rules (each with its line
+    // number and the line as written, for the column of an error).
+    let mut blocks: Vec<(String, Operators, Activation, Vec<(usize, &str, String)>)> = Vec::new();
+    let mut first_aggregation = None;
     for (k, raw) in text.lines().enumerate() {
         let line_no = k + 1;
         let err = |m: String| syntax(file, line_no, m);
@@ -369,16 +448,19 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     default: None,
                     semantics: Semantics::Fuzzylite,
                     lock_range: false,
+                    lock_previous: false,
+                    aggregation: None,
+                    weighting: crate::system::Weighting::Auto,
                 });
                 continue;
             }
             "RuleBlock" => {
-                if let Some((first, ops)) = block_ops {
-                    if ops != current_ops {
-                        return Err(err(format!("a second rule block with other operators than the block of line {first}: one set of operators per system is supported")));
-                    }
-                }
-                block_ops.get_or_insert((line_no, current_ops));
+                blocks.push((
+                    value.to_string(),
+                    Operators::default(),
+                    Activation::General,
+                    Vec::new(),
+                ));
                 section = Section::Rules;
                 continue;
             }
@@ -440,14 +522,17 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 };
             }
             (Section::Output, "aggregation") => {
-                let a = lookup(&AGGREGATIONS, value).ok_or_else(|| err(format!("aggregation '{value}' is not supported (supported: Maximum, AlgebraicSum, BoundedSum, UnboundedSum)")))?;
-                if let Some((first, prev)) = aggregation {
-                    if prev != a {
-                        return Err(err(format!("aggregation {value} differs from the one of line {first}: one aggregation per system is supported")));
-                    }
+                let a = lookup(&AGGREGATIONS, value).ok_or_else(|| {
+                    let names: Vec<&str> = AGGREGATIONS.iter().map(|(n, _)| *n).collect();
+                    err(format!(
+                        "aggregation '{value}' is not supported (supported: {})",
+                        names.join(", ")
+                    ))
+                })?;
+                first_aggregation.get_or_insert(a);
+                if let Some(o) = system.outputs.last_mut() {
+                    o.aggregation = Some(a);
                 }
-                aggregation = Some((line_no, a));
-                system.operators.aggregation = a;
             }
             (Section::Output, "defuzzifier") => {
                 let (d, note) = parse_defuzzifier(value).map_err(err)?;
@@ -463,56 +548,90 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     .ok_or_else(|| err(format!("default '{value}' is not a number")))?;
                 if v.is_infinite() {
                     return Err(err(format!(
-                        "default '{value}' is not a finite number (nan means none)"
+                        "default '{value}' is not a finite number or nan"
                     )));
                 }
                 if let Some(o) = system.outputs.last_mut() {
-                    o.default = if v.is_nan() { None } else { Some(v) };
+                    // nan is a declared default: the output is NaN when no rule fires.
+                    o.default = Some(v);
                 }
             }
             (Section::Output, "lock-previous" | "lock-valid") => {
-                if boolean(value).map_err(err)? {
-                    return Err(err(format!("{key}: true is not supported")));
+                let b = boolean(value).map_err(err)?;
+                if let Some(o) = system.outputs.last_mut() {
+                    o.lock_previous = b;
                 }
             }
             (Section::Rules, "conjunction") => {
                 if value != "none" {
-                    current_ops.and = lookup(&T_NORMS, value)
+                    let t = lookup(&T_NORMS, value)
                         .ok_or_else(|| err(format!("conjunction '{value}' is not supported")))?;
+                    if let Some(b) = blocks.last_mut() {
+                        b.1.and = t;
+                    }
                 }
             }
             (Section::Rules, "disjunction") => {
                 if value != "none" {
-                    current_ops.or = lookup(&S_NORMS, value)
+                    let o = lookup(&S_NORMS, value)
                         .ok_or_else(|| err(format!("disjunction '{value}' is not supported")))?;
+                    if let Some(b) = blocks.last_mut() {
+                        b.1.or = o;
+                    }
                 }
             }
             (Section::Rules, "implication") => {
                 if value != "none" {
-                    current_ops.implication = lookup(&IMPLICATIONS, value).ok_or_else(|| err(format!("implication '{value}' is not supported (supported: Minimum, AlgebraicProduct)")))?;
+                    let i = lookup(&IMPLICATIONS, value)
+                        .ok_or_else(|| err(format!("implication '{value}' is not supported")))?;
+                    if let Some(b) = blocks.last_mut() {
+                        b.1.implication = i;
+                    }
                 }
             }
             (Section::Rules, "activation") => {
-                if !value.is_empty() && value != "General" && value != "none" {
-                    return Err(err(format!(
-                        "activation '{value}' is not supported (only General)"
-                    )));
+                let a = parse_activation(value).map_err(err)?;
+                if let Some(b) = blocks.last_mut() {
+                    b.2 = a;
                 }
             }
-            (Section::Rules, "rule") => rule_lines.push((line_no, raw, value.to_string())),
+            (Section::Rules, "rule") => {
+                if let Some(b) = blocks.last_mut() {
+                    b.3.push((line_no, raw, value.to_string()));
+                }
+            }
             (_, other) => return Err(err(format!("unexpected '{other}' here"))),
         }
     }
     system.operators.activation_threshold = FUZZYLITE_EPSILON;
-    system.operators.and = current_ops.and;
-    system.operators.or = current_ops.or;
-    system.operators.implication = current_ops.implication;
-    for (line_no, raw, text) in rule_lines {
-        let rule = parse_rule(&text, &system).map_err(|e| {
-            let column = column_in(raw, &text, e.at);
-            syntax_at(file, line_no, column, format!("rule: {}", e.message))
-        })?;
-        system.rules.push(RuleItem::Rule(rule));
+    if let Some(a) = first_aggregation {
+        system.operators.aggregation = a;
+    }
+    for (b, (name, ops, activation, lines)) in blocks.into_iter().enumerate() {
+        let mut rules = Vec::new();
+        for (line_no, raw, text) in lines {
+            let rule = parse_rule(&text, &system).map_err(|e| {
+                let column = column_in(raw, &text, e.at);
+                syntax_at(file, line_no, column, format!("rule: {}", e.message))
+            })?;
+            rules.push(rule);
+        }
+        if b == 0 {
+            system.operators.and = ops.and;
+            system.operators.or = ops.or;
+            system.operators.implication = ops.implication;
+            system.activation = activation;
+            system.rules = rules.into_iter().map(RuleItem::Rule).collect();
+        } else {
+            system.blocks.push(RuleBlock {
+                name,
+                and: Some(ops.and),
+                or: Some(ops.or),
+                implication: Some(ops.implication),
+                activation,
+                rules,
+            });
+        }
     }
     Ok(Import { system, notes })
 }
@@ -549,8 +668,12 @@ pub fn export(system: &System) -> Result<String, ExportError> {
         ));
         terms(&mut s, &v.terms);
     }
-    let agg = name_of(&AGGREGATIONS, system.operators.aggregation).unwrap_or("Maximum");
     for o in &system.outputs {
+        let agg = name_of(
+            &AGGREGATIONS,
+            o.aggregation.unwrap_or(system.operators.aggregation),
+        )
+        .unwrap_or("Maximum");
         let d = match o.defuzzifier {
             Defuzzifier::Centroid { resolution } => format!("Centroid {resolution}"),
             Defuzzifier::Bisector { resolution } => format!("Bisector {resolution}"),
@@ -565,23 +688,68 @@ pub fn export(system: &System) -> Result<String, ExportError> {
             Defuzzifier::WeightedSum => "WeightedSum".into(),
         };
         s.push_str(&format!(
-            "OutputVariable: {}\n  enabled: true\n  range: {} {}\n  lock-range: {}\n  aggregation: {agg}\n  defuzzifier: {d}\n  default: {}\n  lock-previous: false\n",
+            "OutputVariable: {}\n  enabled: true\n  range: {} {}\n  lock-range: {}\n  aggregation: {agg}\n  defuzzifier: {d}\n  default: {}\n  lock-previous: {}\n",
             o.name,
             num(o.universe.min),
             num(o.universe.max),
             o.lock_range,
-            o.default.map_or_else(|| "nan".to_string(), num)
+            o.default
+                .filter(|d| !d.is_nan())
+                .map_or_else(|| "nan".to_string(), num),
+            o.lock_previous
         ));
         terms(&mut s, &o.terms);
     }
     let ops = system.operators;
-    s.push_str(&format!(
-        "RuleBlock: \n  enabled: true\n  conjunction: {}\n  disjunction: {}\n  implication: {}\n  activation: General\n",
-        name_of(&T_NORMS, ops.and).unwrap_or("Minimum"),
-        name_of(&S_NORMS, ops.or).unwrap_or("Maximum"),
-        name_of(&IMPLICATIONS, ops.implication).unwrap_or("Minimum"),
-    ));
-    for rule in &system.rules {
+    let block_header = |s: &mut String, name: &str, and, or, imp, activation| {
+        s.push_str(&format!(
+            "RuleBlock: {name}\n  enabled: true\n  conjunction: {}\n  disjunction: {}\n  implication: {}\n  activation: {}\n",
+            name_of(&T_NORMS, and).unwrap_or("Minimum"),
+            name_of(&S_NORMS, or).unwrap_or("Maximum"),
+            name_of(&IMPLICATIONS, imp).unwrap_or("Minimum"),
+            activation_text(activation),
+        ));
+    };
+    block_header(
+        &mut s,
+        "",
+        ops.and,
+        ops.or,
+        ops.implication,
+        system.activation,
+    );
+    let extra: Vec<(usize, RuleItem)> = system
+        .blocks
+        .iter()
+        .enumerate()
+        .flat_map(|(b, block)| {
+            block
+                .rules
+                .iter()
+                .map(move |r| (b, RuleItem::Rule(r.clone())))
+        })
+        .collect();
+    let mut current_block = None;
+    for (block, rule) in system
+        .rules
+        .iter()
+        .map(|r| (None, r))
+        .chain(extra.iter().map(|(b, r)| (Some(*b), r)))
+    {
+        if block != current_block {
+            if let Some(b) = block {
+                let bl = &system.blocks[b];
+                block_header(
+                    &mut s,
+                    &bl.name,
+                    bl.and.unwrap_or(ops.and),
+                    bl.or.unwrap_or(ops.or),
+                    bl.implication.unwrap_or(ops.implication),
+                    bl.activation,
+                );
+            }
+            current_block = block;
+        }
         let mut write = |antecedent: String, then: &[(String, String)], weight: f64| {
             let cons: Vec<String> = then.iter().map(|(o, t)| format!("{o} is {t}")).collect();
             let w = if weight == 1.0 {

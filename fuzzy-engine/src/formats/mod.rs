@@ -231,8 +231,10 @@ pub(crate) const T_NORMS: [(&str, TNorm); 7] = [
 ];
 
 /// fuzzylite's class names of s-norms, and ours.
-pub(crate) const S_NORMS: [(&str, SNorm); 7] = [
+pub(crate) const S_NORMS: [(&str, SNorm); 9] = [
     ("Maximum", SNorm::Maximum),
+    ("NormalizedSum", SNorm::NormalizedSum),
+    ("UnboundedSum", SNorm::UnboundedSum),
     ("AlgebraicSum", SNorm::ProbabilisticSum),
     ("BoundedSum", SNorm::BoundedSum),
     ("DrasticSum", SNorm::DrasticSum),
@@ -242,17 +244,28 @@ pub(crate) const S_NORMS: [(&str, SNorm); 7] = [
 ];
 
 /// fuzzylite's s-norm names usable as aggregation, and ours.
-pub(crate) const AGGREGATIONS: [(&str, Aggregation); 4] = [
+pub(crate) const AGGREGATIONS: [(&str, Aggregation); 10] = [
     ("Maximum", Aggregation::Maximum),
     ("AlgebraicSum", Aggregation::ProbabilisticSum),
     ("BoundedSum", Aggregation::BoundedSum),
     ("UnboundedSum", Aggregation::Sum),
+    ("EinsteinSum", Aggregation::EinsteinSum),
+    ("HamacherSum", Aggregation::HamacherSum),
+    ("DrasticSum", Aggregation::DrasticSum),
+    ("NilpotentMaximum", Aggregation::NilpotentMaximum),
+    ("NormalizedSum", Aggregation::NormalizedSum),
+    ("none", Aggregation::None),
 ];
 
 /// fuzzylite's implication names (t-norms), and ours.
-pub(crate) const IMPLICATIONS: [(&str, Implication); 2] = [
+pub(crate) const IMPLICATIONS: [(&str, Implication); 7] = [
     ("Minimum", Implication::Minimum),
     ("AlgebraicProduct", Implication::Product),
+    ("BoundedDifference", Implication::BoundedDifference),
+    ("DrasticProduct", Implication::DrasticProduct),
+    ("EinsteinProduct", Implication::EinsteinProduct),
+    ("HamacherProduct", Implication::HamacherProduct),
+    ("NilpotentMinimum", Implication::NilpotentMinimum),
 ];
 
 pub(crate) fn lookup<T: Copy>(table: &[(&str, T)], name: &str) -> Option<T> {

@@ -83,6 +83,8 @@ pub struct Output {
     /// Weighted defuzzifiers read each fired conclusion (fuzzylite's Takagi-Sugeno and
     /// Tsukamoto) rather than the term peaks.
     pub per_rule: bool,
+    /// The weighting as written (which type a per-rule reading takes).
+    pub weighting: Weighting,
 }
 
 /// Where a compiled rule came from in the ruleset.
@@ -298,9 +300,10 @@ impl Engine {
                     lock_range: v.lock_range,
                     lock_previous: v.lock_previous,
                     aggregation: v.aggregation.unwrap_or(system.operators.aggregation),
+                    weighting: v.weighting,
                     per_rule: match v.weighting {
                         Weighting::Peaks => false,
-                        Weighting::PerRule => true,
+                        Weighting::PerRule | Weighting::TakagiSugeno | Weighting::Tsukamoto => true,
                         Weighting::Auto => {
                             v.terms.iter().any(|t| t.mf.is_sugeno())
                                 || (!v.terms.is_empty()
@@ -1060,10 +1063,14 @@ impl Engine {
         let out = &self.outputs[o];
         let u = out.var.universe;
         let mut fired = s.fired.iter().filter(|c| c.output as usize == o);
-        let sugeno = fired
-            .clone()
-            .next()
-            .is_some_and(|c| out.var.terms[c.term as usize].mf.is_sugeno());
+        let sugeno = match out.weighting {
+            Weighting::TakagiSugeno => true,
+            Weighting::Tsukamoto => false,
+            _ => fired
+                .clone()
+                .next()
+                .is_some_and(|c| out.var.terms[c.term as usize].mf.is_sugeno()),
+        };
         let (mut sum, mut weights) = (0.0, 0.0);
         for c in fired.by_ref() {
             let mf = &out.var.terms[c.term as usize].mf;

@@ -66,11 +66,11 @@ pub use engine::{Engine, EvalStatus, Explanation, RuleOrigin, RuleShape, Scratch
 pub use error::{EvalError, LoadError, Problem, Warning};
 pub use formats::{load_path, Format};
 pub use membership::MembershipFunction;
-pub use operators::{Aggregation, Implication, Operators, SNorm, TNorm};
+pub use operators::{Activation, Aggregation, Comparison, Implication, Operators, SNorm, TNorm};
 pub use surface::{Surface, SurfaceTable};
 pub use system::{
-    Antecedent, Defuzzifier, Hedge, InputVariable, OutputVariable, Promises, Rule, RuleItem,
-    RuleTable, Semantics, System, Term, Universe, MAX_NESTING,
+    Antecedent, Defuzzifier, Hedge, InputVariable, OutputVariable, Promises, Rule, RuleBlock,
+    RuleItem, RuleTable, Semantics, System, Term, Universe, Weighting, MAX_NESTING,
 };
 pub use validate::MAX_RESOLUTION;
 

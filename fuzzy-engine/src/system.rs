@@ -195,6 +195,12 @@ pub enum Weighting {
     /// first fired term is Takagi-Sugeno, and otherwise the membership at w (as fuzzylite
     /// computes it).
     PerRule,
+    /// As [`Weighting::PerRule`], every term read as Takagi-Sugeno (z = its value, or its
+    /// membership at w: fuzzylite's `WeightedAverage TakagiSugeno`).
+    TakagiSugeno,
+    /// As [`Weighting::PerRule`], every monotonic term inverted (fuzzylite's
+    /// `WeightedAverage Tsukamoto`).
+    Tsukamoto,
 }
 
 /// How an integral defuzzifier reads the aggregated set: which reference engine it agrees with.

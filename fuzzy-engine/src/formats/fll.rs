@@ -13,7 +13,7 @@ use crate::membership::MembershipFunction as Mf;
 use crate::operators::{Activation, Comparison, Operators};
 use crate::system::{
     Defuzzifier, InputVariable, OutputVariable, RuleBlock, RuleItem, Semantics, System, Term,
-    Universe, EMPTY_CELL,
+    Universe, Weighting, EMPTY_CELL,
 };
 
 /// fuzzylite triggers a rule only when its activation exceeds this (its `macheps`).
@@ -265,6 +265,12 @@ pub(crate) fn parse_defuzzifier(text: &str) -> Result<(Defuzzifier, Option<Strin
     let mut parts = text.split_whitespace();
     let name = parts.next().unwrap_or("");
     let arg = parts.next();
+    // The weighted defuzzifiers' optional argument is their type, not a resolution.
+    match name {
+        "WeightedAverage" => return Ok((Defuzzifier::WeightedAverage, None)),
+        "WeightedSum" => return Ok((Defuzzifier::WeightedSum, None)),
+        _ => {}
+    }
     let resolution = match arg {
         Some(r) => r
             .parse::<usize>()
@@ -541,6 +547,14 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 }
                 if let Some(o) = system.outputs.last_mut() {
                     o.defuzzifier = d;
+                    if matches!(d, Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum) {
+                        // fuzzylite's weighted defuzzifiers read each fired rule.
+                        o.weighting = match value.split_whitespace().nth(1) {
+                            Some("TakagiSugeno") => Weighting::TakagiSugeno,
+                            Some("Tsukamoto") => Weighting::Tsukamoto,
+                            _ => Weighting::PerRule,
+                        };
+                    }
                 }
             }
             (Section::Output, "default") => {
@@ -686,6 +700,11 @@ pub fn export(system: &System) -> Result<String, ExportError> {
             }
             Defuzzifier::WeightedAverage => "WeightedAverage".into(),
             Defuzzifier::WeightedSum => "WeightedSum".into(),
+        };
+        let d = match o.weighting {
+            Weighting::TakagiSugeno if d.starts_with("Weighted") => format!("{d} TakagiSugeno"),
+            Weighting::Tsukamoto if d.starts_with("Weighted") => format!("{d} Tsukamoto"),
+            _ => d,
         };
         s.push_str(&format!(
             "OutputVariable: {}\n  enabled: true\n  range: {} {}\n  lock-range: {}\n  aggregation: {agg}\n  defuzzifier: {d}\n  default: {}\n  lock-previous: {}\n",

@@ -1,0 +1,904 @@
+//! fuzzylite 6.0 as the oracle: its own example systems, and random systems over its whole
+//! vocabulary, evaluated by its command-line tool and by this engine.
+//!
+//! The tool is Debian's `fuzzylite` package (`apt-get install -y fuzzylite`, which also ships
+//! the 31 example `.fll` files under `/usr/share/doc/fuzzylite/examples`). Where it is
+//! missing, the tests print a notice and skip (the examples are compared to their shipped
+//! `.fld` outputs when only those are there). `FUZZYLITE` names another binary,
+//! `FUZZYLITE_EXAMPLES` another example folder, `FUZZYLITE_SYSTEMS` and `FUZZYLITE_SEED` the
+//! number and seed of random systems.
+//!
+//! Outputs agree when both are NaN, or within 1e-6 of the output's range.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use fuzzy_engine::formats::{self, Format};
+use fuzzy_engine::membership::MembershipFunction as Mf;
+use fuzzy_engine::operators::{Activation, Aggregation, Comparison, Implication, SNorm, TNorm};
+use fuzzy_engine::{
+    from_system, Antecedent, Defuzzifier, Engine, Hedge, InputVariable, OutputVariable, Rule,
+    RuleBlock, RuleItem, Semantics, System, Term, Universe, Weighting,
+};
+
+/// Relative agreement asked of every output.
+const TOLERANCE: f64 = 1e-6;
+
+fn cli() -> Option<PathBuf> {
+    if let Ok(p) = std::env::var("FUZZYLITE") {
+        return Some(PathBuf::from(p));
+    }
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|d| d.join("fuzzylite"))
+        .find(|p| p.is_file())
+}
+
+fn scratch_dir(tag: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("fuzzy-engine-oracle-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn parse_value(s: &str) -> f64 {
+    match s {
+        "nan" | "-nan" => f64::NAN,
+        "inf" => f64::INFINITY,
+        "-inf" => f64::NEG_INFINITY,
+        other => other.parse().unwrap_or(f64::NAN),
+    }
+}
+
+/// fuzzylite's outputs for `rows` of inputs, one row per input row, or why it failed.
+fn run_cli(cli: &Path, dir: &Path, fll: &str, rows: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, String> {
+    let engine = dir.join("engine.fll");
+    let inputs = dir.join("inputs.fld");
+    let out = dir.join("outputs.fld");
+    std::fs::write(&engine, fll).map_err(|e| e.to_string())?;
+    let text: String = rows
+        .iter()
+        .map(|r| {
+            r.iter()
+                .map(|v| format!("{v:.17e}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+                + "\n"
+        })
+        .collect();
+    std::fs::write(&inputs, text).map_err(|e| e.to_string())?;
+    let _ = std::fs::remove_file(&out);
+    let status = Command::new(cli)
+        .arg("-i")
+        .arg(&engine)
+        .args(["-if", "fll", "-of", "fld", "-d"])
+        .arg(&inputs)
+        .args([
+            "-dheader",
+            "false",
+            "-dinputs",
+            "false",
+            "-decimals",
+            "15",
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .map_err(|e| e.to_string())?;
+    if !status.status.success() {
+        return Err(format!(
+            "fuzzylite failed: {}",
+            String::from_utf8_lossy(&status.stderr)
+        ));
+    }
+    let text = std::fs::read_to_string(&out).map_err(|e| e.to_string())?;
+    let got: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(parse_value).collect())
+        .collect();
+    if got.len() != rows.len() {
+        return Err(format!(
+            "fuzzylite gave {} rows for {}",
+            got.len(),
+            rows.len()
+        ));
+    }
+    Ok(got)
+}
+
+/// Our outputs for `rows`, evaluated in order through one scratch (lock-previous carries
+/// over, as in fuzzylite's run over a data file). An output without a value is NaN.
+fn run_ours(engine: &Engine, rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut scratch = engine.scratch();
+    rows.iter()
+        .map(|r| {
+            let mut out = vec![f64::NAN; engine.outputs().len()];
+            let _ = engine.evaluate(r, &mut out, &mut scratch);
+            out
+        })
+        .collect()
+}
+
+/// The first disagreement: (row, output, ours, theirs).
+fn disagreement(
+    engine: &Engine,
+    ours: &[Vec<f64>],
+    theirs: &[Vec<f64>],
+) -> Option<(usize, usize, f64, f64)> {
+    for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
+        for (o, (&x, &y)) in a.iter().zip(b).enumerate() {
+            let width = engine.outputs()[o].var.universe.width();
+            let same = (x.is_nan() && y.is_nan()) || x == y || (x - y).abs() <= TOLERANCE * width;
+            if !same {
+                return Some((i, o, x, y));
+            }
+        }
+    }
+    None
+}
+
+fn import_fll(text: &str, name: &str) -> Result<std::sync::Arc<Engine>, String> {
+    let imported =
+        formats::import_str(text, Format::Fll, Path::new(name)).map_err(|e| e.to_string())?;
+    from_system(imported.system, "", name)
+        .map(|l| l.engine)
+        .map_err(|e| e.to_string())
+}
+
+// ---------------------------------------------------------------------------------------
+// The examples Debian ships.
+
+fn examples_dir() -> PathBuf {
+    std::env::var_os("FUZZYLITE_EXAMPLES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/share/doc/fuzzylite/examples"))
+}
+
+fn fll_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            fll_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "fll") {
+            out.push(p);
+        }
+    }
+}
+
+/// Input rows for a system without a shipped dataset: a grid over one or two inputs, seeded
+/// random points over more.
+fn grid(engine: &Engine) -> Vec<Vec<f64>> {
+    let u: Vec<Universe> = engine.inputs().iter().map(|v| v.universe).collect();
+    let at = |u: Universe, i: usize, n: usize| u.min + u.width() * i as f64 / (n - 1) as f64;
+    match u.len() {
+        1 => (0..257).map(|i| vec![at(u[0], i, 257)]).collect(),
+        2 => (0..33 * 33)
+            .map(|k| vec![at(u[0], k / 33, 33), at(u[1], k % 33, 33)])
+            .collect(),
+        _ => {
+            let mut rng = Rng(7);
+            (0..400)
+                .map(|_| u.iter().map(|u| u.min + u.width() * rng.unit()).collect())
+                .collect()
+        }
+    }
+}
+
+fn read_fld(path: &Path, n_inputs: usize) -> Option<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(parse_value).collect())
+        .collect();
+    (!rows.is_empty() && rows.iter().all(|r| r.len() >= n_inputs)).then_some(rows)
+}
+
+#[test]
+fn debian_examples_load_and_match_fuzzylite() {
+    let mut files = Vec::new();
+    fll_files(&examples_dir(), &mut files);
+    files.sort();
+    if files.is_empty() {
+        println!(
+            "NOTICE: no fuzzylite examples under {} (apt-get install -y fuzzylite): skipped",
+            examples_dir().display()
+        );
+        return;
+    }
+    let cli = cli();
+    if cli.is_none() {
+        println!("NOTICE: no fuzzylite CLI on PATH: comparing with the shipped .fld files only");
+    }
+    let dir = scratch_dir("examples");
+    let (mut loaded, mut matched, mut compared) = (0, 0, 0);
+    let mut failures = Vec::new();
+    for f in &files {
+        let name = f
+            .strip_prefix(examples_dir())
+            .unwrap_or(f)
+            .display()
+            .to_string();
+        let text = std::fs::read_to_string(f).expect("readable");
+        let engine = match import_fll(&text, &name) {
+            Ok(e) => e,
+            Err(e) => {
+                failures.push(format!("{name}: not loaded: {e}"));
+                continue;
+            }
+        };
+        loaded += 1;
+        let n_in = engine.inputs().len();
+        let shipped = read_fld(&f.with_extension("fld"), n_in);
+        let rows: Vec<Vec<f64>> = match &shipped {
+            Some(r) => r.iter().map(|r| r[..n_in].to_vec()).collect(),
+            None => grid(&engine),
+        };
+        let reference = match (&cli, &shipped) {
+            (Some(cli), _) => match run_cli(cli, &dir, &text, &rows) {
+                Ok(r) => r,
+                Err(e) => {
+                    failures.push(format!("{name}: {e}"));
+                    continue;
+                }
+            },
+            (None, Some(r)) => r
+                .iter()
+                .map(|r| r[n_in..n_in + engine.outputs().len()].to_vec())
+                .collect(),
+            (None, None) => {
+                println!("NOTICE: {name}: no .fld and no CLI: not compared");
+                continue;
+            }
+        };
+        compared += 1;
+        let ours = run_ours(&engine, &rows);
+        match disagreement(&engine, &ours, &reference) {
+            None => matched += 1,
+            Some((i, o, x, y)) => failures.push(format!(
+                "{name}: row {i} {:?}: output '{}' ours {x} fuzzylite {y}",
+                rows[i],
+                engine.outputs()[o].var.name
+            )),
+        }
+    }
+    println!(
+        "fuzzylite examples: {} files, {loaded} load, {compared} compared, {matched} match",
+        files.len()
+    );
+    for f in &failures {
+        println!("  {f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(failures.is_empty(), "{} examples fail", failures.len());
+}
+
+// ---------------------------------------------------------------------------------------
+// Random systems.
+
+/// splitmix64: a small seeded generator, so that a failing seed reproduces anywhere.
+#[derive(Clone)]
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+    fn pick<T: Copy>(&mut self, items: &[T]) -> T {
+        items[self.below(items.len())]
+    }
+    /// A value rounded to 3 decimals (ties and plateaus happen, as in written systems).
+    fn round(&mut self, lo: f64, hi: f64) -> f64 {
+        (self.range(lo, hi) * 1000.0).round() / 1000.0
+    }
+}
+
+fn sorted(rng: &mut Rng, n: usize, lo: f64, hi: f64) -> Vec<f64> {
+    let mut v: Vec<f64> = (0..n).map(|_| rng.round(lo, hi)).collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// A Mamdani shape of fuzzylite 6 (Arc and SemiEllipse came with fuzzylite 7) inside `u`.
+fn shape(rng: &mut Rng, u: Universe) -> Mf {
+    let (lo, hi) = (u.min - 0.1 * u.width(), u.max + 0.1 * u.width());
+    let w = u.width();
+    let positive =
+        |rng: &mut Rng, f: f64| (rng.range(0.05, 0.5) * w * f * 1000.0).round().max(1.0) / 1000.0;
+    match rng.below(17) {
+        0 => {
+            let p = sorted(rng, 3, lo, hi);
+            Mf::Triangle {
+                a: p[0],
+                b: p[1],
+                c: p[2],
+            }
+        }
+        1 => {
+            let p = sorted(rng, 4, lo, hi);
+            Mf::Trapezoid {
+                a: p[0],
+                b: p[1],
+                c: p[2],
+                d: p[3],
+            }
+        }
+        2 => {
+            let p = sorted(rng, 2, lo, hi);
+            Mf::Rectangle {
+                start: p[0],
+                end: p[1],
+            }
+        }
+        3 => Mf::Gaussian {
+            mean: rng.round(lo, hi),
+            sigma: positive(rng, 1.0),
+        },
+        4 => {
+            let p = sorted(rng, 2, lo, hi);
+            Mf::Gaussian2 {
+                mean1: p[0],
+                sigma1: positive(rng, 1.0),
+                mean2: p[1],
+                sigma2: positive(rng, 1.0),
+            }
+        }
+        5 => Mf::Bell {
+            center: rng.round(lo, hi),
+            width: positive(rng, 1.0),
+            slope: rng.round(0.5, 4.0),
+        },
+        6 => Mf::Sigmoid {
+            inflection: rng.round(lo, hi),
+            slope: rng.round(-30.0, 30.0) / w,
+        },
+        7 => {
+            let p = sorted(rng, 2, lo, hi);
+            Mf::SigmoidDifference {
+                left: p[0],
+                rising: rng.round(1.0, 30.0) / w,
+                falling: rng.round(1.0, 30.0) / w,
+                right: p[1],
+            }
+        }
+        8 => {
+            let p = sorted(rng, 2, lo, hi);
+            Mf::SigmoidProduct {
+                left: p[0],
+                rising: rng.round(1.0, 30.0) / w,
+                falling: -rng.round(1.0, 30.0) / w,
+                right: p[1],
+            }
+        }
+        9 => {
+            let p = sorted(rng, 2, lo, hi);
+            Mf::SShape {
+                start: p[0],
+                end: p[1] + 0.001,
+            }
+        }
+        10 => {
+            let p = sorted(rng, 2, lo, hi);
+            Mf::ZShape {
+                start: p[0],
+                end: p[1] + 0.001,
+            }
+        }
+        11 => {
+            let p = sorted(rng, 4, lo, hi);
+            Mf::PiShape {
+                a: p[0],
+                b: p[1] + 0.001,
+                c: p[2] + 0.001,
+                d: p[3] + 0.002,
+            }
+        }
+        12 => {
+            let p = sorted(rng, 2, lo, hi);
+            if rng.chance(0.5) {
+                Mf::Ramp {
+                    start: p[0],
+                    end: p[1] + 0.001,
+                }
+            } else {
+                Mf::Ramp {
+                    start: p[1] + 0.001,
+                    end: p[0],
+                }
+            }
+        }
+        13 => {
+            let p = sorted(rng, 2, lo, hi);
+            if rng.chance(0.5) {
+                Mf::Concave {
+                    inflection: p[0],
+                    end: p[1] + 0.001,
+                }
+            } else {
+                Mf::Concave {
+                    inflection: p[1] + 0.001,
+                    end: p[0],
+                }
+            }
+        }
+        14 => Mf::Cosine {
+            center: rng.round(lo, hi),
+            width: positive(rng, 2.0),
+        },
+        15 => Mf::Spike {
+            center: rng.round(lo, hi),
+            width: positive(rng, 2.0),
+        },
+        _ => {
+            let n = 2 + rng.below(4);
+            let xs = sorted(rng, n, lo, hi);
+            let mut pts: Vec<(f64, f64)> = Vec::new();
+            for x in xs {
+                if pts.last().is_none_or(|p| p.0 < x) {
+                    pts.push((x, rng.round(0.0, 1.0)));
+                }
+            }
+            if pts.len() < 2 {
+                pts = vec![(u.min, 0.0), (u.max, 1.0)];
+            }
+            Mf::Points(pts)
+        }
+    }
+}
+
+/// A monotonic shape for Tsukamoto outputs.
+fn monotonic(rng: &mut Rng, u: Universe) -> Mf {
+    loop {
+        let m = shape(rng, u);
+        if m.is_monotonic() {
+            return m;
+        }
+    }
+}
+
+const HEDGES: [Option<Hedge>; 6] = [
+    None,
+    None,
+    Some(Hedge::Very),
+    Some(Hedge::Somewhat),
+    Some(Hedge::Extremely),
+    Some(Hedge::Seldom),
+];
+
+fn proposition(rng: &mut Rng, system: &System, input: usize) -> Antecedent {
+    let v = &system.inputs[input];
+    let t = &v.terms[rng.below(v.terms.len())];
+    let mut a = Antecedent::Is(v.name.clone(), t.name.clone());
+    if let Some(h) = rng.pick(&HEDGES) {
+        a = Antecedent::Hedge(h, Box::new(a));
+    }
+    if rng.chance(0.15) {
+        a = Antecedent::Not(Box::new(a));
+    }
+    a
+}
+
+fn antecedent(rng: &mut Rng, system: &System, must: usize) -> Antecedent {
+    let n = 1 + rng.below(3);
+    let mut items: Vec<Antecedent> = (0..n)
+        .map(|k| {
+            let i = if k == 0 {
+                must
+            } else {
+                rng.below(system.inputs.len())
+            };
+            proposition(rng, system, i)
+        })
+        .collect();
+    if items.len() == 1 {
+        return items.remove(0);
+    }
+    if items.len() == 3 && rng.chance(0.3) {
+        let last = items.pop().expect("three");
+        let inner = if rng.chance(0.5) {
+            Antecedent::And(items)
+        } else {
+            Antecedent::Or(items)
+        };
+        items = vec![inner, last];
+    }
+    if rng.chance(0.6) {
+        Antecedent::And(items)
+    } else {
+        Antecedent::Or(items)
+    }
+}
+
+const AGGREGATIONS: [Aggregation; 9] = [
+    Aggregation::Maximum,
+    Aggregation::Sum,
+    Aggregation::BoundedSum,
+    Aggregation::ProbabilisticSum,
+    Aggregation::EinsteinSum,
+    Aggregation::HamacherSum,
+    Aggregation::DrasticSum,
+    Aggregation::NilpotentMaximum,
+    Aggregation::NormalizedSum,
+];
+
+fn activation(rng: &mut Rng, n_rules: usize) -> Activation {
+    match rng.below(10) {
+        0..=3 => Activation::General,
+        4 => Activation::First {
+            rules: 1 + rng.below(n_rules),
+            threshold: rng.pick(&[0.0, 0.0, 0.25, 0.5]),
+        },
+        5 => Activation::Last {
+            rules: 1 + rng.below(n_rules),
+            threshold: rng.pick(&[0.0, 0.25, 0.5]),
+        },
+        6 => Activation::Highest {
+            rules: 1 + rng.below(n_rules),
+        },
+        7 => Activation::Lowest {
+            rules: 1 + rng.below(n_rules),
+        },
+        8 => Activation::Proportional,
+        _ => Activation::Threshold {
+            comparison: rng.pick(&Comparison::ALL),
+            value: rng.pick(&[0.0, 0.25, 0.5, 0.75, 1.0]),
+        },
+    }
+}
+
+/// A random system: 1-3 inputs, 1-3 outputs each Mamdani, Takagi-Sugeno or Tsukamoto, 1-2
+/// rule blocks with their own operators and activation methods.
+fn random_system(seed: u64) -> System {
+    let mut rng = Rng(seed);
+    let n_in = 1 + rng.below(3);
+    let inputs: Vec<InputVariable> = (0..n_in)
+        .map(|i| {
+            let min = rng.round(-10.0, 10.0);
+            let u = Universe {
+                min,
+                max: min + rng.round(0.5, 20.0),
+            };
+            InputVariable {
+                name: format!("in{i}"),
+                unit: String::new(),
+                universe: u,
+                terms: (0..2 + rng.below(3))
+                    .map(|k| Term {
+                        name: format!("i{i}t{k}"),
+                        mf: shape(&mut rng, u),
+                    })
+                    .collect(),
+            }
+        })
+        .collect();
+    let n_out = 1 + rng.below(3);
+    let outputs: Vec<OutputVariable> = (0..n_out)
+        .map(|o| {
+            let min = rng.round(-10.0, 10.0);
+            let u = Universe {
+                min,
+                max: min + rng.round(0.5, 20.0),
+            };
+            let kind = rng.below(3);
+            let n_terms = 2 + rng.below(3);
+            let terms: Vec<Term> = (0..n_terms)
+                .map(|k| Term {
+                    name: format!("o{o}t{k}"),
+                    mf: match kind {
+                        0 => shape(&mut rng, u),
+                        1 => {
+                            if rng.chance(0.5) {
+                                Mf::Constant {
+                                    value: rng.round(u.min, u.max),
+                                }
+                            } else {
+                                Mf::Linear {
+                                    coefficients: (0..n_in + usize::from(rng.chance(0.7)))
+                                        .map(|_| rng.round(-1.0, 1.0))
+                                        .collect(),
+                                }
+                            }
+                        }
+                        _ => monotonic(&mut rng, u),
+                    },
+                })
+                .collect();
+            let defuzzifier = if kind == 0 {
+                let resolution = 20 + rng.below(300);
+                match rng.below(5) {
+                    0 => Defuzzifier::Centroid { resolution },
+                    1 => Defuzzifier::Bisector { resolution },
+                    2 => Defuzzifier::MeanOfMaximum { resolution },
+                    3 => Defuzzifier::SmallestOfMaximum { resolution },
+                    _ => Defuzzifier::LargestOfMaximum { resolution },
+                }
+            } else if rng.chance(0.5) {
+                Defuzzifier::WeightedAverage
+            } else {
+                Defuzzifier::WeightedSum
+            };
+            let aggregation = if kind != 0 && rng.chance(0.6) {
+                Aggregation::None
+            } else {
+                rng.pick(&AGGREGATIONS)
+            };
+            OutputVariable {
+                name: format!("out{o}"),
+                unit: String::new(),
+                universe: u,
+                terms,
+                defuzzifier,
+                default: Some(if rng.chance(0.5) {
+                    f64::NAN
+                } else {
+                    rng.round(u.min, u.max)
+                }),
+                lock_previous: rng.chance(0.2),
+                aggregation: Some(aggregation),
+                weighting: if kind == 0 {
+                    Weighting::Auto
+                } else {
+                    Weighting::PerRule
+                },
+                semantics: Semantics::Fuzzylite,
+                lock_range: rng.chance(0.3),
+            }
+        })
+        .collect();
+    let mut system = System {
+        name: format!("random{seed}"),
+        description: String::new(),
+        operators: Default::default(),
+        inputs,
+        outputs,
+        rules: Vec::new(),
+        activation: Activation::General,
+        blocks: Vec::new(),
+        properties: None,
+    };
+    system.operators.activation_threshold = 1e-6;
+    let n_blocks = 1 + usize::from(rng.chance(0.3));
+    for b in 0..n_blocks {
+        let n_rules = 2 + rng.below(6);
+        let mut rules = Vec::new();
+        for r in 0..n_rules {
+            // The first rules of the first block use every input and conclude every output.
+            let must_in = if b == 0 && r < n_in {
+                r
+            } else {
+                rng.below(n_in)
+            };
+            let antecedent = antecedent(&mut rng, &system, must_in);
+            let mut then = Vec::new();
+            let first_out = if b == 0 && r < n_out {
+                r
+            } else {
+                rng.below(n_out)
+            };
+            for o in std::iter::once(first_out).chain((rng.chance(0.3)).then(|| rng.below(n_out))) {
+                let out = &system.outputs[o];
+                if then.iter().any(|(n, _): &(String, String)| *n == out.name) {
+                    continue;
+                }
+                then.push((
+                    out.name.clone(),
+                    out.terms[rng.below(out.terms.len())].name.clone(),
+                ));
+            }
+            let weight = if rng.chance(0.2) {
+                rng.round(0.0, 1.0)
+            } else {
+                1.0
+            };
+            rules.push(Rule {
+                antecedent,
+                then,
+                weight,
+            });
+        }
+        // Rules beyond the inputs' and outputs' count cover the rest.
+        while b == 0 && rules.len() < n_in.max(n_out) {
+            let r = rules.len();
+            let antecedent = antecedent(&mut rng, &system, r.min(n_in - 1));
+            let o = r.min(n_out - 1);
+            let out = &system.outputs[o];
+            rules.push(Rule {
+                antecedent,
+                then: vec![(out.name.clone(), out.terms[0].name.clone())],
+                weight: 1.0,
+            });
+        }
+        let and = rng.pick(&TNorm::ALL);
+        let or = rng.pick(&SNorm::ALL);
+        let implication = rng.pick(&Implication::ALL);
+        let act = activation(&mut rng, rules.len());
+        if b == 0 {
+            system.operators.and = and;
+            system.operators.or = or;
+            system.operators.implication = implication;
+            system.activation = act;
+            system.rules = rules.into_iter().map(RuleItem::Rule).collect();
+        } else {
+            system.blocks.push(RuleBlock {
+                name: format!("b{b}"),
+                and: Some(and),
+                or: Some(or),
+                implication: Some(implication),
+                activation: act,
+                rules,
+            });
+        }
+    }
+    system
+}
+
+fn input_rows(seed: u64, system: &System, n: usize) -> Vec<Vec<f64>> {
+    let mut rng = Rng(seed ^ 0x5eed);
+    (0..n)
+        .map(|k| {
+            system
+                .inputs
+                .iter()
+                .map(|v| match k {
+                    0 => v.universe.min,
+                    1 => v.universe.max,
+                    _ => v.universe.min + v.universe.width() * rng.unit(),
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Whether `system` disagrees with fuzzylite on `rows`: `Some(description)` when it does.
+fn check(
+    cli: &Path,
+    dir: &Path,
+    system: &System,
+    rows: &[Vec<f64>],
+) -> Result<Option<String>, String> {
+    let fll = formats::export(system, Format::Fll).map_err(|e| e.to_string())?;
+    let engine = import_fll(&fll, "random.fll").map_err(|e| format!("refused: {e}"))?;
+    let theirs = run_cli(cli, dir, &fll, rows)?;
+    let ours = run_ours(&engine, rows);
+    Ok(disagreement(&engine, &ours, &theirs).map(|(i, o, x, y)| {
+        format!(
+            "row {i} {:?}: output '{}' ours {x} fuzzylite {y}",
+            rows[i],
+            engine.outputs()[o].var.name
+        )
+    }))
+}
+
+/// Removes rules, blocks, rows while the disagreement stays: a small reproducer.
+fn minimise(
+    cli: &Path,
+    dir: &Path,
+    mut system: System,
+    mut rows: Vec<Vec<f64>>,
+) -> (System, Vec<Vec<f64>>) {
+    let still = |s: &System, r: &[Vec<f64>]| matches!(check(cli, dir, s, r), Ok(Some(_)));
+    // Rows: keep the one that disagrees and those before it (lock-previous may need them).
+    while rows.len() > 1 {
+        let mut fewer = rows.clone();
+        fewer.remove(0);
+        if still(&system, &fewer) {
+            rows = fewer;
+        } else {
+            break;
+        }
+    }
+    while rows.len() > 1 {
+        let mut fewer = rows.clone();
+        fewer.pop();
+        if still(&system, &fewer) {
+            rows = fewer;
+        } else {
+            break;
+        }
+    }
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for b in (0..system.blocks.len()).rev() {
+            let mut s = system.clone();
+            s.blocks.remove(b);
+            if still(&s, &rows) {
+                system = s;
+                changed = true;
+            }
+        }
+        for r in (0..system.rules.len()).rev() {
+            let mut s = system.clone();
+            s.rules.remove(r);
+            if still(&s, &rows) {
+                system = s;
+                changed = true;
+            }
+        }
+        for b in 0..system.blocks.len() {
+            for r in (0..system.blocks[b].rules.len()).rev() {
+                let mut s = system.clone();
+                s.blocks[b].rules.remove(r);
+                if still(&s, &rows) {
+                    system = s;
+                    changed = true;
+                }
+            }
+        }
+    }
+    (system, rows)
+}
+
+#[test]
+fn random_systems_agree_with_fuzzylite() {
+    let Some(cli) = cli() else {
+        println!("NOTICE: no fuzzylite CLI on PATH (apt-get install -y fuzzylite): random systems not compared");
+        return;
+    };
+    let n: u64 = std::env::var("FUZZYLITE_SYSTEMS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(300);
+    let seed: u64 = std::env::var("FUZZYLITE_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(16);
+    let dir = scratch_dir("random");
+    let (mut compared, mut refused) = (0, Vec::new());
+    let mut disagreements = Vec::new();
+    for k in 0..n {
+        let s = seed.wrapping_mul(1_000_003).wrapping_add(k);
+        let system = random_system(s);
+        let rows = input_rows(s, &system, 25);
+        match check(&cli, &dir, &system, &rows) {
+            Err(e) => refused.push(format!("system seed {s}: {e}")),
+            Ok(None) => compared += 1,
+            Ok(Some(what)) => {
+                compared += 1;
+                let (small, rows) = minimise(&cli, &dir, system, rows);
+                let fll = formats::export(&small, Format::Fll).unwrap_or_default();
+                let detail = check(&cli, &dir, &small, &rows)
+                    .ok()
+                    .flatten()
+                    .unwrap_or_default();
+                disagreements.push(format!(
+                    "system seed {s}: {what}\n  minimised: {detail}\n  inputs: {rows:?}\n{fll}"
+                ));
+            }
+        }
+    }
+    println!(
+        "random systems: {n} generated (seed {seed}), {compared} compared, {} disagree, {} refused",
+        disagreements.len(),
+        refused.len()
+    );
+    for r in &refused {
+        println!("  {r}");
+    }
+    for d in &disagreements {
+        println!("DISAGREEMENT {d}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(refused.is_empty() && disagreements.is_empty());
+}

@@ -7,7 +7,7 @@
 use crate::error::EvalError;
 use crate::membership::MembershipFunction;
 use crate::operators::{
-    is_eq, is_ge, is_gt, is_lt, Activation, Aggregation, Implication, Operators, SNorm, TNorm,
+    is_eq, is_ge, is_gt, is_le, is_lt, Activation, Aggregation, Implication, Operators, SNorm, TNorm,
 };
 use crate::system::{
     Antecedent, Defuzzifier, RuleItem, Semantics, System, Universe, Weighting, EMPTY_CELL,
@@ -933,6 +933,7 @@ impl Engine {
                 offset: 0.0,
                 n: MATLAB_POINTS,
                 matlab: true,
+                max: u.max,
             },
             _ => Samples {
                 min: u.min,
@@ -940,6 +941,7 @@ impl Engine {
                 offset: 0.5,
                 n: resolution,
                 matlab: false,
+                max: u.max,
             },
         }
     }
@@ -962,9 +964,12 @@ impl Engine {
         };
         self.for_each_activated_view(o, &view, |k, activation, imp| {
             let term = &out.var.terms[k];
-            // Only the samples inside the term's support can change the aggregate: every
+            // Only the samples inside the term's support can change the aggregate: an
             // implication maps membership 0 to 0 and every aggregation keeps a 0 out.
-            let (lo, hi) = match term.support {
+            // (An activation above 1, from an unbounded OR, can break that: the Einstein
+            // product of 0 and 2 is 0/0. Such terms are sampled everywhere.)
+            let support = term.support.filter(|_| imp.apply(activation, 0.0) == 0.0);
+            let (lo, hi) = match support {
                 Some((a, b)) => {
                     let lo = ((a - grid.min) / grid.dx - grid.offset).ceil().max(0.0);
                     let hi = ((b - grid.min) / grid.dx - grid.offset)
@@ -1210,6 +1215,8 @@ struct Samples {
     offset: f64,
     n: usize,
     matlab: bool,
+    /// The universe's end (fuzzylite's Bisector starts its right front there).
+    max: f64,
 }
 
 impl Samples {
@@ -1342,14 +1349,16 @@ fn integral_defuzzify(
             // fuzzylite's two-ended sweep, then an inverse-weighted average of the two fronts.
             let (mut left, mut right) = (0usize, 0usize);
             let (mut left_area, mut right_area) = (0.0f64, 0.0f64);
-            let (mut x_left, mut x_right) = (grid.x(0), grid.x(n - 1));
+            // The fronts start at the universe's ends, as in fuzzylite: a front that never
+            // moves weighs its end.
+            let (mut x_left, mut x_right) = (grid.min, grid.max);
             for _ in 0..n {
-                if left_area <= right_area || (left_area - right_area).abs() < 1e-6 {
+                if is_le(left_area, right_area) {
                     x_left = x(left);
                     left_area += y[left];
                     left += 1;
                 } else {
-                    x_right = x(n - 1 - right);
+                    x_right = grid.max - (right as f64 + 0.5) * grid.dx;
                     right_area += y[n - 1 - right];
                     right += 1;
                 }

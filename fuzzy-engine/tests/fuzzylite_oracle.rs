@@ -902,3 +902,21 @@ fn random_systems_agree_with_fuzzylite() {
     let _ = std::fs::remove_dir_all(&dir);
     assert!(refused.is_empty() && disagreements.is_empty());
 }
+
+/// A debugging aid, idle unless `ORACLE_FLL` names an FLL file and `ORACLE_INPUTS` a row of
+/// inputs: prints both engines' outputs for it.
+#[test]
+fn compare_one_file_from_the_environment() {
+    let (Ok(path), Ok(inputs)) = (std::env::var("ORACLE_FLL"), std::env::var("ORACLE_INPUTS")) else {
+        return;
+    };
+    let text = std::fs::read_to_string(&path).expect("file");
+    let row: Vec<f64> = inputs.split_whitespace().map(parse_value).collect();
+    let engine = import_fll(&text, &path).expect("loads");
+    println!("ours:      {:?}", run_ours(&engine, std::slice::from_ref(&row)));
+    if let Some(cli) = cli() {
+        let dir = scratch_dir("one");
+        println!("fuzzylite: {:?}", run_cli(&cli, &dir, &text, &[row]));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

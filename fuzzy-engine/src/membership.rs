@@ -207,26 +207,35 @@ fn sigmoid(x: f64, inflection: f64, slope: f64) -> f64 {
     1.0 / (1.0 + (-slope * (x - inflection)).exp())
 }
 
+/// fuzzylite 6's SShape, term by term (its comparisons with its 1e-6 tolerance, its formula
+/// on each half), so that Tsukamoto inverses near 0 and 1 see the same degrees.
 #[inline]
 fn s_shape(x: f64, start: f64, end: f64) -> f64 {
-    if x <= start {
+    use crate::operators::{is_le, is_lt};
+    if is_le(x, start) {
         0.0
-    } else if x >= end {
-        1.0
+    } else if is_le(x, 0.5 * (start + end)) {
+        2.0 * ((x - start) / (end - start)).powi(2)
+    } else if is_lt(x, end) {
+        1.0 - 2.0 * ((x - end) / (end - start)).powi(2)
     } else {
-        let mid = 0.5 * (start + end);
-        let w = end - start;
-        if x <= mid {
-            2.0 * ((x - start) / w).powi(2)
-        } else {
-            1.0 - 2.0 * ((x - end) / w).powi(2)
-        }
+        1.0
     }
 }
 
+/// fuzzylite 6's ZShape, term by term.
 #[inline]
 fn z_shape(x: f64, start: f64, end: f64) -> f64 {
-    1.0 - s_shape(x, start, end)
+    use crate::operators::{is_le, is_lt};
+    if is_le(x, start) {
+        1.0
+    } else if is_le(x, 0.5 * (start + end)) {
+        1.0 - 2.0 * ((x - start) / (end - start)).powi(2)
+    } else if is_lt(x, end) {
+        2.0 * ((x - end) / (end - start)).powi(2)
+    } else {
+        0.0
+    }
 }
 
 impl MembershipFunction {

@@ -386,15 +386,16 @@ impl Hedge {
         match self {
             Self::Very => mu * mu,
             Self::Somewhat => mu.sqrt(),
+            // fuzzylite compares with 0.5 within its tolerance.
             Self::Extremely => {
-                if mu <= 0.5 {
+                if crate::operators::is_le(mu, 0.5) {
                     2.0 * mu * mu
                 } else {
                     1.0 - 2.0 * (1.0 - mu) * (1.0 - mu)
                 }
             }
             Self::Seldom => {
-                if mu <= 0.5 {
+                if crate::operators::is_le(mu, 0.5) {
                     (0.5 * mu).sqrt()
                 } else {
                     1.0 - (0.5 * (1.0 - mu)).sqrt()

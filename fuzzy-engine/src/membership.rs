@@ -333,17 +333,34 @@ impl MembershipFunction {
                 rising,
                 falling,
                 right,
-            } => sigmoid(x, left, rising) * sigmoid(x, right, falling),
+            } => {
+                // As fuzzylite writes it: one division of the two denominators.
+                let a = 1.0 + (-rising * (x - left)).exp();
+                let b = 1.0 + (-falling * (x - right)).exp();
+                1.0 / (a * b)
+            }
             Self::SShape { start, end } => s_shape(x, start, end),
             Self::ZShape { start, end } => z_shape(x, start, end),
             Self::PiShape { a, b, c, d } => s_shape(x, a, b) * z_shape(x, c, d),
+            // fuzzylite 6's Ramp, its edges compared within its tolerance.
             Self::Ramp { start, end } => {
-                if start < end {
-                    ((x - start) / (end - start)).clamp(0.0, 1.0)
-                } else if start > end {
-                    ((start - x) / (start - end)).clamp(0.0, 1.0)
-                } else {
+                use crate::operators::{is_eq, is_ge, is_le, is_lt};
+                if is_eq(start, end) {
                     0.0
+                } else if is_lt(start, end) {
+                    if is_le(x, start) {
+                        0.0
+                    } else if is_ge(x, end) {
+                        1.0
+                    } else {
+                        (x - start) / (end - start)
+                    }
+                } else if is_ge(x, start) {
+                    0.0
+                } else if is_le(x, end) {
+                    1.0
+                } else {
+                    (start - x) / (start - end)
                 }
             }
             Self::Concave {

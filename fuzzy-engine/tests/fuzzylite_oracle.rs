@@ -314,9 +314,14 @@ impl Rng {
     }
 }
 
+/// `n` ascending values, the last one above the first (this engine refuses shapes with an
+/// empty support, such as a Rectangle from 2 to 2, which fuzzylite reads).
 fn sorted(rng: &mut Rng, n: usize, lo: f64, hi: f64) -> Vec<f64> {
     let mut v: Vec<f64> = (0..n).map(|_| rng.round(lo, hi)).collect();
     v.sort_by(f64::total_cmp);
+    if v[n - 1] <= v[0] {
+        v[n - 1] = v[0] + 0.001;
+    }
     v
 }
 

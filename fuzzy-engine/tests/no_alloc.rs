@@ -84,3 +84,34 @@ fn evaluation_allocates_nothing_for_any_defuzzifier() {
         }
     }
 }
+
+#[test]
+fn takagi_sugeno_tsukamoto_and_activation_methods_allocate_nothing() {
+    let text = std::fs::read_to_string("tests/data/park-sugeno.ron").expect("park-sugeno.ron");
+    for activation in [
+        "Highest(rules: 2)",
+        "Lowest(rules: 2)",
+        "First(rules: 2, threshold: 0.1)",
+        "Last(rules: 1, threshold: 0.0)",
+        "Proportional",
+        "Threshold(comparison: GreaterThan, value: 0.2)",
+        "General",
+    ] {
+        let t = text.replace("Highest(rules: 2)", activation);
+        let loaded = fuzzy_engine::load_str(&t, "park-sugeno.ron").expect("valid");
+        let engine = &loaded.engine;
+        let mut scratch = engine.scratch();
+        let mut out = [0.0; 2];
+        let before = allocations();
+        let mut sum = 0.0;
+        for i in 0..2000 {
+            let eod = -2.0 + 4.0 * f64::from(i) / 2000.0;
+            let eoa = 100.0 - 0.1 * f64::from(i);
+            let _ = engine.evaluate(&[eod, eoa], &mut out, &mut scratch);
+            sum += out[0];
+        }
+        let after = allocations();
+        assert_eq!(after - before, 0, "{activation} allocated");
+        assert!(sum.is_finite(), "{activation}");
+    }
+}

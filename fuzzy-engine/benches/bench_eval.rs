@@ -136,5 +136,28 @@ fn bench_defuzzifiers(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_defuzzifiers);
+/// A Takagi-Sugeno steering law and a Tsukamoto speed law (two rule blocks, the second
+/// choosing its two highest rules) over the same input sweep.
+fn bench_sugeno(c: &mut Criterion) {
+    let pts = points();
+    let loaded = load_str(
+        include_str!("../tests/data/park-sugeno.ron"),
+        "park-sugeno.ron",
+    )
+    .expect("park-sugeno.ron is valid");
+    let engine = loaded.engine.clone();
+    let mut scratch = engine.scratch();
+    let mut out = [0.0; 2];
+    let mut i = 0usize;
+    c.bench_function("park_sugeno_eval", |b| {
+        b.iter(|| {
+            let p = &pts[i & 255];
+            i += 1;
+            let _ = engine.evaluate(black_box(p), &mut out, &mut scratch);
+            black_box(out[0] + out[1])
+        });
+    });
+}
+
+criterion_group!(benches, bench_defuzzifiers, bench_sugeno);
 criterion_main!(benches);

@@ -7,7 +7,8 @@
 use crate::error::EvalError;
 use crate::membership::MembershipFunction;
 use crate::operators::{
-    is_eq, is_ge, is_gt, is_le, is_lt, Activation, Aggregation, Implication, Operators, SNorm, TNorm,
+    is_eq, is_ge, is_gt, is_le, is_lt, Activation, Aggregation, Implication, Operators, SNorm,
+    TNorm,
 };
 use crate::system::{
     Antecedent, Defuzzifier, RuleItem, Semantics, System, Universe, Weighting, EMPTY_CELL,
@@ -201,6 +202,9 @@ pub struct Engine {
     rules: Vec<CompiledRule>,
     /// `(output, flat output-term index)` for each rule consequent.
     consequents: Vec<(u32, u32)>,
+    /// For each consequent, its range in `hedges` (applied in reverse, as fuzzylite does).
+    consequent_hedges: Vec<(u32, u32)>,
+    hedges: Vec<crate::system::Hedge>,
     n_memberships: usize,
     n_output_terms: usize,
     max_stack: usize,
@@ -326,6 +330,8 @@ impl Engine {
             hot: Vec::new(),
             rules: Vec::new(),
             consequents: Vec::new(),
+            consequent_hedges: Vec::new(),
+            hedges: Vec::new(),
             n_memberships,
             n_output_terms,
             max_stack: 1,
@@ -393,7 +399,7 @@ impl Engine {
                                 row: row.clone(),
                                 column: column.clone(),
                             };
-                            engine.push_rule(&antecedent, &then, t.weight, origin);
+                            engine.push_rule(&antecedent, &then, &[], t.weight, origin);
                         }
                     }
                 }
@@ -401,6 +407,7 @@ impl Engine {
                     engine.push_rule(
                         &r.antecedent,
                         &r.then,
+                        &r.then_hedges,
                         r.weight,
                         RuleOrigin::ListRule { item },
                     );
@@ -421,6 +428,7 @@ impl Engine {
                 engine.push_rule(
                     &r.antecedent,
                     &r.then,
+                    &r.then_hedges,
                     r.weight,
                     RuleOrigin::BlockRule {
                         block: b,
@@ -446,6 +454,7 @@ impl Engine {
         &mut self,
         antecedent: &Antecedent,
         then: &[(String, String)],
+        then_hedges: &[Vec<crate::system::Hedge>],
         weight: f64,
         origin: RuleOrigin,
     ) {
@@ -463,7 +472,7 @@ impl Engine {
             }
         };
         let cstart = self.consequents.len() as u32;
-        for (out, term) in then {
+        for (k, (out, term)) in then.iter().enumerate() {
             let Some(o) = self.output_index(out) else {
                 continue;
             };
@@ -472,13 +481,26 @@ impl Engine {
             };
             self.consequents
                 .push((o as u32, (self.outputs[o].var.offset + t) as u32));
+            let start = self.hedges.len() as u32;
+            if let Some(h) = then_hedges.get(k) {
+                self.hedges.extend(h.iter().copied());
+            }
+            self.consequent_hedges
+                .push((start, self.hedges.len() as u32));
         }
         let consequents = (cstart, self.consequents.len() as u32);
         let text = format!(
             "if {} then {}",
             antecedent.describe(),
             then.iter()
-                .map(|(o, t)| format!("{o} is {t}"))
+                .enumerate()
+                .map(|(k, (o, t))| {
+                    let words: String = then_hedges
+                        .get(k)
+                        .map(|h| h.iter().map(|h| format!("{} ", h.word())).collect())
+                        .unwrap_or_default();
+                    format!("{o} is {words}{t}")
+                })
                 .collect::<Vec<_>>()
                 .join(" and ")
         );
@@ -805,14 +827,24 @@ impl Engine {
             return;
         }
         let rule = &self.hot[r];
-        for &(o, t) in &self.consequents[rule.consequents.0 as usize..rule.consequents.1 as usize] {
+        let range = rule.consequents.0 as usize..rule.consequents.1 as usize;
+        // fuzzylite hedges the rule's degree itself: a hedged consequent's degree carries on
+        // to the consequents after it.
+        let mut degree = activation;
+        for (&(o, t), &(h0, h1)) in self.consequents[range.clone()]
+            .iter()
+            .zip(&self.consequent_hedges[range])
+        {
+            for h in self.hedges[h0 as usize..h1 as usize].iter().rev() {
+                degree = h.apply(degree);
+            }
             let out = &self.outputs[o as usize];
             let k = &mut s.term_activation[t as usize];
-            *k = out.aggregation.apply(*k, activation);
+            *k = out.aggregation.apply(*k, degree);
             s.fired.push(Fired {
                 output: o,
                 term: t - out.var.offset as u32,
-                degree: activation,
+                degree,
                 implication: block.implication,
             });
         }

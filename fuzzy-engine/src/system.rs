@@ -339,6 +339,11 @@ pub struct Rule {
     /// Weight in [0, 1] that scales the firing strength.
     #[serde(default = "one")]
     pub weight: f64,
+    /// Hedges of each consequent in reading order (`y is very A`), one list per entry of
+    /// `then` (missing lists: none). As in fuzzylite, a consequent's hedges apply to the
+    /// rule's activation, and the hedged activation carries on to the consequents after it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub then_hedges: Vec<Vec<Hedge>>,
 }
 
 /// Deepest nesting of a rule condition: NOTs, hedges and AND/OR groups above its deepest

@@ -716,10 +716,21 @@ fn random_system(seed: u64) -> System {
             } else {
                 1.0
             };
+            // Hedged consequents now and then (fuzzylite carries a hedged degree on).
+            let then_hedges: Vec<Vec<Hedge>> = then
+                .iter()
+                .map(|_| {
+                    rng.pick(&HEDGES)
+                        .filter(|_| rng.chance(0.3))
+                        .into_iter()
+                        .collect()
+                })
+                .collect();
             rules.push(Rule {
                 antecedent,
                 then,
                 weight,
+                then_hedges,
             });
         }
         // Rules beyond the inputs' and outputs' count cover the rest.
@@ -732,6 +743,7 @@ fn random_system(seed: u64) -> System {
                 antecedent,
                 then: vec![(out.name.clone(), out.terms[0].name.clone())],
                 weight: 1.0,
+                then_hedges: Vec::new(),
             });
         }
         let and = rng.pick(&TNorm::ALL);
@@ -912,16 +924,40 @@ fn random_systems_agree_with_fuzzylite() {
 /// inputs: prints both engines' outputs for it.
 #[test]
 fn compare_one_file_from_the_environment() {
-    let (Ok(path), Ok(inputs)) = (std::env::var("ORACLE_FLL"), std::env::var("ORACLE_INPUTS")) else {
+    let (Ok(path), Ok(inputs)) = (std::env::var("ORACLE_FLL"), std::env::var("ORACLE_INPUTS"))
+    else {
         return;
     };
     let text = std::fs::read_to_string(&path).expect("file");
     let row: Vec<f64> = inputs.split_whitespace().map(parse_value).collect();
     let engine = import_fll(&text, &path).expect("loads");
-    println!("ours:      {:?}", run_ours(&engine, std::slice::from_ref(&row)));
+    println!(
+        "ours:      {:?}",
+        run_ours(&engine, std::slice::from_ref(&row))
+    );
     if let Some(cli) = cli() {
         let dir = scratch_dir("one");
         println!("fuzzylite: {:?}", run_cli(&cli, &dir, &text, &[row]));
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+/// The RON Takagi-Sugeno and Tsukamoto system of the tests, written to FLL, evaluates as in
+/// fuzzylite.
+#[test]
+fn park_sugeno_agrees_with_fuzzylite() {
+    let Some(cli) = cli() else {
+        println!("NOTICE: no fuzzylite CLI on PATH (apt-get install -y fuzzylite): not run");
+        return;
+    };
+    let loaded = fuzzy_engine::load_str(include_str!("data/park-sugeno.ron"), "park-sugeno.ron")
+        .expect("loads");
+    let fll = formats::export(&loaded.system, Format::Fll).expect("fll");
+    let engine = import_fll(&fll, "park-sugeno.fll").expect("imports");
+    let rows = grid(&engine);
+    let dir = scratch_dir("park-sugeno");
+    let theirs = run_cli(&cli, &dir, &fll, &rows).expect("fuzzylite runs");
+    let ours = run_ours(&loaded.engine, &rows);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(disagreement(&engine, &ours, &theirs), None);
 }

@@ -49,7 +49,12 @@ fn steering_is_the_activation_weighted_mean_of_the_fired_planes() {
     let num: f64 = fired.iter().map(|(w, z)| w * z).sum();
     let den: f64 = fired.iter().map(|(w, _)| w).sum();
     let got = eval(&l, [eod, eoa]);
-    assert!((got[0] - num / den).abs() < 1e-12, "{} vs {}", got[0], num / den);
+    assert!(
+        (got[0] - num / den).abs() < 1e-12,
+        "{} vs {}",
+        got[0],
+        num / den
+    );
 }
 
 #[test]
@@ -98,10 +103,16 @@ fn fll_round_trip_keeps_every_output() {
     let back = formats::import_str(&fll, Format::Fll, Path::new("back.fll")).expect("imports");
     let back = from_system(back.system, "", "back.fll").expect("valid");
     for i in 0..200 {
-        let x = [-2.0 + 0.02 * f64::from(i), 100.0 * (0.1 * f64::from(i)).sin()];
+        let x = [
+            -2.0 + 0.02 * f64::from(i),
+            100.0 * (0.1 * f64::from(i)).sin(),
+        ];
         let (a, b) = (eval(&l, x), eval(&back, x));
         for (p, q) in a.iter().zip(&b) {
-            assert!((p.is_nan() && q.is_nan()) || (p - q).abs() < 1e-12, "{x:?}: {a:?} {b:?}");
+            assert!(
+                (p.is_nan() && q.is_nan()) || (p - q).abs() < 1e-12,
+                "{x:?}: {a:?} {b:?}"
+            );
         }
     }
 }
@@ -115,10 +126,20 @@ fn matlab_sugeno_fis_round_trips() {
         .expect("steer part")
         .to_string()
         + "    ],\n    rules: [\n        Table(rows: \"EOD\", columns: \"EOA\", output: \"steer\", header: [\"N\", \"Z\", \"P\"], cells: [\n            (\"N\", [\"left\", \"left\", \"straight\"]),\n            (\"Z\", [\"left\", \"straight\", \"right\"]),\n            (\"P\", [\"straight\", \"right\", \"right\"]),\n        ]),\n    ],\n)\n";
-    let text = text.replace("Ramp(start: 0.0, end: -100.0)", "Trapezoid(a: -200.0, b: -100.0, c: -100.0, d: 0.0)")
-        .replace("Ramp(start: 0.0, end: 100.0)", "Trapezoid(a: 0.0, b: 100.0, c: 100.0, d: 200.0)")
+    let text = text
+        .replace(
+            "Ramp(start: 0.0, end: -100.0)",
+            "Trapezoid(a: -200.0, b: -100.0, c: -100.0, d: 0.0)",
+        )
+        .replace(
+            "Ramp(start: 0.0, end: 100.0)",
+            "Trapezoid(a: 0.0, b: 100.0, c: 100.0, d: 200.0)",
+        )
         .replace("default: NaN,", "default: 0.0,")
-        .replace("            (name: \"hard\", mf: Constant(value: 0.9)),\n", "");
+        .replace(
+            "            (name: \"hard\", mf: Constant(value: 0.9)),\n",
+            "",
+        );
     let l = load(&text);
     let fis = formats::export(&l.system, Format::Fis).expect("exports");
     assert!(fis.contains("Type='sugeno'"), "{fis}");
@@ -128,7 +149,10 @@ fn matlab_sugeno_fis_round_trips() {
     let again = formats::export(&back.system, Format::Fis).expect("exports again");
     assert_eq!(fis, again);
     for i in 0..100 {
-        let x = [-1.9 + 0.038 * f64::from(i), 90.0 * (0.13 * f64::from(i)).cos()];
+        let x = [
+            -1.9 + 0.038 * f64::from(i),
+            90.0 * (0.13 * f64::from(i)).cos(),
+        ];
         let (a, b) = (eval(&l, x)[0], eval(&back, x)[0]);
         assert!((a - b).abs() < 1e-12, "{x:?}: {a} {b}");
     }

@@ -590,6 +590,7 @@ fn parse_fis_rule(line: &str, system: &System) -> Result<Rule, String> {
         antecedent,
         then,
         weight,
+        then_hedges: Vec::new(),
     })
 }
 

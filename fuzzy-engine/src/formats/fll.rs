@@ -769,8 +769,21 @@ pub fn export(system: &System) -> Result<String, ExportError> {
             }
             current_block = block;
         }
-        let mut write = |antecedent: String, then: &[(String, String)], weight: f64| {
-            let cons: Vec<String> = then.iter().map(|(o, t)| format!("{o} is {t}")).collect();
+        let mut write = |antecedent: String,
+                         then: &[(String, String)],
+                         hedges: &[Vec<crate::system::Hedge>],
+                         weight: f64| {
+            let cons: Vec<String> = then
+                .iter()
+                .enumerate()
+                .map(|(k, (o, t))| {
+                    let words: String = hedges
+                        .get(k)
+                        .map(|h| h.iter().map(|h| format!("{} ", h.word())).collect())
+                        .unwrap_or_default();
+                    format!("{o} is {words}{t}")
+                })
+                .collect();
             let w = if weight == 1.0 {
                 String::new()
             } else {
@@ -785,6 +798,7 @@ pub fn export(system: &System) -> Result<String, ExportError> {
             RuleItem::Rule(r) => write(
                 write_antecedent(&r.antecedent, true).map_err(fail)?,
                 &r.then,
+                &r.then_hedges,
                 r.weight,
             ),
             RuleItem::Table(t) => {
@@ -794,6 +808,7 @@ pub fn export(system: &System) -> Result<String, ExportError> {
                             write(
                                 format!("{} is {row} and {} is {col}", t.rows, t.columns),
                                 &[(t.output.clone(), cell.clone())],
+                                &[],
                                 t.weight,
                             );
                         }

@@ -293,6 +293,7 @@ pub(crate) fn parse_rule(text: &str, system: &System) -> Result<Rule, RuleError>
         None => 1.0,
     };
     let mut then = Vec::new();
+    let mut then_hedges: Vec<Vec<Hedge>> = Vec::new();
     let cons = &words[then_at + 1..end];
     let mut k = 0;
     while k < cons.len() {
@@ -300,16 +301,20 @@ pub(crate) fn parse_rule(text: &str, system: &System) -> Result<Rule, RuleError>
         if !cons.get(k + 1).is_some_and(|t| is_kw(t, "is")) {
             return Err(format!("expected 'is' after '{var}' in the consequent").into());
         }
+        let mut hedges = Vec::new();
+        let mut at = k + 2;
+        while let Some(h) = cons.get(at).and_then(|w| consequent_hedge(w)) {
+            hedges.push(h);
+            at += 1;
+        }
         let term = *cons
-            .get(k + 2)
+            .get(at)
             .ok_or_else(|| format!("expected a term of '{var}'"))?;
-        if ["not", "very", "somewhat", "extremely", "seldom", "any"]
-            .iter()
-            .any(|h| is_kw(term, h))
-        {
-            return Err(
-                format!("hedged consequents ('{var} is {term} ...') are not supported").into(),
-            );
+        if ["not", "any"].iter().any(|h| is_kw(term, h)) {
+            return Err(format!(
+                "'{term}' in a consequent ('{var} is {term} ...') is not supported"
+            )
+            .into());
         }
         match find_terms(system, var) {
             Some((terms, false)) => {
@@ -323,7 +328,8 @@ pub(crate) fn parse_rule(text: &str, system: &System) -> Result<Rule, RuleError>
             None => return Err(format!("unknown output '{var}' in the consequent").into()),
         }
         then.push((var.to_string(), term.to_string()));
-        k += 3;
+        then_hedges.push(hedges);
+        k = at + 1;
         if k < cons.len() {
             if !is_kw(cons[k], "and") {
                 return Err(
@@ -336,10 +342,14 @@ pub(crate) fn parse_rule(text: &str, system: &System) -> Result<Rule, RuleError>
     if then.is_empty() {
         return Err("a rule needs at least one consequent".into());
     }
+    if then_hedges.iter().all(Vec::is_empty) {
+        then_hedges.clear();
+    }
     Ok(Rule {
         antecedent,
         then,
         weight,
+        then_hedges,
     })
 }
 
@@ -372,4 +382,17 @@ pub(crate) fn write_antecedent(a: &Antecedent, top: bool) -> Result<String, Stri
         )),
         Antecedent::Is(..) => Ok(a.describe()),
     }
+}
+
+/// The hedge a consequent word names (`very`, `somewhat`, `extremely`, `seldom`).
+fn consequent_hedge(word: &str) -> Option<Hedge> {
+    [
+        ("very", Hedge::Very),
+        ("somewhat", Hedge::Somewhat),
+        ("extremely", Hedge::Extremely),
+        ("seldom", Hedge::Seldom),
+    ]
+    .into_iter()
+    .find(|(w, _)| is_kw(word, w))
+    .map(|(_, h)| h)
 }

@@ -1414,7 +1414,7 @@ fn integral_defuzzify(
         Defuzzifier::LargestOfMaximum { .. } if semantics != Semantics::Matlab => {
             // fuzzylite 6: any sample not below the running maximum by its tolerance takes
             // over (and becomes the maximum), so ties within 1e-6 go to the last.
-            let (mut ymax, mut best) = (-1.0, x(n - 1));
+            let (mut ymax, mut best) = (-1.0, grid.max);
             for (i, &mu) in y.iter().enumerate() {
                 if is_ge(mu, ymax) {
                     ymax = mu;
@@ -1425,7 +1425,8 @@ fn integral_defuzzify(
         }
         Defuzzifier::MeanOfMaximum { .. } if semantics != Semantics::Matlab => {
             // fuzzylite 6: the middle of the first plateau of maximal samples.
-            let (mut ymax, mut small, mut large) = (-1.0, grid.min, grid.min);
+            // Its plateau starts as the whole universe (a set of NaN never moves it).
+            let (mut ymax, mut small, mut large) = (-1.0, grid.min, grid.max);
             let mut plateau = false;
             for (i, &mu) in y.iter().enumerate() {
                 if is_gt(mu, ymax) {

@@ -795,9 +795,28 @@ fn check(
     rows: &[Vec<f64>],
 ) -> Result<Option<String>, String> {
     let fll = formats::export(system, Format::Fll).map_err(|e| e.to_string())?;
-    let engine = import_fll(&fll, "random.fll").map_err(|e| format!("refused: {e}"))?;
-    let theirs = run_cli(cli, dir, &fll, rows)?;
+    check_text(cli, dir, &fll, &fll, rows)
+}
+
+/// Finite values and all values fuzzylite gave over a run.
+static FINITE: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static VALUES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// As [`check`], with our engine reading `ours_fll` and fuzzylite `their_fll`.
+fn check_text(
+    cli: &Path,
+    dir: &Path,
+    ours_fll: &str,
+    their_fll: &str,
+    rows: &[Vec<f64>],
+) -> Result<Option<String>, String> {
+    use std::sync::atomic::Ordering::Relaxed;
+    let engine = import_fll(ours_fll, "random.fll").map_err(|e| format!("refused: {e}"))?;
+    let theirs = run_cli(cli, dir, their_fll, rows)?;
     let ours = run_ours(&engine, rows);
+    let values: Vec<f64> = theirs.iter().flatten().copied().collect();
+    VALUES.fetch_add(values.len(), Relaxed);
+    FINITE.fetch_add(values.iter().filter(|v| v.is_finite()).count(), Relaxed);
     Ok(disagreement(&engine, &ours, &theirs).map(|(i, o, x, y)| {
         format!(
             "row {i} {:?}: output '{}' ours {x} fuzzylite {y}",
@@ -910,6 +929,11 @@ fn random_systems_agree_with_fuzzylite() {
         disagreements.len(),
         refused.len()
     );
+    println!(
+        "  {} output values compared, {} of them finite",
+        VALUES.load(std::sync::atomic::Ordering::Relaxed),
+        FINITE.load(std::sync::atomic::Ordering::Relaxed)
+    );
     for r in &refused {
         println!("  {r}");
     }
@@ -960,4 +984,34 @@ fn park_sugeno_agrees_with_fuzzylite() {
     let ours = run_ours(&loaded.engine, &rows);
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(disagreement(&engine, &ours, &theirs), None);
+}
+
+/// The harness sees a difference: systems whose rules we read with halved weights disagree
+/// with fuzzylite's reading of the originals.
+#[test]
+fn the_harness_detects_a_changed_system() {
+    let Some(cli) = cli() else {
+        println!("NOTICE: no fuzzylite CLI on PATH (apt-get install -y fuzzylite): not run");
+        return;
+    };
+    let dir = scratch_dir("detect");
+    let mut detected = 0;
+    for s in 0..20u64 {
+        let system = random_system(s);
+        let rows = input_rows(s, &system, 25);
+        let mut changed = system.clone();
+        for r in &mut changed.rules {
+            if let RuleItem::Rule(r) = r {
+                r.weight *= 0.5;
+            }
+        }
+        let theirs = formats::export(&system, Format::Fll).expect("fll");
+        let ours = formats::export(&changed, Format::Fll).expect("fll");
+        if matches!(check_text(&cli, &dir, &ours, &theirs, &rows), Ok(Some(_))) {
+            detected += 1;
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("halved rule weights detected in {detected} of 20 systems");
+    assert!(detected >= 10, "{detected}");
 }

@@ -274,29 +274,39 @@ impl MembershipFunction {
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
         match *self {
+            // Triangle, Trapezoid and Rectangle compare x with their vertices within
+            // fuzzylite's tolerance, as fuzzylite 6 does (an input 1 ulp past a foot that
+            // fuzzylite counts still counts here), and clamp what that lets past the feet.
             Self::Triangle { a, b, c } => {
-                if x < a || x > c {
+                use crate::operators::{is_eq, is_gt, is_lt};
+                if is_lt(x, a) || is_gt(x, c) {
                     0.0
-                } else if x < b {
-                    (x - a) / (b - a)
-                } else if x > b {
-                    (c - x) / (c - b)
-                } else {
+                } else if is_eq(x, b) {
                     1.0
+                } else if x < b {
+                    ((x - a) / (b - a)).max(0.0)
+                } else {
+                    ((c - x) / (c - b)).max(0.0)
                 }
             }
             Self::Trapezoid { a, b, c, d } => {
-                if x < a || x > d {
+                use crate::operators::{is_gt, is_le, is_lt};
+                if is_lt(x, a) || is_gt(x, d) {
                     0.0
-                } else if x < b {
-                    (x - a) / (b - a)
-                } else if x > c {
-                    (d - x) / (d - c)
-                } else {
+                } else if is_lt(x, b) {
+                    ((x - a) / (b - a)).clamp(0.0, 1.0)
+                } else if is_le(x, c) {
                     1.0
+                } else if is_lt(x, d) {
+                    ((d - x) / (d - c)).max(0.0)
+                } else {
+                    0.0
                 }
             }
-            Self::Rectangle { start, end } => f64::from(u8::from(x >= start && x <= end)),
+            Self::Rectangle { start, end } => {
+                use crate::operators::{is_ge, is_le};
+                f64::from(u8::from(is_ge(x, start) && is_le(x, end)))
+            }
             Self::Gaussian { mean, sigma } => (-(x - mean).powi(2) / (2.0 * sigma * sigma)).exp(),
             Self::Gaussian2 {
                 mean1,

@@ -274,35 +274,33 @@ impl MembershipFunction {
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
         match *self {
-            // Triangle, Trapezoid and Rectangle compare x with their vertices within
-            // fuzzylite's tolerance, as fuzzylite 6 does (an input 1 ulp past a foot that
-            // fuzzylite counts still counts here), and clamp what that lets past the feet.
+            // Triangle and Trapezoid are continuous, so fuzzylite's tolerance at their
+            // vertices changes nothing measurable except a step of up to 1e-6 / width at the
+            // peak and shoulders; they keep exact comparisons (gains stay exact).
             Self::Triangle { a, b, c } => {
-                use crate::operators::{is_eq, is_gt, is_lt};
-                if is_lt(x, a) || is_gt(x, c) {
+                if x < a || x > c {
                     0.0
-                } else if is_eq(x, b) {
-                    1.0
                 } else if x < b {
-                    ((x - a) / (b - a)).max(0.0)
+                    (x - a) / (b - a)
+                } else if x > b {
+                    (c - x) / (c - b)
                 } else {
-                    ((c - x) / (c - b)).max(0.0)
+                    1.0
                 }
             }
             Self::Trapezoid { a, b, c, d } => {
-                use crate::operators::{is_gt, is_le, is_lt};
-                if is_lt(x, a) || is_gt(x, d) {
+                if x < a || x > d {
                     0.0
-                } else if is_lt(x, b) {
-                    ((x - a) / (b - a)).clamp(0.0, 1.0)
-                } else if is_le(x, c) {
-                    1.0
-                } else if is_lt(x, d) {
-                    ((d - x) / (d - c)).max(0.0)
+                } else if x < b {
+                    (x - a) / (b - a)
+                } else if x > c {
+                    (d - x) / (d - c)
                 } else {
-                    0.0
+                    1.0
                 }
             }
+            // A Rectangle's edges are steps: compared within fuzzylite's tolerance, so that an
+            // input 1 ulp past an edge counts, as fuzzylite counts it.
             Self::Rectangle { start, end } => {
                 use crate::operators::{is_ge, is_le};
                 f64::from(u8::from(is_ge(x, start) && is_le(x, end)))

@@ -39,6 +39,8 @@ pub struct CompiledTerm {
     pub support: Option<(f64, f64)>,
     /// Sorted breakpoints (piecewise-linear shapes) or finite support ends (others).
     pub breakpoints: Vec<f64>,
+    /// The compiled formula of a Function term.
+    pub formula: Option<crate::formula::Formula>,
 }
 
 /// A compiled linguistic variable (input or output).
@@ -211,6 +213,8 @@ pub struct Engine {
     max_resolution: usize,
     /// Capacity of the exact integration's breakpoint buffer.
     max_points: usize,
+    /// Deepest stack a formula needs.
+    max_formula_depth: usize,
     max_activated: usize,
     blocks: Vec<Block>,
     /// Every block implies by Minimum or every block by Product: with Maximum aggregation
@@ -239,6 +243,11 @@ pub struct Scratch {
     heap: Vec<u32>,
     /// Each output's last finite value, for `lock_previous` (NaN before the first).
     previous: Vec<f64>,
+    /// Each output's current value as formulas read it: this evaluation's for the outputs
+    /// before, the last evaluation's for the others (fuzzylite's order).
+    values: Vec<f64>,
+    /// The stack of formula evaluation.
+    formula_stack: Vec<f64>,
 }
 
 impl Scratch {
@@ -278,12 +287,15 @@ impl Engine {
     /// Never for a validated system; unresolved names are skipped rather than indexed.
     #[must_use]
     pub(crate) fn compile(system: &System) -> Self {
+        let input_names: Vec<&str> = system.inputs.iter().map(|v| v.name.as_str()).collect();
+        let output_names: Vec<&str> = system.outputs.iter().map(|v| v.name.as_str()).collect();
+        let names = (input_names.as_slice(), output_names.as_slice());
         let mut offset = 0;
         let inputs: Vec<Variable> = system
             .inputs
             .iter()
             .map(|v| {
-                let var = compile_variable(&v.name, &v.unit, v.universe, &v.terms, offset);
+                let var = compile_variable(&v.name, &v.unit, v.universe, &v.terms, offset, names);
                 offset += var.terms.len();
                 var
             })
@@ -294,7 +306,7 @@ impl Engine {
             .outputs
             .iter()
             .map(|v| {
-                let var = compile_variable(&v.name, &v.unit, v.universe, &v.terms, offset);
+                let var = compile_variable(&v.name, &v.unit, v.universe, &v.terms, offset, names);
                 offset += var.terms.len();
                 Output {
                     var,
@@ -337,6 +349,7 @@ impl Engine {
             max_stack: 1,
             max_resolution: 0,
             max_points: 0,
+            max_formula_depth: 1,
             max_activated: 0,
             blocks: Vec::new(),
             one_monotone_implication: None,
@@ -365,6 +378,13 @@ impl Engine {
             .max()
             .unwrap_or(0);
         engine.max_points = 4 + 2 * breakpoints + EXACT_CROSSINGS * (breakpoints + 2);
+        engine.max_formula_depth = engine
+            .outputs
+            .iter()
+            .flat_map(|o| &o.var.terms)
+            .filter_map(|t| t.formula.as_ref().map(crate::formula::Formula::depth))
+            .max()
+            .unwrap_or(1);
 
         let ops = system.operators;
         engine.blocks.push(Block {
@@ -684,6 +704,8 @@ impl Engine {
             inputs: vec![0.0; self.inputs.len()],
             heap: Vec::with_capacity(self.rules.len()),
             previous: vec![f64::NAN; self.outputs.len()],
+            values: vec![f64::NAN; self.outputs.len()],
+            formula_stack: Vec::with_capacity(self.max_formula_depth),
         }
     }
 
@@ -737,6 +759,7 @@ impl Engine {
             if value.is_finite() {
                 scratch.previous[o] = value;
             }
+            scratch.values[o] = value;
             *slot = value;
         }
         match first_error {
@@ -1096,10 +1119,17 @@ impl Engine {
     /// fuzzylite 6's WeightedAverage and WeightedSum over output `o`'s fired conclusions:
     /// Takagi-Sugeno when the first is a Constant or Linear term (z = the term's value),
     /// Tsukamoto otherwise (z = the inverse of a monotonic term at w).
-    fn weighted_per_rule(&self, o: usize, s: &Scratch) -> f64 {
+    fn weighted_per_rule(&self, o: usize, s: &mut Scratch) -> f64 {
         let out = &self.outputs[o];
         let u = out.var.universe;
-        let mut fired = s.fired.iter().filter(|c| c.output as usize == o);
+        let Scratch {
+            fired,
+            inputs,
+            values,
+            formula_stack,
+            ..
+        } = s;
+        let mut fired = fired.iter().filter(|c| c.output as usize == o);
         let sugeno = match out.weighting {
             Weighting::TakagiSugeno => true,
             Weighting::Tsukamoto => false,
@@ -1110,10 +1140,13 @@ impl Engine {
         };
         let (mut sum, mut weights) = (0.0, 0.0);
         for c in fired.by_ref() {
-            let mf = &out.var.terms[c.term as usize].mf;
+            let term = &out.var.terms[c.term as usize];
+            let mf = &term.mf;
             let w = c.degree;
-            let z = if sugeno || !mf.is_monotonic() {
-                mf.value_at(w, &s.inputs)
+            let z = if let Some(f) = &term.formula {
+                f.eval(w, inputs, values, formula_stack)
+            } else if sugeno || !mf.is_monotonic() {
+                mf.value_at(w, inputs)
             } else {
                 mf.tsukamoto(w, u.min, u.max)
             };
@@ -1209,6 +1242,7 @@ fn compile_variable(
     universe: Universe,
     terms: &[crate::system::Term],
     offset: usize,
+    names: (&[&str], &[&str]),
 ) -> Variable {
     Variable {
         name: name.to_string(),
@@ -1232,6 +1266,13 @@ fn compile_variable(
                     });
                     b.sort_by(f64::total_cmp);
                     b
+                },
+                // Validated: a formula that does not compile never gets here.
+                formula: match &t.mf {
+                    MembershipFunction::Function { formula } => {
+                        crate::formula::Formula::compile(formula, names.0, names.1).ok()
+                    }
+                    _ => None,
                 },
             })
             .collect(),

@@ -50,6 +50,7 @@ pub mod analysis;
 pub mod engine;
 pub mod error;
 pub mod formats;
+pub mod formula;
 pub mod membership;
 pub mod operators;
 /// Source positions of RON values (the workspace's `ron-span` crate).

@@ -197,6 +197,13 @@ pub enum MembershipFunction {
         /// The coefficients.
         coefficients: Vec<f64>,
     },
+    /// A Takagi-Sugeno output given by a formula over the inputs, the outputs (their current
+    /// values) and `x` (the rule's activation), in the arithmetic of [`crate::formula`]
+    /// (fuzzylite's Function, sandboxed).
+    Function {
+        /// The formula, as `sin(inputX) / inputX`.
+        formula: String,
+    },
 }
 
 /// Where a membership function is non-zero: `None` when the support is the whole real line.
@@ -266,6 +273,7 @@ impl MembershipFunction {
             Self::Points(_) => "Points",
             Self::Constant { .. } => "Constant",
             Self::Linear { .. } => "Linear",
+            Self::Function { .. } => "Function",
         }
     }
 
@@ -420,8 +428,8 @@ impl MembershipFunction {
             Self::Singleton { value } => f64::from(u8::from(x == value)),
             Self::Points(ref points) => points_eval(points, x),
             Self::Constant { value } => value,
-            // A plane needs the inputs: the engine evaluates it with [`Self::linear`].
-            Self::Linear { .. } => f64::NAN,
+            // A plane or formula needs the inputs: the engine evaluates them.
+            Self::Linear { .. } | Self::Function { .. } => f64::NAN,
         }
     }
 
@@ -463,14 +471,18 @@ impl MembershipFunction {
             | Self::Concave { .. }
             | Self::Spike { .. }
             | Self::Constant { .. }
-            | Self::Linear { .. } => None,
+            | Self::Linear { .. }
+            | Self::Function { .. } => None,
         }
     }
 
     /// True for the Takagi-Sugeno terms (Constant, Linear), whose value is not a membership.
     #[must_use]
     pub fn is_sugeno(&self) -> bool {
-        matches!(self, Self::Constant { .. } | Self::Linear { .. })
+        matches!(
+            self,
+            Self::Constant { .. } | Self::Linear { .. } | Self::Function { .. }
+        )
     }
 
     /// True for the shapes fuzzylite inverts in Tsukamoto inference (Ramp, Sigmoid, SShape,
@@ -566,7 +578,7 @@ impl MembershipFunction {
             Self::Cosine { center, .. } | Self::Spike { center, .. } => center,
             Self::SemiEllipse { start, end } => 0.5 * (start + end),
             Self::Singleton { value } | Self::Constant { value } => value,
-            Self::Linear { .. } => 0.5 * (min + max),
+            Self::Linear { .. } | Self::Function { .. } => 0.5 * (min + max),
             _ => self.sampled_peak(min, max),
         }
     }
@@ -671,6 +683,7 @@ impl MembershipFunction {
             Self::Points(ref points) => points.iter().flat_map(|&(x, y)| [x, y]).collect(),
             Self::Constant { value } => vec![value],
             Self::Linear { ref coefficients } => coefficients.clone(),
+            Self::Function { .. } => Vec::new(),
         }
     }
 
@@ -779,6 +792,13 @@ impl MembershipFunction {
             | Self::SigmoidProduct { .. }
             | Self::Singleton { .. }
             | Self::Constant { .. } => Ok(()),
+            Self::Function { ref formula } => {
+                if formula.trim().is_empty() {
+                    Err("Function needs a formula".into())
+                } else {
+                    Ok(())
+                }
+            }
             Self::Linear { ref coefficients } => {
                 if coefficients.is_empty() {
                     Err("Linear needs at least one coefficient".into())

@@ -73,6 +73,27 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
         let segs = [Seg::Field("inputs"), Seg::Index(i)];
         let path = format!("inputs[{i}] '{}'", v.name);
         check_variable(&mut c, &segs, &path, &v.name, &v.universe, &v.terms);
+        for (k, t) in v.terms.iter().enumerate() {
+            if matches!(
+                t.mf,
+                crate::membership::MembershipFunction::Linear { .. }
+                    | crate::membership::MembershipFunction::Function { .. }
+            ) {
+                c.problem(
+                    &[
+                        segs[0].clone(),
+                        segs[1].clone(),
+                        Seg::Field("terms"),
+                        Seg::Index(k),
+                    ],
+                    format!("{path}.terms '{}'", t.name),
+                    format!(
+                        "a {} term is a Takagi-Sugeno output, not an input term",
+                        t.mf.kind()
+                    ),
+                );
+            }
+        }
         if !names.insert(v.name.as_str()) {
             c.problem(&segs, path, format!("duplicate variable name '{}'", v.name));
         }
@@ -133,16 +154,40 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
             );
         }
         let peaks = matches!(v.weighting, crate::system::Weighting::Peaks);
-        if let Some(t) = v
-            .terms
-            .iter()
-            .find(|t| matches!(t.mf, crate::membership::MembershipFunction::Linear { .. }))
-        {
+        let inputs: Vec<&str> = system.inputs.iter().map(|v| v.name.as_str()).collect();
+        let outputs: Vec<&str> = system.outputs.iter().map(|v| v.name.as_str()).collect();
+        for (k, t) in v.terms.iter().enumerate() {
+            if let crate::membership::MembershipFunction::Function { formula } = &t.mf {
+                if let Err(m) = crate::formula::Formula::compile(formula, &inputs, &outputs) {
+                    c.problem(
+                        &[
+                            segs[0].clone(),
+                            segs[1].clone(),
+                            Seg::Field("terms"),
+                            Seg::Index(k),
+                        ],
+                        format!("{path}.terms '{}'", t.name),
+                        format!("formula '{formula}': {m}"),
+                    );
+                }
+            }
+        }
+        let valued = |t: &&Term| {
+            matches!(
+                t.mf,
+                crate::membership::MembershipFunction::Linear { .. }
+                    | crate::membership::MembershipFunction::Function { .. }
+            )
+        };
+        if let Some(t) = v.terms.iter().find(valued) {
             if integral || peaks {
                 c.problem(
                     &[segs[0].clone(), segs[1].clone(), Seg::Field("terms")],
                     format!("{path}.terms '{}'", t.name),
-                    "a Linear term has a value, not a membership: only WeightedAverage or WeightedSum read by rule can use it",
+                    format!(
+                        "a {} term has a value, not a membership: only WeightedAverage or WeightedSum read by rule can use it",
+                        t.mf.kind()
+                    ),
                 );
             }
         }

@@ -243,6 +243,8 @@ fn mf_text(mf: &Mf) -> (&'static str, Vec<f64>) {
     match mf {
         Mf::Constant { value } => ("constant", vec![*value]),
         Mf::Linear { coefficients } => ("linear", coefficients.clone()),
+        // FIS has no formulas.
+        Mf::Function { .. } => ("function", Vec::new()),
         Mf::Triangle { a, b, c } => ("trimf", vec![*a, *b, *c]),
         Mf::Trapezoid { a, b, c, d } => ("trapmf", vec![*a, *b, *c, *d]),
         Mf::Gaussian { mean, sigma } => ("gaussmf", vec![*sigma, *mean]),

@@ -201,9 +201,7 @@ pub(crate) fn parse_term(kind: &str, params: &[f64]) -> Result<Mf, String> {
             coefficients: params.to_vec(),
         },
         "Function" => {
-            return Err(
-                "Function terms (formulas) are not supported: use Constant or Linear".into(),
-            );
+            return Err("a Function term is written with its formula".into());
         }
         other => return Err(format!("unknown term type '{other}'")),
     })
@@ -214,6 +212,7 @@ pub(crate) fn term_text(mf: &Mf) -> (&'static str, Vec<f64>) {
     match mf {
         Mf::Constant { value } => ("Constant", vec![*value]),
         Mf::Linear { coefficients } => ("Linear", coefficients.clone()),
+        Mf::Function { .. } => ("Function", Vec::new()),
         Mf::Triangle { a, b, c } => ("Triangle", vec![*a, *b, *c]),
         Mf::Trapezoid { a, b, c, d } => ("Trapezoid", vec![*a, *b, *c, *d]),
         Mf::Rectangle { start, end } => ("Rectangle", vec![*start, *end]),
@@ -512,6 +511,19 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 let kind = parts
                     .next()
                     .ok_or_else(|| err(format!("term '{name}' needs a type")))?;
+                if kind == "Function" {
+                    // The rest of the line is the formula (checked when the system is).
+                    let formula = parts.collect::<Vec<_>>().join(" ");
+                    let term = Term {
+                        name,
+                        mf: Mf::Function { formula },
+                    };
+                    match section {
+                        Section::Input => system.inputs.last_mut().map(|v| v.terms.push(term)),
+                        _ => system.outputs.last_mut().map(|v| v.terms.push(term)),
+                    };
+                    continue;
+                }
                 let params: Vec<f64> = parts
                     .map(|p| {
                         parse_num(p)
@@ -668,6 +680,10 @@ pub fn export(system: &System) -> Result<String, ExportError> {
     }
     let terms = |s: &mut String, terms: &[Term]| {
         for t in terms {
+            if let Mf::Function { formula } = &t.mf {
+                s.push_str(&format!("  term: {} Function {formula}\n", t.name));
+                continue;
+            }
             let (kind, params) = term_text(&t.mf);
             let p: Vec<String> = params.into_iter().map(num).collect();
             s.push_str(&format!("  term: {} {kind} {}\n", t.name, p.join(" ")));

@@ -803,7 +803,7 @@ impl Engine {
             }
             s.inputs[i] = xc;
             for (k, t) in var.terms.iter().enumerate() {
-                s.memberships[var.offset + k] = t.mf.eval(xc);
+                s.memberships[var.offset + k] = t.mf.eval_fuzzylite(xc);
             }
         }
         s.term_activation.fill(0.0);
@@ -1013,6 +1013,7 @@ impl Engine {
         let buf = &mut aggregate[..grid.n];
         buf.fill(0.0);
         let agg = out.aggregation;
+        let fuzzylite = out.semantics == Semantics::Fuzzylite;
         let view = ScratchView {
             term_activation,
             fired,
@@ -1038,7 +1039,13 @@ impl Engine {
                 None => (0, grid.n - 1),
             };
             for (i, slot) in buf.iter_mut().enumerate().take(hi + 1).skip(lo) {
-                *slot = agg.apply(*slot, imp.apply(activation, term.mf.eval(grid.x(i))));
+                let x = grid.x(i);
+                let mu = if fuzzylite {
+                    term.mf.eval_fuzzylite(x)
+                } else {
+                    term.mf.eval(x)
+                };
+                *slot = agg.apply(*slot, imp.apply(activation, mu));
             }
         });
     }

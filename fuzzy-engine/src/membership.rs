@@ -307,12 +307,7 @@ impl MembershipFunction {
                     1.0
                 }
             }
-            // A Rectangle's edges are steps: compared within fuzzylite's tolerance, so that an
-            // input 1 ulp past an edge counts, as fuzzylite counts it.
-            Self::Rectangle { start, end } => {
-                use crate::operators::{is_ge, is_le};
-                f64::from(u8::from(is_ge(x, start) && is_le(x, end)))
-            }
+            Self::Rectangle { start, end } => f64::from(u8::from(x >= start && x <= end)),
             Self::Gaussian { mean, sigma } => (-(x - mean).powi(2) / (2.0 * sigma * sigma)).exp(),
             Self::Gaussian2 {
                 mean1,
@@ -473,6 +468,20 @@ impl MembershipFunction {
             | Self::Constant { .. }
             | Self::Linear { .. }
             | Self::Function { .. } => None,
+        }
+    }
+
+    /// Membership of `x` as fuzzylite 6 computes it: as [`Self::eval`], except that a
+    /// Rectangle's edges are compared within fuzzylite's tolerance (an input 1 ulp past an
+    /// edge counts). Used to fuzzify inputs and to sample sets under
+    /// [`crate::Semantics::Fuzzylite`]; exact integration keeps the exact step.
+    #[must_use]
+    #[inline]
+    pub fn eval_fuzzylite(&self, x: f64) -> f64 {
+        use crate::operators::{is_ge, is_le};
+        match *self {
+            Self::Rectangle { start, end } => f64::from(u8::from(is_ge(x, start) && is_le(x, end))),
+            _ => self.eval(x),
         }
     }
 

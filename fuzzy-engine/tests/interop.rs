@@ -429,11 +429,14 @@ fn exact_agrees_with_fine_sampling_on_piecewise_linear_systems() {
 
 #[test]
 fn unsupported_constructs_are_refused_by_name_with_their_line() {
-    let function = "Engine: s\nInputVariable: x\n  range: 0 1\n  term: a Triangle 0 0.5 1\nOutputVariable: y\n  range: 0 1\n  term: k Function sin(x)\n";
-    let e = formats::import_str(function, Format::Fll, Path::new("s.fll")).expect_err("Function");
-    assert_eq!(
-        e.to_string(),
-        "s.fll:7:1: term 'k': 'sin(x)' is not a number"
+    // A formula outside the sandboxed language is refused when the system is checked.
+    let function = "Engine: s\nInputVariable: x\n  range: 0 1\n  term: a Triangle 0 0.5 1\nOutputVariable: y\n  range: 0 1\n  defuzzifier: WeightedAverage\n  aggregation: none\n  term: k Function system(x)\nRuleBlock: r\n  rule: if x is a then y is k\n";
+    let imported = formats::import_str(function, Format::Fll, Path::new("s.fll")).expect("imports");
+    let e = from_system(imported.system, "", "s.fll").expect_err("unknown function");
+    assert!(
+        e.to_string()
+            .contains("formula 'system(x)': unknown function 'system'"),
+        "{e}"
     );
     let fis = "[System]\nName='s'\nType='tsk'\n";
     let e = formats::import_str(fis, Format::Fis, Path::new("s.fis")).expect_err("tsk");

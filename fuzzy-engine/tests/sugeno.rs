@@ -36,7 +36,7 @@ fn steering_is_the_activation_weighted_mean_of_the_fired_planes() {
     // Memberships by hand: EOD Z = 0.6, P = 0.4 (N = 0); EOA Z = exp(-0.5), P = 0.3 (N = 0).
     let (z_d, p_d): (f64, f64) = (tri(eod, -1.0, 0.0, 1.0), 0.4);
     let (z_a, p_a): (f64, f64) = ((-0.5f64).exp(), 0.3);
-    let left = 0.3 * eod + 0.004 * eoa + 0.2;
+    // ("left" fires nowhere here: EOD N = EOA N = 0.)
     let straight = 0.25 * eod + 0.005 * eoa;
     let right = 0.3 * eod + 0.004 * eoa - 0.2;
     // Fired cells (Minimum AND): (Z, Z) straight, (Z, P) right, (P, Z) right, (P, P) right.

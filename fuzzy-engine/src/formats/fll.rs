@@ -382,6 +382,10 @@ fn boolean(value: &str) -> Result<bool, String> {
     }
 }
 
+/// A rule block as read: its name, operators, activation method, and each rule with its
+/// line number and the line as written.
+type BlockLines<'a> = (String, Operators, Activation, Vec<(usize, &'a str, String)>);
+
 #[derive(PartialEq)]
 enum Section {
     None,
@@ -411,7 +415,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     let mut section = Section::None;
     // Each block: its name, operators, activation method and rules (each with its line
     // number and the line as written, for the column of an error).
-    let mut blocks: Vec<(String, Operators, Activation, Vec<(usize, &str, String)>)> = Vec::new();
+    let mut blocks: Vec<BlockLines<'_>> = Vec::new();
     let mut first_aggregation = None;
     for (k, raw) in text.lines().enumerate() {
         let line_no = k + 1;

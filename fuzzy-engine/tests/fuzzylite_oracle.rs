@@ -482,6 +482,20 @@ fn monotonic(rng: &mut Rng, u: Universe) -> Mf {
     }
 }
 
+/// A formula of fuzzylite's Function over the inputs and `x` (the rule's activation), with
+/// non-negative literals (the formula languages agree on those).
+fn formula(rng: &mut Rng, n_in: usize) -> String {
+    let var = |rng: &mut Rng| format!("in{}", rng.below(n_in));
+    let c = |rng: &mut Rng| format!("{}", rng.round(0.0, 2.0));
+    match rng.below(5) {
+        0 => format!("{} * {} + {} * x", c(rng), var(rng), c(rng)),
+        1 => format!("sin({}) - {} * x", var(rng), c(rng)),
+        2 => format!("fabs({} - {}) / ({} + 1)", var(rng), c(rng), c(rng)),
+        3 => format!("sqrt(fabs({})) * cos(x)", var(rng)),
+        _ => format!("({} + x) * ({} - {})", c(rng), var(rng), c(rng)),
+    }
+}
+
 const HEDGES: [Option<Hedge>; 6] = [
     None,
     None,
@@ -613,7 +627,11 @@ fn random_system(seed: u64) -> System {
                     mf: match kind {
                         0 => shape(&mut rng, u),
                         1 => {
-                            if rng.chance(0.5) {
+                            if rng.chance(0.15) {
+                                Mf::Function {
+                                    formula: formula(&mut rng, n_in),
+                                }
+                            } else if rng.chance(0.5) {
                                 Mf::Constant {
                                     value: rng.round(u.min, u.max),
                                 }

@@ -870,7 +870,8 @@ fn points_eval(points: &[(f64, f64)], x: f64) -> f64 {
     }
     let (xa, ya) = points[i - 1];
     let (xb, yb) = points[i];
-    ya + (yb - ya) * (x - xa) / (xb - xa)
+    // fuzzylite's Op::scale, term by term, so that degrees agree to the last bit.
+    (yb - ya) / (xb - xa) * (x - xa) + ya
 }
 
 fn points_support(points: &[(f64, f64)]) -> Support {

@@ -88,6 +88,9 @@ pub struct Output {
     pub per_rule: bool,
     /// The weighting as written (which type a per-rule reading takes).
     pub weighting: Weighting,
+    /// Its fired conclusions are kept one by one (per-rule weighting, or a set that is not
+    /// the implication of each term's largest degree); otherwise the term degrees suffice.
+    keep_fired: bool,
 }
 
 /// Where a compiled rule came from in the ruleset.
@@ -248,6 +251,8 @@ pub struct Scratch {
     values: Vec<f64>,
     /// The stack of formula evaluation.
     formula_stack: Vec<f64>,
+    /// How many conclusions each output received at the last evaluation.
+    concluded: Vec<u32>,
 }
 
 impl Scratch {
@@ -317,6 +322,7 @@ impl Engine {
                     lock_previous: v.lock_previous,
                     aggregation: v.aggregation.unwrap_or(system.operators.aggregation),
                     weighting: v.weighting,
+                    keep_fired: true,
                     per_rule: match v.weighting {
                         Weighting::Peaks => false,
                         Weighting::PerRule | Weighting::TakagiSugeno | Weighting::Tsukamoto => true,
@@ -465,6 +471,10 @@ impl Engine {
             (matches!(first, Implication::Minimum | Implication::Product)
                 && engine.blocks.iter().all(|b| b.implication == first))
             .then_some(first);
+        let grouped = engine.one_monotone_implication.is_some();
+        for o in &mut engine.outputs {
+            o.keep_fired = o.per_rule || !(grouped && o.aggregation == Aggregation::Maximum);
+        }
         // Activated terms: one per term (Maximum) or one per fired consequent.
         engine.max_activated = engine.consequents.len().max(n_output_terms).max(1);
         engine
@@ -706,6 +716,7 @@ impl Engine {
             previous: vec![f64::NAN; self.outputs.len()],
             values: vec![f64::NAN; self.outputs.len()],
             formula_stack: Vec::with_capacity(self.max_formula_depth),
+            concluded: vec![0; self.outputs.len()],
         }
     }
 
@@ -808,6 +819,7 @@ impl Engine {
         }
         s.term_activation.fill(0.0);
         s.fired.clear();
+        s.concluded.fill(0);
         for (b, block) in self.blocks.iter().enumerate() {
             self.fire_block(b, block, s);
         }
@@ -815,6 +827,7 @@ impl Engine {
     }
 
     /// The activation (firing strength times weight) of rule `r`, recorded in `s`.
+    #[inline]
     fn activate(&self, r: usize, block: &Block, s: &mut Scratch) -> f64 {
         let rule = &self.hot[r];
         let (start, end) = (rule.code.0 as usize, rule.code.1 as usize);
@@ -844,6 +857,7 @@ impl Engine {
     /// Fires rule `r` with `activation`: each consequent joins its output's conclusions. A
     /// rule fires only when its activation is positive and not below the threshold
     /// (fuzzylite: not within its epsilon of 0).
+    #[inline]
     fn trigger(&self, r: usize, activation: f64, block: &Block, s: &mut Scratch) {
         let threshold = self.operators.activation_threshold;
         if !(activation > 0.0 && activation >= threshold) {
@@ -864,12 +878,15 @@ impl Engine {
             let out = &self.outputs[o as usize];
             let k = &mut s.term_activation[t as usize];
             *k = out.aggregation.apply(*k, degree);
-            s.fired.push(Fired {
-                output: o,
-                term: t - out.var.offset as u32,
-                degree,
-                implication: block.implication,
-            });
+            s.concluded[o as usize] += 1;
+            if out.keep_fired {
+                s.fired.push(Fired {
+                    output: o,
+                    term: t - out.var.offset as u32,
+                    degree,
+                    implication: block.implication,
+                });
+            }
         }
     }
 
@@ -1083,7 +1100,7 @@ impl Engine {
     /// found nothing (an aggregated set that is zero at every sample, as fuzzylite gives).
     fn defuzzify(&self, o: usize, s: &mut Scratch) -> Option<f64> {
         let out = &self.outputs[o];
-        if !s.fired.iter().any(|c| c.output as usize == o) {
+        if s.concluded[o] == 0 {
             return None;
         }
         match out.defuzzifier {

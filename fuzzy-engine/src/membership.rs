@@ -479,9 +479,10 @@ impl MembershipFunction {
     #[inline]
     pub fn eval_fuzzylite(&self, x: f64) -> f64 {
         use crate::operators::{is_ge, is_le};
-        match *self {
-            Self::Rectangle { start, end } => f64::from(u8::from(is_ge(x, start) && is_le(x, end))),
-            _ => self.eval(x),
+        if let Self::Rectangle { start, end } = *self {
+            f64::from(u8::from(is_ge(x, start) && is_le(x, end)))
+        } else {
+            self.eval(x)
         }
     }
 

@@ -157,3 +157,10 @@ fn matlab_sugeno_fis_round_trips() {
         assert!((a - b).abs() < 1e-12, "{x:?}: {a} {b}");
     }
 }
+
+#[test]
+fn fis_export_refuses_what_it_cannot_say() {
+    let l = load(PARK_SUGENO);
+    let e = formats::export(&l.system, Format::Fis).expect_err("two blocks");
+    assert!(e.to_string().contains("several rule blocks"), "{e}");
+}

@@ -606,6 +606,31 @@ pub fn export(system: &System) -> Result<String, ExportError> {
         format: "FIS",
         message,
     };
+    // What FIS has no words for is refused rather than dropped.
+    if !system.blocks.is_empty() {
+        return Err(fail("several rule blocks: FIS has one rule list".into()));
+    }
+    if system.activation != crate::operators::Activation::General {
+        return Err(fail(
+            "an activation method other than General: FIS fires every rule".into(),
+        ));
+    }
+    if let Some(t) = system
+        .outputs
+        .iter()
+        .flat_map(|o| &o.terms)
+        .find(|t| matches!(t.mf, Mf::Function { .. }))
+    {
+        return Err(fail(format!(
+            "term '{}' is a formula: FIS has none",
+            t.name
+        )));
+    }
+    if system.rules.iter().any(|r| {
+        matches!(r, crate::system::RuleItem::Rule(r) if r.then_hedges.iter().any(|h| !h.is_empty()))
+    }) {
+        return Err(fail("a hedged consequent: FIS has none".into()));
+    }
     let first = system.outputs.first().map(|o| o.defuzzifier);
     if let Some(d) = first {
         if system

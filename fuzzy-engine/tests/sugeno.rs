@@ -164,3 +164,22 @@ fn fis_export_refuses_what_it_cannot_say() {
     let e = formats::export(&l.system, Format::Fis).expect_err("two blocks");
     assert!(e.to_string().contains("several rule blocks"), "{e}");
 }
+
+/// `vpt rules check` runs on a Takagi-Sugeno system (its checks sample the surface; what
+/// they prove for Mamdani tables is not claimed here).
+#[test]
+fn the_analysis_runs_on_a_sugeno_system() {
+    use fuzzy_engine::analysis::{Analysis, Options};
+    let l = load(PARK_SUGENO);
+    let a = Analysis::of(
+        &l,
+        Options {
+            grid: 9,
+            tolerance: 1e-9,
+        },
+    );
+    // An output NaN somewhere (the declared default) may stop it with an error: no panic.
+    if let Ok(a) = a {
+        let _ = a.to_string();
+    }
+}

@@ -184,6 +184,26 @@ pub enum MembershipFunction {
     },
     /// Piecewise-linear through `(x, mu)` points with increasing x; constant beyond the ends.
     Points(Vec<(f64, f64)>),
+    /// A Takagi-Sugeno output level: the value itself, whatever the inputs (fuzzylite's
+    /// Constant).
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// A Takagi-Sugeno output plane: c_0 x_0 + ... + c_{n-1} x_{n-1} (+ c_n) over the inputs
+    /// in input order (fuzzylite's Linear: one coefficient per input, and an optional
+    /// constant after them).
+    Linear {
+        /// The coefficients.
+        coefficients: Vec<f64>,
+    },
+    /// A Takagi-Sugeno output given by a formula over the inputs, the outputs (their current
+    /// values) and `x` (the rule's activation), in the arithmetic of [`crate::formula`]
+    /// (fuzzylite's Function, sandboxed).
+    Function {
+        /// The formula, as `sin(inputX) / inputX`.
+        formula: String,
+    },
 }
 
 /// Where a membership function is non-zero: `None` when the support is the whole real line.
@@ -194,26 +214,35 @@ fn sigmoid(x: f64, inflection: f64, slope: f64) -> f64 {
     1.0 / (1.0 + (-slope * (x - inflection)).exp())
 }
 
+/// fuzzylite 6's SShape, term by term (its comparisons with its 1e-6 tolerance, its formula
+/// on each half), so that Tsukamoto inverses near 0 and 1 see the same degrees.
 #[inline]
 fn s_shape(x: f64, start: f64, end: f64) -> f64 {
-    if x <= start {
+    use crate::operators::{is_le, is_lt};
+    if is_le(x, start) {
         0.0
-    } else if x >= end {
-        1.0
+    } else if is_le(x, 0.5 * (start + end)) {
+        2.0 * ((x - start) / (end - start)).powi(2)
+    } else if is_lt(x, end) {
+        1.0 - 2.0 * ((x - end) / (end - start)).powi(2)
     } else {
-        let mid = 0.5 * (start + end);
-        let w = end - start;
-        if x <= mid {
-            2.0 * ((x - start) / w).powi(2)
-        } else {
-            1.0 - 2.0 * ((x - end) / w).powi(2)
-        }
+        1.0
     }
 }
 
+/// fuzzylite 6's ZShape, term by term.
 #[inline]
 fn z_shape(x: f64, start: f64, end: f64) -> f64 {
-    1.0 - s_shape(x, start, end)
+    use crate::operators::{is_le, is_lt};
+    if is_le(x, start) {
+        1.0
+    } else if is_le(x, 0.5 * (start + end)) {
+        1.0 - 2.0 * ((x - start) / (end - start)).powi(2)
+    } else if is_lt(x, end) {
+        2.0 * ((x - end) / (end - start)).powi(2)
+    } else {
+        0.0
+    }
 }
 
 impl MembershipFunction {
@@ -242,6 +271,9 @@ impl MembershipFunction {
             Self::SemiEllipse { .. } => "SemiEllipse",
             Self::Singleton { .. } => "Singleton",
             Self::Points(_) => "Points",
+            Self::Constant { .. } => "Constant",
+            Self::Linear { .. } => "Linear",
+            Self::Function { .. } => "Function",
         }
     }
 
@@ -250,6 +282,9 @@ impl MembershipFunction {
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
         match *self {
+            // Triangle and Trapezoid are continuous, so fuzzylite's tolerance at their
+            // vertices changes nothing measurable except a step of up to 1e-6 / width at the
+            // peak and shoulders; they keep exact comparisons (gains stay exact).
             Self::Triangle { a, b, c } => {
                 if x < a || x > c {
                     0.0
@@ -309,17 +344,34 @@ impl MembershipFunction {
                 rising,
                 falling,
                 right,
-            } => sigmoid(x, left, rising) * sigmoid(x, right, falling),
+            } => {
+                // As fuzzylite writes it: one division of the two denominators.
+                let a = 1.0 + (-rising * (x - left)).exp();
+                let b = 1.0 + (-falling * (x - right)).exp();
+                1.0 / (a * b)
+            }
             Self::SShape { start, end } => s_shape(x, start, end),
             Self::ZShape { start, end } => z_shape(x, start, end),
             Self::PiShape { a, b, c, d } => s_shape(x, a, b) * z_shape(x, c, d),
+            // fuzzylite 6's Ramp, its edges compared within its tolerance.
             Self::Ramp { start, end } => {
-                if start < end {
-                    ((x - start) / (end - start)).clamp(0.0, 1.0)
-                } else if start > end {
-                    ((start - x) / (start - end)).clamp(0.0, 1.0)
-                } else {
+                use crate::operators::{is_eq, is_ge, is_le, is_lt};
+                if is_eq(start, end) {
                     0.0
+                } else if is_lt(start, end) {
+                    if is_le(x, start) {
+                        0.0
+                    } else if is_ge(x, end) {
+                        1.0
+                    } else {
+                        (x - start) / (end - start)
+                    }
+                } else if is_ge(x, start) {
+                    0.0
+                } else if is_le(x, end) {
+                    1.0
+                } else {
+                    (start - x) / (start - end)
                 }
             }
             Self::Concave {
@@ -370,6 +422,9 @@ impl MembershipFunction {
             }
             Self::Singleton { value } => f64::from(u8::from(x == value)),
             Self::Points(ref points) => points_eval(points, x),
+            Self::Constant { value } => value,
+            // A plane or formula needs the inputs: the engine evaluates them.
+            Self::Linear { .. } | Self::Function { .. } => f64::NAN,
         }
     }
 
@@ -409,7 +464,112 @@ impl MembershipFunction {
             | Self::SigmoidDifference { .. }
             | Self::SigmoidProduct { .. }
             | Self::Concave { .. }
-            | Self::Spike { .. } => None,
+            | Self::Spike { .. }
+            | Self::Constant { .. }
+            | Self::Linear { .. }
+            | Self::Function { .. } => None,
+        }
+    }
+
+    /// Membership of `x` as fuzzylite 6 computes it: as [`Self::eval`], except that a
+    /// Rectangle's edges are compared within fuzzylite's tolerance (an input 1 ulp past an
+    /// edge counts). Used to fuzzify inputs and to sample sets under
+    /// [`crate::Semantics::Fuzzylite`]; exact integration keeps the exact step.
+    #[must_use]
+    #[inline]
+    pub fn eval_fuzzylite(&self, x: f64) -> f64 {
+        use crate::operators::{is_ge, is_le};
+        if let Self::Rectangle { start, end } = *self {
+            f64::from(u8::from(is_ge(x, start) && is_le(x, end)))
+        } else {
+            self.eval(x)
+        }
+    }
+
+    /// True for the Takagi-Sugeno terms (Constant, Linear), whose value is not a membership.
+    #[must_use]
+    pub fn is_sugeno(&self) -> bool {
+        matches!(
+            self,
+            Self::Constant { .. } | Self::Linear { .. } | Self::Function { .. }
+        )
+    }
+
+    /// True for the shapes fuzzylite inverts in Tsukamoto inference (Ramp, Sigmoid, SShape,
+    /// ZShape, Concave).
+    #[must_use]
+    pub fn is_monotonic(&self) -> bool {
+        matches!(
+            self,
+            Self::Ramp { .. }
+                | Self::Sigmoid { .. }
+                | Self::SShape { .. }
+                | Self::ZShape { .. }
+                | Self::Concave { .. }
+        )
+    }
+
+    /// The value of a Takagi-Sugeno term at the (clamped) inputs; the membership at `x` for
+    /// the other shapes.
+    #[must_use]
+    #[inline]
+    pub fn value_at(&self, x: f64, inputs: &[f64]) -> f64 {
+        match self {
+            Self::Linear { coefficients } => linear(coefficients, inputs),
+            other => other.eval(x),
+        }
+    }
+
+    /// fuzzylite 6's Tsukamoto value of a monotonic term at activation `w`: the z with
+    /// mu(z) = w, as its `WeightedDefuzzifier::tsukamoto` computes it (its Concave formula
+    /// included); the membership at `w` for the other shapes.
+    #[must_use]
+    pub fn tsukamoto(&self, w: f64, min: f64, max: f64) -> f64 {
+        use crate::operators::{is_eq, is_ge};
+        match *self {
+            // Op::scale(w, 0, 1, start, end), term by term as fuzzylite writes it.
+            Self::Ramp { start, end } => (end - start) / (1.0 - 0.0) * (w - 0.0) + start,
+            Self::Sigmoid { inflection, slope } => {
+                if is_eq(w, 1.0) {
+                    if is_ge(slope, 0.0) {
+                        max
+                    } else {
+                        min
+                    }
+                } else if is_eq(w, 0.0) {
+                    if is_ge(slope, 0.0) {
+                        min
+                    } else {
+                        max
+                    }
+                } else {
+                    inflection + ((1.0 / w - 1.0).ln() / -slope)
+                }
+            }
+            Self::SShape { start, end } => {
+                let d = end - start;
+                let a = start + (w * d * d / 2.0).sqrt();
+                let b = end + (d * d * (w - 1.0) / -2.0).sqrt();
+                if (w - self.eval(a)).abs() < (w - self.eval(b)).abs() {
+                    a
+                } else {
+                    b
+                }
+            }
+            Self::ZShape { start, end } => {
+                let d = end - start;
+                let a = start + (d * d * (w - 1.0) / -2.0).sqrt();
+                let b = end + (w * d * d / 2.0).sqrt();
+                if (w - self.eval(a)).abs() < (w - self.eval(b)).abs() {
+                    a
+                } else {
+                    b
+                }
+            }
+            Self::Concave { inflection, end } => {
+                (inflection - end) / self.eval(w) + 2.0 * end - inflection
+            }
+            _ => self.eval(w),
         }
     }
 
@@ -427,7 +587,8 @@ impl MembershipFunction {
             Self::PiShape { b, c, .. } => 0.5 * (b + c),
             Self::Cosine { center, .. } | Self::Spike { center, .. } => center,
             Self::SemiEllipse { start, end } => 0.5 * (start + end),
-            Self::Singleton { value } => value,
+            Self::Singleton { value } | Self::Constant { value } => value,
+            Self::Linear { .. } | Self::Function { .. } => 0.5 * (min + max),
             _ => self.sampled_peak(min, max),
         }
     }
@@ -530,6 +691,9 @@ impl MembershipFunction {
             Self::Binary { start, .. } => vec![start],
             Self::Singleton { value } => vec![value],
             Self::Points(ref points) => points.iter().flat_map(|&(x, y)| [x, y]).collect(),
+            Self::Constant { value } => vec![value],
+            Self::Linear { ref coefficients } => coefficients.clone(),
+            Self::Function { .. } => Vec::new(),
         }
     }
 
@@ -636,7 +800,22 @@ impl MembershipFunction {
             Self::Sigmoid { .. }
             | Self::SigmoidDifference { .. }
             | Self::SigmoidProduct { .. }
-            | Self::Singleton { .. } => Ok(()),
+            | Self::Singleton { .. }
+            | Self::Constant { .. } => Ok(()),
+            Self::Function { ref formula } => {
+                if formula.trim().is_empty() {
+                    Err("Function needs a formula".into())
+                } else {
+                    Ok(())
+                }
+            }
+            Self::Linear { ref coefficients } => {
+                if coefficients.is_empty() {
+                    Err("Linear needs at least one coefficient".into())
+                } else {
+                    Ok(())
+                }
+            }
             Self::Points(ref points) => {
                 if points.is_empty() {
                     return Err("Points needs at least one (x, mu) point".into());
@@ -659,6 +838,21 @@ impl MembershipFunction {
     }
 }
 
+/// fuzzylite's Linear: one coefficient per input, a last extra coefficient as the constant.
+#[inline]
+fn linear(coefficients: &[f64], inputs: &[f64]) -> f64 {
+    let mut result = 0.0;
+    for (c, x) in coefficients.iter().zip(inputs) {
+        result += c * x;
+    }
+    if coefficients.len() > inputs.len() {
+        if let Some(last) = coefficients.last() {
+            result += last;
+        }
+    }
+    result
+}
+
 fn points_eval(points: &[(f64, f64)], x: f64) -> f64 {
     let Some(&(x0, y0)) = points.first() else {
         return 0.0;
@@ -677,7 +871,8 @@ fn points_eval(points: &[(f64, f64)], x: f64) -> f64 {
     }
     let (xa, ya) = points[i - 1];
     let (xb, yb) = points[i];
-    ya + (yb - ya) * (x - xa) / (xb - xa)
+    // fuzzylite's Op::scale, term by term, so that degrees agree to the last bit.
+    (yb - ya) / (xb - xa) * (x - xa) + ya
 }
 
 fn points_support(points: &[(f64, f64)]) -> Support {

@@ -61,7 +61,7 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
             "a system needs at least one output",
         );
     }
-    if system.rules.is_empty() {
+    if system.rules.is_empty() && system.blocks.iter().all(|b| b.rules.is_empty()) {
         c.problem(
             &[Seg::Field("rules")],
             "rules",
@@ -73,6 +73,27 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
         let segs = [Seg::Field("inputs"), Seg::Index(i)];
         let path = format!("inputs[{i}] '{}'", v.name);
         check_variable(&mut c, &segs, &path, &v.name, &v.universe, &v.terms);
+        for (k, t) in v.terms.iter().enumerate() {
+            if matches!(
+                t.mf,
+                crate::membership::MembershipFunction::Linear { .. }
+                    | crate::membership::MembershipFunction::Function { .. }
+            ) {
+                c.problem(
+                    &[
+                        segs[0].clone(),
+                        segs[1].clone(),
+                        Seg::Field("terms"),
+                        Seg::Index(k),
+                    ],
+                    format!("{path}.terms '{}'", t.name),
+                    format!(
+                        "a {} term is a Takagi-Sugeno output, not an input term",
+                        t.mf.kind()
+                    ),
+                );
+            }
+        }
         if !names.insert(v.name.as_str()) {
             c.problem(&segs, path, format!("duplicate variable name '{}'", v.name));
         }
@@ -111,11 +132,62 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
             }
         }
         if let Some(d) = v.default {
-            if !d.is_finite() {
+            // NaN is a declared "no value" (fuzzylite's `default: nan`); infinities are not.
+            if d.is_infinite() {
                 c.problem(
                     &[segs[0].clone(), segs[1].clone(), Seg::Field("default")],
                     format!("{path}.default"),
-                    format!("the default value must be a finite number, got {d}"),
+                    format!("the default value must be a finite number or NaN, got {d}"),
+                );
+            }
+        }
+        let aggregation = v.aggregation.unwrap_or(system.operators.aggregation);
+        let integral = v.defuzzifier.resolution().is_some();
+        if integral && aggregation == crate::operators::Aggregation::None {
+            c.problem(
+                &[segs[0].clone(), segs[1].clone(), Seg::Field("aggregation")],
+                format!("{path}.aggregation"),
+                format!(
+                    "the {} defuzzifier needs an aggregation to build the output set (None is for weighted defuzzifiers)",
+                    v.defuzzifier.kind()
+                ),
+            );
+        }
+        let peaks = matches!(v.weighting, crate::system::Weighting::Peaks);
+        let inputs: Vec<&str> = system.inputs.iter().map(|v| v.name.as_str()).collect();
+        let outputs: Vec<&str> = system.outputs.iter().map(|v| v.name.as_str()).collect();
+        for (k, t) in v.terms.iter().enumerate() {
+            if let crate::membership::MembershipFunction::Function { formula } = &t.mf {
+                if let Err(m) = crate::formula::Formula::compile(formula, &inputs, &outputs) {
+                    c.problem(
+                        &[
+                            segs[0].clone(),
+                            segs[1].clone(),
+                            Seg::Field("terms"),
+                            Seg::Index(k),
+                        ],
+                        format!("{path}.terms '{}'", t.name),
+                        format!("formula '{formula}': {m}"),
+                    );
+                }
+            }
+        }
+        let valued = |t: &&Term| {
+            matches!(
+                t.mf,
+                crate::membership::MembershipFunction::Linear { .. }
+                    | crate::membership::MembershipFunction::Function { .. }
+            )
+        };
+        if let Some(t) = v.terms.iter().find(valued) {
+            if integral || peaks {
+                c.problem(
+                    &[segs[0].clone(), segs[1].clone(), Seg::Field("terms")],
+                    format!("{path}.terms '{}'", t.name),
+                    format!(
+                        "a {} term has a value, not a membership: only WeightedAverage or WeightedSum read by rule can use it",
+                        t.mf.kind()
+                    ),
                 );
             }
         }
@@ -190,6 +262,61 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
                     check_output_term(&mut c, system, out, term, &s, &path, &mut used_outputs);
                 }
                 check_weight(&mut c, r.weight, &segs, &format!("rules[{i}]"));
+            }
+        }
+    }
+    for (b, block) in system.blocks.iter().enumerate() {
+        for (i, r) in block.rules.iter().enumerate() {
+            let segs = vec![
+                Seg::Field("blocks"),
+                Seg::Index(b),
+                Seg::Field("rules"),
+                Seg::Index(i),
+            ];
+            let path = format!("blocks[{b}].rules[{i}]");
+            let mut s = segs.clone();
+            s.push(Seg::Field("if"));
+            let nesting = r.antecedent.nesting();
+            if nesting > MAX_NESTING {
+                c.problem(
+                    &s,
+                    format!("{path}.if"),
+                    format!(
+                        "the condition is nested {nesting} levels deep, deeper than {MAX_NESTING}"
+                    ),
+                );
+                mark_used(system, &r.antecedent, &mut used_inputs);
+            } else {
+                check_antecedent(
+                    &mut c,
+                    system,
+                    &r.antecedent,
+                    &s,
+                    &format!("{path}.if"),
+                    &mut used_inputs,
+                );
+            }
+            if r.then.is_empty() {
+                c.problem(
+                    &segs,
+                    format!("{path}.then"),
+                    "a rule needs at least one consequent",
+                );
+            }
+            for (k, (out, term)) in r.then.iter().enumerate() {
+                let mut s = segs.clone();
+                s.extend([Seg::Field("then"), Seg::Index(k)]);
+                let p = format!("{path}.then[{k}]");
+                check_output_term(&mut c, system, out, term, &s, &p, &mut used_outputs);
+            }
+            check_weight(&mut c, r.weight, &segs, &path);
+        }
+    }
+    // A Takagi-Sugeno plane reads the inputs it has coefficients for.
+    for t in system.outputs.iter().flat_map(|o| &o.terms) {
+        if let crate::membership::MembershipFunction::Linear { coefficients } = &t.mf {
+            for (u, _) in used_inputs.iter_mut().zip(coefficients) {
+                *u = true;
             }
         }
     }

@@ -125,3 +125,116 @@ fn continuation_lines_and_comments_are_read_as_the_shell_would() {
     let text = "x\n```sh\nvpt a \\\n    --b c   # note\n# only a comment\n\nvpt d\n```\n```text\nvpt e\n```\n";
     assert_eq!(commands(text), ["vpt a --b c", "vpt d"]);
 }
+
+/// GitHub's anchor of a heading: lower case, punctuation other than `-` and `_` dropped, spaces
+/// as `-`.
+fn slug(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter(|c| c.is_alphanumeric() || *c == '-' || *c == '_' || *c == ' ')
+        .map(|c| if c == ' ' { '-' } else { c })
+        .collect()
+}
+
+/// The anchors of a Markdown file's headings (outside code blocks).
+fn anchors(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_code = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            in_code = !in_code;
+        } else if !in_code && line.starts_with('#') {
+            out.push(slug(line.trim_start_matches('#')));
+        }
+    }
+    out
+}
+
+/// The targets of a Markdown file's inline links `[text](target)` (outside code blocks).
+fn link_targets(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_code = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            in_code = !in_code;
+            continue;
+        }
+        if in_code {
+            continue;
+        }
+        let mut rest = line;
+        while let Some(k) = rest.find("](") {
+            let after = &rest[k + 2..];
+            let Some(end) = after.find(')') else { break };
+            out.push(after[..end].to_string());
+            rest = &after[end..];
+        }
+    }
+    out
+}
+
+#[test]
+fn every_relative_link_of_the_readme_and_the_docs_resolves() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut pages = vec![root.join("README.md")];
+    for entry in std::fs::read_dir(root.join("docs")).expect("docs/") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_some_and(|e| e == "md") {
+            pages.push(path);
+        }
+    }
+    let mut checked = 0;
+    for page in &pages {
+        let text = std::fs::read_to_string(page).expect("page");
+        for target in link_targets(&text) {
+            if target.contains("://") || target.starts_with("mailto:") {
+                continue;
+            }
+            let (file, anchor) = match target.split_once('#') {
+                Some((f, a)) => (f, Some(a)),
+                None => (target.as_str(), None),
+            };
+            let path = if file.is_empty() {
+                page.clone()
+            } else {
+                page.parent().expect("folder").join(file)
+            };
+            assert!(
+                path.exists(),
+                "{}: the link ({target}) names {}, which does not exist",
+                page.display(),
+                path.display()
+            );
+            if let Some(anchor) = anchor {
+                let heads = anchors(&std::fs::read_to_string(&path).expect("linked page"));
+                assert!(
+                    heads.iter().any(|h| h == anchor),
+                    "{}: the link ({target}) names no heading of {} (its anchors: {heads:?})",
+                    page.display(),
+                    path.display()
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 10, "found the links: {checked}");
+}
+
+#[test]
+fn anchors_and_links_are_read_as_github_writes_them() {
+    assert_eq!(
+        slug(" `vpt rules`: rulesets"),
+        "vpt-rules-rulesets",
+        "backticks and colons dropped"
+    );
+    assert_eq!(
+        slug(" Lane vision: `vpt synth`, `vpt frame`"),
+        "lane-vision-vpt-synth-vpt-frame"
+    );
+    assert_eq!(
+        link_targets("see [a](docs/x.md#y) and [b](#z)\n```\n[c](no)\n```\n"),
+        ["docs/x.md#y", "#z"]
+    );
+}

@@ -168,9 +168,23 @@ pub struct ExportError {
 /// # Errors
 /// A construct the format cannot carry, named.
 pub fn export(system: &System, format: Format) -> Result<String, ExportError> {
+    let checked = |name: &'static str, text: String| {
+        // What this writes, its own importer must read: a name or construct the target
+        // format cannot hold is refused here, with the importer's reason, instead of becoming
+        // a file that fails where it is read.
+        import_str(&text, format, Path::new(name))
+            .map(|_| text)
+            .map_err(|e| ExportError {
+                format: if format == Format::Fll { "FLL" } else { "FIS" },
+                message: format!("the file would not read back: {e}"),
+            })
+    };
     match format {
-        Format::Fll => fll::export(system),
-        Format::Fis => fis::export(system),
+        Format::Fll => {
+            fll_names(system)?;
+            checked("<the FLL export>", fll::export(system)?)
+        }
+        Format::Fis => checked("<the FIS export>", fis::export(system)?),
         Format::Ron => to_ron(system).map_err(|e| ExportError {
             format: "RON",
             message: e.to_string(),
@@ -180,6 +194,61 @@ pub fn export(system: &System, format: Format) -> Result<String, ExportError> {
             message: "FCL is read, not written; export to FLL or FIS".into(),
         }),
     }
+}
+
+/// Words that FLL's rules and hedges give a meaning to: no variable or term may be called so.
+const FLL_KEYWORDS: [&str; 12] = [
+    "if",
+    "is",
+    "then",
+    "and",
+    "or",
+    "with",
+    "not",
+    "any",
+    "very",
+    "somewhat",
+    "seldom",
+    "extremely",
+];
+
+/// Checks that every variable and term name is one fuzzylite can read: letters, digits, `_`
+/// and `.` (fuzzylite's `Op::validName` drops anything else), not a rule keyword or hedge.
+fn fll_names(system: &System) -> Result<(), ExportError> {
+    let check = |what: String, name: &str| {
+        let chars_ok = !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '.');
+        if !chars_ok {
+            return Err(ExportError {
+                format: "FLL",
+                message: format!(
+                    "{what} '{name}' is not an FLL name: use letters, digits, '_' and '.' only"
+                ),
+            });
+        }
+        if FLL_KEYWORDS.contains(&name) {
+            return Err(ExportError {
+                format: "FLL",
+                message: format!("{what} '{name}' is a word of FLL's rules; rename it"),
+            });
+        }
+        Ok(())
+    };
+    for v in &system.inputs {
+        check("input".into(), &v.name)?;
+        for t in &v.terms {
+            check(format!("term of input {}", v.name), &t.name)?;
+        }
+    }
+    for o in &system.outputs {
+        check("output".into(), &o.name)?;
+        for t in &o.terms {
+            check(format!("term of output {}", o.name), &t.name)?;
+        }
+    }
+    Ok(())
 }
 
 pub(crate) fn syntax(file: &Path, line: usize, message: impl Into<String>) -> LoadError {

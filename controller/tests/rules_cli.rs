@@ -227,6 +227,17 @@ fn surface_prints_the_table_and_draws_pictures() {
     }
 }
 
+/// park.ron with one cell changed (ZO/PS from PS to PMS), written to `path`.
+fn write_edited_park(path: &std::path::Path) {
+    let park = std::fs::read_to_string(PARK).expect("park.ron");
+    let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
+    std::fs::write(
+        path,
+        park.replacen(row, &row.replacen(r#"  "PS","#, r#" "PMS","#, 1), 1),
+    )
+    .expect("writes");
+}
+
 #[test]
 fn diff_of_equivalent_and_edited_rulesets() {
     let out = vpt(&["rules", "diff", PARK, PARK_LIST], None);
@@ -239,13 +250,7 @@ fn diff_of_equivalent_and_edited_rulesets() {
 
     let dir = temp_dir("diff");
     let edited = dir.join("edited.ron");
-    let park = std::fs::read_to_string(PARK).expect("park.ron");
-    let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
-    std::fs::write(
-        &edited,
-        park.replacen(row, &row.replacen(r#"  "PS","#, r#" "PMS","#, 1), 1),
-    )
-    .expect("writes");
+    write_edited_park(&edited);
     let out = vpt(
         &["rules", "diff", PARK, edited.to_str().expect("utf-8 path")],
         None,
@@ -381,13 +386,7 @@ fn diff_compares_rules_by_meaning_and_exits_on_the_surfaces() {
 
     // JSON and CSV of an edited cell: the rule on each side, the surfaces, exit 1.
     let edited = dir.join("edited.ron");
-    let park = std::fs::read_to_string(PARK).expect("park.ron");
-    let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
-    std::fs::write(
-        &edited,
-        park.replacen(row, &row.replacen(r#"  "PS","#, r#" "PMS","#, 1), 1),
-    )
-    .expect("writes");
+    write_edited_park(&edited);
     let e = edited.to_str().expect("utf-8");
     // The cell changes the surface near EOD 0.35, which the default 21-point grid samples.
     let out = vpt(&["rules", "diff", PARK, e, "--format", "json"], None);
@@ -494,13 +493,7 @@ fn png_size(path: &std::path::Path) -> (u32, u32) {
 fn a_diff_is_drawn_as_a_b_and_their_difference_and_one_input_as_a_curve() {
     let dir = temp_dir("diff-png");
     let edited = dir.join("edited.ron");
-    let park = std::fs::read_to_string(PARK).expect("park.ron");
-    let row = r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "PS", "PMS",  "PM"]),"#;
-    std::fs::write(
-        &edited,
-        park.replacen(row, &row.replacen(r#"  "PS","#, r#" "PMS","#, 1), 1),
-    )
-    .expect("writes");
+    write_edited_park(&edited);
     let png = dir.join("diff.png");
     let out = vpt(
         &[

@@ -37,6 +37,9 @@ pub struct SimSource {
     keep: Vec<u64>,
     /// Kept camera frames with their index.
     pub kept: Vec<(u64, Rgb)>,
+    /// The frame taken where the midpoint's cross-track error was largest so far: its index,
+    /// that error (metres) and the image.
+    pub worst: Option<(u64, f64, Rgb)>,
     progress: Option<Box<dyn FnMut(f64)>>,
     ideal: bool,
     far_point_m: f64,
@@ -59,6 +62,13 @@ impl FrameSource for SimSource {
         sim.render(&mut img);
         if self.keep.binary_search(&self.frame).is_ok() {
             self.kept.push((self.frame, img.clone()));
+        }
+        // The error at the pose just reached (the last control period's sample): the frame
+        // rendered from it is the one that shows what the camera saw when it was worst.
+        if let Some(e) = sim.metrics().samples.last().map(|s| s.mid_m.abs()) {
+            if e.is_finite() && self.worst.as_ref().is_none_or(|w| e > w.1) {
+                self.worst = Some((self.frame, e, img.clone()));
+            }
         }
         self.frame += 1;
         Some(Ok(img))
@@ -273,6 +283,8 @@ pub struct SimRun {
     pub records: Vec<FrameRecord>,
     /// Kept camera frames.
     pub kept: Vec<(u64, Rgb)>,
+    /// The frame where the midpoint's error was largest: index, error in metres, image.
+    pub worst: Option<(u64, f64, Rgb)>,
     /// The track (for pictures).
     pub track_geometry: park_sim::Track,
     /// Camera, for overlays.
@@ -353,6 +365,7 @@ pub fn run(
         records: Vec::new(),
         keep,
         kept: Vec::new(),
+        worst: None,
         progress: options.progress,
         ideal: options.ideal_perception,
         far_point_m,
@@ -423,6 +436,7 @@ pub fn run(
         samples: sim.metrics().samples.clone(),
         records: std::mem::take(&mut source.records),
         kept: std::mem::take(&mut source.kept),
+        worst: source.worst.take(),
         track_geometry,
         camera,
         far_point_m,

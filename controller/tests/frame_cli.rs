@@ -145,11 +145,64 @@ fn frames_reports_a_bad_frame_and_goes_on() {
     let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows.len(), 4, "{csv}");
-    assert!(rows[2].ends_with("00001.png,,,,,,,"), "{}", rows[2]);
+    assert!(rows[2].ends_with("00001.png,,,,,,,,"), "{}", rows[2]);
     let eod: f64 = rows[3]
         .split(',')
         .nth(2)
         .and_then(|v| v.parse().ok())
         .expect("the frame after it is measured");
     assert!((eod - 0.3).abs() < 0.05, "{}", rows[3]);
+}
+
+#[test]
+fn a_lost_line_is_written_empty_not_as_zeros() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-lost-{}", std::process::id()));
+    let frames = dir.join("in");
+    let (code, _, err) = vpt(&[
+        "synth",
+        "--camera",
+        "lane-vision/cameras/park.ron",
+        "--out",
+        frames.to_str().expect("utf-8"),
+        "--count",
+        "2",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    // A black frame: nothing to see, the line is lost (the filters only predict).
+    lane_vision::image::Rgb::new(320, 240)
+        .save_png(&frames.join("00000.png"))
+        .expect("png");
+    let (code, _, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--out",
+        dir.join("m").to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(
+        rows[0],
+        [
+            "frame",
+            "file",
+            "eod_m",
+            "eoa_deg",
+            "curvature_per_m",
+            "windows_seen",
+            "confidence",
+            "residual_m",
+            "lost",
+            "time_ms"
+        ]
+    );
+    assert_eq!(rows[1][8], "true", "{csv}");
+    assert_eq!(
+        &rows[1][2..5],
+        ["", "", ""],
+        "no EOD, EOA or curvature: {csv}"
+    );
+    assert_eq!(rows[1][6], "0", "no evidence");
+    assert_eq!(rows[2][8], "false");
+    assert!(rows[2][2].parse::<f64>().is_ok(), "{csv}");
 }

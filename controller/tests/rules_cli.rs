@@ -92,6 +92,32 @@ fn strict_check_fails_on_one_broken_cell() {
         "{s}"
     );
     assert!(s.contains("odd symmetry promised but not held"), "{s}");
+    // Each violation is located in the file: the jump at the cell it jumps to, the promises at
+    // the ruleset's `properties`.
+    let text_of = std::fs::read_to_string(&bad).expect("broken.ron");
+    let (row_no, row_text) = text_of
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains(r#"("ZO", [ "NM", "NMS",  "NS",  "ZO",  "NS","#))
+        .expect("the edited row");
+    // Column PM of row ZO holds "PMS" (the header is NB NM NS ZO PS PM PB).
+    let pm = row_text.find(r#""PMS""#).expect("the PM column's cell") + 1;
+    assert!(
+        s.contains(&format!(
+            "{path}:{}:{pm}: continuity: rules[0] [ZO][PS] -> [ZO][PM] jumps 3 terms",
+            row_no + 1
+        )),
+        "{s}"
+    );
+    let props = text_of
+        .lines()
+        .position(|l| l.trim_start().starts_with("properties:"))
+        .expect("properties")
+        + 1;
+    assert!(
+        s.contains(&format!("{path}:{props}:")) && s.contains("odd symmetry promised but not held"),
+        "{s}"
+    );
 }
 
 #[test]
@@ -227,6 +253,22 @@ fn surface_prints_the_table_and_draws_pictures() {
     }
 }
 
+/// park.ron with a centroid instead of its weighted average (which FLL and FIS cannot
+/// carry), written into `dir`.
+fn write_park_centroid(dir: &std::path::Path) -> std::path::PathBuf {
+    let park = std::fs::read_to_string(PARK).expect("park.ron");
+    let path = dir.join("park-centroid.ron");
+    std::fs::write(
+        &path,
+        park.replace(
+            "defuzzifier: WeightedAverage",
+            "defuzzifier: Centroid(resolution: 1001)",
+        ),
+    )
+    .expect("writes");
+    path
+}
+
 /// park.ron with one cell changed (ZO/PS from PS to PMS), written to `path`.
 fn write_edited_park(path: &std::path::Path) {
     let park = std::fs::read_to_string(PARK).expect("park.ron");
@@ -326,13 +368,32 @@ fn import_export_and_verify_foreign_formats() {
             text(&out.stdout)
         );
     }
+    // park.ron's weighted average of term peaks (eq 3-5) has no FLL words: refused, not
+    // written as fuzzylite's per-rule WeightedAverage, which would be another system.
     let out = vpt(&["rules", "export", PARK, "--to", "fll"], None);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("averages its terms' peaks over their aggregated activations"),
+        "{}",
+        text(&out.stderr)
+    );
+    let centroid = write_park_centroid(&temp_dir("fll-centroid"));
+    let out = vpt(
+        &[
+            "rules",
+            "export",
+            centroid.to_str().expect("utf-8"),
+            "--to",
+            "fll",
+        ],
+        None,
+    );
     let fll = text(&out.stdout);
     assert!(
         fll.contains("rule: if EOA is ZO and EOD is PS then CTE is PS"),
         "{fll}"
     );
-    assert!(fll.contains("defuzzifier: WeightedAverage"), "{fll}");
+    assert!(fll.contains("defuzzifier: Centroid 1001"), "{fll}");
     let out = vpt(
         &[
             "rules",
@@ -359,29 +420,40 @@ fn import_export_and_verify_foreign_formats() {
 
 #[test]
 fn diff_compares_rules_by_meaning_and_exits_on_the_surfaces() {
-    // The FIS export writes each rule's clauses in input order (`EOD is .. and EOA is ..`),
+    // The FLL export writes each rule's clauses in input order (`EOD is .. and EOA is ..`),
     // park.ron's table the other way round: the same 49 rules.
     let dir = temp_dir("meaning");
-    let fis = dir.join("park.fis");
+    let centroid = write_park_centroid(&dir);
+    let c = centroid.to_str().expect("utf-8");
+    let fll = dir.join("park.fll");
     let out = vpt(
         &[
             "rules",
             "export",
-            PARK,
+            c,
             "--to",
-            "fis",
+            "fll",
             "-o",
-            fis.to_str().expect("utf-8"),
+            fll.to_str().expect("utf-8"),
         ],
         None,
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
-    let out = vpt(&["rules", "diff", PARK, fis.to_str().expect("utf-8")], None);
+    let out = vpt(&["rules", "diff", c, fll.to_str().expect("utf-8")], None);
     let s = text(&out.stdout);
     assert!(out.status.success(), "{s}");
     assert!(
-        s.starts_with("rules: 0 only in ../rulesets/park.ron, 0 only in"),
+        s.starts_with(&format!("rules: 0 only in {c}, 0 only in")),
         "{s}"
+    );
+    assert!(s.contains("CTE: surfaces equal"), "{s}");
+    // MATLAB takes wtaver only in Sugeno systems: park.ron's FIS export is refused, in words.
+    let out = vpt(&["rules", "export", PARK, "--to", "fis"], None);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("which MATLAB accepts only in Sugeno systems"),
+        "{}",
+        text(&out.stderr)
     );
 
     // JSON and CSV of an edited cell: the rule on each side, the surfaces, exit 1.

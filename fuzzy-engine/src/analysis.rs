@@ -18,6 +18,7 @@ use std::fmt;
 
 use crate::engine::{Engine, RuleOrigin};
 use crate::error::EvalError;
+use crate::span::Seg;
 use crate::surface::{fmt_num, grid};
 use crate::system::{Promises, RuleItem, System, EMPTY_CELL};
 use crate::Loaded;
@@ -447,48 +448,134 @@ impl Analysis {
     /// gaps, and any promised property (monotone, odd) that does not hold.
     #[must_use]
     pub fn violations(&self) -> Vec<String> {
+        self.located_violations(None)
+            .into_iter()
+            .map(|(_, text)| text)
+            .collect()
+    }
+
+    /// [`Analysis::violations`], each with where in `system`'s RON it stands (the path of a
+    /// rule, a table cell, a term or the promises), for a file:line:column message; the path
+    /// is empty where the violation has no place (coverage) or no system is given.
+    #[must_use]
+    pub fn located_violations(&self, system: Option<&System>) -> Vec<(Vec<Seg>, String)> {
+        let place =
+            |f: &dyn Fn(&System) -> Option<Vec<Seg>>| system.and_then(f).unwrap_or_default();
         let mut v = Vec::new();
         if self.coverage.worst_strength < self.coverage.threshold - self.tolerance {
-            v.push(format!(
-                "coverage {} below {}",
-                fmt_num(self.coverage.worst_strength, 4),
-                self.coverage.threshold
+            v.push((
+                Vec::new(),
+                format!(
+                    "coverage {} below {}",
+                    fmt_num(self.coverage.worst_strength, 4),
+                    self.coverage.threshold
+                ),
             ));
         }
-        v.extend(
-            self.conflicts
-                .iter()
-                .map(|c| format!("conflict: {} and {}", c.first.0, c.second.0)),
-        );
-        v.extend(self.jumps.iter().map(|j| {
-            format!(
-                "continuity: rules[{}] [{}][{}] -> [{}][{}] jumps {} terms",
-                j.table, j.from.0, j.from.1, j.to.0, j.to.1, j.steps
-            )
-        }));
-        v.extend(self.gaps.iter().map(gap_text));
+        for c in &self.conflicts {
+            v.push((
+                place(&|s| origin_path(s, &c.second.0)),
+                format!("conflict: {} and {}", c.first.0, c.second.0),
+            ));
+        }
+        for j in &self.jumps {
+            v.push((
+                place(&|s| cell_path(s, j.table, &j.to.0, &j.to.1)),
+                format!(
+                    "continuity: rules[{}] [{}][{}] -> [{}][{}] jumps {} terms",
+                    j.table, j.from.0, j.from.1, j.to.0, j.to.1, j.steps
+                ),
+            ));
+        }
+        for g in &self.gaps {
+            let at = match g {
+                Gap::EmptyCell { table, row, column } => {
+                    place(&|s| cell_path(s, *table, row, column))
+                }
+                Gap::UnusedInputTerm { input, term } => place(&|s| {
+                    let i = s.inputs.iter().position(|v| v.name == *input)?;
+                    let k = s.inputs[i].terms.iter().position(|t| t.name == *term)?;
+                    Some(vec![
+                        Seg::Field("inputs"),
+                        Seg::Index(i),
+                        Seg::Field("terms"),
+                        Seg::Index(k),
+                    ])
+                }),
+                Gap::UnusedOutputTerm { output, term } => place(&|s| {
+                    let i = s.outputs.iter().position(|v| v.name == *output)?;
+                    let k = s.outputs[i].terms.iter().position(|t| t.name == *term)?;
+                    Some(vec![
+                        Seg::Field("outputs"),
+                        Seg::Index(i),
+                        Seg::Field("terms"),
+                        Seg::Index(k),
+                    ])
+                }),
+            };
+            v.push((at, gap_text(g)));
+        }
+        let promises = || place(&|_| Some(vec![Seg::Field("properties")]));
         if self.promises.monotone {
             for t in &self.tables {
                 for (name, d) in [&t.along_columns, &t.along_rows] {
                     if *d == Direction::Mixed {
-                        v.push(format!("monotone promised: rules[{}] consequents are not monotone along {name}", t.table));
+                        v.push((
+                            place(&|_| Some(vec![Seg::Field("rules"), Seg::Index(t.table)])),
+                            format!("monotone promised: rules[{}] consequents are not monotone along {name}", t.table),
+                        ));
                     }
                 }
             }
             for s in &self.surface {
                 if s.direction == Direction::Mixed {
-                    v.push(format!(
-                        "monotone promised: {} is not monotone in {}",
-                        s.output, s.input
+                    v.push((
+                        promises(),
+                        format!(
+                            "monotone promised: {} is not monotone in {}",
+                            s.output, s.input
+                        ),
                     ));
                 }
             }
         }
         if self.promises.odd && !self.symmetry.is_odd(self.tolerance) {
-            v.push("odd symmetry promised but not held".to_string());
+            v.push((promises(), "odd symmetry promised but not held".to_string()));
         }
         v
     }
+}
+
+/// The RON path of a rule: a list rule's item, a table cell's, or a rule of a block.
+fn origin_path(system: &System, origin: &RuleOrigin) -> Option<Vec<Seg>> {
+    match origin {
+        RuleOrigin::ListRule { item } => Some(vec![Seg::Field("rules"), Seg::Index(*item)]),
+        RuleOrigin::TableCell { item, row, column } => cell_path(system, *item, row, column),
+        RuleOrigin::BlockRule { block, rule } => Some(vec![
+            Seg::Field("blocks"),
+            Seg::Index(*block),
+            Seg::Field("rules"),
+            Seg::Index(*rule),
+        ]),
+    }
+}
+
+/// The RON path of cell (`row`, `column`) of the table at `rules[table]`: its row's tuple, then
+/// the cell in the row's list.
+fn cell_path(system: &System, table: usize, row: &str, column: &str) -> Option<Vec<Seg>> {
+    let Some(RuleItem::Table(t)) = system.rules.get(table) else {
+        return None;
+    };
+    let r = t.cells.iter().position(|(label, _)| label == row)?;
+    let c = t.header.iter().position(|h| h == column)?;
+    Some(vec![
+        Seg::Field("rules"),
+        Seg::Index(table),
+        Seg::Field("cells"),
+        Seg::Index(r),
+        Seg::Index(1),
+        Seg::Index(c),
+    ])
 }
 
 fn gap_text(g: &Gap) -> String {

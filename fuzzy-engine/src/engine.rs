@@ -323,15 +323,7 @@ impl Engine {
                     aggregation: v.aggregation.unwrap_or(system.operators.aggregation),
                     weighting: v.weighting,
                     keep_fired: true,
-                    per_rule: match v.weighting {
-                        Weighting::Peaks => false,
-                        Weighting::PerRule | Weighting::TakagiSugeno | Weighting::Tsukamoto => true,
-                        Weighting::Auto => {
-                            v.terms.iter().any(|t| t.mf.is_sugeno())
-                                || (!v.terms.is_empty()
-                                    && v.terms.iter().all(|t| t.mf.is_monotonic()))
-                        }
-                    },
+                    per_rule: v.weighs_per_rule(),
                 }
             })
             .collect();

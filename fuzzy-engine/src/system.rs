@@ -178,6 +178,33 @@ pub struct OutputVariable {
     pub lock_range: bool,
 }
 
+impl OutputVariable {
+    /// True when the weighted defuzzifiers read this output per fired rule (Takagi-Sugeno,
+    /// Tsukamoto, fuzzylite's reading), false when over its terms' peaks and aggregated
+    /// activations (the paper's eq 3-5), as [`Weighting`] decides.
+    #[must_use]
+    pub fn weighs_per_rule(&self) -> bool {
+        match self.weighting {
+            Weighting::Peaks => false,
+            Weighting::PerRule | Weighting::TakagiSugeno | Weighting::Tsukamoto => true,
+            Weighting::Auto => {
+                self.terms.iter().any(|t| t.mf.is_sugeno())
+                    || (!self.terms.is_empty() && self.terms.iter().all(|t| t.mf.is_monotonic()))
+            }
+        }
+    }
+
+    /// True when the output is defuzzified by a weighted average or sum over its terms'
+    /// peaks (the paper's eq 3-5), which neither fuzzylite nor MATLAB has.
+    #[must_use]
+    pub fn averages_peaks(&self) -> bool {
+        matches!(
+            self.defuzzifier,
+            Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum
+        ) && !self.weighs_per_rule()
+    }
+}
+
 /// How the weighted defuzzifiers read an output's conclusions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Weighting {

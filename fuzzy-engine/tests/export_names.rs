@@ -8,7 +8,11 @@ use fuzzy_engine::load_str;
 
 fn park_with(from: &str, to: &str) -> fuzzy_engine::System {
     let text = std::fs::read_to_string("../rulesets/park.ron").expect("park.ron");
-    let text = text.replace(from, to);
+    // A centroid, so that MATLAB's FIS can carry it (see the last test).
+    let text = text.replace(from, to).replace(
+        "defuzzifier: WeightedAverage",
+        "defuzzifier: Centroid(resolution: 1001)",
+    );
     load_str(&text, Path::new("park.ron"))
         .expect("a valid RON ruleset")
         .system
@@ -48,13 +52,27 @@ fn every_export_reads_back_or_is_refused() {
         e.to_string().contains("the file would not read back"),
         "{e}"
     );
-    // The shipped rulesets export to both formats and read back.
+    // The shipped rulesets average their terms' peaks (eq 3-5), which neither FLL (where
+    // WeightedAverage is per rule) nor MATLAB's FIS can say: both refuse, by name.
     for file in ["../rulesets/park.ron", "../rulesets/park-list.ron"] {
         let text = std::fs::read_to_string(file).expect("ruleset");
         let system = load_str(&text, Path::new(file)).expect("loads").system;
-        for format in [Format::Fll, Format::Fis] {
-            let out = export(&system, format).expect("exports");
-            import_str(&out, format, Path::new("x")).expect("reads back");
-        }
+        let e = export(&system, Format::Fll).expect_err("peaks in FLL");
+        assert!(
+            e.to_string().contains(
+                "output 'CTE' averages its terms' peaks over their aggregated activations"
+            ),
+            "{e}"
+        );
+        let centroid = park_with("\"NB\"", "\"NB\"");
+        let out = export(&centroid, Format::Fll).expect("a centroid exports");
+        import_str(&out, Format::Fll, Path::new("x")).expect("reads back");
+        let e = export(&system, Format::Fis).expect_err("wtaver in a Mamdani FIS");
+        assert!(
+            e.to_string().contains(
+                "output 'CTE' is a Mamdani output defuzzified by a weighted average, which MATLAB accepts only in Sugeno systems"
+            ),
+            "{e}"
+        );
     }
 }

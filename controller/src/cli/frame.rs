@@ -122,17 +122,58 @@ fn overlay(p: &LanePipeline, r: &FrameResult, path: &Path) -> Result<()> {
                 .map_err(|e| err(e.to_string()))?;
         }
         let m = r.measurement;
+        // The far point: where EOD and EOA are read, on the line that gave them.
+        let far = p.config().far_point_m;
+        let (_, far_row) = px(0.0, far);
+        root.draw(&PathElement::new(
+            vec![(0, far_row), ((w * scale) as i32, far_row)],
+            CYAN.mix(0.6).stroke_width(1),
+        ))
+        .map_err(|e| err(e.to_string()))?;
+        if let Some(f) = p
+            .fits()
+            .get(m.line as usize)
+            .copied()
+            .flatten()
+            .filter(|_| !m.lost)
+        {
+            root.draw(&Circle::new(px(f.x_at(far), far), 6, CYAN.stroke_width(2)))
+                .map_err(|e| err(e.to_string()))?;
+        }
         let text = if m.lost {
             "lost".to_string()
         } else {
-            format!("EOD {:+.2} m  EOA {:+.1} deg", m.eod_m, m.eoa_deg)
+            format!(
+                "EOD {:+.2} m  EOA {:+.1} deg  confidence {:.2}",
+                m.eod_m, m.eoa_deg, m.confidence
+            )
         };
-        root.draw(&Text::new(
-            text,
-            (4, 4),
-            ("sans-serif", 16).into_font().color(&WHITE),
+        let font = ("sans-serif", 15).into_font().color(&WHITE);
+        root.draw(&Text::new(text, (4, 4), font.clone()))
+            .map_err(|e| err(e.to_string()))?;
+        // A metre scale at the bottom left, and the legend.
+        let bottom = (h * scale) as i32 - 14;
+        let metre = (f64::from(scale) / v.m_per_px) as i32;
+        root.draw(&PathElement::new(
+            vec![(8, bottom), (8 + metre, bottom)],
+            WHITE.stroke_width(3),
         ))
         .map_err(|e| err(e.to_string()))?;
+        root.draw(&Text::new("1 m", (12 + metre, bottom - 8), font.clone()))
+            .map_err(|e| err(e.to_string()))?;
+        let legend: [(&str, RGBColor); 4] = [
+            ("window saw the line", GREEN),
+            ("window predicted", RED),
+            ("fit", YELLOW),
+            (&format!("far point, {far} m"), CYAN),
+        ];
+        for (k, (label, colour)) in legend.iter().enumerate() {
+            let y = 24 + 16 * k as i32;
+            root.draw(&Rectangle::new([(6, y + 3), (16, y + 11)], colour.filled()))
+                .map_err(|e| err(e.to_string()))?;
+            root.draw(&Text::new(label.to_string(), (20, y), font.clone()))
+                .map_err(|e| err(e.to_string()))?;
+        }
         root.present().map_err(|e| err(e.to_string()))?;
     }
     Rgb {
@@ -235,7 +276,7 @@ pub fn frames(
     })?;
     let csv_path = out_dir.join("measurements.csv");
     let mut csv = String::from(
-        "frame,file,eod_m,eoa_deg,curvature_per_m,windows_seen,residual_m,lost,time_ms\n",
+        "frame,file,eod_m,eoa_deg,curvature_per_m,windows_seen,confidence,residual_m,lost,time_ms\n",
     );
     let mut lanes = String::new();
     let mut times: [Vec<f64>; 6] = Default::default();
@@ -253,7 +294,7 @@ pub fn frames(
                     if pass == 0 {
                         bad += 1;
                         let _ = writeln!(std::io::stderr(), "bad frame {}: {e}", f.display());
-                        csv.push_str(&format!("{n},{},,,,,,,\n", f.display()));
+                        csv.push_str(&format!("{n},{},,,,,,,,\n", f.display()));
                         if lanes_out.is_some() {
                             let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
                             lanes.push_str(&format!(
@@ -271,14 +312,23 @@ pub fn frames(
             }
             if pass == 0 {
                 let m = r.measurement;
+                // A lost line has no EOD, EOA, curvature or residual: empty, not zeros.
+                let value = |v: f64| {
+                    if m.lost {
+                        String::new()
+                    } else {
+                        v.to_string()
+                    }
+                };
                 csv.push_str(&format!(
-                    "{n},{},{},{},{},{},{},{},{:.3}\n",
+                    "{n},{},{},{},{},{},{},{},{},{:.3}\n",
                     f.display(),
-                    m.eod_m,
-                    m.eoa_deg,
-                    m.curvature_per_m,
+                    value(m.eod_m),
+                    value(m.eoa_deg),
+                    value(m.curvature_per_m),
                     m.windows_seen,
-                    m.residual_m,
+                    m.confidence,
+                    value(m.residual_m),
                     m.lost,
                     t.total_s() * 1e3
                 ));

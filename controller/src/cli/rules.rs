@@ -389,7 +389,22 @@ fn check(file: &Path, strict: bool, grid: usize, out: &mut dyn Write) -> Result<
     };
     let analysis = Analysis::of(&loaded, options)?;
     write_all(out, &analysis.to_string())?;
-    let violations = analysis.violations();
+    // A RON ruleset's violations are located at the rule, cell or term they concern; other
+    // formats are named by file.
+    let ron_text = (Format::of(file) == Some(Format::Ron))
+        .then(|| std::fs::read_to_string(file).ok())
+        .flatten();
+    let violations: Vec<String> = analysis
+        .located_violations(Some(&loaded.system))
+        .into_iter()
+        .map(|(path, text)| match &ron_text {
+            Some(src) if !path.is_empty() => {
+                let at = fuzzy_engine::span::SourceMap::new(src).locate(&path);
+                format!("{}:{}:{}: {text}", file.display(), at.line, at.column)
+            }
+            _ => format!("{}: {text}", file.display()),
+        })
+        .collect();
     if violations.is_empty() {
         write_all(out, "ok\n")?;
         return Ok(ExitCode::SUCCESS);

@@ -129,6 +129,9 @@ fn write_outputs(
         for (k, img) in &r.kept {
             camera_png(r, *k, img, &sub.join(format!("camera_{k:05}.png")))?;
         }
+        if let Some((k, _, img)) = &r.worst {
+            camera_png(r, *k, img, &sub.join(format!("camera_worst_{k:05}.png")))?;
+        }
     }
     for g in groups {
         let members: Vec<&SimRun> = g.iter().map(|&i| &runs[i].0).collect();
@@ -681,19 +684,61 @@ fn camera_png(run: &SimRun, k: u64, img: &lane_vision::image::Rgb, path: &Path) 
                     .collect();
                 root.draw(&PathElement::new(pts, YELLOW.stroke_width(2)))
                     .map_err(|e| err(e.to_string()))?;
+                // The far point, where EOD and EOA were read.
+                if let Some((u, v)) = run.camera.ground_to_pixel(m.eod_m, yf) {
+                    root.draw(&Circle::new(
+                        ((u * scale as f64) as i32, (v * scale as f64) as i32),
+                        7,
+                        CYAN.stroke_width(2),
+                    ))
+                    .map_err(|e| err(e.to_string()))?;
+                }
                 format!(
-                    "frame {k}  EOD {:+.3} m  EOA {:+.2} deg",
-                    m.eod_m, m.eoa_deg
+                    "frame {k}  EOD {:+.3} m  EOA {:+.2} deg  confidence {:.2}",
+                    m.eod_m, m.eoa_deg, m.confidence
                 )
             }
             _ => format!("frame {k}  lane lost"),
         };
-        root.draw(&Text::new(
-            text,
-            (6, 6),
-            ("sans-serif", 18).into_font().color(&YELLOW),
-        ))
-        .map_err(|e| err(e.to_string()))?;
+        let font = ("sans-serif", 16).into_font().color(&YELLOW);
+        root.draw(&Text::new(text, (6, 6), font.clone()))
+            .map_err(|e| err(e.to_string()))?;
+        // A metre on the ground, across the view at its near edge: the scale of the picture
+        // where the car is.
+        let near = run.view_m.0 + 0.5;
+        if let (Some(a), Some(b)) = (
+            run.camera.ground_to_pixel(-0.5, near),
+            run.camera.ground_to_pixel(0.5, near),
+        ) {
+            let at = |p: (f64, f64)| ((p.0 * scale as f64) as i32, (p.1 * scale as f64) as i32);
+            let (a, b) = (at(a), at(b));
+            root.draw(&PathElement::new(vec![a, b], WHITE.stroke_width(3)))
+                .map_err(|e| err(e.to_string()))?;
+            root.draw(&Text::new(
+                format!("1 m at {near:.1} m"),
+                (b.0 + 6, b.1 - 8),
+                ("sans-serif", 15).into_font().color(&WHITE),
+            ))
+            .map_err(|e| err(e.to_string()))?;
+        }
+        for (i, (label, colour)) in [
+            ("measured line (EOD, EOA, curvature)", YELLOW),
+            ("far point", CYAN),
+            ("1 m on the ground", WHITE),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let y = 30 + 18 * i as i32;
+            root.draw(&Rectangle::new([(8, y + 4), (20, y + 12)], colour.filled()))
+                .map_err(|e| err(e.to_string()))?;
+            root.draw(&Text::new(
+                label,
+                (26, y),
+                ("sans-serif", 15).into_font().color(&colour),
+            ))
+            .map_err(|e| err(e.to_string()))?;
+        }
         root.present().map_err(|e| err(e.to_string()))?;
     }
     lane_vision::image::Rgb {

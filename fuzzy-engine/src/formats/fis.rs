@@ -840,5 +840,21 @@ pub fn export(system: &System) -> Result<String, ExportError> {
         s.push_str(&r);
         s.push('\n');
     }
+    // MATLAB takes wtaver and wtsum only in Sugeno systems, and a Mamdani output is not one
+    // (the paper's eq 3-5, over aggregated term activations, is not even a per-rule average,
+    // where two rules concluding one term count twice). Checked last, so that a construct FIS
+    // has no words for at all is named first.
+    if let Some(o) = system.outputs.iter().find(|o| {
+        matches!(
+            o.defuzzifier,
+            Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum
+        ) && !o.terms.iter().any(|t| t.mf.is_sugeno())
+    }) {
+        return Err(fail(format!(
+            "output '{}' is a Mamdani output defuzzified by a weighted average, which MATLAB \
+             accepts only in Sugeno systems: give the output a Centroid defuzzifier",
+            o.name
+        )));
+    }
     Ok(s)
 }

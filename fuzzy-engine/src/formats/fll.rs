@@ -703,6 +703,16 @@ pub fn export(system: &System) -> Result<String, ExportError> {
         terms(&mut s, &v.terms);
     }
     for o in &system.outputs {
+        if o.averages_peaks() {
+            // fuzzylite reads WeightedAverage per fired rule: written as such, the file would
+            // mean another system (park.ron's surface changes by up to its whole range).
+            return Err(fail(format!(
+                "output '{}' averages its terms' peaks over their aggregated activations (the \
+                 paper's eq 3-5); fuzzylite's WeightedAverage averages per fired rule, so FLL \
+                 cannot say it: give the output a Centroid defuzzifier, or Weighting PerRule",
+                o.name
+            )));
+        }
         let agg = name_of(
             &AGGREGATIONS,
             o.aggregation.unwrap_or(system.operators.aggregation),

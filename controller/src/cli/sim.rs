@@ -703,9 +703,8 @@ fn camera_png(run: &SimRun, k: u64, img: &lane_vision::image::Rgb, path: &Path) 
         let font = ("sans-serif", 16).into_font().color(&YELLOW);
         root.draw(&Text::new(text, (6, 6), font.clone()))
             .map_err(|e| err(e.to_string()))?;
-        // A metre on the ground, across the view at its near edge: the scale of the picture
-        // where the car is.
-        let near = run.view_m.0 + 0.5;
+        // A metre on the ground, across the view half way along it.
+        let near = 0.5 * (run.view_m.0 + run.view_m.1);
         if let (Some(a), Some(b)) = (
             run.camera.ground_to_pixel(-0.5, near),
             run.camera.ground_to_pixel(0.5, near),

@@ -66,7 +66,7 @@ cp rulesets/park.ron "$init/run/rulesets/"
 cp controller/configs/vehicle.ron "$init/run/controller/configs/"
 cp controller/frames/park_steering.ron controller/frames/park_steering.dbc "$init/run/controller/frames/"
 "$vpt" synth --camera lane-vision/cameras/shuttle.ron --out "$init/run/frames" --count 6 >/dev/null
-frames=$(ls "$init/run/frames" | wc -l)
+frames=$(ls "$init/run/frames"/*.png | wc -l)  # the PNGs, not the camera.ron beside them
 
 cat > "$init/init" <<'INIT'
 #!/bin/sh

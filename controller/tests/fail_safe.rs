@@ -643,7 +643,15 @@ fn a_reload_without_coverage_is_refused_by_the_watcher() {
     );
     std::thread::sleep(Duration::from_millis(100));
     assert!(watcher.take().is_none(), "nothing changed yet");
-    std::fs::write(&file, park_with_one_rule()).expect("writes");
+    // Saved as editors save: a whole new file renamed over the old one, so the watcher never
+    // reads a half-written file (std::fs::write truncates first; under load the watcher read
+    // the empty file and refused it, which is right but not what this test is about).
+    let save = |text: String| {
+        let tmp = dir.join("park.ron.tmp");
+        std::fs::write(&tmp, text).expect("writes");
+        std::fs::rename(&tmp, &file).expect("renames");
+    };
+    save(park_with_one_rule());
     let started = Instant::now();
     let update = loop {
         if let Some(u) = watcher.take() {
@@ -655,11 +663,7 @@ fn a_reload_without_coverage_is_refused_by_the_watcher() {
     let e = update.expect_err("refused before it reaches the controller");
     assert!(e.contains("no rule fires at"), "{e}");
     // The watcher goes on: a valid edit afterwards arrives as an engine.
-    std::fs::write(
-        &file,
-        park().replacen("Fuzzy stage", "Fuzzy stage (edited)", 1),
-    )
-    .expect("writes");
+    save(park().replacen("Fuzzy stage", "Fuzzy stage (edited)", 1));
     let started = Instant::now();
     loop {
         if let Some(u) = watcher.take() {

@@ -174,13 +174,20 @@ fn ruleset_hot_reload_keeps_the_old_one_on_errors() {
     let path = ruleset.clone();
     let watcher = RulesetWatcher::start(path.clone(), Duration::from_millis(20));
     let wait = || std::thread::sleep(Duration::from_millis(150));
+    // Saved as editors save (a new file renamed over the old), so that the watcher never
+    // reads a half-written one and counts an extra refusal.
+    let save = |text: &str| {
+        let tmp = path.with_extension("ron.tmp");
+        std::fs::write(&tmp, text).expect("writes");
+        std::fs::rename(&tmp, &path).expect("renames");
+    };
     let hook = |k: usize| match k {
         2 => {
-            std::fs::write(&path, "(name: broken").expect("writes");
+            save("(name: broken");
             wait();
         }
         4 => {
-            std::fs::write(&path, &edited).expect("writes");
+            save(&edited);
             wait();
         }
         _ => {}

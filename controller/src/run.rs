@@ -248,8 +248,10 @@ impl RulesetWatcher {
     }
 
     /// Starts a thread polling `path` every `every`; a changed file must load and pass `check`
-    /// (run in the thread, off the control path). A panic while loading is caught and
-    /// reported as a refusal, so the watcher goes on watching.
+    /// (run in the thread, off the control path). A change is loaded once the file's contents
+    /// have stayed the same for one more poll, so a file caught half-written is never loaded.
+    /// A panic while loading is caught and reported as a refusal, so the watcher goes on
+    /// watching.
     #[must_use]
     pub fn start_checked(path: PathBuf, every: Duration, check: RulesetCheck) -> Self {
         let (tx, rx) = mpsc::channel();
@@ -257,10 +259,22 @@ impl RulesetWatcher {
         let stop_thread = Arc::clone(&stop);
         std::thread::spawn(move || {
             let mut last = std::fs::read(&path).ok();
+            // Contents seen changed at the last poll, loaded once they stay so for one more:
+            // an editor writing in place (truncate, then write) is then never read half-way.
+            let mut pending: Option<Vec<u8>> = None;
             while !stop_thread.load(Ordering::Relaxed) {
                 std::thread::sleep(every);
                 let now = std::fs::read(&path).ok();
-                if now.is_some() && now != last {
+                if now.is_none() || now == last {
+                    pending = None;
+                    continue;
+                }
+                if pending != now {
+                    pending = now;
+                    continue;
+                }
+                pending = None;
+                {
                     last.clone_from(&now);
                     let result = std::panic::catch_unwind(|| {
                         let loaded = fuzzy_engine::load_path(&path).map_err(|e| e.to_string())?;

@@ -732,3 +732,33 @@ fn a_log_whose_reader_leaves_is_reported_not_a_sigpipe_death() {
         "{stdout}"
     );
 }
+
+#[test]
+fn a_ruleset_caught_half_written_is_not_loaded() {
+    let dir = temp_dir("half-written");
+    let file = dir.join("park.ron");
+    std::fs::write(&file, park()).expect("writes");
+    let mut watcher = controller::run::RulesetWatcher::start_checked(
+        file.clone(),
+        Duration::from_millis(100),
+        vehicle_check,
+    );
+    std::thread::sleep(Duration::from_millis(250));
+    // An editor that writes in place: first a piece of the file, 60 ms later all of it, within
+    // one poll (100 ms). Only the whole file may reach the controller, with no refusal of the
+    // piece before it (polls are at least 100 ms apart, so no two see the piece; without the
+    // wait for stable contents a poll caught it about 60% of the time).
+    let edited = park().replacen("Fuzzy stage", "Fuzzy stage (edited)", 1);
+    std::fs::write(&file, &edited[..edited.len() / 3]).expect("writes");
+    std::thread::sleep(Duration::from_millis(60));
+    std::fs::write(&file, &edited).expect("writes");
+    let started = Instant::now();
+    let update = loop {
+        if let Some(u) = watcher.take() {
+            break u;
+        }
+        assert!(started.elapsed() < Duration::from_secs(10), "no update");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    update.expect("the whole file, loaded without a refusal of the piece");
+}

@@ -1,5 +1,6 @@
 //! The `vpt` command line: argument types and dispatch, testable without a process.
 
+pub mod calibrate;
 pub mod can;
 pub mod frame;
 pub mod rules;
@@ -135,6 +136,29 @@ pub enum Command {
         /// The line's lateral offset, metres (> 0 right).
         #[arg(long, default_value_t = 0.3)]
         offset_m: f64,
+    },
+    /// Fit a camera to labelled lane lines over many frames (the labels' common vanishing
+    /// point and a constant ego-lane width), print the lane-width and parallelism residuals
+    /// before and after, and write the camera RON (the starting camera's form and mask).
+    Calibrate {
+        /// A CULane folder of `*.lines.txt`, or a TuSimple label JSON file.
+        labels: PathBuf,
+        /// The starting camera: its form, image size, mask and distance scale are kept.
+        #[arg(long)]
+        camera: PathBuf,
+        /// Frames to fit on: `FROM..TO` (names in text order, both included) or a name prefix
+        /// (TuSimple: `clips/0313-1/`); all frames by default.
+        #[arg(long)]
+        tune: Option<String>,
+        /// Frames to print residuals on only (not fitted on), as `--tune`.
+        #[arg(long)]
+        validate: Option<String>,
+        /// The ego lane's width, metres.
+        #[arg(long, default_value_t = 3.6)]
+        lane_width_m: f64,
+        /// Where to write the fitted camera.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// The loop on the vehicle: frames in, steering frames out on CAN (Ctrl-C stops cleanly).
     Run {
@@ -501,6 +525,24 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             &out_dir,
             repeat,
             (lanes_out.as_deref(), h_samples.as_deref(), beyond_m),
+            out,
+        ),
+        Command::Calibrate {
+            labels,
+            camera,
+            tune,
+            validate,
+            lane_width_m,
+            out: path,
+        } => calibrate::run(
+            &calibrate::Options {
+                labels,
+                camera,
+                tune,
+                validate,
+                lane_width_m,
+                out: path,
+            },
             out,
         ),
         Command::Synth {

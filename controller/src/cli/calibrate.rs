@@ -1,0 +1,375 @@
+//! `vpt calibrate`: fit a camera to labelled lane lines over many frames
+//! ([`lane_vision::calibrate`]), print the residuals before and after, write the camera RON.
+//!
+//! Labels: a folder of CULane `*.lines.txt` (frame names are the file stems), or a TuSimple
+//! JSON file, one object a line (frame names are the `raw_file`s). Frames are picked with
+//! `--tune` (the fit) and `--validate` (residuals only), each either `FROM..TO` (names
+//! compared as text, both ends included) or a name prefix.
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use lane_vision::calibrate::{
+    calibrate, parse_culane_lines, residuals, Calibration, CalibrationSettings, LabelError,
+    LabelledFrame, Residuals,
+};
+use lane_vision::camera::{Camera, CameraConfig};
+
+use crate::{Error, Result};
+
+fn usage(m: impl Into<String>) -> Error {
+    Error::Usage(m.into())
+}
+
+fn read(p: &Path) -> Result<String> {
+    std::fs::read_to_string(p).map_err(|source| Error::Io {
+        path: p.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads the labelled frames at `path` (a CULane folder or a TuSimple JSON file), sorted by
+/// name.
+///
+/// # Errors
+/// Unreadable files, or labels that are not numbers, located by file, line and column.
+pub fn read_labels(path: &Path) -> Result<Vec<LabelledFrame>> {
+    let mut frames = Vec::new();
+    if path.is_dir() {
+        let entries = std::fs::read_dir(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        for e in entries {
+            let p = e
+                .map_err(|source| Error::Io {
+                    path: path.to_path_buf(),
+                    source,
+                })?
+                .path();
+            let Some(file) = p.file_name().and_then(|n| n.to_str()) else {
+                continue;
+            };
+            if let Some(stem) = file.strip_suffix(".lines.txt") {
+                let frame = parse_culane_lines(&read(&p)?, &p.display().to_string(), stem)
+                    .map_err(|e| usage(e.to_string()))?;
+                frames.push(frame);
+            }
+        }
+    } else {
+        frames = parse_tusimple(&read(path)?, &path.display().to_string())
+            .map_err(|e| usage(e.to_string()))?;
+    }
+    frames.sort_by(|a, b| a.name.cmp(&b.name));
+    Ok(frames)
+}
+
+/// TuSimple labels: one JSON object a line with `raw_file`, `h_samples` (rows) and `lanes`
+/// (a column per row, < 0 where the line is absent).
+///
+/// # Errors
+/// A line that is not such an object, located.
+pub fn parse_tusimple(text: &str, file: &str) -> Result<Vec<LabelledFrame>, LabelError> {
+    let mut frames = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let err = |column: usize, message: String| LabelError {
+            file: file.to_string(),
+            line: k + 1,
+            column,
+            message,
+        };
+        let v: serde_json::Value =
+            serde_json::from_str(line).map_err(|e| err(e.column(), e.to_string()))?;
+        let field = |name: &str| v.get(name).ok_or_else(|| err(1, format!("no `{name}`")));
+        let name = field("raw_file")?
+            .as_str()
+            .ok_or_else(|| err(1, "`raw_file` is not text".into()))?
+            .to_string();
+        let numbers = |x: &serde_json::Value, what: &str| -> Result<Vec<f64>, LabelError> {
+            x.as_array()
+                .ok_or_else(|| err(1, format!("`{what}` is not a list")))?
+                .iter()
+                .map(|n| {
+                    n.as_f64()
+                        .filter(|n| n.is_finite())
+                        .ok_or_else(|| err(1, format!("`{what}` holds `{n}`, not a number")))
+                })
+                .collect()
+        };
+        let rows = numbers(field("h_samples")?, "h_samples")?;
+        let lanes = field("lanes")?
+            .as_array()
+            .ok_or_else(|| err(1, "`lanes` is not a list".into()))?;
+        let mut lines = Vec::new();
+        for lane in lanes {
+            let us = numbers(lane, "lanes")?;
+            if us.len() != rows.len() {
+                return Err(err(
+                    1,
+                    format!(
+                        "a lane has {} columns for {} h_samples rows",
+                        us.len(),
+                        rows.len()
+                    ),
+                ));
+            }
+            let pts: Vec<(f64, f64)> = us
+                .iter()
+                .zip(&rows)
+                .filter(|(u, _)| **u >= 0.0)
+                .map(|(&u, &v)| (u, v))
+                .collect();
+            if !pts.is_empty() {
+                lines.push(pts);
+            }
+        }
+        frames.push(LabelledFrame { name, lines });
+    }
+    Ok(frames)
+}
+
+/// Whether frame `name` is in `set`: `FROM..TO` (text order, both included) or a prefix.
+#[must_use]
+pub fn in_set(name: &str, set: &str) -> bool {
+    match set.split_once("..") {
+        Some((from, to)) => from <= name && name <= to,
+        None => name.starts_with(set),
+    }
+}
+
+fn residual_lines(title: &str, r: &Residuals, s: &mut String) {
+    let _ = write!(s, "  {title:<28}");
+    for (_, w, _) in &r.width_at_m {
+        let _ = write!(s, " {w:>6.3}");
+    }
+    let _ = writeln!(
+        s,
+        "   spread {:.3} m   angle {:.2} deg   ({} frames)",
+        r.width_spread_m(),
+        r.parallel_deg,
+        r.frames
+    );
+}
+
+fn pair(p: (f64, f64)) -> String {
+    format!("({:.3}, {:.3})", p.0, p.1)
+}
+
+fn list(points: &[(f64, f64)]) -> String {
+    points
+        .iter()
+        .map(|&p| pair(p))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The fitted camera as RON, with comments saying how and on what it was fitted.
+#[must_use]
+pub fn camera_ron(fit: &Calibration, comment: &str) -> String {
+    let mut s = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(s, "// {line}");
+    }
+    let mask = |m: &[Vec<(f64, f64)>]| -> String {
+        if m.is_empty() {
+            return String::new();
+        }
+        let polys: Vec<String> = m.iter().map(|p| format!("[{}]", list(p))).collect();
+        format!("    mask: [{}],\n", polys.join(", "))
+    };
+    match &fit.config {
+        CameraConfig::Homography(c) => {
+            let _ = write!(
+                s,
+                "Homography(\n    width_px: {},\n    height_px: {},\n    image_points: [{}],\n    ground_points: [{}],\n{})\n",
+                c.width_px,
+                c.height_px,
+                list(&c.image_points),
+                list(&c.ground_points),
+                mask(&c.mask)
+            );
+        }
+        CameraConfig::Mounted(c) => {
+            let _ = write!(
+                s,
+                "Mounted(\n    d_m: {},\n    l_m: {},\n    h_m: {:.4},\n    yaw_deg: {:.4},\n    pitch_deg: {:.4},\n    half_fov_u_deg: {},\n    half_fov_v_deg: {},\n    width_px: {},\n    height_px: {},\n{})\n",
+                c.d_m,
+                c.l_m,
+                c.h_m,
+                c.yaw_deg,
+                c.pitch_deg,
+                c.half_fov_u_deg,
+                c.half_fov_v_deg,
+                c.width_px,
+                c.height_px,
+                mask(&c.mask)
+            );
+        }
+    }
+    s
+}
+
+/// The options of `vpt calibrate`.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Labels: a CULane folder or a TuSimple JSON file.
+    pub labels: PathBuf,
+    /// The starting camera (its form, image size, mask and distance scale are kept).
+    pub camera: PathBuf,
+    /// Frames to fit on.
+    pub tune: Option<String>,
+    /// Frames to report residuals on only.
+    pub validate: Option<String>,
+    /// The ego lane's width, metres.
+    pub lane_width_m: f64,
+    /// Where to write the fitted camera (not written when absent).
+    pub out: Option<PathBuf>,
+}
+
+/// Runs `vpt calibrate`.
+///
+/// # Errors
+/// Unreadable or malformed labels or camera (located), no frames in a set, a fit that fails.
+pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
+    if !(o.lane_width_m > 0.5 && o.lane_width_m < 10.0) {
+        return Err(usage(format!(
+            "--lane-width-m must lie in (0.5, 10) m, got {}",
+            o.lane_width_m
+        )));
+    }
+    let text = read(&o.camera)?;
+    let start = Camera::from_ron(&text, &o.camera.display().to_string())
+        .map_err(|e| usage(e.to_string()))?;
+    let all = read_labels(&o.labels)?;
+    let pick = |set: &Option<String>| -> Vec<LabelledFrame> {
+        all.iter()
+            .filter(|f| set.as_deref().is_none_or(|s| in_set(&f.name, s)))
+            .cloned()
+            .collect()
+    };
+    let tune = pick(&o.tune);
+    if tune.is_empty() {
+        return Err(usage(format!(
+            "{}: no labelled frames in --tune {}",
+            o.labels.display(),
+            o.tune.as_deref().unwrap_or("(all)")
+        )));
+    }
+    let validate = o.validate.as_ref().map(|_| pick(&o.validate));
+    let settings = CalibrationSettings {
+        lane_width_m: o.lane_width_m,
+        ..CalibrationSettings::default()
+    };
+    let fit = calibrate(&start, &tune, &settings).map_err(|e| usage(e.to_string()))?;
+    let fitted = Camera::new(fit.config.clone()).map_err(|e| usage(e.to_string()))?;
+
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "fitted on {} frames ({} .. {}), {} with a vanishing point",
+        tune.len(),
+        tune[0].name,
+        tune[tune.len() - 1].name,
+        fit.frames_used
+    );
+    let _ = writeln!(
+        s,
+        "vanishing point ({:.1}, {:.1}) px, frames' median distance from it {:.1} px",
+        fit.vanishing_point_px.0, fit.vanishing_point_px.1, fit.vanishing_spread_px
+    );
+    let _ = writeln!(
+        s,
+        "pitch {:.3} deg, yaw {:.3} deg (> 0 right), height {:.3} m (lane width {} m)",
+        fit.pitch_deg, fit.yaw_deg, fit.height_m, o.lane_width_m
+    );
+    let _ = write!(s, "ego lane width (m) at");
+    for d in lane_vision::calibrate::RESIDUAL_DISTANCES_M {
+        let _ = write!(s, " {d:>4.0} m ");
+    }
+    let _ = writeln!(s);
+    let range = settings.width_range_m;
+    let mut sets = vec![("tune", &tune)];
+    if let Some(v) = &validate {
+        sets.push(("validate", v));
+    }
+    for (label, frames) in sets {
+        residual_lines(
+            &format!("{label}, {}", o.camera.display()),
+            &residuals(&start, frames, range),
+            &mut s,
+        );
+        residual_lines(
+            &format!("{label}, fitted"),
+            &residuals(&fitted, frames, range),
+            &mut s,
+        );
+    }
+    if let Some(path) = &o.out {
+        let comment = format!(
+            "Fitted by `vpt calibrate` from {} ({} frames: {} .. {}{}), starting from {}:\n\
+             the labels' common vanishing point ({:.1}, {:.1}) px sets the horizon (pitch {:.3} deg,\n\
+             yaw {:.3} deg), a constant {} m ego lane near the car sets the height ({:.3} m); the\n\
+             distance scale (a pinhole's focal length, which lane lines cannot observe) and the\n\
+             mask are the starting camera's.",
+            o.labels.display(),
+            tune.len(),
+            tune[0].name,
+            tune[tune.len() - 1].name,
+            o.tune
+                .as_ref()
+                .map(|t| format!(", --tune {t}"))
+                .unwrap_or_default(),
+            o.camera.display(),
+            fit.vanishing_point_px.0,
+            fit.vanishing_point_px.1,
+            fit.pitch_deg,
+            fit.yaw_deg,
+            o.lane_width_m,
+            fit.height_m
+        );
+        let ron = camera_ron(&fit, &comment);
+        // What is written must load: the same check every reader makes.
+        Camera::from_ron(&ron, &path.display().to_string()).map_err(|e| usage(e.to_string()))?;
+        std::fs::write(path, ron).map_err(|source| Error::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let _ = writeln!(s, "wrote {}", path.display());
+    }
+    out.write_all(s.as_bytes()).map_err(Error::stdio)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sets_are_ranges_or_prefixes() {
+        assert!(in_set("01320", "00000..01320"));
+        assert!(!in_set("01350", "00000..01320"));
+        assert!(in_set("clips/0313-1/8260/20.jpg", "clips/0313-1/"));
+        assert!(!in_set("clips/0313-2/520/20.jpg", "clips/0313-1/"));
+    }
+
+    #[test]
+    fn tusimple_errors_are_located() {
+        let good = r#"{"raw_file": "a", "h_samples": [1, 2], "lanes": [[-2, 5]]}"#;
+        let e = parse_tusimple(&format!("{good}\n{{\"raw_file\": 3"), "l.json").unwrap_err();
+        assert_eq!(e.line, 2, "{e}");
+        assert!(e.to_string().starts_with("l.json:2:"), "{e}");
+        let e = parse_tusimple(
+            r#"{"raw_file": "a", "h_samples": [1, 2], "lanes": [[5]]}"#,
+            "m.json",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("1 columns for 2"), "{e}");
+        let f = parse_tusimple(good, "g").unwrap();
+        assert_eq!(f[0].lines, vec![vec![(5.0, 2.0)]]);
+    }
+}

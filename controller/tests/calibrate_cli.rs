@@ -1,0 +1,101 @@
+//! `vpt calibrate` on the CULane sequence's tuning frames (00000-01320), with residuals on
+//! its validation frames (01350-02670), and its located errors.
+
+use std::process::Command;
+
+use lane_vision::camera::Camera;
+
+fn vpt(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_vpt"))
+        .current_dir("..")
+        .args(args)
+        .output()
+        .expect("vpt runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The `spread X m` figure of the report line starting with `prefix`.
+fn spread(report: &str, prefix: &str) -> f64 {
+    let line = report
+        .lines()
+        .find(|l| l.trim_start().starts_with(prefix))
+        .unwrap_or_else(|| panic!("no `{prefix}` line in\n{report}"));
+    let after = line.split("spread").nth(1).expect("spread");
+    after
+        .split_whitespace()
+        .next()
+        .expect("number")
+        .parse()
+        .expect("a number")
+}
+
+#[test]
+fn calibrate_fits_the_culane_tuning_frames_and_the_lane_keeps_its_width() {
+    let dir = std::env::temp_dir().join(format!("vpt-calibrate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let ron = dir.join("culane-fitted.ron");
+    let (code, out, err) = vpt(&[
+        "calibrate",
+        "testdata/lanes/culane-seq",
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--tune",
+        "00000..01320",
+        "--validate",
+        "01350..02670",
+        "--lane-width-m",
+        "3.75",
+        "--out",
+        ron.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    let text = std::fs::read_to_string(&ron).expect("written");
+    let cam = Camera::from_ron(&text, "culane-fitted.ron").expect("loads");
+    assert!(cam.masked(800.0, 580.0), "the hood mask is kept");
+    // Measured: the shipped camera's ego lane narrows 0.53 m (tune) / 0.57 m (validate)
+    // between 10 and 30 m; the fitted one 0.04 m / 0.01 m.
+    let before_tune = spread(&out, "tune, lane-vision/cameras/culane.ron");
+    let after_tune = spread(&out, "tune, fitted");
+    let before_val = spread(&out, "validate, lane-vision/cameras/culane.ron");
+    let after_val = spread(&out, "validate, fitted");
+    assert!(before_tune > 0.4 && before_val > 0.4, "{out}");
+    assert!(after_tune < 0.1, "{out}");
+    assert!(after_val < 0.1, "{out}");
+    assert!(after_val < before_val / 4.0, "{out}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn calibrate_names_the_bad_label_by_file_line_and_column() {
+    let dir = std::env::temp_dir().join(format!("vpt-calibrate-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(
+        dir.join("00000.lines.txt"),
+        "10 580 20 500 30 400\n10 580 2O 500\n",
+    )
+    .expect("write");
+    let (code, out, err) = vpt(&[
+        "calibrate",
+        dir.to_str().expect("utf-8"),
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+    ]);
+    assert_ne!(code, Some(0), "{out}");
+    assert!(err.contains("00000.lines.txt:2:8:"), "{err}");
+    assert!(err.contains("`2O`"), "{err}");
+    let (code, _, err) = vpt(&[
+        "calibrate",
+        "testdata/lanes/culane-seq",
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--tune",
+        "99990..99999",
+    ]);
+    assert_ne!(code, Some(0));
+    assert!(err.contains("no labelled frames"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

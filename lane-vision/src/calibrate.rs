@@ -23,6 +23,9 @@
 
 use crate::camera::{Camera, CameraConfig, CameraError, HomographyCamera, MountedCamera};
 
+/// An image point `(u, v)`, pixels.
+pub type Point = (f64, f64);
+
 /// One labelled frame: its name (file stem or TuSimple `raw_file`) and its lane lines, each
 /// a polyline of `(u, v)` image points, pixels.
 #[derive(Debug, Clone, PartialEq)]
@@ -144,7 +147,7 @@ pub fn fit_near_line(points: &[(f64, f64)]) -> Option<ImageLine> {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &(_, v)| {
             (lo.min(v), hi.max(v))
         });
-    if !(vmax - vmin > 1.0) {
+    if vmax - vmin <= 1.0 || vmax.is_nan() || vmin.is_nan() {
         return None;
     }
     let cut = vmax - NEAR_FRACTION * (vmax - vmin);
@@ -295,11 +298,7 @@ impl Residuals {
 pub const RESIDUAL_DISTANCES_M: [f64; 5] = [10.0, 15.0, 20.0, 25.0, 30.0];
 
 /// The ego lines of a frame as labelled polylines (not their straight fits).
-fn ego_labels<'a>(
-    frame: &'a LabelledFrame,
-    w: u32,
-    h: u32,
-) -> Option<(&'a [(f64, f64)], &'a [(f64, f64)])> {
+fn ego_labels(frame: &LabelledFrame, w: u32, h: u32) -> Option<(&[Point], &[Point])> {
     let fits: Vec<(usize, ImageLine)> = frame
         .lines
         .iter()

@@ -143,7 +143,7 @@ pub fn in_set(name: &str, set: &str) -> bool {
 }
 
 fn residual_lines(title: &str, r: &Residuals, s: &mut String) {
-    let _ = write!(s, "  {title:<28}");
+    let _ = write!(s, "  {title:<44}");
     for (_, w, _) in &r.width_at_m {
         let _ = write!(s, " {w:>6.3}");
     }
@@ -287,9 +287,9 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
         "pitch {:.3} deg, yaw {:.3} deg (> 0 right), height {:.3} m (lane width {} m)",
         fit.pitch_deg, fit.yaw_deg, fit.height_m, o.lane_width_m
     );
-    let _ = write!(s, "ego lane width (m) at");
+    let _ = write!(s, "{:<44}", "ego lane width (m) at");
     for d in lane_vision::calibrate::RESIDUAL_DISTANCES_M {
-        let _ = write!(s, " {d:>4.0} m ");
+        let _ = write!(s, " {:>6}", format!("{d:.0} m"));
     }
     let _ = writeln!(s);
     let range = settings.width_range_m;

@@ -182,6 +182,10 @@ pub struct ExperimentFile {
     pub vehicle: PathBuf,
     /// The experiments, in order.
     pub experiments: Vec<Experiment>,
+    /// Also print the steering fluctuation table ([`fluctuation_table`]) after the Table 2
+    /// one (the paper's first claim, `claims.ron`).
+    #[serde(default)]
+    pub fluctuation_table: bool,
 }
 
 fn read(path: &Path) -> Result<String, String> {
@@ -528,6 +532,8 @@ impl SimRun {
             "lost_frames": self.lost_frames,
             "decode_errors": self.decode_errors,
             "steer_fluctuation_deg": s.steer_fluctuation_deg,
+            "steer_change_rms_deg": s.steer_change_rms_deg,
+            "steer_second_diff_rms_deg": s.steer_second_diff_rms_deg,
             "tightest_radius_m": num(s.tightest_radius_m),
             "frames": s.frames,
             "time_ms": {"median": self.time_ms.0, "p99": self.time_ms.1, "max": self.time_ms.2},
@@ -583,6 +589,37 @@ pub fn table(runs: &[(SimRun, Option<PaperFigures>)]) -> String {
             pr,
             pc,
             pt
+        ));
+    }
+    s
+}
+
+/// The steering fluctuation table of the paper's first claim ("fuzzy control makes the
+/// fluctuation of steering angle smaller"): per run, the midpoint's max and RMS error, and the
+/// three fluctuation measures of [`park_sim::metrics::Summary`] — the standard deviation and
+/// the RMS of the frame-to-frame change of the command, and the RMS of its second difference
+/// (its high-frequency energy), all in degrees.
+#[must_use]
+pub fn fluctuation_table(runs: &[(SimRun, Option<PaperFigures>)]) -> String {
+    let mut s = format!(
+        "{:<14} {:<9} | {:>8} {:>8} | {:>9} {:>9} {:>9}\n",
+        "name", "controller", "mid max", "mid RMS", "std dc", "RMS dc", "RMS d2c"
+    );
+    s.push_str(&format!(
+        "{:<14} {:<9} | {:>8} {:>8} | {:>9} {:>9} {:>9}\n",
+        "", "", "(m)", "(m)", "(deg)", "(deg)", "(deg)"
+    ));
+    for (r, _) in runs {
+        let m = &r.summary;
+        s.push_str(&format!(
+            "{:<14} {:<9} | {:>8.3} {:>8.3} | {:>9.4} {:>9.4} {:>9.4}\n",
+            r.name,
+            r.controller,
+            m.mid_max_m,
+            m.mid_rms_m,
+            m.steer_fluctuation_deg,
+            m.steer_change_rms_deg,
+            m.steer_second_diff_rms_deg
         ));
     }
     s

@@ -631,6 +631,58 @@ fn experiment_names_that_would_overwrite_outputs_are_refused() {
     }
 }
 
+/// The claims file (issue 17 item 2) loads, asks for the fluctuation table, runs SE-FC and every
+/// SE-NFC reading on the SE scenario, and each SE-NFC reading is a crisp PID with SE-FC's gains.
+#[cfg(feature = "sim")]
+#[test]
+fn the_claims_experiments_file_loads_with_each_se_nfc_reading() {
+    use controller::plugins::ControllerConfig;
+    let f = controller::sim::ExperimentFile::load(Path::new("experiments/claims.ron"))
+        .expect("claims.ron is valid");
+    assert!(f.fluctuation_table);
+    let table2 = controller::sim::ExperimentFile::load(Path::new("experiments/table2.ron"))
+        .expect("table2.ron");
+    assert!(!table2.fluctuation_table);
+    let names: Vec<&str> = f.experiments.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "SE-FC",
+            "SE-NFC-lin",
+            "SE-NFC-eod",
+            "SE-NFC-sum",
+            "SE-NFC-sumrad"
+        ]
+    );
+    let fc = match controller::sim::load_controller(&f.experiments[0].controller).expect("fc") {
+        ControllerConfig::FuzzyPid(c) => c.pid,
+        other => panic!("SE-FC is {other:?}"),
+    };
+    let mut weights = Vec::new();
+    for e in &f.experiments {
+        assert!(
+            e.scenario.ends_with("park-sim/scenarios/se.ron"),
+            "{}",
+            e.name
+        );
+        if e.name == "SE-FC" {
+            continue;
+        }
+        match controller::sim::load_controller(&e.controller).expect(&e.name) {
+            ControllerConfig::Pid(c) => {
+                assert_eq!(c.pid, fc, "{}: the PID of SE-FC", e.name);
+                weights.push((c.eod_weight_per_m, c.eoa_weight_per_deg));
+            }
+            other => panic!("{} is {other:?}", e.name),
+        }
+    }
+    let rad = 1f64.to_radians();
+    assert_eq!(
+        weights,
+        [(0.5 / 0.35, 0.5 / 20.0), (1.0, 0.0), (1.0, 1.0), (1.0, rad)]
+    );
+}
+
 #[test]
 fn a_reload_without_coverage_is_refused_by_the_watcher() {
     let dir = temp_dir("reload-coverage");

@@ -75,6 +75,19 @@ pub struct Summary {
     pub max_corner_m: f64,
     /// Standard deviation of the frame-to-frame change of the commanded angle, degrees.
     pub steer_fluctuation_deg: f64,
+    /// RMS of the frame-to-frame change of the commanded angle, degrees per frame:
+    /// `sqrt(mean((c[k] - c[k-1])^2))` over the run's `n - 1` changes (0 with fewer than two
+    /// frames). Unlike [`Summary::steer_fluctuation_deg`] it keeps the mean change, so a
+    /// steady ramp counts; it is the fluctuation measure of the paper's first claim (README,
+    /// docs/simulator.md).
+    pub steer_change_rms_deg: f64,
+    /// The high-frequency energy of the command: RMS of its second difference,
+    /// `sqrt(mean((c[k+1] - 2 c[k] + c[k-1])^2))` over the run's `n - 2` interior frames,
+    /// degrees per frame squared (0 with fewer than three frames). The second difference is a
+    /// high-pass filter with gain `4 sin^2(pi f / rate)`: 0 at a constant or a ramp, 4 at the
+    /// Nyquist frequency (10 Hz at 20 Hz), below 0.1 under 1 Hz at 20 Hz — so it weighs the
+    /// frame-to-frame zig-zag and not the slow steering a curve needs.
+    pub steer_second_diff_rms_deg: f64,
     /// The tightest radius driven over any 1 s, metres.
     pub tightest_radius_m: f64,
     /// Frames.
@@ -116,6 +129,14 @@ impl Metrics {
         } else {
             0.0
         };
+        let rms_of = |v: &[f64]| {
+            if v.is_empty() {
+                0.0
+            } else {
+                (v.iter().map(|d| d * d).sum::<f64>() / v.len() as f64).sqrt()
+            }
+        };
+        let second: Vec<f64> = diffs.windows(2).map(|w| w[1] - w[0]).collect();
         let window = (rate_hz.round() as usize).max(1);
         let mut tightest = f64::INFINITY;
         // Saturating: an infinite rate makes a window of `usize::MAX` frames.
@@ -136,6 +157,8 @@ impl Metrics {
             left_road_at_s: self.left_road_at_s,
             max_corner_m: self.max_corner_m,
             steer_fluctuation_deg: fluct,
+            steer_change_rms_deg: rms_of(&diffs),
+            steer_second_diff_rms_deg: rms_of(&second),
             tightest_radius_m: tightest,
             frames: self.samples.len(),
         }
@@ -165,7 +188,58 @@ mod tests {
         assert!((s.max_corner_m - 1.9).abs() < 1e-12);
         // Diffs +1, -1, +1: mean 1/3, sample std sqrt(4/3).
         assert!((s.steer_fluctuation_deg - (4.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        // Changes +1, -1, +1: RMS 1. Second differences -2, +2: RMS 2.
+        assert!((s.steer_change_rms_deg - 1.0).abs() < 1e-12);
+        assert!((s.steer_second_diff_rms_deg - 2.0).abs() < 1e-12);
         // 9 deg per 1 m: radius 1 / (9 deg in rad).
         assert!((s.tightest_radius_m - 1.0 / 9f64.to_radians()).abs() < 1e-9);
+    }
+
+    fn commands(c: &[f64]) -> Summary {
+        let mut m = Metrics::default();
+        for &c in c {
+            m.frame(Sample {
+                command_deg: c,
+                ..Sample::default()
+            });
+        }
+        m.summary(20.0, 1.0)
+    }
+
+    #[test]
+    fn fluctuation_measures_on_synthetic_commands() {
+        // A ramp of 0.5 deg a frame: every change is 0.5 (RMS 0.5, standard deviation 0), no
+        // second difference.
+        let ramp: Vec<f64> = (0..50).map(|k| 0.5 * f64::from(k)).collect();
+        let s = commands(&ramp);
+        assert!((s.steer_change_rms_deg - 0.5).abs() < 1e-12);
+        assert!(s.steer_fluctuation_deg.abs() < 1e-12);
+        assert!(s.steer_second_diff_rms_deg.abs() < 1e-9);
+        // A Nyquist zig-zag of amplitude a: changes +-2a, second differences +-4a.
+        let a = 0.3;
+        let zig: Vec<f64> = (0..40).map(|k| if k % 2 == 0 { a } else { -a }).collect();
+        let s = commands(&zig);
+        assert!((s.steer_change_rms_deg - 2.0 * a).abs() < 1e-12);
+        assert!((s.steer_second_diff_rms_deg - 4.0 * a).abs() < 1e-12);
+        // A slow sine (0.25 Hz at 20 Hz) of the same amplitude: the second difference's gain
+        // 4 sin^2(pi f / rate) = 4 sin^2(pi / 80) ~ 0.0062, so its RMS is ~0.0062 a / sqrt 2.
+        let slow: Vec<f64> = (0..800)
+            .map(|k| a * (2.0 * std::f64::consts::PI * 0.25 * f64::from(k) / 20.0).sin())
+            .collect();
+        let s = commands(&slow);
+        let gain = 4.0 * (std::f64::consts::PI / 80.0).sin().powi(2);
+        assert!((s.steer_second_diff_rms_deg - gain * a / 2f64.sqrt()).abs() < 1e-3 * a);
+        assert!(s.steer_second_diff_rms_deg < 0.01 * commands(&zig).steer_second_diff_rms_deg);
+        // Fewer than two or three frames: 0, not NaN.
+        let s = commands(&[1.0]);
+        assert_eq!(
+            (s.steer_change_rms_deg, s.steer_second_diff_rms_deg),
+            (0.0, 0.0)
+        );
+        let s = commands(&[1.0, 2.0]);
+        assert_eq!(
+            (s.steer_change_rms_deg, s.steer_second_diff_rms_deg),
+            (1.0, 0.0)
+        );
     }
 }

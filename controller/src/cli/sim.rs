@@ -117,6 +117,7 @@ fn write_outputs(
     groups: &[Vec<usize>],
     dir: &Path,
     json: Option<&Path>,
+    fluctuation: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
@@ -152,6 +153,16 @@ fn write_outputs(
     }
     let table_file = dir.join("table.txt");
     std::fs::write(&table_file, &table).map_err(io(&table_file))?;
+    if fluctuation {
+        let table = sim::fluctuation_table(runs);
+        writeln!(
+            out,
+            "steering fluctuation (the paper's first claim):\n{table}"
+        )
+        .map_err(io(Path::new("stdout")))?;
+        let file = dir.join("fluctuation.txt");
+        std::fs::write(&file, &table).map_err(io(&file))?;
+    }
     if let Some(path) = json {
         let mut text = String::new();
         for (r, p) in runs {
@@ -172,6 +183,7 @@ fn finish(
     groups: &[Vec<usize>],
     args: &SimRunArgs,
     default_dir: &str,
+    fluctuation: bool,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let dir = args
@@ -188,7 +200,7 @@ fn finish(
         args.ideal_perception,
         args.record.as_deref(),
     )?;
-    write_outputs(&runs, groups, &dir, args.json.as_deref(), out)?;
+    write_outputs(&runs, groups, &dir, args.json.as_deref(), fluctuation, out)?;
     for (r, _) in &runs {
         if let Some(line) = &r.recorded {
             writeln!(out, "{}: {line}", r.name).map_err(Error::stdio)?;
@@ -256,7 +268,15 @@ pub fn experiments(
         }
     }
     groups.retain(|g| g.len() > 1);
-    finish(&f.vehicle, list, &groups, args, "out/experiments", out)
+    finish(
+        &f.vehicle,
+        list,
+        &groups,
+        args,
+        "out/experiments",
+        f.fluctuation_table,
+        out,
+    )
 }
 
 /// `vpt sim`: one scenario with one controller, or a sweep of one parameter.
@@ -308,7 +328,7 @@ pub fn sim(
     } else {
         Vec::new()
     };
-    finish(vehicle, list, &groups, args, "out/sim", out)
+    finish(vehicle, list, &groups, args, "out/sim", false, out)
 }
 
 /// The scenario and controller with one parameter set.

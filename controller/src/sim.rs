@@ -602,17 +602,17 @@ pub fn table(runs: &[(SimRun, Option<PaperFigures>)]) -> String {
 #[must_use]
 pub fn fluctuation_table(runs: &[(SimRun, Option<PaperFigures>)]) -> String {
     let mut s = format!(
-        "{:<14} {:<9} | {:>8} {:>8} | {:>9} {:>9} {:>9}\n",
+        "{:<14} {:<10} | {:>8} {:>8} | {:>9} {:>9} {:>9}\n",
         "name", "controller", "mid max", "mid RMS", "std dc", "RMS dc", "RMS d2c"
     );
     s.push_str(&format!(
-        "{:<14} {:<9} | {:>8} {:>8} | {:>9} {:>9} {:>9}\n",
+        "{:<14} {:<10} | {:>8} {:>8} | {:>9} {:>9} {:>9}\n",
         "", "", "(m)", "(m)", "(deg)", "(deg)", "(deg)"
     ));
     for (r, _) in runs {
         let m = &r.summary;
         s.push_str(&format!(
-            "{:<14} {:<9} | {:>8.3} {:>8.3} | {:>9.4} {:>9.4} {:>9.4}\n",
+            "{:<14} {:<10} | {:>8.3} {:>8.3} | {:>9.4} {:>9.4} {:>9.4}\n",
             r.name,
             r.controller,
             m.mid_max_m,

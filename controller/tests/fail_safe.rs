@@ -237,6 +237,16 @@ fn vehicle_values_are_validated_with_their_position() {
         ("rate_hz: 20.0", "rate_hz: -5.0", "loop.rate_hz"),
         ("speed_mps: 2.78", "speed_mps: NaN", "loop.speed_mps"),
         (
+            "speed_mps: 2.78",
+            "speed_mps: 2.78, min_confidence: 1.5",
+            "loop.min_confidence",
+        ),
+        (
+            "speed_mps: 2.78",
+            "speed_mps: 2.78, min_confidence: NaN",
+            "loop.min_confidence",
+        ),
+        (
             "max_road_wheel_deg: 35.0",
             "max_road_wheel_deg: -35.0",
             "steering.max_road_wheel_deg",

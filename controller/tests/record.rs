@@ -338,3 +338,34 @@ fn a_simulated_run_records_and_its_frames_replay_on_the_vehicle_loop() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(can_frames(&base.join("replay.log")).len(), frames + 1);
 }
+
+#[test]
+fn a_broken_camera_sidecar_is_a_located_error_not_a_guess() {
+    let base = temp_dir("bad-sidecar");
+    let frames = base.join("frames");
+    synth(&frames, SHUTTLE, 2, 0.3);
+    let sidecar = frames.join("camera.ron");
+    let text = std::fs::read_to_string(&sidecar).expect("camera.ron");
+    std::fs::write(&sidecar, text.replace("pitch_deg: 30.0", "pitch_deg: NaN")).expect("writes");
+    for args in [
+        vec!["frames", s(&frames), "--out", s(&base.join("out"))],
+        vec![
+            "run",
+            "--config",
+            CONFIG,
+            "--frames",
+            s(&frames),
+            "--log",
+            s(&base.join("x.log")),
+            "--fast",
+        ],
+    ] {
+        let o = vpt(&args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            e.contains(&format!("{}:", sidecar.display())) && e.contains("pitch_deg"),
+            "{args:?}: {e}"
+        );
+    }
+}

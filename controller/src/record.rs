@@ -278,7 +278,7 @@ fn num(v: Option<f64>) -> String {
 }
 
 /// A finite number for JSON (NaN and infinities have no JSON form), else null.
-fn json_num(v: f64) -> serde_json::Value {
+pub(crate) fn json_num(v: f64) -> serde_json::Value {
     serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
 }
 

@@ -5,6 +5,7 @@ use std::io::{BufRead, Write};
 use std::path::Path;
 use std::process::ExitCode;
 
+use crate::record::json_num;
 use fuzzy_engine::formats::{self, Format, Import};
 use fuzzy_engine::surface::fmt_num;
 use fuzzy_engine::{
@@ -733,11 +734,6 @@ fn surface_csv(s: &Surface) -> String {
         }
     }
     text
-}
-
-/// A finite number as JSON, else null (no rule fired).
-fn json_num(v: f64) -> serde_json::Value {
-    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
 }
 
 /// A surface as JSON: `{output, x: {name, values}, y: {name, values} | null, values: [[...]]}`

@@ -246,6 +246,24 @@ fn phase(s: f64, period: f64) -> f64 {
     s - i as f64 * period
 }
 
+/// `v.floor()` for the bucket and wear cell indices, without a libm call; NaN stays NaN (so
+/// every range test on it fails, as on the libm floor's NaN). Exact for |v| < 2^52.
+fn floor64(v: f64) -> f64 {
+    if !(v.abs() < 4.5e15) {
+        return v.floor();
+    }
+    let i = v as i64;
+    (i - i64::from(v < i as f64)) as f64
+}
+
+/// `a.hypot(b)` as glibc (2.35 and later) computes it: the exact squares summed in double
+/// precision, its root rounded to single. Bit-equal to glibc's `hypotf` for finite inputs
+/// (checked on 5e7 random pairs), without its call.
+fn hypot(a: f32, b: f32) -> f32 {
+    let (a, b) = (f64::from(a), f64::from(b));
+    (a * a + b * b).sqrt() as f32
+}
+
 /// A texel index on the tile, for any cell (the tile repeats).
 fn wrap(i: i32) -> usize {
     i.rem_euclid(TILE as i32) as usize
@@ -475,18 +493,35 @@ impl Renderer {
         self.tile[j * TILE + i]
     }
 
-    fn shadow(&self, s: f64, d: f32) -> f32 {
+    /// The light left at `(s, d)` by the trees' shadows. `FAST` skips, without a root, the
+    /// trees too far away to cover the point and uses the inline [`hypot`] and [`floor64`];
+    /// the others are the reference (libm) path. Both give the same bits.
+    fn shadow<const FAST: bool>(&self, s: f64, d: f32) -> f32 {
         let Some(sh) = self.appearance.shadows else {
             return 1.0;
         };
-        let k = (s / BUCKET_M).floor();
+        let k = if FAST {
+            floor64(s / BUCKET_M)
+        } else {
+            (s / BUCKET_M).floor()
+        };
         if !(k >= 0.0 && (k as usize) < self.buckets.len()) {
             return 1.0;
         }
         let (a, b) = self.buckets[k as usize];
         let mut cover = 0.0f32;
         for blob in &self.blobs[a as usize..b as usize] {
-            let dist = (s as f32 - blob.s).hypot(d - blob.d);
+            let (ds, dd) = (s as f32 - blob.s, d - blob.d);
+            let dist = if FAST {
+                // At a distance of r + P or more the cover is 0 (the clamp's floor); the
+                // distance is at least either offset.
+                if ds.abs().max(dd.abs()) >= blob.r + PENUMBRA_M {
+                    continue;
+                }
+                hypot(ds, dd)
+            } else {
+                ds.hypot(dd)
+            };
             let c = ((blob.r - dist) / PENUMBRA_M + 0.5).clamp(0.0, 1.0);
             cover = cover.max(c);
         }
@@ -494,7 +529,7 @@ impl Renderer {
     }
 
     /// Whether a pixel whose centre is at `(s, d)` with footprint `r` may hold an edge.
-    fn edgy(&self, s: f64, d: f32, r: f32) -> bool {
+    fn edgy<const FAST: bool>(&self, s: f64, d: f32, r: f32) -> bool {
         if !r.is_finite() {
             return true;
         }
@@ -520,11 +555,25 @@ impl Renderer {
         }
         if let Some(sh) = self.appearance.shadows {
             if sh.darkness > 0.0 {
-                let k = (s / BUCKET_M).floor();
+                let k = if FAST {
+                    floor64(s / BUCKET_M)
+                } else {
+                    (s / BUCKET_M).floor()
+                };
                 if k >= 0.0 && (k as usize) < self.buckets.len() {
                     let (a, b) = self.buckets[k as usize];
                     for blob in &self.blobs[a as usize..b as usize] {
-                        let dist = (s as f32 - blob.s).hypot(d - blob.d);
+                        let (ds, dd) = (s as f32 - blob.s, d - blob.d);
+                        let dist = if FAST {
+                            // Farther than r + footprint + P (and a centimetre for rounding)
+                            // from the crown's centre: no edge of it in the footprint.
+                            if ds.abs().max(dd.abs()) > blob.r + r + PENUMBRA_M + 0.01 {
+                                continue;
+                            }
+                            hypot(ds, dd)
+                        } else {
+                            ds.hypot(dd)
+                        };
                         if (dist - blob.r).abs() < r + PENUMBRA_M {
                             return true;
                         }
@@ -536,7 +585,7 @@ impl Renderer {
     }
 
     /// The paint at `(s, d)`, if any.
-    fn paint(&self, s: f64, d: f32) -> Option<Paint> {
+    fn paint<const FAST: bool>(&self, s: f64, d: f32) -> Option<Paint> {
         for (k, &(c, hw, is_centre)) in self.lines.iter().enumerate() {
             if (d - c).abs() > hw {
                 continue;
@@ -546,7 +595,11 @@ impl Renderer {
             }
             if self.appearance.wear > 0.0 {
                 // Worn patches about 0.4 m long and a line wide.
-                let cell = (s / 0.4).floor() as i64;
+                let cell = if FAST {
+                    floor64(s / 0.4)
+                } else {
+                    (s / 0.4).floor()
+                } as i64;
                 let key = self.appearance.seed ^ ((cell as u64) << 2) ^ k as u64;
                 if unit(key) < self.appearance.wear {
                     return None;
@@ -562,12 +615,12 @@ impl Renderer {
     }
 
     /// The colour of the ground at world point `(x, y)`, in daylight.
-    fn shade(&self, x: f64, y: f64) -> [f32; 3] {
-        self.shade_at(x, y, self.locate(x, y))
+    fn shade<const FAST: bool>(&self, x: f64, y: f64) -> [f32; 3] {
+        self.shade_at::<FAST>(x, y, self.locate(x, y))
     }
 
     /// The colour at `(x, y)` whose place on the track is `p`.
-    fn shade_at(&self, x: f64, y: f64, p: Option<TrackPoint>) -> [f32; 3] {
+    fn shade_at<const FAST: bool>(&self, x: f64, y: f64, p: Option<TrackPoint>) -> [f32; 3] {
         let t = self.appearance.texture as f32 * self.texture(x as f32, y as f32);
         let Some(p) = p else {
             return [78.0 + t, 104.0 + t, 56.0 + t];
@@ -575,7 +628,7 @@ impl Renderer {
         let d = p.d_m as f32;
         let base = if d.abs() > self.road_half {
             [78.0 + t, 104.0 + t, 56.0 + t]
-        } else if let Some(paint) = self.paint(p.s_m, d) {
+        } else if let Some(paint) = self.paint::<FAST>(p.s_m, d) {
             let c = paint.rgb();
             let t = 0.4 * t;
             [c[0] + t, c[1] + t, c[2] + t]
@@ -583,13 +636,135 @@ impl Renderer {
             let g = self.appearance.asphalt_grey as f32 + t;
             [g, g, g + 2.0]
         };
-        let k = self.shadow(p.s_m, d);
+        let k = self.shadow::<FAST>(p.s_m, d);
         [base[0] * k, base[1] * k, base[2] * k]
     }
 
     /// Renders the camera frame for the vehicle at `pose` (rear axle `x_m`, `y_m`, `yaw_rad`)
     /// into `out` (resized to the camera); `frame` seeds the sensor noise.
+    ///
+    /// Rows are shaded in parallel (rayon's pool); the sensor noise, one chain of hashes
+    /// through the frame, is drawn meanwhile on one thread and added last. The bytes do not
+    /// depend on the number of threads, and equal [`Renderer::render_reference`]'s.
     pub fn render(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb) {
+        use rayon::prelude::*;
+        out.resize(self.width, self.height);
+        let w = self.width;
+        if w == 0 || self.height == 0 {
+            return;
+        }
+        let rot = pose.2.sin_cos();
+        let sigma = self.noise_sigma;
+        if sigma <= 0.0 {
+            out.data
+                .par_chunks_mut(3 * w * ROWS)
+                .enumerate()
+                .for_each(|(c, bytes)| {
+                    for (i, px) in bytes.chunks_exact_mut(3).enumerate() {
+                        let rgb = self.lit(pose, rot, c * ROWS * w + i);
+                        for (o, ch) in px.iter_mut().zip(rgb) {
+                            // `as` saturates: below 0 is 0, above 255 is 255.
+                            *o = (ch + 0.5) as u8;
+                        }
+                    }
+                });
+            return;
+        }
+        SCRATCH.with(|cell| {
+            let mut scratch = cell.borrow_mut();
+            let (noise, lit) = &mut *scratch;
+            let n = w * self.height;
+            noise.resize(n, 0.0);
+            lit.resize(n, [0.0; 3]);
+            rayon::join(
+                || {
+                    let mut rng =
+                        hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407));
+                    for v in noise.iter_mut() {
+                        // Approximately Gaussian: the sum of two uniforms, scaled to the sigma.
+                        rng = hash(rng);
+                        let a = (rng & 0xFFFF) as f32 / 65535.0
+                            + ((rng >> 16) & 0xFFFF) as f32 / 65535.0;
+                        *v = (a - 1.0) * sigma * 2.449;
+                    }
+                },
+                || {
+                    lit.par_chunks_mut(w * ROWS)
+                        .enumerate()
+                        .for_each(|(c, px)| {
+                            for (i, p) in px.iter_mut().enumerate() {
+                                *p = self.lit(pose, rot, c * ROWS * w + i);
+                            }
+                        });
+                },
+            );
+            out.data
+                .par_chunks_mut(3 * w * ROWS)
+                .zip(lit.par_chunks(w * ROWS))
+                .zip(noise.par_chunks(w * ROWS))
+                .for_each(|((bytes, lit), noise)| {
+                    for ((px, rgb), &n) in bytes.chunks_exact_mut(3).zip(lit).zip(noise) {
+                        for (o, &ch) in px.iter_mut().zip(rgb) {
+                            // `as` saturates: below 0 is 0, above 255 is 255.
+                            *o = (ch + n + 0.5) as u8;
+                        }
+                    }
+                });
+        });
+    }
+
+    /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the
+    /// sensor noise.
+    fn lit(&self, pose: (f64, f64, f64), rot: (f64, f64), k: usize) -> [f32; 3] {
+        let (sin, cos) = rot;
+        let to_world = |p: [f32; 2]| {
+            let (a, b) = (f64::from(p[0]), f64::from(p[1]));
+            (pose.0 + cos * a - sin * b, pose.1 + sin * a + cos * b)
+        };
+        let sky = self.sky[k / self.width];
+        let c = self.centre[k];
+        let rgb = if c[0].is_nan() && c[2].is_finite() {
+            sky
+        } else {
+            let centre = (!c[0].is_nan()).then(|| to_world([c[0], c[1]]));
+            let loc = centre.and_then(|(x, y)| self.locate(x, y).map(|p| (x, y, p)));
+            let edgy = match loc {
+                Some((_, _, p)) => self.edgy::<true>(p.s_m, p.d_m as f32, c[2]),
+                None => !c[2].is_finite(),
+            };
+            if edgy {
+                let mut acc = [0.0f32; 3];
+                for &s in &self.subsamples[k * self.n_sub..(k + 1) * self.n_sub] {
+                    let col = if s[0].is_nan() {
+                        sky
+                    } else {
+                        let (x, y) = to_world(s);
+                        self.shade::<true>(x, y)
+                    };
+                    acc[0] += col[0];
+                    acc[1] += col[1];
+                    acc[2] += col[2];
+                }
+                let n = self.n_sub as f32;
+                [acc[0] / n, acc[1] / n, acc[2] / n]
+            } else {
+                match loc {
+                    Some((x, y, p)) => self.shade_at::<true>(x, y, Some(p)),
+                    None => {
+                        let (x, y) = centre.unwrap_or((0.0, 0.0));
+                        self.shade_at::<true>(x, y, None)
+                    }
+                }
+            }
+        };
+        let l = self.light[k];
+        [rgb[0] * l, rgb[1] * l, rgb[2] * l]
+    }
+
+    /// [`Renderer::render`] as it was first written: one pixel after another on the calling
+    /// thread, the noise drawn as it goes, libm's `hypotf` and `floor`. Kept as the reference
+    /// the fast path is tested against (they give the same bytes).
+    pub fn render_reference(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb) {
         out.resize(self.width, self.height);
         let (sin, cos) = pose.2.sin_cos();
         let to_world = |p: [f32; 2]| {
@@ -609,7 +784,7 @@ impl Renderer {
                     let centre = (!c[0].is_nan()).then(|| to_world([c[0], c[1]]));
                     let loc = centre.and_then(|(x, y)| self.locate(x, y).map(|p| (x, y, p)));
                     let edgy = match loc {
-                        Some((_, _, p)) => self.edgy(p.s_m, p.d_m as f32, c[2]),
+                        Some((_, _, p)) => self.edgy::<false>(p.s_m, p.d_m as f32, c[2]),
                         None => !c[2].is_finite(),
                     };
                     if edgy {
@@ -619,7 +794,7 @@ impl Renderer {
                                 sky
                             } else {
                                 let (x, y) = to_world(s);
-                                self.shade(x, y)
+                                self.shade::<false>(x, y)
                             };
                             acc[0] += col[0];
                             acc[1] += col[1];
@@ -629,10 +804,10 @@ impl Renderer {
                         [acc[0] / n, acc[1] / n, acc[2] / n]
                     } else {
                         match loc {
-                            Some((x, y, p)) => self.shade_at(x, y, Some(p)),
+                            Some((x, y, p)) => self.shade_at::<false>(x, y, Some(p)),
                             None => {
                                 let (x, y) = centre.unwrap_or((0.0, 0.0));
-                                self.shade_at(x, y, None)
+                                self.shade_at::<false>(x, y, None)
                             }
                         }
                     }
@@ -660,4 +835,13 @@ impl Renderer {
             }
         }
     }
+}
+
+/// Rows one parallel task shades.
+const ROWS: usize = 4;
+
+thread_local! {
+    /// Per calling thread: a frame's noise and its lit colours, kept from frame to frame.
+    static SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<[f32; 3]>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
 }

@@ -134,3 +134,103 @@ fn appearances_out_of_range_are_refused() {
         assert!(e.starts_with("appearance:"), "{e}");
     }
 }
+
+/// Appearances that take every branch of the shading: day, tree shadows (dense, so that most
+/// frames hold crowns and their edges), night, a broken worn yellow centre line, no noise, 1x1
+/// and 3x3 supersampling.
+fn appearances() -> Vec<Appearance> {
+    let shadows = Some(Shadows {
+        per_100m: 40.0,
+        darkness: 0.6,
+    });
+    vec![
+        Appearance::default(),
+        Appearance {
+            shadows,
+            ..Appearance::default()
+        },
+        Appearance {
+            night: Some(Night::default()),
+            shadows,
+            ..Appearance::default()
+        },
+        Appearance {
+            centre_paint: park_sim::render::Paint::Yellow,
+            centre_dash_m: Some((1.0, 1.5)),
+            wear: 0.3,
+            noise_sigma: 0.0,
+            samples: 3,
+            ..Appearance::default()
+        },
+        Appearance {
+            samples: 1,
+            seed: 7,
+            ..Appearance::default()
+        },
+    ]
+}
+
+/// Poses on the 5 m turn's track: on the straight, in the turn, off the centre line, turned
+/// away from the road and beyond the track's end.
+fn poses(track: &Track) -> Vec<(f64, f64, f64)> {
+    let mut p: Vec<_> = [2.0, 18.0, 24.0, 30.0, 40.0]
+        .iter()
+        .map(|&s| track.pose_at(s))
+        .collect();
+    let (x, y, h) = track.pose_at(26.0);
+    p.push((x + 0.6, y - 0.4, h + 0.3));
+    p.push((x, y, h + 1.6));
+    p.push((80.0, 80.0, 0.5));
+    p
+}
+
+#[test]
+fn the_fast_renderer_draws_the_reference_bytes() {
+    let track = Track::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tracks/turn5.ron"
+    )))
+    .expect("track");
+    let (mut fast, mut reference) = (Rgb::default(), Rgb::default());
+    for (i, a) in appearances().iter().enumerate() {
+        let r = Renderer::new(&camera(), CAMERA_AHEAD_M, &track, a).expect("renderer");
+        for (j, &pose) in poses(&track).iter().enumerate() {
+            r.render(pose, j as u64, &mut fast);
+            r.render_reference(pose, j as u64, &mut reference);
+            assert_eq!(fast.width, reference.width);
+            let differ = fast
+                .data
+                .iter()
+                .zip(&reference.data)
+                .filter(|(a, b)| a != b)
+                .count();
+            assert_eq!(differ, 0, "appearance {i}, pose {j}: {differ} bytes differ");
+        }
+    }
+}
+
+#[test]
+fn a_frame_does_not_depend_on_the_number_of_threads() {
+    let track = Track::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tracks/turn5.ron"
+    )))
+    .expect("track");
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("pool")
+    };
+    let (one, two) = (pool(1), pool(2));
+    for a in &appearances()[1..3] {
+        let r = Renderer::new(&camera(), CAMERA_AHEAD_M, &track, a).expect("renderer");
+        for (j, &pose) in poses(&track).iter().enumerate() {
+            let (mut a1, mut a2) = (Rgb::default(), Rgb::default());
+            one.install(|| r.render(pose, j as u64, &mut a1));
+            two.install(|| r.render(pose, j as u64, &mut a2));
+            assert!(a1.data == a2.data, "pose {j}");
+            assert!(a1.data.iter().any(|&c| c > 0));
+        }
+    }
+}

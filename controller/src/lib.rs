@@ -17,10 +17,13 @@ pub mod plot;
 pub mod plugins;
 pub mod record;
 pub mod run;
+pub mod shard;
 pub mod sidecar;
 #[cfg(feature = "sim")]
 pub mod sim;
 pub mod steering;
 pub mod supervisor;
+#[cfg(feature = "sim")]
+pub mod tune;
 
 pub use error::{Error, Result};

@@ -19,6 +19,10 @@ const NOT_HERE: &[(&str, &str)] = &[
         "about a minute in release, many in a test build: .ci/run runs it on the release binary",
     ),
     (
+        "vpt tune controller/experiments/tune-set-v.ron",
+        "about 220 simulated runs, an hour on this machine: docs/simulator.md gives its command and figures; tests/tune_cli.rs runs a tiny tuning",
+    ),
+    (
         "vpt run --config controller/configs/vehicle.ron --device /dev/video0 --can can0",
         "needs a camera and a CAN bus: tests/can-vm/run.sh runs `vpt run --device /dev/video0 --can vcan0` in a QEMU guest",
     ),

@@ -7,6 +7,8 @@ pub mod rules;
 pub mod run;
 #[cfg(feature = "sim")]
 pub mod sim;
+#[cfg(feature = "sim")]
+pub mod tune;
 
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -231,6 +233,41 @@ pub enum Command {
         #[command(flatten)]
         run: SimRunArgs,
     },
+    /// Tune a controller's parameters (PID gains, look-ahead, membership peaks) by CMA-ES on
+    /// training scenarios, evaluate start and best on validation scenarios, write the tuned RON
+    /// files (see controller/experiments/tune-set-v.ron).
+    #[cfg(feature = "sim")]
+    Tune {
+        /// The tuning file.
+        file: PathBuf,
+        /// Where to write the tuned files, the report and every run's result (default:
+        /// out/tune/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at the same time (default: the cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only shard K of N of the next stage's runs and write them to --json.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<crate::shard::Shard>,
+        /// A folder of results already made (`*.jsonl`: `vpt merge` outputs, shard files).
+        #[arg(long, value_name = "DIR")]
+        cache: Option<PathBuf>,
+        /// With --shard: the file the shard's results go to.
+        #[arg(long, value_name = "FILE.jsonl")]
+        json: Option<PathBuf>,
+    },
+    /// Put the results of `--shard K/N` runs (a sweep's, a tuning stage's) back together: the
+    /// lines the unsharded run writes, in its order.
+    #[cfg(feature = "sim")]
+    Merge {
+        /// The shard files, every one of the N.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Where to write the merged lines (stdout when absent).
+        #[arg(long, short, value_name = "FILE.jsonl")]
+        output: Option<PathBuf>,
+    },
 }
 
 /// Outputs and options shared by `vpt experiments` and `vpt sim`.
@@ -254,6 +291,10 @@ pub struct SimRunArgs {
     /// `run.mcap`, as `vpt run --record`); `vpt run --frames DIR/NAME` replays its frames.
     #[arg(long, value_name = "DIR")]
     pub record: Option<PathBuf>,
+    /// Run only shard K of N of the runs (run i when i % N == K - 1) and write their results
+    /// to --json as a shard file for `vpt merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<crate::shard::Shard>,
 }
 
 /// Where a frame's description comes from (one of the two).
@@ -593,6 +634,27 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             &run,
             out,
         ),
+        #[cfg(feature = "sim")]
+        Command::Tune {
+            file,
+            out: dir,
+            jobs,
+            shard,
+            cache,
+            json,
+        } => tune::tune(
+            &file,
+            &tune::TuneOptions {
+                out: dir,
+                jobs,
+                shard,
+                cache,
+                json,
+            },
+            out,
+        ),
+        #[cfg(feature = "sim")]
+        Command::Merge { files, output } => tune::merge(&files, output.as_deref(), out),
     }
 }
 

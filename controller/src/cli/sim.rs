@@ -193,6 +193,17 @@ fn finish(
     let threads = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    // A shard runs its slice and writes it for `vpt merge` (crate::shard).
+    let total = jobs.len();
+    let (indices, jobs): (Vec<usize>, Vec<Job>) = match args.shard {
+        Some(s) => s.select(jobs).into_iter().unzip(),
+        None => ((0..total).collect(), jobs),
+    };
+    if args.shard.is_some() && args.json.is_none() {
+        return Err(usage(
+            "--shard writes its runs' results to --json FILE: name it",
+        ));
+    }
     let runs = run_all(
         vehicle,
         jobs,
@@ -200,6 +211,23 @@ fn finish(
         args.ideal_perception,
         args.record.as_deref(),
     )?;
+    if let (Some(shard), Some(json)) = (args.shard, &args.json) {
+        write_outputs(&runs, &[], &dir, None, fluctuation, out)?;
+        let lines: Vec<(usize, serde_json::Value)> = indices
+            .iter()
+            .zip(&runs)
+            .map(|(i, (r, p))| (*i, r.json(p.as_ref())))
+            .collect();
+        std::fs::write(json, shard.file("sweep", total, &lines)).map_err(io(json))?;
+        writeln!(
+            out,
+            "shard {shard}: {} of {total} runs into {}",
+            lines.len(),
+            json.display()
+        )
+        .map_err(Error::stdio)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     write_outputs(&runs, groups, &dir, args.json.as_deref(), fluctuation, out)?;
     for (r, _) in &runs {
         if let Some(line) = &r.recorded {

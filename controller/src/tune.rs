@@ -336,10 +336,12 @@ fn partition(terms: &[Term]) -> Result<(Vec<f64>, End), String> {
 fn build_terms(like: &[Term], steps: &[f64], end: End) -> Vec<Term> {
     let n = like.len();
     let m = n / 2;
-    let mut p = vec![0.0; m + 1];
-    for j in 1..=m {
-        p[j] = p[j - 1] + steps.get(j - 1).copied().unwrap_or(0.0);
-    }
+    let p: Vec<f64> = std::iter::once(0.0)
+        .chain((0..m).scan(0.0, |peak, j| {
+            *peak += steps.get(j).copied().unwrap_or(0.0);
+            Some(*peak)
+        }))
+        .collect();
     let positive = |j: usize| -> MembershipFunction {
         if j == 0 {
             MembershipFunction::Triangle {

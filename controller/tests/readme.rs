@@ -20,7 +20,7 @@ const NOT_HERE: &[(&str, &str)] = &[
     ),
     (
         "vpt tune controller/experiments/tune-set-v.ron",
-        "about 220 simulated runs, an hour on this machine: docs/simulator.md gives its command and figures; tests/tune_cli.rs runs a tiny tuning",
+        "about 200 simulated runs, an hour or more on this machine: docs/simulator.md gives its command and figures; tests/tune_cli.rs runs a tiny tuning",
     ),
     (
         "vpt run --config controller/configs/vehicle.ron --device /dev/video0 --can can0",

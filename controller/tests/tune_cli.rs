@@ -108,7 +108,12 @@ fn bad_tuning_files_are_located_errors() {
     let t = Tuning::load(&file);
     let _ = std::fs::remove_file(&file);
     let t = t.expect("the good file loads");
-    assert_eq!(t.start, vec![10.0, 14.0, 0.35, 0.35, 0.35]);
+    // SET-V's gains and park.ron's 0.35 m steps (the last one 1.05 - 0.7, to the last bit).
+    let want = [10.0, 14.0, 0.35, 0.35, 0.35];
+    assert_eq!(t.start.len(), want.len());
+    for (a, b) in t.start.iter().zip(want) {
+        assert!((a - b).abs() < 1e-12, "{:?}", t.start);
+    }
     // And the command says where the problem is, without panicking.
     let (ok, text) = vpt(&["tune", "tests/data/tune/no-such.ron"]);
     assert!(!ok && text.contains("no-such.ron"), "{text}");
@@ -190,8 +195,9 @@ fn a_tiny_tuning_is_the_same_with_one_thread_and_with_two_shards() {
         stages += 1;
         assert!(stages <= 5, "the tiny tuning has 4 stages");
     }
-    // start, 2 generations, validation of the best: 4 stages.
-    assert_eq!(stages, 4);
+    // The start, 2 generations, and the best point's validation unless the best is the start
+    // (whose validation ran with it).
+    assert!((3..=4).contains(&stages), "{stages} stages");
     let sharded = temp("sharded");
     let (ok, text) = vpt(&[
         "tune",

@@ -15,6 +15,7 @@
 //! forward, y left); a road-wheel angle > 0 turns left; a lateral offset > 0 is left of the
 //! driving direction.
 
+pub mod latency;
 pub mod metrics;
 pub mod render;
 pub mod scenario;

@@ -57,6 +57,22 @@ pub struct Scenario {
     /// Laps of a closed track.
     #[serde(default = "one")]
     pub laps: f64,
+    /// How far the camera that renders the scene is pitched below the camera the lane
+    /// pipeline believes in (the vehicle configuration's), degrees, > 0 looking further down
+    /// (the camera's own convention: pitch theta below the horizon). A camera pitched down
+    /// more than believed makes the pipeline place the ground farther away than it is, so
+    /// it overstates lateral offsets: |EOD| grows. The renderer's camera is the vehicle's with
+    /// `pitch_deg + camera_pitch_error_deg`; only a `Mounted` camera has a pitch to change.
+    /// 0 by default, at most [`MAX_PITCH_ERROR_DEG`] either way.
+    #[serde(default)]
+    pub camera_pitch_error_deg: f64,
+    /// Vision latency, seconds: the measurement the controller gets is that of a camera frame
+    /// this old. The simulated loop delays what the controller senses (the camera frame, and
+    /// the pose of a localization-based plugin) by [`Scenario::latency_frames`] whole
+    /// control periods; until that many frames exist, the run's first frame stands in. 0 by
+    /// default, at most [`MAX_VISION_LATENCY_S`].
+    #[serde(default)]
+    pub vision_latency_s: f64,
 }
 
 fn physics_step() -> f64 {
@@ -80,6 +96,35 @@ pub const MAX_LAPS: f64 = 100.0;
 pub const MAX_RUN_S: f64 = 3600.0;
 /// Longest control period [`Simulation::step`] takes, seconds.
 pub const MAX_PERIOD_S: f64 = 1.0;
+/// Largest camera pitch error a scenario may ask for, degrees either way: beyond it the
+/// shuttle camera sees sky or its own bumper.
+pub const MAX_PITCH_ERROR_DEG: f64 = 10.0;
+/// Longest vision latency a scenario may ask for, seconds.
+pub const MAX_VISION_LATENCY_S: f64 = 1.0;
+
+/// Checks the sensing errors a scenario (or a robustness condition) may add: a camera pitch
+/// error within [`MAX_PITCH_ERROR_DEG`] either way and a vision latency of 0 to
+/// [`MAX_VISION_LATENCY_S`]. Paths are the fields' own names (`vision_latency_s`).
+///
+/// # Errors
+/// The first value out of range, with its field.
+pub fn check_sensing_errors(
+    camera_pitch_error_deg: f64,
+    vision_latency_s: f64,
+) -> Result<(), Problem> {
+    within(
+        "camera_pitch_error_deg",
+        camera_pitch_error_deg,
+        -MAX_PITCH_ERROR_DEG,
+        MAX_PITCH_ERROR_DEG,
+    )?;
+    within(
+        "vision_latency_s",
+        vision_latency_s,
+        0.0,
+        MAX_VISION_LATENCY_S,
+    )
+}
 
 impl Scenario {
     /// Reads a scenario from RON and checks it; `file` names it in messages (the track path
@@ -114,8 +159,51 @@ impl Scenario {
         self.speed_kmh / 3.6
     }
 
+    /// The vision latency in whole control periods at `rate_hz`: `vision_latency_s x
+    /// rate_hz` rounded to the nearest integer, halves away from zero (50 ms at 20 Hz is 1
+    /// frame, 20 ms is 0, 25 ms is 1, 0.2 s is 4). A rate that is not positive and finite
+    /// gives 0.
+    #[must_use]
+    pub fn latency_frames(&self, rate_hz: f64) -> usize {
+        let n = self.vision_latency_s * rate_hz;
+        if n.is_finite() && n > 0.0 {
+            n.round() as usize
+        } else {
+            0
+        }
+    }
+
+    /// The camera the scene is rendered through: `believed` (the lane pipeline's camera)
+    /// pitched [`Scenario::camera_pitch_error_deg`] further down.
+    ///
+    /// # Errors
+    /// A pitch error on a camera that has no pitch (a homography), or a pitched camera that
+    /// no longer sees the ground.
+    pub fn render_camera(&self, believed: &Camera) -> Result<Camera, String> {
+        if self.camera_pitch_error_deg == 0.0 {
+            return Ok(believed.clone());
+        }
+        match believed {
+            Camera::Mounted { config, .. } => {
+                let mut c = config.clone();
+                c.pitch_deg += self.camera_pitch_error_deg;
+                Camera::new(lane_vision::camera::CameraConfig::Mounted(c)).map_err(|e| {
+                    format!(
+                        "camera_pitch_error_deg {}: the pitched camera is no camera: {e}",
+                        self.camera_pitch_error_deg
+                    )
+                })
+            }
+            Camera::Homography { .. } => Err(format!(
+                "camera_pitch_error_deg {} needs a Mounted camera (a homography camera has no pitch)",
+                self.camera_pitch_error_deg
+            )),
+        }
+    }
+
     /// Checks the numbers: a speed of [`MIN_SPEED_KMH`] to [`MAX_SPEED_KMH`], a physics step
-    /// of [1e-4, 0.01] s, 0 to [`MAX_LAPS`] laps (not 0), an end margin of [0, 1000] m, a
+    /// of [1e-4, 0.01] s, 0 to [`MAX_LAPS`] laps (not 0), an end margin of [0, 1000] m, the
+    /// sensing errors of [`check_sensing_errors`], a
     /// finite start on the road (at most [`crate::track::MAX_TRACK_LENGTH_M`] along, 12 m
     /// aside, 180 deg), and the appearance's and vehicle's own checks.
     ///
@@ -148,6 +236,7 @@ impl Scenario {
             ));
         }
         within("end_margin_m", self.end_margin_m, 0.0, 1000.0)?;
+        check_sensing_errors(self.camera_pitch_error_deg, self.vision_latency_s)?;
         let start = [Seg::Field("start")];
         within("s_m", self.start.s_m, 0.0, crate::track::MAX_TRACK_LENGTH_M)
             .map_err(|p| p.under(&start))?;
@@ -210,8 +299,9 @@ impl Simulation {
             message,
         };
         scenario.validate().map_err(invalid)?;
+        let render_camera = scenario.render_camera(camera).map_err(invalid)?;
         let renderer = Renderer::new(
-            camera,
+            &render_camera,
             scenario.vehicle.camera_ahead_m,
             &track,
             &scenario.appearance,

@@ -129,6 +129,8 @@ fn mutated_tracks_never_panic() {
             physics_step_s: 0.001,
             end_margin_m: 10.0,
             laps: 1.0,
+            camera_pitch_error_deg: 0.0,
+            vision_latency_s: 0.0,
         };
         if let Ok(sim) = Simulation::with_track(scenario, track, &camera) {
             drive(sim);

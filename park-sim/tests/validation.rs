@@ -343,6 +343,8 @@ fn scenario(track: &str, speed_kmh: f64) -> Scenario {
         physics_step_s: 0.001,
         end_margin_m: 10.0,
         laps: 1.0,
+        camera_pitch_error_deg: 0.0,
+        vision_latency_s: 0.0,
     }
 }
 

@@ -16,6 +16,8 @@ pub mod pid;
 pub mod plot;
 pub mod plugins;
 pub mod record;
+#[cfg(feature = "sim")]
+pub mod robustness;
 pub mod run;
 pub mod sidecar;
 #[cfg(feature = "sim")]

@@ -11,6 +11,7 @@ use std::sync::atomic::AtomicBool;
 
 use lane_vision::image::Rgb;
 use lane_vision::LaneMeasurement;
+use park_sim::latency::DelayLine;
 use park_sim::metrics::Summary;
 use park_sim::{Sample, Scenario, Simulation};
 use serde::{Deserialize, Serialize};
@@ -43,7 +44,17 @@ pub struct SimSource {
     progress: Option<Box<dyn FnMut(f64)>>,
     ideal: bool,
     far_point_m: f64,
+    /// The pose at the last localization sample, before the latency's delay.
+    pose_now: Option<Pose>,
+    /// The ideal lane delivered with the frame (delayed with it).
+    ideal_lane: Option<LaneMeasurement>,
+    /// The scenario's vision latency: what the controller senses (the frame, the pose, the
+    /// ideal lane) comes out of this line whole control periods after it was taken.
+    delay: DelayLine<Sensed>,
 }
+
+/// What the controller senses in one frame.
+type Sensed = (Rgb, Option<Pose>, Option<LaneMeasurement>);
 
 impl FrameSource for SimSource {
     fn next_frame(&mut self) -> Option<Result<Rgb, String>> {
@@ -56,10 +67,19 @@ impl FrameSource for SimSource {
         }
         if self.frame % self.pose_every == 0 {
             let (x_m, y_m, yaw_rad) = sim.pose();
-            self.pose = Some(Pose { x_m, y_m, yaw_rad });
+            self.pose_now = Some(Pose { x_m, y_m, yaw_rad });
         }
         let mut img = Rgb::default();
         sim.render(&mut img);
+        let ideal = if self.ideal {
+            sim.true_line(self.far_point_m)
+                .map(|(eod, eoa)| LaneMeasurement::ideal(eod, eoa, 0.0))
+        } else {
+            None
+        };
+        let (img, pose, ideal) = self.delay.push((img, self.pose_now, ideal));
+        self.pose = pose;
+        self.ideal_lane = ideal;
         if self.keep.binary_search(&self.frame).is_ok() {
             self.kept.push((self.frame, img.clone()));
         }
@@ -83,12 +103,7 @@ impl FrameSource for SimSource {
     }
 
     fn ideal_lane(&self) -> Option<LaneMeasurement> {
-        if !self.ideal {
-            return None;
-        }
-        let sim = self.sim.borrow();
-        let (eod, eoa) = sim.true_line(self.far_point_m)?;
-        Some(LaneMeasurement::ideal(eod, eoa, 0.0))
+        self.ideal_lane
     }
 
     fn observe(&mut self, record: &FrameRecord) {
@@ -347,6 +362,7 @@ pub fn run(
     loop_config.speed_mps = scenario.speed_mps();
     let period_s = 1.0 / loop_config.rate_hz;
     let speed_kmh = scenario.speed_kmh;
+    let latency_frames = scenario.latency_frames(loop_config.rate_hz);
     let mut sim = Simulation::new(scenario, &camera).map_err(|e| e.to_string())?;
     sim.set_far_point(far_point_m);
     let track_name = sim.track().config().name.clone();
@@ -373,6 +389,9 @@ pub fn run(
         progress: options.progress,
         ideal: options.ideal_perception,
         far_point_m,
+        pose_now: None,
+        ideal_lane: None,
+        delay: DelayLine::new(latency_frames),
     };
     let mut sink = SimSink {
         sim: Rc::clone(&sim),

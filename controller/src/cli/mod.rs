@@ -204,9 +204,16 @@ pub enum Command {
         /// The experiments file.
         #[arg(long, default_value = "controller/experiments/table2.ron")]
         file: PathBuf,
-        /// Only these experiments, comma-separated (`SET-V,SET-PP`).
+        /// Only these experiments, comma-separated (`SET-V,SET-PP`); with --robustness, only
+        /// these controllers.
         #[arg(long)]
         only: Option<String>,
+        /// Run the robustness matrix instead: every controller under each condition (a
+        /// dynamic bicycle, actuator lag, camera pitch error, vision latency, night), written
+        /// as robustness.txt, .csv, .json and .png beside Table 2's outputs.
+        #[arg(long, value_name = "FILE", num_args = 0..=1,
+              default_missing_value = "controller/experiments/robustness.ron")]
+        robustness: Option<PathBuf>,
         /// Outputs and how to run.
         #[command(flatten)]
         run: SimRunArgs,
@@ -575,9 +582,15 @@ pub fn run(cli: Cli, input: &mut dyn BufRead, out: &mut dyn Write) -> Result<Exi
             out,
         ),
         #[cfg(feature = "sim")]
-        Command::Experiments { file, only, run } => {
-            sim::experiments(&file, only.as_deref(), &run, out)
-        }
+        Command::Experiments {
+            file,
+            only,
+            robustness,
+            run,
+        } => match robustness {
+            Some(matrix) => crate::robustness::experiments(&matrix, only.as_deref(), &run, out),
+            None => sim::experiments(&file, only.as_deref(), &run, out),
+        },
         #[cfg(feature = "sim")]
         Command::Sim {
             scenario,

@@ -213,10 +213,14 @@ fn a_tiny_matrix_runs_end_to_end() {
         .iter()
         .map(|c| c["mid_max_m"].as_f64().expect("number"))
         .collect();
-    // Starting 0.3 m off the line, the midpoint's error is at least that at the start, and
-    // the pitched camera makes a different run.
+    // Starting 0.3 m off the line, the midpoint's largest error is that at the start (so the
+    // same in both runs), and the pitched camera makes a different run (its RMS error).
     assert!(max.iter().all(|&m| m >= 0.25 && m < 1.0), "{max:?}");
-    assert_ne!(max[0], max[1]);
+    let rms: Vec<f64> = cells
+        .iter()
+        .map(|c| c["mid_rms_m"].as_f64().expect("number"))
+        .collect();
+    assert_ne!(rms[0], rms[1]);
     let png = out_dir.join("robustness.png");
     assert!(std::fs::metadata(&png).expect("picture").len() > 5_000);
     // One run at a time gives the same numbers.

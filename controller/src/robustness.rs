@@ -581,7 +581,7 @@ pub fn experiments(
     args: &SimRunArgs,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
-    let usage = |m: String| Error::Usage(m);
+    let usage = Error::Usage;
     if args.record.is_some() {
         return Err(usage(
             "--record is for Table 2's runs; the robustness matrix records none".into(),

@@ -215,7 +215,7 @@ fn a_tiny_matrix_runs_end_to_end() {
         .collect();
     // Starting 0.3 m off the line, the midpoint's largest error is that at the start (so the
     // same in both runs), and the pitched camera makes a different run (its RMS error).
-    assert!(max.iter().all(|&m| m >= 0.25 && m < 1.0), "{max:?}");
+    assert!(max.iter().all(|m| (0.25..1.0).contains(m)), "{max:?}");
     let rms: Vec<f64> = cells
         .iter()
         .map(|c| c["mid_rms_m"].as_f64().expect("number"))

@@ -5,7 +5,8 @@
 //! bird's-eye remap), [`color`] (LAB B, HSV V, HLS L as OpenCV scales them), [`clahe`]
 //! (OpenCV's CLAHE, hand-written: imageproc has global equalisation only), [`track`] (votes,
 //! sliding windows with Kalman filters, the fit); [`LanePipeline`] runs them all with reused
-//! buffers.
+//! buffers. [`online`] (hand-written) estimates the camera's pitch from the lines found over a
+//! sequence and corrects the pipeline's camera, when its settings ask for it.
 //!
 //! Signs (design.md): EOD > 0 when the tracked line's far point lies right of the image centre,
 //! EOA > 0 when the line turns right there; curvature > 0 when it bends right.
@@ -19,6 +20,7 @@ pub mod clahe;
 pub mod color;
 pub mod image;
 pub mod ipm;
+pub mod online;
 pub mod pipeline;
 /// Source positions of RON values (the workspace's `ron-span` crate).
 pub use ron_span as span;

@@ -12,6 +12,7 @@ use crate::clahe::{Clahe, ClaheConfig};
 use crate::color::{channels, ChannelTables};
 use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
+use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
     coverage, fit, place_prior, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds,
@@ -61,6 +62,10 @@ pub struct PipelineConfig {
     /// ... from a line whose nearest seen window is at most this far from the far point,
     /// metres.
     pub fallback_reach_m: f64,
+    /// Online calibration of the camera's pitch (and yaw) from the lines found
+    /// ([`crate::online`]): `Some(())` for its defaults. Off (`None`) by default. Needs a
+    /// `Mounted` camera.
+    pub online: Option<OnlineConfig>,
 }
 
 impl Default for PipelineConfig {
@@ -94,6 +99,7 @@ impl Default for PipelineConfig {
             exact_lab: false,
             fallback: false,
             fallback_reach_m: 2.5,
+            online: None,
         }
     }
 }
@@ -170,6 +176,9 @@ impl PipelineConfig {
                     format!("a second line named '{}'", line.name),
                 ));
             }
+        }
+        if let Some(o) = &self.online {
+            o.check().map_err(|p| p.under(&at("online")))?;
         }
         if !self.lines.iter().any(|l| l.name == self.track) {
             return Err(Problem::new(
@@ -261,6 +270,8 @@ pub struct LanePipeline {
     fits: Vec<Option<LineFit>>,
     tracked: usize,
     last: LaneMeasurement,
+    /// The online calibration, when the settings ask for it.
+    online: Option<OnlineCalibrator>,
 }
 
 impl LanePipeline {
@@ -282,7 +293,12 @@ impl LanePipeline {
                 CameraError::Invalid(format!("track '{}' names none of the lines", config.track))
             })?;
         let bands = config.windows.bands.max(1);
+        let online = config
+            .online
+            .map(|o| OnlineCalibrator::new(o, &camera))
+            .transpose()?;
         Ok(Self {
+            online,
             tables: ChannelTables::new(config.exact_lab),
             clahe: Clahe::new(config.clahe),
             bird: Rgb::default(),
@@ -609,7 +625,31 @@ impl LanePipeline {
             }
         };
         self.last = measurement;
+        self.calibrate_online();
         Ok(FrameResult { measurement, times })
+    }
+
+    /// The online calibration's estimate (`None` when the settings do not ask for it).
+    #[must_use]
+    pub fn online(&self) -> Option<OnlineEstimate> {
+        self.online.as_ref().map(OnlineCalibrator::estimate)
+    }
+
+    /// Feeds this frame's lines to the online calibration and, when it has a corrected camera,
+    /// warps with it from the next frame on (the lines' windows are kept: they move by
+    /// centimetres). A camera whose view cannot be built is not taken.
+    fn calibrate_online(&mut self) {
+        let Some(online) = &mut self.online else {
+            return;
+        };
+        let Some(camera) = online.observe(&self.camera, &self.fits, &self.trackers) else {
+            return;
+        };
+        if let Ok(view) = BirdsEye::new(&camera, self.config.birdseye) {
+            online.applied(&camera);
+            self.view = view;
+            self.camera = camera;
+        }
     }
 
     /// The last good values, marked lost: the controller holds them while the filters predict.

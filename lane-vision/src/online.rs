@@ -1,0 +1,698 @@
+//! Online calibration (issue 13, item 3): the camera's pitch (and yaw) from the lane lines the
+//! pipeline detects over a sequence, so that a camera that was bumped, or one mounted on a new
+//! car, works without labelled frames.
+//!
+//! Each frame, every line the pipeline fitted confidently (enough seen windows, straight, along
+//! the vehicle) gives the image points of its seen windows: the pipeline's ground points mapped
+//! back through the camera it warped with, so they are where the paint was in the image whatever
+//! that camera's error. In the paper's angle-linear model (eqs 3-1/3-2) a pixel is an azimuth
+//! `a` and a depression `e` below the horizon; with `P = tan a` and `Q = tan e / cos a`
+//! (= x/y and h/y for the ground point `(x, y)`) every straight ground line is a straight line
+//! `P = (x0 / h) Q + s`, and lines along the road meet at their vanishing point `(s, 0)`: on
+//! the horizon. So the pitch that puts the lines' least-squares crossing on `Q = 0` is the
+//! camera's (a few fixed-point iterations, since the mapping itself depends on the pitch), and
+//! the crossing's azimuth is the road's heading relative to the camera: on average, with the
+//! car following its lane, minus the camera's yaw error. Frames on curves or with the car
+//! turning hard fail the straightness and heading gates and are not used.
+//!
+//! The per-frame estimates go into a ring of the last [`OnlineConfig::window_frames`]; the
+//! estimate is their median (a few frames with a wrong line do not move it). Once
+//! [`OnlineConfig::min_frames`] frames have been used, [`LanePipeline`](crate::LanePipeline)
+//! rebuilds its bird's-eye warp for the corrected camera whenever the estimate has moved more
+//! than [`OnlineConfig::step_deg`] from the pitch it warps with (hysteresis: not every frame).
+//!
+//! Only [`Camera::Mounted`] cameras are corrected (a homography has no pitch to correct).
+//! Hand-written: a 2x2 least-squares solve, a line fit and a median; no crate does this.
+
+use serde::{Deserialize, Serialize};
+
+use crate::camera::{finite, within, Camera, CameraConfig, CameraError, MountedCamera};
+use crate::span::{Problem, Seg};
+use crate::track::{LineFit, LineTracker};
+
+/// Settings of the online calibration (`online: Some((...))` in a pipeline file; every field
+/// may be left out).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OnlineConfig {
+    /// Apply the estimate to the camera (rebuild the warp); `false` only estimates and reports.
+    pub apply: bool,
+    /// Also correct the camera's yaw (the vanishing point's azimuth): right only where the car
+    /// follows its lane on average, so off by default.
+    pub correct_yaw: bool,
+    /// Frames whose estimates the median is taken over (a ring of the latest).
+    pub window_frames: usize,
+    /// Frames used before the first correction.
+    pub min_frames: usize,
+    /// A line takes part with at least this many seen windows.
+    pub min_windows: usize,
+    /// Ground farther than this ahead is not used, metres (the near parts of the lines).
+    pub max_range_m: f64,
+    /// A line is straight enough where its fit's curvature stays within this, 1/m.
+    pub max_curvature_per_m: f64,
+    /// A line is along the vehicle where its heading stays within this, degrees (the car is not
+    /// turning hard).
+    pub max_heading_deg: f64,
+    /// A line is straight in the image where the RMS of its points about their straight line is
+    /// within this, metres on the ground (about the lateral error at the point's distance).
+    pub max_line_residual_m: f64,
+    /// A frame's estimate farther than this from the camera file's pitch (or yaw) is refused,
+    /// degrees: no correction goes farther.
+    pub max_correction_deg: f64,
+    /// The warp is rebuilt when the estimate has moved more than this from the applied pitch
+    /// (or yaw), degrees.
+    pub step_deg: f64,
+}
+
+impl Default for OnlineConfig {
+    fn default() -> Self {
+        Self {
+            apply: true,
+            correct_yaw: false,
+            window_frames: 150,
+            min_frames: 30,
+            min_windows: 5,
+            max_range_m: 30.0,
+            max_curvature_per_m: 0.02,
+            max_heading_deg: 10.0,
+            max_line_residual_m: 0.05,
+            max_correction_deg: 5.0,
+            step_deg: 0.1,
+        }
+    }
+}
+
+/// Largest ring of per-frame estimates.
+pub const MAX_WINDOW_FRAMES: usize = 10_000;
+
+/// Two lines must lie at least this far apart (laterally, at the camera) to cross at a
+/// well-defined point, metres.
+const MIN_SPREAD_M: f64 = 1.0;
+
+impl OnlineConfig {
+    /// Checks the numbers: 1..=[`MAX_WINDOW_FRAMES`] frames in the ring, 1..=`window_frames`
+    /// before the first correction, at least 3 windows a line, positive finite range, curvature,
+    /// residual and step, a heading within (0, 45] deg and a correction within (0, 20] deg.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        let at = |name| vec![Seg::Field(name)];
+        if !(1..=MAX_WINDOW_FRAMES).contains(&self.window_frames) {
+            return Err(Problem::new(
+                at("window_frames"),
+                format!(
+                    "must be 1..={MAX_WINDOW_FRAMES} frames, got {}",
+                    self.window_frames
+                ),
+            ));
+        }
+        if !(1..=self.window_frames).contains(&self.min_frames) {
+            return Err(Problem::new(
+                at("min_frames"),
+                format!(
+                    "must be 1..=window_frames ({}), got {}",
+                    self.window_frames, self.min_frames
+                ),
+            ));
+        }
+        if self.min_windows < 3 {
+            return Err(Problem::new(
+                at("min_windows"),
+                format!(
+                    "a line needs at least 3 windows to be straight, got {}",
+                    self.min_windows
+                ),
+            ));
+        }
+        for (name, v) in [
+            ("max_range_m", self.max_range_m),
+            ("max_curvature_per_m", self.max_curvature_per_m),
+            ("max_line_residual_m", self.max_line_residual_m),
+            ("step_deg", self.step_deg),
+        ] {
+            finite(name, v)?;
+            if v <= 0.0 {
+                return Err(Problem::new(at(name), format!("must be > 0, got {v}")));
+            }
+        }
+        within("max_range_m", self.max_range_m, 0.0, 1000.0)?;
+        within("step_deg", self.step_deg, 0.0, 5.0)?;
+        for (name, v, hi) in [
+            ("max_heading_deg", self.max_heading_deg, 45.0),
+            ("max_correction_deg", self.max_correction_deg, 20.0),
+        ] {
+            if !(v > 0.0 && v <= hi) {
+                return Err(Problem::new(
+                    at(name),
+                    format!("must lie in (0, {hi}] deg, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the online calibration says now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OnlineEstimate {
+    /// The camera file's pitch, degrees below the horizon.
+    pub file_pitch_deg: f64,
+    /// The camera file's yaw, degrees (> 0 looks right).
+    pub file_yaw_deg: f64,
+    /// The median of the used frames' pitch estimates, degrees; `None` before any frame was
+    /// used.
+    pub pitch_deg: Option<f64>,
+    /// The median of the used frames' yaw estimates, degrees (the camera's yaw if the car
+    /// followed its lane on average).
+    pub yaw_deg: Option<f64>,
+    /// Median absolute deviation of the pitch estimates in the ring, degrees.
+    pub pitch_spread_deg: f64,
+    /// The pitch the pipeline warps with now, degrees.
+    pub applied_pitch_deg: f64,
+    /// The yaw the pipeline warps with now, degrees.
+    pub applied_yaw_deg: f64,
+    /// Frames seen.
+    pub frames_seen: u64,
+    /// Frames whose lines gave an estimate.
+    pub frames_used: u64,
+    /// Times the warp was rebuilt for a corrected camera.
+    pub rebuilds: u32,
+}
+
+impl OnlineEstimate {
+    /// The pitch correction applied, degrees (applied minus file).
+    #[must_use]
+    pub fn pitch_correction_deg(&self) -> f64 {
+        self.applied_pitch_deg - self.file_pitch_deg
+    }
+
+    /// One line for reports: the estimate, its spread and how many frames it rests on.
+    #[must_use]
+    pub fn summary(&self) -> String {
+        let est = |v: Option<f64>| v.map_or_else(|| "none".to_string(), |v| format!("{v:.2}"));
+        format!(
+            "online calibration: pitch {} deg (file {:.2}, applied {:.2}, spread {:.2}), yaw {} deg (file {:.2}, applied {:.2}); {} of {} frames used, {} warp rebuilds",
+            est(self.pitch_deg),
+            self.file_pitch_deg,
+            self.applied_pitch_deg,
+            self.pitch_spread_deg,
+            est(self.yaw_deg),
+            self.file_yaw_deg,
+            self.applied_yaw_deg,
+            self.frames_used,
+            self.frames_seen,
+            self.rebuilds
+        )
+    }
+}
+
+/// One frame's estimate of the camera's angles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameAngles {
+    /// Pitch, degrees below the horizon.
+    pub pitch_deg: f64,
+    /// Yaw, degrees, assuming the lines run along the vehicle.
+    pub yaw_deg: f64,
+    /// Lines used.
+    pub lines: usize,
+}
+
+/// The state of the online calibration of one camera.
+#[derive(Debug, Clone)]
+pub struct OnlineCalibrator {
+    config: OnlineConfig,
+    file: MountedCamera,
+    pitches: Vec<f64>,
+    yaws: Vec<f64>,
+    next: usize,
+    scratch: Vec<f64>,
+    /// The frame's usable lines' image points, as angles from the optical axis (azimuth,
+    /// depression), radians.
+    points: Vec<(f64, f64)>,
+    /// One line's (P, Q) points (reused).
+    pq: Vec<(f64, f64)>,
+    applied: (f64, f64),
+    frames_seen: u64,
+    frames_used: u64,
+    rebuilds: u32,
+}
+
+/// The median of `v` (reordered); `None` when empty.
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    let m = *m;
+    if v.len() % 2 == 1 {
+        Some(m)
+    } else {
+        let below = v[..mid].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(0.5 * (m + below))
+    }
+}
+
+/// `(slope, intercept, rms)` of the least-squares line `p = slope q + intercept` through
+/// `pts` (`(p, q)`), or `None` with no spread in `q`.
+fn fit_line(pts: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    let n = pts.len() as f64;
+    if pts.len() < 2 {
+        return None;
+    }
+    let mp = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let mq = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sqq: f64 = pts.iter().map(|p| (p.1 - mq).powi(2)).sum();
+    let sqp: f64 = pts.iter().map(|p| (p.1 - mq) * (p.0 - mp)).sum();
+    if sqq <= 1e-12 {
+        return None;
+    }
+    let m = sqp / sqq;
+    let c = mp - m * mq;
+    let rms = (pts.iter().map(|p| (p.0 - m * p.1 - c).powi(2)).sum::<f64>() / n).sqrt();
+    Some((m, c, rms))
+}
+
+impl OnlineCalibrator {
+    /// The calibration of `camera`, the camera as its file describes it.
+    ///
+    /// # Errors
+    /// A camera that is not [`Camera::Mounted`], or settings [`OnlineConfig::check`] refuses.
+    pub fn new(config: OnlineConfig, camera: &Camera) -> Result<Self, CameraError> {
+        config
+            .check()
+            .map_err(|p| CameraError::Invalid(p.under(&[Seg::Field("online")]).to_string()))?;
+        let Camera::Mounted { config: file, .. } = camera else {
+            return Err(CameraError::Invalid(
+                "online: the online calibration corrects a Mounted camera's pitch; this camera is a Homography".to_string(),
+            ));
+        };
+        Ok(Self {
+            config,
+            applied: (file.pitch_deg, file.yaw_deg),
+            file: file.clone(),
+            pitches: Vec::with_capacity(config.window_frames),
+            yaws: Vec::with_capacity(config.window_frames),
+            next: 0,
+            scratch: Vec::with_capacity(config.window_frames),
+            points: Vec::with_capacity(256),
+            pq: Vec::with_capacity(64),
+            frames_seen: 0,
+            frames_used: 0,
+            rebuilds: 0,
+        })
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn config(&self) -> &OnlineConfig {
+        &self.config
+    }
+
+    /// One frame's estimate of the camera's pitch and yaw from the lines `fits` (with their
+    /// trackers' windows) that the pipeline found through `camera`; `None` when fewer than two
+    /// lines at least [`MIN_SPREAD_M`] apart pass the gates, or the estimate lies beyond
+    /// [`OnlineConfig::max_correction_deg`] of the file's.
+    pub fn frame_angles(
+        &mut self,
+        camera: &Camera,
+        fits: &[Option<LineFit>],
+        trackers: &[LineTracker],
+    ) -> Option<FrameAngles> {
+        let c = self.config;
+        let Camera::Mounted {
+            config: cam,
+            angles: (_, _, au, av),
+        } = camera
+        else {
+            return None;
+        };
+        let (w1, h1) = (f64::from(cam.width_px - 1), f64::from(cam.height_px - 1));
+        // Each usable line's image points as angles relative to the optical axis.
+        self.points.clear();
+        let mut spans: [(usize, usize); crate::pipeline::MAX_LINES] =
+            [(0, 0); crate::pipeline::MAX_LINES];
+        let mut n_lines = 0;
+        for (fit, tracker) in fits.iter().zip(trackers) {
+            let Some(f) = fit else { continue };
+            if f.windows_seen < c.min_windows || n_lines >= spans.len() {
+                continue;
+            }
+            let start = self.points.len();
+            let mut ok = true;
+            for win in tracker.windows().iter().filter(|w| w.seen) {
+                let y = win.y_m;
+                if y > c.max_range_m {
+                    continue;
+                }
+                let slope = f.slope_at(y);
+                let curvature = f.second_at(y) / (1.0 + slope * slope).powf(1.5);
+                if curvature.abs() > c.max_curvature_per_m
+                    || slope.atan().to_degrees().abs() > c.max_heading_deg
+                {
+                    ok = false;
+                    break;
+                }
+                let Some((u, v)) = camera.ground_to_pixel(f.x_at(y), y) else {
+                    continue;
+                };
+                if !(0.0..=w1).contains(&u) || !(0.0..=h1).contains(&v) {
+                    continue;
+                }
+                self.points
+                    .push((2.0 * au * u / w1 - au, 2.0 * av * v / h1 - av));
+            }
+            if ok && self.points.len() - start >= 3 {
+                spans[n_lines] = (start, self.points.len());
+                n_lines += 1;
+            } else {
+                self.points.truncate(start);
+            }
+        }
+        self.solve(camera, &spans[..n_lines])
+    }
+
+    /// The pitch and yaw that put the crossing of the lines of `self.points` (one `spans` each)
+    /// on the horizon, from `camera`'s angles on.
+    fn solve(&mut self, camera: &Camera, spans: &[(usize, usize)]) -> Option<FrameAngles> {
+        let c = self.config;
+        let Camera::Mounted {
+            config: cam,
+            angles: (gamma0, theta0, _, _),
+        } = camera
+        else {
+            return None;
+        };
+        let n_lines = spans.len();
+        if n_lines < 2 {
+            return None;
+        }
+        let h = cam.h_m;
+        let (mut theta, gamma) = (*theta0, *gamma0);
+        let mut azimuth = 0.0;
+        let mut pq = std::mem::take(&mut self.pq);
+        let mut lines: [(f64, f64, f64); crate::pipeline::MAX_LINES] =
+            [(0.0, 0.0, 0.0); crate::pipeline::MAX_LINES];
+        for _ in 0..6 {
+            for (k, &(s, e)) in spans.iter().enumerate() {
+                pq.clear();
+                for &(a_rel, e_rel) in &self.points[s..e] {
+                    let (a, d) = (a_rel + gamma, e_rel + theta);
+                    if d <= 1e-6 {
+                        continue;
+                    }
+                    pq.push((a.tan(), d.tan() / a.cos()));
+                }
+                match fit_line(&pq) {
+                    Some(l) => lines[k] = l,
+                    None => {
+                        self.pq = pq;
+                        return None;
+                    }
+                }
+            }
+            let (lo, hi) = lines[..n_lines]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), l| {
+                    (lo.min(l.0 * h), hi.max(l.0 * h))
+                });
+            if hi - lo < MIN_SPREAD_M {
+                self.pq = pq;
+                return None;
+            }
+            // The point (P*, Q*) nearest all lines P = m Q + c (residuals in P).
+            let (mut s11, mut s12, mut s22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for &(m, cc, _) in &lines[..n_lines] {
+                // r = P* - m Q* - cc
+                s11 += 1.0;
+                s12 += -m;
+                s22 += m * m;
+                b1 += cc;
+                b2 += -m * cc;
+            }
+            let det = s11 * s22 - s12 * s12;
+            if det.abs() < 1e-12 {
+                self.pq = pq;
+                return None;
+            }
+            let p_star = (s22 * b1 - s12 * b2) / det;
+            let q_star = (s11 * b2 - s12 * b1) / det;
+            azimuth = p_star.atan();
+            let depression = (q_star * azimuth.cos()).atan();
+            theta -= depression;
+            if depression.abs() < 1e-7 {
+                break;
+            }
+        }
+        self.pq = pq;
+        // Straightness at the final pitch: each line's RMS about its straight fit, in metres
+        // at its points' distances (P residual x y, with y = h / Q).
+        for (k, &(s, e)) in spans.iter().enumerate() {
+            let (m, cc, _) = lines[k];
+            let mut sum = 0.0;
+            let mut n = 0.0;
+            for &(a_rel, e_rel) in &self.points[s..e] {
+                let (a, d) = (a_rel + gamma, e_rel + theta);
+                if d <= 1e-6 {
+                    continue;
+                }
+                let (p, q) = (a.tan(), d.tan() / a.cos());
+                let r = (p - m * q - cc) * h / q;
+                sum += r * r;
+                n += 1.0;
+            }
+            if n == 0.0 || (sum / n).sqrt() > c.max_line_residual_m {
+                return None;
+            }
+        }
+        let pitch_deg = theta.to_degrees();
+        let yaw_deg = (gamma - azimuth).to_degrees();
+        let max = c.max_correction_deg;
+        if !pitch_deg.is_finite()
+            || !yaw_deg.is_finite()
+            || (pitch_deg - self.file.pitch_deg).abs() > max
+            || (yaw_deg - self.file.yaw_deg).abs() > max
+        {
+            return None;
+        }
+        Some(FrameAngles {
+            pitch_deg,
+            yaw_deg,
+            lines: n_lines,
+        })
+    }
+
+    /// Takes one frame's lines (as [`OnlineCalibrator::frame_angles`]) into the estimate, and
+    /// returns the corrected camera when the pipeline should rebuild its warp: the estimate
+    /// rests on [`OnlineConfig::min_frames`] frames and has moved more than
+    /// [`OnlineConfig::step_deg`] from the angles applied ([`OnlineConfig::apply`] on).
+    pub fn observe(
+        &mut self,
+        camera: &Camera,
+        fits: &[Option<LineFit>],
+        trackers: &[LineTracker],
+    ) -> Option<Camera> {
+        self.frames_seen += 1;
+        let f = self.frame_angles(camera, fits, trackers)?;
+        self.frames_used += 1;
+        if self.pitches.len() < self.config.window_frames {
+            self.pitches.push(f.pitch_deg);
+            self.yaws.push(f.yaw_deg);
+        } else {
+            self.pitches[self.next] = f.pitch_deg;
+            self.yaws[self.next] = f.yaw_deg;
+        }
+        self.next = (self.next + 1) % self.config.window_frames;
+        if !self.config.apply || self.pitches.len() < self.config.min_frames {
+            return None;
+        }
+        let pitch = self.median_of(false)?;
+        let yaw = if self.config.correct_yaw {
+            self.median_of(true)?
+        } else {
+            self.file.yaw_deg
+        };
+        let step = self.config.step_deg;
+        if (pitch - self.applied.0).abs() <= step && (yaw - self.applied.1).abs() <= step {
+            return None;
+        }
+        let camera = Camera::new(CameraConfig::Mounted(MountedCamera {
+            pitch_deg: pitch,
+            yaw_deg: yaw,
+            ..self.file.clone()
+        }))
+        .ok()?;
+        Some(camera)
+    }
+
+    /// Records that the pipeline now warps with `camera` (returned by
+    /// [`OnlineCalibrator::observe`]).
+    pub fn applied(&mut self, camera: &Camera) {
+        if let Camera::Mounted { config, .. } = camera {
+            self.applied = (config.pitch_deg, config.yaw_deg);
+            self.rebuilds += 1;
+        }
+    }
+
+    fn median_of(&mut self, yaw: bool) -> Option<f64> {
+        self.scratch.clear();
+        self.scratch
+            .extend_from_slice(if yaw { &self.yaws } else { &self.pitches });
+        median(&mut self.scratch)
+    }
+
+    /// What the calibration says now.
+    #[must_use]
+    pub fn estimate(&self) -> OnlineEstimate {
+        let mut p = self.pitches.clone();
+        let pitch = median(&mut p);
+        let spread = pitch.map_or(0.0, |m| {
+            let mut d: Vec<f64> = self.pitches.iter().map(|v| (v - m).abs()).collect();
+            median(&mut d).unwrap_or(0.0)
+        });
+        OnlineEstimate {
+            file_pitch_deg: self.file.pitch_deg,
+            file_yaw_deg: self.file.yaw_deg,
+            pitch_deg: pitch,
+            yaw_deg: median(&mut self.yaws.clone()),
+            pitch_spread_deg: spread,
+            applied_pitch_deg: self.applied.0,
+            applied_yaw_deg: self.applied.1,
+            frames_seen: self.frames_seen,
+            frames_used: self.frames_used,
+            rebuilds: self.rebuilds,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn medians() {
+        assert_eq!(median(&mut []), None);
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), Some(2.5));
+    }
+
+    fn mounted(pitch_deg: f64, yaw_deg: f64) -> Camera {
+        Camera::new(CameraConfig::Mounted(MountedCamera {
+            d_m: 0.0,
+            l_m: 0.0,
+            h_m: 0.8,
+            yaw_deg,
+            pitch_deg,
+            half_fov_u_deg: 30.0,
+            half_fov_v_deg: 22.5,
+            width_px: 320,
+            height_px: 240,
+            mask: Vec::new(),
+        }))
+        .expect("camera")
+    }
+
+    /// One frame's angles from exact image points of the lines `x = x0 + s y` seen by `truth`,
+    /// solved from `start`'s angles.
+    fn solve_exact(truth: &Camera, start: &Camera, lines: &[(f64, f64)]) -> Option<FrameAngles> {
+        let mut cal = OnlineCalibrator::new(OnlineConfig::default(), start).expect("calibrator");
+        let mut spans = Vec::new();
+        for &(x0, s) in lines {
+            let first = cal.points.len();
+            for k in 0..12 {
+                let y = 0.7 + 0.4 * f64::from(k);
+                let Some((u, v)) = truth.ground_to_pixel(x0 + s * y, y) else {
+                    continue;
+                };
+                if !(0.0..=319.0).contains(&u) || !(0.0..=239.0).contains(&v) {
+                    continue;
+                }
+                let (au, av) = (30f64.to_radians(), 22.5f64.to_radians());
+                cal.points
+                    .push((2.0 * au * u / 319.0 - au, 2.0 * av * v / 239.0 - av));
+            }
+            spans.push((first, cal.points.len()));
+        }
+        cal.solve(start, &spans)
+    }
+
+    #[test]
+    fn exact_lines_give_the_true_pitch_and_yaw() {
+        // The shuttle's lines: the centre one and the edges 1.75 m either side; the edges enter
+        // the 60 deg view only 3 m ahead.
+        let lines = [(0.0, 0.0), (-1.75, 0.0), (1.75, 0.0)];
+        for (pitch, yaw) in [(32.0, 0.0), (28.0, 0.0), (30.0, 0.0), (31.0, 1.5)] {
+            let f = solve_exact(&mounted(pitch, yaw), &mounted(30.0, 0.0), &lines)
+                .expect("an estimate");
+            assert!((f.pitch_deg - pitch).abs() < 1e-3, "{pitch}: {f:?}");
+            assert!((f.yaw_deg - yaw).abs() < 1e-3, "{yaw}: {f:?}");
+            assert_eq!(f.lines, 3);
+        }
+        // A road at 3 deg to the car: the yaw estimate is off by it (why it is not corrected by
+        // default), the pitch is not.
+        let s = 3f64.to_radians().tan();
+        let f = solve_exact(
+            &mounted(32.0, 0.0),
+            &mounted(30.0, 0.0),
+            &[(0.0, s), (1.75, s)],
+        )
+        .expect("an estimate");
+        assert!((f.pitch_deg - 32.0).abs() < 1e-3, "{f:?}");
+        assert!((f.yaw_deg + 3.0).abs() < 1e-3, "{f:?}");
+        // One line, or two lines too close together, say nothing.
+        let one = solve_exact(&mounted(32.0, 0.0), &mounted(30.0, 0.0), &[(0.0, 0.0)]);
+        assert!(one.is_none());
+        let close = solve_exact(
+            &mounted(32.0, 0.0),
+            &mounted(30.0, 0.0),
+            &[(0.0, 0.0), (0.5, 0.0)],
+        );
+        assert!(close.is_none());
+    }
+
+    #[test]
+    fn a_homography_camera_is_refused() {
+        let h = Camera::new(CameraConfig::Homography(crate::camera::HomographyCamera {
+            width_px: 320,
+            height_px: 240,
+            image_points: vec![
+                (40.0, 230.0),
+                (280.0, 230.0),
+                (200.0, 140.0),
+                (120.0, 140.0),
+            ],
+            ground_points: vec![(-1.0, 2.0), (1.0, 2.0), (1.0, 6.0), (-1.0, 6.0)],
+            mask: Vec::new(),
+        }))
+        .expect("homography");
+        let e = OnlineCalibrator::new(OnlineConfig::default(), &h).expect_err("no pitch");
+        assert!(e.to_string().contains("Mounted"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_value_in_a_pipeline_file_is_located() {
+        let text =
+            "(\n    online: Some((\n        min_frames: 20,\n        step_deg: -1.0,\n    )),\n)";
+        let e = crate::PipelineConfig::from_ron(text, "p.ron").expect_err("bad step");
+        let m = e.to_string();
+        assert!(m.starts_with("p.ron:4:19: online.step_deg:"), "{m}");
+        let ok = crate::PipelineConfig::from_ron("(online: Some(()))", "p.ron").expect("defaults");
+        assert_eq!(ok.online, Some(OnlineConfig::default()));
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let bad = OnlineConfig {
+            min_frames: 0,
+            ..OnlineConfig::default()
+        };
+        assert!(bad.check().unwrap_err().to_string().contains("min_frames"));
+        let bad = OnlineConfig {
+            step_deg: f64::NAN,
+            ..OnlineConfig::default()
+        };
+        assert!(bad.check().unwrap_err().to_string().contains("step_deg"));
+        assert!(OnlineConfig::default().check().is_ok());
+    }
+}

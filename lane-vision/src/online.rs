@@ -71,7 +71,7 @@ impl Default for OnlineConfig {
             correct_yaw: false,
             window_frames: 150,
             min_frames: 30,
-            min_windows: 5,
+            min_windows: 3,
             max_range_m: 30.0,
             max_curvature_per_m: 0.02,
             max_heading_deg: 10.0,
@@ -81,6 +81,10 @@ impl Default for OnlineConfig {
         }
     }
 }
+
+/// Points within this share of the image width of its left or right border are not used:
+/// a line there is cut by the border, and its seen part's centre lies inwards of the line's.
+const EDGE_MARGIN: f64 = 0.05;
 
 /// Largest ring of per-frame estimates.
 pub const MAX_WINDOW_FRAMES: usize = 10_000;
@@ -357,7 +361,9 @@ impl OnlineCalibrator {
                 let Some((u, v)) = camera.ground_to_pixel(f.x_at(y), y) else {
                     continue;
                 };
-                if !(0.0..=w1).contains(&u) || !(0.0..=h1).contains(&v) {
+                // Paint cut by the image border has its centre pulled inwards.
+                let margin = EDGE_MARGIN * w1;
+                if !(margin..=w1 - margin).contains(&u) || !(0.0..=h1).contains(&v) {
                     continue;
                 }
                 self.points

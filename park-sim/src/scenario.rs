@@ -174,6 +174,35 @@ impl Scenario {
     }
 }
 
+/// The camera as the simulated vehicle really has it mounted: `camera` (its file) with the
+/// pitch and yaw errors added ([`VehicleParams::camera_pitch_error_deg`]).
+///
+/// # Errors
+/// An error on a camera that is not `Mounted`, or angles that make no camera.
+pub fn mounted_camera(
+    camera: &Camera,
+    pitch_error_deg: f64,
+    yaw_error_deg: f64,
+) -> Result<Camera, String> {
+    if pitch_error_deg == 0.0 && yaw_error_deg == 0.0 {
+        return Ok(camera.clone());
+    }
+    let Camera::Mounted { config, .. } = camera else {
+        return Err(
+            "vehicle: camera_pitch_error_deg and camera_yaw_error_deg need a Mounted camera"
+                .to_string(),
+        );
+    };
+    Camera::new(lane_vision::camera::CameraConfig::Mounted(
+        lane_vision::camera::MountedCamera {
+            pitch_deg: config.pitch_deg + pitch_error_deg,
+            yaw_deg: config.yaw_deg + yaw_error_deg,
+            ..config.clone()
+        },
+    ))
+    .map_err(|e| format!("vehicle: the camera with its mounting errors: {e}"))
+}
+
 /// A running simulation.
 #[derive(Debug, Clone)]
 pub struct Simulation {
@@ -210,8 +239,14 @@ impl Simulation {
             message,
         };
         scenario.validate().map_err(invalid)?;
-        let renderer = Renderer::new(
+        let mounted = mounted_camera(
             camera,
+            scenario.vehicle.camera_pitch_error_deg,
+            scenario.vehicle.camera_yaw_error_deg,
+        )
+        .map_err(invalid)?;
+        let renderer = Renderer::new(
+            &mounted,
             scenario.vehicle.camera_ahead_m,
             &track,
             &scenario.appearance,

@@ -50,6 +50,14 @@ pub struct VehicleParams {
     pub actuator_rate_deg_s: f64,
     /// The equations of motion.
     pub model: Model,
+    /// How much further down than its file says the simulated camera really looks, degrees
+    /// (> 0 pitched down more; a bumped camera): the renderer uses the file's camera with this
+    /// pitch added, the lane pipeline still reads the file. 0 by default; within 10 deg; needs
+    /// a `Mounted` camera.
+    pub camera_pitch_error_deg: f64,
+    /// How much further right than its file says the simulated camera really looks, degrees
+    /// (> 0 right), as [`VehicleParams::camera_pitch_error_deg`].
+    pub camera_yaw_error_deg: f64,
 }
 
 impl Default for VehicleParams {
@@ -65,6 +73,8 @@ impl Default for VehicleParams {
             actuator_lag_s: 0.1,
             actuator_rate_deg_s: 60.0,
             model: Model::Kinematic,
+            camera_pitch_error_deg: 0.0,
+            camera_yaw_error_deg: 0.0,
         }
     }
 }
@@ -72,7 +82,7 @@ impl Default for VehicleParams {
 impl VehicleParams {
     /// Checks the numbers: a wheelbase and width of (0, 20] m, overhangs of [0, 20] m, the
     /// camera within 20 m of the rear axle, a steering limit of (0, 89) deg, a rate limit of
-    /// (0, 10000] deg/s, a lag of [0, 10] s, and a dynamic model's finite positive mass,
+    /// (0, 10000] deg/s, a lag of [0, 10] s, camera angle errors within 10 deg, and a dynamic model's finite positive mass,
     /// inertia and stiffnesses with the centre of mass between the axles. Paths are relative
     /// to the parameters (`wheelbase_m`).
     ///
@@ -103,6 +113,18 @@ impl VehicleParams {
         within("rear_overhang_m", self.rear_overhang_m, 0.0, 20.0)?;
         within("camera_ahead_m", self.camera_ahead_m, -20.0, 20.0)?;
         within("actuator_lag_s", self.actuator_lag_s, 0.0, 10.0)?;
+        within(
+            "camera_pitch_error_deg",
+            self.camera_pitch_error_deg,
+            -10.0,
+            10.0,
+        )?;
+        within(
+            "camera_yaw_error_deg",
+            self.camera_yaw_error_deg,
+            -10.0,
+            10.0,
+        )?;
         if let Model::Dynamic {
             mass_kg,
             yaw_inertia_kg_m2,

@@ -299,6 +299,8 @@ pub struct SimRun {
     pub view_m: (f64, f64),
     /// What the recording wrote, when the run was recorded.
     pub recorded: Option<String>,
+    /// The online calibration's estimate at the end, when the pipeline ran it.
+    pub online: Option<lane_vision::online::OnlineEstimate>,
 }
 
 /// Options of a simulated run.
@@ -315,6 +317,8 @@ pub struct RunOptions {
     pub ideal_perception: bool,
     /// Record the run into this new folder (see [`crate::record`]).
     pub record: Option<std::path::PathBuf>,
+    /// Run the pipeline's online calibration with these settings (whatever its file says).
+    pub online_calibration: Option<lane_vision::online::OnlineConfig>,
 }
 
 /// Runs `scenario` with `controller` (built relative to `controller_dir`) on the vehicle
@@ -337,6 +341,12 @@ pub fn run(
         .map_err(|e| format!("{}: {e}", controller_dir.display()))?;
     let controller_name = plugin.name().to_string();
     parts.controller = plugin;
+    if let Some(online) = options.online_calibration {
+        let mut config = parts.pipeline.config().clone();
+        config.online = Some(online);
+        parts.pipeline = lane_vision::LanePipeline::new(parts.pipeline.camera().clone(), config)
+            .map_err(|e| format!("{}: {e}", vehicle_file.display()))?;
+    }
     let camera = parts.pipeline.camera().clone();
     let far_point_m = parts.pipeline.config().far_point_m;
     let view_m = (
@@ -385,7 +395,7 @@ pub fn run(
     };
     let mut log = |_: &str| {};
     let mut recorded = None;
-    let summary = {
+    let (summary, online) = {
         let mut l = Loop {
             pipeline: parts.pipeline,
             controller: parts.controller,
@@ -398,7 +408,7 @@ pub fn run(
             log: &mut log,
             pace: Pace::None,
         };
-        match &options.record {
+        let summary = match &options.record {
             Some(dir) => {
                 let camera_file = if parts.config.camera.is_absolute() {
                     parts.config.camera.clone()
@@ -412,7 +422,8 @@ pub fn run(
                 summary
             }
             None => l.run(&mut source, &AtomicBool::new(false)),
-        }
+        };
+        (summary, l.pipeline.online())
     };
     let times: Vec<f64> = source
         .records
@@ -446,6 +457,7 @@ pub fn run(
         far_point_m,
         view_m,
         recorded,
+        online,
     })
 }
 
@@ -537,6 +549,12 @@ impl SimRun {
             "tightest_radius_m": num(s.tightest_radius_m),
             "frames": s.frames,
             "time_ms": {"median": self.time_ms.0, "p99": self.time_ms.1, "max": self.time_ms.2},
+            "online": self.online.map(|o| serde_json::json!({
+                "pitch_deg": o.pitch_deg.map(num), "yaw_deg": o.yaw_deg.map(num),
+                "file_pitch_deg": o.file_pitch_deg, "applied_pitch_deg": o.applied_pitch_deg,
+                "applied_yaw_deg": o.applied_yaw_deg, "frames_used": o.frames_used,
+                "frames_seen": o.frames_seen, "rebuilds": o.rebuilds,
+            })),
             "paper": paper.map(|p| serde_json::json!({
                 "radius_m": p.radius_m, "max_cte_m": p.max_cte_m, "at_least": p.at_least, "time_ms": p.time_ms
             })),

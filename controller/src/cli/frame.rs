@@ -388,6 +388,10 @@ pub fn frames(
         )
         .map_err(Error::stdio)?;
     }
+    // The pipeline file's `online` settings: what the lines said about the camera's pitch.
+    if let Some(est) = p.online() {
+        writeln!(out, "{}", est.summary()).map_err(Error::stdio)?;
+    }
     Ok(if bad > 0 {
         ExitCode::from(1)
     } else {

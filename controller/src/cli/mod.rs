@@ -254,6 +254,14 @@ pub struct SimRunArgs {
     /// `run.mcap`, as `vpt run --record`); `vpt run --frames DIR/NAME` replays its frames.
     #[arg(long, value_name = "DIR")]
     pub record: Option<PathBuf>,
+    /// Pitch the simulated camera this many degrees further down than the vehicle's camera
+    /// file says (the scenarios' `vehicle.camera_pitch_error_deg`): a bumped camera.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub camera_pitch_error_deg: Option<f64>,
+    /// Run the pipeline's online calibration of the camera's pitch (its default settings),
+    /// whatever the pipeline file says, and print its estimate after the table.
+    #[arg(long)]
+    pub online_calibration: bool,
 }
 
 /// Where a frame's description comes from (one of the two).

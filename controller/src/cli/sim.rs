@@ -53,6 +53,7 @@ fn run_all(
     threads: usize,
     ideal: bool,
     record: Option<&Path>,
+    online: Option<lane_vision::online::OnlineConfig>,
 ) -> Result<Vec<(SimRun, Option<PaperFigures>)>> {
     let multi = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:>10} [{bar:40}] {percent:>3}% {elapsed}")
@@ -89,6 +90,7 @@ fn run_all(
                         progress: Some(progress),
                         ideal_perception: ideal,
                         record: record.map(|d| d.join(&job.name)),
+                        online_calibration: online,
                     },
                 );
                 bars[i].finish();
@@ -193,15 +195,29 @@ fn finish(
     let threads = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut jobs = jobs;
+    if let Some(error_deg) = args.camera_pitch_error_deg {
+        for j in &mut jobs {
+            j.scenario.vehicle.camera_pitch_error_deg = error_deg;
+            j.scenario
+                .validate()
+                .map_err(|e| usage(format!("--camera-pitch-error-deg: {e}")))?;
+        }
+    }
     let runs = run_all(
         vehicle,
         jobs,
         threads,
         args.ideal_perception,
         args.record.as_deref(),
+        args.online_calibration
+            .then(lane_vision::online::OnlineConfig::default),
     )?;
     write_outputs(&runs, groups, &dir, args.json.as_deref(), fluctuation, out)?;
     for (r, _) in &runs {
+        if let Some(est) = &r.online {
+            writeln!(out, "{}: {}", r.name, est.summary()).map_err(Error::stdio)?;
+        }
         if let Some(line) = &r.recorded {
             writeln!(out, "{}: {line}", r.name).map_err(Error::stdio)?;
         }

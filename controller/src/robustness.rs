@@ -51,7 +51,7 @@ pub struct Condition {
     #[serde(default)]
     pub actuator_lag_s: Option<f64>,
     /// The rendering camera's pitch below the camera the pipeline believes, degrees, > 0
-    /// further down ([`Scenario::camera_pitch_error_deg`]).
+    /// further down ([`park_sim::vehicle::VehicleParams::camera_pitch_error_deg`]).
     #[serde(default)]
     pub camera_pitch_error_deg: Option<f64>,
     /// Vision latency, seconds ([`Scenario::vision_latency_s`]).
@@ -75,7 +75,7 @@ impl Condition {
             s.vehicle.actuator_lag_s = v;
         }
         if let Some(v) = self.camera_pitch_error_deg {
-            s.camera_pitch_error_deg = v;
+            s.vehicle.camera_pitch_error_deg = v;
         }
         if let Some(v) = self.vision_latency_s {
             s.vision_latency_s = v;

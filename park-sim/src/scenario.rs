@@ -57,15 +57,6 @@ pub struct Scenario {
     /// Laps of a closed track.
     #[serde(default = "one")]
     pub laps: f64,
-    /// How far the camera that renders the scene is pitched below the camera the lane
-    /// pipeline believes in (the vehicle configuration's), degrees, > 0 looking further down
-    /// (the camera's own convention: pitch theta below the horizon). A camera pitched down
-    /// more than believed makes the pipeline place the ground farther away than it is, so
-    /// it overstates lateral offsets: |EOD| grows. The renderer's camera is the vehicle's with
-    /// `pitch_deg + camera_pitch_error_deg`; only a `Mounted` camera has a pitch to change.
-    /// 0 by default, at most [`MAX_PITCH_ERROR_DEG`] either way.
-    #[serde(default)]
-    pub camera_pitch_error_deg: f64,
     /// Vision latency, seconds: the measurement the controller gets is that of a camera frame
     /// this old. The simulated loop delays what the controller senses (the camera frame, and
     /// the pose of a localization-based plugin) by [`Scenario::latency_frames`] whole
@@ -173,34 +164,6 @@ impl Scenario {
         }
     }
 
-    /// The camera the scene is rendered through: `believed` (the lane pipeline's camera)
-    /// pitched [`Scenario::camera_pitch_error_deg`] further down.
-    ///
-    /// # Errors
-    /// A pitch error on a camera that has no pitch (a homography), or a pitched camera that
-    /// no longer sees the ground.
-    pub fn render_camera(&self, believed: &Camera) -> Result<Camera, String> {
-        if self.camera_pitch_error_deg == 0.0 {
-            return Ok(believed.clone());
-        }
-        match believed {
-            Camera::Mounted { config, .. } => {
-                let mut c = config.clone();
-                c.pitch_deg += self.camera_pitch_error_deg;
-                Camera::new(lane_vision::camera::CameraConfig::Mounted(c)).map_err(|e| {
-                    format!(
-                        "camera_pitch_error_deg {}: the pitched camera is no camera: {e}",
-                        self.camera_pitch_error_deg
-                    )
-                })
-            }
-            Camera::Homography { .. } => Err(format!(
-                "camera_pitch_error_deg {} needs a Mounted camera (a homography camera has no pitch)",
-                self.camera_pitch_error_deg
-            )),
-        }
-    }
-
     /// Checks the numbers: a speed of [`MIN_SPEED_KMH`] to [`MAX_SPEED_KMH`], a physics step
     /// of [1e-4, 0.01] s, 0 to [`MAX_LAPS`] laps (not 0), an end margin of [0, 1000] m, the
     /// sensing errors of [`check_sensing_errors`], a
@@ -236,7 +199,12 @@ impl Scenario {
             ));
         }
         within("end_margin_m", self.end_margin_m, 0.0, 1000.0)?;
-        check_sensing_errors(self.camera_pitch_error_deg, self.vision_latency_s)?;
+        within(
+            "vision_latency_s",
+            self.vision_latency_s,
+            0.0,
+            MAX_VISION_LATENCY_S,
+        )?;
         let start = [Seg::Field("start")];
         within("s_m", self.start.s_m, 0.0, crate::track::MAX_TRACK_LENGTH_M)
             .map_err(|p| p.under(&start))?;
@@ -261,6 +229,35 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), String> {
         self.check().map_err(|p| p.to_string())
     }
+}
+
+/// The camera as the simulated vehicle really has it mounted: `camera` (its file) with the
+/// pitch and yaw errors added ([`VehicleParams::camera_pitch_error_deg`]).
+///
+/// # Errors
+/// An error on a camera that is not `Mounted`, or angles that make no camera.
+pub fn mounted_camera(
+    camera: &Camera,
+    pitch_error_deg: f64,
+    yaw_error_deg: f64,
+) -> Result<Camera, String> {
+    if pitch_error_deg == 0.0 && yaw_error_deg == 0.0 {
+        return Ok(camera.clone());
+    }
+    let Camera::Mounted { config, .. } = camera else {
+        return Err(
+            "vehicle: camera_pitch_error_deg and camera_yaw_error_deg need a Mounted camera"
+                .to_string(),
+        );
+    };
+    Camera::new(lane_vision::camera::CameraConfig::Mounted(
+        lane_vision::camera::MountedCamera {
+            pitch_deg: config.pitch_deg + pitch_error_deg,
+            yaw_deg: config.yaw_deg + yaw_error_deg,
+            ..config.clone()
+        },
+    ))
+    .map_err(|e| format!("vehicle: the camera with its mounting errors: {e}"))
 }
 
 /// A running simulation.
@@ -299,9 +296,14 @@ impl Simulation {
             message,
         };
         scenario.validate().map_err(invalid)?;
-        let render_camera = scenario.render_camera(camera).map_err(invalid)?;
+        let mounted = mounted_camera(
+            camera,
+            scenario.vehicle.camera_pitch_error_deg,
+            scenario.vehicle.camera_yaw_error_deg,
+        )
+        .map_err(invalid)?;
         let renderer = Renderer::new(
-            &render_camera,
+            &mounted,
             scenario.vehicle.camera_ahead_m,
             &track,
             &scenario.appearance,

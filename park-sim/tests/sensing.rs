@@ -41,12 +41,12 @@ fn bad_pitch_errors_and_latencies_are_located() {
     let se = std::fs::read_to_string(root().join("park-sim/scenarios/se.ron")).expect("se");
     for (to, field) in [
         (
-            "speed_kmh: 20.0, camera_pitch_error_deg: 10.5",
-            "camera_pitch_error_deg",
+            "speed_kmh: 20.0, vehicle: (camera_pitch_error_deg: 10.5)",
+            "vehicle.camera_pitch_error_deg",
         ),
         (
-            "speed_kmh: 20.0, camera_pitch_error_deg: NaN",
-            "camera_pitch_error_deg",
+            "speed_kmh: 20.0, vehicle: (camera_pitch_error_deg: NaN)",
+            "vehicle.camera_pitch_error_deg",
         ),
         (
             "speed_kmh: 20.0, vision_latency_s: -0.05",
@@ -69,10 +69,10 @@ fn bad_pitch_errors_and_latencies_are_located() {
     let (ok, _) = located::edited(
         &se,
         "speed_kmh: 20.0",
-        "speed_kmh: 20.0, camera_pitch_error_deg: -2.0, vision_latency_s: 0.05",
+        "speed_kmh: 20.0, vehicle: (camera_pitch_error_deg: -2.0), vision_latency_s: 0.05",
     );
     let s = Scenario::from_ron(&ok, file).expect("in range");
-    assert_eq!((s.camera_pitch_error_deg, s.vision_latency_s), (-2.0, 0.05));
+    assert_eq!((s.vehicle.camera_pitch_error_deg, s.vision_latency_s), (-2.0, 0.05));
 }
 
 #[test]
@@ -104,7 +104,10 @@ fn scenario(pitch_error_deg: f64) -> Scenario {
         track: PathBuf::new(),
         speed_kmh: 10.0,
         appearance: Appearance::default(),
-        vehicle: VehicleParams::default(),
+        vehicle: VehicleParams {
+            camera_pitch_error_deg: pitch_error_deg,
+            ..VehicleParams::default()
+        },
         start: Start {
             s_m: 10.0,
             offset_m: 0.4,
@@ -113,7 +116,6 @@ fn scenario(pitch_error_deg: f64) -> Scenario {
         physics_step_s: 0.001,
         end_margin_m: 10.0,
         laps: 1.0,
-        camera_pitch_error_deg: pitch_error_deg,
         vision_latency_s: 0.0,
     }
 }

@@ -302,6 +302,14 @@ pub struct SimRunArgs {
     /// to --json as a shard file for `vpt merge`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<crate::shard::Shard>,
+    /// Pitch the simulated camera this many degrees further down than the vehicle's camera
+    /// file says (the scenarios' `vehicle.camera_pitch_error_deg`): a bumped camera.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub camera_pitch_error_deg: Option<f64>,
+    /// Run the pipeline's online calibration of the camera's pitch (its default settings),
+    /// whatever the pipeline file says, and print its estimate after the table.
+    #[arg(long)]
+    pub online_calibration: bool,
 }
 
 /// Where a frame's description comes from (one of the two).

@@ -54,6 +54,11 @@ pub struct Variable {
     pub universe: Universe,
     /// The terms, in file order.
     pub terms: Vec<CompiledTerm>,
+    /// An input outside the universe is clamped to it (inputs only; outputs have
+    /// [`Output::lock_range`]).
+    pub lock_range: bool,
+    /// False for a disabled variable: conditions on it are 0.
+    pub enabled: bool,
     /// Index of the first term in the engine's flat membership arrays.
     offset: usize,
 }
@@ -145,6 +150,8 @@ enum Op {
     Hedge(crate::system::Hedge),
     /// Push 1 (`variable is any`).
     One,
+    /// Push 0 (a condition on a disabled variable).
+    Zero,
     /// Push the activation so far of the output term at this flat index (chained rules).
     LoadOutput(u32),
 }
@@ -300,7 +307,10 @@ impl Engine {
             .inputs
             .iter()
             .map(|v| {
-                let var = compile_variable(&v.name, &v.unit, v.universe, &v.terms, offset, names);
+                let mut var =
+                    compile_variable(&v.name, &v.unit, v.universe, &v.terms, offset, names);
+                var.lock_range = v.lock_range;
+                var.enabled = v.enabled;
                 offset += var.terms.len();
                 var
             })
@@ -311,7 +321,9 @@ impl Engine {
             .outputs
             .iter()
             .map(|v| {
-                let var = compile_variable(&v.name, &v.unit, v.universe, &v.terms, offset, names);
+                let mut var =
+                    compile_variable(&v.name, &v.unit, v.universe, &v.terms, offset, names);
+                var.enabled = v.enabled;
                 offset += var.terms.len();
                 Output {
                     var,
@@ -434,6 +446,10 @@ impl Engine {
         }
         engine.blocks[0].rules.1 = engine.hot.len() as u32;
         for (b, block) in system.blocks.iter().enumerate() {
+            // A disabled block is never evaluated (fuzzylite's `enabled: false`).
+            if !block.enabled {
+                continue;
+            }
             let start = engine.hot.len() as u32;
             engine.blocks.push(Block {
                 and: block.and.unwrap_or(ops.and),
@@ -501,6 +517,10 @@ impl Engine {
             let Some(t) = self.outputs[o].var.term_index(term) else {
                 continue;
             };
+            // fuzzylite skips a disabled output's conclusion, its hedges included.
+            if !self.outputs[o].var.enabled {
+                continue;
+            }
             self.consequents
                 .push((o as u32, (self.outputs[o].var.offset + t) as u32));
             let start = self.hedges.len() as u32;
@@ -551,7 +571,9 @@ impl Engine {
     /// The clause indices of an antecedent made only of `input is term` clauses joined by AND.
     fn plain_conjunction(&self, a: &Antecedent) -> Option<Vec<u32>> {
         let clause = |a: &Antecedent| match a {
-            Antecedent::Is(v, t) if self.input_index(v).is_some() => Some(self.clause_index(v, t)),
+            Antecedent::Is(v, t) if self.input_index(v).is_some_and(|i| self.inputs[i].enabled) => {
+                Some(self.clause_index(v, t))
+            }
             _ => None,
         };
         match a {
@@ -563,6 +585,13 @@ impl Engine {
 
     /// Emits postfix code for `a`; returns the stack depth it needs.
     fn emit(&mut self, a: &Antecedent) -> usize {
+        // A condition on a disabled variable is 0 whatever its hedges (fuzzylite).
+        if let Some((var, _, _)) = a.proposition() {
+            if !self.is_enabled(var) {
+                self.ops.push(Op::Zero);
+                return 1;
+            }
+        }
         match a {
             Antecedent::Is(var, term) => {
                 let op = match self.output_index(var) {
@@ -602,6 +631,16 @@ impl Engine {
                 });
                 depth.max(1)
             }
+        }
+    }
+
+    /// False when `var` names a disabled input or output.
+    fn is_enabled(&self, var: &str) -> bool {
+        match self.input_index(var) {
+            Some(i) => self.inputs[i].enabled,
+            None => self
+                .output_index(var)
+                .is_none_or(|o| self.outputs[o].var.enabled),
         }
     }
 
@@ -713,7 +752,8 @@ impl Engine {
     }
 
     /// Evaluates the system: `inputs` in input order, results written to `outputs` in output
-    /// order. Inputs outside their universe are clamped and flagged in the status.
+    /// order. Inputs outside their universe are clamped (unless the input's `lock_range` is
+    /// false) and flagged in the status.
     ///
     /// # Errors
     /// A NaN input, wrong slice lengths, or an output with no rule fired and no default. The
@@ -735,6 +775,12 @@ impl Engine {
         let mut first_error = None;
         for (o, slot) in outputs.iter_mut().enumerate() {
             let out = &self.outputs[o];
+            // fuzzylite never computes a disabled output: it keeps its initial NaN.
+            if !out.var.enabled {
+                scratch.values[o] = f64::NAN;
+                *slot = f64::NAN;
+                continue;
+            }
             let value = match self.defuzzify(o, scratch) {
                 Some(v) if v.is_nan() && !out.default.is_some_and(f64::is_nan) => {
                     first_error.get_or_insert_with(|| EvalError::EmptySet {
@@ -800,7 +846,11 @@ impl Engine {
                     input: var.name.clone(),
                 });
             }
-            let xc = var.universe.clamp(x);
+            let xc = if var.lock_range {
+                var.universe.clamp(x)
+            } else {
+                x
+            };
             if xc != x {
                 status.clamped |= 1 << i.min(63);
             }
@@ -957,6 +1007,7 @@ impl Engine {
                 Op::Load(idx) => s.stack.push(s.memberships[idx as usize]),
                 Op::LoadOutput(idx) => s.stack.push(s.term_activation[idx as usize]),
                 Op::One => s.stack.push(1.0),
+                Op::Zero => s.stack.push(0.0),
                 Op::Not => {
                     if let Some(top) = s.stack.last_mut() {
                         *top = 1.0 - *top;
@@ -1132,9 +1183,10 @@ impl Engine {
         }
     }
 
-    /// fuzzylite 6's WeightedAverage and WeightedSum over output `o`'s fired conclusions:
-    /// Takagi-Sugeno when the first is a Constant or Linear term (z = the term's value),
-    /// Tsukamoto otherwise (z = the inverse of a monotonic term at w).
+    /// fuzzylite 6's WeightedAverage and WeightedSum over output `o`'s fired conclusions: z
+    /// the inverse of a monotonic term at w (Tsukamoto), the value of a Constant, Linear or
+    /// Function term, the membership at w of any other; under
+    /// [`Weighting::TakagiSugeno`] no term is inverted.
     fn weighted_per_rule(&self, o: usize, s: &mut Scratch) -> f64 {
         let out = &self.outputs[o];
         let u = out.var.universe;
@@ -1146,14 +1198,10 @@ impl Engine {
             ..
         } = s;
         let mut fired = fired.iter().filter(|c| c.output as usize == o);
-        let sugeno = match out.weighting {
-            Weighting::TakagiSugeno => true,
-            Weighting::Tsukamoto => false,
-            _ => fired
-                .clone()
-                .next()
-                .is_some_and(|c| out.var.terms[c.term as usize].mf.is_sugeno()),
-        };
+        // fuzzylite 6 infers the type of `Automatic` from its Activated term, which is never
+        // a Constant, Linear or Function: it always takes the Tsukamoto path, where a term
+        // that is not monotonic gives its value (or membership) at w.
+        let sugeno = matches!(out.weighting, Weighting::TakagiSugeno);
         let (mut sum, mut weights) = (0.0, 0.0);
         for c in fired.by_ref() {
             let term = &out.var.terms[c.term as usize];
@@ -1191,7 +1239,11 @@ impl Engine {
             .map(|(i, var)| InputExplanation {
                 name: var.name.clone(),
                 value: inputs[i],
-                used: var.universe.clamp(inputs[i]),
+                used: if var.lock_range {
+                    var.universe.clamp(inputs[i])
+                } else {
+                    inputs[i]
+                },
                 clamped: status.was_clamped(i),
                 memberships: var
                     .terms
@@ -1214,13 +1266,17 @@ impl Engine {
             .collect();
         let mut outputs = Vec::new();
         for (o, out) in self.outputs.iter().enumerate() {
-            let value = self.defuzzify(o, &mut s).or(out.default).map(|v| {
-                if out.lock_range {
-                    bound(v, out.var.universe)
-                } else {
-                    v
-                }
-            });
+            let value = self
+                .defuzzify(o, &mut s)
+                .or(out.default)
+                .filter(|_| out.var.enabled)
+                .map(|v| {
+                    if out.lock_range {
+                        bound(v, out.var.universe)
+                    } else {
+                        v
+                    }
+                });
             let grid = self.samples(o);
             let mut scratch = s.clone();
             scratch
@@ -1292,6 +1348,8 @@ fn compile_variable(
                 },
             })
             .collect(),
+        lock_range: true,
+        enabled: true,
         offset,
     }
 }

@@ -204,6 +204,14 @@ pub enum MembershipFunction {
         /// The formula, as `sin(inputX) / inputX`.
         formula: String,
     },
+    /// A shape scaled to a height: `height` times its membership (fuzzylite's optional last
+    /// term parameter, `term: A Triangle 0 1 2 0.5`).
+    Scaled {
+        /// The peak membership, in [0, 1].
+        height: f64,
+        /// The shape scaled.
+        shape: Box<MembershipFunction>,
+    },
 }
 
 /// Where a membership function is non-zero: `None` when the support is the whole real line.
@@ -274,6 +282,7 @@ impl MembershipFunction {
             Self::Constant { .. } => "Constant",
             Self::Linear { .. } => "Linear",
             Self::Function { .. } => "Function",
+            Self::Scaled { .. } => "Scaled",
         }
     }
 
@@ -374,17 +383,20 @@ impl MembershipFunction {
                     (start - x) / (start - end)
                 }
             }
+            // fuzzylite 6's Concave, its comparisons within its tolerance.
             Self::Concave {
                 inflection: i,
                 end: e,
             } => {
-                if i <= e && x < e {
-                    (e - i) / (2.0 * e - i - x)
-                } else if i >= e && x > e {
-                    (i - e) / (i - 2.0 * e + x)
-                } else {
-                    1.0
+                use crate::operators::{is_gt, is_le, is_lt};
+                if is_le(i, e) {
+                    if is_lt(x, e) {
+                        return (e - i) / (2.0 * e - i - x);
+                    }
+                } else if is_gt(x, e) {
+                    return (i - e) / (i - 2.0 * e + x);
                 }
+                1.0
             }
             Self::Cosine { center, width } => {
                 if x < center - 0.5 * width || x > center + 0.5 * width {
@@ -425,6 +437,7 @@ impl MembershipFunction {
             Self::Constant { value } => value,
             // A plane or formula needs the inputs: the engine evaluates them.
             Self::Linear { .. } | Self::Function { .. } => f64::NAN,
+            Self::Scaled { height, ref shape } => height * shape.eval(x),
         }
     }
 
@@ -457,6 +470,7 @@ impl MembershipFunction {
             Self::SemiEllipse { start, end } => Some((start.min(end), start.max(end))),
             Self::Singleton { value } => Some((value, value)),
             Self::Points(ref points) => points_support(points),
+            Self::Scaled { ref shape, .. } => shape.support(),
             Self::Gaussian { .. }
             | Self::Gaussian2 { .. }
             | Self::Bell { .. }
@@ -479,10 +493,10 @@ impl MembershipFunction {
     #[inline]
     pub fn eval_fuzzylite(&self, x: f64) -> f64 {
         use crate::operators::{is_ge, is_le};
-        if let Self::Rectangle { start, end } = *self {
-            f64::from(u8::from(is_ge(x, start) && is_le(x, end)))
-        } else {
-            self.eval(x)
+        match *self {
+            Self::Rectangle { start, end } => f64::from(u8::from(is_ge(x, start) && is_le(x, end))),
+            Self::Scaled { height, ref shape } => height * shape.eval_fuzzylite(x),
+            _ => self.eval(x),
         }
     }
 
@@ -499,6 +513,9 @@ impl MembershipFunction {
     /// ZShape, Concave).
     #[must_use]
     pub fn is_monotonic(&self) -> bool {
+        if let Self::Scaled { shape, .. } = self {
+            return shape.is_monotonic();
+        }
         matches!(
             self,
             Self::Ramp { .. }
@@ -525,7 +542,14 @@ impl MembershipFunction {
     /// included); the membership at `w` for the other shapes.
     #[must_use]
     pub fn tsukamoto(&self, w: f64, min: f64, max: f64) -> f64 {
+        self.tsukamoto_scaled(w, min, max, 1.0)
+    }
+
+    /// [`Self::tsukamoto`] of the shape scaled to `height`: fuzzylite's formulas read the
+    /// term's own (scaled) membership where they read one (SShape, ZShape, Concave).
+    fn tsukamoto_scaled(&self, w: f64, min: f64, max: f64, height: f64) -> f64 {
         use crate::operators::{is_eq, is_ge};
+        let mu = |x: f64| height * self.eval(x);
         match *self {
             // Op::scale(w, 0, 1, start, end), term by term as fuzzylite writes it.
             Self::Ramp { start, end } => (end - start) / (1.0 - 0.0) * (w - 0.0) + start,
@@ -550,7 +574,7 @@ impl MembershipFunction {
                 let d = end - start;
                 let a = start + (w * d * d / 2.0).sqrt();
                 let b = end + (d * d * (w - 1.0) / -2.0).sqrt();
-                if (w - self.eval(a)).abs() < (w - self.eval(b)).abs() {
+                if (w - mu(a)).abs() < (w - mu(b)).abs() {
                     a
                 } else {
                     b
@@ -560,16 +584,20 @@ impl MembershipFunction {
                 let d = end - start;
                 let a = start + (d * d * (w - 1.0) / -2.0).sqrt();
                 let b = end + (w * d * d / 2.0).sqrt();
-                if (w - self.eval(a)).abs() < (w - self.eval(b)).abs() {
+                if (w - mu(a)).abs() < (w - mu(b)).abs() {
                     a
                 } else {
                     b
                 }
             }
             Self::Concave { inflection, end } => {
-                (inflection - end) / self.eval(w) + 2.0 * end - inflection
+                (inflection - end) / mu(w) + 2.0 * end - inflection
             }
-            _ => self.eval(w),
+            Self::Scaled {
+                height: h,
+                ref shape,
+            } => shape.tsukamoto_scaled(w, min, max, height * h),
+            _ => mu(w),
         }
     }
 
@@ -589,6 +617,7 @@ impl MembershipFunction {
             Self::SemiEllipse { start, end } => 0.5 * (start + end),
             Self::Singleton { value } | Self::Constant { value } => value,
             Self::Linear { .. } | Self::Function { .. } => 0.5 * (min + max),
+            Self::Scaled { ref shape, .. } => shape.peak(min, max),
             _ => self.sampled_peak(min, max),
         }
     }
@@ -621,6 +650,9 @@ impl MembershipFunction {
     /// singleton): such systems allow exact analysis on their breakpoints.
     #[must_use]
     pub fn is_piecewise_linear(&self) -> bool {
+        if let Self::Scaled { shape, .. } = self {
+            return shape.is_piecewise_linear();
+        }
         matches!(
             self,
             Self::Triangle { .. }
@@ -645,6 +677,7 @@ impl MembershipFunction {
             Self::Points(ref points) => Some(points.iter().map(|p| p.0).collect()),
             Self::Ramp { start, end } => Some(vec![start, end]),
             Self::Binary { start, .. } => Some(vec![start]),
+            Self::Scaled { ref shape, .. } => shape.breakpoints(),
             _ => None,
         }
     }
@@ -694,6 +727,11 @@ impl MembershipFunction {
             Self::Constant { value } => vec![value],
             Self::Linear { ref coefficients } => coefficients.clone(),
             Self::Function { .. } => Vec::new(),
+            Self::Scaled { height, ref shape } => {
+                let mut p = shape.parameters();
+                p.push(height);
+                p
+            }
         }
     }
 
@@ -718,12 +756,14 @@ impl MembershipFunction {
     /// A sentence naming the broken condition and the values involved.
     pub fn validate(&self) -> Result<(), String> {
         self.check_finite()?;
+        // Points may coincide (a Triangle from 2 to 2 to 2 is 1 at 2 alone, as fuzzylite
+        // reads it); they may not cross.
         let ordered = |names: &str, values: &[f64]| -> Result<(), String> {
-            if values.windows(2).all(|w| w[0] <= w[1]) && values[0] < values[values.len() - 1] {
+            if values.windows(2).all(|w| w[0] <= w[1]) {
                 Ok(())
             } else {
                 Err(format!(
-                    "{} parameters must be ordered {names} with a non-empty support, got {values:?}",
+                    "{} parameters must be ordered {names}, got {values:?}",
                     self.kind()
                 ))
             }
@@ -738,28 +778,12 @@ impl MembershipFunction {
         match *self {
             Self::Triangle { a, b, c } => ordered("a <= b <= c", &[a, b, c]),
             Self::Trapezoid { a, b, c, d } => ordered("a <= b <= c <= d", &[a, b, c, d]),
-            Self::Rectangle { start, end } => ordered("start < end", &[start, end]),
-            Self::SShape { start, end } | Self::ZShape { start, end } => {
-                if start < end {
-                    Ok(())
-                } else {
-                    Err(format!(
-                        "{} parameters must be ordered start < end, got [{start}, {end}]",
-                        self.kind()
-                    ))
-                }
-            }
-            Self::PiShape { a, b, c, d } => {
-                ordered("a <= b <= c <= d", &[a, b, c, d])?;
-                if a < b && c < d {
-                    Ok(())
-                } else {
-                    Err(format!(
-                        "PiShape needs a < b and c < d, got {:?}",
-                        [a, b, c, d]
-                    ))
-                }
-            }
+            // fuzzylite's formulas on any order: a Rectangle whose start lies past its end is
+            // empty, an SShape, ZShape or PiShape of coinciding points a step.
+            Self::Rectangle { .. }
+            | Self::SShape { .. }
+            | Self::ZShape { .. }
+            | Self::PiShape { .. } => Ok(()),
             Self::Gaussian { sigma, .. } => positive("sigma", sigma),
             Self::Gaussian2 { sigma1, sigma2, .. } => {
                 positive("sigma1", sigma1)?;
@@ -767,9 +791,9 @@ impl MembershipFunction {
             }
             Self::Bell { width, .. } => positive("width", width),
             Self::Cosine { width, .. } | Self::Spike { width, .. } => positive("width", width),
-            Self::Ramp { start, end }
-            | Self::Arc { start, end }
-            | Self::SemiEllipse { start, end } => {
+            // A Ramp from 2 to 2 is 0 everywhere (fuzzylite).
+            Self::Ramp { .. } => Ok(()),
+            Self::Arc { start, end } | Self::SemiEllipse { start, end } => {
                 if start == end {
                     Err(format!(
                         "{} start and end must differ, both are {start}",
@@ -779,15 +803,8 @@ impl MembershipFunction {
                     Ok(())
                 }
             }
-            Self::Concave { inflection, end } => {
-                if inflection == end {
-                    Err(format!(
-                        "Concave inflection and end must differ, both are {end}"
-                    ))
-                } else {
-                    Ok(())
-                }
-            }
+            // inflection == end: 0 before the end, 1 from it (fuzzylite).
+            Self::Concave { .. } => Ok(()),
             Self::Binary { start, direction } => {
                 if direction.is_nan() || direction == start {
                     Err(format!(
@@ -802,6 +819,15 @@ impl MembershipFunction {
             | Self::SigmoidProduct { .. }
             | Self::Singleton { .. }
             | Self::Constant { .. } => Ok(()),
+            Self::Scaled { height, ref shape } => {
+                if !(0.0..=1.0).contains(&height) {
+                    return Err(format!("a term's height must lie in [0, 1], got {height}"));
+                }
+                if shape.is_sugeno() || matches!(**shape, Self::Scaled { .. }) {
+                    return Err(format!("a {} term has no height", shape.kind()));
+                }
+                shape.validate()
+            }
             Self::Function { ref formula } => {
                 if formula.trim().is_empty() {
                     Err("Function needs a formula".into())

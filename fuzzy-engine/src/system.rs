@@ -60,6 +60,9 @@ pub struct RuleBlock {
     pub activation: Activation,
     /// The rules.
     pub rules: Vec<Rule>,
+    /// A disabled block (fuzzylite's `enabled: false`) is never evaluated.
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub enabled: bool,
 }
 
 /// Properties a ruleset promises about itself (see [`crate::analysis`]).
@@ -134,10 +137,27 @@ pub struct InputVariable {
     /// Physical unit of the crisp value (`m`, `deg`, or empty for a pure number).
     #[serde(default)]
     pub unit: String,
-    /// Values outside it are clamped before fuzzification.
+    /// Values outside it are clamped before fuzzification (unless `lock_range` is false).
     pub universe: Universe,
     /// The terms, in their natural order (negative to positive for signed quantities).
     pub terms: Vec<Term>,
+    /// Clamp a value outside the universe to it before fuzzification (the default); when
+    /// false the terms are read at the value as given (fuzzylite's `lock-range: false`).
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub lock_range: bool,
+    /// A disabled input (fuzzylite's `enabled: false`): every condition on it is 0, whatever
+    /// its hedges.
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub enabled: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_yes(b: &bool) -> bool {
+    *b
 }
 
 /// An output linguistic variable with its defuzzifier.
@@ -176,6 +196,10 @@ pub struct OutputVariable {
     /// Clamp the crisp value to the universe (fuzzylite's `lock-range`).
     #[serde(default)]
     pub lock_range: bool,
+    /// A disabled output (fuzzylite's `enabled: false`): no rule concludes it, conditions on
+    /// it are 0, and its value is NaN.
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub enabled: bool,
 }
 
 impl OutputVariable {
@@ -218,9 +242,8 @@ pub enum Weighting {
     Peaks,
     /// fuzzylite 6: each fired conclusion counts on its own, sum(w z) / sum(w), w its degree
     /// and z the term's value: a Takagi-Sugeno term's value at the inputs, the inverse of a
-    /// monotonic term at w (Tsukamoto: Ramp, Sigmoid, SShape, ZShape, Concave) unless the
-    /// first fired term is Takagi-Sugeno, and otherwise the membership at w (as fuzzylite
-    /// computes it).
+    /// monotonic term at w (Tsukamoto: Ramp, Sigmoid, SShape, ZShape, Concave), and otherwise
+    /// the membership at w (as fuzzylite 6's `Automatic` computes it, whatever fired first).
     PerRule,
     /// As [`Weighting::PerRule`], every term read as Takagi-Sugeno (z = its value, or its
     /// membership at w: fuzzylite's `WeightedAverage TakagiSugeno`).
@@ -408,6 +431,10 @@ pub enum Hedge {
     Extremely,
     /// sqrt(mu / 2) below 0.5, 1 - sqrt((1 - mu) / 2) above.
     Seldom,
+    /// 1 - mu: fuzzylite's `not` as a consequent's hedge (in a condition, [`Antecedent::Not`]).
+    Not,
+    /// 1: fuzzylite's `any` as a consequent's hedge (in a condition, [`Antecedent::Any`]).
+    Any,
 }
 
 impl Hedge {
@@ -433,6 +460,8 @@ impl Hedge {
                     1.0 - (0.5 * (1.0 - mu)).sqrt()
                 }
             }
+            Self::Not => 1.0 - mu,
+            Self::Any => 1.0,
         }
     }
 
@@ -444,6 +473,8 @@ impl Hedge {
             Self::Somewhat => "somewhat",
             Self::Extremely => "extremely",
             Self::Seldom => "seldom",
+            Self::Not => "not",
+            Self::Any => "any",
         }
     }
 }
@@ -468,12 +499,13 @@ impl Antecedent {
         deepest
     }
 
-    /// For a chain of hedges and NOTs over one `Is`: the variable, the words in reading order
-    /// and the term (`x is very not A`).
+    /// For a chain of hedges and NOTs over one `Is` (or `any`): the variable, the words in
+    /// reading order and the term (`x is very not A`; `any` for `x is not any`).
     #[must_use]
     pub fn proposition(&self) -> Option<(&str, Vec<&'static str>, &str)> {
         match self {
             Self::Is(v, t) => Some((v, Vec::new(), t)),
+            Self::Any(v) => Some((v, Vec::new(), "any")),
             Self::Not(inner) => inner.proposition().map(|(v, mut w, t)| {
                 w.insert(0, "not");
                 (v, w, t)

@@ -10,144 +10,18 @@
 //!
 //! Outputs agree when both are NaN, or within 1e-6 of the output's range.
 
+mod oracle;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use fuzzy_engine::formats::{self, Format};
 use fuzzy_engine::membership::MembershipFunction as Mf;
 use fuzzy_engine::operators::{Activation, Aggregation, Comparison, Implication, SNorm, TNorm};
 use fuzzy_engine::{
-    from_system, Antecedent, Defuzzifier, Engine, Hedge, InputVariable, OutputVariable, Rule,
-    RuleBlock, RuleItem, Semantics, System, Term, Universe, Weighting,
+    Antecedent, Defuzzifier, Engine, Hedge, InputVariable, OutputVariable, Rule, RuleBlock,
+    RuleItem, Semantics, System, Term, Universe, Weighting,
 };
-
-/// Relative agreement asked of every output.
-const TOLERANCE: f64 = 1e-6;
-
-fn cli() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("FUZZYLITE") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|d| d.join("fuzzylite"))
-        .find(|p| p.is_file())
-}
-
-fn scratch_dir(tag: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("fuzzy-engine-oracle-{}-{tag}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn parse_value(s: &str) -> f64 {
-    match s {
-        "nan" | "-nan" => f64::NAN,
-        "inf" => f64::INFINITY,
-        "-inf" => f64::NEG_INFINITY,
-        other => other.parse().unwrap_or(f64::NAN),
-    }
-}
-
-/// fuzzylite's outputs for `rows` of inputs, one row per input row, or why it failed.
-fn run_cli(cli: &Path, dir: &Path, fll: &str, rows: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, String> {
-    let engine = dir.join("engine.fll");
-    let inputs = dir.join("inputs.fld");
-    let out = dir.join("outputs.fld");
-    std::fs::write(&engine, fll).map_err(|e| e.to_string())?;
-    let text: String = rows
-        .iter()
-        .map(|r| {
-            r.iter()
-                .map(|v| format!("{v:.17e}"))
-                .collect::<Vec<_>>()
-                .join(" ")
-                + "\n"
-        })
-        .collect();
-    std::fs::write(&inputs, text).map_err(|e| e.to_string())?;
-    let _ = std::fs::remove_file(&out);
-    let status = Command::new(cli)
-        .arg("-i")
-        .arg(&engine)
-        .args(["-if", "fll", "-of", "fld", "-d"])
-        .arg(&inputs)
-        .args([
-            "-dheader",
-            "false",
-            "-dinputs",
-            "false",
-            "-decimals",
-            "15",
-            "-o",
-        ])
-        .arg(&out)
-        .output()
-        .map_err(|e| e.to_string())?;
-    if !status.status.success() {
-        return Err(format!(
-            "fuzzylite failed: {}",
-            String::from_utf8_lossy(&status.stderr)
-        ));
-    }
-    let text = std::fs::read_to_string(&out).map_err(|e| e.to_string())?;
-    let got: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(parse_value).collect())
-        .collect();
-    if got.len() != rows.len() {
-        return Err(format!(
-            "fuzzylite gave {} rows for {}",
-            got.len(),
-            rows.len()
-        ));
-    }
-    Ok(got)
-}
-
-/// Our outputs for `rows`, evaluated in order through one scratch (lock-previous carries
-/// over, as in fuzzylite's run over a data file). An output without a value is NaN.
-fn run_ours(engine: &Engine, rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let mut scratch = engine.scratch();
-    rows.iter()
-        .map(|r| {
-            let mut out = vec![f64::NAN; engine.outputs().len()];
-            let _ = engine.evaluate(r, &mut out, &mut scratch);
-            out
-        })
-        .collect()
-}
-
-/// The first disagreement: (row, output, ours, theirs).
-fn disagreement(
-    engine: &Engine,
-    ours: &[Vec<f64>],
-    theirs: &[Vec<f64>],
-) -> Option<(usize, usize, f64, f64)> {
-    for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
-        for (o, (&x, &y)) in a.iter().zip(b).enumerate() {
-            let width = engine.outputs()[o].var.universe.width();
-            let same = (x.is_nan() && y.is_nan()) || x == y || (x - y).abs() <= TOLERANCE * width;
-            if !same {
-                return Some((i, o, x, y));
-            }
-        }
-    }
-    None
-}
-
-fn import_fll(text: &str, name: &str) -> Result<std::sync::Arc<Engine>, String> {
-    let imported =
-        formats::import_str(text, Format::Fll, Path::new(name)).map_err(|e| e.to_string())?;
-    from_system(imported.system, "", name)
-        .map(|l| l.engine)
-        .map_err(|e| e.to_string())
-}
-
-// ---------------------------------------------------------------------------------------
-// The examples Debian ships.
+use oracle::{cli, disagreement, import_fll, parse_value, run_cli, run_ours, scratch_dir, Rng};
 
 fn examples_dir() -> PathBuf {
     std::env::var_os("FUZZYLITE_EXAMPLES")
@@ -278,41 +152,77 @@ fn debian_examples_load_and_match_fuzzylite() {
     assert!(failures.is_empty(), "{} examples fail", failures.len());
 }
 
+/// Debian's `.fcl` examples (Takagi-Sugeno ones included: singleton terms, `METHOD : COGS`)
+/// read by our FCL importer agree with fuzzylite reading the same `.fcl`.
+#[test]
+fn debian_fcl_examples_match_fuzzylite() {
+    let mut files = Vec::new();
+    fll_files(&examples_dir(), &mut files);
+    let mut files: Vec<PathBuf> = files
+        .into_iter()
+        .map(|f| f.with_extension("fcl"))
+        .filter(|f| f.is_file())
+        .collect();
+    files.sort();
+    let Some(cli) = cli() else {
+        println!("NOTICE: no fuzzylite CLI on PATH (apt-get install -y fuzzylite): not run");
+        return;
+    };
+    if files.is_empty() {
+        println!("NOTICE: no fuzzylite .fcl examples: skipped");
+        return;
+    }
+    let dir = scratch_dir("fcl");
+    let (mut matched, mut sugeno) = (0, 0);
+    let mut failures = Vec::new();
+    for f in &files {
+        let name = f.display().to_string();
+        let text = std::fs::read_to_string(f).expect("readable");
+        let engine = match formats::import_str(&text, Format::Fcl, f)
+            .map_err(|e| e.to_string())
+            .and_then(|i| fuzzy_engine::from_system(i.system, "", &name).map_err(|e| e.to_string()))
+        {
+            Ok(l) => l.engine,
+            Err(e) => {
+                failures.push(format!("{name}: not loaded: {e}"));
+                continue;
+            }
+        };
+        if text.contains("COGS") {
+            sugeno += 1;
+        }
+        let rows = grid(&engine);
+        let theirs = match oracle::run_cli_as(&cli, &dir, &text, "fcl", &rows) {
+            Ok(r) => r,
+            Err(e) => {
+                failures.push(format!("{name}: {e}"));
+                continue;
+            }
+        };
+        let ours = run_ours(&engine, &rows);
+        match disagreement(&engine, &ours, &theirs) {
+            None => matched += 1,
+            Some((i, o, x, y)) => failures.push(format!(
+                "{name}: row {i} {:?}: output '{}' ours {x} fuzzylite {y}",
+                rows[i],
+                engine.outputs()[o].var.name
+            )),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    println!(
+        "fuzzylite .fcl examples: {} files ({sugeno} with METHOD : COGS), {matched} match",
+        files.len()
+    );
+    for f in &failures {
+        println!("  {f}");
+    }
+    assert!(sugeno > 0, "no Takagi-Sugeno .fcl among the examples");
+    assert!(failures.is_empty(), "{} .fcl examples fail", failures.len());
+}
+
 // ---------------------------------------------------------------------------------------
 // Random systems.
-
-/// splitmix64: a small seeded generator, so that a failing seed reproduces anywhere.
-#[derive(Clone)]
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn chance(&mut self, p: f64) -> bool {
-        self.unit() < p
-    }
-    fn pick<T: Copy>(&mut self, items: &[T]) -> T {
-        items[self.below(items.len())]
-    }
-    /// A value rounded to 3 decimals (ties and plateaus happen, as in written systems).
-    fn round(&mut self, lo: f64, hi: f64) -> f64 {
-        (self.range(lo, hi) * 1000.0).round() / 1000.0
-    }
-}
 
 /// `n` ascending values, the last one above the first (this engine refuses shapes with an
 /// empty support, such as a Rectangle from 2 to 2, which fuzzylite reads).
@@ -608,6 +518,8 @@ fn random_system(seed: u64) -> System {
                         mf: shape(&mut rng, u),
                     })
                     .collect(),
+                lock_range: true,
+                enabled: true,
             }
         })
         .collect();
@@ -686,6 +598,7 @@ fn random_system(seed: u64) -> System {
                 },
                 semantics: Semantics::Fuzzylite,
                 lock_range: rng.chance(0.3),
+                enabled: true,
             }
         })
         .collect();
@@ -782,6 +695,7 @@ fn random_system(seed: u64) -> System {
                 implication: Some(implication),
                 activation: act,
                 rules,
+                enabled: true,
             });
         }
     }

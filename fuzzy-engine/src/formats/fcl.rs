@@ -1,9 +1,11 @@
 //! IEC 61131-7 Fuzzy Control Language (FCL): `FUNCTION_BLOCK` with `VAR_INPUT`, `VAR_OUTPUT`,
 //! `FUZZIFY`, `DEFUZZIFY` and `RULEBLOCK` blocks of `;`-terminated statements.
 //!
-//! FCL has no resolution: integral defuzzifiers get fuzzylite's default (1000), noted. Terms are
-//! read in both the standard's point form `(x, mu) (x, mu) ...` (and a single number, a
-//! singleton) and fuzzylite's `Type p1 p2 ...` form.
+//! FCL has no resolution: integral defuzzifiers get fuzzylite 6's default (100), noted. Terms
+//! are read in both the standard's point form `(x, mu) (x, mu) ...` and fuzzylite's
+//! `Type p1 p2 ...` form; a single number (the standard's singleton, `TERM LOW := 0.25;`) is
+//! a Takagi-Sugeno `Constant`, and `METHOD : COGS` a weighted average over the fired rules,
+//! as fuzzylite reads them.
 
 use std::path::Path;
 
@@ -73,7 +75,7 @@ fn term_body(body: &str) -> Result<Mf, String> {
         return Ok(Mf::Points(points));
     }
     if let Some(v) = parse_num(body) {
-        return Ok(Mf::Singleton { value: v });
+        return Ok(Mf::Constant { value: v });
     }
     let mut parts = body.split_whitespace();
     let kind = parts.next().ok_or("empty term")?;
@@ -102,7 +104,6 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     let mut notes = Vec::new();
     let mut block = Block::Top;
     let mut rules: Vec<(usize, String)> = Vec::new();
-    let mut aggregation: Option<Aggregation> = None;
     // Statements end with ';'; keep each one's first line for messages.
     let mut statements: Vec<(usize, String)> = Vec::new();
     let mut pending = String::new();
@@ -212,6 +213,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             unit: String::new(),
                             universe: Universe { min: 0.0, max: 1.0 },
                             terms: Vec::new(),
+                            lock_range: true,
+                            enabled: true,
                         });
                     } else {
                         system.outputs.push(OutputVariable {
@@ -228,6 +231,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             lock_previous: false,
                             aggregation: None,
                             weighting: crate::system::Weighting::Auto,
+                            enabled: true,
                         });
                     }
                 }
@@ -297,11 +301,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             .unwrap_or_default();
                         let a = lookup(&ACCU, &m)
                             .ok_or_else(|| err(format!("ACCU {m} is not supported")))?;
-                        if aggregation.is_some_and(|prev| prev != a) {
-                            return Err(err(format!("ACCU {m} differs from another output's: one aggregation per system is supported")));
-                        }
-                        aggregation = Some(a);
-                        system.operators.aggregation = a;
+                        system.outputs[i].aggregation = Some(a);
                     } else if !input && head == "DEFAULT" {
                         let v = stmt.split_once(":=").map(|(_, v)| v.trim()).unwrap_or("");
                         let v = v.split('|').next().unwrap_or("").trim();
@@ -312,7 +312,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                                 "DEFAULT '{v}' is not a finite number (NAN means none)"
                             )));
                         }
-                        system.outputs[i].default = if value.is_nan() { None } else { Some(value) };
+                        // NAN is a declared default, as in FLL: the output is then NaN.
+                        system.outputs[i].default = Some(value);
                     } else if !input && head == "LOCK" {
                         system.outputs[i].lock_range = stmt.to_ascii_uppercase().contains("RANGE");
                     } else {

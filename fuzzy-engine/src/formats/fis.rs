@@ -245,6 +245,8 @@ fn mf_text(mf: &Mf) -> (&'static str, Vec<f64>) {
         Mf::Linear { coefficients } => ("linear", coefficients.clone()),
         // FIS has no formulas.
         Mf::Function { .. } => ("function", Vec::new()),
+        // Refused before export (FIS has no heights).
+        Mf::Scaled { shape, .. } => mf_text(shape),
         Mf::Triangle { a, b, c } => ("trimf", vec![*a, *b, *c]),
         Mf::Trapezoid { a, b, c, d } => ("trapmf", vec![*a, *b, *c, *d]),
         Mf::Gaussian { mean, sigma } => ("gaussmf", vec![*sigma, *mean]),
@@ -354,6 +356,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     unit: String::new(),
                     universe: Universe { min: 0.0, max: 1.0 },
                     terms: Vec::new(),
+                    lock_range: true,
+                    enabled: true,
                 });
                 Section::Input(n - 1)
             } else if let Some(n) = name
@@ -375,6 +379,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     lock_previous: false,
                     aggregation: None,
                     weighting: crate::system::Weighting::Auto,
+                    enabled: true,
                 });
                 Section::Output(n - 1)
             } else {
@@ -625,6 +630,26 @@ pub fn export(system: &System) -> Result<String, ExportError> {
             "term '{}' is a formula: FIS has none",
             t.name
         )));
+    }
+    if let Some(t) = system
+        .inputs
+        .iter()
+        .flat_map(|v| &v.terms)
+        .chain(system.outputs.iter().flat_map(|o| &o.terms))
+        .find(|t| matches!(t.mf, Mf::Scaled { .. }))
+    {
+        return Err(fail(format!(
+            "term '{}' has a height below 1: FIS has no heights",
+            t.name
+        )));
+    }
+    if system.inputs.iter().any(|v| !v.enabled)
+        || system.outputs.iter().any(|o| !o.enabled)
+        || system.blocks.iter().any(|b| !b.enabled)
+    {
+        return Err(fail(
+            "a disabled variable or rule block: FIS has no such flag".into(),
+        ));
     }
     if system.rules.iter().any(|r| {
         matches!(r, crate::system::RuleItem::Rule(r) if r.then_hedges.iter().any(|h| !h.is_empty()))

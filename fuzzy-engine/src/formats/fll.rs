@@ -23,24 +23,38 @@ pub const FUZZYLITE_EPSILON: f64 = 1e-6;
 /// resolution (fuzzylite 7 and later read 1000).
 pub const DEFAULT_RESOLUTION: usize = 100;
 
-/// Parses `TYPE p1 p2 ...` (fuzzylite term syntax) into a membership function.
+/// Parses `TYPE p1 p2 ...` (fuzzylite term syntax) into a membership function; a shape's
+/// optional last parameter is its height, as fuzzylite reads it.
 pub(crate) fn parse_term(kind: &str, params: &[f64]) -> Result<Mf, String> {
+    let height = std::cell::Cell::new(None);
     let need = |n: usize| -> Result<&[f64], String> {
         match params.len() {
             k if k == n => Ok(params),
             k if k == n + 1 => {
-                if (params[n] - 1.0).abs() < 1e-12 {
-                    Ok(&params[..n])
-                } else {
-                    Err(format!(
-                        "{kind} with height {} is not supported (only height 1)",
-                        params[n]
-                    ))
-                }
+                height.set(Some(params[n]));
+                Ok(&params[..n])
             }
-            k => Err(format!("{kind} takes {n} parameters, got {k}")),
+            k => Err(format!(
+                "{kind} takes {n} parameters (and a height), got {k}"
+            )),
         }
     };
+    let shape = parse_shape(kind, params, &need, &height)?;
+    Ok(match height.get() {
+        Some(h) if h != 1.0 => Mf::Scaled {
+            height: h,
+            shape: Box::new(shape),
+        },
+        _ => shape,
+    })
+}
+
+fn parse_shape<'p>(
+    kind: &str,
+    params: &'p [f64],
+    need: &dyn Fn(usize) -> Result<&'p [f64], String>,
+    height: &std::cell::Cell<Option<f64>>,
+) -> Result<Mf, String> {
     Ok(match kind {
         "Triangle" => {
             let p = need(3)?;
@@ -61,9 +75,10 @@ pub(crate) fn parse_term(kind: &str, params: &[f64]) -> Result<Mf, String> {
         }
         "Rectangle" => {
             let p = need(2)?;
+            // As written: fuzzylite reads a Rectangle whose start lies past its end as empty.
             Mf::Rectangle {
-                start: p[0].min(p[1]),
-                end: p[0].max(p[1]),
+                start: p[0],
+                end: p[1],
             }
         }
         "Gaussian" => {
@@ -188,10 +203,14 @@ pub(crate) fn parse_term(kind: &str, params: &[f64]) -> Result<Mf, String> {
             }
         }
         "Discrete" => {
-            if params.len() % 2 == 1 {
-                return Err("Discrete with a height is not supported (only height 1)".into());
-            }
-            Mf::Points(params.chunks(2).map(|c| (c[0], c[1])).collect())
+            // An odd count: the last value is the height.
+            let pairs = if params.len() % 2 == 1 {
+                height.set(params.last().copied());
+                &params[..params.len() - 1]
+            } else {
+                params
+            };
+            Mf::Points(pairs.chunks(2).map(|c| (c[0], c[1])).collect())
         }
         "Constant" => match params {
             [v] => Mf::Constant { value: *v },
@@ -257,6 +276,11 @@ pub(crate) fn term_text(mf: &Mf) -> (&'static str, Vec<f64>) {
             "Discrete",
             points.iter().flat_map(|&(x, y)| [x, y]).collect(),
         ),
+        Mf::Scaled { height, shape } => {
+            let (kind, mut p) = term_text(shape);
+            p.push(*height);
+            (kind, p)
+        }
     }
 }
 
@@ -382,9 +406,15 @@ fn boolean(value: &str) -> Result<bool, String> {
     }
 }
 
-/// A rule block as read: its name, operators, activation method, and each rule with its
-/// line number and the line as written.
-type BlockLines<'a> = (String, Operators, Activation, Vec<(usize, &'a str, String)>);
+/// A rule block as read: its name, operators, activation method, each rule with its line
+/// number and the line as written, and whether it is enabled.
+type BlockLines<'a> = (
+    String,
+    Operators,
+    Activation,
+    Vec<(usize, &'a str, String)>,
+    bool,
+);
 
 #[derive(PartialEq)]
 enum Section {
@@ -441,6 +471,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     unit: String::new(),
                     universe: Universe { min: 0.0, max: 1.0 },
                     terms: Vec::new(),
+                    // fuzzylite's default: an input is read as given.
+                    lock_range: false,
+                    enabled: true,
                 });
                 continue;
             }
@@ -460,6 +493,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     lock_previous: false,
                     aggregation: None,
                     weighting: crate::system::Weighting::Auto,
+                    enabled: true,
                 });
                 continue;
             }
@@ -469,6 +503,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     Operators::default(),
                     Activation::General,
                     Vec::new(),
+                    true,
                 ));
                 section = Section::Rules;
                 continue;
@@ -482,11 +517,26 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 }
             }
             (_, "enabled") => {
-                if !boolean(value).map_err(err)? {
-                    return Err(err(
-                        "disabled (enabled: false) variables and rule blocks are not supported"
-                            .into(),
-                    ));
+                let on = boolean(value).map_err(err)?;
+                match section {
+                    Section::Input => {
+                        if let Some(v) = system.inputs.last_mut() {
+                            v.enabled = on;
+                        }
+                    }
+                    Section::Output => {
+                        if let Some(v) = system.outputs.last_mut() {
+                            v.enabled = on;
+                        }
+                    }
+                    Section::Rules => {
+                        if let Some(b) = blocks.last_mut() {
+                            b.4 = on;
+                        }
+                    }
+                    Section::None | Section::Engine => {
+                        return Err(err("'enabled' belongs to a variable or a rule block".into()))
+                    }
                 }
             }
             (Section::Input | Section::Output, "range") => {
@@ -497,8 +547,10 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 };
             }
             (Section::Input, "lock-range") => {
-                boolean(value).map_err(err)?;
-                // Inputs are always clamped to their range here (and reported as clamped).
+                let b = boolean(value).map_err(err)?;
+                if let Some(v) = system.inputs.last_mut() {
+                    v.lock_range = b;
+                }
             }
             (Section::Output, "lock-range") => {
                 let b = boolean(value).map_err(err)?;
@@ -637,7 +689,17 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     if let Some(a) = first_aggregation {
         system.operators.aggregation = a;
     }
-    for (b, (name, ops, activation, lines)) in blocks.into_iter().enumerate() {
+    // An output without an aggregation has none in fuzzylite: a weighted defuzzifier does not
+    // need one, and a chained rule then reads the plain sum of a term's degrees.
+    for o in &mut system.outputs {
+        if o.aggregation.is_none() && o.defuzzifier.resolution().is_none() {
+            o.aggregation = Some(crate::operators::Aggregation::None);
+        }
+    }
+    // A disabled block is never evaluated, so it may as well come last: the first enabled
+    // block becomes the system's own rules (a disabled first block could not say so).
+    blocks.sort_by_key(|b| !b.4);
+    for (b, (name, ops, activation, lines, enabled)) in blocks.into_iter().enumerate() {
         let mut rules = Vec::new();
         for (line_no, raw, text) in lines {
             let rule = parse_rule(&text, &system).map_err(|e| {
@@ -646,7 +708,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             })?;
             rules.push(rule);
         }
-        if b == 0 {
+        if b == 0 && enabled {
             system.operators.and = ops.and;
             system.operators.or = ops.or;
             system.operators.implication = ops.implication;
@@ -660,6 +722,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 implication: Some(ops.implication),
                 activation,
                 rules,
+                enabled,
             });
         }
     }
@@ -695,10 +758,12 @@ pub fn export(system: &System) -> Result<String, ExportError> {
     };
     for v in &system.inputs {
         s.push_str(&format!(
-            "InputVariable: {}\n  enabled: true\n  range: {} {}\n  lock-range: false\n",
+            "InputVariable: {}\n  enabled: {}\n  range: {} {}\n  lock-range: {}\n",
             v.name,
+            v.enabled,
             num(v.universe.min),
-            num(v.universe.max)
+            num(v.universe.max),
+            v.lock_range
         ));
         terms(&mut s, &v.terms);
     }
@@ -737,8 +802,9 @@ pub fn export(system: &System) -> Result<String, ExportError> {
             _ => d,
         };
         s.push_str(&format!(
-            "OutputVariable: {}\n  enabled: true\n  range: {} {}\n  lock-range: {}\n  aggregation: {agg}\n  defuzzifier: {d}\n  default: {}\n  lock-previous: {}\n",
+            "OutputVariable: {}\n  enabled: {}\n  range: {} {}\n  lock-range: {}\n  aggregation: {agg}\n  defuzzifier: {d}\n  default: {}\n  lock-previous: {}\n",
             o.name,
+            o.enabled,
             num(o.universe.min),
             num(o.universe.max),
             o.lock_range,
@@ -750,9 +816,9 @@ pub fn export(system: &System) -> Result<String, ExportError> {
         terms(&mut s, &o.terms);
     }
     let ops = system.operators;
-    let block_header = |s: &mut String, name: &str, and, or, imp, activation| {
+    let block_header = |s: &mut String, name: &str, and, or, imp, activation, enabled: bool| {
         s.push_str(&format!(
-            "RuleBlock: {name}\n  enabled: true\n  conjunction: {}\n  disjunction: {}\n  implication: {}\n  activation: {}\n",
+            "RuleBlock: {name}\n  enabled: {enabled}\n  conjunction: {}\n  disjunction: {}\n  implication: {}\n  activation: {}\n",
             name_of(&T_NORMS, and).unwrap_or("Minimum"),
             name_of(&S_NORMS, or).unwrap_or("Maximum"),
             name_of(&IMPLICATIONS, imp).unwrap_or("Minimum"),
@@ -766,6 +832,7 @@ pub fn export(system: &System) -> Result<String, ExportError> {
         ops.or,
         ops.implication,
         system.activation,
+        true,
     );
     let extra: Vec<(usize, RuleItem)> = system
         .blocks
@@ -795,6 +862,7 @@ pub fn export(system: &System) -> Result<String, ExportError> {
                     bl.or.unwrap_or(ops.or),
                     bl.implication.unwrap_or(ops.implication),
                     bl.activation,
+                    bl.enabled,
                 );
             }
             current_block = block;

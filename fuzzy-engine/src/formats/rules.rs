@@ -197,10 +197,16 @@ impl Parser<'_, '_> {
                 "extremely" => Some(Some(Hedge::Extremely)),
                 "seldom" => Some(Some(Hedge::Seldom)),
                 "any" => {
-                    if !hedges.is_empty() {
-                        return Err(format!("'any' cannot follow other hedges ({var})").into());
+                    // fuzzylite: the hedges before `any` apply to its 1 (`not any` is 0).
+                    let depth = hedges.len();
+                    let mut a = Antecedent::Any(var);
+                    for h in hedges.into_iter().rev() {
+                        a = match h {
+                            None => Antecedent::Not(Box::new(a)),
+                            Some(h) => Antecedent::Hedge(h, Box::new(a)),
+                        };
                     }
-                    return Ok((Antecedent::Any(var), 0));
+                    return Ok((a, depth));
                 }
                 _ => None,
             };
@@ -310,12 +316,6 @@ pub(crate) fn parse_rule(text: &str, system: &System) -> Result<Rule, RuleError>
         let term = *cons
             .get(at)
             .ok_or_else(|| format!("expected a term of '{var}'"))?;
-        if ["not", "any"].iter().any(|h| is_kw(term, h)) {
-            return Err(format!(
-                "'{term}' in a consequent ('{var} is {term} ...') is not supported"
-            )
-            .into());
-        }
         match find_terms(system, var) {
             Some((terms, false)) => {
                 if !terms.iter().any(|t| t.name == term) {
@@ -391,6 +391,8 @@ fn consequent_hedge(word: &str) -> Option<Hedge> {
         ("somewhat", Hedge::Somewhat),
         ("extremely", Hedge::Extremely),
         ("seldom", Hedge::Seldom),
+        ("not", Hedge::Not),
+        ("any", Hedge::Any),
     ]
     .into_iter()
     .find(|(w, _)| is_kw(word, w))

@@ -24,7 +24,8 @@ fn close(a: f64, b: f64) -> bool {
     (a - b).abs() < 1e-9
 }
 
-const HEAD: &str = "Engine: t\nInputVariable: x\n  range: 0 10\n  term: A Constant 1\n  term: T Triangle 0 5 10\n";
+const HEAD: &str =
+    "Engine: t\nInputVariable: x\n  range: 0 10\n  term: A Constant 1\n  term: T Triangle 0 5 10\n";
 
 fn output(name: &str, defuzzifier: &str, extra: &str, terms: &str) -> String {
     format!("OutputVariable: {name}\n  range: 0 10\n  defuzzifier: {defuzzifier}\n  default: nan\n{extra}{terms}")
@@ -75,7 +76,7 @@ fn a_chained_rule_reads_the_sum_when_no_aggregation_is_written() {
 fn heights_scale_memberships() {
     let head = "Engine: t\nInputVariable: x\n  range: 0 10\n  term: H Triangle 0 5 10 0.5\n  term: D Discrete 0 0 10 1 0.5\n";
     let fll = format!(
-        "{head}{}{BLOCK}  rule: if x is H then y is C\n  rule: if x is D then z is C\n",
+        "{head}{}{}{BLOCK}  rule: if x is H then y is C\n  rule: if x is D then z is C\n",
         output("y", "WeightedSum", "", "  term: C Constant 1\n"),
         output("z", "WeightedSum", "", "  term: C Constant 1\n"),
     );

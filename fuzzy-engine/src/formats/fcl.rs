@@ -37,15 +37,26 @@ const OR: [(&str, SNorm); 7] = [
     ("HSUM", SNorm::HamacherSum),
     ("NMAX", SNorm::NilpotentMaximum),
 ];
-const ACCU: [(&str, Aggregation); 4] = [
+/// Aggregations by their FCL names, fuzzylite's included (`ESUM` for EinsteinSum, ...).
+const ACCU: [(&str, Aggregation); 9] = [
     ("MAX", Aggregation::Maximum),
     ("ASUM", Aggregation::ProbabilisticSum),
     ("BSUM", Aggregation::BoundedSum),
     ("SUM", Aggregation::Sum),
+    ("ESUM", Aggregation::EinsteinSum),
+    ("HSUM", Aggregation::HamacherSum),
+    ("DSUM", Aggregation::DrasticSum),
+    ("NMAX", Aggregation::NilpotentMaximum),
+    ("NSUM", Aggregation::NormalizedSum),
 ];
-const ACT: [(&str, Implication); 2] = [
+const ACT: [(&str, Implication); 7] = [
     ("MIN", Implication::Minimum),
     ("PROD", Implication::Product),
+    ("BDIF", Implication::BoundedDifference),
+    ("DPROD", Implication::DrasticProduct),
+    ("EPROD", Implication::EinsteinProduct),
+    ("HPROD", Implication::HamacherProduct),
+    ("NMIN", Implication::NilpotentMinimum),
 ];
 
 enum Block {
@@ -76,6 +87,12 @@ fn term_body(body: &str) -> Result<Mf, String> {
     }
     if let Some(v) = parse_num(body) {
         return Ok(Mf::Constant { value: v });
+    }
+    if let Some(formula) = body.strip_prefix("Function ") {
+        // fuzzylite writes a formula term as its FLL line: the rest is the formula.
+        return Ok(Mf::Function {
+            formula: formula.trim().to_string(),
+        });
     }
     let mut parts = body.split_whitespace();
     let kind = parts.next().ok_or("empty term")?;

@@ -368,25 +368,49 @@ impl LanePipeline {
     }
 
     /// A fitted line in the camera image: its column (pixels) at each of `rows`, `None` where
-    /// it is not drawn: the line is drawn from the view's near edge (the ground just ahead is
-    /// always in view, even where the nearest windows miss a dashed line) to `beyond_m` past
-    /// the farthest ground its seen windows cover, within the view and the image. This is what
-    /// lane-detection benchmarks score (TuSimple's `lanes`).
+    /// it is not drawn. The line is drawn from the image's bottom row to `beyond_m` past the
+    /// farthest ground its seen windows cover: the ground between the image's bottom and the
+    /// view's near edge is always there (even where the nearest windows miss a dashed line, or
+    /// a hood hides it: lane labels run on under a hood, so the camera's mask does not stop
+    /// the line; stopping it there cost CULane 36 of its 76 tuning lines), and a lane line
+    /// goes on past the view's far edge. Outside the view it is drawn along its tangent at the
+    /// view's edge (no window saw its curvature there). This is what lane-detection
+    /// benchmarks score (TuSimple's `lanes`).
     #[must_use]
     pub fn line_in_image(&self, fit: &LineFit, rows: &[f64], beyond_m: f64) -> Vec<Option<f64>> {
         let view = self.view.config();
-        let (near, far) = (
-            view.near_m,
-            (fit.seen_far_m + beyond_m.max(0.0)).min(view.far_m),
-        );
-        let width = f64::from(self.camera.size().0);
-        // The ground line sampled every few centimetres, as image points.
+        let (width, height) = self.camera.size();
+        let (width, height) = (f64::from(width), f64::from(height));
+        // The nearest ground the image shows: its bottom row, below the image's centre.
+        let nearest = self
+            .camera
+            .pixel_to_ground(0.5 * width, height - 0.5)
+            .map_or(view.near_m, |(_, y)| y.clamp(0.0, view.near_m));
+        let far = (fit.seen_far_m + beyond_m.max(0.0)).clamp(view.near_m, MAX_VIEW_EXTENT_M);
+        let (x_near, s_near) = (fit.x_at(view.near_m), fit.slope_at(view.near_m));
+        let far_edge = view.far_m.min(far);
+        let (x_far, s_far) = (fit.x_at(far_edge), fit.slope_at(far_edge));
+        let x_at = |y: f64| {
+            if y < view.near_m {
+                x_near + s_near * (y - view.near_m)
+            } else if y > far_edge {
+                x_far + s_far * (y - far_edge)
+            } else {
+                fit.x_at(y)
+            }
+        };
+        // The ground line sampled every few centimetres up to the view's far edge and with
+        // growing steps beyond it (a metre far away is a fraction of a row), as image points.
         let steps = 400;
-        let pts: Vec<(f64, f64)> = (0..=steps)
-            .filter_map(|k| {
-                let y = near + (far - near) * f64::from(k) / f64::from(steps);
-                self.camera.ground_to_pixel(fit.x_at(y), y)
-            })
+        let inside = far_edge - nearest;
+        let ys = (0..=steps)
+            .map(|k| nearest + inside * f64::from(k) / f64::from(steps))
+            .chain(
+                std::iter::successors(Some(far_edge.max(0.01) * 1.01), |y| Some(y * 1.01))
+                    .take_while(|&y| y <= far),
+            );
+        let pts: Vec<(f64, f64)> = ys
+            .filter_map(|y| self.camera.ground_to_pixel(x_at(y), y))
             .collect();
         rows.iter()
             .map(|&v| {
@@ -397,7 +421,7 @@ impl LanePipeline {
                         (v >= lo && v <= hi && hi > lo)
                             .then(|| u0 + (u1 - u0) * (v - v0) / (v1 - v0))
                     })
-                    .filter(|u| *u >= 0.0 && *u < width)
+                    .filter(|u| *u >= 0.0 && *u < width && v < height)
             })
             .collect()
     }

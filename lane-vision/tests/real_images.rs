@@ -46,6 +46,67 @@ fn tolerance(label: &[Option<f64>], rows: &[f64]) -> f64 {
     20.0 / angle.cos()
 }
 
+/// For a person tuning: where a labelled line's best prediction misses, by kind of row: the
+/// label there and no prediction above the prediction's top row (the drawn line ends too near)
+/// or below its bottom row, or inside it (a gap); both there but farther apart than the
+/// tolerance (`off`, with the largest offset in pixels); a prediction where the label has none
+/// (`extra`).
+fn miss_breakdown(
+    preds: &[Vec<Option<f64>>],
+    label: &[Option<f64>],
+    tol: f64,
+    rows: &[f64],
+) -> String {
+    let Some(best) = preds
+        .iter()
+        .max_by(|a, b| accuracy(a, label, tol).total_cmp(&accuracy(b, label, tol)))
+    else {
+        return "no prediction".into();
+    };
+    let drawn: Vec<f64> = best
+        .iter()
+        .zip(rows)
+        .filter_map(|(p, &r)| p.map(|_| r))
+        .collect();
+    let (top, bottom) = (
+        drawn.iter().copied().fold(f64::INFINITY, f64::min),
+        drawn.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    let (mut above, mut below, mut gap, mut off, mut extra) = (0, 0, 0, 0, 0);
+    let mut worst: f64 = 0.0;
+    let mut signed = 0.0;
+    let label_rows = label.iter().filter(|l| l.is_some()).count();
+    for ((p, l), &r) in best.iter().zip(label).zip(rows) {
+        match (p, l) {
+            (None, Some(_)) if r < top => above += 1,
+            (None, Some(_)) if r > bottom => below += 1,
+            (None, Some(_)) => gap += 1,
+            (Some(p), Some(l)) => {
+                let d = p - l;
+                if d.abs() >= tol {
+                    off += 1;
+                }
+                if d.abs() > worst.abs() {
+                    worst = d;
+                }
+                signed += d;
+            }
+            (Some(_), None) => extra += 1,
+            (None, None) => {}
+        }
+    }
+    let both = label
+        .iter()
+        .zip(best)
+        .filter(|(l, p)| l.is_some() && p.is_some())
+        .count();
+    format!(
+        "acc {:.3} tol {tol:.1}: {label_rows} label rows, drawn rows {top}..{bottom}; missing above {above}, below {below}, gap {gap}; off {off} (worst {worst:+.1} px, mean {:+.1}); extra {extra}",
+        accuracy(best, label, tol),
+        signed / both.max(1) as f64
+    )
+}
+
 #[derive(Debug, Default)]
 struct Score {
     labels: usize,
@@ -78,6 +139,9 @@ impl Score {
                 .map(|p| accuracy(p, l, tol))
                 .fold(0.0, f64::max);
             self.accuracy_sum += best;
+            if std::env::var_os("VPT_REAL_LINES").is_some() {
+                println!("  {}", miss_breakdown(&preds, l, tol, rows));
+            }
             if best >= 0.85 {
                 self.matched += 1;
             }
@@ -127,9 +191,13 @@ fn pipeline(camera: &str, config: &str) -> LanePipeline {
     LanePipeline::new(cam, cfg).expect("pipeline")
 }
 
-/// How far past its farthest seen window a line is drawn, metres: about one dash and gap of a
-/// broken line, which the labels draw through.
-const BEYOND_M: f64 = 10.0;
+/// How far past its farthest seen window a line is drawn, metres (along its tangent beyond the
+/// view): the labels draw a lane line through the gaps of a broken line and on towards the
+/// horizon, well past the view's far edge. Chosen on TuSimple's tuning clip (accuracy 0.831,
+/// 0.857, 0.870, 0.875, 0.872 for 10, 30, 60, 100, 200 m); CULane's scored rows end inside its
+/// view, so it does not change CULane's score. `VPT_REAL_BEYOND_M` overrides it, for a person
+/// tuning.
+const BEYOND_M: f64 = 100.0;
 
 fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<f64>>> {
     p.process(img).expect("frame");
@@ -137,7 +205,13 @@ fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<
         .iter()
         .flatten()
         .filter(|f| f.windows_seen >= 3)
-        .map(|f| p.line_in_image(f, rows, BEYOND_M))
+        .map(|f| {
+            let beyond = std::env::var("VPT_REAL_BEYOND_M")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(BEYOND_M);
+            p.line_in_image(f, rows, beyond)
+        })
         .collect()
 }
 
@@ -414,7 +488,7 @@ fn tusimple_score() -> Split {
 }
 
 /// Issue 13's target on TuSimple's validation clip, which the robust lane model does not
-/// reach yet (measured: 9/12 ego lines, accuracy 0.786; tuning clip 7/8, 0.797). Run with
+/// reach yet (measured: 10/12 ego lines, accuracy 0.826; tuning clip 7/8, 0.875). Run with
 /// `cargo test -p lane-vision --release --test real_images -- --ignored`.
 #[test]
 #[ignore = "issue 13's TuSimple target (0.90 on the validation clip) is not met yet"]
@@ -423,8 +497,8 @@ fn tusimple_frames_reach_the_target() {
 }
 
 /// What TuSimple's validation clip holds today, so that a regression shows: a floor at the
-/// measured figures (9/12 lines, accuracy 0.786), not the target (see the ignored test above),
-/// and the tuning and validation parts within 0.05 of each other.
+/// measured figures (10/12 lines, accuracy 0.826), not the target (see the ignored test
+/// above), and the tuning and validation parts within 0.05 of each other.
 #[test]
 fn tusimple_frames_hold_todays_figures() {
     let split = tusimple_score();
@@ -432,7 +506,7 @@ fn tusimple_frames_hold_todays_figures() {
     println!("{}", split.validate.line("TuSimple validation part"));
     let v = &split.validate;
     assert!(
-        v.labels >= 12 && v.matched >= 9 && v.accuracy() >= 0.78,
+        v.labels >= 12 && v.matched >= 10 && v.accuracy() >= 0.82,
         "{}",
         v.line("TuSimple validation part")
     );

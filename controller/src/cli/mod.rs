@@ -116,9 +116,10 @@ pub enum Command {
         /// The image rows of the predictions, comma-separated (default: every 10th row).
         #[arg(long)]
         h_samples: Option<String>,
-        /// Draw each line this far past its farthest seen window, metres (about one dash and
-        /// gap, which labels draw through; what lane-vision's real-image test scores).
-        #[arg(long, default_value_t = 10.0)]
+        /// Draw each line this far past its farthest seen window, metres, along its tangent
+        /// past the view's far edge: labels draw lane lines on towards the horizon (what
+        /// lane-vision's real-image test scores; chosen on TuSimple's tuning clip).
+        #[arg(long, default_value_t = 100.0)]
         beyond_m: f64,
     },
     /// Write test frames drawn through a camera model: a straight line at a lateral offset (to

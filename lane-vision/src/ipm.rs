@@ -160,11 +160,81 @@ pub struct BirdsEye {
     source_height: usize,
     /// Samples per view pixel (`samples^2`).
     taps: usize,
-    /// Per sample (`taps` per view pixel): index of the top-left source pixel, or [`INVALID`].
-    index: Vec<u32>,
-    /// Per sample: bilinear weights (x, y) in 1/256.
-    weight: Vec<(u16, u16)>,
+    table: Table,
     valid: Gray,
+}
+
+/// How a frame is sampled into the view.
+#[derive(Debug, Clone, PartialEq)]
+enum Table {
+    /// The bilinear samples one by one (one sample a pixel: four source pixels each, nothing
+    /// to merge).
+    Taps {
+        /// Per sample (`taps` per view pixel): index of the top-left source pixel, or
+        /// [`INVALID`].
+        index: Vec<u32>,
+        /// Per sample: bilinear weights (x, y) in 1/256.
+        weight: Vec<(u16, u16)>,
+    },
+    /// Per view pixel, every source pixel its samples read, with the sum of their bilinear
+    /// weights (in 1/65536): the same integer sums as [`Table::Taps`], as the blend is linear,
+    /// with a source pixel read once however many samples share it. A far view pixel's 16
+    /// samples fall on a few source pixels (CULane: 11 a pixel on average instead of 64
+    /// products).
+    Merged {
+        /// Per view pixel, the end of its entries (the start is the previous pixel's end); an
+        /// invalid pixel has none.
+        ends: Vec<u32>,
+        /// Source pixel index and summed weight.
+        entries: Vec<(u32, u32)>,
+    },
+}
+
+/// The [`Table::Merged`] form of a sample table, or `None` where it would hold more than
+/// twice as many entries as samples (samples that share few source pixels).
+fn merge(
+    index: &[u32],
+    weight: &[(u16, u16)],
+    taps: usize,
+    source_width: usize,
+) -> Option<(Vec<u32>, Vec<(u32, u32)>)> {
+    // At most twice the entries of samples (twice the memory, 16 bytes a sample at most):
+    // still faster, as an entry costs a third of a sample's four products.
+    let (pixels, limit) = (index.len() / taps, 2 * index.len());
+    let mut ends = Vec::with_capacity(pixels);
+    let mut entries: Vec<(u32, u32)> = Vec::new();
+    let mut pixel: Vec<(u32, u32)> = Vec::with_capacity(4 * taps);
+    // Checked in `BirdsEye::new`: an image side is at most 4096 pixels.
+    let sw = source_width as u32;
+    for (index, weight) in index.chunks_exact(taps).zip(weight.chunks_exact(taps)) {
+        if index[0] != INVALID {
+            pixel.clear();
+            for (&i, &(wx, wy)) in index.iter().zip(weight) {
+                let (wx, wy) = (u32::from(wx), u32::from(wy));
+                let corners = [
+                    (i, (256 - wx) * (256 - wy)),
+                    (i + 1, wx * (256 - wy)),
+                    (i + sw, (256 - wx) * wy),
+                    (i + sw + 1, wx * wy),
+                ];
+                pixel.extend(corners.into_iter().filter(|&(_, w)| w > 0));
+            }
+            pixel.sort_unstable_by_key(|&(i, _)| i);
+            let start = entries.len();
+            for &(i, w) in &pixel {
+                let len = entries.len();
+                match entries.last_mut() {
+                    Some(last) if len > start && last.0 == i => last.1 += w,
+                    _ => entries.push((i, w)),
+                }
+            }
+            if entries.len() > limit {
+                return None;
+            }
+        }
+        ends.push(entries.len() as u32);
+    }
+    Some((ends, entries))
 }
 
 impl BirdsEye {
@@ -174,6 +244,16 @@ impl BirdsEye {
     /// A view with no pixels, or one whose far edge lies at or beyond the camera's horizon (the
     /// view would then stretch the sky over the road).
     pub fn new(camera: &Camera, config: BirdsEyeConfig) -> Result<Self, CameraError> {
+        Self::build(camera, config, true)
+    }
+
+    /// [`BirdsEye::new`], with the samples merged per source pixel where that is smaller
+    /// (`merge`), or kept one by one (the reference the merged table is tested against).
+    fn build(
+        camera: &Camera,
+        config: BirdsEyeConfig,
+        merge_samples: bool,
+    ) -> Result<Self, CameraError> {
         let bad = |m: String| CameraError::Invalid(m);
         let c = config;
         c.check().map_err(|p| bad(p.to_string()))?;
@@ -244,6 +324,13 @@ impl BirdsEye {
                 }
             }
         }
+        let table = match (merge_samples && taps > 1)
+            .then(|| merge(&index, &weight, taps, sw))
+            .flatten()
+        {
+            Some((ends, entries)) => Table::Merged { ends, entries },
+            None => Table::Taps { index, weight },
+        };
         Ok(Self {
             config,
             width,
@@ -251,8 +338,7 @@ impl BirdsEye {
             source_width: sw,
             source_height: sh,
             taps,
-            index,
-            weight,
+            table,
             valid,
         })
     }
@@ -308,8 +394,24 @@ impl BirdsEye {
             )));
         }
         dst.resize(self.width, self.height);
-        let stride = src.width * 3;
         let taps = self.taps;
+        let (index, weight) = match &self.table {
+            Table::Merged { ends, entries } => {
+                // The samples' sum in 1/65536 each, rounded once (at most 64 x 255 x 2^16 <
+                // 2^32); a shift where the divisor is a power of two (1, 2, 4 or 8 samples a
+                // side), as a division a channel is most of a far pixel's time.
+                let d = (taps as u32) << 16;
+                if d.is_power_of_two() {
+                    let shift = d.trailing_zeros();
+                    merged(src, ends, entries, dst, |v| (v + d / 2) >> shift);
+                } else {
+                    merged(src, ends, entries, dst, |v| (v + d / 2) / d);
+                }
+                return Ok(());
+            }
+            Table::Taps { index, weight } => (index, weight),
+        };
+        let stride = src.width * 3;
         // One bilinear sample, all three channels, in 1/65536: the two-step blend expanded,
         // the same integers with four products a pixel.
         let sample = |i: u32, (wx, wy): (u16, u16)| -> [u32; 3] {
@@ -331,11 +433,7 @@ impl BirdsEye {
             [channel(0), channel(1), channel(2)]
         };
         if taps == 1 {
-            for (out, (&i, &w)) in dst
-                .data
-                .chunks_exact_mut(3)
-                .zip(self.index.iter().zip(&self.weight))
-            {
+            for (out, (&i, &w)) in dst.data.chunks_exact_mut(3).zip(index.iter().zip(weight)) {
                 if i == INVALID {
                     out.fill(0);
                     continue;
@@ -350,13 +448,13 @@ impl BirdsEye {
         let d = (taps as u32) << 16;
         for (k, out) in dst.data.chunks_exact_mut(3).enumerate() {
             let taps = k * taps..(k + 1) * taps;
-            if self.index[taps.start] == INVALID {
+            if index[taps.start] == INVALID {
                 out.fill(0);
                 continue;
             }
             let mut sum = [0u32; 3];
             for t in taps {
-                for (acc, v) in sum.iter_mut().zip(sample(self.index[t], self.weight[t])) {
+                for (acc, v) in sum.iter_mut().zip(sample(index[t], weight[t])) {
                     *acc += v;
                 }
             }
@@ -365,5 +463,99 @@ impl BirdsEye {
             }
         }
         Ok(())
+    }
+}
+
+/// The warp through a [`Table::Merged`]: per view pixel, its source pixels' weighted sum per
+/// channel, rounded by `round` (an invalid pixel has no entries: 0).
+#[inline]
+fn merged(
+    src: &Rgb,
+    ends: &[u32],
+    entries: &[(u32, u32)],
+    dst: &mut Rgb,
+    round: impl Fn(u32) -> u32,
+) {
+    let data = &src.data[..];
+    let mut start = 0;
+    for (out, &end) in dst.data.chunks_exact_mut(3).zip(ends) {
+        let end = end as usize;
+        let (mut r, mut g, mut b) = (0u32, 0u32, 0u32);
+        for &(i, w) in &entries[start..end] {
+            let p = &data[3 * i as usize..][..3];
+            r += u32::from(p[0]) * w;
+            g += u32::from(p[1]) * w;
+            b += u32::from(p[2]) * w;
+        }
+        start = end;
+        out[0] = round(r) as u8;
+        out[1] = round(g) as u8;
+        out[2] = round(b) as u8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera(file: &str) -> Camera {
+        let path = format!("{}/cameras/{file}", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).expect("camera file");
+        Camera::from_ron(&text, &path).expect("camera")
+    }
+
+    /// A frame of every value in every channel, no two neighbours alike.
+    fn noise(width: usize, height: usize) -> Rgb {
+        let mut img = Rgb::new(width, height);
+        let mut state = 0x2545_f491_u32;
+        for v in &mut img.data {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            *v = (state >> 24) as u8;
+        }
+        img
+    }
+
+    /// The merged table gives the very bytes of the samples one by one: the CULane camera
+    /// (its hood mask, 1640x590) and the park camera at 2 to 4 samples a side (the table
+    /// each chooses).
+    #[test]
+    fn merged_samples_warp_exactly_as_one_by_one() {
+        let cases = [
+            ("culane.ron", -4.0, 4.0, 11.0, 60.0, 0.1),
+            ("park.ron", -2.5, 2.5, 2.0, 12.0, 0.05),
+        ];
+        for (file, left_m, right_m, near_m, far_m, m_per_px) in cases {
+            let cam = camera(file);
+            let (w, h) = cam.size();
+            let img = noise(w as usize, h as usize);
+            for samples in 2..=4 {
+                let cfg = BirdsEyeConfig {
+                    left_m,
+                    right_m,
+                    near_m,
+                    far_m,
+                    m_per_px,
+                    samples,
+                };
+                let fast = BirdsEye::new(&cam, cfg).expect("view");
+                let slow = BirdsEye::build(&cam, cfg, false).expect("view");
+                if (file, samples) == ("culane.ron", 4) {
+                    // The shipped CULane view.
+                    assert!(matches!(fast.table, Table::Merged { .. }));
+                }
+                assert!(matches!(slow.table, Table::Taps { .. }));
+                assert_eq!(fast.valid, slow.valid);
+                let (mut a, mut b) = (Rgb::default(), Rgb::default());
+                fast.warp(&img, &mut a).expect("warp");
+                slow.warp(&img, &mut b).expect("warp");
+                assert_eq!((a.width, a.height), (b.width, b.height));
+                let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
+                assert_eq!(differ, 0, "{file} at {samples} samples");
+                // Invalid pixels stay black.
+                assert!(a.data.iter().any(|&v| v > 0));
+            }
+        }
     }
 }

@@ -1,4 +1,5 @@
-//! The pipeline over a 320x240 frame of the park camera, per stage and whole.
+//! The pipeline over a 320x240 frame of the park camera, per stage and whole; the whole frame
+//! of the shuttle's camera and of the CULane camera (1640x590, drawn and real).
 
 use std::hint::black_box;
 
@@ -83,6 +84,21 @@ fn bench(c: &mut Criterion) {
     let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
     g.bench_function("whole_frame_culane", |b| {
         b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
+    });
+    // A real CULane frame (testdata/lanes/culane-seq/00000.jpg), its warp alone and the
+    // whole frame, the Kalman state carried from frame to frame as on a drive.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../testdata/lanes/culane-seq/00000.jpg"
+    );
+    let real = Rgb::load(std::path::Path::new(path)).expect("CULane frame");
+    let view = p.view().clone();
+    let mut bird = Rgb::default();
+    g.bench_function("warp_culane_real", |b| {
+        b.iter(|| view.warp(black_box(&real), &mut bird).expect("warp"))
+    });
+    g.bench_function("whole_frame_culane_real", |b| {
+        b.iter(|| p.process(black_box(&real)).expect("frame").measurement)
     });
     g.finish();
 }

@@ -178,9 +178,9 @@ enum Table {
     },
     /// Per view pixel, every source pixel its samples read, with the sum of their bilinear
     /// weights (in 1/65536): the same integer sums as [`Table::Taps`], as the blend is linear,
-    /// with a source pixel read once however many samples share it. A far view pixel's 16
-    /// samples fall on a few source pixels (CULane: 11 a pixel on average instead of 64
-    /// products).
+    /// with a source pixel read once however many samples share it: a far CULane view pixel
+    /// is a fraction of a source row high, so its 16 samples (64 products) fall on a few
+    /// source pixels.
     Merged {
         /// Per view pixel, the end of its entries (the start is the previous pixel's end); an
         /// invalid pixel has none.

@@ -52,7 +52,7 @@ impl Default for BirdsEyeConfig {
 /// Most pixels a bird's-eye view may have.
 pub const MAX_VIEW_PIXELS: f64 = 4_000_000.0;
 /// Most bilinear samples (pixels x `samples^2`) a view's remap table may hold: 4096 x 4096,
-/// 128 MiB of table.
+/// 128 MiB of sample table (a merged table holds at most twice that).
 pub const MAX_VIEW_SAMPLES: f64 = 16_777_216.0;
 /// Farthest a view's edge may lie from the camera, metres.
 pub const MAX_VIEW_EXTENT_M: f64 = 2000.0;
@@ -199,7 +199,7 @@ fn merge(
     source_width: usize,
 ) -> Option<(Vec<u32>, Vec<(u32, u32)>)> {
     // At most twice the entries of samples (twice the memory, 16 bytes a sample at most):
-    // still faster, as an entry costs a third of a sample's four products.
+    // still faster, as an entry is 3 products and a sample 12.
     let (pixels, limit) = (index.len() / taps, 2 * index.len());
     let mut ends = Vec::with_capacity(pixels);
     let mut entries: Vec<(u32, u32)> = Vec::new();

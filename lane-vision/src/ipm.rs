@@ -192,12 +192,7 @@ enum Table {
 
 /// The [`Table::Merged`] form of a sample table, or `None` where it would hold more than
 /// twice as many entries as samples (samples that share few source pixels).
-fn merge(
-    index: &[u32],
-    weight: &[(u16, u16)],
-    taps: usize,
-    source_width: usize,
-) -> Option<(Vec<u32>, Vec<(u32, u32)>)> {
+fn merge(index: &[u32], weight: &[(u16, u16)], taps: usize, source_width: usize) -> Option<Table> {
     // At most twice the entries of samples (twice the memory, 16 bytes a sample at most):
     // still faster, as an entry is 3 products and a sample 12.
     let (pixels, limit) = (index.len() / taps, 2 * index.len());
@@ -234,7 +229,7 @@ fn merge(
         }
         ends.push(entries.len() as u32);
     }
-    Some((ends, entries))
+    Some(Table::Merged { ends, entries })
 }
 
 impl BirdsEye {
@@ -328,7 +323,7 @@ impl BirdsEye {
             .then(|| merge(&index, &weight, taps, sw))
             .flatten()
         {
-            Some((ends, entries)) => Table::Merged { ends, entries },
+            Some(merged) => merged,
             None => Table::Taps { index, weight },
         };
         Ok(Self {

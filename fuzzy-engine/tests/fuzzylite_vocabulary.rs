@@ -163,7 +163,7 @@ impl Gen {
                     p,
                 )
             }
-            10 | 11 | 12 | 13 => {
+            10..=13 => {
                 let mut p = self.points(2, a, b);
                 if kind >= 12 && self.rng.chance(0.5) {
                     p.reverse();
@@ -356,7 +356,7 @@ impl Gen {
             for k in 0..2 + self.rng.below(3) {
                 let name = format!("o{o}t{k}");
                 let ts = |g: &mut Self| match g.rng.below(7) {
-                    0 | 1 | 2 => format!("Constant {}", n(g.rng.round(lo, hi))),
+                    0..=2 => format!("Constant {}", n(g.rng.round(lo, hi))),
                     3 => format!("Function {}", g.formula(n_in)),
                     _ => {
                         let k = n_in + usize::from(g.rng.chance(0.7));

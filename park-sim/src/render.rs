@@ -249,7 +249,8 @@ fn phase(s: f64, period: f64) -> f64 {
 /// `v.floor()` for the bucket and wear cell indices, without a libm call; NaN stays NaN (so
 /// every range test on it fails, as on the libm floor's NaN). Exact for |v| < 2^52.
 fn floor64(v: f64) -> f64 {
-    if !(v.abs() < 4.5e15) {
+    // NaN, infinities and huge values take libm's floor.
+    if v.is_nan() || v.abs() >= 4.5e15 {
         return v.floor();
     }
     let i = v as i64;

@@ -72,7 +72,10 @@ fn bad_pitch_errors_and_latencies_are_located() {
         "speed_kmh: 20.0, vehicle: (camera_pitch_error_deg: -2.0), vision_latency_s: 0.05",
     );
     let s = Scenario::from_ron(&ok, file).expect("in range");
-    assert_eq!((s.vehicle.camera_pitch_error_deg, s.vision_latency_s), (-2.0, 0.05));
+    assert_eq!(
+        (s.vehicle.camera_pitch_error_deg, s.vision_latency_s),
+        (-2.0, 0.05)
+    );
 }
 
 #[test]

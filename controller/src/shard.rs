@@ -221,3 +221,29 @@ pub fn merge(files: &[(PathBuf, String)]) -> Result<Merged, String> {
         results: results.into_values().collect(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Shard;
+
+    #[test]
+    fn bad_shard_arguments_are_refused_by_name() {
+        for bad in [
+            "",
+            "1",
+            "0/2",
+            "3/2",
+            "1/0",
+            "a/2",
+            "1/b",
+            "-1/2",
+            "1/2/3",
+            "1/100000000",
+        ] {
+            let e = bad.parse::<Shard>().expect_err(bad);
+            assert!(e.contains("--shard wants K/N"), "{bad}: {e}");
+        }
+        let s: Shard = " 2 / 3 ".parse().expect("spaces around the numbers");
+        assert_eq!(s.to_string(), "2/3");
+    }
+}

@@ -588,21 +588,8 @@ pub fn experiments(
         ));
     }
     let mut f = RobustnessFile::load(file).map_err(usage)?;
-    if let Some(only) = only {
-        let wanted: Vec<&str> = only.split(',').map(str::trim).collect();
-        for w in &wanted {
-            if !f.controllers.iter().any(|r| r.name == *w) {
-                return Err(usage(format!(
-                    "no controller {w} in {} (there are: {})",
-                    file.display(),
-                    f.controllers
-                        .iter()
-                        .map(|r| r.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )));
-            }
-        }
+    let names: Vec<&str> = f.controllers.iter().map(|r| r.name.as_str()).collect();
+    if let Some(wanted) = crate::sim::pick_names(only, &names, "controller", file).map_err(usage)? {
         f.controllers.retain(|r| wanted.contains(&r.name.as_str()));
     }
     let dir = args

@@ -581,6 +581,32 @@ impl SimRun {
     }
 }
 
+/// The names an `--only A,B` list picks out of a file's `names` (`what` says what they name:
+/// "experiment", "controller"); `None` when there is no list. A name the file does not have is
+/// refused with the names it does have, so a typo never runs an empty selection.
+///
+/// # Errors
+/// A listed name that is not among `names`.
+pub fn pick_names<'a>(
+    only: Option<&'a str>,
+    names: &[&str],
+    what: &str,
+    file: &Path,
+) -> std::result::Result<Option<Vec<&'a str>>, String> {
+    let Some(only) = only else { return Ok(None) };
+    let wanted: Vec<&str> = only.split(',').map(str::trim).collect();
+    for w in &wanted {
+        if !names.contains(w) {
+            return Err(format!(
+                "no {what} {w} in {} (there are: {})",
+                file.display(),
+                names.join(", ")
+            ));
+        }
+    }
+    Ok(Some(wanted))
+}
+
 /// The table in the shape of the paper's Table 2, ours beside the paper's.
 #[must_use]
 pub fn table(runs: &[(SimRun, Option<PaperFigures>)]) -> String {
@@ -660,4 +686,30 @@ pub fn fluctuation_table(runs: &[(SimRun, Option<PaperFigures>)]) -> String {
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pick_names;
+    use std::path::Path;
+
+    #[test]
+    fn only_lists_pick_known_names_and_refuse_unknown_ones() {
+        let names = ["SE-FC", "SET-V", "E-V"];
+        let f = Path::new("table2.ron");
+        assert_eq!(pick_names(None, &names, "experiment", f), Ok(None));
+        assert_eq!(
+            pick_names(Some("E-V, SE-FC"), &names, "experiment", f),
+            Ok(Some(vec!["E-V", "SE-FC"]))
+        );
+        // A typo and an empty name are refused by name, with the names the file has.
+        let e = pick_names(Some("SE-FC,E-W"), &names, "controller", f).unwrap_err();
+        assert_eq!(
+            e,
+            "no controller E-W in table2.ron (there are: SE-FC, SET-V, E-V)"
+        );
+        assert!(pick_names(Some("SE-FC,"), &names, "experiment", f)
+            .unwrap_err()
+            .starts_with("no experiment  in table2.ron"));
+    }
 }

@@ -264,22 +264,8 @@ pub fn experiments(
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let f = ExperimentFile::load(file).map_err(usage)?;
-    let wanted: Option<Vec<&str>> = only.map(|o| o.split(',').map(str::trim).collect());
-    if let Some(w) = &wanted {
-        for name in w {
-            if !f.experiments.iter().any(|e| e.name == *name) {
-                return Err(usage(format!(
-                    "no experiment {name} in {} (there are: {})",
-                    file.display(),
-                    f.experiments
-                        .iter()
-                        .map(|e| e.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )));
-            }
-        }
-    }
+    let names: Vec<&str> = f.experiments.iter().map(|e| e.name.as_str()).collect();
+    let wanted = sim::pick_names(only, &names, "experiment", file).map_err(usage)?;
     let mut list = Vec::new();
     for e in &f.experiments {
         if wanted

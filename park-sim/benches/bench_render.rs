@@ -1,5 +1,5 @@
 //! Renderer speed: one 320x240 frame of the shuttle camera (shuttle.ron, all ground) on a straight and in the 5 m turn, by day and
-//! at night with shadows.
+//! at night with shadows; and, in the turn, the reference renderer (one thread, per pixel).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lane_vision::image::Rgb;
@@ -38,6 +38,11 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_function(&format!("render_{name}_turn"), |b| {
             b.iter(|| r.render(turn, 1, &mut out));
+        });
+        // The per-pixel reference on one thread, in the same run: the machine is often
+        // shared, so only figures of one run compare.
+        c.bench_function(&format!("render_{name}_turn_reference"), |b| {
+            b.iter(|| r.render_reference(turn, 1, &mut out));
         });
     }
 }

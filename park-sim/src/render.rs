@@ -464,6 +464,7 @@ impl Renderer {
     }
 
     /// The point's place on the track, with the arc length only when something needs it.
+    #[inline]
     fn locate(&self, x: f64, y: f64) -> Option<TrackPoint> {
         if self.needs_s {
             self.track.locate_approx(x, y)
@@ -472,6 +473,7 @@ impl Renderer {
         }
     }
 
+    #[inline]
     fn texture(&self, x: f32, y: f32) -> f32 {
         let fine = self.tile_at(x, y);
         // Blotches a metre or so across, interpolated so that they show no cell edges.
@@ -486,6 +488,7 @@ impl Renderer {
         fine * 0.5 + coarse * 2.0
     }
 
+    #[inline]
     fn tile_at(&self, x: f32, y: f32) -> f32 {
         // Multiplications: a float division by a constant stays a division.
         const INV: f32 = 1.0 / TILE_M;
@@ -661,14 +664,34 @@ impl Renderer {
                 .par_chunks_mut(3 * w * ROWS)
                 .enumerate()
                 .for_each(|(c, bytes)| {
-                    for (i, px) in bytes.chunks_exact_mut(3).enumerate() {
-                        let rgb = self.lit(pose, rot, c * ROWS * w + i);
-                        for (o, ch) in px.iter_mut().zip(rgb) {
-                            // `as` saturates: below 0 is 0, above 255 is 255.
-                            *o = (ch + 0.5) as u8;
+                    for (r, row) in bytes.chunks_exact_mut(3 * w).enumerate() {
+                        let v = c * ROWS + r;
+                        for (u, px) in row.chunks_exact_mut(3).enumerate() {
+                            let rgb = self.lit(pose, rot, v * w + u, self.sky[v]);
+                            for (o, ch) in px.iter_mut().zip(rgb) {
+                                // `as` saturates: below 0 is 0, above 255 is 255.
+                                *o = (ch + 0.5) as u8;
+                            }
                         }
                     }
                 });
+            return;
+        }
+        let mut rng = hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407));
+        if rayon::current_num_threads() == 1 {
+            // One thread: one pass, the noise drawn as it goes (the buffers of the parallel
+            // path cost a tenth of the frame there, with no core to overlap them).
+            for (v, row) in out.data.chunks_exact_mut(3 * w).enumerate() {
+                for (u, px) in row.chunks_exact_mut(3).enumerate() {
+                    let rgb = self.lit(pose, rot, v * w + u, self.sky[v]);
+                    rng = hash(rng);
+                    let n = noise_of(rng, sigma);
+                    for (o, ch) in px.iter_mut().zip(rgb) {
+                        // `as` saturates: below 0 is 0, above 255 is 255.
+                        *o = (ch + n + 0.5) as u8;
+                    }
+                }
+            }
             return;
         }
         SCRATCH.with(|cell| {
@@ -679,22 +702,20 @@ impl Renderer {
             lit.resize(n, [0.0; 3]);
             rayon::join(
                 || {
-                    let mut rng =
-                        hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407));
                     for v in noise.iter_mut() {
-                        // Approximately Gaussian: the sum of two uniforms, scaled to the sigma.
                         rng = hash(rng);
-                        let a = (rng & 0xFFFF) as f32 / 65535.0
-                            + ((rng >> 16) & 0xFFFF) as f32 / 65535.0;
-                        *v = (a - 1.0) * sigma * 2.449;
+                        *v = noise_of(rng, sigma);
                     }
                 },
                 || {
                     lit.par_chunks_mut(w * ROWS)
                         .enumerate()
                         .for_each(|(c, px)| {
-                            for (i, p) in px.iter_mut().enumerate() {
-                                *p = self.lit(pose, rot, c * ROWS * w + i);
+                            for (r, row) in px.chunks_exact_mut(w).enumerate() {
+                                let v = c * ROWS + r;
+                                for (u, p) in row.iter_mut().enumerate() {
+                                    *p = self.lit(pose, rot, v * w + u, self.sky[v]);
+                                }
                             }
                         });
                 },
@@ -715,14 +736,15 @@ impl Renderer {
     }
 
     /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the
-    /// sensor noise.
-    fn lit(&self, pose: (f64, f64, f64), rot: (f64, f64), k: usize) -> [f32; 3] {
+    /// sensor noise; `sky` is its row's sky colour (passed in: a division per pixel to find
+    /// the row cost a few percent of the frame).
+    #[inline]
+    fn lit(&self, pose: (f64, f64, f64), rot: (f64, f64), k: usize, sky: [f32; 3]) -> [f32; 3] {
         let (sin, cos) = rot;
         let to_world = |p: [f32; 2]| {
             let (a, b) = (f64::from(p[0]), f64::from(p[1]));
             (pose.0 + cos * a - sin * b, pose.1 + sin * a + cos * b)
         };
-        let sky = self.sky[k / self.width];
         let c = self.centre[k];
         let rgb = if c[0].is_nan() && c[2].is_finite() {
             sky
@@ -836,6 +858,14 @@ impl Renderer {
             }
         }
     }
+}
+
+/// A pixel's sensor noise, grey levels, from its hash `rng` in the frame's chain:
+/// approximately Gaussian, the sum of two uniforms scaled to the standard deviation `sigma`.
+#[inline]
+fn noise_of(rng: u64, sigma: f32) -> f32 {
+    let a = (rng & 0xFFFF) as f32 / 65535.0 + ((rng >> 16) & 0xFFFF) as f32 / 65535.0;
+    (a - 1.0) * sigma * 2.449
 }
 
 /// Rows one parallel task shades.

@@ -220,6 +220,11 @@ struct Segment {
     span_cs: (f64, f64),
     /// End point.
     end: (f64, f64),
+    /// The arc's radius `1 / |curvature|`, its turning sign and its span `length / radius`,
+    /// rad, kept so that a query divides nothing (the same values the query computed).
+    radius: f64,
+    sign: f64,
+    span: f64,
 }
 
 impl Segment {
@@ -242,6 +247,7 @@ impl Segment {
 
     /// [`Segment::locate`], with the arc's angle from a polynomial `atan2` when `FAST` (within
     /// 2e-5 rad: 0.4 mm along a 20 m arc; for the renderer, whose every pixel asks).
+    #[inline]
     fn locate_with<const FAST: bool, const NO_S: bool>(&self, x: f64, y: f64) -> (f64, f64, f64) {
         if self.curvature == 0.0 {
             let (s, c) = self.dir0;
@@ -257,15 +263,14 @@ impl Segment {
                 (t, d, d.abs())
             }
         } else {
-            let r = 1.0 / self.curvature.abs();
-            let sign = self.curvature.signum();
+            let (r, sign) = (self.radius, self.sign);
             let (qx, qy) = (x - self.cx, y - self.cy);
             let q = (qx * qx + qy * qy).sqrt();
             // The angle of the radius vector, measured in the turning direction from the start:
             // the vector rotated back by the start's angle, so no angle needs wrapping twice.
             let (c0, s0) = self.radial0;
             let (rx, ry) = (qx * c0 + qy * s0, qy * c0 - qx * s0);
-            let span = self.length / r;
+            let span = self.span;
             if NO_S && span <= std::f64::consts::PI {
                 // Within the span without an angle: on the turning side of the start radius
                 // and not past the end radius. The arc length is then left at NaN: the renderer
@@ -422,6 +427,9 @@ impl Track {
                     (a.cos(), a.sin())
                 },
                 end: (0.0, 0.0),
+                radius: 1.0 / curvature.abs(),
+                sign: curvature.signum(),
+                span: length / (1.0 / curvature.abs()),
             };
             (x, y, h) = seg.at(length);
             seg.end = (x, y);
@@ -508,6 +516,7 @@ impl Track {
     /// [`Track::locate`] for the renderer: arc angles from a polynomial `atan2` (arc length
     /// within 0.4 mm on a 20 m arc; the offset is exact).
     #[must_use]
+    #[inline]
     pub fn locate_approx(&self, x: f64, y: f64) -> Option<TrackPoint> {
         self.locate_with::<true, false>(x, y)
     }
@@ -515,10 +524,12 @@ impl Track {
     /// [`Track::locate_approx`] when the arc length is not needed: inside an arc of at most
     /// 180 deg no angle is computed and `s_m` is NaN.
     #[must_use]
+    #[inline]
     pub fn offset_approx(&self, x: f64, y: f64) -> Option<TrackPoint> {
         self.locate_with::<true, true>(x, y)
     }
 
+    #[inline]
     fn locate_with<const FAST: bool, const NO_S: bool>(
         &self,
         x: f64,
@@ -619,6 +630,7 @@ impl Grid {
         })
     }
 
+    #[inline]
     fn at(&self, x: f64, y: f64) -> Option<&[u16]> {
         let i = (x - self.x0) * self.inv_cell;
         let j = (y - self.y0) * self.inv_cell;

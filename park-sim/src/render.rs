@@ -679,8 +679,8 @@ impl Renderer {
         }
         let mut rng = hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407));
         if rayon::current_num_threads() == 1 {
-            // One thread: one pass, the noise drawn as it goes (the buffers of the parallel
-            // path cost a tenth of the frame there, with no core to overlap them).
+            // One thread: one pass, the noise drawn as it goes; the parallel path's two frame
+            // buffers and third pass buy nothing where no other core overlaps them.
             for (v, row) in out.data.chunks_exact_mut(3 * w).enumerate() {
                 for (u, px) in row.chunks_exact_mut(3).enumerate() {
                     let rgb = self.lit(pose, rot, v * w + u, self.sky[v]);
@@ -736,8 +736,8 @@ impl Renderer {
     }
 
     /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the
-    /// sensor noise; `sky` is its row's sky colour (passed in: a division per pixel to find
-    /// the row cost a few percent of the frame).
+    /// sensor noise; `sky` is its row's sky colour (passed in, so that no pixel divides to
+    /// find its row).
     #[inline]
     fn lit(&self, pose: (f64, f64, f64), rot: (f64, f64), k: usize, sky: [f32; 3]) -> [f32; 3] {
         let (sin, cos) = rot;

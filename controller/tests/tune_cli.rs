@@ -67,7 +67,7 @@ fn bad_tuning_files_are_located_errors() {
     let cases: &[(usize, &str, &str)] = &[
         (13, "    seed: 7, colour: 3,", "colour"),
         (5, "        Kp(min: 20.0, max: 5.0),", "min < max"),
-        (5, "        Kp(min: 12.0, max: 20.0),", "start value 10"),
+        (5, "        Kp(min: 12.0, max: 20.0),", "start value 5"),
         (6, "        Kp(min: 5.0, max: 20.0),", "Kp is tuned twice"),
         (5, "        Lookahead(min: 2.0, max: 9.0),", "not PurePursuit"),
         (5, "        Kp(min: -1.0, max: 20.0),", "must not be negative"),
@@ -108,8 +108,9 @@ fn bad_tuning_files_are_located_errors() {
     let t = Tuning::load(&file);
     let _ = std::fs::remove_file(&file);
     let t = t.expect("the good file loads");
-    // SET-V's gains and park.ron's 0.35 m steps (the last one 1.05 - 0.7, to the last bit).
-    let want = [10.0, 14.0, 0.35, 0.35, 0.35];
+    // SET-V's (tuned) gains and park.ron's 0.35 m steps (the last one 1.05 - 0.7, to the last
+    // bit).
+    let want = [5.0, 16.65, 0.35, 0.35, 0.35];
     assert_eq!(t.start.len(), want.len());
     for (a, b) in t.start.iter().zip(want) {
         assert!((a - b).abs() < 1e-12, "{:?}", t.start);

@@ -143,6 +143,11 @@ fn a_tiny_tuning_is_the_same_with_one_thread_and_with_two_shards() {
     assert!(text.contains("training cost"), "{text}");
     assert!(text.contains("validation / training"), "{text}");
     assert!(text.contains("vpt rules check --strict: ok"), "{text}");
+    // Each stage's progress line gives the lowest cost of the runs it made, by role: the
+    // validation stage has no training runs, and once printed `inf` for want of them.
+    assert!(text.contains("runs, lowest training run cost"), "{text}");
+    assert!(text.contains("runs, lowest validation run cost"), "{text}");
+    assert!(!text.contains("cost inf"), "{text}");
     let single = files(&one);
     // The tuned ruleset keeps its promises, and the controller points to it.
     let (ok, check) = vpt(&[

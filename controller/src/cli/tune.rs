@@ -130,17 +130,29 @@ pub fn tune(file: &Path, o: &TuneOptions, out: &mut dyn Write) -> Result<ExitCod
             Step::Done(r) => break r,
             Step::Pending { stage, runs } => {
                 let figures = tune::evaluate_all(&t, &runs, threads).map_err(usage)?;
-                let mut best = f64::INFINITY;
+                // The lowest cost of each role the stage ran (a validation stage has no
+                // training runs, so one minimum over training alone would print `inf`).
+                let mut best = [f64::INFINITY; 2];
                 for (r, f) in runs.iter().zip(&figures) {
-                    if r.role == Role::Training {
-                        best = best.min(t.run_cost(f));
-                    }
+                    let i = usize::from(r.role != Role::Training);
+                    best[i] = best[i].min(t.run_cost(f));
                     results.insert(r.key.clone(), through_json(f)?);
                 }
+                let lowest: Vec<String> = ["training", "validation"]
+                    .iter()
+                    .zip(best)
+                    .filter(|(_, b)| b.is_finite())
+                    .map(|(role, b)| format!("lowest {role} run cost {b:.4}"))
+                    .collect();
+                let lowest = if lowest.is_empty() {
+                    "no run with a finite cost".to_string()
+                } else {
+                    lowest.join(", ")
+                };
                 say(
                     out,
                     &format!(
-                        "{stage}: {} runs, lowest run cost {best:.4} ({:.0} s)\n",
+                        "{stage}: {} runs, {lowest} ({:.0} s)\n",
                         runs.len(),
                         started.elapsed().as_secs_f64()
                     ),

@@ -16,7 +16,7 @@ use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
     coverage, fit, place_prior, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds,
-    WindowConfig, MAX_DEGREE,
+    WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -484,8 +484,13 @@ impl LanePipeline {
         let mut retry_votes_made = false;
         // Which lines were found in the retry's votes (their candidates are judged there too).
         let mut retried = [false; MAX_LINES];
+        // Which lines started up this frame, and their count of unseen frames before it.
+        let mut started = [None; MAX_LINES];
         for (k, tracker) in self.trackers.iter_mut().enumerate() {
             let (fresh, unseen) = (tracker.is_fresh(), tracker.unseen_frames());
+            if fresh {
+                started[k] = Some(unseen);
+            }
             tracker.track(&self.votes, &self.view, windows, min_vote);
             let Some((ridge, contrast)) = retry else {
                 continue;
@@ -561,6 +566,7 @@ impl LanePipeline {
             }
         }
         if let Some(c) = self.config.windows.consensus {
+            self.start_up_from_partner(&c, &started, &retried);
             self.choose_lines(&c);
         }
         times.track_s = t.elapsed().as_secs_f64();
@@ -684,6 +690,62 @@ impl LanePipeline {
             lost: true,
             confidence: 0.0,
             ..self.last
+        }
+    }
+
+    /// A line that started up this frame and was seen in fewer windows than the ego line on
+    /// the other side of the vehicle starts up again where that line puts it: as far from it as
+    /// their start positions lie apart (the lane's width), rather than around its own fixed
+    /// start position. The lane's width is known far better than where the car drives in its
+    /// lane (off-centre, angled), so the clearly seen line is the better prior.
+    fn start_up_from_partner(
+        &mut self,
+        c: &Consensus,
+        started: &[Option<usize>; MAX_LINES],
+        retried: &[bool; MAX_LINES],
+    ) {
+        let near = self.config.birdseye.near_m;
+        let windows = self.config.windows;
+        let min_vote = self.config.thresholds.min_vote;
+        let n = self.fits.len();
+        let side = |x: f64| x.partial_cmp(&0.0).map_or(0, |o| o as i32);
+        for k in 0..n {
+            let Some(unseen) = started[k] else { continue };
+            let sk = self.config.lines[k].start_x_m;
+            if side(sk) == 0 {
+                continue;
+            }
+            // The other side's inner line.
+            let partner = (0..n)
+                .filter(|&j| side(self.config.lines[j].start_x_m) == -side(sk))
+                .min_by(|&a, &b| {
+                    let x = |j: usize| self.config.lines[j].start_x_m.abs();
+                    x(a).total_cmp(&x(b))
+                });
+            let Some(j) = partner else { continue };
+            let Some(fj) = self.fits[j] else { continue };
+            let seen_k = self.fits[k].map_or(0, |f| f.windows_seen);
+            if fj.windows_seen < windows.min_windows || fj.windows_seen <= seen_k {
+                continue;
+            }
+            let expected = fj.x_at(near) + (sk - self.config.lines[j].start_x_m);
+            if self.fits[k]
+                .is_some_and(|f| (f.x_at(near) - expected).abs() <= 0.5 * windows.width_m)
+            {
+                continue;
+            }
+            // In the votes its first start-up was judged in (the second search's, for a faint
+            // line).
+            let votes = if retried[k] {
+                &self.retry_votes
+            } else {
+                &self.votes
+            };
+            let tracker = &mut self.trackers[k];
+            tracker.start_up_near(expected, PARTNER_PRIOR_M, unseen);
+            tracker.track(votes, &self.view, &windows, min_vote);
+            let noise = windows.measurement_noise_m;
+            self.fits[k] = tracker.consensus_fit(k, self.config.degree, c, noise);
         }
     }
 

@@ -571,6 +571,9 @@ pub struct LineTracker {
     fitted_before: bool,
     /// Start-up's candidate scores per column (reused).
     best: Vec<(usize, f64)>,
+    /// Where the next start-up centres its search and prior instead of the start position
+    /// (set by [`LineTracker::start_up_near`], cleared by the start-up).
+    start_near_m: Option<(f64, f64)>,
 }
 
 impl LineTracker {
@@ -588,6 +591,7 @@ impl LineTracker {
             curve_streak: 0,
             fitted_before: false,
             best: Vec::new(),
+            start_near_m: None,
         }
     }
 
@@ -602,7 +606,25 @@ impl LineTracker {
     ) -> StartLine {
         self.best.clear();
         self.best.reserve(votes.width);
-        start_up(votes, view, cfg, self.start_x_m, min_vote, &mut self.best)
+        let centre = (self.start_x_m, START_PRIOR_M);
+        start_up(
+            votes,
+            view,
+            cfg,
+            self.start_x_m,
+            centre,
+            min_vote,
+            &mut self.best,
+        )
+    }
+
+    /// Forgets the line and has its next start-up look around `x_m` (metres at the view's near
+    /// edge) instead of its start position, on its own side of the vehicle: the other ego line,
+    /// seen clearly, says where this one should be (a lane's width away) better than a fixed
+    /// start position does when the car drives off-centre.
+    pub fn start_up_near(&mut self, x_m: f64, prior_m: f64, unseen_frames: usize) {
+        self.restart(unseen_frames);
+        self.start_near_m = Some((x_m, prior_m));
     }
 
     /// The start position: where start-up looks for the line, metres (W frame x).
@@ -723,7 +745,17 @@ impl LineTracker {
                     Some((b, x)) if cfg.consensus.is_none() => x + rate_along * (band - b) as f64,
                     _ => startup
                         .get_or_insert_with(|| {
-                            start_up(votes, view, cfg, self.start_x_m, min_vote, &mut self.best)
+                            let centre =
+                                self.start_near_m.unwrap_or((self.start_x_m, START_PRIOR_M));
+                            start_up(
+                                votes,
+                                view,
+                                cfg,
+                                self.start_x_m,
+                                centre,
+                                min_vote,
+                                &mut self.best,
+                            )
                         })
                         .x_at(y_m),
                 },
@@ -818,6 +850,7 @@ impl LineTracker {
                 .find(|w| w.seen)
                 .is_some_and(|w| (w.x_m - self.start_x_m).abs() > a)
         });
+        self.start_near_m = None;
         if strayed {
             // What the windows saw is not this line: nothing of it this frame.
             self.windows.iter_mut().for_each(|w| w.seen = false);
@@ -872,10 +905,22 @@ pub(crate) fn coverage(
 /// metres.
 const START_PRIOR_M: f64 = 0.6;
 
+/// Standard deviation of the prior on a line's place a lane's width from the other ego line,
+/// metres ([`LineTracker::start_up_near`]): lanes differ in width by a few decimetres (US
+/// freeways 3.35-3.75 m, the view's metres a little off), far less than a car's place in its
+/// lane. Judged by design: TuSimple's tuning clip scores the same at 0.2-0.3 m.
+pub(crate) const PARTNER_PRIOR_M: f64 = 0.3;
+
 /// The prior on a line's place `off_m` from its start position (1 there): a normal of
 /// [`START_PRIOR_M`].
 pub(crate) fn place_prior(off_m: f64) -> f64 {
-    let z = off_m / START_PRIOR_M;
+    place_prior_of(off_m, START_PRIOR_M)
+}
+
+/// A normal prior of standard deviation `prior_m` on a line's place `off_m` from where it is
+/// expected (1 there).
+fn place_prior_of(off_m: f64, prior_m: f64) -> f64 {
+    let z = off_m / prior_m;
     (-0.5 * z * z).exp()
 }
 
@@ -916,6 +961,7 @@ fn start_up(
     view: &BirdsEye,
     cfg: &WindowConfig,
     start_x_m: f64,
+    (centre_m, prior_m): (f64, f64),
     min_vote: u8,
     best: &mut Vec<(usize, f64)>,
 ) -> StartLine {
@@ -942,13 +988,13 @@ fn start_up(
             // Within `search_m` of the start position, on its side of the vehicle.
             let (a, b) = (side * near, side * far);
             let (a, b) = (
-                a.min(b).max(start_x_m - cfg.search_m),
-                a.max(b).min(start_x_m + cfg.search_m),
+                a.min(b).max(centre_m - cfg.search_m),
+                a.max(b).min(centre_m + cfg.search_m),
             );
             let lo = col_of(a).ceil().max(0.0) as usize;
             let hi = (col_of(b).floor().max(0.0) as usize).min(w - 1);
             if a > b || lo > hi {
-                return straight(start_x_m);
+                return straight(centre_m);
             }
             let depth = (vc.far_m - vc.near_m).max(m);
             let strip = ((0.1 / m).round() as isize).max(1);
@@ -988,7 +1034,7 @@ fn start_up(
                 let neighbours = (i.saturating_sub(reach)..=(i + reach).min(best.len() - 1))
                     .filter(|&j| j != i)
                     .all(|j| best[j].0 <= v);
-                let d = -(v as f64) * place_prior(x_of(col) - start_x_m);
+                let d = -(v as f64) * place_prior_of(x_of(col) - centre_m, prior_m);
                 if neighbours && chosen.is_none_or(|(b, _)| d < b) {
                     let line = StartLine {
                         x_m: x_of(col),
@@ -1001,7 +1047,7 @@ fn start_up(
             if let Some((_, line)) = chosen {
                 return line;
             }
-            straight(start_x_m)
+            straight(centre_m)
         }
         _ => {
             let count = |c: usize| {

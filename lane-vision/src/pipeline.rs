@@ -568,6 +568,7 @@ impl LanePipeline {
         if let Some(c) = self.config.windows.consensus {
             self.start_up_from_partner(&c, &started, &retried);
             self.choose_lines(&c);
+            self.share_shape(&c);
         }
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;
@@ -747,6 +748,78 @@ impl LanePipeline {
             let noise = windows.measurement_noise_m;
             self.fits[k] = tracker.consensus_fit(k, self.config.degree, c, noise);
         }
+    }
+
+    /// The two ego lines are parallel: a line fitted straight (too few windows for a curve)
+    /// beside a curved ego line seen in more windows takes that line's shape, shifted onto its
+    /// own windows, when all of them lie within `inlier_m` of it. A faint line on a bend (a
+    /// few windows of dots) is then drawn along the bend, not along its tangent.
+    fn share_shape(&mut self, c: &Consensus) {
+        let near = self.config.birdseye.near_m;
+        let n = self.fits.len();
+        let side = |x: f64| x.partial_cmp(&0.0).map_or(0, |o| o as i32);
+        // The inner fitted line of each side.
+        let inner = |s: i32| {
+            (0..n)
+                .filter(|&k| side(self.config.lines[k].start_x_m) == s)
+                .filter(|&k| self.fits[k].is_some())
+                .min_by(|&a, &b| {
+                    let x = |k: usize| self.fits[k].map_or(f64::INFINITY, |f| f.x_at(near).abs());
+                    x(a).total_cmp(&x(b))
+                })
+        };
+        let (Some(l), Some(r)) = (inner(-1), inner(1)) else {
+            return;
+        };
+        let (Some(fl), Some(fr)) = (self.fits[l], self.fits[r]) else {
+            return;
+        };
+        let (weak, fs) = if fl.windows_seen < fr.windows_seen {
+            (l, fr)
+        } else if fr.windows_seen < fl.windows_seen {
+            (r, fl)
+        } else {
+            return;
+        };
+        let fw = self.fits[weak].unwrap_or(fs);
+        if fs.degree < 2 || fw.degree >= fs.degree || fs.second_at(near).abs() < 1e-12 {
+            return;
+        }
+        let ws = self.trackers[weak].windows();
+        let (mut sw, mut sd) = (0.0, 0.0);
+        for w in ws.iter().filter(|w| w.seen) {
+            sw += w.pixels as f64;
+            sd += w.pixels as f64 * (w.x_m - fs.x_at(w.y_m));
+        }
+        if sw <= 0.0 {
+            return;
+        }
+        let offset = sd / sw;
+        let fits_all = ws
+            .iter()
+            .filter(|w| w.seen)
+            .all(|w| (w.x_m - fs.x_at(w.y_m) - offset).abs() <= c.inlier_m);
+        if !fits_all {
+            return;
+        }
+        let mut coefficients = fs.coefficients;
+        coefficients[0] += offset;
+        let shaped = LineFit {
+            line: weak,
+            coefficients,
+            windows_seen: fw.windows_seen,
+            seen_far_m: fw.seen_far_m,
+            ..fs
+        };
+        let ss: f64 = ws
+            .iter()
+            .filter(|w| w.seen)
+            .map(|w| w.pixels as f64 * (w.x_m - shaped.x_at(w.y_m)).powi(2))
+            .sum();
+        self.fits[weak] = Some(LineFit {
+            residual_m: (ss / sw).sqrt(),
+            ..shaped
+        });
     }
 
     /// The ego lines of [`Consensus`]: each line's fit must lie on its start position's side of

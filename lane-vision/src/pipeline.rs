@@ -696,9 +696,11 @@ impl LanePipeline {
 
     /// A line that started up this frame and was seen in fewer windows than the ego line on
     /// the other side of the vehicle starts up again where that line puts it: as far from it as
-    /// their start positions lie apart (the lane's width), rather than around its own fixed
-    /// start position. The lane's width is known far better than where the car drives in its
-    /// lane (off-centre, angled), so the clearly seen line is the better prior.
+    /// their start positions lie apart (the lane's width), heading as it heads, rather than
+    /// around its own fixed start position, straight ahead. The lane's width is known far
+    /// better than where the car drives in its lane (off-centre, angled), so the clearly seen
+    /// line is the better prior. Found in too few windows, it is searched for in the second
+    /// search's votes, as a first start-up is.
     fn start_up_from_partner(
         &mut self,
         c: &Consensus,
@@ -743,8 +745,35 @@ impl LanePipeline {
                 &self.votes
             };
             let tracker = &mut self.trackers[k];
-            tracker.start_up_near(expected, PARTNER_PRIOR_M, unseen);
+            // Parallel to the other line's chord over the view, ending where it ends, shifted.
+            let far = self.config.birdseye.far_m;
+            let slope = (fj.x_at(far) - fj.x_at(near)) / (far - near).max(1e-9);
+            let guide = Some(slope);
+            tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);
             tracker.track(votes, &self.view, &windows, min_vote);
+            // As at the first start-up: a line not found there at the ridge contrast is
+            // searched for again in the second search's votes (a faint line: dots).
+            let seen = tracker.windows().iter().filter(|w| w.seen).count();
+            let second = self
+                .config
+                .thresholds
+                .ridge
+                .and_then(|r| r.retry_contrast.map(|c| (r, c)))
+                .filter(|_| !retried[k] && seen < windows.min_windows);
+            if let Some((ridge, contrast)) = second {
+                let t = Thresholds {
+                    ridge: Some(Ridge {
+                        min_contrast: contrast,
+                        ..ridge
+                    }),
+                    ..self.config.thresholds
+                };
+                vote_view(&self.eq, &self.view, &t, &mut self.retry_votes);
+                let tracker = &mut self.trackers[k];
+                tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);
+                tracker.track(&self.retry_votes, &self.view, &windows, min_vote);
+            }
+            let tracker = &mut self.trackers[k];
             let noise = windows.measurement_noise_m;
             self.fits[k] = tracker.consensus_fit(k, self.config.degree, c, noise);
         }

@@ -573,7 +573,7 @@ pub struct LineTracker {
     best: Vec<(usize, f64)>,
     /// Where the next start-up centres its search and prior instead of the start position
     /// (set by [`LineTracker::start_up_near`], cleared by the start-up).
-    start_near_m: Option<(f64, f64)>,
+    start_near_m: Option<(f64, f64, Option<f64>)>,
 }
 
 impl LineTracker {
@@ -606,7 +606,7 @@ impl LineTracker {
     ) -> StartLine {
         self.best.clear();
         self.best.reserve(votes.width);
-        let centre = (self.start_x_m, START_PRIOR_M);
+        let centre = (self.start_x_m, START_PRIOR_M, None);
         start_up(
             votes,
             view,
@@ -622,9 +622,21 @@ impl LineTracker {
     /// edge) instead of its start position, on its own side of the vehicle: the other ego line,
     /// seen clearly, says where this one should be (a lane's width away) better than a fixed
     /// start position does when the car drives off-centre.
-    pub fn start_up_near(&mut self, x_m: f64, prior_m: f64, unseen_frames: usize) {
+    ///
+    /// `prior_m` is the prior's standard deviation on the place; with `slope` (metres across
+    /// per metre ahead, the other line's chord over the view) the candidates head within
+    /// [`MAX_START_SLOPE`] of it and must end within `search_m` of where that line, shifted,
+    /// ends, instead of staying on their side of the vehicle's axis: a car angled in its lane
+    /// sees its lines cross the axis ahead.
+    pub fn start_up_near(
+        &mut self,
+        x_m: f64,
+        prior_m: f64,
+        slope: Option<f64>,
+        unseen_frames: usize,
+    ) {
         self.restart(unseen_frames);
-        self.start_near_m = Some((x_m, prior_m));
+        self.start_near_m = Some((x_m, prior_m, slope));
     }
 
     /// The start position: where start-up looks for the line, metres (W frame x).
@@ -746,7 +758,8 @@ impl LineTracker {
                     _ => startup
                         .get_or_insert_with(|| {
                             let centre =
-                                self.start_near_m.unwrap_or((self.start_x_m, START_PRIOR_M));
+                                self.start_near_m
+                                    .unwrap_or((self.start_x_m, START_PRIOR_M, None));
                             start_up(
                                 votes,
                                 view,
@@ -961,7 +974,7 @@ fn start_up(
     view: &BirdsEye,
     cfg: &WindowConfig,
     start_x_m: f64,
-    (centre_m, prior_m): (f64, f64),
+    (centre_m, prior_m, guide_slope): (f64, f64, Option<f64>),
     min_vote: u8,
     best: &mut Vec<(usize, f64)>,
 ) -> StartLine {
@@ -1001,8 +1014,16 @@ fn start_up(
             // Slopes a strip apart at the far edge, up to 0.05 m/m (3 deg).
             let step = (2.0 * strip as f64 * m / depth).max(1e-3);
             let n_slopes = (MAX_START_SLOPE / step).floor() as isize;
-            let (range_lo, range_hi) = (a.min(b), a.max(b));
-            // A line that leaves its side's range within the view is no candidate.
+            let base_slope = guide_slope.unwrap_or(0.0);
+            let (range_lo, range_hi) = match guide_slope {
+                // Where the guiding line, shifted, leaves the view.
+                Some(g) => (
+                    centre_m + g * depth - cfg.search_m,
+                    centre_m + g * depth + cfg.search_m,
+                ),
+                None => (a.min(b), a.max(b)),
+            };
+            // A line that leaves its range within the view is no candidate.
             let score = |x0: f64, slope: f64| -> usize {
                 let x_far = x0 + slope * depth;
                 if !(range_lo..=range_hi).contains(&x_far) {
@@ -1015,7 +1036,7 @@ fn start_up(
                 let x0 = x_of(col);
                 (-n_slopes..=n_slopes)
                     .map(|k| {
-                        let slope = k as f64 * step;
+                        let slope = base_slope + k as f64 * step;
                         (score(x0, slope), slope)
                     })
                     .fold((0, 0.0), |acc, v| if v.0 > acc.0 { v } else { acc })

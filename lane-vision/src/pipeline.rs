@@ -16,7 +16,7 @@ use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
     coverage, fit, place_prior, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds,
-    WindowConfig, MAX_DEGREE,
+    WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -484,8 +484,13 @@ impl LanePipeline {
         let mut retry_votes_made = false;
         // Which lines were found in the retry's votes (their candidates are judged there too).
         let mut retried = [false; MAX_LINES];
+        // Which lines started up this frame, and their count of unseen frames before it.
+        let mut started = [None; MAX_LINES];
         for (k, tracker) in self.trackers.iter_mut().enumerate() {
             let (fresh, unseen) = (tracker.is_fresh(), tracker.unseen_frames());
+            if fresh {
+                started[k] = Some(unseen);
+            }
             tracker.track(&self.votes, &self.view, windows, min_vote);
             let Some((ridge, contrast)) = retry else {
                 continue;
@@ -561,7 +566,9 @@ impl LanePipeline {
             }
         }
         if let Some(c) = self.config.windows.consensus {
+            self.start_up_from_partner(&c, &started, &retried);
             self.choose_lines(&c);
+            self.share_shape(&c);
         }
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;
@@ -685,6 +692,163 @@ impl LanePipeline {
             confidence: 0.0,
             ..self.last
         }
+    }
+
+    /// A line that started up this frame and was seen in fewer windows than the ego line on
+    /// the other side of the vehicle starts up again where that line puts it: as far from it as
+    /// their start positions lie apart (the lane's width), heading as it heads, rather than
+    /// around its own fixed start position, straight ahead. The lane's width is known far
+    /// better than where the car drives in its lane (off-centre, angled), so the clearly seen
+    /// line is the better prior. Found in too few windows, it is searched for in the second
+    /// search's votes, as a first start-up is.
+    fn start_up_from_partner(
+        &mut self,
+        c: &Consensus,
+        started: &[Option<usize>; MAX_LINES],
+        retried: &[bool; MAX_LINES],
+    ) {
+        let near = self.config.birdseye.near_m;
+        let windows = self.config.windows;
+        let min_vote = self.config.thresholds.min_vote;
+        let n = self.fits.len();
+        let side = |x: f64| x.partial_cmp(&0.0).map_or(0, |o| o as i32);
+        for k in 0..n {
+            let Some(unseen) = started[k] else { continue };
+            let sk = self.config.lines[k].start_x_m;
+            if side(sk) == 0 {
+                continue;
+            }
+            // The other side's inner line.
+            let partner = (0..n)
+                .filter(|&j| side(self.config.lines[j].start_x_m) == -side(sk))
+                .min_by(|&a, &b| {
+                    let x = |j: usize| self.config.lines[j].start_x_m.abs();
+                    x(a).total_cmp(&x(b))
+                });
+            let Some(j) = partner else { continue };
+            let Some(fj) = self.fits[j] else { continue };
+            let seen_k = self.fits[k].map_or(0, |f| f.windows_seen);
+            if fj.windows_seen < windows.min_windows || fj.windows_seen <= seen_k {
+                continue;
+            }
+            let expected = fj.x_at(near) + (sk - self.config.lines[j].start_x_m);
+            if self.fits[k]
+                .is_some_and(|f| (f.x_at(near) - expected).abs() <= 0.5 * windows.width_m)
+            {
+                continue;
+            }
+            // In the votes its first start-up was judged in (the second search's, for a faint
+            // line).
+            let votes = if retried[k] {
+                &self.retry_votes
+            } else {
+                &self.votes
+            };
+            let tracker = &mut self.trackers[k];
+            // Parallel to the other line's chord over the view, ending where it ends, shifted.
+            let far = self.config.birdseye.far_m;
+            let slope = (fj.x_at(far) - fj.x_at(near)) / (far - near).max(1e-9);
+            let guide = Some(slope);
+            tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);
+            tracker.track(votes, &self.view, &windows, min_vote);
+            // As at the first start-up: a line not found there at the ridge contrast is
+            // searched for again in the second search's votes (a faint line: dots).
+            let seen = tracker.windows().iter().filter(|w| w.seen).count();
+            let second = self
+                .config
+                .thresholds
+                .ridge
+                .and_then(|r| r.retry_contrast.map(|c| (r, c)))
+                .filter(|_| !retried[k] && seen < windows.min_windows);
+            if let Some((ridge, contrast)) = second {
+                let t = Thresholds {
+                    ridge: Some(Ridge {
+                        min_contrast: contrast,
+                        ..ridge
+                    }),
+                    ..self.config.thresholds
+                };
+                vote_view(&self.eq, &self.view, &t, &mut self.retry_votes);
+                let tracker = &mut self.trackers[k];
+                tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);
+                tracker.track(&self.retry_votes, &self.view, &windows, min_vote);
+            }
+            let tracker = &mut self.trackers[k];
+            let noise = windows.measurement_noise_m;
+            self.fits[k] = tracker.consensus_fit(k, self.config.degree, c, noise);
+        }
+    }
+
+    /// The two ego lines are parallel: a line fitted straight (too few windows for a curve)
+    /// beside a curved ego line seen in more windows takes that line's shape, shifted onto its
+    /// own windows, when all of them lie within `inlier_m` of it. A faint line on a bend (a
+    /// few windows of dots) is then drawn along the bend, not along its tangent.
+    fn share_shape(&mut self, c: &Consensus) {
+        let near = self.config.birdseye.near_m;
+        let n = self.fits.len();
+        let side = |x: f64| x.partial_cmp(&0.0).map_or(0, |o| o as i32);
+        // The inner fitted line of each side.
+        let inner = |s: i32| {
+            (0..n)
+                .filter(|&k| side(self.config.lines[k].start_x_m) == s)
+                .filter(|&k| self.fits[k].is_some())
+                .min_by(|&a, &b| {
+                    let x = |k: usize| self.fits[k].map_or(f64::INFINITY, |f| f.x_at(near).abs());
+                    x(a).total_cmp(&x(b))
+                })
+        };
+        let (Some(l), Some(r)) = (inner(-1), inner(1)) else {
+            return;
+        };
+        let (Some(fl), Some(fr)) = (self.fits[l], self.fits[r]) else {
+            return;
+        };
+        let (weak, fs) = if fl.windows_seen < fr.windows_seen {
+            (l, fr)
+        } else if fr.windows_seen < fl.windows_seen {
+            (r, fl)
+        } else {
+            return;
+        };
+        let fw = self.fits[weak].unwrap_or(fs);
+        if fs.degree < 2 || fw.degree >= fs.degree || fs.second_at(near).abs() < 1e-12 {
+            return;
+        }
+        let ws = self.trackers[weak].windows();
+        let (mut sw, mut sd) = (0.0, 0.0);
+        for w in ws.iter().filter(|w| w.seen) {
+            sw += w.pixels as f64;
+            sd += w.pixels as f64 * (w.x_m - fs.x_at(w.y_m));
+        }
+        if sw <= 0.0 {
+            return;
+        }
+        let offset = sd / sw;
+        let fits_all = ws
+            .iter()
+            .filter(|w| w.seen)
+            .all(|w| (w.x_m - fs.x_at(w.y_m) - offset).abs() <= c.inlier_m);
+        if !fits_all {
+            return;
+        }
+        let mut coefficients = fs.coefficients;
+        coefficients[0] += offset;
+        let shaped = LineFit {
+            line: weak,
+            coefficients,
+            windows_seen: fw.windows_seen,
+            seen_far_m: fw.seen_far_m,
+            ..fs
+        };
+        let ss: f64 = ws
+            .iter()
+            .filter(|w| w.seen)
+            .map(|w| w.pixels as f64 * (w.x_m - shaped.x_at(w.y_m)).powi(2))
+            .sum();
+        self.fits[weak] = Some(LineFit {
+            residual_m: (ss / sw).sqrt(),
+            ..shaped
+        });
     }
 
     /// The ego lines of [`Consensus`]: each line's fit must lie on its start position's side of

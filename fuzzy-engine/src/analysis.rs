@@ -23,6 +23,8 @@ use crate::surface::{fmt_num, grid};
 use crate::system::{Promises, RuleItem, System, EMPTY_CELL};
 use crate::Loaded;
 
+pub mod weighted;
+
 /// Grid sizes and tolerances of an analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
@@ -222,6 +224,11 @@ pub struct Analysis {
     pub gains: Vec<Gain>,
     /// Per output: the smallest and largest value reached on the grid.
     pub reach: Vec<(String, f64, f64)>,
+    /// Per output read rule by rule (Takagi-Sugeno, Tsukamoto): its proven range and
+    /// continuity, or what was only estimated.
+    pub weighted: Vec<weighted::WeightedOutput>,
+    /// Rule tables whose consequents are not checked term by term, and why.
+    pub unchecked_tables: Vec<String>,
     /// Input names, for printing points.
     pub input_names: Vec<String>,
     tolerance: f64,
@@ -325,6 +332,8 @@ impl Analysis {
             symmetry: symmetry(engine, &grid, &values, options.tolerance)?,
             gains: Vec::new(),
             reach: Vec::new(),
+            weighted: weighted::analyze(system, engine, &grid, &values, options.tolerance)?,
+            unchecked_tables: Vec::new(),
             input_names: engine.inputs().iter().map(|v| v.name.clone()).collect(),
             tolerance: options.tolerance,
         };
@@ -334,7 +343,43 @@ impl Analysis {
                     continue;
                 };
                 let out_var = &engine.outputs()[o].var;
-                let index = |term: &str| out_var.term_index(term);
+                // Read rule by rule, the term order says nothing of the conclusions' values
+                // unless they are all constants: then their values order them.
+                let by_value: Option<Vec<usize>> = if weighted::is_weighted(&engine.outputs()[o]) {
+                    let values: Option<Vec<f64>> = out_var
+                        .terms
+                        .iter()
+                        .map(|t| match t.mf {
+                            crate::membership::MembershipFunction::Constant { value } => {
+                                Some(value)
+                            }
+                            _ => None,
+                        })
+                        .collect();
+                    let Some(values) = values else {
+                        analysis.unchecked_tables.push(format!(
+                            "rules[{item}] concludes {} rule by rule with terms that are not all constants: its continuity and monotonicity are those of the surface",
+                            out_var.name
+                        ));
+                        continue;
+                    };
+                    analysis.unchecked_tables.push(format!(
+                        "rules[{item}] concludes {} rule by rule with constants: its monotonicity is that of their values, its continuity the surface's",
+                        out_var.name
+                    ));
+                    Some(
+                        values
+                            .iter()
+                            .map(|v| values.iter().filter(|w| *w < v).count())
+                            .collect(),
+                    )
+                } else {
+                    None
+                };
+                let index = |term: &str| {
+                    let k = out_var.term_index(term)?;
+                    Some(by_value.as_ref().map_or(k, |r| r[k]))
+                };
                 let col_var = engine.input_index(&t.columns).map(|i| &engine.inputs()[i]);
                 let row_var = engine.input_index(&t.rows).map(|i| &engine.inputs()[i]);
                 let (Some(col_var), Some(row_var)) = (col_var, row_var) else {
@@ -363,8 +408,15 @@ impl Analysis {
                     .collect();
                 let rn: Vec<&str> = row_var.terms.iter().map(|t| t.name.as_str()).collect();
                 let cn: Vec<&str> = col_var.terms.iter().map(|t| t.name.as_str()).collect();
-                let term_name = |k: usize| out_var.terms[k].name.clone();
-                for r in 0..cells.len() {
+                let term_name = |k: usize| match &by_value {
+                    Some(r) => r
+                        .iter()
+                        .position(|&x| x == k)
+                        .map_or_else(String::new, |t| out_var.terms[t].name.clone()),
+                    None => out_var.terms[k].name.clone(),
+                };
+                // Neighbouring Takagi-Sugeno conclusions join continuously whatever their values.
+                for r in 0..if by_value.is_some() { 0 } else { cells.len() } {
                     for c in 0..cells[r].len() {
                         let Some(a) = cells[r][c] else { continue };
                         for (r2, c2) in [(r, c + 1), (r + 1, c)] {
@@ -537,6 +589,25 @@ impl Analysis {
                         ),
                     ));
                 }
+            }
+        }
+        for w in &self.weighted {
+            if let Some(j) = &w.jump {
+                v.push((
+                    Vec::new(),
+                    format!(
+                        "continuity: {} jumps by {} along {}",
+                        w.output,
+                        fmt_num(j.size, 6),
+                        j.input
+                    ),
+                ));
+            }
+            if !w.within_bound(self.tolerance) {
+                v.push((
+                    Vec::new(),
+                    format!("range: {} leaves its proven bound", w.output),
+                ));
             }
         }
         if self.promises.odd && !self.symmetry.is_odd(self.tolerance) {
@@ -908,7 +979,25 @@ fn conflicts(engine: &Engine) -> Vec<Conflict> {
     let mut out = Vec::new();
     for (a, sa) in shapes.iter().enumerate() {
         for sb in &shapes[a + 1..] {
-            if key(sa) == key(sb) && then(sa) != then(sb) {
+            // Rules concluding different outputs do not conflict.
+            let clash = then(sa).iter().any(|&(o, _)| {
+                let on = |s: &crate::engine::RuleShape| -> Vec<usize> {
+                    s.consequents
+                        .iter()
+                        .filter(|c| c.0 == o)
+                        .map(|c| c.1)
+                        .collect()
+                };
+                let b = on(sb);
+                !b.is_empty() && {
+                    let mut a = on(sa);
+                    let mut b = b;
+                    a.sort_unstable();
+                    b.sort_unstable();
+                    a != b
+                }
+            });
+            if key(sa) == key(sb) && clash {
                 out.push(Conflict {
                     antecedent: sa
                         .text
@@ -1000,11 +1089,14 @@ fn symmetry(
         unchecked_rules: 0,
         surface_worst: Vec::new(),
     };
-    let vars = engine
-        .inputs()
-        .iter()
-        .chain(engine.outputs().iter().map(|o| &o.var));
-    for v in vars {
+    let vars = engine.inputs().iter().map(|v| (v, false)).chain(
+        engine
+            .outputs()
+            .iter()
+            .map(|o| (&o.var, weighted::is_weighted(o))),
+    );
+    let n_inputs = engine.inputs().len();
+    for (v, per_rule) in vars {
         let u = v.universe;
         if (u.min + u.max).abs() > tolerance * u.width() {
             s.asymmetric_universes.push(v.name.clone());
@@ -1013,8 +1105,18 @@ fn symmetry(
         let n = v.terms.len();
         for (k, t) in v.terms.iter().enumerate() {
             let mirror = &v.terms[n - 1 - k];
-            let differs = grid_points(u.min, u.max)
-                .any(|x| (t.mf.eval(x) - mirror.mf.eval(-x)).abs() > tolerance);
+            // A conclusion read rule by rule mirrors when its value at -x is minus the
+            // other's at x: opposite constants, planes with equal slopes and opposite
+            // offsets; a Function is not checked (counted as unmirrored). A
+            // comparison with NaN counts as a difference.
+            let differs = if per_rule && (t.mf.is_sugeno() || mirror.mf.is_sugeno()) {
+                weighted::sugeno_unmirrored(&t.mf, &mirror.mf, n_inputs, tolerance)
+            } else {
+                grid_points(u.min, u.max).any(|x| {
+                    let d = (t.mf.eval(x) - mirror.mf.eval(-x)).abs();
+                    d.is_nan() || d > tolerance
+                })
+            };
             if differs {
                 s.unmirrored_terms
                     .push(format!("{}.{} vs {}", v.name, t.name, mirror.name));
@@ -1152,8 +1254,13 @@ impl fmt::Display for Analysis {
             }
         }
         let tables = self.tables.len();
+        for note in &self.unchecked_tables {
+            writeln!(f, "  tables: {note}")?;
+        }
         if tables == 0 {
-            writeln!(f, "  continuity: no rule tables")?;
+            if self.unchecked_tables.is_empty() {
+                writeln!(f, "  continuity: no rule tables")?;
+            }
         } else if self.jumps.is_empty() {
             writeln!(
                 f,
@@ -1256,6 +1363,14 @@ impl fmt::Display for Analysis {
                 fmt_num(*lo, 4),
                 fmt_num(*hi, 4)
             )?;
+        }
+        if !self.weighted.is_empty() {
+            writeln!(f, "weighted outputs (proven from the system's form, or estimated on the grid where said):")?;
+        }
+        for w in &self.weighted {
+            for line in weighted::describe(w, &self.input_names, self.tolerance) {
+                writeln!(f, "{line}")?;
+            }
         }
         Ok(())
     }

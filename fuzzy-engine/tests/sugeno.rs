@@ -183,3 +183,49 @@ fn the_analysis_runs_on_a_sugeno_system() {
         let _ = a.to_string();
     }
 }
+
+/// MATLAB `Type='sugeno'` files as fuzzylite writes them (constant and linear outputs):
+/// imported, they match fuzzylite's own outputs; exported and imported again, they evaluate
+/// identically and export to the same text.
+#[test]
+fn matlab_sugeno_files_round_trip_import_export_import() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../testdata/fuzzylite/sugeno");
+    for name in ["linear_tip_calculator", "heart_disease_risk"] {
+        let path = dir.join(format!("{name}.fis"));
+        let text = std::fs::read_to_string(&path).expect("test data");
+        let first = formats::import_str(&text, Format::Fis, &path).expect("imports");
+        let first = from_system(first.system, "", &path).expect("valid");
+        let fis = formats::export(&first.system, Format::Fis).expect("exports");
+        assert!(fis.contains("Type='sugeno'"), "{fis}");
+        let back = formats::import_str(&fis, Format::Fis, Path::new("back.fis")).expect("again");
+        let back = from_system(back.system, "", "back.fis").expect("valid");
+        assert_eq!(
+            fis,
+            formats::export(&back.system, Format::Fis).expect("exports again"),
+            "{name}"
+        );
+        let fld = std::fs::read_to_string(dir.join(format!("{name}.fld"))).expect("fld");
+        let n_out = first.engine.outputs().len();
+        let mut rows = 0;
+        for line in fld.lines().skip(1) {
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(|x| x.parse().expect("number"))
+                .collect();
+            let x = [v[0], v[1]];
+            let (a, b) = (eval(&first, x), eval(&back, x));
+            for o in 0..n_out {
+                let want = v[2 + o];
+                let range = first.engine.outputs()[o].var.universe.width();
+                assert!(
+                    (a[o] - want).abs() <= 1e-6 * range,
+                    "{name} at {x:?}: output {o} {} vs fuzzylite {want}",
+                    a[o]
+                );
+                assert!((a[o] - b[o]).abs() < 1e-12, "{name} at {x:?}: {a:?} {b:?}");
+            }
+            rows += 1;
+        }
+        assert_eq!(rows, 1024, "{name}");
+    }
+}

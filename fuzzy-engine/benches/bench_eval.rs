@@ -159,5 +159,36 @@ fn bench_sugeno(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_defuzzifiers, bench_sugeno);
+/// A zero-order Takagi-Sugeno system as MATLAB writes it (Debian's `heart_disease_risk.fis`:
+/// 15 rules, 5 constant conclusions, weighted average) beside the Mamdani park system.
+fn bench_sugeno_fis(c: &mut Criterion) {
+    use fuzzy_engine::formats::{self, Format};
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../testdata/fuzzylite/sugeno/heart_disease_risk.fis"
+    ));
+    let text = std::fs::read_to_string(path).expect("test data");
+    let imported = formats::import_str(&text, Format::Fis, path).expect("imports");
+    let loaded = fuzzy_engine::from_system(imported.system, "", path).expect("valid");
+    let engine = loaded.engine.clone();
+    let mut scratch = engine.scratch();
+    let mut out = [0.0];
+    let pts: Vec<[f64; 2]> = (0..256)
+        .map(|i| {
+            let t = f64::from(i) / 255.0;
+            [300.0 * t, 50.0 + 50.0 * (7.3 * t).sin()]
+        })
+        .collect();
+    let mut i = 0usize;
+    c.bench_function("heart_disease_risk_sugeno_eval", |b| {
+        b.iter(|| {
+            let p = &pts[i & 255];
+            i += 1;
+            let _ = engine.evaluate(black_box(p), &mut out, &mut scratch);
+            black_box(out[0])
+        });
+    });
+}
+
+criterion_group!(benches, bench_defuzzifiers, bench_sugeno, bench_sugeno_fis);
 criterion_main!(benches);

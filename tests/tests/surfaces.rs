@@ -84,3 +84,21 @@ fn inference_surfaces() {
         insta::assert_snapshot!(report(&loaded));
     });
 }
+
+/// The same report for Takagi-Sugeno systems: the MATLAB `sugeno` examples (constant and
+/// linear conclusions) and the test suite's Takagi-Sugeno/Tsukamoto park system, with what
+/// `vpt rules check` proves and estimates of their weighted outputs.
+#[test]
+fn sugeno_inference_surfaces() {
+    use fuzzy_engine::formats::{self, Format};
+    insta::glob!("../../testdata/fuzzylite/sugeno", "*.fis", |path| {
+        let text = std::fs::read_to_string(path).expect("reads");
+        let imported = formats::import_str(&text, Format::Fis, path).expect("imports");
+        let loaded = fuzzy_engine::from_system(imported.system, "", path).expect("loads");
+        insta::assert_snapshot!(report(&loaded));
+    });
+    let park = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fuzzy-engine/tests/data/park-sugeno.ron");
+    let loaded = load_file(&park).expect("loads");
+    insta::assert_snapshot!("park-sugeno", report(&loaded));
+}

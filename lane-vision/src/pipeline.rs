@@ -247,6 +247,31 @@ pub struct FrameResult {
 }
 
 /// The votes of the view's three equalised channels with thresholds `t`.
+/// The votes at [`Ridge::retry_contrast`] into `out`, made at most once a frame: `made` says
+/// whether this frame's are already there (the first start-ups and the partner's second search
+/// read the same image).
+fn retry_votes_once(
+    eq: &[Gray; 3],
+    view: &BirdsEye,
+    t: &Thresholds,
+    (ridge, contrast): (Ridge, u8),
+    out: &mut Gray,
+    made: &mut bool,
+) {
+    if *made {
+        return;
+    }
+    let t = Thresholds {
+        ridge: Some(Ridge {
+            min_contrast: contrast,
+            ..ridge
+        }),
+        ..*t
+    };
+    vote_view(eq, view, &t, out);
+    *made = true;
+}
+
 fn vote_view(eq: &[Gray; 3], view: &BirdsEye, t: &Thresholds, out: &mut Gray) {
     let [b, v, l] = eq;
     vote(b, v, l, view.valid(), t, view.config().m_per_px, out);
@@ -266,6 +291,8 @@ pub struct LanePipeline {
     votes: Gray,
     /// Votes at [`Ridge::retry_contrast`], made when a line starting up needs them.
     retry_votes: Gray,
+    /// Whether `retry_votes` holds this frame's.
+    retry_votes_made: bool,
     trackers: Vec<LineTracker>,
     fits: Vec<Option<LineFit>>,
     tracked: usize,
@@ -310,6 +337,7 @@ impl LanePipeline {
                 Some(_) => Gray::new(view.size().0, view.size().1),
                 None => Gray::default(),
             },
+            retry_votes_made: false,
             trackers: config
                 .lines
                 .iter()
@@ -481,7 +509,7 @@ impl LanePipeline {
             .thresholds
             .ridge
             .and_then(|r| r.retry_contrast.map(|c| (r, c)));
-        let mut retry_votes_made = false;
+        self.retry_votes_made = false;
         // Which lines were found in the retry's votes (their candidates are judged there too).
         let mut retried = [false; MAX_LINES];
         // Which lines started up this frame, and their count of unseen frames before it.
@@ -499,17 +527,14 @@ impl LanePipeline {
             if !fresh || seen >= windows.min_windows {
                 continue;
             }
-            if !retry_votes_made {
-                let t = Thresholds {
-                    ridge: Some(Ridge {
-                        min_contrast: contrast,
-                        ..ridge
-                    }),
-                    ..self.config.thresholds
-                };
-                vote_view(&self.eq, &self.view, &t, &mut self.retry_votes);
-                retry_votes_made = true;
-            }
+            retry_votes_once(
+                &self.eq,
+                &self.view,
+                &self.config.thresholds,
+                (ridge, contrast),
+                &mut self.retry_votes,
+                &mut self.retry_votes_made,
+            );
             tracker.restart(unseen);
             tracker.track(&self.retry_votes, &self.view, windows, min_vote);
             retried[k] = true;
@@ -760,15 +785,15 @@ impl LanePipeline {
                 .ridge
                 .and_then(|r| r.retry_contrast.map(|c| (r, c)))
                 .filter(|_| !retried[k] && seen < windows.min_windows);
-            if let Some((ridge, contrast)) = second {
-                let t = Thresholds {
-                    ridge: Some(Ridge {
-                        min_contrast: contrast,
-                        ..ridge
-                    }),
-                    ..self.config.thresholds
-                };
-                vote_view(&self.eq, &self.view, &t, &mut self.retry_votes);
+            if let Some(retry) = second {
+                retry_votes_once(
+                    &self.eq,
+                    &self.view,
+                    &self.config.thresholds,
+                    retry,
+                    &mut self.retry_votes,
+                    &mut self.retry_votes_made,
+                );
                 let tracker = &mut self.trackers[k];
                 tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);
                 tracker.track(&self.retry_votes, &self.view, &windows, min_vote);

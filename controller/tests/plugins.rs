@@ -27,10 +27,10 @@ fn fuzzy_pid_first_step_is_the_hand_computed_one() {
     };
     let deg = c.update(&obs, 0.05).expect("steers");
     // CTE = 0.344156 (see fuzzy-engine's tests); first step: -(Kp + Ki + Kd) CTE, with
-    // se-fc.ron's Kp = 10, Ki = 14, Kd = 4.
+    // se-fc.ron's Kp = 11.94, Ki = 16.2, Kd = 4.6 (sum 32.74).
     let cte = c.last_cte().expect("cte");
     assert!((cte - 0.344_155_844_155_844).abs() < 1e-12);
-    assert!((deg + 28.0 * cte).abs() < 1e-12, "{deg}");
+    assert!((deg + 32.74 * cte).abs() < 1e-12, "{deg}");
     assert!(deg < 0.0, "line to the right: steer right");
     c.reset();
     assert_eq!(

@@ -27,6 +27,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::camera::{finite, within, Camera, CameraConfig, CameraError, MountedCamera};
+use crate::ipm::BirdsEyeConfig;
 use crate::span::{Problem, Seg};
 use crate::track::{LineFit, LineTracker};
 
@@ -227,6 +228,8 @@ pub struct FrameAngles {
 pub struct OnlineCalibrator {
     config: OnlineConfig,
     file: MountedCamera,
+    /// The camera as its file describes it (the one the pipeline file's view was chosen for).
+    file_camera: Camera,
     pitches: Vec<f64>,
     yaws: Vec<f64>,
     next: usize,
@@ -296,6 +299,7 @@ impl OnlineCalibrator {
             config,
             applied: (file.pitch_deg, file.yaw_deg),
             file: file.clone(),
+            file_camera: camera.clone(),
             pitches: Vec::with_capacity(config.window_frames),
             yaws: Vec::with_capacity(config.window_frames),
             next: 0,
@@ -532,6 +536,37 @@ impl OnlineCalibrator {
         Some(camera)
     }
 
+    /// The bird's-eye view `config`, chosen for the file's camera, for the corrected `camera`:
+    /// its near and far edges moved to the ground that the same image rows (straight ahead)
+    /// see through `camera`, and its resolution scaled with its depth (as many view rows as
+    /// before); its sides kept. A pipeline file places the view's
+    /// edges for its camera, just inside the image's bottom row and short of its top one; kept
+    /// in metres, a camera pitched 2 deg further down than its file sees the ground only to
+    /// 4.8 m of the shuttle view's 5.5 m, and the windows beyond see nothing (a line in a turn
+    /// then keeps too few of them). Kept on their rows, the corrected view holds what the
+    /// file's view held in the image, now at the right distances. `None` where an edge's row
+    /// sees no ground through `camera`.
+    #[must_use]
+    pub fn view_for(&self, config: &BirdsEyeConfig, camera: &Camera) -> Option<BirdsEyeConfig> {
+        let Camera::Mounted { config: cam, .. } = &self.file_camera else {
+            return None;
+        };
+        let moved = |y_m: f64| {
+            let (u, v) = self.file_camera.ground_to_pixel(cam.d_m, y_m)?;
+            let (_, y) = camera.pixel_to_ground(u, v)?;
+            (y.is_finite() && y > 0.0).then_some(y)
+        };
+        let (near_m, far_m) = (moved(config.near_m)?, moved(config.far_m)?);
+        // As many view rows as before: the windows' bands keep their image rows and pixels.
+        let m_per_px = config.m_per_px * (far_m - near_m) / (config.far_m - config.near_m);
+        (near_m < far_m && m_per_px.is_finite()).then_some(BirdsEyeConfig {
+            near_m,
+            far_m,
+            m_per_px,
+            ..*config
+        })
+    }
+
     /// Records that the pipeline now warps with `camera` (returned by
     /// [`OnlineCalibrator::observe`]).
     pub fn applied(&mut self, camera: &Camera) {
@@ -575,6 +610,7 @@ impl OnlineCalibrator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ipm::BirdsEye;
 
     #[test]
     fn medians() {
@@ -655,6 +691,47 @@ mod tests {
             &[(0.0, 0.0), (0.5, 0.0)],
         );
         assert!(close.is_none());
+    }
+
+    #[test]
+    fn the_corrected_view_keeps_the_file_views_image_rows() {
+        let file = mounted(30.0, 0.0);
+        let cal = OnlineCalibrator::new(OnlineConfig::default(), &file).expect("calibrator");
+        let view = BirdsEyeConfig {
+            left_m: -3.5,
+            right_m: 3.5,
+            near_m: 0.65,
+            far_m: 5.5,
+            m_per_px: 0.05,
+            samples: 1,
+        };
+        // The file's own camera: the same view.
+        let same = cal.view_for(&view, &file).expect("a view");
+        assert!((same.near_m - 0.65).abs() < 1e-9 && (same.far_m - 5.5).abs() < 1e-9);
+        assert!((same.m_per_px - 0.05).abs() < 1e-12);
+        let row = |c: &Camera, y: f64| c.ground_to_pixel(0.0, y).expect("seen").1;
+        for pitch in [32.0, 28.0] {
+            let corrected = mounted(pitch, 0.0);
+            let v = cal.view_for(&view, &corrected).expect("a view");
+            assert!(
+                (row(&corrected, v.near_m) - row(&file, 0.65)).abs() < 1e-6,
+                "{v:?}"
+            );
+            assert!(
+                (row(&corrected, v.far_m) - row(&file, 5.5)).abs() < 1e-6,
+                "{v:?}"
+            );
+            // As many rows, the sides kept.
+            let rows = |c: &BirdsEyeConfig| (c.far_m - c.near_m) / c.m_per_px;
+            assert!((rows(&v) - rows(&view)).abs() < 1e-6, "{v:?}");
+            assert_eq!((v.left_m, v.right_m), (-3.5, 3.5));
+        }
+        // Pitched 2 deg further down, the camera's top row sees the ground 4.8 m ahead: the
+        // file's far edge (5.5 m) would lie outside the image; the moved one lies inside.
+        let down = mounted(32.0, 0.0);
+        let v = cal.view_for(&view, &down).expect("a view");
+        assert!(row(&down, 5.5) < 0.0 && row(&down, v.far_m) > 0.0, "{v:?}");
+        assert!(BirdsEye::new(&down, v).is_ok());
     }
 
     #[test]

@@ -692,8 +692,10 @@ impl LanePipeline {
     }
 
     /// Feeds this frame's lines to the online calibration and, when it has a corrected camera,
-    /// warps with it from the next frame on (the lines' windows are kept: they move by
-    /// centimetres). A camera whose view cannot be built is not taken.
+    /// warps with it from the next frame on, through the view the file's view becomes for that
+    /// camera ([`OnlineCalibrator::view_for`]: its edges on the same image rows). The lines'
+    /// windows are kept (the view spans the same image rows as before). A camera whose view
+    /// cannot be built is not taken.
     fn calibrate_online(&mut self) {
         let Some(online) = &mut self.online else {
             return;
@@ -701,7 +703,10 @@ impl LanePipeline {
         let Some(camera) = online.observe(&self.camera, &self.fits, &self.trackers) else {
             return;
         };
-        if let Ok(view) = BirdsEye::new(&camera, self.config.birdseye) {
+        let Some(birdseye) = online.view_for(&self.config.birdseye, &camera) else {
+            return;
+        };
+        if let Ok(view) = BirdsEye::new(&camera, birdseye) {
             online.applied(&camera);
             self.view = view;
             self.camera = camera;
@@ -732,7 +737,7 @@ impl LanePipeline {
         started: &[Option<usize>; MAX_LINES],
         retried: &[bool; MAX_LINES],
     ) {
-        let near = self.config.birdseye.near_m;
+        let near = self.view.config().near_m;
         let windows = self.config.windows;
         let min_vote = self.config.thresholds.min_vote;
         let n = self.fits.len();
@@ -771,7 +776,7 @@ impl LanePipeline {
             };
             let tracker = &mut self.trackers[k];
             // Parallel to the other line's chord over the view, ending where it ends, shifted.
-            let far = self.config.birdseye.far_m;
+            let far = self.view.config().far_m;
             let slope = (fj.x_at(far) - fj.x_at(near)) / (far - near).max(1e-9);
             let guide = Some(slope);
             tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);
@@ -809,7 +814,7 @@ impl LanePipeline {
     /// own windows, when all of them lie within `inlier_m` of it. A faint line on a bend (a
     /// few windows of dots) is then drawn along the bend, not along its tangent.
     fn share_shape(&mut self, c: &Consensus) {
-        let near = self.config.birdseye.near_m;
+        let near = self.view.config().near_m;
         let n = self.fits.len();
         let side = |x: f64| x.partial_cmp(&0.0).map_or(0, |o| o as i32);
         // The inner fitted line of each side.
@@ -885,7 +890,7 @@ impl LanePipeline {
     /// range, of two ego lines too close or too far apart the one seen in fewer windows is
     /// dropped.
     fn choose_lines(&mut self, c: &Consensus) {
-        let near = self.config.birdseye.near_m;
+        let near = self.view.config().near_m;
         let (lo, hi) = c.lateral_m;
         let side = |x: f64| {
             if x > 0.0 {

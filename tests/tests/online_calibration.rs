@@ -3,16 +3,14 @@
 //! pitched 2 deg off the vehicle's camera file. With the estimator on, tracking stays within
 //! 0.02 m of the run without the error (the issue's "within 0.02 m of Table 2").
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use std::path::Path;
+
+use common::root;
 use controller::sim::{RunOptions, SimRun};
 use lane_vision::online::OnlineConfig;
-use park_sim::track::{Element, TrackConfig};
 use park_sim::Scenario;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 fn run(track_file: &Path, error_deg: f64, online: bool) -> SimRun {
     let mut scenario = Scenario::load(&root().join("park-sim/scenarios/set-v.ron")).unwrap();
@@ -35,29 +33,13 @@ fn run(track_file: &Path, error_deg: f64, online: bool) -> SimRun {
 }
 
 #[test]
-#[ignore = "issue 13, not met yet: at +2 deg the run with the estimator on ends after 104 frames, \
-            before the turn is done (the corrected view reaches 4.8 m; see docs/lane-vision.md)"]
+#[ignore = "issue 13, not met yet: at +2 deg the corrected pipeline loses the lane in the turn (the \
+            outer edge line is in view only from 3 m ahead, in too few windows); at -2 deg only 26 \
+            frames are used before the turn (30 needed) and the run without the estimator stops \
+            too; traced in docs/lane-vision.md"]
 fn a_camera_pitched_2_deg_off_tracks_as_well_with_the_online_calibration() {
-    let dir = std::env::temp_dir().join(format!("vpt-online-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     // 12 m of straight (86 frames at 10 km/h) before the turn: the estimate settles there.
-    let track = TrackConfig::open(
-        "5 m turn, short",
-        vec![
-            Element::Straight { length_m: 12.0 },
-            Element::Arc {
-                radius_m: 5.0,
-                angle_deg: 90.0,
-            },
-            Element::Straight { length_m: 14.0 },
-        ],
-    );
-    let track_file = dir.join("turn.ron");
-    std::fs::write(
-        &track_file,
-        ron::ser::to_string_pretty(&track, ron::ser::PrettyConfig::default()).unwrap(),
-    )
-    .unwrap();
+    let (dir, track_file) = common::turn_track("vpt-online", 12.0);
     let base = run(&track_file, 0.0, false);
     let mut report = vec![format!(
         "no error, estimator off: mid max {:.3} m, RMS {:.3} m",

@@ -2,16 +2,13 @@
 //! and a shortened SET-V (the 5 m turn only) driven by the paper's controller through the
 //! vehicle's own loop stays on the road.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use common::root;
 use lane_vision::image::Rgb;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 use park_sim::track::{Element, TrackConfig};
 use park_sim::{Renderer, Scenario, Track};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 fn camera() -> Camera {
     let file = root().join("lane-vision/cameras/shuttle.ron");
@@ -107,25 +104,7 @@ fn the_line_lane_vision_finds_is_where_the_scene_put_it() {
 #[test]
 fn a_shortened_set_v_stays_on_the_road() {
     // The 5 m turn of SET-V with short straights, written as a track file beside the scenario.
-    let dir = std::env::temp_dir().join(format!("vpt-set-v-short-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let track = TrackConfig::open(
-        "5 m turn, short",
-        vec![
-            Element::Straight { length_m: 6.0 },
-            Element::Arc {
-                radius_m: 5.0,
-                angle_deg: 90.0,
-            },
-            Element::Straight { length_m: 14.0 },
-        ],
-    );
-    let track_file = dir.join("turn.ron");
-    std::fs::write(
-        &track_file,
-        ron::ser::to_string_pretty(&track, ron::ser::PrettyConfig::default()).unwrap(),
-    )
-    .unwrap();
+    let (dir, track_file) = common::turn_track("vpt-set-v-short", 6.0);
     let mut scenario = Scenario::load(&root().join("park-sim/scenarios/set-v.ron")).unwrap();
     scenario.track = track_file;
     let controller_file = root().join("controller/configs/set-v.ron");

@@ -869,7 +869,11 @@ impl Engine {
     }
 
     /// The activation (firing strength times weight) of rule `r`, recorded in `s`.
-    #[inline]
+    ///
+    /// Inlined into each activation method's loop: it runs for every rule of every
+    /// evaluation, and an out-of-line call per rule (with the stack machine inlined into it)
+    /// doubled the park system's evaluation time (see docs/fuzzy-engine.md).
+    #[inline(always)]
     fn activate(&self, r: usize, block: &Block, s: &mut Scratch) -> f64 {
         let rule = &self.hot[r];
         let (start, end) = (rule.code.0 as usize, rule.code.1 as usize);
@@ -899,12 +903,20 @@ impl Engine {
     /// Fires rule `r` with `activation`: each consequent joins its output's conclusions. A
     /// rule fires only when its activation is positive and not below the threshold
     /// (fuzzylite: not within its epsilon of 0).
-    #[inline]
+    ///
+    /// Only the test is inlined: most rules of a table do not fire, and the conclusion's
+    /// work stays out of the rule loop.
+    #[inline(always)]
     fn trigger(&self, r: usize, activation: f64, block: &Block, s: &mut Scratch) {
         let threshold = self.operators.activation_threshold;
-        if !(activation > 0.0 && activation >= threshold) {
-            return;
+        if activation > 0.0 && activation >= threshold {
+            self.conclude(r, activation, block, s);
         }
+    }
+
+    /// Each consequent of rule `r`, fired with `activation`, joins its output's conclusions.
+    #[inline(never)]
+    fn conclude(&self, r: usize, activation: f64, block: &Block, s: &mut Scratch) {
         let rule = &self.hot[r];
         let range = rule.consequents.0 as usize..rule.consequents.1 as usize;
         // fuzzylite hedges the rule's degree itself: a hedged consequent's degree carries on
@@ -999,6 +1011,8 @@ impl Engine {
     }
 
     /// Runs a postfix antecedent program on the memberships in `s`; its firing strength.
+    /// Out of line so that the plain conjunctions' loop stays small.
+    #[inline(never)]
     fn run_program(&self, ops: &[Op], block: &Block, s: &mut Scratch) -> f64 {
         let (and, or) = (block.and, block.or);
         s.stack.clear();

@@ -569,9 +569,19 @@ impl Engine {
     }
 
     /// The clause indices of an antecedent made only of `input is term` clauses joined by AND.
+    /// A Linear or Function input term is left to the stack machine: its value may be
+    /// negative, where the shortcut at a zero membership does not hold (min(-0.5, 0) is not 0).
     fn plain_conjunction(&self, a: &Antecedent) -> Option<Vec<u32>> {
         let clause = |a: &Antecedent| match a {
-            Antecedent::Is(v, t) if self.input_index(v).is_some_and(|i| self.inputs[i].enabled) => {
+            Antecedent::Is(v, t) => {
+                let i = self.input_index(v).filter(|&i| self.inputs[i].enabled)?;
+                let term = &self.inputs[i].terms[self.inputs[i].term_index(t)?];
+                if matches!(
+                    term.mf,
+                    MembershipFunction::Linear { .. } | MembershipFunction::Function { .. }
+                ) {
+                    return None;
+                }
                 Some(self.clause_index(v, t))
             }
             _ => None,
@@ -855,8 +865,19 @@ impl Engine {
                 status.clamped |= 1 << i.min(63);
             }
             s.inputs[i] = xc;
+        }
+        // Every input is set before any is fuzzified: a Linear or Function input term reads
+        // them all, as in fuzzylite.
+        let Scratch {
+            memberships,
+            inputs: used,
+            values,
+            formula_stack,
+            ..
+        } = s;
+        for (var, &xc) in self.inputs.iter().zip(used.iter()) {
             for (k, t) in var.terms.iter().enumerate() {
-                s.memberships[var.offset + k] = t.mf.eval_fuzzylite(xc);
+                memberships[var.offset + k] = membership(t, xc, used, values, formula_stack, true);
             }
         }
         s.term_activation.fill(0.0);
@@ -1082,6 +1103,9 @@ impl Engine {
             aggregate,
             term_activation,
             fired,
+            inputs,
+            values,
+            formula_stack,
             ..
         } = s;
         let buf = &mut aggregate[..grid.n];
@@ -1114,11 +1138,7 @@ impl Engine {
             };
             for (i, slot) in buf.iter_mut().enumerate().take(hi + 1).skip(lo) {
                 let x = grid.x(i);
-                let mu = if fuzzylite {
-                    term.mf.eval_fuzzylite(x)
-                } else {
-                    term.mf.eval(x)
-                };
+                let mu = membership(term, x, inputs, values, formula_stack, fuzzylite);
                 *slot = agg.apply(*slot, imp.apply(activation, mu));
             }
         });
@@ -1394,6 +1414,26 @@ struct ScratchView<'a> {
 }
 
 /// fuzzylite's `Op::bound`: `x` limited to the universe, with its tolerance.
+/// The membership of `term` at `x` as fuzzylite reads it (`fuzzylite`: its tolerant
+/// Rectangle edges): a Function term's formula at x and the current variable values, a
+/// Linear term's plane at the inputs, else the shape's membership.
+#[inline]
+fn membership(
+    term: &CompiledTerm,
+    x: f64,
+    inputs: &[f64],
+    values: &[f64],
+    stack: &mut Vec<f64>,
+    fuzzylite: bool,
+) -> f64 {
+    match (&term.formula, &term.mf) {
+        (Some(f), _) => f.eval(x, inputs, values, stack),
+        (None, MembershipFunction::Linear { .. }) => term.mf.value_at(x, inputs),
+        _ if fuzzylite => term.mf.eval_fuzzylite(x),
+        _ => term.mf.eval(x),
+    }
+}
+
 fn bound(x: f64, u: Universe) -> f64 {
     if is_gt(x, u.max) {
         u.max
@@ -1489,7 +1529,15 @@ fn integral_defuzzify(
                 num += x(i) * mu;
                 den += mu;
             }
-            (den > 0.0).then(|| num / den)
+            if grid.matlab {
+                (den > 0.0).then(|| num / den)
+            } else {
+                // fuzzylite divides whatever the area: a set made negative by a Linear or
+                // Function term has a centroid too (and a zero area with a moment gives
+                // an infinity that lock-range bounds). A set of memberships in [0, 1]
+                // gives the same either way (0 / 0 is NaN, no value).
+                Some(num / den)
+            }
         }
         Defuzzifier::Bisector { .. } if grid.matlab => {
             // defuzz.m: the first point where the running sum reaches half the total.
@@ -1524,8 +1572,9 @@ fn integral_defuzzify(
                     right += 1;
                 }
             }
+            // Divided whatever the area, as fuzzylite does (see Centroid).
             let total = left_area + right_area;
-            (total > 0.0).then(|| (left_area * x_right + right_area * x_left) / total)
+            Some((left_area * x_right + right_area * x_left) / total)
         }
         Defuzzifier::SmallestOfMaximum { .. } if semantics != Semantics::Matlab => {
             // fuzzylite 6: a later sample replaces the maximum only when it is higher by

@@ -73,25 +73,24 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
         let segs = [Seg::Field("inputs"), Seg::Index(i)];
         let path = format!("inputs[{i}] '{}'", v.name);
         check_variable(&mut c, &segs, &path, &v.name, &v.universe, &v.terms);
+        // A Linear or Function input term is fuzzylite's: its value at the inputs (and x)
+        // is the membership. Its formula must compile.
+        let inputs: Vec<&str> = system.inputs.iter().map(|v| v.name.as_str()).collect();
+        let outputs: Vec<&str> = system.outputs.iter().map(|v| v.name.as_str()).collect();
         for (k, t) in v.terms.iter().enumerate() {
-            if matches!(
-                t.mf,
-                crate::membership::MembershipFunction::Linear { .. }
-                    | crate::membership::MembershipFunction::Function { .. }
-            ) {
-                c.problem(
-                    &[
-                        segs[0].clone(),
-                        segs[1].clone(),
-                        Seg::Field("terms"),
-                        Seg::Index(k),
-                    ],
-                    format!("{path}.terms '{}'", t.name),
-                    format!(
-                        "a {} term is a Takagi-Sugeno output, not an input term",
-                        t.mf.kind()
-                    ),
-                );
+            if let crate::membership::MembershipFunction::Function { formula } = &t.mf {
+                if let Err(m) = crate::formula::Formula::compile(formula, &inputs, &outputs) {
+                    c.problem(
+                        &[
+                            segs[0].clone(),
+                            segs[1].clone(),
+                            Seg::Field("terms"),
+                            Seg::Index(k),
+                        ],
+                        format!("{path}.terms '{}'", t.name),
+                        format!("formula '{formula}': {m}"),
+                    );
+                }
             }
         }
         if !names.insert(v.name.as_str()) {
@@ -179,8 +178,12 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
                     | crate::membership::MembershipFunction::Function { .. }
             )
         };
+        // Sampled (fuzzylite's and MATLAB's semantics), a Linear or Function term's value at
+        // the inputs and x is its membership, as fuzzylite reads it; the exact integration
+        // and the term-peak average have no such shape.
+        let exact = v.semantics == crate::system::Semantics::Exact;
         if let Some(t) = v.terms.iter().find(valued) {
-            if integral || peaks {
+            if (integral && exact) || peaks {
                 c.problem(
                     &[segs[0].clone(), segs[1].clone(), Seg::Field("terms")],
                     format!("{path}.terms '{}'", t.name),
@@ -323,21 +326,29 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
     for (i, used) in used_inputs.iter().enumerate() {
         if !used {
             let name = &system.inputs[i].name;
-            c.problem(
-                &[Seg::Field("inputs"), Seg::Index(i)],
+            let (path, message) = (
                 format!("inputs[{i}] '{name}'"),
                 format!("no rule uses input '{name}'"),
             );
+            if system.allow_unused {
+                c.warn(path, message);
+            } else {
+                c.problem(&[Seg::Field("inputs"), Seg::Index(i)], path, message);
+            }
         }
     }
     for (i, used) in used_outputs.iter().enumerate() {
         if !used {
             let name = &system.outputs[i].name;
-            c.problem(
-                &[Seg::Field("outputs"), Seg::Index(i)],
+            let (path, message) = (
                 format!("outputs[{i}] '{name}'"),
                 format!("no rule concludes output '{name}'"),
             );
+            if system.allow_unused {
+                c.warn(path, format!("{message}: it takes its default"));
+            } else {
+                c.problem(&[Seg::Field("outputs"), Seg::Index(i)], path, message);
+            }
         }
     }
     if c.problems.is_empty() {

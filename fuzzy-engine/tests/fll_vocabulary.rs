@@ -145,3 +145,73 @@ fn degenerate_shapes() {
     assert!(close(at5[1], 0.0), "{at5:?}");
     assert!(close(at2[2], 0.7) && close(at5[2], 0.7), "{at2:?} {at5:?}");
 }
+
+/// fuzzylite evaluates an input no rule reads and an output no rule concludes (which then
+/// takes its default); both are warnings on import, not errors. fuzzylite 6 at (2.5, 0.3):
+/// y = 4, z = 7.
+#[test]
+fn unread_input_and_unconcluded_output_load_as_in_fuzzylite() {
+    let fll = "Engine: t\nInputVariable: a\n  range: 0 10\n  term: T Triangle 0 5 10\n\
+        InputVariable: u\n  range: 0 1\n  term: U Triangle 0 0.5 1\n\
+        OutputVariable: y\n  range: 0 10\n  defuzzifier: WeightedAverage\n  default: nan\n  term: K Constant 4\n\
+        OutputVariable: z\n  range: 0 10\n  aggregation: Maximum\n  defuzzifier: Centroid 100\n  default: 7\n  term: Z Triangle 0 5 10\n\
+        RuleBlock: b\n  conjunction: Minimum\n  disjunction: Maximum\n  implication: Minimum\n  rule: if a is T then y is K\n";
+    assert_eq!(eval(fll, &[2.5, 0.3]), vec![4.0, 7.0]);
+}
+
+/// A Linear input term's membership is its plane at the inputs, negative here (-0.1 a): the
+/// zero shortcut of plain conjunctions does not hold for it. fuzzylite 6 at a = 5:
+/// EinsteinProduct(-0.5, -0.5) = 0.25 / 3.25 > 0, so the rule fires: 2 x 0.25 / 3.25.
+#[test]
+fn a_negative_linear_input_membership_is_folded_by_the_t_norm() {
+    let fll = "Engine: t\nInputVariable: a\n  range: 0 10\n  term: L Linear -0.1 0\n\
+        OutputVariable: y\n  range: 0 10\n  defuzzifier: WeightedSum\n  default: nan\n  term: C Constant 2\n\
+        RuleBlock: b\n  conjunction: EinsteinProduct\n  disjunction: Maximum\n  implication: Minimum\n\
+        rule: if a is L and a is L then y is C\n";
+    let y = eval(fll, &[5.0])[0];
+    assert!(close(y, 2.0 * 0.25 / 3.25), "{y}");
+}
+
+/// Under an integral defuzzifier fuzzylite reads a Function term's value at x (here x / 10,
+/// a ramp) and a Linear term's plane at the inputs (0.05 a = 0.25, flat) as memberships:
+/// the centroid of max(x / 10, 0.25) at fuzzylite's 100 midpoints, 6.3234117647 (its CLI
+/// gives the same at a = 5).
+#[test]
+fn function_and_linear_terms_under_a_centroid_are_memberships() {
+    let fll = "Engine: t\nInputVariable: a\n  range: 0 10\n  term: T Triangle 0 5 10\n\
+        OutputVariable: y\n  range: 0 10\n  aggregation: Maximum\n  defuzzifier: Centroid 100\n  default: nan\n\
+        term: F Function x / 10\n  term: C Linear 0.05 0\n\
+        RuleBlock: b\n  conjunction: Minimum\n  disjunction: Maximum\n  implication: Minimum\n\
+        rule: if a is T then y is F\n  rule: if a is T then y is C\n";
+    let xs: Vec<f64> = (0..100).map(|i| (f64::from(i) + 0.5) / 10.0).collect();
+    let mu: Vec<f64> = xs.iter().map(|x| (x / 10.0).max(0.25)).collect();
+    let want = xs.iter().zip(&mu).map(|(x, m)| x * m).sum::<f64>() / mu.iter().sum::<f64>();
+    let y = eval(fll, &[5.0])[0];
+    assert!(close(y, want), "{y} {want}");
+    assert!(close(want, 6.323_411_764_705_883), "{want}");
+}
+
+/// A set made negative by a Function term (x / 10 - 0.7, summed by UnboundedSum): fuzzylite
+/// 6's Centroid and Bisector divide whatever the area. The centroid at its 100 midpoints is
+/// 0.83375; the Bisector's left front takes every sample (its area never exceeds the right
+/// one's 0), so the inverse-weighted average is the right end, 10 (both checked with its CLI
+/// at a = 5). We gave NaN.
+#[test]
+fn centroid_and_bisector_of_a_negative_set_as_fuzzylite() {
+    let fll = |d: &str| {
+        format!(
+            "Engine: t\nInputVariable: a\n  range: 0 10\n  term: T Triangle 0 5 10\n\
+        OutputVariable: y\n  range: 0 10\n  aggregation: UnboundedSum\n  defuzzifier: {d}\n  default: nan\n\
+        term: F Function x / 10 - 0.7\n\
+        RuleBlock: b\n  conjunction: Minimum\n  disjunction: Maximum\n  implication: AlgebraicProduct\n\
+        rule: if a is T then y is F\n"
+        )
+    };
+    let xs: Vec<f64> = (0..100).map(|i| (f64::from(i) + 0.5) / 10.0).collect();
+    let mu: Vec<f64> = xs.iter().map(|x| x / 10.0 - 0.7).collect();
+    let want = xs.iter().zip(&mu).map(|(x, m)| x * m).sum::<f64>() / mu.iter().sum::<f64>();
+    let y = eval(&fll("Centroid 100"), &[5.0])[0];
+    assert!(close(y, want) && close(want, 0.83375), "{y} {want}");
+    let y = eval(&fll("Bisector 100"), &[5.0])[0];
+    assert!(close(y, 10.0), "{y}");
+}

@@ -625,6 +625,7 @@ fn random_system(seed: u64) -> System {
         activation: Activation::General,
         blocks: Vec::new(),
         properties: None,
+        allow_unused: false,
     };
     system.operators.activation_threshold = 1e-6;
     let n_blocks = 1 + usize::from(rng.chance(0.3));

@@ -11,7 +11,10 @@
 //! without its resolution or type; defaults (`nan`, numbers inside and outside the range);
 //! `lock-previous`; `lock-range` on inputs and outputs, with inputs outside their range;
 //! rule weights; `and`/`or` mixed with and without parentheses; chained rules on outputs;
-//! `enabled: false` on variables and rule blocks; inputs exactly on term parameters.
+//! `enabled: false` on variables and rule blocks; inputs exactly on term parameters;
+//! `description:` lines; an input no rule reads and an output no rule concludes; Constant,
+//! Linear and Function terms on inputs and under integral defuzzifiers (fuzzylite reads their
+//! value as the membership).
 //!
 //! The systems fuzzylite itself refuses or fails on (a Centroid over `aggregation: none`) are
 //! skipped and counted. `FUZZYLITE_VOCABULARY_SYSTEMS` and `FUZZYLITE_VOCABULARY_SEED` set
@@ -253,14 +256,25 @@ impl Gen {
     fn system(&mut self) -> Written {
         let n_in = 1 + self.rng.below(3);
         let n_out = 1 + self.rng.below(3);
+        // Now and then an input no rule reads and an output no rule concludes: fuzzylite
+        // evaluates them (the output gets its default), and so must we.
+        let n_unread = usize::from(self.rng.chance(0.1));
+        let n_unconcluded = usize::from(self.rng.chance(0.1));
+        let n_all_in = n_in + n_unread;
         let mut fll = String::from("Engine: vocabulary\n");
+        if self.rng.chance(0.2) {
+            fll.push_str("description: a generated engine\n");
+        }
         let mut inputs = Vec::new();
         // Term names per variable, inputs then outputs.
         let mut names: Vec<(String, Vec<String>, bool)> = Vec::new();
-        for i in 0..n_in {
+        for i in 0..n_all_in {
             let lo = self.rng.round(-10.0, 10.0);
             let hi = lo + self.rng.round(0.5, 20.0);
             fll.push_str(&format!("InputVariable: in{i}\n"));
+            if self.rng.chance(0.1) {
+                fll.push_str(&format!("  description: input number {i}\n"));
+            }
             if self.rng.chance(0.05) {
                 fll.push_str("  enabled: false\n");
             } else if self.rng.chance(0.5) {
@@ -275,8 +289,17 @@ impl Gen {
             let mut terms = Vec::new();
             for k in 0..2 + self.rng.below(3) {
                 let name = format!("i{i}t{k}");
+                // Takagi-Sugeno terms on an input: fuzzylite reads their value as the
+                // membership (a Linear's of the inputs, a Function's of x and the inputs).
                 let text = if self.rng.chance(0.04) {
                     format!("Constant {}", n(self.rng.round(0.0, 1.0)))
+                } else if self.rng.chance(0.02) {
+                    let c: Vec<String> = (0..n_all_in + 1)
+                        .map(|_| n(self.rng.round(-0.2, 0.2)))
+                        .collect();
+                    format!("Linear {}", c.join(" "))
+                } else if self.rng.chance(0.02) {
+                    format!("Function {}", self.formula(n_in))
                 } else {
                     let (t, xs) = self.shape(lo, hi);
                     params.extend(xs);
@@ -285,14 +308,19 @@ impl Gen {
                 fll.push_str(&format!("  term: {name} {text}\n"));
                 terms.push(name);
             }
-            names.push((format!("in{i}"), terms, true));
+            if i < n_in {
+                names.push((format!("in{i}"), terms, true));
+            }
             inputs.push((lo, hi, params));
         }
         let mut integral = Vec::new();
-        for o in 0..n_out {
+        for o in 0..n_out + n_unconcluded {
             let lo = self.rng.round(-10.0, 10.0);
             let hi = lo + self.rng.round(0.5, 20.0);
             fll.push_str(&format!("OutputVariable: out{o}\n"));
+            if self.rng.chance(0.1) {
+                fll.push_str(&format!("  description: output number {o}\n"));
+            }
             if self.rng.chance(0.05) {
                 fll.push_str("  enabled: false\n");
             }
@@ -359,19 +387,22 @@ impl Gen {
                     0..=2 => format!("Constant {}", n(g.rng.round(lo, hi))),
                     3 => format!("Function {}", g.formula(n_in)),
                     _ => {
-                        let k = n_in + usize::from(g.rng.chance(0.7));
+                        let k = n_all_in + usize::from(g.rng.chance(0.7));
                         let c: Vec<String> = (0..k).map(|_| n(g.rng.round(-1.0, 1.0))).collect();
                         format!("Linear {}", c.join(" "))
                     }
                 };
                 let text = match kind {
+                    // A Takagi-Sugeno term under an integral defuzzifier: fuzzylite reads its
+                    // value as the membership at every x.
+                    0 if self.rng.chance(0.05) => ts(self),
                     0 => self.shape(lo, hi).0,
                     1 => ts(self),
                     2 => self.monotonic(lo, hi),
                     // A Takagi-Sugeno term has a value, not a membership: this crate refuses it
                     // under an integral defuzzifier (fuzzylite reads the value as a degree).
                     _ => match self.rng.below(3) {
-                        1 if weighted => ts(self),
+                        1 if weighted || self.rng.chance(0.2) => ts(self),
                         0 | 1 => self.shape(lo, hi).0,
                         _ => self.monotonic(lo, hi),
                     },
@@ -384,6 +415,9 @@ impl Gen {
         let n_blocks = 1 + usize::from(self.rng.chance(0.3)) + usize::from(self.rng.chance(0.1));
         for b in 0..n_blocks {
             fll.push_str(&format!("RuleBlock: b{b}\n"));
+            if self.rng.chance(0.1) {
+                fll.push_str("  description: rules\n");
+            }
             if self.rng.chance(0.08) {
                 fll.push_str("  enabled: false\n");
             }

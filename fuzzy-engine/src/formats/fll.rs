@@ -440,6 +440,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         activation: crate::operators::Activation::General,
         blocks: Vec::new(),
         properties: None,
+        allow_unused: true,
     };
     let mut notes = Vec::new();
     let mut section = Section::None;

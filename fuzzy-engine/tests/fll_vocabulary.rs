@@ -215,3 +215,32 @@ fn centroid_and_bisector_of_a_negative_set_as_fuzzylite() {
     let y = eval(&fll("Bisector 100"), &[5.0])[0];
     assert!(close(y, 10.0), "{y}");
 }
+
+/// `vpt rules check` on the systems above (an unconcluded output, a Linear input term, a
+/// negative output set) reports rather than panics.
+#[test]
+fn rules_check_reads_the_widened_vocabulary() {
+    let systems = [
+        "Engine: t\nInputVariable: a\n  range: 0 10\n  term: T Triangle 0 5 10\n\
+        InputVariable: u\n  range: 0 1\n  term: U Triangle 0 0.5 1\n  term: L Linear -0.1 0.2 0\n\
+        OutputVariable: y\n  range: 0 10\n  defuzzifier: WeightedAverage\n  default: nan\n  term: K Constant 4\n\
+        OutputVariable: z\n  range: 0 10\n  aggregation: Maximum\n  defuzzifier: Centroid 100\n  default: 7\n  term: Z Triangle 0 5 10\n\
+        OutputVariable: w\n  range: 0 10\n  aggregation: UnboundedSum\n  defuzzifier: Bisector 100\n  default: nan\n  term: F Function x / 10 - 0.7\n\
+        RuleBlock: b\n  conjunction: EinsteinProduct\n  disjunction: Maximum\n  implication: Minimum\n\
+        rule: if a is T then y is K\n  rule: if a is T and u is L then w is F\n",
+    ];
+    for fll in systems {
+        let imported = import_str(fll, Format::Fll, Path::new("t.fll")).expect("imports");
+        let loaded = from_system(imported.system, "", "t.fll").expect("valid");
+        let analysis = fuzzy_engine::Analysis::of(
+            &loaded,
+            fuzzy_engine::analysis::Options {
+                grid: 21,
+                ..fuzzy_engine::analysis::Options::default()
+            },
+        );
+        if let Ok(a) = analysis {
+            assert!(!a.to_string().is_empty());
+        }
+    }
+}

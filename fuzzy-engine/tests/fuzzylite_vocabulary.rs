@@ -242,7 +242,8 @@ impl Gen {
                 c(self)
             ),
             5 => format!("{} ^ 2 - {}", var(self), var(self)),
-            6 => format!("exp(-{} * {} / 10)", var(self), var(self)),
+            // fuzzylite 6's formulas have no unary minus ("operator <-> has arity 2").
+            6 => format!("exp(0 - {} * {} / 10)", var(self), var(self)),
             _ => format!(
                 "max({}, {}) + min({}, {})",
                 var(self),
@@ -299,7 +300,13 @@ impl Gen {
                         .collect();
                     format!("Linear {}", c.join(" "))
                 } else if self.rng.chance(0.02) {
-                    format!("Function {}", self.formula(n_in))
+                    // Over x only: fuzzylite 6 gives an input's Function term no engine, so
+                    // a variable in it is "unknown" (we would read the inputs).
+                    let mut f = self.formula(n_in);
+                    for k in 0..n_in {
+                        f = f.replace(&format!("in{k}"), "x");
+                    }
+                    format!("Function {f}")
                 } else {
                     let (t, xs) = self.shape(lo, hi);
                     params.extend(xs);
@@ -675,6 +682,8 @@ fn vocabulary_systems_agree_with_fuzzylite() {
     let dir = scratch_dir("vocabulary");
     let (mut compared, mut skipped) = (0, 0);
     let (mut refused, mut disagree) = (Vec::new(), Vec::new());
+    // Why fuzzylite could not evaluate the skipped systems (its first error line), counted.
+    let mut why_skipped = std::collections::BTreeMap::<String, usize>::new();
     for k in 0..count {
         let s = seed.wrapping_mul(7_000_003).wrapping_add(k);
         let mut g = Gen { rng: Rng(s) };
@@ -682,7 +691,11 @@ fn vocabulary_systems_agree_with_fuzzylite() {
         let rows = rows(&mut g.rng, &w.inputs, 30);
         match compare(&cli, &dir, &w.fll, &rows) {
             // fuzzylite itself cannot evaluate it (e.g. Centroid over `aggregation: none`).
-            Err(_) => skipped += 1,
+            Err(e) => {
+                skipped += 1;
+                let line = e.lines().find(|l| l.contains("error")).unwrap_or(&e);
+                *why_skipped.entry(line.trim().to_string()).or_default() += 1;
+            }
             Ok(Err(e)) => refused.push(format!("system {s}: refused: {e}\n{}", w.fll)),
             Ok(Ok(None)) => compared += 1,
             Ok(Ok(Some(what))) => {
@@ -698,6 +711,9 @@ fn vocabulary_systems_agree_with_fuzzylite() {
         disagree.len(),
         refused.len()
     );
+    for (why, k) in &why_skipped {
+        println!("  skipped {k}: {why}");
+    }
     for r in &refused {
         println!("REFUSED {r}");
     }

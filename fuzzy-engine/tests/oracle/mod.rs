@@ -103,8 +103,16 @@ pub fn run_cli_as(
         .map(|l| l.split_whitespace().map(parse_value).collect())
         .collect();
     if got.len() != rows.len() {
+        // fuzzylite reports some errors on stdout and exits 0: say what it said.
+        let said = String::from_utf8_lossy(&status.stdout);
+        let said = said
+            .lines()
+            .chain(String::from_utf8_lossy(&status.stderr).lines())
+            .find(|l| !l.trim().is_empty())
+            .unwrap_or("")
+            .to_string();
         return Err(format!(
-            "fuzzylite gave {} rows for {}",
+            "fuzzylite gave {} rows for {}: {said}",
             got.len(),
             rows.len()
         ));

@@ -1259,7 +1259,16 @@ impl fmt::Display for Analysis {
         }
         if tables == 0 {
             if self.unchecked_tables.is_empty() {
-                writeln!(f, "  continuity: no rule tables")?;
+                // The table test (neighbouring cells a term apart) needs a table; a weighted
+                // output's own continuity is proven or estimated in its section below.
+                if self.weighted.is_empty() {
+                    writeln!(f, "  continuity: no rule tables")?;
+                } else {
+                    writeln!(
+                        f,
+                        "  continuity: no rule tables (each weighted output's own continuity is below)"
+                    )?;
+                }
             }
         } else if self.jumps.is_empty() {
             writeln!(

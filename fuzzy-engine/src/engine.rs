@@ -230,6 +230,9 @@ pub struct Engine {
     /// Every block implies by Minimum or every block by Product: with Maximum aggregation
     /// an output's set is then the implication of each term's largest degree.
     one_monotone_implication: Option<Implication>,
+    /// Some input term is a Linear or Function term (its membership reads every input), so
+    /// fuzzification goes through the general per-term dispatch.
+    inputs_read_inputs: bool,
 }
 
 /// The reusable buffers of evaluation; make one with [`Engine::scratch`].
@@ -363,7 +366,13 @@ impl Engine {
             max_activated: 0,
             blocks: Vec::new(),
             one_monotone_implication: None,
+            inputs_read_inputs: false,
         };
+        engine.inputs_read_inputs = engine.inputs.iter().any(|v| {
+            v.terms
+                .iter()
+                .any(|t| t.formula.is_some() || matches!(t.mf, MembershipFunction::Linear { .. }))
+        });
         engine.max_resolution = engine
             .outputs
             .iter()
@@ -875,9 +884,19 @@ impl Engine {
             formula_stack,
             ..
         } = s;
-        for (var, &xc) in self.inputs.iter().zip(used.iter()) {
-            for (k, t) in var.terms.iter().enumerate() {
-                memberships[var.offset + k] = membership(t, xc, used, values, formula_stack, true);
+        if self.inputs_read_inputs {
+            for (var, &xc) in self.inputs.iter().zip(used.iter()) {
+                for (k, t) in var.terms.iter().enumerate() {
+                    memberships[var.offset + k] =
+                        membership(t, xc, used, values, formula_stack, true);
+                }
+            }
+        } else {
+            // The common case (shapes only): the membership is the shape's, no dispatch.
+            for (var, &xc) in self.inputs.iter().zip(used.iter()) {
+                for (k, t) in var.terms.iter().enumerate() {
+                    memberships[var.offset + k] = t.mf.eval_fuzzylite(xc);
+                }
             }
         }
         s.term_activation.fill(0.0);

@@ -75,24 +75,7 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
         check_variable(&mut c, &segs, &path, &v.name, &v.universe, &v.terms);
         // A Linear or Function input term is fuzzylite's: its value at the inputs (and x)
         // is the membership. Its formula must compile.
-        let inputs: Vec<&str> = system.inputs.iter().map(|v| v.name.as_str()).collect();
-        let outputs: Vec<&str> = system.outputs.iter().map(|v| v.name.as_str()).collect();
-        for (k, t) in v.terms.iter().enumerate() {
-            if let crate::membership::MembershipFunction::Function { formula } = &t.mf {
-                if let Err(m) = crate::formula::Formula::compile(formula, &inputs, &outputs) {
-                    c.problem(
-                        &[
-                            segs[0].clone(),
-                            segs[1].clone(),
-                            Seg::Field("terms"),
-                            Seg::Index(k),
-                        ],
-                        format!("{path}.terms '{}'", t.name),
-                        format!("formula '{formula}': {m}"),
-                    );
-                }
-            }
-        }
+        check_formulas(&mut c, system, &segs, &path, &v.terms);
         if !names.insert(v.name.as_str()) {
             c.problem(&segs, path, format!("duplicate variable name '{}'", v.name));
         }
@@ -153,24 +136,7 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
             );
         }
         let peaks = matches!(v.weighting, crate::system::Weighting::Peaks);
-        let inputs: Vec<&str> = system.inputs.iter().map(|v| v.name.as_str()).collect();
-        let outputs: Vec<&str> = system.outputs.iter().map(|v| v.name.as_str()).collect();
-        for (k, t) in v.terms.iter().enumerate() {
-            if let crate::membership::MembershipFunction::Function { formula } = &t.mf {
-                if let Err(m) = crate::formula::Formula::compile(formula, &inputs, &outputs) {
-                    c.problem(
-                        &[
-                            segs[0].clone(),
-                            segs[1].clone(),
-                            Seg::Field("terms"),
-                            Seg::Index(k),
-                        ],
-                        format!("{path}.terms '{}'", t.name),
-                        format!("formula '{formula}': {m}"),
-                    );
-                }
-            }
-        }
+        check_formulas(&mut c, system, &segs, &path, &v.terms);
         let valued = |t: &&Term| {
             matches!(
                 t.mf,
@@ -356,6 +322,29 @@ pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>,
     } else {
         c.problems.sort_by_key(|p| (p.line, p.column));
         Err(c.problems)
+    }
+}
+
+/// Every Function term of one variable (`segs`, `path`) compiles over the system's input and
+/// output names.
+fn check_formulas(c: &mut Checker<'_>, system: &System, segs: &[Seg], path: &str, terms: &[Term]) {
+    let inputs: Vec<&str> = system.inputs.iter().map(|v| v.name.as_str()).collect();
+    let outputs: Vec<&str> = system.outputs.iter().map(|v| v.name.as_str()).collect();
+    for (k, t) in terms.iter().enumerate() {
+        if let crate::membership::MembershipFunction::Function { formula } = &t.mf {
+            if let Err(m) = crate::formula::Formula::compile(formula, &inputs, &outputs) {
+                let at: Vec<Seg> = segs
+                    .iter()
+                    .cloned()
+                    .chain([Seg::Field("terms"), Seg::Index(k)])
+                    .collect();
+                c.problem(
+                    &at,
+                    format!("{path}.terms '{}'", t.name),
+                    format!("formula '{formula}': {m}"),
+                );
+            }
+        }
     }
 }
 

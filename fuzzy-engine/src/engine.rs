@@ -43,6 +43,17 @@ pub struct CompiledTerm {
     pub formula: Option<crate::formula::Formula>,
 }
 
+impl CompiledTerm {
+    /// A Linear or Function term: its value reads the variables' values (not only x), and it
+    /// may be negative, so it is no membership degree in [0, 1].
+    fn reads_variables(&self) -> bool {
+        matches!(
+            self.mf,
+            MembershipFunction::Linear { .. } | MembershipFunction::Function { .. }
+        )
+    }
+}
+
 /// A compiled linguistic variable (input or output).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variable {
@@ -368,11 +379,10 @@ impl Engine {
             one_monotone_implication: None,
             inputs_read_inputs: false,
         };
-        engine.inputs_read_inputs = engine.inputs.iter().any(|v| {
-            v.terms
-                .iter()
-                .any(|t| t.formula.is_some() || matches!(t.mf, MembershipFunction::Linear { .. }))
-        });
+        engine.inputs_read_inputs = engine
+            .inputs
+            .iter()
+            .any(|v| v.terms.iter().any(CompiledTerm::reads_variables));
         engine.max_resolution = engine
             .outputs
             .iter()
@@ -584,11 +594,7 @@ impl Engine {
         let clause = |a: &Antecedent| match a {
             Antecedent::Is(v, t) => {
                 let i = self.input_index(v).filter(|&i| self.inputs[i].enabled)?;
-                let term = &self.inputs[i].terms[self.inputs[i].term_index(t)?];
-                if matches!(
-                    term.mf,
-                    MembershipFunction::Linear { .. } | MembershipFunction::Function { .. }
-                ) {
+                if self.inputs[i].terms[self.inputs[i].term_index(t)?].reads_variables() {
                     return None;
                 }
                 Some(self.clause_index(v, t))
@@ -1432,7 +1438,6 @@ struct ScratchView<'a> {
     fired: &'a [Fired],
 }
 
-/// fuzzylite's `Op::bound`: `x` limited to the universe, with its tolerance.
 /// The membership of `term` at `x` as fuzzylite reads it (`fuzzylite`: its tolerant
 /// Rectangle edges): a Function term's formula at x and the current variable values, a
 /// Linear term's plane at the inputs, else the shape's membership.
@@ -1453,6 +1458,7 @@ fn membership(
     }
 }
 
+/// fuzzylite's `Op::bound`: `x` limited to the universe, with its tolerance.
 fn bound(x: f64, u: Universe) -> f64 {
     if is_gt(x, u.max) {
         u.max
@@ -1553,8 +1559,9 @@ fn integral_defuzzify(
             } else {
                 // fuzzylite divides whatever the area: a set made negative by a Linear or
                 // Function term has a centroid too (and a zero area with a moment gives
-                // an infinity that lock-range bounds). A set of memberships in [0, 1]
-                // gives the same either way (0 / 0 is NaN, no value).
+                // an infinity that lock-range bounds). A fired set whose samples are all 0
+                // is 0 / 0, NaN, as fuzzylite gives it (an EmptySet error unless the
+                // declared default is NaN), not the default.
                 Some(num / den)
             }
         }

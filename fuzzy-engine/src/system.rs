@@ -40,13 +40,8 @@ pub struct System {
     /// An input no rule reads or an output no rule concludes is a warning instead of an
     /// error: fuzzylite and MATLAB evaluate such systems (the output gets its default), so
     /// the FLL, FCL and FIS importers set it; a hand-written ruleset keeps the error.
-    #[serde(default, skip_serializing_if = "is_no")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub allow_unused: bool,
-}
-
-#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
-fn is_no(b: &bool) -> bool {
-    !*b
 }
 
 /// A further rule block: list-form rules with their own operators and activation method.

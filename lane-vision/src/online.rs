@@ -537,15 +537,18 @@ impl OnlineCalibrator {
     }
 
     /// The bird's-eye view `config`, chosen for the file's camera, for the corrected `camera`:
-    /// its near and far edges moved to the ground that the same image rows (straight ahead)
-    /// see through `camera`, and its resolution scaled with its depth (as many view rows as
-    /// before); its sides kept. A pipeline file places the view's
-    /// edges for its camera, just inside the image's bottom row and short of its top one; kept
-    /// in metres, a camera pitched 2 deg further down than its file sees the ground only to
-    /// 4.8 m of the shuttle view's 5.5 m, and the windows beyond see nothing (a line in a turn
-    /// then keeps too few of them). Kept on their rows, the corrected view holds what the
-    /// file's view held in the image, now at the right distances. `None` where an edge's row
-    /// sees no ground through `camera`.
+    /// the file's view in metres and at its resolution, its near and far edges clipped to the
+    /// ground that the file view's edge rows (straight ahead) see through `camera`; its sides
+    /// kept. A pipeline file places the view's edges for its camera, just inside the image's
+    /// bottom row and short of its top one: a camera pitched 2 deg further down than its file
+    /// sees the ground only to 4.8 m of the shuttle view's 5.5 m (the windows beyond would see
+    /// nothing), one pitched 2 deg up not before 0.70 m. Clipped, the view holds only ground
+    /// the image shows, and where the corrected camera sees the file's view it is that view:
+    /// the bands, distances and pixel size the pipeline file was tuned with. (Moving the
+    /// edges onto the same image rows instead, with the resolution scaled to keep as many view
+    /// rows, gave the -2 deg park loop a 0.70-7.27 m view of 6.8 cm pixels and 0.153 m at the
+    /// midpoint against 0.138 m clipped: docs/lane-vision.md.) `None` where an edge's row sees
+    /// no ground through `camera`, or nothing is left between the clipped edges.
     #[must_use]
     pub fn view_for(&self, config: &BirdsEyeConfig, camera: &Camera) -> Option<BirdsEyeConfig> {
         let Camera::Mounted { config: cam, .. } = &self.file_camera else {
@@ -556,13 +559,24 @@ impl OnlineCalibrator {
             let (_, y) = camera.pixel_to_ground(u, v)?;
             (y.is_finite() && y > 0.0).then_some(y)
         };
-        let (near_m, far_m) = (moved(config.near_m)?, moved(config.far_m)?);
-        // As many view rows as before: the windows' bands keep their image rows and pixels.
-        let m_per_px = config.m_per_px * (far_m - near_m) / (config.far_m - config.near_m);
-        (near_m < far_m && m_per_px.is_finite()).then_some(BirdsEyeConfig {
+        // A nanometre of slack: the file's own camera gives its edges back through a pixel
+        // and a ray, within rounding, and must get the file's view itself.
+        const SLACK_M: f64 = 1e-9;
+        let near = moved(config.near_m)?;
+        let near_m = if near > config.near_m + SLACK_M {
+            near
+        } else {
+            config.near_m
+        };
+        let far = moved(config.far_m)?;
+        let far_m = if far < config.far_m - SLACK_M {
+            far
+        } else {
+            config.far_m
+        };
+        (near_m < far_m).then_some(BirdsEyeConfig {
             near_m,
             far_m,
-            m_per_px,
             ..*config
         })
     }
@@ -694,7 +708,7 @@ mod tests {
     }
 
     #[test]
-    fn the_corrected_view_keeps_the_file_views_image_rows() {
+    fn the_corrected_view_is_the_files_view_clipped_to_what_the_image_shows() {
         let file = mounted(30.0, 0.0);
         let cal = OnlineCalibrator::new(OnlineConfig::default(), &file).expect("calibrator");
         let view = BirdsEyeConfig {
@@ -707,31 +721,32 @@ mod tests {
         };
         // The file's own camera: the same view.
         let same = cal.view_for(&view, &file).expect("a view");
-        assert!((same.near_m - 0.65).abs() < 1e-9 && (same.far_m - 5.5).abs() < 1e-9);
-        assert!((same.m_per_px - 0.05).abs() < 1e-12);
+        assert_eq!(same, view);
         let row = |c: &Camera, y: f64| c.ground_to_pixel(0.0, y).expect("seen").1;
-        for pitch in [32.0, 28.0] {
-            let corrected = mounted(pitch, 0.0);
-            let v = cal.view_for(&view, &corrected).expect("a view");
-            assert!(
-                (row(&corrected, v.near_m) - row(&file, 0.65)).abs() < 1e-6,
-                "{v:?}"
-            );
-            assert!(
-                (row(&corrected, v.far_m) - row(&file, 5.5)).abs() < 1e-6,
-                "{v:?}"
-            );
-            // As many rows, the sides kept.
-            let rows = |c: &BirdsEyeConfig| (c.far_m - c.near_m) / c.m_per_px;
-            assert!((rows(&v) - rows(&view)).abs() < 1e-6, "{v:?}");
-            assert_eq!((v.left_m, v.right_m), (-3.5, 3.5));
-        }
         // Pitched 2 deg further down, the camera's top row sees the ground 4.8 m ahead: the
-        // file's far edge (5.5 m) would lie outside the image; the moved one lies inside.
+        // file's far edge (5.5 m) lies outside the image; the clipped one on the file's far row.
         let down = mounted(32.0, 0.0);
         let v = cal.view_for(&view, &down).expect("a view");
         assert!(row(&down, 5.5) < 0.0 && row(&down, v.far_m) > 0.0, "{v:?}");
+        assert!(
+            (row(&down, v.far_m) - row(&file, 5.5)).abs() < 1e-6,
+            "{v:?}"
+        );
+        assert!(v.far_m < 5.0 && v.far_m > 4.0, "{v:?}");
+        assert_eq!((v.near_m, v.m_per_px), (0.65, 0.05), "{v:?}");
         assert!(BirdsEye::new(&down, v).is_ok());
+        // Pitched 2 deg up, it sees farther but not as near: the near edge moves out to the
+        // file's near row, the far edge stays at the file's 5.5 m.
+        let up = mounted(28.0, 0.0);
+        let v = cal.view_for(&view, &up).expect("a view");
+        assert!(
+            (row(&up, v.near_m) - row(&file, 0.65)).abs() < 1e-6,
+            "{v:?}"
+        );
+        assert!(v.near_m > 0.65 && v.near_m < 0.8, "{v:?}");
+        assert_eq!((v.far_m, v.m_per_px), (5.5, 0.05), "{v:?}");
+        assert_eq!((v.left_m, v.right_m), (-3.5, 3.5));
+        assert!(BirdsEye::new(&up, v).is_ok());
     }
 
     #[test]

@@ -693,9 +693,10 @@ impl LanePipeline {
 
     /// Feeds this frame's lines to the online calibration and, when it has a corrected camera,
     /// warps with it from the next frame on, through the view the file's view becomes for that
-    /// camera ([`OnlineCalibrator::view_for`]: its edges on the same image rows). The lines'
-    /// windows are kept (the view spans the same image rows as before). A camera whose view
-    /// cannot be built is not taken.
+    /// camera ([`OnlineCalibrator::view_for`]: the file's view, clipped to the ground the image
+    /// shows). The lines' windows are kept: a rebuild moves the view's edges by centimetres to
+    /// a metre, once or a few times a run, and the trackers follow within a few frames. A
+    /// camera whose view cannot be built is not taken.
     fn calibrate_online(&mut self) {
         let Some(online) = &mut self.online else {
             return;

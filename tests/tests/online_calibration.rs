@@ -1,7 +1,9 @@
-//! The online calibration in the closed loop: a shortened SET-V (a straight, then the 5 m turn)
-//! driven by the paper's controller through the vehicle's own loop, with the simulated camera
-//! pitched 2 deg off the vehicle's camera file. With the estimator on, tracking stays within
-//! 0.02 m of the run without the error (the issue's "within 0.02 m of Table 2").
+//! The online calibration in the closed loop: the simulated camera pitched 2 deg off the
+//! vehicle's camera file, the paper's controller driving through the vehicle's own loop. On a
+//! shortened E-V (a straight, then one of the park loop's 8 m turns, with its tree shadows)
+//! the estimator recovers the pitch and tracking stays within 0.02 m of the run without the
+//! error (the issue's "within 0.02 m of Table 2"); on a shortened SET-V (the 5 m turn) it
+//! does not yet.
 
 mod common;
 
@@ -12,14 +14,22 @@ use controller::sim::{RunOptions, SimRun};
 use lane_vision::online::OnlineConfig;
 use park_sim::Scenario;
 
-fn run(track_file: &Path, error_deg: f64, online: bool) -> SimRun {
-    let mut scenario = Scenario::load(&root().join("park-sim/scenarios/set-v.ron")).unwrap();
+/// One run of `scenario` (a file under park-sim/scenarios) with `controller` (under
+/// controller/configs) on `track_file`, the camera pitched `error_deg` off its file.
+fn run_on(
+    scenario: &str,
+    controller: &str,
+    track_file: &Path,
+    error_deg: f64,
+    online: bool,
+) -> SimRun {
+    let mut scenario = Scenario::load(&root().join("park-sim/scenarios").join(scenario)).unwrap();
     scenario.track = track_file.to_path_buf();
     scenario.vehicle.camera_pitch_error_deg = error_deg;
-    let controller_file = root().join("controller/configs/set-v.ron");
+    let controller_file = root().join("controller/configs").join(controller);
     let controller = controller::sim::load_controller(&controller_file).unwrap();
     controller::sim::run(
-        "SET-V short",
+        &format!("{} short", scenario.name),
         &root().join("controller/configs/vehicle.ron"),
         scenario,
         &controller,
@@ -32,22 +42,20 @@ fn run(track_file: &Path, error_deg: f64, online: bool) -> SimRun {
     .unwrap()
 }
 
-#[test]
-#[ignore = "issue 13, not met yet: at +2 deg the corrected pipeline loses the lane in the turn (the \
-            outer edge line is in view only from 3 m ahead, in too few windows); at -2 deg only 26 \
-            frames are used before the turn (30 needed) and the run without the estimator stops \
-            too; traced in docs/lane-vision.md"]
-fn a_camera_pitched_2_deg_off_tracks_as_well_with_the_online_calibration() {
-    // 12 m of straight (86 frames at 10 km/h) before the turn: the estimate settles there.
-    let (dir, track_file) = common::turn_track("vpt-online", 12.0);
-    let base = run(&track_file, 0.0, false);
+/// Runs without the error, then at +2 and -2 deg with the estimator off and on; asserts the
+/// runs with the estimator on complete on the road, apply a pitch within 0.3 deg of the
+/// rendering camera's, and keep the midpoint's max error within 0.02 m of the run without
+/// the error.
+fn check_both_errors(scenario: &str, controller: &str, track_file: &Path) {
+    let run = |error, online| run_on(scenario, controller, track_file, error, online);
+    let base = run(0.0, false);
     let mut report = vec![format!(
-        "no error, estimator off: mid max {:.3} m, RMS {:.3} m",
+        "{scenario}: no error, estimator off: mid max {:.3} m, RMS {:.3} m",
         base.summary.mid_max_m, base.summary.mid_rms_m
     )];
     for error in [2.0, -2.0] {
-        let off = run(&track_file, error, false);
-        let on = run(&track_file, error, true);
+        let off = run(error, false);
+        let on = run(error, true);
         let est = on.online.expect("the estimator ran");
         report.push(format!(
             "{error:+} deg: estimator off mid max {:.3} m, RMS {:.3} m; on {:.3} m, RMS {:.3} m; {}",
@@ -71,5 +79,24 @@ fn a_camera_pitched_2_deg_off_tracks_as_well_with_the_online_calibration() {
         );
     }
     eprintln!("{}", report.join("\n"));
+}
+
+#[test]
+fn a_camera_pitched_2_deg_off_tracks_the_park_loops_turn_as_well_with_the_online_calibration() {
+    // 15 m of straight (108 frames at 10 km/h) before the 8 m turn: the estimate settles there.
+    let (dir, track_file) = common::left_turn_track("vpt-online-e-v", 15.0, 8.0);
+    check_both_errors("e-v.ron", "e-v.ron", &track_file);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+#[ignore = "issue 13, not met yet: in SET-V's 5 m turn the corrected pipeline loses the lane at \
+            +2 deg (the centre line leaves the view and the outer edge line, the fallback, is in \
+            view only from 3 m ahead, in too few windows) and at -2 deg (where the run without the \
+            estimator stops too); the park loop's 8 m turn passes; docs/lane-vision.md"]
+fn a_camera_pitched_2_deg_off_tracks_the_5_m_turn_as_well_with_the_online_calibration() {
+    // 12 m of straight (86 frames at 10 km/h) before the turn: the estimate settles there.
+    let (dir, track_file) = common::turn_track("vpt-online", 12.0);
+    check_both_errors("set-v.ron", "set-v.ron", &track_file);
     std::fs::remove_dir_all(&dir).ok();
 }

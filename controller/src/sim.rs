@@ -306,11 +306,12 @@ pub struct SimRun {
     pub worst: Option<(u64, f64, Rgb)>,
     /// The track (for pictures).
     pub track_geometry: park_sim::Track,
-    /// Camera, for overlays.
+    /// The camera the pipeline warped with at the end of the run (corrected, where the online
+    /// calibration ran and applied a pitch), for overlays.
     pub camera: lane_vision::Camera,
     /// Far point distance of the pipeline, metres.
     pub far_point_m: f64,
-    /// The bird's-eye view's near and far edges, metres.
+    /// The bird's-eye view's near and far edges at the end of the run, metres.
     pub view_m: (f64, f64),
     /// What the recording wrote, when the run was recorded.
     pub recorded: Option<String>,
@@ -362,18 +363,13 @@ pub fn run(
         parts.pipeline = lane_vision::LanePipeline::new(parts.pipeline.camera().clone(), config)
             .map_err(|e| format!("{}: {e}", vehicle_file.display()))?;
     }
-    let camera = parts.pipeline.camera().clone();
     let far_point_m = parts.pipeline.config().far_point_m;
-    let view_m = (
-        parts.pipeline.config().birdseye.near_m,
-        parts.pipeline.config().birdseye.far_m,
-    );
     let mut loop_config = parts.config.loop_config;
     loop_config.speed_mps = scenario.speed_mps();
     let period_s = 1.0 / loop_config.rate_hz;
     let speed_kmh = scenario.speed_kmh;
     let latency_frames = scenario.latency_frames(loop_config.rate_hz);
-    let mut sim = Simulation::new(scenario, &camera).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(scenario, parts.pipeline.camera()).map_err(|e| e.to_string())?;
     sim.set_far_point(far_point_m);
     let track_name = sim.track().config().name.clone();
     let path = ReferencePath::new(sim.track().polyline(0.25)).map_err(|e| e.to_string())?;
@@ -414,7 +410,7 @@ pub fn run(
     };
     let mut log = |_: &str| {};
     let mut recorded = None;
-    let (summary, online) = {
+    let (summary, online, camera, view_m) = {
         let mut l = Loop {
             pipeline: parts.pipeline,
             controller: parts.controller,
@@ -442,7 +438,16 @@ pub fn run(
             }
             None => l.run(&mut source, &AtomicBool::new(false)),
         };
-        (summary, l.pipeline.online())
+        // The camera and view the pipeline warps with at the end: the file's, or the online
+        // calibration's correction of them (applied within the first seconds), so that the
+        // overlays draw through the geometry the measurements were made in.
+        let view = l.pipeline.view().config();
+        (
+            summary,
+            l.pipeline.online(),
+            l.pipeline.camera().clone(),
+            (view.near_m, view.far_m),
+        )
     };
     let times: Vec<f64> = source
         .records

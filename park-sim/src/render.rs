@@ -213,6 +213,12 @@ pub struct Renderer {
     light: Vec<f32>,
     sky: Vec<[f32; 3]>,
     tile: Vec<f32>,
+    /// The texture tile again, as a fixed-size array, for the fast path: indices masked to
+    /// the tile need no bounds check.
+    fine: Box<[f32; TILE * TILE]>,
+    /// Per tile cell `(i, j)`, the four texels the blotches interpolate between (`(i, j)`,
+    /// `(i + 1, j)`, `(i, j + 1)`, `(i + 1, j + 1)`, wrapped): one load instead of four.
+    corners: Box<[[f32; 4]; TILE * TILE]>,
     blobs: Vec<Blob>,
     buckets: Vec<(u32, u32)>,
     appearance: Appearance,
@@ -381,6 +387,23 @@ impl Renderer {
                 tile[j * TILE + i] = s * 0.6;
             }
         }
+        // Built on the heap (a 1 MiB array on the stack would not fit a test thread's).
+        let fine: Box<[f32; TILE * TILE]> = tile
+            .clone()
+            .into_boxed_slice()
+            .try_into()
+            .map_err(|_| "texture tile of the wrong size".to_string())?;
+        let mut corners = Vec::with_capacity(TILE * TILE);
+        for j in 0..TILE {
+            for i in 0..TILE {
+                let t = |di: usize, dj: usize| tile[((j + dj) % TILE) * TILE + (i + di) % TILE];
+                corners.push([t(0, 0), t(1, 0), t(0, 1), t(1, 1)]);
+            }
+        }
+        let corners: Box<[[f32; 4]; TILE * TILE]> = corners
+            .into_boxed_slice()
+            .try_into()
+            .map_err(|_| "texture corners of the wrong size".to_string())?;
         let (blobs, buckets) = Self::trees(track, appearance);
         let lw = (track.config().line_width_m / 2.0) as f32;
         let edge = (track.config().road_width_m / 2.0) as f32;
@@ -393,6 +416,8 @@ impl Renderer {
             light,
             sky,
             tile,
+            fine,
+            corners,
             blobs,
             buckets,
             appearance: appearance.clone(),
@@ -473,8 +498,25 @@ impl Renderer {
         }
     }
 
+    /// The asphalt texture at world point `(x, y)`, -1..1 or so. `FAST` takes the texels from the
+    /// fixed-size tables, the blotches' four in one load (the same texels, the same
+    /// operations); the others are the reference path.
     #[inline]
-    fn texture(&self, x: f32, y: f32) -> f32 {
+    fn texture<const FAST: bool>(&self, x: f32, y: f32) -> f32 {
+        if FAST {
+            const INV_FINE: f32 = 1.0 / TILE_M;
+            const INV: f32 = 1.0 / (24.0 * TILE_M);
+            const MASK: i32 = TILE as i32 - 1;
+            let index = |i: i32, j: i32| (((j & MASK) << 8) | (i & MASK)) as usize;
+            let fine = self.fine[index(floor(x * INV_FINE), floor(y * INV_FINE))];
+            let (cx, cy) = (x * INV, y * INV);
+            let (ix, iy) = (floor(cx), floor(cy));
+            let (fx, fy) = (cx - ix as f32, cy - iy as f32);
+            let [t00, t10, t01, t11] = self.corners[index(ix, iy)];
+            let coarse =
+                (t00 * (1.0 - fx) + t10 * fx) * (1.0 - fy) + (t01 * (1.0 - fx) + t11 * fx) * fy;
+            return fine * 0.5 + coarse * 2.0;
+        }
         let fine = self.tile_at(x, y);
         // Blotches a metre or so across, interpolated so that they show no cell edges.
         const INV: f32 = 1.0 / (24.0 * TILE_M);
@@ -497,24 +539,43 @@ impl Renderer {
         self.tile[j * TILE + i]
     }
 
+    /// The tree crowns whose shadows may reach arc length `s`: its bucket's, or `None` off
+    /// the buckets (before the start, past the end, NaN). `FAST` tests the quotient itself
+    /// (for `q >= 0` the floor is the truncation, and `floor(q) < n` is `q < n`; `-0` is
+    /// bucket 0 either way) instead of flooring it first; the others are the reference path.
+    #[inline]
+    fn bucket<const FAST: bool>(&self, s: f64) -> Option<&[Blob]> {
+        let k = if FAST {
+            let q = s / BUCKET_M;
+            if !(q >= 0.0 && q < self.buckets.len() as f64) {
+                return None;
+            }
+            // Below the bucket count (a few thousand): no saturation to fear.
+            q as u32 as usize
+        } else {
+            let k = (s / BUCKET_M).floor();
+            if !(k >= 0.0 && (k as usize) < self.buckets.len()) {
+                return None;
+            }
+            k as usize
+        };
+        let (a, b) = self.buckets[k];
+        Some(&self.blobs[a as usize..b as usize])
+    }
+
     /// The light left at `(s, d)` by the trees' shadows. `FAST` skips, without a root, the
-    /// trees too far away to cover the point and uses the inline [`hypot`] and [`floor64`];
+    /// trees too far away to cover the point and uses the inline [`hypot`] and the bucket test of
+    /// [`Renderer::bucket`];
     /// the others are the reference (libm) path. Both give the same bits.
     fn shadow<const FAST: bool>(&self, s: f64, d: f32) -> f32 {
         let Some(sh) = self.appearance.shadows else {
             return 1.0;
         };
-        let k = if FAST {
-            floor64(s / BUCKET_M)
-        } else {
-            (s / BUCKET_M).floor()
-        };
-        if !(k >= 0.0 && (k as usize) < self.buckets.len()) {
+        let Some(blobs) = self.bucket::<FAST>(s) else {
             return 1.0;
-        }
-        let (a, b) = self.buckets[k as usize];
+        };
         let mut cover = 0.0f32;
-        for blob in &self.blobs[a as usize..b as usize] {
+        for blob in blobs {
             let (ds, dd) = (s as f32 - blob.s, d - blob.d);
             let dist = if FAST {
                 // At a distance of r + P or more the cover is 0 (the clamp's floor); the
@@ -559,14 +620,8 @@ impl Renderer {
         }
         if let Some(sh) = self.appearance.shadows {
             if sh.darkness > 0.0 {
-                let k = if FAST {
-                    floor64(s / BUCKET_M)
-                } else {
-                    (s / BUCKET_M).floor()
-                };
-                if k >= 0.0 && (k as usize) < self.buckets.len() {
-                    let (a, b) = self.buckets[k as usize];
-                    for blob in &self.blobs[a as usize..b as usize] {
+                if let Some(blobs) = self.bucket::<FAST>(s) {
+                    for blob in blobs {
                         let (ds, dd) = (s as f32 - blob.s, d - blob.d);
                         let dist = if FAST {
                             // Farther than r + footprint + P (and a centimetre for rounding)
@@ -625,7 +680,7 @@ impl Renderer {
 
     /// The colour at `(x, y)` whose place on the track is `p`.
     fn shade_at<const FAST: bool>(&self, x: f64, y: f64, p: Option<TrackPoint>) -> [f32; 3] {
-        let t = self.appearance.texture as f32 * self.texture(x as f32, y as f32);
+        let t = self.appearance.texture as f32 * self.texture::<FAST>(x as f32, y as f32);
         let Some(p) = p else {
             return [78.0 + t, 104.0 + t, 56.0 + t];
         };
@@ -738,7 +793,7 @@ impl Renderer {
     /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the
     /// sensor noise; `sky` is its row's sky colour (passed in, so that no pixel divides to
     /// find its row).
-    #[inline]
+    #[inline(always)]
     fn lit(&self, pose: (f64, f64, f64), rot: (f64, f64), k: usize, sky: [f32; 3]) -> [f32; 3] {
         let (sin, cos) = rot;
         let to_world = |p: [f32; 2]| {

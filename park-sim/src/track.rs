@@ -634,11 +634,15 @@ impl Grid {
     fn at(&self, x: f64, y: f64) -> Option<&[u16]> {
         let i = (x - self.x0) * self.inv_cell;
         let j = (y - self.y0) * self.inv_cell;
-        // Non-negative here, so truncation is the floor (and cheaper than `floor`).
-        if !(i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny) {
+        // Non-negative here, so truncation is the floor (and cheaper than `floor`); and for
+        // `i >= 0`, `floor(i) < nx` is `i < nx`, so the bounds are tested on the floats
+        // (the same cells as testing the truncated indices), and the indices, below the
+        // grid's size, are truncated without the saturation of a 64-bit conversion.
+        if !(i >= 0.0 && j >= 0.0 && i < self.nx as f64 && j < self.ny as f64) {
             return None;
         }
-        let (a, b) = self.ranges[j as usize * self.nx + i as usize];
+        let (i, j) = (i as u32 as usize, j as u32 as usize);
+        let (a, b) = self.ranges[j * self.nx + i];
         (a < b).then(|| &self.items[a as usize..b as usize])
     }
 }

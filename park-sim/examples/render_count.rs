@@ -1,0 +1,61 @@
+//! A fixed rendering workload for instruction counts (`valgrind --tool=cachegrind
+//! --cache-sim=no`), where wall time on a shared machine says little:
+//! `RAYON_NUM_THREADS=1 cargo run --release -p park-sim --example render_count -- N [reference] SCENARIO.ron...`
+//! renders N poses spread over each scenario's track through the shuttle camera (the poses of
+//! `render_check`) with the fast renderer (or the per-pixel reference) and prints a checksum of
+//! the bytes, so that two versions of the code can be compared for work and for output. The
+//! cost of N frames is the count of this run minus the count of the run with N = 0.
+
+use lane_vision::image::Rgb;
+use lane_vision::Camera;
+use park_sim::{Renderer, Scenario, Track};
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let Some((frames, rest)) = args.split_first() else {
+        return Err("usage: render_count N [reference] SCENARIO.ron...".into());
+    };
+    let frames: usize = frames.parse().map_err(|e| format!("N: {e}"))?;
+    let (reference, scenarios) = match rest.split_first() {
+        Some((r, s)) if r == "reference" => (true, s),
+        _ => (false, rest),
+    };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = root.join("../lane-vision/cameras/shuttle.ron");
+    let text = std::fs::read_to_string(&file).map_err(|e| e.to_string())?;
+    let camera = Camera::from_ron(&text, "shuttle.ron").map_err(|e| e.to_string())?;
+    for path in scenarios {
+        let scenario = Scenario::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;
+        let track = Track::load(&scenario.track).map_err(|e| e.to_string())?;
+        let r = Renderer::new(
+            &camera,
+            scenario.vehicle.camera_ahead_m,
+            &track,
+            &scenario.appearance,
+        )?;
+        let mut img = Rgb::default();
+        // FNV-1a over every frame's bytes, 8 at a time (a small share of the count).
+        let mut sum = 0xcbf2_9ce4_8422_2325_u64;
+        for k in 0..frames {
+            let s = track.length_m() * (k as f64 + 0.5) / frames.max(1) as f64;
+            let (x, y, h) = track.pose_at(s);
+            let w = (k as f64 * 0.37).sin();
+            let (o, dh) = (0.3 * w, (4.0 * (k as f64 * 0.23).cos()).to_radians());
+            let pose = (x - o * h.sin(), y + o * h.cos(), h + dh);
+            if reference {
+                r.render_reference(pose, k as u64, &mut img);
+            } else {
+                r.render(pose, k as u64, &mut img);
+            }
+            let words = img.data.chunks_exact(8);
+            let tail = words.remainder().iter().map(|&b| u64::from(b)).sum::<u64>();
+            for w in words {
+                let w = u64::from_le_bytes(w.try_into().unwrap_or([0; 8]));
+                sum = (sum ^ w).wrapping_mul(0x0100_0000_01b3);
+            }
+            sum = (sum ^ tail).wrapping_mul(0x0100_0000_01b3);
+        }
+        println!("{}: {frames} frames, checksum {sum:016x}", scenario.name);
+    }
+    Ok(())
+}

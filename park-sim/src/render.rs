@@ -8,6 +8,8 @@
 //! of every sample are fixed in the vehicle frame, so they are computed once per camera; a
 //! frame only moves them to the world by the vehicle's pose.
 
+use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
+
 use serde::{Deserialize, Serialize};
 
 use lane_vision::image::Rgb;
@@ -221,10 +223,14 @@ pub struct Renderer {
     corners: Box<[[f32; 4]; TILE * TILE]>,
     blobs: Vec<Blob>,
     buckets: Vec<(u32, u32)>,
+    /// The number of buckets, as a float (for the fast bucket test).
+    n_buckets: f64,
     appearance: Appearance,
     track: Track,
     /// Lines: lateral centre, half width, and whether it is the centre line.
     lines: [(f32, f32, bool); 3],
+    /// The road's edges (`±road_half`) and the lines' (`c ∓ hw`), for the edge test.
+    edges: [f32; 8],
     road_half: f32,
     noise_sigma: f32,
     /// Whether anything drawn depends on the arc length (dashes, wear, shadows).
@@ -240,6 +246,20 @@ pub struct Renderer {
 fn floor(v: f32) -> i32 {
     let i = v as i32;
     i - i32::from(v < i as f32)
+}
+
+/// `(floor(v), floor(v) as f32)` for |v| < 2^22, without a conversion's saturation tests: `v`
+/// plus 1.5 x 2^23 is rounded to an integer by the addition itself (the floats between 2^23
+/// and 2^24 are the integers), which its bits then hold; one below where that rounded up.
+/// The same values as [`floor`] there.
+#[inline]
+fn floor_small(v: f32) -> (i32, f32) {
+    const M: f32 = 12_582_912.0;
+    let big = v + M;
+    let rounded = big - M;
+    let i = big.to_bits() as i32 - M.to_bits() as i32;
+    let up = v < rounded;
+    (i - i32::from(up), rounded - f32::from(u8::from(up)))
 }
 
 /// `s` modulo `period`, in [0, period). Written out because LLVM treats `%` on floats as free
@@ -419,10 +439,21 @@ impl Renderer {
             fine,
             corners,
             blobs,
+            n_buckets: buckets.len() as f64,
             buckets,
             appearance: appearance.clone(),
             track: track.clone(),
             lines: [(-edge, lw, false), (0.0, lw, true), (edge, lw, false)],
+            edges: [
+                edge + 0.35,
+                -(edge + 0.35),
+                -edge - lw,
+                -edge + lw,
+                0.0 - lw,
+                0.0 + lw,
+                edge - lw,
+                edge + lw,
+            ],
             road_half: edge + 0.35,
             dashed: appearance.centre_dash_m.is_some(),
             needs_s: appearance.centre_dash_m.is_some()
@@ -499,23 +530,31 @@ impl Renderer {
     }
 
     /// The asphalt texture at world point `(x, y)`, -1..1 or so. `FAST` takes the texels from the
-    /// fixed-size tables, the blotches' four in one load (the same texels, the same
-    /// operations); the others are the reference path.
+    /// fixed-size tables, the blotches' four in one load, with the floors of `floor_small` (the
+    /// same texels, the same operations); the others are the reference path.
     #[inline]
     fn texture<const FAST: bool>(&self, x: f32, y: f32) -> f32 {
         if FAST {
             const INV_FINE: f32 = 1.0 / TILE_M;
             const INV: f32 = 1.0 / (24.0 * TILE_M);
-            const MASK: i32 = TILE as i32 - 1;
-            let index = |i: i32, j: i32| (((j & MASK) << 8) | (i & MASK)) as usize;
-            let fine = self.fine[index(floor(x * INV_FINE), floor(y * INV_FINE))];
-            let (cx, cy) = (x * INV, y * INV);
-            let (ix, iy) = (floor(cx), floor(cy));
-            let (fx, fy) = (cx - ix as f32, cy - iy as f32);
-            let [t00, t10, t01, t11] = self.corners[index(ix, iy)];
-            let coarse =
-                (t00 * (1.0 - fx) + t10 * fx) * (1.0 - fy) + (t01 * (1.0 - fx) + t11 * fx) * fy;
-            return fine * 0.5 + coarse * 2.0;
+            // Within 2^22 texels of the origin (100 km; the blotches' cells are larger, so
+            // their indices are smaller), the floors by rounding: see `floor_small`. NaN and
+            // farther points take the reference path below.
+            const LIMIT: f32 = 4_194_304.0;
+            let (fine_x, fine_y) = (x * INV_FINE, y * INV_FINE);
+            if fine_x.abs() < LIMIT && fine_y.abs() < LIMIT {
+                const MASK: i32 = TILE as i32 - 1;
+                let index = |i: i32, j: i32| (((j & MASK) << 8) | (i & MASK)) as usize;
+                let ((fi, _), (fj, _)) = (floor_small(fine_x), floor_small(fine_y));
+                let fine = self.fine[index(fi, fj)];
+                let (cx, cy) = (x * INV, y * INV);
+                let ((ix, floor_x), (iy, floor_y)) = (floor_small(cx), floor_small(cy));
+                let (fx, fy) = (cx - floor_x, cy - floor_y);
+                let [t00, t10, t01, t11] = self.corners[index(ix, iy)];
+                let coarse =
+                    (t00 * (1.0 - fx) + t10 * fx) * (1.0 - fy) + (t01 * (1.0 - fx) + t11 * fx) * fy;
+                return fine * 0.5 + coarse * 2.0;
+            }
         }
         let fine = self.tile_at(x, y);
         // Blotches a metre or so across, interpolated so that they show no cell edges.
@@ -547,7 +586,7 @@ impl Renderer {
     fn bucket<const FAST: bool>(&self, s: f64) -> Option<&[Blob]> {
         let k = if FAST {
             let q = s / BUCKET_M;
-            if !(q >= 0.0 && q < self.buckets.len() as f64) {
+            if !(q >= 0.0 && q < self.n_buckets) {
                 return None;
             }
             // Below the bucket count (a few thousand): no saturation to fear.
@@ -580,7 +619,9 @@ impl Renderer {
             let dist = if FAST {
                 // At a distance of r + P or more the cover is 0 (the clamp's floor); the
                 // distance is at least either offset.
-                if ds.abs().max(dd.abs()) >= blob.r + PENUMBRA_M {
+                // (Two tests for the `max` of before: the same for NaN too.)
+                let reach = blob.r + PENUMBRA_M;
+                if ds.abs() >= reach || dd.abs() >= reach {
                     continue;
                 }
                 hypot(ds, dd)
@@ -599,11 +640,24 @@ impl Renderer {
             return true;
         }
         let near = |a: f32| (d - a).abs() <= r;
-        if near(self.road_half) || near(-self.road_half) {
+        if FAST {
+            // The eight edges (road and lines) at once, without a branch each: the same
+            // differences and comparisons, whose order does not change their OR.
+            let mut hit = false;
+            for &a in &self.edges {
+                hit |= near(a);
+            }
+            if hit {
+                return true;
+            }
+        } else if near(self.road_half) || near(-self.road_half) {
             return true;
         }
         for &(c, hw, is_centre) in &self.lines {
-            if near(c - hw) || near(c + hw) {
+            if FAST && !self.dashed && self.appearance.wear <= 0.0 {
+                break;
+            }
+            if !FAST && (near(c - hw) || near(c + hw)) {
                 return true;
             }
             if is_centre && self.dashed && (d - c).abs() <= hw + r {
@@ -626,7 +680,9 @@ impl Renderer {
                         let dist = if FAST {
                             // Farther than r + footprint + P (and a centimetre for rounding)
                             // from the crown's centre: no edge of it in the footprint.
-                            if ds.abs().max(dd.abs()) > blob.r + r + PENUMBRA_M + 0.01 {
+                            // (Two tests for the `max` of before: the same for NaN too.)
+                            let reach = blob.r + r + PENUMBRA_M + 0.01;
+                            if ds.abs() > reach || dd.abs() > reach {
                                 continue;
                             }
                             hypot(ds, dd)
@@ -702,9 +758,11 @@ impl Renderer {
     /// Renders the camera frame for the vehicle at `pose` (rear axle `x_m`, `y_m`, `yaw_rad`)
     /// into `out` (resized to the camera); `frame` seeds the sensor noise.
     ///
-    /// Rows are shaded in parallel (rayon's pool); the sensor noise, one chain of hashes
-    /// through the frame, is drawn meanwhile on one thread and added last. The bytes do not
-    /// depend on the number of threads, and equal [`Renderer::render_reference`]'s.
+    /// Blocks of rows are shaded in parallel (rayon's pool); the sensor noise, one chain of
+    /// hashes through the frame, is drawn meanwhile on one thread, and each block adds its
+    /// noise as soon as the chain has passed it (one pass over the frame, no frame-sized buffer
+    /// of colours). The bytes do not depend on the number of threads, and equal
+    /// [`Renderer::render_reference`]'s.
     pub fn render(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb) {
         use rayon::prelude::*;
         out.resize(self.width, self.height);
@@ -749,45 +807,84 @@ impl Renderer {
             }
             return;
         }
-        SCRATCH.with(|cell| {
-            let mut scratch = cell.borrow_mut();
-            let (noise, lit) = &mut *scratch;
-            let n = w * self.height;
-            noise.resize(n, 0.0);
-            lit.resize(n, [0.0; 3]);
-            rayon::join(
-                || {
-                    for v in noise.iter_mut() {
+        // Two threads or more: one draws the noise chain into `noise`, telling how far it got
+        // in `ready`, while the pool shades blocks of rows; a block, shaded, waits (rarely: the
+        // chain is many times faster than the shading) for its noise and writes its bytes.
+        // The waits cannot deadlock: the chain runs on one thread without ever yielding to
+        // the pool, so it is always either done or advancing.
+        let mut own = Vec::new();
+        // The buffer is taken out of the thread's slot for the frame, so that a frame rendered on
+        // this thread meanwhile (a pool thread waiting in `join` may run one) gets its own.
+        let mut borrowed = SCRATCH.with(|cell| {
+            cell.try_borrow_mut()
+                .map(|mut slot| std::mem::take(&mut *slot))
+                .ok()
+        });
+        let noise = borrowed.as_mut().unwrap_or(&mut own);
+        let n = w * self.height;
+        if noise.len() < n {
+            noise.resize_with(n, || AtomicU32::new(0));
+        }
+        let noise = &noise[..n];
+        let ready = AtomicUsize::new(0);
+        let block = w * ROWS;
+        rayon::join(
+            || {
+                for (c, part) in noise.chunks(block).enumerate() {
+                    for v in part {
                         rng = hash(rng);
-                        *v = noise_of(rng, sigma);
+                        v.store(noise_of(rng, sigma).to_bits(), Ordering::Relaxed);
                     }
-                },
-                || {
-                    lit.par_chunks_mut(w * ROWS)
-                        .enumerate()
-                        .for_each(|(c, px)| {
-                            for (r, row) in px.chunks_exact_mut(w).enumerate() {
+                    ready.store(c * block + part.len(), Ordering::Release);
+                }
+            },
+            || {
+                out.data
+                    .par_chunks_mut(3 * block)
+                    .enumerate()
+                    .for_each(|(c, bytes)| {
+                        LIT.with(|cell| {
+                            let mut own = Vec::new();
+                            let mut held = cell.try_borrow_mut().ok();
+                            let lit = held.as_deref_mut().unwrap_or(&mut own);
+                            lit.clear();
+                            for r in 0..bytes.len() / (3 * w) {
                                 let v = c * ROWS + r;
-                                for (u, p) in row.iter_mut().enumerate() {
-                                    *p = self.lit(pose, rot, v * w + u, self.sky[v]);
+                                let sky = self.sky[v];
+                                lit.extend((0..w).map(|u| self.lit(pose, rot, v * w + u, sky)));
+                            }
+                            let (start, end) = (c * block, c * block + lit.len());
+                            let mut spins = 0u32;
+                            while ready.load(Ordering::Acquire) < end {
+                                spins += 1;
+                                if spins < 64 {
+                                    std::hint::spin_loop();
+                                } else {
+                                    std::thread::yield_now();
+                                }
+                            }
+                            for ((px, rgb), nz) in bytes
+                                .chunks_exact_mut(3)
+                                .zip(lit.iter())
+                                .zip(&noise[start..end])
+                            {
+                                let n = f32::from_bits(nz.load(Ordering::Relaxed));
+                                for (o, &ch) in px.iter_mut().zip(rgb) {
+                                    // `as` saturates: below 0 is 0, above 255 is 255.
+                                    *o = (ch + n + 0.5) as u8;
                                 }
                             }
                         });
-                },
-            );
-            out.data
-                .par_chunks_mut(3 * w * ROWS)
-                .zip(lit.par_chunks(w * ROWS))
-                .zip(noise.par_chunks(w * ROWS))
-                .for_each(|((bytes, lit), noise)| {
-                    for ((px, rgb), &n) in bytes.chunks_exact_mut(3).zip(lit).zip(noise) {
-                        for (o, &ch) in px.iter_mut().zip(rgb) {
-                            // `as` saturates: below 0 is 0, above 255 is 255.
-                            *o = (ch + n + 0.5) as u8;
-                        }
-                    }
-                });
-        });
+                    });
+            },
+        );
+        if let Some(kept) = borrowed {
+            SCRATCH.with(|cell| {
+                if let Ok(mut slot) = cell.try_borrow_mut() {
+                    *slot = kept;
+                }
+            });
+        }
     }
 
     /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the
@@ -927,7 +1024,8 @@ fn noise_of(rng: u64, sigma: f32) -> f32 {
 const ROWS: usize = 4;
 
 thread_local! {
-    /// Per calling thread: a frame's noise and its lit colours, kept from frame to frame.
-    static SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<[f32; 3]>)> =
-        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+    /// Per calling thread: a frame's noise (as `f32` bits), kept from frame to frame.
+    static SCRATCH: std::cell::RefCell<Vec<AtomicU32>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// Per pool thread: a block of rows' lit colours.
+    static LIT: std::cell::RefCell<Vec<[f32; 3]>> = const { std::cell::RefCell::new(Vec::new()) };
 }

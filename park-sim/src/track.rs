@@ -349,7 +349,9 @@ struct Grid {
     y0: f64,
     inv_cell: f64,
     nx: usize,
-    ny: usize,
+    /// `nx` and the number of rows as floats, for the bounds test.
+    nx_f: f64,
+    ny_f: f64,
     /// Per cell: a range into `items`.
     ranges: Vec<(u32, u32)>,
     items: Vec<u16>,
@@ -624,7 +626,8 @@ impl Grid {
             y0,
             inv_cell: 1.0 / cell,
             nx,
-            ny,
+            nx_f: nx as f64,
+            ny_f: ny as f64,
             ranges,
             items,
         })
@@ -638,7 +641,7 @@ impl Grid {
         // `i >= 0`, `floor(i) < nx` is `i < nx`, so the bounds are tested on the floats
         // (the same cells as testing the truncated indices), and the indices, below the
         // grid's size, are truncated without the saturation of a 64-bit conversion.
-        if !(i >= 0.0 && j >= 0.0 && i < self.nx as f64 && j < self.ny as f64) {
+        if !(i >= 0.0 && j >= 0.0 && i < self.nx_f && j < self.ny_f) {
             return None;
         }
         let (i, j) = (i as u32 as usize, j as u32 as usize);

@@ -636,9 +636,77 @@ impl Renderer {
 
     /// Whether a pixel whose centre is at `(s, d)` with footprint `r` may hold an edge.
     fn edgy<const FAST: bool>(&self, s: f64, d: f32, r: f32) -> bool {
-        if !r.is_finite() {
+        if !r.is_finite() || self.line_edgy::<FAST>(s, d, r) {
             return true;
         }
+        if let Some(sh) = self.appearance.shadows {
+            if sh.darkness > 0.0 {
+                if let Some(blobs) = self.bucket::<FAST>(s) {
+                    for blob in blobs {
+                        let (ds, dd) = (s as f32 - blob.s, d - blob.d);
+                        let dist = if FAST {
+                            // Farther than r + footprint + P (and a centimetre for rounding)
+                            // from the crown's centre: no edge of it in the footprint.
+                            // (Two tests for the `max` of before: the same for NaN too.)
+                            let reach = blob.r + r + PENUMBRA_M + 0.01;
+                            if ds.abs() > reach || dd.abs() > reach {
+                                continue;
+                            }
+                            hypot(ds, dd)
+                        } else {
+                            ds.hypot(dd)
+                        };
+                        if (dist - blob.r).abs() < r + PENUMBRA_M {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// [`Renderer::edgy`] (fast path) and, for a pixel that is not edgy, the light its centre
+    /// keeps under the trees ([`Renderer::shadow`]): `None` where it may hold an edge. The
+    /// pixel's crowns are walked once for both: a crown too far for an edge of it to be in
+    /// the footprint is too far to shade the centre (its reach for shading, `r_crown + P`,
+    /// is below the edge test's `r_crown + r + P + 0.01`), and each value is computed as the
+    /// two functions do.
+    fn edgy_shadow(&self, s: f64, d: f32, r: f32) -> Option<f32> {
+        if !r.is_finite() || self.line_edgy::<true>(s, d, r) {
+            return None;
+        }
+        let Some(sh) = self.appearance.shadows else {
+            return Some(1.0);
+        };
+        let Some(blobs) = self.bucket::<true>(s) else {
+            return Some(1.0);
+        };
+        let mut cover = 0.0f32;
+        let edges = sh.darkness > 0.0;
+        for blob in blobs {
+            let (ds, dd) = (s as f32 - blob.s, d - blob.d);
+            let reach = blob.r + r + PENUMBRA_M + 0.01;
+            if ds.abs() > reach || dd.abs() > reach {
+                continue;
+            }
+            let dist = hypot(ds, dd);
+            if edges && (dist - blob.r).abs() < r + PENUMBRA_M {
+                return None;
+            }
+            let reach = blob.r + PENUMBRA_M;
+            if ds.abs() >= reach || dd.abs() >= reach {
+                continue;
+            }
+            let c = ((blob.r - dist) / PENUMBRA_M + 0.5).clamp(0.0, 1.0);
+            cover = cover.max(c);
+        }
+        Some(1.0 - sh.darkness as f32 * cover)
+    }
+
+    /// Whether a pixel at `(s, d)` with footprint `r` may hold a road or line edge or a
+    /// dash end or worn patch (the tests of [`Renderer::edgy`] before the shadows').
+    fn line_edgy<const FAST: bool>(&self, s: f64, d: f32, r: f32) -> bool {
         let near = |a: f32| (d - a).abs() <= r;
         if FAST {
             // The eight edges (road and lines) at once, without a branch each: the same
@@ -670,30 +738,6 @@ impl Renderer {
             }
             if self.appearance.wear > 0.0 && (d - c).abs() <= hw + r {
                 return true;
-            }
-        }
-        if let Some(sh) = self.appearance.shadows {
-            if sh.darkness > 0.0 {
-                if let Some(blobs) = self.bucket::<FAST>(s) {
-                    for blob in blobs {
-                        let (ds, dd) = (s as f32 - blob.s, d - blob.d);
-                        let dist = if FAST {
-                            // Farther than r + footprint + P (and a centimetre for rounding)
-                            // from the crown's centre: no edge of it in the footprint.
-                            // (Two tests for the `max` of before: the same for NaN too.)
-                            let reach = blob.r + r + PENUMBRA_M + 0.01;
-                            if ds.abs() > reach || dd.abs() > reach {
-                                continue;
-                            }
-                            hypot(ds, dd)
-                        } else {
-                            ds.hypot(dd)
-                        };
-                        if (dist - blob.r).abs() < r + PENUMBRA_M {
-                            return true;
-                        }
-                    }
-                }
             }
         }
         false
@@ -741,18 +785,31 @@ impl Renderer {
             return [78.0 + t, 104.0 + t, 56.0 + t];
         };
         let d = p.d_m as f32;
-        let base = if d.abs() > self.road_half {
+        let base = self.base_at::<FAST>(t, p.s_m, d);
+        let k = self.shadow::<FAST>(p.s_m, d);
+        [base[0] * k, base[1] * k, base[2] * k]
+    }
+
+    /// [`Renderer::shade_at`] on the track with the light `k` left by the trees known.
+    fn shade_lit(&self, x: f64, y: f64, p: TrackPoint, k: f32) -> [f32; 3] {
+        let t = self.appearance.texture as f32 * self.texture::<true>(x as f32, y as f32);
+        let base = self.base_at::<true>(t, p.s_m, p.d_m as f32);
+        [base[0] * k, base[1] * k, base[2] * k]
+    }
+
+    /// The ground's colour in daylight without shadows at `(s, d)`, of texture `t`.
+    #[inline]
+    fn base_at<const FAST: bool>(&self, t: f32, s: f64, d: f32) -> [f32; 3] {
+        if d.abs() > self.road_half {
             [78.0 + t, 104.0 + t, 56.0 + t]
-        } else if let Some(paint) = self.paint::<FAST>(p.s_m, d) {
+        } else if let Some(paint) = self.paint::<FAST>(s, d) {
             let c = paint.rgb();
             let t = 0.4 * t;
             [c[0] + t, c[1] + t, c[2] + t]
         } else {
             let g = self.appearance.asphalt_grey as f32 + t;
             [g, g, g + 2.0]
-        };
-        let k = self.shadow::<FAST>(p.s_m, d);
-        [base[0] * k, base[1] * k, base[2] * k]
+        }
     }
 
     /// Renders the camera frame for the vehicle at `pose` (rear axle `x_m`, `y_m`, `yaw_rad`)
@@ -903,11 +960,20 @@ impl Renderer {
         } else {
             let centre = (!c[0].is_nan()).then(|| to_world([c[0], c[1]]));
             let loc = centre.and_then(|(x, y)| self.locate(x, y).map(|p| (x, y, p)));
-            let edgy = match loc {
-                Some((_, _, p)) => self.edgy::<true>(p.s_m, p.d_m as f32, c[2]),
-                None => !c[2].is_finite(),
+            // `None`: edgy; else the centre's light under the trees (1 off the track).
+            let plain = match loc {
+                Some((_, _, p)) => self.edgy_shadow(p.s_m, p.d_m as f32, c[2]),
+                None => c[2].is_finite().then_some(1.0),
             };
-            if edgy {
+            if let Some(k) = plain {
+                match loc {
+                    Some((x, y, p)) => self.shade_lit(x, y, p, k),
+                    None => {
+                        let (x, y) = centre.unwrap_or((0.0, 0.0));
+                        self.shade_at::<true>(x, y, None)
+                    }
+                }
+            } else {
                 let mut acc = [0.0f32; 3];
                 for &s in &self.subsamples[k * self.n_sub..(k + 1) * self.n_sub] {
                     let col = if s[0].is_nan() {
@@ -922,14 +988,6 @@ impl Renderer {
                 }
                 let n = self.n_sub as f32;
                 [acc[0] / n, acc[1] / n, acc[2] / n]
-            } else {
-                match loc {
-                    Some((x, y, p)) => self.shade_at::<true>(x, y, Some(p)),
-                    None => {
-                        let (x, y) = centre.unwrap_or((0.0, 0.0));
-                        self.shade_at::<true>(x, y, None)
-                    }
-                }
             }
         };
         let l = self.light[k];

@@ -1,5 +1,7 @@
 //! Renderer speed: one 320x240 frame of the shuttle camera (shuttle.ron, all ground) on a straight and in the 5 m turn, by day and
-//! at night with shadows; and, in the turn, the reference renderer (one thread, per pixel).
+//! at night with shadows; in the turn, the fast renderer on a pool of one thread (`_1thread`: a
+//! core's cost, which a shared machine disturbs less than the two-thread figures) and the
+//! reference renderer (one thread, per pixel).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lane_vision::image::Rgb;
@@ -29,6 +31,10 @@ fn bench(c: &mut Criterion) {
         ..Appearance::default()
     };
     let mut out = Rgb::default();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     for (name, a) in [("day", day), ("night_shadows", night), ("day_1x1", single)] {
         let r = Renderer::new(&camera, 2.0, &track, &a).unwrap();
         let straight = track.pose_at(5.0);
@@ -38,6 +44,9 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_function(&format!("render_{name}_turn"), |b| {
             b.iter(|| r.render(turn, 1, &mut out));
+        });
+        c.bench_function(&format!("render_{name}_turn_1thread"), |b| {
+            b.iter(|| one.install(|| r.render(turn, 1, &mut out)));
         });
         // The per-pixel reference on one thread, in the same run: the machine is often
         // shared, so only figures of one run compare.

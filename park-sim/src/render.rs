@@ -248,20 +248,6 @@ fn floor(v: f32) -> i32 {
     i - i32::from(v < i as f32)
 }
 
-/// `(floor(v), floor(v) as f32)` for |v| < 2^22, without a conversion's saturation tests: `v`
-/// plus 1.5 x 2^23 is rounded to an integer by the addition itself (the floats between 2^23
-/// and 2^24 are the integers), which its bits then hold; one below where that rounded up.
-/// The same values as [`floor`] there.
-#[inline]
-fn floor_small(v: f32) -> (i32, f32) {
-    const M: f32 = 12_582_912.0;
-    let big = v + M;
-    let rounded = big - M;
-    let i = big.to_bits() as i32 - M.to_bits() as i32;
-    let up = v < rounded;
-    (i - i32::from(up), rounded - f32::from(u8::from(up)))
-}
-
 /// `s` modulo `period`, in [0, period). Written out because LLVM treats `%` on floats as free
 /// to speculate: it hoisted a libm `fmod` (of an absent dash's garbage) out of its branch into
 /// every pixel, a third of the frame's time.
@@ -538,19 +524,32 @@ impl Renderer {
             const INV_FINE: f32 = 1.0 / TILE_M;
             const INV: f32 = 1.0 / (24.0 * TILE_M);
             // Within 2^22 texels of the origin (100 km; the blotches' cells are larger, so
-            // their indices are smaller), the floors by rounding: see `floor_small`. NaN and
-            // farther points take the reference path below.
+            // their indices are smaller), the floors without a conversion's saturation tests:
+            // `v` plus 1.5 x 2^23 is rounded to an integer by the addition itself (the floats
+            // between 2^23 and 2^24 are the integers), which its bits then hold; one less
+            // where that rounded up. The same values as `floor` there; NaN and farther points
+            // take the reference path below.
             const LIMIT: f32 = 4_194_304.0;
-            let (fine_x, fine_y) = (x * INV_FINE, y * INV_FINE);
-            if fine_x.abs() < LIMIT && fine_y.abs() < LIMIT {
+            // The four coordinates (fine x, y; blotch x, y) in lanes, the same operations on
+            // each, so that the compiler may keep them in one vector register.
+            let v = [x * INV_FINE, y * INV_FINE, x * INV, y * INV];
+            if v[0].abs() < LIMIT && v[1].abs() < LIMIT {
+                const M: f32 = 12_582_912.0;
                 const MASK: i32 = TILE as i32 - 1;
-                let index = |i: i32, j: i32| (((j & MASK) << 8) | (i & MASK)) as usize;
-                let ((fi, _), (fj, _)) = (floor_small(fine_x), floor_small(fine_y));
-                let fine = self.fine[index(fi, fj)];
-                let (cx, cy) = (x * INV, y * INV);
-                let ((ix, floor_x), (iy, floor_y)) = (floor_small(cx), floor_small(cy));
-                let (fx, fy) = (cx - floor_x, cy - floor_y);
-                let [t00, t10, t01, t11] = self.corners[index(ix, iy)];
+                let big = v.map(|a| a + M);
+                let mut floors = [0.0f32; 4];
+                let mut index = [0i32; 4];
+                for k in 0..4 {
+                    let rounded = big[k] - M;
+                    let up = v[k] < rounded;
+                    floors[k] = rounded - f32::from(u8::from(up));
+                    index[k] =
+                        (big[k].to_bits() as i32 - M.to_bits() as i32 - i32::from(up)) & MASK;
+                }
+                let at = |i: i32, j: i32| ((j << 8) | i) as usize;
+                let fine = self.fine[at(index[0], index[1])];
+                let (fx, fy) = (v[2] - floors[2], v[3] - floors[3]);
+                let [t00, t10, t01, t11] = self.corners[at(index[2], index[3])];
                 let coarse =
                     (t00 * (1.0 - fx) + t10 * fx) * (1.0 - fy) + (t01 * (1.0 - fx) + t11 * fx) * fy;
                 return fine * 0.5 + coarse * 2.0;

@@ -516,8 +516,8 @@ impl Renderer {
     }
 
     /// The asphalt texture at world point `(x, y)`, -1..1 or so. `FAST` takes the texels from the
-    /// fixed-size tables, the blotches' four in one load, with the floors of `floor_small` (the
-    /// same texels, the same operations); the others are the reference path.
+    /// fixed-size tables, the blotches' four in one load, with its floors by rounding (the same
+    /// texels, the same operations); the others are the reference path.
     #[inline]
     fn texture<const FAST: bool>(&self, x: f32, y: f32) -> f32 {
         if FAST {
@@ -602,9 +602,9 @@ impl Renderer {
     }
 
     /// The light left at `(s, d)` by the trees' shadows. `FAST` skips, without a root, the
-    /// trees too far away to cover the point and uses the inline [`hypot`] and the bucket test of
-    /// [`Renderer::bucket`];
-    /// the others are the reference (libm) path. Both give the same bits.
+    /// trees too far away to cover the point and uses the inline [`hypot`] and the bucket
+    /// test of [`Renderer::bucket`]; the others are the reference (libm) path. Both give the
+    /// same bits.
     fn shadow<const FAST: bool>(&self, s: f64, d: f32) -> f32 {
         let Some(sh) = self.appearance.shadows else {
             return 1.0;

@@ -234,3 +234,26 @@ fn a_frame_does_not_depend_on_the_number_of_threads() {
         }
     }
 }
+
+#[test]
+fn far_from_the_origin_the_fast_renderer_still_draws_the_reference_bytes() {
+    // The fast texture look-up floors by rounding within 2^22 texels (about 104.9 km) of the
+    // origin and takes the reference code beyond: a straight from 104.8 km east crosses that
+    // limit in the camera's view, one at 300 km lies wholly beyond it.
+    for (x_m, y_m) in [(104_840.0, 0.0), (300_000.0, -200_000.0)] {
+        let mut config = TrackConfig::open("far", vec![Element::Straight { length_m: 60.0 }]);
+        config.start.x_m = x_m;
+        config.start.y_m = y_m;
+        let track = Track::new(config).expect("track");
+        for a in &appearances()[..3] {
+            let r = Renderer::new(&camera(), CAMERA_AHEAD_M, &track, a).expect("renderer");
+            let (mut fast, mut reference) = (Rgb::default(), Rgb::default());
+            for (j, s) in [2.0, 10.0, 30.0].into_iter().enumerate() {
+                let pose = track.pose_at(s);
+                r.render(pose, j as u64, &mut fast);
+                r.render_reference(pose, j as u64, &mut reference);
+                assert!(fast.data == reference.data, "start ({x_m}, {y_m}), s {s}");
+            }
+        }
+    }
+}

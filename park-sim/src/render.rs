@@ -8,6 +8,8 @@
 //! of every sample are fixed in the vehicle frame, so they are computed once per camera; a
 //! frame only moves them to the world by the vehicle's pose.
 
+use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
+
 use serde::{Deserialize, Serialize};
 
 use lane_vision::image::Rgb;
@@ -213,12 +215,22 @@ pub struct Renderer {
     light: Vec<f32>,
     sky: Vec<[f32; 3]>,
     tile: Vec<f32>,
+    /// The texture tile again, as a fixed-size array, for the fast path: indices masked to
+    /// the tile need no bounds check.
+    fine: Box<[f32; TILE * TILE]>,
+    /// Per tile cell `(i, j)`, the four texels the blotches interpolate between (`(i, j)`,
+    /// `(i + 1, j)`, `(i, j + 1)`, `(i + 1, j + 1)`, wrapped): one load instead of four.
+    corners: Box<[[f32; 4]; TILE * TILE]>,
     blobs: Vec<Blob>,
     buckets: Vec<(u32, u32)>,
+    /// The number of buckets, as a float (for the fast bucket test).
+    n_buckets: f64,
     appearance: Appearance,
     track: Track,
     /// Lines: lateral centre, half width, and whether it is the centre line.
     lines: [(f32, f32, bool); 3],
+    /// The road's edges (`±road_half`) and the lines' (`c ∓ hw`), for the edge test.
+    edges: [f32; 8],
     road_half: f32,
     noise_sigma: f32,
     /// Whether anything drawn depends on the arc length (dashes, wear, shadows).
@@ -381,6 +393,23 @@ impl Renderer {
                 tile[j * TILE + i] = s * 0.6;
             }
         }
+        // Built on the heap (a 1 MiB array on the stack would not fit a test thread's).
+        let fine: Box<[f32; TILE * TILE]> = tile
+            .clone()
+            .into_boxed_slice()
+            .try_into()
+            .map_err(|_| "texture tile of the wrong size".to_string())?;
+        let mut corners = Vec::with_capacity(TILE * TILE);
+        for j in 0..TILE {
+            for i in 0..TILE {
+                let t = |di: usize, dj: usize| tile[((j + dj) % TILE) * TILE + (i + di) % TILE];
+                corners.push([t(0, 0), t(1, 0), t(0, 1), t(1, 1)]);
+            }
+        }
+        let corners: Box<[[f32; 4]; TILE * TILE]> = corners
+            .into_boxed_slice()
+            .try_into()
+            .map_err(|_| "texture corners of the wrong size".to_string())?;
         let (blobs, buckets) = Self::trees(track, appearance);
         let lw = (track.config().line_width_m / 2.0) as f32;
         let edge = (track.config().road_width_m / 2.0) as f32;
@@ -393,11 +422,24 @@ impl Renderer {
             light,
             sky,
             tile,
+            fine,
+            corners,
             blobs,
+            n_buckets: buckets.len() as f64,
             buckets,
             appearance: appearance.clone(),
             track: track.clone(),
             lines: [(-edge, lw, false), (0.0, lw, true), (edge, lw, false)],
+            edges: [
+                edge + 0.35,
+                -(edge + 0.35),
+                -edge - lw,
+                -edge + lw,
+                0.0 - lw,
+                0.0 + lw,
+                edge - lw,
+                edge + lw,
+            ],
             road_half: edge + 0.35,
             dashed: appearance.centre_dash_m.is_some(),
             needs_s: appearance.centre_dash_m.is_some()
@@ -473,8 +515,46 @@ impl Renderer {
         }
     }
 
+    /// The asphalt texture at world point `(x, y)`, -1..1 or so. `FAST` takes the texels from the
+    /// fixed-size tables, the blotches' four in one load, with its floors by rounding (the same
+    /// texels, the same operations); the others are the reference path.
     #[inline]
-    fn texture(&self, x: f32, y: f32) -> f32 {
+    fn texture<const FAST: bool>(&self, x: f32, y: f32) -> f32 {
+        if FAST {
+            const INV_FINE: f32 = 1.0 / TILE_M;
+            const INV: f32 = 1.0 / (24.0 * TILE_M);
+            // Within 2^22 texels of the origin (100 km; the blotches' cells are larger, so
+            // their indices are smaller), the floors without a conversion's saturation tests:
+            // `v` plus 1.5 x 2^23 is rounded to an integer by the addition itself (the floats
+            // between 2^23 and 2^24 are the integers), which its bits then hold; one less
+            // where that rounded up. The same values as `floor` there; NaN and farther points
+            // take the reference path below.
+            const LIMIT: f32 = 4_194_304.0;
+            // The four coordinates (fine x, y; blotch x, y) in lanes, the same operations on
+            // each, so that the compiler may keep them in one vector register.
+            let v = [x * INV_FINE, y * INV_FINE, x * INV, y * INV];
+            if v[0].abs() < LIMIT && v[1].abs() < LIMIT {
+                const M: f32 = 12_582_912.0;
+                const MASK: i32 = TILE as i32 - 1;
+                let big = v.map(|a| a + M);
+                let mut floors = [0.0f32; 4];
+                let mut index = [0i32; 4];
+                for k in 0..4 {
+                    let rounded = big[k] - M;
+                    let up = v[k] < rounded;
+                    floors[k] = rounded - f32::from(u8::from(up));
+                    index[k] =
+                        (big[k].to_bits() as i32 - M.to_bits() as i32 - i32::from(up)) & MASK;
+                }
+                let at = |i: i32, j: i32| ((j << 8) | i) as usize;
+                let fine = self.fine[at(index[0], index[1])];
+                let (fx, fy) = (v[2] - floors[2], v[3] - floors[3]);
+                let [t00, t10, t01, t11] = self.corners[at(index[2], index[3])];
+                let coarse =
+                    (t00 * (1.0 - fx) + t10 * fx) * (1.0 - fy) + (t01 * (1.0 - fx) + t11 * fx) * fy;
+                return fine * 0.5 + coarse * 2.0;
+            }
+        }
         let fine = self.tile_at(x, y);
         // Blotches a metre or so across, interpolated so that they show no cell edges.
         const INV: f32 = 1.0 / (24.0 * TILE_M);
@@ -497,29 +577,50 @@ impl Renderer {
         self.tile[j * TILE + i]
     }
 
+    /// The tree crowns whose shadows may reach arc length `s`: its bucket's, or `None` off
+    /// the buckets (before the start, past the end, NaN). `FAST` tests the quotient itself
+    /// (for `q >= 0` the floor is the truncation, and `floor(q) < n` is `q < n`; `-0` is
+    /// bucket 0 either way) instead of flooring it first; the others are the reference path.
+    #[inline]
+    fn bucket<const FAST: bool>(&self, s: f64) -> Option<&[Blob]> {
+        let k = if FAST {
+            let q = s / BUCKET_M;
+            if !(q >= 0.0 && q < self.n_buckets) {
+                return None;
+            }
+            // Below the bucket count (a few thousand): no saturation to fear.
+            q as u32 as usize
+        } else {
+            let k = (s / BUCKET_M).floor();
+            if !(k >= 0.0 && (k as usize) < self.buckets.len()) {
+                return None;
+            }
+            k as usize
+        };
+        let (a, b) = self.buckets[k];
+        Some(&self.blobs[a as usize..b as usize])
+    }
+
     /// The light left at `(s, d)` by the trees' shadows. `FAST` skips, without a root, the
-    /// trees too far away to cover the point and uses the inline [`hypot`] and [`floor64`];
-    /// the others are the reference (libm) path. Both give the same bits.
+    /// trees too far away to cover the point and uses the inline [`hypot`] and the bucket
+    /// test of [`Renderer::bucket`]; the others are the reference (libm) path. Both give the
+    /// same bits.
     fn shadow<const FAST: bool>(&self, s: f64, d: f32) -> f32 {
         let Some(sh) = self.appearance.shadows else {
             return 1.0;
         };
-        let k = if FAST {
-            floor64(s / BUCKET_M)
-        } else {
-            (s / BUCKET_M).floor()
-        };
-        if !(k >= 0.0 && (k as usize) < self.buckets.len()) {
+        let Some(blobs) = self.bucket::<FAST>(s) else {
             return 1.0;
-        }
-        let (a, b) = self.buckets[k as usize];
+        };
         let mut cover = 0.0f32;
-        for blob in &self.blobs[a as usize..b as usize] {
+        for blob in blobs {
             let (ds, dd) = (s as f32 - blob.s, d - blob.d);
             let dist = if FAST {
                 // At a distance of r + P or more the cover is 0 (the clamp's floor); the
                 // distance is at least either offset.
-                if ds.abs().max(dd.abs()) >= blob.r + PENUMBRA_M {
+                // (Two tests for the `max` of before: the same for NaN too.)
+                let reach = blob.r + PENUMBRA_M;
+                if ds.abs() >= reach || dd.abs() >= reach {
                     continue;
                 }
                 hypot(ds, dd)
@@ -534,15 +635,96 @@ impl Renderer {
 
     /// Whether a pixel whose centre is at `(s, d)` with footprint `r` may hold an edge.
     fn edgy<const FAST: bool>(&self, s: f64, d: f32, r: f32) -> bool {
-        if !r.is_finite() {
+        if !r.is_finite() || self.line_edgy::<FAST>(s, d, r) {
             return true;
         }
+        if let Some(sh) = self.appearance.shadows {
+            if sh.darkness > 0.0 {
+                if let Some(blobs) = self.bucket::<FAST>(s) {
+                    for blob in blobs {
+                        let (ds, dd) = (s as f32 - blob.s, d - blob.d);
+                        let dist = if FAST {
+                            // Farther than r + footprint + P (and a centimetre for rounding)
+                            // from the crown's centre: no edge of it in the footprint.
+                            // (Two tests for the `max` of before: the same for NaN too.)
+                            let reach = blob.r + r + PENUMBRA_M + 0.01;
+                            if ds.abs() > reach || dd.abs() > reach {
+                                continue;
+                            }
+                            hypot(ds, dd)
+                        } else {
+                            ds.hypot(dd)
+                        };
+                        if (dist - blob.r).abs() < r + PENUMBRA_M {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// [`Renderer::edgy`] (fast path) and, for a pixel that is not edgy, the light its centre
+    /// keeps under the trees ([`Renderer::shadow`]): `None` where it may hold an edge. The
+    /// pixel's crowns are walked once for both: a crown too far for an edge of it to be in
+    /// the footprint is too far to shade the centre (its reach for shading, `r_crown + P`,
+    /// is below the edge test's `r_crown + r + P + 0.01`), and each value is computed as the
+    /// two functions do.
+    fn edgy_shadow(&self, s: f64, d: f32, r: f32) -> Option<f32> {
+        if !r.is_finite() || self.line_edgy::<true>(s, d, r) {
+            return None;
+        }
+        let Some(sh) = self.appearance.shadows else {
+            return Some(1.0);
+        };
+        let Some(blobs) = self.bucket::<true>(s) else {
+            return Some(1.0);
+        };
+        let mut cover = 0.0f32;
+        let edges = sh.darkness > 0.0;
+        for blob in blobs {
+            let (ds, dd) = (s as f32 - blob.s, d - blob.d);
+            let reach = blob.r + r + PENUMBRA_M + 0.01;
+            if ds.abs() > reach || dd.abs() > reach {
+                continue;
+            }
+            let dist = hypot(ds, dd);
+            if edges && (dist - blob.r).abs() < r + PENUMBRA_M {
+                return None;
+            }
+            let reach = blob.r + PENUMBRA_M;
+            if ds.abs() >= reach || dd.abs() >= reach {
+                continue;
+            }
+            let c = ((blob.r - dist) / PENUMBRA_M + 0.5).clamp(0.0, 1.0);
+            cover = cover.max(c);
+        }
+        Some(1.0 - sh.darkness as f32 * cover)
+    }
+
+    /// Whether a pixel at `(s, d)` with footprint `r` may hold a road or line edge or a
+    /// dash end or worn patch (the tests of [`Renderer::edgy`] before the shadows').
+    fn line_edgy<const FAST: bool>(&self, s: f64, d: f32, r: f32) -> bool {
         let near = |a: f32| (d - a).abs() <= r;
-        if near(self.road_half) || near(-self.road_half) {
+        if FAST {
+            // The eight edges (road and lines) at once, without a branch each: the same
+            // differences and comparisons, whose order does not change their OR.
+            let mut hit = false;
+            for &a in &self.edges {
+                hit |= near(a);
+            }
+            if hit {
+                return true;
+            }
+        } else if near(self.road_half) || near(-self.road_half) {
             return true;
         }
         for &(c, hw, is_centre) in &self.lines {
-            if near(c - hw) || near(c + hw) {
+            if FAST && !self.dashed && self.appearance.wear <= 0.0 {
+                break;
+            }
+            if !FAST && (near(c - hw) || near(c + hw)) {
                 return true;
             }
             if is_centre && self.dashed && (d - c).abs() <= hw + r {
@@ -555,34 +737,6 @@ impl Renderer {
             }
             if self.appearance.wear > 0.0 && (d - c).abs() <= hw + r {
                 return true;
-            }
-        }
-        if let Some(sh) = self.appearance.shadows {
-            if sh.darkness > 0.0 {
-                let k = if FAST {
-                    floor64(s / BUCKET_M)
-                } else {
-                    (s / BUCKET_M).floor()
-                };
-                if k >= 0.0 && (k as usize) < self.buckets.len() {
-                    let (a, b) = self.buckets[k as usize];
-                    for blob in &self.blobs[a as usize..b as usize] {
-                        let (ds, dd) = (s as f32 - blob.s, d - blob.d);
-                        let dist = if FAST {
-                            // Farther than r + footprint + P (and a centimetre for rounding)
-                            // from the crown's centre: no edge of it in the footprint.
-                            if ds.abs().max(dd.abs()) > blob.r + r + PENUMBRA_M + 0.01 {
-                                continue;
-                            }
-                            hypot(ds, dd)
-                        } else {
-                            ds.hypot(dd)
-                        };
-                        if (dist - blob.r).abs() < r + PENUMBRA_M {
-                            return true;
-                        }
-                    }
-                }
             }
         }
         false
@@ -625,31 +779,46 @@ impl Renderer {
 
     /// The colour at `(x, y)` whose place on the track is `p`.
     fn shade_at<const FAST: bool>(&self, x: f64, y: f64, p: Option<TrackPoint>) -> [f32; 3] {
-        let t = self.appearance.texture as f32 * self.texture(x as f32, y as f32);
+        let t = self.appearance.texture as f32 * self.texture::<FAST>(x as f32, y as f32);
         let Some(p) = p else {
             return [78.0 + t, 104.0 + t, 56.0 + t];
         };
         let d = p.d_m as f32;
-        let base = if d.abs() > self.road_half {
+        let base = self.base_at::<FAST>(t, p.s_m, d);
+        let k = self.shadow::<FAST>(p.s_m, d);
+        [base[0] * k, base[1] * k, base[2] * k]
+    }
+
+    /// [`Renderer::shade_at`] on the track with the light `k` left by the trees known.
+    fn shade_lit(&self, x: f64, y: f64, p: TrackPoint, k: f32) -> [f32; 3] {
+        let t = self.appearance.texture as f32 * self.texture::<true>(x as f32, y as f32);
+        let base = self.base_at::<true>(t, p.s_m, p.d_m as f32);
+        [base[0] * k, base[1] * k, base[2] * k]
+    }
+
+    /// The ground's colour in daylight without shadows at `(s, d)`, of texture `t`.
+    #[inline]
+    fn base_at<const FAST: bool>(&self, t: f32, s: f64, d: f32) -> [f32; 3] {
+        if d.abs() > self.road_half {
             [78.0 + t, 104.0 + t, 56.0 + t]
-        } else if let Some(paint) = self.paint::<FAST>(p.s_m, d) {
+        } else if let Some(paint) = self.paint::<FAST>(s, d) {
             let c = paint.rgb();
             let t = 0.4 * t;
             [c[0] + t, c[1] + t, c[2] + t]
         } else {
             let g = self.appearance.asphalt_grey as f32 + t;
             [g, g, g + 2.0]
-        };
-        let k = self.shadow::<FAST>(p.s_m, d);
-        [base[0] * k, base[1] * k, base[2] * k]
+        }
     }
 
     /// Renders the camera frame for the vehicle at `pose` (rear axle `x_m`, `y_m`, `yaw_rad`)
     /// into `out` (resized to the camera); `frame` seeds the sensor noise.
     ///
-    /// Rows are shaded in parallel (rayon's pool); the sensor noise, one chain of hashes
-    /// through the frame, is drawn meanwhile on one thread and added last. The bytes do not
-    /// depend on the number of threads, and equal [`Renderer::render_reference`]'s.
+    /// Blocks of rows are shaded in parallel (rayon's pool); the sensor noise, one chain of
+    /// hashes through the frame, is drawn meanwhile on one thread, and each block adds its
+    /// noise as soon as the chain has passed it (one pass over the frame, no frame-sized buffer
+    /// of colours). The bytes do not depend on the number of threads, and equal
+    /// [`Renderer::render_reference`]'s.
     pub fn render(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb) {
         use rayon::prelude::*;
         out.resize(self.width, self.height);
@@ -694,51 +863,90 @@ impl Renderer {
             }
             return;
         }
-        SCRATCH.with(|cell| {
-            let mut scratch = cell.borrow_mut();
-            let (noise, lit) = &mut *scratch;
-            let n = w * self.height;
-            noise.resize(n, 0.0);
-            lit.resize(n, [0.0; 3]);
-            rayon::join(
-                || {
-                    for v in noise.iter_mut() {
+        // Two threads or more: one draws the noise chain into `noise`, telling how far it got
+        // in `ready`, while the pool shades blocks of rows; a block, shaded, waits (rarely: the
+        // chain is many times faster than the shading) for its noise and writes its bytes.
+        // The waits cannot deadlock: the chain runs on one thread without ever yielding to
+        // the pool, so it is always either done or advancing.
+        let mut own = Vec::new();
+        // The buffer is taken out of the thread's slot for the frame, so that a frame rendered on
+        // this thread meanwhile (a pool thread waiting in `join` may run one) gets its own.
+        let mut borrowed = SCRATCH.with(|cell| {
+            cell.try_borrow_mut()
+                .map(|mut slot| std::mem::take(&mut *slot))
+                .ok()
+        });
+        let noise = borrowed.as_mut().unwrap_or(&mut own);
+        let n = w * self.height;
+        if noise.len() < n {
+            noise.resize_with(n, || AtomicU32::new(0));
+        }
+        let noise = &noise[..n];
+        let ready = AtomicUsize::new(0);
+        let block = w * ROWS;
+        rayon::join(
+            || {
+                for (c, part) in noise.chunks(block).enumerate() {
+                    for v in part {
                         rng = hash(rng);
-                        *v = noise_of(rng, sigma);
+                        v.store(noise_of(rng, sigma).to_bits(), Ordering::Relaxed);
                     }
-                },
-                || {
-                    lit.par_chunks_mut(w * ROWS)
-                        .enumerate()
-                        .for_each(|(c, px)| {
-                            for (r, row) in px.chunks_exact_mut(w).enumerate() {
+                    ready.store(c * block + part.len(), Ordering::Release);
+                }
+            },
+            || {
+                out.data
+                    .par_chunks_mut(3 * block)
+                    .enumerate()
+                    .for_each(|(c, bytes)| {
+                        LIT.with(|cell| {
+                            let mut own = Vec::new();
+                            let mut held = cell.try_borrow_mut().ok();
+                            let lit = held.as_deref_mut().unwrap_or(&mut own);
+                            lit.clear();
+                            for r in 0..bytes.len() / (3 * w) {
                                 let v = c * ROWS + r;
-                                for (u, p) in row.iter_mut().enumerate() {
-                                    *p = self.lit(pose, rot, v * w + u, self.sky[v]);
+                                let sky = self.sky[v];
+                                lit.extend((0..w).map(|u| self.lit(pose, rot, v * w + u, sky)));
+                            }
+                            let (start, end) = (c * block, c * block + lit.len());
+                            let mut spins = 0u32;
+                            while ready.load(Ordering::Acquire) < end {
+                                spins += 1;
+                                if spins < 64 {
+                                    std::hint::spin_loop();
+                                } else {
+                                    std::thread::yield_now();
+                                }
+                            }
+                            for ((px, rgb), nz) in bytes
+                                .chunks_exact_mut(3)
+                                .zip(lit.iter())
+                                .zip(&noise[start..end])
+                            {
+                                let n = f32::from_bits(nz.load(Ordering::Relaxed));
+                                for (o, &ch) in px.iter_mut().zip(rgb) {
+                                    // `as` saturates: below 0 is 0, above 255 is 255.
+                                    *o = (ch + n + 0.5) as u8;
                                 }
                             }
                         });
-                },
-            );
-            out.data
-                .par_chunks_mut(3 * w * ROWS)
-                .zip(lit.par_chunks(w * ROWS))
-                .zip(noise.par_chunks(w * ROWS))
-                .for_each(|((bytes, lit), noise)| {
-                    for ((px, rgb), &n) in bytes.chunks_exact_mut(3).zip(lit).zip(noise) {
-                        for (o, &ch) in px.iter_mut().zip(rgb) {
-                            // `as` saturates: below 0 is 0, above 255 is 255.
-                            *o = (ch + n + 0.5) as u8;
-                        }
-                    }
-                });
-        });
+                    });
+            },
+        );
+        if let Some(kept) = borrowed {
+            SCRATCH.with(|cell| {
+                if let Ok(mut slot) = cell.try_borrow_mut() {
+                    *slot = kept;
+                }
+            });
+        }
     }
 
     /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the
     /// sensor noise; `sky` is its row's sky colour (passed in, so that no pixel divides to
     /// find its row).
-    #[inline]
+    #[inline(always)]
     fn lit(&self, pose: (f64, f64, f64), rot: (f64, f64), k: usize, sky: [f32; 3]) -> [f32; 3] {
         let (sin, cos) = rot;
         let to_world = |p: [f32; 2]| {
@@ -751,11 +959,20 @@ impl Renderer {
         } else {
             let centre = (!c[0].is_nan()).then(|| to_world([c[0], c[1]]));
             let loc = centre.and_then(|(x, y)| self.locate(x, y).map(|p| (x, y, p)));
-            let edgy = match loc {
-                Some((_, _, p)) => self.edgy::<true>(p.s_m, p.d_m as f32, c[2]),
-                None => !c[2].is_finite(),
+            // `None`: edgy; else the centre's light under the trees (1 off the track).
+            let plain = match loc {
+                Some((_, _, p)) => self.edgy_shadow(p.s_m, p.d_m as f32, c[2]),
+                None => c[2].is_finite().then_some(1.0),
             };
-            if edgy {
+            if let Some(k) = plain {
+                match loc {
+                    Some((x, y, p)) => self.shade_lit(x, y, p, k),
+                    None => {
+                        let (x, y) = centre.unwrap_or((0.0, 0.0));
+                        self.shade_at::<true>(x, y, None)
+                    }
+                }
+            } else {
                 let mut acc = [0.0f32; 3];
                 for &s in &self.subsamples[k * self.n_sub..(k + 1) * self.n_sub] {
                     let col = if s[0].is_nan() {
@@ -770,14 +987,6 @@ impl Renderer {
                 }
                 let n = self.n_sub as f32;
                 [acc[0] / n, acc[1] / n, acc[2] / n]
-            } else {
-                match loc {
-                    Some((x, y, p)) => self.shade_at::<true>(x, y, Some(p)),
-                    None => {
-                        let (x, y) = centre.unwrap_or((0.0, 0.0));
-                        self.shade_at::<true>(x, y, None)
-                    }
-                }
             }
         };
         let l = self.light[k];
@@ -872,7 +1081,8 @@ fn noise_of(rng: u64, sigma: f32) -> f32 {
 const ROWS: usize = 4;
 
 thread_local! {
-    /// Per calling thread: a frame's noise and its lit colours, kept from frame to frame.
-    static SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<[f32; 3]>)> =
-        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+    /// Per calling thread: a frame's noise (as `f32` bits), kept from frame to frame.
+    static SCRATCH: std::cell::RefCell<Vec<AtomicU32>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// Per pool thread: a block of rows' lit colours.
+    static LIT: std::cell::RefCell<Vec<[f32; 3]>> = const { std::cell::RefCell::new(Vec::new()) };
 }

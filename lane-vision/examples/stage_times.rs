@@ -1,7 +1,10 @@
 //! Per-stage time of the pipeline on the bench's 320x240 park frame, over many frames: the
 //! minimum and the median, which a noisy machine disturbs less than a mean.
-//! `cargo run --release -p lane-vision --example stage_times [FRAMES [CAMERA PIPELINE]]`
-//! (camera and pipeline settings as RON files; the park camera and the defaults otherwise).
+//! `cargo run --release -p lane-vision --example stage_times [FRAMES [CAMERA PIPELINE [IMAGE]]]`
+//! (camera and pipeline settings as RON files; the park camera and the defaults otherwise; a
+//! JPEG or PNG frame of the camera's size instead of the drawn curve). With FRAMES 0 it only
+//! sets up, so that `valgrind --tool=cachegrind` of N frames minus that of 0 counts the
+//! frames' instructions alone.
 
 use lane_vision::pipeline::StageTimes;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
@@ -24,11 +27,14 @@ fn main() {
             .expect("pipeline settings"),
         None => PipelineConfig::default(),
     };
-    // The bench's frame: a left curve of 20 m radius with both edge lines.
-    let img = lane_vision::synthetic::draw_lines(&cam, &|y| {
-        let c = -(20.0 - (400.0 - y * y).max(0.0).sqrt());
-        vec![c, c - 1.75, c + 1.75]
-    });
+    // The bench's frame (unless one is given): a left curve of 20 m radius with both edge lines.
+    let img = match args.get(4) {
+        Some(path) => lane_vision::image::Rgb::load(std::path::Path::new(path)).expect("frame"),
+        None => lane_vision::synthetic::draw_lines(&cam, &|y| {
+            let c = -(20.0 - (400.0 - y * y).max(0.0).sqrt());
+            vec![c, c - 1.75, c + 1.75]
+        }),
+    };
     let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
     let mut t: [Vec<f64>; 6] = Default::default();
     for _ in 0..frames {
@@ -36,6 +42,9 @@ fn main() {
         for (k, v) in s.seconds().into_iter().enumerate() {
             t[k].push(v * 1e6);
         }
+    }
+    if frames == 0 {
+        return;
     }
     println!("stage        min us  median us");
     for (name, v) in StageTimes::NAMES.iter().zip(&mut t) {

@@ -63,12 +63,30 @@ impl ClaheConfig {
 pub struct Clahe {
     config: ClaheConfig,
     luts: Vec<[u8; 256]>,
-    /// Per column: (tile 1, tile 2, weight of tile 2 in 1/2048) of the interpolation.
-    columns: Vec<(usize, usize, u32)>,
-    /// The same per row.
-    rows: Vec<(usize, usize, u32)>,
-    /// The image size `columns` and `rows` are for.
+    /// What depends on the image size only, made once per size.
+    layout: Layout,
+    /// Per tile column, the tables of the band of rows being blended: the upper tile's entry
+    /// in the low 32 bits, the lower tile's in the high 32.
+    pairs: Vec<[u64; 256]>,
+}
+
+/// The parts of CLAHE that depend on the image size only (and the tiles), computed once per
+/// size: the reflected source row and column of every padded row and column, and the
+/// interpolation's tiles and weights.
+#[derive(Debug, Clone, Default)]
+struct Layout {
+    /// The image size `(width, height)` the rest is for.
     sized_for: (usize, usize),
+    /// Per row of the padded image: the source row it reads (BORDER_REFLECT_101).
+    source_rows: Vec<usize>,
+    /// Per column of the padding right of the image: the source column it reads.
+    pad_columns: Vec<usize>,
+    /// Runs of columns blending the same two tiles: (first column, end, tile 1, tile 2).
+    segments: Vec<(usize, usize, usize, usize)>,
+    /// Per column: the weight of its tile 2 in 1/2048.
+    column_weights: Vec<i32>,
+    /// Per row: (tile 1, tile 2, weight of tile 2 in 1/2048) of the interpolation.
+    rows: Vec<(usize, usize, i32)>,
 }
 
 /// OpenCV's BORDER_REFLECT_101 index into `0..n`.
@@ -85,6 +103,65 @@ fn reflect101(i: isize, n: usize) -> usize {
     j as usize
 }
 
+/// OpenCV's tile coordinates in f32; the weights then in 1/2048, so that the blend is
+/// integer: it differs from OpenCV's float blend by less than 0.12 of a level before
+/// rounding, hence by at most one level after it (tests/opencv.rs counts how often).
+/// `(tile 1, tile 2, weight of tile 2)` of pixel coordinate `f` (in tiles, minus a half).
+fn tile_of(f: f32, n: usize) -> (usize, usize, u32) {
+    let f1 = f.floor();
+    let a = f - f1;
+    let t1 = f1 as isize;
+    (
+        (t1.max(0) as usize).min(n - 1),
+        ((t1 + 1).max(0) as usize).min(n - 1),
+        (a * ONE as f32).round() as u32,
+    )
+}
+
+/// The padded size `(width, height)` of an image of `w x h` in `tx x ty` tiles. OpenCV pads
+/// only when a side is not a whole number of tiles, and then pads both sides by
+/// `tiles - size % tiles`: a side already divisible grows by a whole tile.
+fn padded(w: usize, h: usize, tx: usize, ty: usize) -> (usize, usize) {
+    if w % tx == 0 && h % ty == 0 {
+        (w, h)
+    } else {
+        (w + tx - w % tx, h + ty - h % ty)
+    }
+}
+
+impl Layout {
+    /// The layout of an image of `w x h` (both > 0) in `tx x ty` tiles.
+    fn new(w: usize, h: usize, tx: usize, ty: usize) -> Self {
+        let (ew, eh) = padded(w, h, tx, ty);
+        let (tw, th) = (ew / tx, eh / ty);
+        let (inv_tw, inv_th) = (1.0f32 / tw as f32, 1.0f32 / th as f32);
+        let mut segments: Vec<(usize, usize, usize, usize)> = Vec::new();
+        let mut column_weights = Vec::with_capacity(w);
+        for x in 0..w {
+            let (t1, t2, a) = tile_of(x as f32 * inv_tw - 0.5, tx);
+            column_weights.push(a as i32);
+            match segments.last_mut() {
+                Some(s) if (s.2, s.3) == (t1, t2) => s.1 = x + 1,
+                _ => segments.push((x, x + 1, t1, t2)),
+            }
+        }
+        let rows = (0..h)
+            .map(|y| {
+                let (t1, t2, a) = tile_of(y as f32 * inv_th - 0.5, ty);
+                (t1, t2, a as i32)
+            })
+            .collect();
+        Self {
+            sized_for: (w, h),
+            source_rows: (0..eh).map(|y| reflect101(y as isize, h)).collect(),
+            pad_columns: (w..ew).map(|x| reflect101(x as isize, w)).collect(),
+            segments,
+            column_weights,
+            rows,
+        }
+    }
+}
+
 impl Clahe {
     /// CLAHE with `config` (tiles at least 1 each).
     #[must_use]
@@ -97,13 +174,21 @@ impl Clahe {
         Self {
             config,
             luts: vec![[0; 256]; config.tiles_x * config.tiles_y],
-            columns: Vec::new(),
-            rows: Vec::new(),
-            sized_for: (0, 0),
+            layout: Layout::default(),
+            pairs: Vec::new(),
         }
     }
 
     /// Equalises `src` into `dst` (resized to match).
+    ///
+    /// The same bytes as the straightforward procedure (`apply_reference` in the tests, the
+    /// code before this one), with less work a pixel: the reflected rows and columns of the
+    /// padding and the runs of columns between the same two tiles are computed once per image
+    /// size; the blend runs per row over those runs, and the upper and lower tiles' tables
+    /// are interleaved once per band of rows into one `u64` a level, so that a pixel blends
+    /// both tile rows across in one pair of 64-bit products (the same integers as four 32-bit
+    /// ones: neither half carries into the other). The blend's inner loop went from about 31
+    /// to 20 instructions a pixel.
     pub fn apply(&mut self, src: &Gray, dst: &mut Gray) {
         let (w, h) = (src.width, src.height);
         dst.resize(w, h);
@@ -111,6 +196,161 @@ impl Clahe {
             return;
         }
         let (tx, ty) = (self.config.tiles_x, self.config.tiles_y);
+        if self.layout.sized_for != (w, h) {
+            self.layout = Layout::new(w, h, tx, ty);
+        }
+        self.tables(src);
+        let layout = &self.layout;
+        self.pairs.resize(tx, [0; 256]);
+        let mut band = None;
+        for (y, &(ty1, ty2, ya)) in layout.rows.iter().enumerate() {
+            if band != Some((ty1, ty2)) {
+                // Rows come in bands between the same two tile rows: each tile's two tables
+                // side by side, once a band.
+                band = Some((ty1, ty2));
+                let (upper, lower) = (&self.luts[ty1 * tx..][..tx], &self.luts[ty2 * tx..][..tx]);
+                for ((pair, u), l) in self.pairs.iter_mut().zip(upper).zip(lower) {
+                    for ((p, &u), &l) in pair.iter_mut().zip(u).zip(l) {
+                        *p = u64::from(u) | u64::from(l) << 32;
+                    }
+                }
+            }
+            let row = &src.data[y * w..(y + 1) * w];
+            let out = &mut dst.data[y * w..(y + 1) * w];
+            let (ya, other_ya) = (ya as u32, ONE - ya as u32);
+            for &(start, end, tx1, tx2) in &layout.segments {
+                let (left, right) = (&self.pairs[tx1.min(tx - 1)], &self.pairs[tx2.min(tx - 1)]);
+                let pixels = row[start..end]
+                    .iter()
+                    .zip(&mut out[start..end])
+                    .zip(&layout.column_weights[start..end]);
+                for ((&v, o), &xa) in pixels {
+                    let v = usize::from(v);
+                    // Both tile rows blended across at once: the upper's in the low 32 bits,
+                    // the lower's in the high (each at most 255 x 2048 < 2^19: no carry).
+                    let xa = xa as u64;
+                    let both = left[v] * (u64::from(ONE) - xa) + right[v] * xa;
+                    let (top, bottom) = (both as u32, (both >> 32) as u32);
+                    // At most 255 x 2^22 < 2^30.
+                    *o = ((top * other_ya + bottom * ya + HALF) >> (2 * SHIFT)) as u8;
+                }
+            }
+        }
+    }
+
+    /// The tiles' tables of `src` (whose layout is made): per tile a histogram of its pixels
+    /// (the padding reflected), clipped, the excess spread, cumulated and scaled.
+    fn tables(&mut self, src: &Gray) {
+        let (w, h) = (src.width, src.height);
+        let (tx, ty) = (self.config.tiles_x, self.config.tiles_y);
+        let (ew, eh) = padded(w, h, tx, ty);
+        let (tw, th) = (ew / tx, eh / ty);
+        let area = tw * th;
+        let clip = if self.config.clip_limit > 0.0 {
+            ((self.config.clip_limit * area as f64 / 256.0) as usize).max(1)
+        } else {
+            0
+        };
+        let lut_scale = 255.0f32 / area as f32;
+        let layout = &self.layout;
+        for j in 0..ty {
+            for i in 0..tx {
+                // Tiles hold a few hundred pixels: one histogram, and every pass over its 256
+                // bins free of branches, so that they vectorise.
+                // Two histograms, for even and odd pixels, summed after: equal neighbours (a
+                // smooth view has many) then do not wait on each other's increment.
+                let (mut hist, mut odd) = ([0u32; 256], [0u32; 256]);
+                let (x0, x1) = (i * tw, (i + 1) * tw);
+                let inside = x1.min(w);
+                let pad: &[usize] = if x1 > w {
+                    &layout.pad_columns[x0.max(w) - w..x1 - w]
+                } else {
+                    &[]
+                };
+                for &sy in &layout.source_rows[j * th..(j + 1) * th] {
+                    let row = &src.data[sy * w..(sy + 1) * w];
+                    let pixels = &row[x0.min(inside)..inside];
+                    let mut pairs = pixels.chunks_exact(2);
+                    for p in &mut pairs {
+                        hist[usize::from(p[0])] += 1;
+                        odd[usize::from(p[1])] += 1;
+                    }
+                    for &v in pairs.remainder() {
+                        hist[usize::from(v)] += 1;
+                    }
+                    // Columns of the padding, reflected.
+                    for &x in pad {
+                        hist[usize::from(row[x])] += 1;
+                    }
+                }
+                for (a, b) in hist.iter_mut().zip(odd) {
+                    *a += b;
+                }
+                if clip > 0 {
+                    let clip = clip as u32;
+                    let clipped: u32 = hist.iter().map(|&v| v.saturating_sub(clip)).sum();
+                    let batch = clipped / 256;
+                    let mut residual = (clipped - batch * 256) as usize;
+                    for v in &mut hist {
+                        *v = (*v).min(clip) + batch;
+                    }
+                    if let Some(step) = 256usize.checked_div(residual) {
+                        let step = step.max(1);
+                        let mut k = 0;
+                        while k < 256 && residual > 0 {
+                            hist[k] += 1;
+                            k += step;
+                            residual -= 1;
+                        }
+                    }
+                }
+                // The running sum first (serial), then its scaling (vectorised).
+                let mut sum = 0u32;
+                for v in &mut hist {
+                    sum += *v;
+                    *v = sum;
+                }
+                let lut = &mut self.luts[j * tx + i];
+                for (&c, out) in hist.iter().zip(lut.iter_mut()) {
+                    *out = rounded_level(c as f32 * lut_scale);
+                }
+            }
+        }
+    }
+}
+
+/// Bits of the interpolation weights.
+const SHIFT: u32 = 11;
+/// Weight 1 in fixed point.
+const ONE: u32 = 1 << SHIFT;
+/// One half of the blend's unit, for rounding.
+const HALF: u32 = 1 << (2 * SHIFT - 1);
+
+/// `x` (a table entry before rounding) as a grey level: rounded half to even (OpenCV's
+/// `cvRound` in the default rounding mode) and clamped to 0..=255. Adding 2^23 leaves the
+/// rounded integer in the mantissa, read from the bits: integer steps that vectorise, where
+/// `f32::round_ties_even` is a library call on CPUs without SSE4.1 and a float-to-u8 cast a
+/// scalar conversion per entry.
+#[inline]
+fn rounded_level(x: f32) -> u8 {
+    const TWO_23: f32 = 8_388_608.0;
+    ((x.max(0.0) + TWO_23).to_bits() & 0x007F_FFFF).min(255) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The straightforward CLAHE (the code before [`Clahe::apply`]'s per-size layout and
+    /// per-run blend), kept for the tests that compare the two byte for byte.
+    fn apply_reference(config: ClaheConfig, src: &Gray, dst: &mut Gray) {
+        let mut luts = vec![[0u8; 256]; config.tiles_x * config.tiles_y];
+        let (w, h) = (src.width, src.height);
+        dst.resize(w, h);
+        if w == 0 || h == 0 {
+            return;
+        }
+        let (tx, ty) = (config.tiles_x, config.tiles_y);
         // OpenCV pads only when a side is not a whole number of tiles, and then pads both sides
         // by `tiles - size % tiles`: a side already divisible grows by a whole tile.
         let (ew, eh) = if w % tx == 0 && h % ty == 0 {
@@ -120,8 +360,8 @@ impl Clahe {
         };
         let (tw, th) = (ew / tx, eh / ty);
         let area = tw * th;
-        let clip = if self.config.clip_limit > 0.0 {
-            ((self.config.clip_limit * area as f64 / 256.0) as usize).max(1)
+        let clip = if config.clip_limit > 0.0 {
+            ((config.clip_limit * area as f64 / 256.0) as usize).max(1)
         } else {
             0
         };
@@ -179,7 +419,7 @@ impl Clahe {
                     sum += *v;
                     *v = sum;
                 }
-                let lut = &mut self.luts[j * tx + i];
+                let lut = &mut luts[j * tx + i];
                 for (&c, out) in hist.iter().zip(lut.iter_mut()) {
                     *out = rounded_level(c as f32 * lut_scale);
                 }
@@ -199,21 +439,13 @@ impl Clahe {
                 (a * ONE as f32).round() as u32,
             )
         };
-        if self.sized_for != (w, h) {
-            // Once per image size (floor and round are library calls here).
-            self.columns.clear();
-            self.columns
-                .extend((0..w).map(|x| tile(x as f32 * inv_tw - 0.5, tx)));
-            self.rows.clear();
-            self.rows
-                .extend((0..h).map(|y| tile(y as f32 * inv_th - 0.5, ty)));
-            self.sized_for = (w, h);
-        }
-        for (y, &(ty1, ty2, ya)) in self.rows.iter().enumerate() {
-            let (upper, lower) = (&self.luts[ty1 * tx..][..tx], &self.luts[ty2 * tx..][..tx]);
+        let columns: Vec<_> = (0..w).map(|x| tile(x as f32 * inv_tw - 0.5, tx)).collect();
+        let rows: Vec<_> = (0..h).map(|y| tile(y as f32 * inv_th - 0.5, ty)).collect();
+        for (y, &(ty1, ty2, ya)) in rows.iter().enumerate() {
+            let (upper, lower) = (&luts[ty1 * tx..][..tx], &luts[ty2 * tx..][..tx]);
             let row = &src.data[y * w..(y + 1) * w];
             let out = &mut dst.data[y * w..(y + 1) * w];
-            for ((&v, o), &(tx1, tx2, xa)) in row.iter().zip(out.iter_mut()).zip(&self.columns) {
+            for ((&v, o), &(tx1, tx2, xa)) in row.iter().zip(out.iter_mut()).zip(&columns) {
                 let v = usize::from(v);
                 let l = |lut: &[u8; 256]| u32::from(lut[v]);
                 // `min` tells the compiler the index is in the row: no bounds check a pixel.
@@ -225,29 +457,129 @@ impl Clahe {
             }
         }
     }
-}
 
-/// Bits of the interpolation weights.
-const SHIFT: u32 = 11;
-/// Weight 1 in fixed point.
-const ONE: u32 = 1 << SHIFT;
-/// One half of the blend's unit, for rounding.
-const HALF: u32 = 1 << (2 * SHIFT - 1);
+    /// A grey image of `w x h` from a xorshift stream: every level, no two neighbours alike.
+    fn noise(w: usize, h: usize, seed: u32) -> Gray {
+        let mut state = seed | 1;
+        let data = (0..w * h)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                (state >> 24) as u8
+            })
+            .collect();
+        Gray {
+            width: w,
+            height: h,
+            data,
+        }
+    }
 
-/// `x` (a table entry before rounding) as a grey level: rounded half to even (OpenCV's
-/// `cvRound` in the default rounding mode) and clamped to 0..=255. Adding 2^23 leaves the
-/// rounded integer in the mantissa, read from the bits: integer steps that vectorise, where
-/// `f32::round_ties_even` is a library call on CPUs without SSE4.1 and a float-to-u8 cast a
-/// scalar conversion per entry.
-#[inline]
-fn rounded_level(x: f32) -> u8 {
-    const TWO_23: f32 = 8_388_608.0;
-    ((x.max(0.0) + TWO_23).to_bits() & 0x007F_FFFF).min(255) as u8
-}
+    /// One [`Clahe`] (its tables and layout reused, as in the pipeline) against the reference
+    /// on every image in turn, byte for byte.
+    fn assert_as_reference(config: ClaheConfig, images: &[Gray]) {
+        let mut fast = Clahe::new(config);
+        for img in images {
+            let (mut a, mut b) = (Gray::default(), Gray::default());
+            fast.apply(img, &mut a);
+            apply_reference(fast.config, img, &mut b);
+            assert_eq!((a.width, a.height), (img.width, img.height));
+            let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
+            assert_eq!(
+                (differ, a.data.len()),
+                (0, b.data.len()),
+                "{}x{} with {config:?}",
+                img.width,
+                img.height
+            );
+        }
+    }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+    /// Odd sizes (smaller than the tiles, one row or column, not a whole number of tiles,
+    /// empty), flat and noisy images, every clip regime and tile count from 1 to the most:
+    /// the fast path gives the reference's bytes, also when one size follows another.
+    #[test]
+    fn the_fast_path_gives_the_reference_bytes_on_synthetic_images() {
+        let sizes = [
+            (100, 200),
+            (97, 61),
+            (320, 240),
+            (1, 1),
+            (1, 9),
+            (9, 1),
+            (5, 3),
+            (64, 64),
+            (0, 0),
+            (0, 7),
+            (7, 0),
+            (130, 70),
+            (100, 200),
+        ];
+        let mut images: Vec<Gray> = sizes
+            .iter()
+            .enumerate()
+            .map(|(k, &(w, h))| noise(w, h, 7919 * k as u32 + 1))
+            .collect();
+        // Flat, and a narrow band of levels (clipping spreads much excess).
+        images.push(Gray::new(64, 48));
+        images.push(Gray {
+            width: 80,
+            height: 60,
+            data: (0..4800).map(|k| 100 + (k % 3) as u8).collect(),
+        });
+        for (clip_limit, tiles_x, tiles_y) in [
+            (2.0, 8, 8),
+            (0.0, 8, 8),
+            (40.0, 8, 8),
+            (256.0, 3, 5),
+            (4.0, 4, 6),
+            (2.0, 1, 1),
+            (2.0, MAX_TILES, MAX_TILES),
+            (1.5, 7, 2),
+        ] {
+            let config = ClaheConfig {
+                clip_limit,
+                tiles_x,
+                tiles_y,
+            };
+            assert_as_reference(config, &images);
+        }
+    }
+
+    /// Real photographs of the repository's test data (CULane, TuSimple, Udacity frames), each
+    /// colour channel in turn as a grey image at full size: the fast path gives the
+    /// reference's bytes.
+    #[test]
+    fn the_fast_path_gives_the_reference_bytes_on_real_frames() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/lanes/");
+        let mut images = Vec::new();
+        for file in [
+            "culane-seq/00000.jpg",
+            "culane-seq/01230.jpg",
+            "udacity/test_images/straight_lines1.jpg",
+            "tusimple/clips/0313-1/8260/20.jpg",
+        ] {
+            let rgb = crate::image::Rgb::load(std::path::Path::new(&format!("{dir}{file}")))
+                .expect("test frame");
+            for ch in 0..3 {
+                images.push(Gray {
+                    width: rgb.width,
+                    height: rgb.height,
+                    data: rgb.data.iter().skip(ch).step_by(3).copied().collect(),
+                });
+            }
+        }
+        assert_as_reference(ClaheConfig::default(), &images);
+        assert_as_reference(
+            ClaheConfig {
+                clip_limit: 40.0,
+                tiles_x: 5,
+                tiles_y: 3,
+            },
+            &images,
+        );
+    }
 
     #[test]
     fn levels_are_rounded_half_to_even_like_opencv_and_clamped() {

@@ -185,7 +185,8 @@ enum Table {
         /// Per view pixel, the end of its entries (the start is the previous pixel's end); an
         /// invalid pixel has none.
         ends: Vec<u32>,
-        /// Source pixel index and summed weight.
+        /// Source pixel's first byte (3 x its index: one product an entry fewer in the warp)
+        /// and summed weight.
         entries: Vec<(u32, u32)>,
     },
 }
@@ -228,6 +229,10 @@ fn merge(index: &[u32], weight: &[(u16, u16)], taps: usize, source_width: usize)
             }
         }
         ends.push(entries.len() as u32);
+    }
+    // Byte offsets: at most 3 x 4096 x 4096 < 2^32.
+    for e in &mut entries {
+        e.0 *= 3;
     }
     Some(Table::Merged { ends, entries })
 }
@@ -407,33 +412,14 @@ impl BirdsEye {
             Table::Taps { index, weight } => (index, weight),
         };
         let stride = src.width * 3;
-        // One bilinear sample, all three channels, in 1/65536: the two-step blend expanded,
-        // the same integers with four products a pixel.
-        let sample = |i: u32, (wx, wy): (u16, u16)| -> [u32; 3] {
-            let base = 3 * i as usize;
-            let (wx, wy) = (u32::from(wx), u32::from(wy));
-            let w = [
-                (256 - wx) * (256 - wy),
-                wx * (256 - wy),
-                (256 - wx) * wy,
-                wx * wy,
-            ];
-            let (top, bottom) = (&src.data[base..base + 6], &src.data[base + stride..][..6]);
-            let channel = |ch: usize| {
-                u32::from(top[ch]) * w[0]
-                    + u32::from(top[ch + 3]) * w[1]
-                    + u32::from(bottom[ch]) * w[2]
-                    + u32::from(bottom[ch + 3]) * w[3]
-            };
-            [channel(0), channel(1), channel(2)]
-        };
+        let data = &src.data[..];
         if taps == 1 {
             for (out, (&i, &w)) in dst.data.chunks_exact_mut(3).zip(index.iter().zip(weight)) {
                 if i == INVALID {
                     out.fill(0);
                     continue;
                 }
-                for (o, v) in out.iter_mut().zip(sample(i, w)) {
+                for (o, v) in out.iter_mut().zip(bilinear(data, stride, i, w)) {
                     *o = ((v + (1 << 15)) >> 16) as u8;
                 }
             }
@@ -449,7 +435,10 @@ impl BirdsEye {
             }
             let mut sum = [0u32; 3];
             for t in taps {
-                for (acc, v) in sum.iter_mut().zip(sample(index[t], weight[t])) {
+                for (acc, v) in sum
+                    .iter_mut()
+                    .zip(bilinear(data, stride, index[t], weight[t]))
+                {
                     *acc += v;
                 }
             }
@@ -459,6 +448,33 @@ impl BirdsEye {
         }
         Ok(())
     }
+}
+
+/// One bilinear sample at source pixel `i` (its top-left) with weights `(wx, wy)` in 1/256,
+/// all three channels, in 1/65536: the two-step blend expanded, the same integers with four
+/// products a channel. Always inlined: as a closure it was a call a sample, a third of the
+/// one-sample warp's instructions.
+#[inline(always)]
+fn bilinear(data: &[u8], stride: usize, i: u32, (wx, wy): (u16, u16)) -> [u32; 3] {
+    let base = 3 * i as usize;
+    let (wx, wy) = (u32::from(wx), u32::from(wy));
+    let w = [
+        (256 - wx) * (256 - wy),
+        wx * (256 - wy),
+        (256 - wx) * wy,
+        wx * wy,
+    ];
+    let (top, bottom) = (
+        &data[base..base + 6],
+        &data[base + stride..base + stride + 6],
+    );
+    let channel = |ch: usize| {
+        u32::from(top[ch]) * w[0]
+            + u32::from(top[ch + 3]) * w[1]
+            + u32::from(bottom[ch]) * w[2]
+            + u32::from(bottom[ch + 3]) * w[3]
+    };
+    [channel(0), channel(1), channel(2)]
 }
 
 /// The warp through a [`Table::Merged`]: per view pixel, its source pixels' weighted sum per
@@ -477,7 +493,8 @@ fn merged(
         let end = end as usize;
         let (mut r, mut g, mut b) = (0u32, 0u32, 0u32);
         for &(i, w) in &entries[start..end] {
-            let p = &data[3 * i as usize..][..3];
+            let i = i as usize;
+            let p = &data[i..i + 3];
             r += u32::from(p[0]) * w;
             g += u32::from(p[1]) * w;
             b += u32::from(p[2]) * w;
@@ -510,6 +527,121 @@ mod tests {
             *v = (state >> 24) as u8;
         }
         img
+    }
+
+    /// The warp of a [`Table::Taps`] as it was written first (a closure a sample), kept as the
+    /// reference of the inlined one.
+    fn warp_reference(view: &BirdsEye, src: &Rgb, dst: &mut Rgb) {
+        let Table::Taps { index, weight } = &view.table else {
+            panic!("a sample table");
+        };
+        dst.resize(view.width, view.height);
+        let taps = view.taps;
+        let stride = src.width * 3;
+        // One bilinear sample, all three channels, in 1/65536: the two-step blend expanded,
+        // the same integers with four products a pixel.
+        let sample = |i: u32, (wx, wy): (u16, u16)| -> [u32; 3] {
+            let base = 3 * i as usize;
+            let (wx, wy) = (u32::from(wx), u32::from(wy));
+            let w = [
+                (256 - wx) * (256 - wy),
+                wx * (256 - wy),
+                (256 - wx) * wy,
+                wx * wy,
+            ];
+            let (top, bottom) = (&src.data[base..base + 6], &src.data[base + stride..][..6]);
+            let channel = |ch: usize| {
+                u32::from(top[ch]) * w[0]
+                    + u32::from(top[ch + 3]) * w[1]
+                    + u32::from(bottom[ch]) * w[2]
+                    + u32::from(bottom[ch + 3]) * w[3]
+            };
+            [channel(0), channel(1), channel(2)]
+        };
+        if taps == 1 {
+            for (out, (&i, &w)) in dst.data.chunks_exact_mut(3).zip(index.iter().zip(weight)) {
+                if i == INVALID {
+                    out.fill(0);
+                    continue;
+                }
+                for (o, v) in out.iter_mut().zip(sample(i, w)) {
+                    *o = ((v + (1 << 15)) >> 16) as u8;
+                }
+            }
+            return;
+        }
+        // The pixel's samples summed, rounded once (at most 64 x 255 x 2^16 < 2^32).
+        let d = (taps as u32) << 16;
+        for (k, out) in dst.data.chunks_exact_mut(3).enumerate() {
+            let taps = k * taps..(k + 1) * taps;
+            if index[taps.start] == INVALID {
+                out.fill(0);
+                continue;
+            }
+            let mut sum = [0u32; 3];
+            for t in taps {
+                for (acc, v) in sum.iter_mut().zip(sample(index[t], weight[t])) {
+                    *acc += v;
+                }
+            }
+            for (o, acc) in out.iter_mut().zip(sum) {
+                *o = ((acc + d / 2) / d) as u8;
+            }
+        }
+    }
+
+    /// The warp as first written and the fast one give the same bytes: one sample and 2-3
+    /// samples a pixel (the sample tables), on noise and on real frames of the CULane,
+    /// TuSimple and Udacity cameras, views partly outside the image included.
+    #[test]
+    fn the_sample_warp_gives_the_reference_bytes() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/lanes/");
+        let cases = [
+            (
+                "culane.ron",
+                "culane-seq/00000.jpg",
+                (-4.0, 4.0, 11.0, 60.0, 0.1),
+            ),
+            (
+                "culane.ron",
+                "culane-seq/01230.jpg",
+                (-9.0, 9.0, 8.0, 30.0, 0.13),
+            ),
+            (
+                "tusimple.ron",
+                "tusimple/clips/0313-1/8260/20.jpg",
+                (-6.0, 6.0, 8.0, 40.0, 0.1),
+            ),
+            ("park.ron", "", (-2.5, 2.5, 2.0, 12.0, 0.05)),
+            ("park.ron", "", (-7.0, 3.3, 1.0, 9.0, 0.07)),
+        ];
+        for (file, frame, (left_m, right_m, near_m, far_m, m_per_px)) in cases {
+            let cam = camera(file);
+            let (w, h) = cam.size();
+            let img = if frame.is_empty() {
+                noise(w as usize, h as usize)
+            } else {
+                Rgb::load(std::path::Path::new(&format!("{dir}{frame}"))).expect("frame")
+            };
+            for samples in [1, 3] {
+                let cfg = BirdsEyeConfig {
+                    left_m,
+                    right_m,
+                    near_m,
+                    far_m,
+                    m_per_px,
+                    samples,
+                };
+                let view = BirdsEye::build(&cam, cfg, false).expect("view");
+                let (mut a, mut b) = (Rgb::default(), Rgb::default());
+                view.warp(&img, &mut a).expect("warp");
+                warp_reference(&view, &img, &mut b);
+                assert_eq!((a.width, a.height), (b.width, b.height));
+                let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
+                assert_eq!(differ, 0, "{file} {frame} at {samples} samples");
+                assert!(a.data.iter().any(|&v| v > 0), "{file} {frame}");
+            }
+        }
     }
 
     /// The merged table gives the very bytes of the samples one by one: the CULane camera

@@ -902,16 +902,31 @@ pub(crate) fn coverage(
     let mut n = 0;
     for r in (0..h).step_by(COVERAGE_ROW_STEP) {
         let y = vc.far_m - (r as f64 + 0.5) * m;
-        let c = ((x_at(y) - vc.left_m) / m - 0.5).round();
-        if !c.is_finite() {
+        let Some(c) = rounded_column((x_at(y) - vc.left_m) / m - 0.5) else {
             continue;
-        }
-        let c = c as isize;
+        };
         let hit = ((c - strip).max(0)..=(c + strip).min(w as isize - 1))
             .any(|cc| votes.data[r * w + cc as usize] >= min_vote);
         n += usize::from(hit);
     }
     n
+}
+
+/// `v.round() as isize` (half away from zero, saturating), or `None` where `v` is not finite:
+/// the same integer without `f64::round`, a library call on CPUs without SSE4.1 and a sixth
+/// of [`coverage`]'s time (the start-up scores thousands of candidate lines a frame). Below
+/// 2^52 the truncation and the fraction it leaves are exact; above, `v` is an integer.
+#[inline]
+fn rounded_column(v: f64) -> Option<isize> {
+    if !v.is_finite() {
+        return None;
+    }
+    if v.abs() >= 4_503_599_627_370_496.0 {
+        return Some(v as isize);
+    }
+    let t = v as i64;
+    let frac = v - t as f64;
+    Some((t + i64::from(frac >= 0.5) - i64::from(frac <= -0.5)) as isize)
 }
 
 /// Standard deviation of the start-up's prior on a line's place around its start position,
@@ -1402,6 +1417,44 @@ impl LineTracker {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`rounded_column`] is `round() as isize` on halves, their neighbours one ulp away,
+    /// huge and tiny values, signed zeros, and a sweep; `None` exactly where not finite.
+    #[test]
+    fn rounded_column_is_round_then_cast() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            9.3e18,
+            -9.3e18,
+            1e300,
+            -1e300,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            f64::MIN,
+        ];
+        for k in -2000..2000 {
+            let x = f64::from(k) * 0.25;
+            values.extend([x, x.next_up(), x.next_down(), x * 1e-3 + 0.1]);
+        }
+        for v in values {
+            assert_eq!(rounded_column(v), Some(v.round() as isize), "{v:e}");
+        }
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(rounded_column(v), None);
+        }
+    }
 
     /// A 40x20 channel of grey `ground` with a 3-pixel stripe of `paint` at columns 18..21,
     /// and an all-valid mask except the first `invalid` columns.

@@ -4,6 +4,8 @@
 //! - HSV V: max(R, G, B), as `COLOR_BGR2HSV`;
 //! - HLS L: (max + min) / 2, as `COLOR_BGR2HLS` (white paint is high).
 
+use rayon::prelude::*;
+
 use crate::image::{Gray, Rgb};
 
 /// sRGB to linear light for each 8-bit value.
@@ -47,35 +49,84 @@ pub fn channels(
     hls_l: &mut Gray,
     table: &ChannelTables,
 ) {
+    channels_on(src, [lab_b_out, hsv_v, hls_l], table, false);
+}
+
+/// [`channels`] in blocks of pixels on rayon's pool: each pixel alone, so the bytes are
+/// [`channels`]' whatever the threads. Called from outside a rayon pool, each call hands the
+/// pool a job, and rayon's job queue allocates a block every 63 jobs.
+pub fn channels_parallel(
+    src: &Rgb,
+    lab_b_out: &mut Gray,
+    hsv_v: &mut Gray,
+    hls_l: &mut Gray,
+    table: &ChannelTables,
+) {
+    channels_on(src, [lab_b_out, hsv_v, hls_l], table, true);
+}
+
+/// [`channels`], in parallel blocks or not.
+fn channels_on(src: &Rgb, out: [&mut Gray; 3], table: &ChannelTables, parallel: bool) {
+    let [lab_b_out, hsv_v, hls_l] = out;
     for g in [&mut *lab_b_out, &mut *hsv_v, &mut *hls_l] {
         g.resize(src.width, src.height);
     }
+    let outs = [
+        &mut lab_b_out.data[..],
+        &mut hsv_v.data[..],
+        &mut hls_l.data[..],
+    ];
     if table.exact {
-        convert(src, lab_b_out, hsv_v, hls_l, |r, g, b| {
+        convert(&src.data, outs, parallel, |r, g, b| {
             lab_b(r, g, b, &table.linear)
         });
     } else {
-        convert(src, lab_b_out, hsv_v, hls_l, |r, g, b| {
+        convert(&src.data, outs, parallel, |r, g, b| {
             table.lab_b
                 [(usize::from(r) >> 2) << 12 | (usize::from(g) >> 2) << 6 | usize::from(b) >> 2]
         });
     }
 }
 
-/// The per-pixel loop of [`channels`], one copy per way of computing LAB B.
+/// The per-pixel loop of [`channels`], one copy per way of computing LAB B, in blocks of
+/// pixels (on rayon's pool when `parallel`).
 fn convert(
-    src: &Rgb,
-    lab_b_out: &mut Gray,
-    hsv_v: &mut Gray,
-    hls_l: &mut Gray,
-    lab: impl Fn(u8, u8, u8) -> u8,
+    src: &[u8],
+    [lab_b_out, hsv_v, hls_l]: [&mut [u8]; 3],
+    parallel: bool,
+    lab: impl Fn(u8, u8, u8) -> u8 + Sync,
+) {
+    const BLOCK_PX: usize = 4096;
+    let block = |(((src, b), v), l)| convert_block(src, b, v, l, &lab);
+    if parallel {
+        src.par_chunks(3 * BLOCK_PX)
+            .zip(lab_b_out.par_chunks_mut(BLOCK_PX))
+            .zip(hsv_v.par_chunks_mut(BLOCK_PX))
+            .zip(hls_l.par_chunks_mut(BLOCK_PX))
+            .for_each(block);
+    } else {
+        src.chunks(3 * BLOCK_PX)
+            .zip(lab_b_out.chunks_mut(BLOCK_PX))
+            .zip(hsv_v.chunks_mut(BLOCK_PX))
+            .zip(hls_l.chunks_mut(BLOCK_PX))
+            .for_each(block);
+    }
+}
+
+/// [`convert`] of one block.
+#[inline]
+fn convert_block(
+    src: &[u8],
+    lab_b_out: &mut [u8],
+    hsv_v: &mut [u8],
+    hls_l: &mut [u8],
+    lab: &impl Fn(u8, u8, u8) -> u8,
 ) {
     let outs = lab_b_out
-        .data
         .iter_mut()
-        .zip(hsv_v.data.iter_mut())
-        .zip(hls_l.data.iter_mut());
-    for (px, ((ob, ov), ol)) in src.data.chunks_exact(3).zip(outs) {
+        .zip(hsv_v.iter_mut())
+        .zip(hls_l.iter_mut());
+    for (px, ((ob, ov), ol)) in src.chunks_exact(3).zip(outs) {
         let (r, g, b) = (px[0], px[1], px[2]);
         let max = r.max(g).max(b);
         let min = r.min(g).min(b);
@@ -152,6 +203,74 @@ mod tests {
         // (247 + 0) / 2 = 123.5 -> 124 (half to even); (31 + 10) / 2 = 20.5 -> 20.
         assert_eq!(l.data, [255, 124, 20, 0]);
         assert_eq!(b.data[0], 128);
+    }
+
+    /// The channels pixel by pixel from their definitions: LAB B from [`lab_b`] (or the
+    /// 6-bit table's entry), V the maximum, L (max + min) / 2 in floating point rounded half
+    /// to even, as OpenCV does.
+    fn channels_reference(src: &Rgb, table: &ChannelTables) -> [Vec<u8>; 3] {
+        let mut out: [Vec<u8>; 3] = Default::default();
+        for px in src.data.chunks_exact(3) {
+            let (r, g, b) = (px[0], px[1], px[2]);
+            let lab = if table.exact {
+                lab_b(r, g, b, &table.linear)
+            } else {
+                let k =
+                    (usize::from(r) >> 2) << 12 | (usize::from(g) >> 2) << 6 | usize::from(b) >> 2;
+                table.lab_b[k]
+            };
+            let (max, min) = (r.max(g).max(b), r.min(g).min(b));
+            let l = ((f64::from(max) + f64::from(min)) / 2.0).round_ties_even() as u8;
+            out[0].push(lab);
+            out[1].push(max);
+            out[2].push(l);
+        }
+        out
+    }
+
+    /// The blocks, serial and parallel, give the reference's bytes: real frames (CULane, Udacity) and
+    /// noise of odd sizes around the block size, one pixel, and none.
+    #[test]
+    fn channels_give_the_reference_bytes() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/lanes/");
+        let mut images: Vec<Rgb> = ["culane-seq/00000.jpg", "udacity/test_images/test1.jpg"]
+            .iter()
+            .map(|f| Rgb::load(std::path::Path::new(&format!("{dir}{f}"))).expect("frame"))
+            .collect();
+        let mut state = 0x9e37_79b9_u32;
+        for (w, h) in [(1, 1), (0, 0), (0, 3), (4097, 1), (63, 65), (100, 200)] {
+            let mut img = Rgb::new(w, h);
+            for v in &mut img.data {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                *v = (state >> 24) as u8;
+            }
+            images.push(img);
+        }
+        for exact in [false, true] {
+            let table = ChannelTables::new(exact);
+            for img in &images {
+                let (mut b, mut v, mut l) = (Gray::default(), Gray::default(), Gray::default());
+                let want = channels_reference(img, &table);
+                for parallel in [false, true] {
+                    if parallel {
+                        channels_parallel(img, &mut b, &mut v, &mut l, &table);
+                    } else {
+                        channels(img, &mut b, &mut v, &mut l, &table);
+                    }
+                    for (got, want) in [&b, &v, &l].into_iter().zip(&want) {
+                        assert_eq!((got.width, got.height), (img.width, img.height));
+                        assert!(
+                            got.data == *want,
+                            "{}x{} exact {exact}",
+                            img.width,
+                            img.height
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use rayon::prelude::*;
+
 use crate::camera::{finite, within, Camera, CameraError};
 use crate::image::{Gray, Rgb};
 use crate::span::{Problem, Seg};
@@ -377,6 +379,22 @@ impl BirdsEye {
     /// # Errors
     /// A frame of another size than the camera's.
     pub fn warp(&self, src: &Rgb, dst: &mut Rgb) -> Result<(), CameraError> {
+        self.warp_on(src, dst, false)
+    }
+
+    /// [`BirdsEye::warp`] in blocks of view pixels on rayon's pool (`RAYON_NUM_THREADS=1`
+    /// for one thread): each pixel is computed alone by the same code, so the bytes are
+    /// [`BirdsEye::warp`]'s whatever the threads. Called from outside a rayon pool, each call
+    /// hands the pool a job, and rayon's job queue allocates a block every 63 jobs.
+    ///
+    /// # Errors
+    /// A frame of another size than the camera's.
+    pub fn warp_parallel(&self, src: &Rgb, dst: &mut Rgb) -> Result<(), CameraError> {
+        self.warp_on(src, dst, true)
+    }
+
+    /// The warp, in parallel blocks or not.
+    fn warp_on(&self, src: &Rgb, dst: &mut Rgb, parallel: bool) -> Result<(), CameraError> {
         if src.width != self.source_width || src.height != self.source_height {
             return Err(CameraError::Invalid(format!(
                 "frame of {}x{} pixels, the camera gives {}x{}",
@@ -394,27 +412,51 @@ impl BirdsEye {
             )));
         }
         dst.resize(self.width, self.height);
+        let block =
+            |(k, out): (usize, &mut [u8])| self.warp_block(&src.data, k * WARP_BLOCK_PX, out);
+        if parallel {
+            dst.data
+                .par_chunks_mut(3 * WARP_BLOCK_PX)
+                .enumerate()
+                .for_each(block);
+        } else {
+            dst.data
+                .chunks_mut(3 * WARP_BLOCK_PX)
+                .enumerate()
+                .for_each(block);
+        }
+        Ok(())
+    }
+
+    /// The warp of the view pixels from `first` on, into `out` (three bytes a pixel), from a
+    /// frame `data` of the camera's size.
+    fn warp_block(&self, data: &[u8], first: usize, out: &mut [u8]) {
         let taps = self.taps;
+        let pixels = out.len() / 3;
         let (index, weight) = match &self.table {
             Table::Merged { ends, entries } => {
+                let start = first.checked_sub(1).map_or(0, |k| ends[k] as usize);
+                let ends = &ends[first..first + pixels];
                 // The samples' sum in 1/65536 each, rounded once (at most 64 x 255 x 2^16 <
                 // 2^32); a shift where the divisor is a power of two (1, 2, 4 or 8 samples a
                 // side), as a division a channel is most of a far pixel's time.
                 let d = (taps as u32) << 16;
                 if d.is_power_of_two() {
                     let shift = d.trailing_zeros();
-                    merged(src, ends, entries, dst, |v| (v + d / 2) >> shift);
+                    merged(data, start, ends, entries, out, |v| (v + d / 2) >> shift);
                 } else {
-                    merged(src, ends, entries, dst, |v| (v + d / 2) / d);
+                    merged(data, start, ends, entries, out, |v| (v + d / 2) / d);
                 }
-                return Ok(());
+                return;
             }
-            Table::Taps { index, weight } => (index, weight),
+            Table::Taps { index, weight } => (
+                &index[first * taps..(first + pixels) * taps],
+                &weight[first * taps..(first + pixels) * taps],
+            ),
         };
-        let stride = src.width * 3;
-        let data = &src.data[..];
+        let stride = self.source_width * 3;
         if taps == 1 {
-            for (out, (&i, &w)) in dst.data.chunks_exact_mut(3).zip(index.iter().zip(weight)) {
+            for (out, (&i, &w)) in out.chunks_exact_mut(3).zip(index.iter().zip(weight)) {
                 if i == INVALID {
                     out.fill(0);
                     continue;
@@ -423,11 +465,11 @@ impl BirdsEye {
                     *o = ((v + (1 << 15)) >> 16) as u8;
                 }
             }
-            return Ok(());
+            return;
         }
         // The pixel's samples summed, rounded once (at most 64 x 255 x 2^16 < 2^32).
         let d = (taps as u32) << 16;
-        for (k, out) in dst.data.chunks_exact_mut(3).enumerate() {
+        for (k, out) in out.chunks_exact_mut(3).enumerate() {
             let taps = k * taps..(k + 1) * taps;
             if index[taps.start] == INVALID {
                 out.fill(0);
@@ -446,9 +488,13 @@ impl BirdsEye {
                 *o = ((acc + d / 2) / d) as u8;
             }
         }
-        Ok(())
     }
 }
+
+/// View pixels a block of the warp takes, a parallel task in [`BirdsEye::warp_parallel`]: a few tens of microseconds of work, so that
+/// the pool's overhead (about a microsecond a task) stays small and the 320x240 frame's view
+/// (20 000 pixels) still splits into ten.
+const WARP_BLOCK_PX: usize = 2048;
 
 /// One bilinear sample at source pixel `i` (its top-left) with weights `(wx, wy)` in 1/256,
 /// all three channels, in 1/65536: the two-step blend expanded, the same integers with four
@@ -477,19 +523,19 @@ fn bilinear(data: &[u8], stride: usize, i: u32, (wx, wy): (u16, u16)) -> [u32; 3
     [channel(0), channel(1), channel(2)]
 }
 
-/// The warp through a [`Table::Merged`]: per view pixel, its source pixels' weighted sum per
-/// channel, rounded by `round` (an invalid pixel has no entries: 0).
+/// The warp through a [`Table::Merged`]: per view pixel of a block (`ends` its entries'
+/// ends, the first starting at `start`), its source pixels' weighted sum per channel, rounded
+/// by `round` (an invalid pixel has no entries: 0).
 #[inline]
 fn merged(
-    src: &Rgb,
+    data: &[u8],
+    mut start: usize,
     ends: &[u32],
     entries: &[(u32, u32)],
-    dst: &mut Rgb,
+    out: &mut [u8],
     round: impl Fn(u32) -> u32,
 ) {
-    let data = &src.data[..];
-    let mut start = 0;
-    for (out, &end) in dst.data.chunks_exact_mut(3).zip(ends) {
+    for (out, &end) in out.chunks_exact_mut(3).zip(ends) {
         let end = end as usize;
         let (mut r, mut g, mut b) = (0u32, 0u32, 0u32);
         for &(i, w) in &entries[start..end] {
@@ -636,6 +682,9 @@ mod tests {
                 let (mut a, mut b) = (Rgb::default(), Rgb::default());
                 view.warp(&img, &mut a).expect("warp");
                 warp_reference(&view, &img, &mut b);
+                let mut c = Rgb::default();
+                view.warp_parallel(&img, &mut c).expect("warp");
+                assert!(a == c, "{file} {frame}: parallel");
                 assert_eq!((a.width, a.height), (b.width, b.height));
                 let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
                 assert_eq!(differ, 0, "{file} {frame} at {samples} samples");
@@ -677,6 +726,9 @@ mod tests {
                 let (mut a, mut b) = (Rgb::default(), Rgb::default());
                 fast.warp(&img, &mut a).expect("warp");
                 slow.warp(&img, &mut b).expect("warp");
+                let mut c = Rgb::default();
+                fast.warp_parallel(&img, &mut c).expect("warp");
+                assert!(a == c, "{file} at {samples} samples: parallel");
                 assert_eq!((a.width, a.height), (b.width, b.height));
                 let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
                 assert_eq!(differ, 0, "{file} at {samples} samples");

@@ -4,12 +4,13 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::camera::within;
 use crate::camera::{Camera, CameraError};
 use crate::clahe::{Clahe, ClaheConfig};
-use crate::color::{channels, ChannelTables};
+use crate::color::{channels, channels_parallel, ChannelTables};
 use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
@@ -284,7 +285,8 @@ pub struct LanePipeline {
     config: PipelineConfig,
     view: BirdsEye,
     tables: ChannelTables,
-    clahe: Clahe,
+    /// One per channel: the three run in parallel.
+    clahe: [Clahe; 3],
     bird: Rgb,
     raw: [Gray; 3],
     eq: [Gray; 3],
@@ -299,6 +301,8 @@ pub struct LanePipeline {
     last: LaneMeasurement,
     /// The online calibration, when the settings ask for it.
     online: Option<OnlineCalibrator>,
+    /// Run the warp, the channels and CLAHE on rayon's pool ([`LanePipeline::set_parallel`]).
+    parallel: bool,
 }
 
 impl LanePipeline {
@@ -327,7 +331,7 @@ impl LanePipeline {
         Ok(Self {
             online,
             tables: ChannelTables::new(config.exact_lab),
-            clahe: Clahe::new(config.clahe),
+            clahe: std::array::from_fn(|_| Clahe::new(config.clahe)),
             bird: Rgb::default(),
             raw: Default::default(),
             eq: Default::default(),
@@ -359,7 +363,19 @@ impl LanePipeline {
             camera,
             config,
             view,
+            parallel: false,
         })
+    }
+
+    /// Runs the warp's and the channels' blocks and CLAHE's three channels on rayon's pool
+    /// (`RAYON_NUM_THREADS` threads, one per core by default) when `on`; off by default. The
+    /// bytes and measurements are the same either way and whatever the threads
+    /// (`tests/threads.rs`): each pixel, and each channel's CLAHE, is computed alone by the
+    /// same code. Called from outside a rayon pool, a frame hands the pool three jobs, and
+    /// rayon's job queue allocates a block every 63 jobs (one allocation in about 21 frames;
+    /// off, a frame after the first allocates nothing, `tests/no_alloc.rs`).
+    pub fn set_parallel(&mut self, on: bool) {
+        self.parallel = on;
     }
 
     /// The bird's-eye view after the last frame.
@@ -482,15 +498,36 @@ impl LanePipeline {
     pub fn process(&mut self, frame: &Rgb) -> Result<FrameResult, CameraError> {
         let mut times = StageTimes::default();
         let t = Instant::now();
-        self.view.warp(frame, &mut self.bird)?;
+        if self.parallel {
+            self.view.warp_parallel(frame, &mut self.bird)?;
+        } else {
+            self.view.warp(frame, &mut self.bird)?;
+        }
         times.warp_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let [b, v, l] = &mut self.raw;
-        channels(&self.bird, b, v, l, &self.tables);
+        if self.parallel {
+            channels_parallel(&self.bird, b, v, l, &self.tables);
+        } else {
+            channels(&self.bird, b, v, l, &self.tables);
+        }
         times.channels_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        for (src, dst) in self.raw.iter().zip(self.eq.iter_mut()) {
-            self.clahe.apply(src, dst);
+        // Each channel with its own tables, so that the three may run in parallel.
+        let equalise =
+            |((clahe, src), dst): ((&mut Clahe, &Gray), &mut Gray)| clahe.apply(src, dst);
+        if self.parallel {
+            self.clahe
+                .par_iter_mut()
+                .zip(&self.raw)
+                .zip(&mut self.eq)
+                .for_each(equalise);
+        } else {
+            self.clahe
+                .iter_mut()
+                .zip(&self.raw)
+                .zip(&mut self.eq)
+                .for_each(equalise);
         }
         times.clahe_s = t.elapsed().as_secs_f64();
         let t = Instant::now();

@@ -1,0 +1,93 @@
+//! With [`LanePipeline::set_parallel`], the pipeline's parallel stages (the warp's and the channels' blocks, CLAHE's three
+//! channels) give the same bytes and measurements on one thread as on several: real CULane
+//! frames in order (the filters carried from frame to frame) and the park and shuttle cameras'
+//! drawn frames.
+
+use lane_vision::image::Rgb;
+use lane_vision::synthetic::draw_lines;
+use lane_vision::{Camera, LanePipeline, PipelineConfig};
+
+fn camera(file: &str) -> Camera {
+    let path = format!("{}/cameras/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).expect("camera file");
+    Camera::from_ron(&text, &path).expect("camera")
+}
+
+fn settings(file: &str) -> PipelineConfig {
+    let path = format!("{}/cameras/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).expect("settings file");
+    PipelineConfig::from_ron(&text, &path).expect("settings")
+}
+
+/// Everything a frame leaves in the pipeline: the view, the equalised channels, the votes and
+/// the measurement, per frame.
+type Trace = Vec<(Vec<u8>, [Vec<u8>; 3], Vec<u8>, lane_vision::LaneMeasurement)>;
+
+fn run(threads: usize, camera: &Camera, config: &PipelineConfig, frames: &[Rgb]) -> Trace {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let mut p = LanePipeline::new(camera.clone(), config.clone()).expect("pipeline");
+        p.set_parallel(true);
+        frames
+            .iter()
+            .map(|f| {
+                let m = p.process(f).expect("frame").measurement;
+                let eq = p.equalized().clone().map(|g| g.data);
+                (p.birdseye().data.clone(), eq, p.votes().data.clone(), m)
+            })
+            .collect()
+    })
+}
+
+fn assert_same_on_1_and_3_threads(camera: &Camera, config: &PipelineConfig, frames: &[Rgb]) {
+    // And as the serial pipeline's.
+    let serial = {
+        let mut p = LanePipeline::new(camera.clone(), config.clone()).expect("pipeline");
+        frames
+            .iter()
+            .map(|f| p.process(f).expect("frame").measurement)
+            .collect::<Vec<_>>()
+    };
+    let one = run(1, camera, config, frames);
+    let measured: Vec<_> = one.iter().map(|t| t.3).collect();
+    assert_eq!(measured, serial, "parallel against serial");
+    let three = run(3, camera, config, frames);
+    assert_eq!(one.len(), frames.len());
+    for (k, (a, b)) in one.iter().zip(&three).enumerate() {
+        assert!(a.0 == b.0, "frame {k}: bird's-eye view");
+        assert!(a.1 == b.1, "frame {k}: equalised channels");
+        assert!(a.2 == b.2, "frame {k}: votes");
+        assert_eq!(a.3, b.3, "frame {k}: measurement");
+    }
+}
+
+#[test]
+fn real_culane_frames_are_the_same_on_one_thread_and_three() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/lanes/culane-seq/");
+    let frames: Vec<Rgb> = ["00000", "00030", "00060", "00090"]
+        .iter()
+        .map(|n| Rgb::load(std::path::Path::new(&format!("{dir}{n}.jpg"))).expect("frame"))
+        .collect();
+    assert_same_on_1_and_3_threads(
+        &camera("culane.ron"),
+        &settings("culane-pipeline.ron"),
+        &frames,
+    );
+}
+
+#[test]
+fn drawn_frames_are_the_same_on_one_thread_and_three() {
+    for (cam, config) in [
+        (camera("park.ron"), PipelineConfig::default()),
+        (camera("shuttle.ron"), settings("shuttle-pipeline.ron")),
+    ] {
+        let frames: Vec<Rgb> = [0.0, 0.3, -0.4]
+            .iter()
+            .map(|&c| draw_lines(&cam, &|_| vec![c, c - 1.75, c + 1.75]))
+            .collect();
+        assert_same_on_1_and_3_threads(&cam, &config, &frames);
+    }
+}

@@ -1,5 +1,6 @@
 //! The pipeline over a 320x240 frame of the park camera, per stage and whole; the whole frame
-//! of the shuttle's camera and of the CULane camera (1640x590, drawn and real).
+//! of the shuttle's camera and of the CULane camera (1640x590, drawn and real); the park and
+//! the real CULane frame also with the parallel stages (`*_parallel`, rayon's pool).
 
 use std::hint::black_box;
 
@@ -59,8 +60,14 @@ fn bench(c: &mut Criterion) {
             );
         })
     });
-    let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
+    let mut p = LanePipeline::new(cam.clone(), cfg.clone()).expect("pipeline");
     g.bench_function("whole_frame", |b| {
+        b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
+    });
+    // The same on rayon's pool (`RAYON_NUM_THREADS=1` for one thread).
+    let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
+    p.set_parallel(true);
+    g.bench_function("whole_frame_parallel", |b| {
         b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
     });
     // The simulated shuttle's camera and settings (ridge votes, three lines).
@@ -81,7 +88,9 @@ fn bench(c: &mut Criterion) {
     let text = std::fs::read_to_string(format!("{dir}culane-pipeline.ron")).expect("settings");
     let cfg: PipelineConfig = ron::Options::default().from_str(&text).expect("settings");
     let img = lane_vision::synthetic::draw_lines(&cam, &|_| vec![-1.875, 1.875]);
-    let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
+    let mut p = LanePipeline::new(cam.clone(), cfg.clone()).expect("pipeline");
+    let mut parallel = LanePipeline::new(cam, cfg).expect("pipeline");
+    parallel.set_parallel(true);
     g.bench_function("whole_frame_culane", |b| {
         b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
     });
@@ -99,6 +108,20 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("whole_frame_culane_real", |b| {
         b.iter(|| p.process(black_box(&real)).expect("frame").measurement)
+    });
+    g.bench_function("warp_culane_real_parallel", |b| {
+        b.iter(|| {
+            view.warp_parallel(black_box(&real), &mut bird)
+                .expect("warp")
+        })
+    });
+    g.bench_function("whole_frame_culane_real_parallel", |b| {
+        b.iter(|| {
+            parallel
+                .process(black_box(&real))
+                .expect("frame")
+                .measurement
+        })
     });
     g.finish();
 }

@@ -311,8 +311,10 @@ impl Clahe {
                     *v = sum;
                 }
                 let lut = &mut self.luts[j * tx + i];
+                // A count is at most the tile's area (< 2^31): as `i32` it converts to the
+                // same float in one instruction (from `u32`, SSE2 needs six).
                 for (&c, out) in hist.iter().zip(lut.iter_mut()) {
-                    *out = rounded_level(c as f32 * lut_scale);
+                    *out = rounded_level(c as i32 as f32 * lut_scale);
                 }
             }
         }
@@ -331,10 +333,15 @@ const HALF: u32 = 1 << (2 * SHIFT - 1);
 /// rounded integer in the mantissa, read from the bits: integer steps that vectorise, where
 /// `f32::round_ties_even` is a library call on CPUs without SSE4.1 and a float-to-u8 cast a
 /// scalar conversion per entry.
+///
+/// Clamped in floats (one `minps`; an unsigned integer `min` needs SSE4.1, emulated it took
+/// five instructions), the level is the low byte of the bits.
 #[inline]
+// `clamp` would pass a NaN through; `max` then `min` make it 0, as the integer clamp did.
+#[allow(clippy::manual_clamp)]
 fn rounded_level(x: f32) -> u8 {
     const TWO_23: f32 = 8_388_608.0;
-    ((x.max(0.0) + TWO_23).to_bits() & 0x007F_FFFF).min(255) as u8
+    (x.max(0.0).min(255.0) + TWO_23).to_bits() as u8
 }
 
 #[cfg(test)]
@@ -421,7 +428,7 @@ mod tests {
                 }
                 let lut = &mut luts[j * tx + i];
                 for (&c, out) in hist.iter().zip(lut.iter_mut()) {
-                    *out = rounded_level(c as f32 * lut_scale);
+                    *out = rounded_level_reference(c as f32 * lut_scale);
                 }
             }
         }
@@ -579,6 +586,25 @@ mod tests {
             },
             &images,
         );
+    }
+
+    /// [`rounded_level`] as first written (an integer clamp), the reference's rounding.
+    fn rounded_level_reference(x: f32) -> u8 {
+        const TWO_23: f32 = 8_388_608.0;
+        ((x.max(0.0) + TWO_23).to_bits() & 0x007F_FFFF).min(255) as u8
+    }
+
+    /// The float clamp gives the integer clamp's level for every float from -2 to 300 in
+    /// steps of 2^-12 and each one's neighbours (halves, and a table entry's largest value,
+    /// 255, included).
+    #[test]
+    fn the_float_clamp_rounds_as_the_integer_clamp() {
+        for k in -8192..=1_228_800 {
+            let x = k as f32 / 4096.0;
+            for x in [x, x.next_up(), x.next_down(), f32::NAN] {
+                assert_eq!(rounded_level(x), rounded_level_reference(x), "{x}");
+            }
+        }
     }
 
     #[test]

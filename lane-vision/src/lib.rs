@@ -5,7 +5,10 @@
 //! bird's-eye remap), [`color`] (LAB B, HSV V, HLS L as OpenCV scales them), [`clahe`]
 //! (OpenCV's CLAHE, hand-written: imageproc has global equalisation only), [`track`] (votes,
 //! sliding windows with Kalman filters, the fit); [`LanePipeline`] runs them all with reused
-//! buffers. [`online`] (hand-written) estimates the camera's pitch from the lines found over a
+//! buffers, and with [`LanePipeline::set_parallel`] the warp, the channels and CLAHE on
+//! rayon's pool (the same bytes on any number of threads). The warp, the channels and CLAHE
+//! are written for speed and tested byte for byte against straightforward versions kept in
+//! their modules' tests. [`online`] (hand-written) estimates the camera's pitch from the lines found over a
 //! sequence and corrects the pipeline's camera, when its settings ask for it.
 //!
 //! Signs (design.md): EOD > 0 when the tracked line's far point lies right of the image centre,

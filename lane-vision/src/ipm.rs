@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use rayon::prelude::*;
+
 use crate::camera::{finite, within, Camera, CameraError};
 use crate::image::{Gray, Rgb};
 use crate::span::{Problem, Seg};
@@ -185,7 +187,8 @@ enum Table {
         /// Per view pixel, the end of its entries (the start is the previous pixel's end); an
         /// invalid pixel has none.
         ends: Vec<u32>,
-        /// Source pixel index and summed weight.
+        /// Source pixel's first byte (3 x its index: one product an entry fewer in the warp)
+        /// and summed weight.
         entries: Vec<(u32, u32)>,
     },
 }
@@ -228,6 +231,10 @@ fn merge(index: &[u32], weight: &[(u16, u16)], taps: usize, source_width: usize)
             }
         }
         ends.push(entries.len() as u32);
+    }
+    // Byte offsets: at most 3 x 4096 x 4096 < 2^32.
+    for e in &mut entries {
+        e.0 *= 3;
     }
     Some(Table::Merged { ends, entries })
 }
@@ -372,6 +379,22 @@ impl BirdsEye {
     /// # Errors
     /// A frame of another size than the camera's.
     pub fn warp(&self, src: &Rgb, dst: &mut Rgb) -> Result<(), CameraError> {
+        self.warp_on(src, dst, false)
+    }
+
+    /// [`BirdsEye::warp`] in blocks of view pixels on rayon's pool (`RAYON_NUM_THREADS=1`
+    /// for one thread): each pixel is computed alone by the same code, so the bytes are
+    /// [`BirdsEye::warp`]'s whatever the threads. Called from outside a rayon pool, each call
+    /// hands the pool a job, and rayon's job queue allocates a block every 63 jobs.
+    ///
+    /// # Errors
+    /// A frame of another size than the camera's.
+    pub fn warp_parallel(&self, src: &Rgb, dst: &mut Rgb) -> Result<(), CameraError> {
+        self.warp_on(src, dst, true)
+    }
+
+    /// The warp, in parallel blocks or not.
+    fn warp_on(&self, src: &Rgb, dst: &mut Rgb, parallel: bool) -> Result<(), CameraError> {
         if src.width != self.source_width || src.height != self.source_height {
             return Err(CameraError::Invalid(format!(
                 "frame of {}x{} pixels, the camera gives {}x{}",
@@ -389,59 +412,64 @@ impl BirdsEye {
             )));
         }
         dst.resize(self.width, self.height);
+        let block =
+            |(k, out): (usize, &mut [u8])| self.warp_block(&src.data, k * WARP_BLOCK_PX, out);
+        if parallel {
+            dst.data
+                .par_chunks_mut(3 * WARP_BLOCK_PX)
+                .enumerate()
+                .for_each(block);
+        } else {
+            dst.data
+                .chunks_mut(3 * WARP_BLOCK_PX)
+                .enumerate()
+                .for_each(block);
+        }
+        Ok(())
+    }
+
+    /// The warp of the view pixels from `first` on, into `out` (three bytes a pixel), from a
+    /// frame `data` of the camera's size.
+    fn warp_block(&self, data: &[u8], first: usize, out: &mut [u8]) {
         let taps = self.taps;
+        let pixels = out.len() / 3;
         let (index, weight) = match &self.table {
             Table::Merged { ends, entries } => {
+                let start = first.checked_sub(1).map_or(0, |k| ends[k] as usize);
+                let ends = &ends[first..first + pixels];
                 // The samples' sum in 1/65536 each, rounded once (at most 64 x 255 x 2^16 <
                 // 2^32); a shift where the divisor is a power of two (1, 2, 4 or 8 samples a
                 // side), as a division a channel is most of a far pixel's time.
                 let d = (taps as u32) << 16;
                 if d.is_power_of_two() {
                     let shift = d.trailing_zeros();
-                    merged(src, ends, entries, dst, |v| (v + d / 2) >> shift);
+                    merged(data, start, ends, entries, out, |v| (v + d / 2) >> shift);
                 } else {
-                    merged(src, ends, entries, dst, |v| (v + d / 2) / d);
+                    merged(data, start, ends, entries, out, |v| (v + d / 2) / d);
                 }
-                return Ok(());
+                return;
             }
-            Table::Taps { index, weight } => (index, weight),
+            Table::Taps { index, weight } => (
+                &index[first * taps..(first + pixels) * taps],
+                &weight[first * taps..(first + pixels) * taps],
+            ),
         };
-        let stride = src.width * 3;
-        // One bilinear sample, all three channels, in 1/65536: the two-step blend expanded,
-        // the same integers with four products a pixel.
-        let sample = |i: u32, (wx, wy): (u16, u16)| -> [u32; 3] {
-            let base = 3 * i as usize;
-            let (wx, wy) = (u32::from(wx), u32::from(wy));
-            let w = [
-                (256 - wx) * (256 - wy),
-                wx * (256 - wy),
-                (256 - wx) * wy,
-                wx * wy,
-            ];
-            let (top, bottom) = (&src.data[base..base + 6], &src.data[base + stride..][..6]);
-            let channel = |ch: usize| {
-                u32::from(top[ch]) * w[0]
-                    + u32::from(top[ch + 3]) * w[1]
-                    + u32::from(bottom[ch]) * w[2]
-                    + u32::from(bottom[ch + 3]) * w[3]
-            };
-            [channel(0), channel(1), channel(2)]
-        };
+        let stride = self.source_width * 3;
         if taps == 1 {
-            for (out, (&i, &w)) in dst.data.chunks_exact_mut(3).zip(index.iter().zip(weight)) {
+            for (out, (&i, &w)) in out.chunks_exact_mut(3).zip(index.iter().zip(weight)) {
                 if i == INVALID {
                     out.fill(0);
                     continue;
                 }
-                for (o, v) in out.iter_mut().zip(sample(i, w)) {
+                for (o, v) in out.iter_mut().zip(bilinear(data, stride, i, w)) {
                     *o = ((v + (1 << 15)) >> 16) as u8;
                 }
             }
-            return Ok(());
+            return;
         }
         // The pixel's samples summed, rounded once (at most 64 x 255 x 2^16 < 2^32).
         let d = (taps as u32) << 16;
-        for (k, out) in dst.data.chunks_exact_mut(3).enumerate() {
+        for (k, out) in out.chunks_exact_mut(3).enumerate() {
             let taps = k * taps..(k + 1) * taps;
             if index[taps.start] == INVALID {
                 out.fill(0);
@@ -449,7 +477,10 @@ impl BirdsEye {
             }
             let mut sum = [0u32; 3];
             for t in taps {
-                for (acc, v) in sum.iter_mut().zip(sample(index[t], weight[t])) {
+                for (acc, v) in sum
+                    .iter_mut()
+                    .zip(bilinear(data, stride, index[t], weight[t]))
+                {
                     *acc += v;
                 }
             }
@@ -457,27 +488,59 @@ impl BirdsEye {
                 *o = ((acc + d / 2) / d) as u8;
             }
         }
-        Ok(())
     }
 }
 
-/// The warp through a [`Table::Merged`]: per view pixel, its source pixels' weighted sum per
-/// channel, rounded by `round` (an invalid pixel has no entries: 0).
+/// View pixels a block of the warp takes, a parallel task in [`BirdsEye::warp_parallel`]: a few tens of microseconds of work, so that
+/// the pool's overhead (about a microsecond a task) stays small and the 320x240 frame's view
+/// (20 000 pixels) still splits into ten.
+const WARP_BLOCK_PX: usize = 2048;
+
+/// One bilinear sample at source pixel `i` (its top-left) with weights `(wx, wy)` in 1/256,
+/// all three channels, in 1/65536: the two-step blend expanded, the same integers with four
+/// products a channel. Always inlined: as a closure it was a call a sample, a third of the
+/// one-sample warp's instructions.
+#[inline(always)]
+fn bilinear(data: &[u8], stride: usize, i: u32, (wx, wy): (u16, u16)) -> [u32; 3] {
+    let base = 3 * i as usize;
+    let (wx, wy) = (u32::from(wx), u32::from(wy));
+    let w = [
+        (256 - wx) * (256 - wy),
+        wx * (256 - wy),
+        (256 - wx) * wy,
+        wx * wy,
+    ];
+    let (top, bottom) = (
+        &data[base..base + 6],
+        &data[base + stride..base + stride + 6],
+    );
+    let channel = |ch: usize| {
+        u32::from(top[ch]) * w[0]
+            + u32::from(top[ch + 3]) * w[1]
+            + u32::from(bottom[ch]) * w[2]
+            + u32::from(bottom[ch + 3]) * w[3]
+    };
+    [channel(0), channel(1), channel(2)]
+}
+
+/// The warp through a [`Table::Merged`]: per view pixel of a block (`ends` its entries'
+/// ends, the first starting at `start`), its source pixels' weighted sum per channel, rounded
+/// by `round` (an invalid pixel has no entries: 0).
 #[inline]
 fn merged(
-    src: &Rgb,
+    data: &[u8],
+    mut start: usize,
     ends: &[u32],
     entries: &[(u32, u32)],
-    dst: &mut Rgb,
+    out: &mut [u8],
     round: impl Fn(u32) -> u32,
 ) {
-    let data = &src.data[..];
-    let mut start = 0;
-    for (out, &end) in dst.data.chunks_exact_mut(3).zip(ends) {
+    for (out, &end) in out.chunks_exact_mut(3).zip(ends) {
         let end = end as usize;
         let (mut r, mut g, mut b) = (0u32, 0u32, 0u32);
         for &(i, w) in &entries[start..end] {
-            let p = &data[3 * i as usize..][..3];
+            let i = i as usize;
+            let p = &data[i..i + 3];
             r += u32::from(p[0]) * w;
             g += u32::from(p[1]) * w;
             b += u32::from(p[2]) * w;
@@ -510,6 +573,124 @@ mod tests {
             *v = (state >> 24) as u8;
         }
         img
+    }
+
+    /// The warp of a [`Table::Taps`] as it was written first (a closure a sample), kept as the
+    /// reference of the inlined one.
+    fn warp_reference(view: &BirdsEye, src: &Rgb, dst: &mut Rgb) {
+        let Table::Taps { index, weight } = &view.table else {
+            panic!("a sample table");
+        };
+        dst.resize(view.width, view.height);
+        let taps = view.taps;
+        let stride = src.width * 3;
+        // One bilinear sample, all three channels, in 1/65536: the two-step blend expanded,
+        // the same integers with four products a pixel.
+        let sample = |i: u32, (wx, wy): (u16, u16)| -> [u32; 3] {
+            let base = 3 * i as usize;
+            let (wx, wy) = (u32::from(wx), u32::from(wy));
+            let w = [
+                (256 - wx) * (256 - wy),
+                wx * (256 - wy),
+                (256 - wx) * wy,
+                wx * wy,
+            ];
+            let (top, bottom) = (&src.data[base..base + 6], &src.data[base + stride..][..6]);
+            let channel = |ch: usize| {
+                u32::from(top[ch]) * w[0]
+                    + u32::from(top[ch + 3]) * w[1]
+                    + u32::from(bottom[ch]) * w[2]
+                    + u32::from(bottom[ch + 3]) * w[3]
+            };
+            [channel(0), channel(1), channel(2)]
+        };
+        if taps == 1 {
+            for (out, (&i, &w)) in dst.data.chunks_exact_mut(3).zip(index.iter().zip(weight)) {
+                if i == INVALID {
+                    out.fill(0);
+                    continue;
+                }
+                for (o, v) in out.iter_mut().zip(sample(i, w)) {
+                    *o = ((v + (1 << 15)) >> 16) as u8;
+                }
+            }
+            return;
+        }
+        // The pixel's samples summed, rounded once (at most 64 x 255 x 2^16 < 2^32).
+        let d = (taps as u32) << 16;
+        for (k, out) in dst.data.chunks_exact_mut(3).enumerate() {
+            let taps = k * taps..(k + 1) * taps;
+            if index[taps.start] == INVALID {
+                out.fill(0);
+                continue;
+            }
+            let mut sum = [0u32; 3];
+            for t in taps {
+                for (acc, v) in sum.iter_mut().zip(sample(index[t], weight[t])) {
+                    *acc += v;
+                }
+            }
+            for (o, acc) in out.iter_mut().zip(sum) {
+                *o = ((acc + d / 2) / d) as u8;
+            }
+        }
+    }
+
+    /// The warp as first written and the fast one give the same bytes: one sample and 2-3
+    /// samples a pixel (the sample tables), on noise and on real frames of the CULane,
+    /// TuSimple and Udacity cameras, views partly outside the image included.
+    #[test]
+    fn the_sample_warp_gives_the_reference_bytes() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/lanes/");
+        let cases = [
+            (
+                "culane.ron",
+                "culane-seq/00000.jpg",
+                (-4.0, 4.0, 11.0, 60.0, 0.1),
+            ),
+            (
+                "culane.ron",
+                "culane-seq/01230.jpg",
+                (-9.0, 9.0, 8.0, 30.0, 0.13),
+            ),
+            (
+                "tusimple.ron",
+                "tusimple/clips/0313-1/8260/20.jpg",
+                (-6.0, 6.0, 8.0, 40.0, 0.1),
+            ),
+            ("park.ron", "", (-2.5, 2.5, 2.0, 12.0, 0.05)),
+            ("park.ron", "", (-7.0, 3.3, 1.0, 9.0, 0.07)),
+        ];
+        for (file, frame, (left_m, right_m, near_m, far_m, m_per_px)) in cases {
+            let cam = camera(file);
+            let (w, h) = cam.size();
+            let img = if frame.is_empty() {
+                noise(w as usize, h as usize)
+            } else {
+                Rgb::load(std::path::Path::new(&format!("{dir}{frame}"))).expect("frame")
+            };
+            for samples in [1, 3] {
+                let cfg = BirdsEyeConfig {
+                    left_m,
+                    right_m,
+                    near_m,
+                    far_m,
+                    m_per_px,
+                    samples,
+                };
+                let view = BirdsEye::build(&cam, cfg, false).expect("view");
+                let (mut a, mut b) = (Rgb::default(), Rgb::default());
+                view.warp(&img, &mut a).expect("warp");
+                warp_reference(&view, &img, &mut b);
+                let mut c = Rgb::default();
+                view.warp_parallel(&img, &mut c).expect("warp");
+                assert!(a == c, "{file} {frame}: parallel");
+                assert_eq!((a.width, a.height), (b.width, b.height));
+                let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
+                assert_eq!(differ, 0, "{file} {frame} at {samples} samples");
+                assert!(a.data.iter().any(|&v| v > 0), "{file} {frame}");
+            }
+        }
     }
 
     /// The merged table gives the very bytes of the samples one by one: the CULane camera
@@ -545,6 +726,9 @@ mod tests {
                 let (mut a, mut b) = (Rgb::default(), Rgb::default());
                 fast.warp(&img, &mut a).expect("warp");
                 slow.warp(&img, &mut b).expect("warp");
+                let mut c = Rgb::default();
+                fast.warp_parallel(&img, &mut c).expect("warp");
+                assert!(a == c, "{file} at {samples} samples: parallel");
                 assert_eq!((a.width, a.height), (b.width, b.height));
                 let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
                 assert_eq!(differ, 0, "{file} at {samples} samples");

@@ -286,30 +286,7 @@ impl Clahe {
                 for (a, b) in hist.iter_mut().zip(odd) {
                     *a += b;
                 }
-                if clip > 0 {
-                    let clip = clip as u32;
-                    let clipped: u32 = hist.iter().map(|&v| v.saturating_sub(clip)).sum();
-                    let batch = clipped / 256;
-                    let mut residual = (clipped - batch * 256) as usize;
-                    for v in &mut hist {
-                        *v = (*v).min(clip) + batch;
-                    }
-                    if let Some(step) = 256usize.checked_div(residual) {
-                        let step = step.max(1);
-                        let mut k = 0;
-                        while k < 256 && residual > 0 {
-                            hist[k] += 1;
-                            k += step;
-                            residual -= 1;
-                        }
-                    }
-                }
-                // The running sum first (serial), then its scaling (vectorised).
-                let mut sum = 0u32;
-                for v in &mut hist {
-                    sum += *v;
-                    *v = sum;
-                }
+                clip_and_accumulate(&mut hist, clip);
                 let lut = &mut self.luts[j * tx + i];
                 // A count is at most the tile's area (< 2^31): as `i32` it converts to the
                 // same float in one instruction (from `u32`, SSE2 needs six).
@@ -318,6 +295,37 @@ impl Clahe {
                 }
             }
         }
+    }
+}
+
+/// A tile's histogram clipped at `clip` counts a level (0: no clipping), the counts clipped
+/// off spread over the levels as OpenCV spreads them (a whole share to every level, the rest
+/// one a level at a regular step), then turned into its running sum. The fast tables and the
+/// reference of the tests share it: neither the speed pass nor the reference changes it.
+fn clip_and_accumulate(hist: &mut [u32; 256], clip: usize) {
+    if clip > 0 {
+        let clip = clip as u32;
+        let clipped: u32 = hist.iter().map(|&v| v.saturating_sub(clip)).sum();
+        let batch = clipped / 256;
+        let mut residual = (clipped - batch * 256) as usize;
+        for v in hist.iter_mut() {
+            *v = (*v).min(clip) + batch;
+        }
+        if let Some(step) = 256usize.checked_div(residual) {
+            let step = step.max(1);
+            let mut k = 0;
+            while k < 256 && residual > 0 {
+                hist[k] += 1;
+                k += step;
+                residual -= 1;
+            }
+        }
+    }
+    // The running sum, serial; the caller scales it in a separate pass, which vectorises.
+    let mut sum = 0u32;
+    for v in hist.iter_mut() {
+        sum += *v;
+        *v = sum;
     }
 }
 
@@ -402,30 +410,7 @@ mod tests {
                 for (a, b) in hist.iter_mut().zip(odd) {
                     *a += b;
                 }
-                if clip > 0 {
-                    let clip = clip as u32;
-                    let clipped: u32 = hist.iter().map(|&v| v.saturating_sub(clip)).sum();
-                    let batch = clipped / 256;
-                    let mut residual = (clipped - batch * 256) as usize;
-                    for v in &mut hist {
-                        *v = (*v).min(clip) + batch;
-                    }
-                    if let Some(step) = 256usize.checked_div(residual) {
-                        let step = step.max(1);
-                        let mut k = 0;
-                        while k < 256 && residual > 0 {
-                            hist[k] += 1;
-                            k += step;
-                            residual -= 1;
-                        }
-                    }
-                }
-                // The running sum first (serial), then its scaling (vectorised).
-                let mut sum = 0u32;
-                for v in &mut hist {
-                    sum += *v;
-                    *v = sum;
-                }
+                clip_and_accumulate(&mut hist, clip);
                 let lut = &mut luts[j * tx + i];
                 for (&c, out) in hist.iter().zip(lut.iter_mut()) {
                     *out = rounded_level_reference(c as f32 * lut_scale);

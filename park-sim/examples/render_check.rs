@@ -7,9 +7,9 @@
 
 use std::time::Instant;
 
+mod common;
+
 use lane_vision::image::Rgb;
-use lane_vision::Camera;
-use park_sim::{Renderer, Scenario, Track};
 
 /// CPU seconds this process has used, all threads (user and system), or 0 where
 /// `/proc/self/stat` is not there.
@@ -35,28 +35,14 @@ fn main() -> Result<(), String> {
         return Err("usage: render_check FRAMES SCENARIO.ron...".into());
     };
     let frames: usize = frames.parse().map_err(|e| format!("FRAMES: {e}"))?;
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let file = root.join("../lane-vision/cameras/shuttle.ron");
-    let text = std::fs::read_to_string(&file).map_err(|e| e.to_string())?;
-    let camera = Camera::from_ron(&text, "shuttle.ron").map_err(|e| e.to_string())?;
+    let camera = common::shuttle_camera()?;
     for path in scenarios {
-        let scenario = Scenario::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;
-        let track = Track::load(&scenario.track).map_err(|e| e.to_string())?;
-        let r = Renderer::new(
-            &camera,
-            scenario.vehicle.camera_ahead_m,
-            &track,
-            &scenario.appearance,
-        )?;
+        let (scenario, track, r) = common::load(path, &camera)?;
         let (mut fast, mut reference) = (Rgb::default(), Rgb::default());
         let (mut max, mut sum, mut count, mut differ) = (0u8, 0u64, 0u64, 0u64);
         let (mut t_fast, mut t_ref, mut c_fast, mut c_ref) = (0.0, 0.0, 0.0, 0.0);
         for k in 0..frames {
-            let s = track.length_m() * (k as f64 + 0.5) / frames.max(1) as f64;
-            let (x, y, h) = track.pose_at(s);
-            let w = (k as f64 * 0.37).sin();
-            let (o, dh) = (0.3 * w, (4.0 * (k as f64 * 0.23).cos()).to_radians());
-            let pose = (x - o * h.sin(), y + o * h.cos(), h + dh);
+            let pose = common::weaving_pose(&track, k, frames);
             let (t, c) = (Instant::now(), cpu_s());
             r.render(pose, k as u64, &mut fast);
             t_fast += t.elapsed().as_secs_f64();

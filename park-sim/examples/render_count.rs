@@ -6,9 +6,9 @@
 //! the bytes, so that two versions of the code can be compared for work and for output. The
 //! cost of N frames is the count of this run minus the count of the run with N = 0.
 
+mod common;
+
 use lane_vision::image::Rgb;
-use lane_vision::Camera;
-use park_sim::{Renderer, Scenario, Track};
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -20,28 +20,14 @@ fn main() -> Result<(), String> {
         Some((r, s)) if r == "reference" => (true, s),
         _ => (false, rest),
     };
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let file = root.join("../lane-vision/cameras/shuttle.ron");
-    let text = std::fs::read_to_string(&file).map_err(|e| e.to_string())?;
-    let camera = Camera::from_ron(&text, "shuttle.ron").map_err(|e| e.to_string())?;
+    let camera = common::shuttle_camera()?;
     for path in scenarios {
-        let scenario = Scenario::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;
-        let track = Track::load(&scenario.track).map_err(|e| e.to_string())?;
-        let r = Renderer::new(
-            &camera,
-            scenario.vehicle.camera_ahead_m,
-            &track,
-            &scenario.appearance,
-        )?;
+        let (scenario, track, r) = common::load(path, &camera)?;
         let mut img = Rgb::default();
         // FNV-1a over every frame's bytes, 8 at a time (a small share of the count).
         let mut sum = 0xcbf2_9ce4_8422_2325_u64;
         for k in 0..frames {
-            let s = track.length_m() * (k as f64 + 0.5) / frames.max(1) as f64;
-            let (x, y, h) = track.pose_at(s);
-            let w = (k as f64 * 0.37).sin();
-            let (o, dh) = (0.3 * w, (4.0 * (k as f64 * 0.23).cos()).to_radians());
-            let pose = (x - o * h.sin(), y + o * h.cos(), h + dh);
+            let pose = common::weaving_pose(&track, k, frames);
             if reference {
                 r.render_reference(pose, k as u64, &mut img);
             } else {

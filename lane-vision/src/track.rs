@@ -569,8 +569,8 @@ pub struct LineTracker {
     curve_streak: usize,
     /// Whether a consensus fit was made since the line was last started up.
     fitted_before: bool,
-    /// Start-up's candidate scores per column (reused).
-    best: Vec<(usize, f64)>,
+    /// Start-up's candidate scores per column and its hit rows (reused).
+    scratch: StartUpScratch,
     /// Where the next start-up centres its search and prior instead of the start position
     /// (set by [`LineTracker::start_up_near`], cleared by the start-up).
     start_near_m: Option<(f64, f64, Option<f64>)>,
@@ -590,7 +590,7 @@ impl LineTracker {
             curve_on: false,
             curve_streak: 0,
             fitted_before: false,
-            best: Vec::new(),
+            scratch: StartUpScratch::default(),
             start_near_m: None,
         }
     }
@@ -604,8 +604,6 @@ impl LineTracker {
         cfg: &WindowConfig,
         min_vote: u8,
     ) -> StartLine {
-        self.best.clear();
-        self.best.reserve(votes.width);
         let centre = (self.start_x_m, START_PRIOR_M, None);
         start_up(
             votes,
@@ -614,7 +612,7 @@ impl LineTracker {
             self.start_x_m,
             centre,
             min_vote,
-            &mut self.best,
+            &mut self.scratch,
         )
     }
 
@@ -732,11 +730,6 @@ impl LineTracker {
             self.columns.clear();
             self.columns.reserve(widest.min(w + 1));
         }
-        if cfg.consensus.is_some() {
-            // Start-up's scores, one a column at most.
-            self.best.clear();
-            self.best.reserve(w);
-        }
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
         // Where start-up puts a window chain without a filter (found once a frame).
@@ -767,7 +760,7 @@ impl LineTracker {
                                 self.start_x_m,
                                 centre,
                                 min_vote,
-                                &mut self.best,
+                                &mut self.scratch,
                             )
                         })
                         .x_at(y_m),
@@ -905,11 +898,83 @@ pub(crate) fn coverage(
         let Some(c) = rounded_column((x_at(y) - vc.left_m) / m - 0.5) else {
             continue;
         };
-        let hit = ((c - strip).max(0)..=(c + strip).min(w as isize - 1))
+        let hit = (c.saturating_sub(strip).max(0)..=c.saturating_add(strip).min(w as isize - 1))
             .any(|cc| votes.data[r * w + cc as usize] >= min_vote);
         n += usize::from(hit);
     }
     n
+}
+
+/// Start-up's buffers, kept between frames so that only the first frame allocates.
+#[derive(Debug, Clone, Default)]
+struct StartUpScratch {
+    /// The candidates' best score and slope per start column.
+    best: Vec<(usize, f64)>,
+    /// The vote image's rows as [`coverage`] samples them.
+    hits: HitRows,
+}
+
+/// [`coverage`]'s sampled rows of one vote image with each column's strip already searched: a
+/// column is marked where a line pixel lies within the strip either side of it. Start-up
+/// scores some thousand candidate lines a frame against the same rows; with the marks each
+/// row costs one look-up instead of a strip of them, and the count is [`coverage`]'s, to the
+/// row (the same column arithmetic).
+#[derive(Debug, Clone, Default)]
+struct HitRows {
+    /// Per sampled row, its distance ahead, metres (W frame y).
+    y_m: Vec<f64>,
+    /// Per sampled row, `stride` marks: column `c` (from a strip left of the view to a strip
+    /// right of it) at `c + strip`.
+    marks: Vec<bool>,
+    stride: usize,
+    /// Half-width of the searched strip, pixels (0.1 m).
+    strip: isize,
+}
+
+impl HitRows {
+    /// Marks the rows of `votes` that [`coverage`] samples.
+    fn fill(&mut self, votes: &Gray, view: &BirdsEye, min_vote: u8) {
+        let (w, h) = (votes.width, votes.height);
+        let vc = view.config();
+        let m = vc.m_per_px;
+        let strip = ((0.1 / m).round() as isize).max(1);
+        self.strip = strip;
+        self.stride = w + 2 * strip as usize;
+        self.y_m.clear();
+        self.marks.clear();
+        let last = w as isize - 1;
+        for r in (0..h).step_by(COVERAGE_ROW_STEP) {
+            self.y_m.push(vc.far_m - (r as f64 + 0.5) * m);
+            let row = &votes.data[r * w..(r + 1) * w];
+            self.marks.extend((-strip..=last + strip).map(|c| {
+                let (lo, hi) = ((c - strip).max(0), (c + strip).min(last));
+                lo <= hi
+                    && row[lo as usize..=hi as usize]
+                        .iter()
+                        .any(|&v| v >= min_vote)
+            }));
+        }
+    }
+
+    /// [`coverage`] of the line `x_at(y)` (metres) in the marked rows.
+    fn coverage(&self, view: &BirdsEye, x_at: impl Fn(f64) -> f64) -> usize {
+        let vc = view.config();
+        let m = vc.m_per_px;
+        let mut n = 0;
+        for (row, &y) in self.marks.chunks_exact(self.stride).zip(&self.y_m) {
+            let Some(c) = rounded_column((x_at(y) - vc.left_m) / m - 0.5) else {
+                continue;
+            };
+            if let Some(&hit) = c
+                .checked_add(self.strip)
+                .and_then(|k| usize::try_from(k).ok())
+                .and_then(|k| row.get(k))
+            {
+                n += usize::from(hit);
+            }
+        }
+        n
+    }
 }
 
 /// `v.round() as isize` (half away from zero, saturating), or `None` where `v` is not finite:
@@ -991,7 +1056,7 @@ fn start_up(
     start_x_m: f64,
     (centre_m, prior_m, guide_slope): (f64, f64, Option<f64>),
     min_vote: u8,
-    best: &mut Vec<(usize, f64)>,
+    scratch: &mut StartUpScratch,
 ) -> StartLine {
     let (w, h) = (votes.width, votes.height);
     let vc = view.config();
@@ -1038,13 +1103,15 @@ fn start_up(
                 ),
                 None => (a.min(b), a.max(b)),
             };
+            scratch.hits.fill(votes, view, min_vote);
+            let hits = &scratch.hits;
             // A line that leaves its range within the view is no candidate.
             let score = |x0: f64, slope: f64| -> usize {
                 let x_far = x0 + slope * depth;
                 if !(range_lo..=range_hi).contains(&x_far) {
                     return 0;
                 }
-                coverage(votes, view, min_vote, |y| x0 + slope * (y - vc.near_m))
+                hits.coverage(view, |y| x0 + slope * (y - vc.near_m))
             };
             // Per start column, the best slope (a fixed pass per column: nothing stored).
             let best_at = |col: usize| -> (usize, f64) {
@@ -1056,7 +1123,10 @@ fn start_up(
                     })
                     .fold((0, 0.0), |acc, v| if v.0 > acc.0 { v } else { acc })
             };
+            let best = &mut scratch.best;
             best.clear();
+            // One score a column at most, so that no later frame allocates.
+            best.reserve(w);
             best.extend((lo..=hi).map(best_at));
             let top = best.iter().map(|b| b.0).max().unwrap_or(0);
             let floor = cfg.min_pixels.max(top.div_ceil(2)).max(1);
@@ -1610,5 +1680,66 @@ mod tests {
             v.data[5 * 40..5 * 40 + 15].iter().all(|&x| x == 0),
             "invalid is 0"
         );
+    }
+}
+
+#[cfg(test)]
+mod hit_rows_tests {
+    use super::*;
+    use crate::ipm::BirdsEyeConfig;
+    use crate::Camera;
+
+    /// The marked rows count what [`coverage`] counts, to the row: lines of every slope
+    /// start-up tries (and steeper), through views of 5 and 10 cm pixels (strips of 2 and 1
+    /// pixels), starting inside, beside and far outside the view, on sparse and dense votes.
+    #[test]
+    fn marked_rows_count_as_coverage_does() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/shuttle.ron");
+        let text = std::fs::read_to_string(file).expect("camera file");
+        let cam = Camera::from_ron(&text, file).expect("camera");
+        let mut state = 0x9e37_79b9_u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        for m_per_px in [0.05, 0.1] {
+            let cfg = BirdsEyeConfig {
+                left_m: -3.5,
+                right_m: 3.5,
+                near_m: 0.65,
+                far_m: 5.5,
+                m_per_px,
+                samples: 1,
+            };
+            let view = BirdsEye::new(&cam, cfg).expect("view");
+            let (w, h) = view.size();
+            for density in [3, 40, 200] {
+                let mut votes = Gray::new(w, h);
+                for v in &mut votes.data {
+                    *v = u8::from(next() % 1000 < density) * (1 + (next() % 3) as u8);
+                }
+                let mut hits = HitRows::default();
+                for min_vote in [1, 2] {
+                    hits.fill(&votes, &view, min_vote);
+                    for _ in 0..400 {
+                        let x0 = (f64::from(next() % 2000) - 1000.0) * 0.005;
+                        let slope = (f64::from(next() % 200) - 100.0) * 0.002;
+                        let line = |y: f64| x0 + slope * (y - cfg.near_m);
+                        assert_eq!(
+                            hits.coverage(&view, line),
+                            coverage(&votes, &view, min_vote, line),
+                            "{m_per_px} m, density {density}, vote {min_vote}, x0 {x0}, slope {slope}"
+                        );
+                    }
+                    let huge = |_: f64| 1e300;
+                    assert_eq!(hits.coverage(&view, huge), 0);
+                    assert_eq!(coverage(&votes, &view, min_vote, huge), 0);
+                    let nan = |_: f64| f64::NAN;
+                    assert_eq!(hits.coverage(&view, nan), 0);
+                }
+            }
+        }
     }
 }

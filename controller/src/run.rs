@@ -21,6 +21,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use lane_vision::image::Rgb;
+use lane_vision::ipm::BirdsEye;
 use lane_vision::{LaneMeasurement, LanePipeline};
 use serde::{Deserialize, Serialize};
 
@@ -161,6 +162,14 @@ pub trait FrameSource {
     /// Told what the loop did with the frame just taken.
     fn observe(&mut self, record: &FrameRecord) {
         let _ = record;
+    }
+
+    /// Told, before the first frame and again whenever the lane pipeline's view changes (the
+    /// online calibration corrects the camera), which pixels of a frame the pipeline reads
+    /// ([`BirdsEye::source_pixels`]): a source that draws its frames (the simulator) may leave
+    /// the others undrawn. Real cameras ignore it.
+    fn reads(&mut self, view: &BirdsEye) {
+        let _ = view;
     }
 
     /// Told the CAN frame the loop just encoded for the sink: once per camera frame, before
@@ -634,7 +643,13 @@ impl Loop<'_> {
         let t0 = Instant::now();
         let mut slot = 0u64;
         let mut first_last_start: Option<(Instant, Instant)> = None;
+        let mut view_told: Option<u64> = None;
         while !stop.load(Ordering::Relaxed) {
+            let generation = self.pipeline.view_generation();
+            if view_told != Some(generation) {
+                source.reads(self.pipeline.view());
+                view_told = Some(generation);
+            }
             let start = Instant::now();
             if self.pace == Pace::Rate {
                 let scheduled = t0 + Duration::from_secs_f64(period_s * slot as f64);

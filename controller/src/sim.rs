@@ -51,6 +51,14 @@ pub struct SimSource {
     /// The scenario's vision latency: what the controller senses (the frame, the pose, the
     /// ideal lane) comes out of this line whole control periods after it was taken.
     delay: DelayLine<Sensed>,
+    /// Whether the delay is zero frames: only then is a frame rendered for the view that will
+    /// read it (a delayed frame may meet a view corrected meanwhile).
+    undelayed: bool,
+    /// The pixels the pipeline's view reads, when only those are drawn
+    /// ([`FrameSource::reads`]); `None`: every pixel.
+    read: Option<Vec<bool>>,
+    /// Draw every pixel of every frame (see [`RunOptions::full_frames`]).
+    full_frames: bool,
 }
 
 /// What the controller senses in one frame.
@@ -69,8 +77,21 @@ impl FrameSource for SimSource {
             let (x_m, y_m, yaw_rad) = sim.pose();
             self.pose_now = Some(Pose { x_m, y_m, yaw_rad });
         }
+        // A frame kept as a picture, or the worst so far (the error at the pose it is drawn
+        // from is known before it is drawn), is drawn whole; the others only where the
+        // pipeline's view reads them, which gives the pipeline the same bytes.
+        let worst_yet = sim
+            .metrics()
+            .samples
+            .last()
+            .map(|s| s.mid_m.abs())
+            .is_some_and(|e| e.is_finite() && self.worst.as_ref().is_none_or(|w| e > w.1));
+        let pictured = worst_yet || self.keep.binary_search(&self.frame).is_ok();
         let mut img = Rgb::default();
-        sim.render(&mut img);
+        match &self.read {
+            Some(read) if !pictured => sim.render_read(&mut img, read),
+            _ => sim.render(&mut img),
+        }
         let ideal = if self.ideal {
             sim.true_line(self.far_point_m)
                 .map(|(eod, eoa)| LaneMeasurement::ideal(eod, eoa, 0.0))
@@ -108,6 +129,10 @@ impl FrameSource for SimSource {
 
     fn observe(&mut self, record: &FrameRecord) {
         self.records.push(*record);
+    }
+
+    fn reads(&mut self, view: &lane_vision::ipm::BirdsEye) {
+        self.read = (self.undelayed && !self.full_frames).then(|| view.source_pixels());
     }
 }
 
@@ -335,6 +360,11 @@ pub struct RunOptions {
     pub record: Option<std::path::PathBuf>,
     /// Run the pipeline's online calibration with these settings (whatever its file says).
     pub online_calibration: Option<lane_vision::online::OnlineConfig>,
+    /// Draw every pixel of every frame. By default a frame is drawn only where the lane
+    /// pipeline's bird's-eye view reads it (a fifth of the shuttle camera's pixels), which
+    /// changes nothing the loop computes; kept pictures, the worst frame, recordings and runs
+    /// with a vision latency are drawn whole either way.
+    pub full_frames: bool,
 }
 
 /// Runs `scenario` with `controller` (built relative to `controller_dir`) on the vehicle
@@ -398,6 +428,9 @@ pub fn run(
         pose_now: None,
         ideal_lane: None,
         delay: DelayLine::new(latency_frames),
+        undelayed: latency_frames == 0,
+        read: None,
+        full_frames: options.full_frames,
     };
     let mut sink = SimSink {
         sim: Rc::clone(&sim),

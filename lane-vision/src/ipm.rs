@@ -364,6 +364,45 @@ impl BirdsEye {
         &self.valid
     }
 
+    /// Which pixels of a camera frame the warp reads: one flag a source pixel (row by row),
+    /// set where some view pixel takes a share of it. A frame source that only has to feed
+    /// this view (the simulator's camera) may leave the others undrawn: the view is the same.
+    #[must_use]
+    pub fn source_pixels(&self) -> Vec<bool> {
+        let mut read = vec![false; self.source_width * self.source_height];
+        match &self.table {
+            Table::Merged { entries, .. } => {
+                for &(byte, weight) in entries {
+                    if weight > 0 {
+                        read[byte as usize / 3] = true;
+                    }
+                }
+            }
+            Table::Taps { index, weight } => {
+                let sw = self.source_width;
+                for (&i, &(wx, wy)) in index.iter().zip(weight) {
+                    if i == INVALID {
+                        continue;
+                    }
+                    let (wx, wy) = (u32::from(wx), u32::from(wy));
+                    let i = i as usize;
+                    let corners = [
+                        (i, (256 - wx) * (256 - wy)),
+                        (i + 1, wx * (256 - wy)),
+                        (i + sw, (256 - wx) * wy),
+                        (i + sw + 1, wx * wy),
+                    ];
+                    for (k, w) in corners {
+                        if w > 0 {
+                            read[k] = true;
+                        }
+                    }
+                }
+            }
+        }
+        read
+    }
+
     /// Ground `(x, y)` of view pixel centre `(col, row)`.
     #[must_use]
     pub fn ground_of(&self, col: f64, row: f64) -> (f64, f64) {
@@ -690,6 +729,48 @@ mod tests {
                 assert_eq!(differ, 0, "{file} {frame} at {samples} samples");
                 assert!(a.data.iter().any(|&v| v > 0), "{file} {frame}");
             }
+        }
+    }
+
+    /// The pixels [`BirdsEye::source_pixels`] leaves out do not change the view: a frame of
+    /// noise and the same frame with every other pixel white warp alike, for the sample table
+    /// (one sample a pixel) and the merged one (4x4, the CULane camera), and fewer than all
+    /// of the shuttle camera's pixels are read.
+    #[test]
+    fn the_pixels_the_warp_does_not_read_do_not_change_the_view() {
+        let shuttle = (-3.5, 3.5, 0.65, 5.5, 0.05);
+        let cases = [
+            ("shuttle.ron", shuttle, 1),
+            ("shuttle.ron", shuttle, 3),
+            ("culane.ron", (-4.0, 4.0, 11.0, 60.0, 0.1), 4),
+        ];
+        for (file, (left_m, right_m, near_m, far_m, m_per_px), samples) in cases {
+            let cam = camera(file);
+            let (w, h) = cam.size();
+            let cfg = BirdsEyeConfig {
+                left_m,
+                right_m,
+                near_m,
+                far_m,
+                m_per_px,
+                samples,
+            };
+            let view = BirdsEye::new(&cam, cfg).expect("view");
+            let read = view.source_pixels();
+            assert_eq!(read.len(), (w * h) as usize);
+            let n = read.iter().filter(|&&r| r).count();
+            assert!(n > 0 && n < read.len(), "{file}: {n} of {} read", read.len());
+            let img = noise(w as usize, h as usize);
+            let mut other = img.clone();
+            for (px, &r) in other.data.chunks_exact_mut(3).zip(&read) {
+                if !r {
+                    px.fill(255);
+                }
+            }
+            let (mut a, mut b) = (Rgb::default(), Rgb::default());
+            view.warp(&img, &mut a).expect("warp");
+            view.warp(&other, &mut b).expect("warp");
+            assert!(a == b, "{file} at {samples} samples");
         }
     }
 

@@ -303,6 +303,8 @@ pub struct LanePipeline {
     online: Option<OnlineCalibrator>,
     /// Run the warp, the channels and CLAHE on rayon's pool ([`LanePipeline::set_parallel`]).
     parallel: bool,
+    /// Views built since the pipeline was ([`LanePipeline::view_generation`]).
+    views_built: u64,
 }
 
 impl LanePipeline {
@@ -330,6 +332,7 @@ impl LanePipeline {
             .transpose()?;
         Ok(Self {
             online,
+            views_built: 0,
             tables: ChannelTables::new(config.exact_lab),
             clahe: std::array::from_fn(|_| Clahe::new(config.clahe)),
             bird: Rgb::default(),
@@ -413,6 +416,14 @@ impl LanePipeline {
     #[must_use]
     pub fn view(&self) -> &BirdsEye {
         &self.view
+    }
+
+    /// How many times the view was replaced since the pipeline was built (by the online
+    /// calibration's corrected camera): a frame source that draws only what
+    /// [`LanePipeline::view`] reads asks again when this changes.
+    #[must_use]
+    pub fn view_generation(&self) -> u64 {
+        self.views_built
     }
 
     /// The settings.
@@ -747,6 +758,7 @@ impl LanePipeline {
         if let Ok(view) = BirdsEye::new(&camera, birdseye) {
             online.applied(&camera);
             self.view = view;
+            self.views_built += 1;
             self.camera = camera;
         }
     }

@@ -820,6 +820,29 @@ impl Renderer {
     /// of colours). The bytes do not depend on the number of threads, and equal
     /// [`Renderer::render_reference`]'s.
     pub fn render(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb) {
+        self.render_pixels(pose, frame, out, None);
+    }
+
+    /// [`Renderer::render`] of the pixels flagged in `read` alone (one flag a pixel, row by
+    /// row: what a lane pipeline's bird's-eye view reads, `BirdsEye::source_pixels`); the
+    /// others are left black. A drawn pixel has the bytes [`Renderer::render`] gives it, its
+    /// sensor noise included (the noise chain still runs through every pixel), so a pipeline
+    /// that reads only the flagged pixels sees the same frame; a closed loop that needs the
+    /// frame only for its lane pipeline draws the fifth of the shuttle camera's pixels its
+    /// view samples. A `read` of another length than the frame's draws every pixel.
+    pub fn render_read(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb, read: &[bool]) {
+        let read = (read.len() == self.width * self.height).then_some(read);
+        self.render_pixels(pose, frame, out, read);
+    }
+
+    /// [`Renderer::render`], of every pixel or of those `read` flags.
+    fn render_pixels(
+        &self,
+        pose: (f64, f64, f64),
+        frame: u64,
+        out: &mut Rgb,
+        read: Option<&[bool]>,
+    ) {
         use rayon::prelude::*;
         out.resize(self.width, self.height);
         let w = self.width;
@@ -828,6 +851,7 @@ impl Renderer {
         }
         let rot = pose.2.sin_cos();
         let sigma = self.noise_sigma;
+        let drawn = |k: usize| read.is_none_or(|r| r[k]);
         if sigma <= 0.0 {
             out.data
                 .par_chunks_mut(3 * w * ROWS)
@@ -836,6 +860,10 @@ impl Renderer {
                     for (r, row) in bytes.chunks_exact_mut(3 * w).enumerate() {
                         let v = c * ROWS + r;
                         for (u, px) in row.chunks_exact_mut(3).enumerate() {
+                            if !drawn(v * w + u) {
+                                px.fill(0);
+                                continue;
+                            }
                             let rgb = self.lit(pose, rot, v * w + u, self.sky[v]);
                             for (o, ch) in px.iter_mut().zip(rgb) {
                                 // `as` saturates: below 0 is 0, above 255 is 255.
@@ -852,8 +880,12 @@ impl Renderer {
             // buffers and third pass buy nothing where no other core overlaps them.
             for (v, row) in out.data.chunks_exact_mut(3 * w).enumerate() {
                 for (u, px) in row.chunks_exact_mut(3).enumerate() {
-                    let rgb = self.lit(pose, rot, v * w + u, self.sky[v]);
                     rng = hash(rng);
+                    if !drawn(v * w + u) {
+                        px.fill(0);
+                        continue;
+                    }
+                    let rgb = self.lit(pose, rot, v * w + u, self.sky[v]);
                     let n = noise_of(rng, sigma);
                     for (o, ch) in px.iter_mut().zip(rgb) {
                         // `as` saturates: below 0 is 0, above 255 is 255.
@@ -907,7 +939,14 @@ impl Renderer {
                             for r in 0..bytes.len() / (3 * w) {
                                 let v = c * ROWS + r;
                                 let sky = self.sky[v];
-                                lit.extend((0..w).map(|u| self.lit(pose, rot, v * w + u, sky)));
+                                lit.extend((0..w).map(|u| {
+                                    let k = v * w + u;
+                                    if drawn(k) {
+                                        self.lit(pose, rot, k, sky)
+                                    } else {
+                                        [0.0; 3]
+                                    }
+                                }));
                             }
                             let (start, end) = (c * block, c * block + lit.len());
                             let mut spins = 0u32;
@@ -919,11 +958,16 @@ impl Renderer {
                                     std::thread::yield_now();
                                 }
                             }
-                            for ((px, rgb), nz) in bytes
+                            for (k, ((px, rgb), nz)) in bytes
                                 .chunks_exact_mut(3)
                                 .zip(lit.iter())
                                 .zip(&noise[start..end])
+                                .enumerate()
                             {
+                                if !drawn(start + k) {
+                                    px.fill(0);
+                                    continue;
+                                }
                                 let n = f32::from_bits(nz.load(Ordering::Relaxed));
                                 for (o, &ch) in px.iter_mut().zip(rgb) {
                                     // `as` saturates: below 0 is 0, above 255 is 255.

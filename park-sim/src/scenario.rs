@@ -451,6 +451,13 @@ impl Simulation {
         self.renderer.render(self.pose(), self.frame, out);
     }
 
+    /// [`Simulation::render`] of the pixels flagged in `read` alone, the others black
+    /// ([`Renderer::render_read`]).
+    pub fn render_read(&self, out: &mut Rgb, read: &[bool]) {
+        self.renderer
+            .render_read(self.pose(), self.frame, out, read);
+    }
+
     fn errors(&self) -> ([f64; 3], f64) {
         let p = &self.vehicle.params;
         let d = |(x, y): (f64, f64)| {

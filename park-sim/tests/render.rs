@@ -257,3 +257,49 @@ fn far_from_the_origin_the_fast_renderer_still_draws_the_reference_bytes() {
         }
     }
 }
+
+#[test]
+fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_elsewhere() {
+    let track = Track::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tracks/turn5.ron"
+    )))
+    .expect("track");
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("pool")
+    };
+    let (one, two) = (pool(1), pool(2));
+    let cam = camera();
+    let (w, h) = cam.size();
+    let n = (w * h) as usize;
+    // Every third pixel, whole rows and single pixels mixed: no pattern the rows' blocks or
+    // the noise chain could line up with.
+    let read: Vec<bool> = (0..n).map(|k| (k * 7 + k / 320) % 3 == 0).collect();
+    for (i, a) in appearances().iter().enumerate() {
+        let r = Renderer::new(&cam, CAMERA_AHEAD_M, &track, a).expect("renderer");
+        for (j, &pose) in poses(&track).iter().enumerate().take(4) {
+            let mut whole = Rgb::default();
+            r.render(pose, j as u64, &mut whole);
+            for pool in [&one, &two] {
+                let mut part = Rgb::default();
+                pool.install(|| r.render_read(pose, j as u64, &mut part, &read));
+                assert_eq!((part.width, part.height), (whole.width, whole.height));
+                for (k, &drawn) in read.iter().enumerate() {
+                    let (p, w) = (&part.data[3 * k..3 * k + 3], &whole.data[3 * k..3 * k + 3]);
+                    if drawn {
+                        assert_eq!(p, w, "appearance {i}, pose {j}, pixel {k}");
+                    } else {
+                        assert_eq!(p, [0, 0, 0], "appearance {i}, pose {j}, pixel {k}");
+                    }
+                }
+            }
+            // A flag list of another length than the frame's draws the whole frame.
+            let mut all = Rgb::default();
+            r.render_read(pose, j as u64, &mut all, &read[1..]);
+            assert!(all.data == whole.data, "appearance {i}, pose {j}");
+        }
+    }
+}

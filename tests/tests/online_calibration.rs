@@ -23,6 +23,18 @@ fn run_on(
     error_deg: f64,
     online: bool,
 ) -> SimRun {
+    run_drawing(scenario, controller, track_file, error_deg, online, false)
+}
+
+/// [`run_on`], drawing every pixel of every frame where `full_frames` is set.
+fn run_drawing(
+    scenario: &str,
+    controller: &str,
+    track_file: &Path,
+    error_deg: f64,
+    online: bool,
+    full_frames: bool,
+) -> SimRun {
     let mut scenario = Scenario::load(&root().join("park-sim/scenarios").join(scenario)).unwrap();
     scenario.track = track_file.to_path_buf();
     scenario.vehicle.camera_pitch_error_deg = error_deg;
@@ -36,6 +48,7 @@ fn run_on(
         controller_file.parent().unwrap(),
         RunOptions {
             online_calibration: online.then(OnlineConfig::default),
+            full_frames,
             ..RunOptions::default()
         },
     )
@@ -99,4 +112,33 @@ fn a_camera_pitched_2_deg_off_tracks_the_5_m_turn_as_well_with_the_online_calibr
     let (dir, track_file) = common::turn_track("vpt-online", 12.0);
     check_both_errors("set-v.ron", "set-v.ron", &track_file);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn frames_drawn_only_where_the_view_reads_them_change_nothing_even_when_the_view_is_corrected() {
+    // The simulator draws a frame only where the pipeline's bird's-eye view samples it; the
+    // online calibration replaces the view within the first seconds, and the drawn pixels
+    // must follow it (a frame drawn for the old view would leave the new one's pixels black).
+    let (dir, track_file) = common::left_turn_track("vpt-drawn", 15.0, 8.0);
+    let run = |full| run_drawing("e-v.ron", "e-v.ron", &track_file, 2.0, true, full);
+    let (part, whole) = (run(false), run(true));
+    std::fs::remove_dir_all(&dir).ok();
+    let est = part.online.expect("the estimator ran");
+    assert!(
+        est.rebuilds > 0,
+        "the view was never corrected: {}",
+        est.summary()
+    );
+    assert_eq!(part.records.len(), whole.records.len());
+    for (k, (p, w)) in part.records.iter().zip(&whole.records).enumerate() {
+        let what =
+            |r: &controller::run::FrameRecord| (r.measurement, r.cte, r.command_deg, r.stopping);
+        assert_eq!(what(p), what(w), "frame {k}");
+    }
+    assert!(part.samples == whole.samples);
+    // The pictures are drawn whole either way.
+    assert!(
+        part.worst.as_ref().map(|w| (w.0, &w.2.data))
+            == whole.worst.as_ref().map(|w| (w.0, &w.2.data))
+    );
 }

@@ -311,6 +311,11 @@ pub struct SimRunArgs {
     /// whatever the pipeline file says, and print its estimate after the table.
     #[arg(long)]
     pub online_calibration: bool,
+    /// Draw every pixel of every camera frame. By default the simulator draws a frame only
+    /// where the pipeline's bird's-eye view samples it (the results are the same; kept
+    /// pictures are drawn whole); this is for timing the renderer or checking that claim.
+    #[arg(long)]
+    pub full_frames: bool,
 }
 
 /// Where a frame's description comes from (one of the two).

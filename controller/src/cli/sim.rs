@@ -54,6 +54,7 @@ fn run_all(
     ideal: bool,
     record: Option<&Path>,
     online: Option<lane_vision::online::OnlineConfig>,
+    full_frames: bool,
 ) -> Result<Vec<(SimRun, Option<PaperFigures>)>> {
     let multi = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:>10} [{bar:40}] {percent:>3}% {elapsed}")
@@ -91,6 +92,7 @@ fn run_all(
                         ideal_perception: ideal,
                         record: record.map(|d| d.join(&job.name)),
                         online_calibration: online,
+                        full_frames,
                     },
                 );
                 bars[i].finish();
@@ -223,6 +225,7 @@ fn finish(
         args.record.as_deref(),
         args.online_calibration
             .then(lane_vision::online::OnlineConfig::default),
+        args.full_frames,
     )?;
     if let (Some(shard), Some(json)) = (args.shard, &args.json) {
         write_outputs(&runs, &[], &dir, None, fluctuation, out)?;

@@ -12,6 +12,21 @@ pub fn shuttle_camera() -> Result<Camera, String> {
     Camera::from_ron(&text, "shuttle.ron").map_err(|e| e.to_string())
 }
 
+/// The pixels of the shuttle camera's frame that the shuttle pipeline's bird's-eye view reads
+/// (`lane-vision/cameras/shuttle-pipeline.ron`, the simulator's vehicle).
+#[allow(dead_code)]
+pub fn shuttle_read_pixels(camera: &Camera) -> Result<Vec<bool>, String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let file = root.join("../lane-vision/cameras/shuttle-pipeline.ron");
+    let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let config: lane_vision::PipelineConfig = ron::Options::default()
+        .from_str(&text)
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    let view =
+        lane_vision::ipm::BirdsEye::new(camera, config.birdseye).map_err(|e| e.to_string())?;
+    Ok(view.source_pixels())
+}
+
 /// The scenario at `path`, its track, and a renderer of it through `camera`.
 pub fn load(path: &str, camera: &Camera) -> Result<(Scenario, Track, Renderer), String> {
     let scenario = Scenario::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;

@@ -1,7 +1,8 @@
 //! Renderer speed: one 320x240 frame of the shuttle camera (shuttle.ron, all ground) on a straight and in the 5 m turn, by day and
 //! at night with shadows; in the turn, the fast renderer on a pool of one thread (`_1thread`: a
 //! core's cost, which a shared machine disturbs less than the two-thread figures) and the
-//! reference renderer (one thread, per pixel).
+//! reference renderer (one thread, per pixel); `_read`: only the pixels the shuttle pipeline's
+//! bird's-eye view reads (`shuttle-pipeline.ron`), as the closed loop draws its frames.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lane_vision::image::Rgb;
@@ -30,6 +31,15 @@ fn bench(c: &mut Criterion) {
         samples: 1,
         ..Appearance::default()
     };
+    let pipeline: lane_vision::PipelineConfig = ron::Options::default()
+        .from_str(
+            &std::fs::read_to_string(root.join("../lane-vision/cameras/shuttle-pipeline.ron"))
+                .unwrap(),
+        )
+        .unwrap();
+    let read = lane_vision::ipm::BirdsEye::new(&camera, pipeline.birdseye)
+        .unwrap()
+        .source_pixels();
     let mut out = Rgb::default();
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -44,6 +54,15 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_function(&format!("render_{name}_turn"), |b| {
             b.iter(|| r.render(turn, 1, &mut out));
+        });
+        c.bench_function(&format!("render_{name}_straight_read"), |b| {
+            b.iter(|| r.render_read(straight, 1, &mut out, &read));
+        });
+        c.bench_function(&format!("render_{name}_turn_read"), |b| {
+            b.iter(|| r.render_read(turn, 1, &mut out, &read));
+        });
+        c.bench_function(&format!("render_{name}_turn_read_1thread"), |b| {
+            b.iter(|| one.install(|| r.render_read(turn, 1, &mut out, &read)));
         });
         c.bench_function(&format!("render_{name}_turn_1thread"), |b| {
             b.iter(|| one.install(|| r.render(turn, 1, &mut out)));

@@ -919,9 +919,12 @@ impl Renderer {
         rayon::join(
             || {
                 for (c, part) in noise.chunks(block).enumerate() {
-                    for v in part {
+                    for (k, v) in part.iter().enumerate() {
                         rng = hash(rng);
-                        v.store(noise_of(rng, sigma).to_bits(), Ordering::Relaxed);
+                        // An undrawn pixel's noise is never read: the chain only passes it.
+                        if drawn(c * block + k) {
+                            v.store(noise_of(rng, sigma).to_bits(), Ordering::Relaxed);
+                        }
                     }
                     ready.store(c * block + part.len(), Ordering::Release);
                 }

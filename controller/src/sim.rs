@@ -13,7 +13,7 @@ use lane_vision::image::Rgb;
 use lane_vision::LaneMeasurement;
 use park_sim::latency::DelayLine;
 use park_sim::metrics::Summary;
-use park_sim::{Sample, Scenario, Simulation};
+use park_sim::{Sample, Scenario, Shot, Simulation};
 use serde::{Deserialize, Serialize};
 
 use crate::can::sink::CanSink;
@@ -51,9 +51,6 @@ pub struct SimSource {
     /// The scenario's vision latency: what the controller senses (the frame, the pose, the
     /// ideal lane) comes out of this line whole control periods after it was taken.
     delay: DelayLine<Sensed>,
-    /// Whether the delay is zero frames: only then is a frame rendered for the view that will
-    /// read it (a delayed frame may meet a view corrected meanwhile).
-    undelayed: bool,
     /// The pixels the pipeline's view reads, when only those are drawn
     /// ([`FrameSource::reads`]); `None`: every pixel.
     read: Option<Vec<bool>>,
@@ -61,8 +58,10 @@ pub struct SimSource {
     full_frames: bool,
 }
 
-/// What the controller senses in one frame.
-type Sensed = (Rgb, Option<Pose>, Option<LaneMeasurement>);
+/// What the controller senses in one frame: the camera frame (as the moment it is drawn from:
+/// a delayed frame is drawn when delivered, for the view that then reads it), the pose and the
+/// ideal lane.
+type Sensed = (Shot, Option<Pose>, Option<LaneMeasurement>);
 
 impl FrameSource for SimSource {
     fn next_frame(&mut self) -> Option<Result<Rgb, String>> {
@@ -77,8 +76,17 @@ impl FrameSource for SimSource {
             let (x_m, y_m, yaw_rad) = sim.pose();
             self.pose_now = Some(Pose { x_m, y_m, yaw_rad });
         }
-        // A frame kept as a picture, or the worst so far (the error at the pose it is drawn
-        // from is known before it is drawn), is drawn whole; the others only where the
+        let ideal = if self.ideal {
+            sim.true_line(self.far_point_m)
+                .map(|(eod, eoa)| LaneMeasurement::ideal(eod, eoa, 0.0))
+        } else {
+            None
+        };
+        let (shot, pose, ideal) = self.delay.push((sim.shot(), self.pose_now, ideal));
+        self.pose = pose;
+        self.ideal_lane = ideal;
+        // A frame kept as a picture, or the worst so far (the error at the pose just reached is
+        // known before the frame is drawn), is drawn whole; the others only where the
         // pipeline's view reads them, which gives the pipeline the same bytes.
         let worst_yet = sim
             .metrics()
@@ -88,19 +96,8 @@ impl FrameSource for SimSource {
             .is_some_and(|e| e.is_finite() && self.worst.as_ref().is_none_or(|w| e > w.1));
         let pictured = worst_yet || self.keep.binary_search(&self.frame).is_ok();
         let mut img = Rgb::default();
-        match &self.read {
-            Some(read) if !pictured => sim.render_read(&mut img, read),
-            _ => sim.render(&mut img),
-        }
-        let ideal = if self.ideal {
-            sim.true_line(self.far_point_m)
-                .map(|(eod, eoa)| LaneMeasurement::ideal(eod, eoa, 0.0))
-        } else {
-            None
-        };
-        let (img, pose, ideal) = self.delay.push((img, self.pose_now, ideal));
-        self.pose = pose;
-        self.ideal_lane = ideal;
+        let read = self.read.as_deref().filter(|_| !pictured);
+        sim.render_shot(shot, &mut img, read);
         if self.keep.binary_search(&self.frame).is_ok() {
             self.kept.push((self.frame, img.clone()));
         }
@@ -132,7 +129,7 @@ impl FrameSource for SimSource {
     }
 
     fn reads(&mut self, view: &lane_vision::ipm::BirdsEye) {
-        self.read = (self.undelayed && !self.full_frames).then(|| view.source_pixels());
+        self.read = (!self.full_frames).then(|| view.source_pixels());
     }
 }
 
@@ -362,8 +359,8 @@ pub struct RunOptions {
     pub online_calibration: Option<lane_vision::online::OnlineConfig>,
     /// Draw every pixel of every frame. By default a frame is drawn only where the lane
     /// pipeline's bird's-eye view reads it (a fifth of the shuttle camera's pixels), which
-    /// changes nothing the loop computes; kept pictures, the worst frame, recordings and runs
-    /// with a vision latency are drawn whole either way.
+    /// changes nothing the loop computes; kept pictures, the worst frame and recordings are
+    /// drawn whole either way.
     pub full_frames: bool,
 }
 
@@ -428,7 +425,6 @@ pub fn run(
         pose_now: None,
         ideal_lane: None,
         delay: DelayLine::new(latency_frames),
-        undelayed: latency_frames == 0,
         read: None,
         full_frames: options.full_frames,
     };

@@ -759,7 +759,11 @@ mod tests {
             let read = view.source_pixels();
             assert_eq!(read.len(), (w * h) as usize);
             let n = read.iter().filter(|&&r| r).count();
-            assert!(n > 0 && n < read.len(), "{file}: {n} of {} read", read.len());
+            assert!(
+                n > 0 && n < read.len(),
+                "{file}: {n} of {} read",
+                read.len()
+            );
             let img = noise(w as usize, h as usize);
             let mut other = img.clone();
             for (px, &r) in other.data.chunks_exact_mut(3).zip(&read) {

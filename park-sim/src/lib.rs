@@ -24,7 +24,7 @@ pub mod vehicle;
 
 pub use metrics::{Metrics, Sample};
 pub use render::{Appearance, Renderer};
-pub use scenario::{Scenario, Simulation};
+pub use scenario::{Scenario, Shot, Simulation};
 pub use track::Track;
 pub use vehicle::{Vehicle, VehicleParams, VehicleState};
 

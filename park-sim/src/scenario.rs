@@ -260,6 +260,16 @@ pub fn mounted_camera(
     .map_err(|e| format!("vehicle: the camera with its mounting errors: {e}"))
 }
 
+/// The moment a camera frame is taken: the vehicle's pose (rear axle `x_m`, `y_m`, `yaw_rad`)
+/// and the frame's number, from which the frame is drawn (it depends on nothing else).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shot {
+    /// Rear axle x, y (metres) and yaw (radians).
+    pub pose: (f64, f64, f64),
+    /// The frame's number in the run.
+    pub frame: u64,
+}
+
 /// A running simulation.
 #[derive(Debug, Clone)]
 pub struct Simulation {
@@ -451,11 +461,25 @@ impl Simulation {
         self.renderer.render(self.pose(), self.frame, out);
     }
 
-    /// [`Simulation::render`] of the pixels flagged in `read` alone, the others black
-    /// ([`Renderer::render_read`]).
-    pub fn render_read(&self, out: &mut Rgb, read: &[bool]) {
-        self.renderer
-            .render_read(self.pose(), self.frame, out, read);
+    /// What the camera frame is drawn from now: the pose and the frame's number (which seeds
+    /// its sensor noise). A delayed camera keeps it and draws the frame when it is delivered
+    /// ([`Simulation::render_shot`]).
+    #[must_use]
+    pub fn shot(&self) -> Shot {
+        Shot {
+            pose: self.pose(),
+            frame: self.frame,
+        }
+    }
+
+    /// The camera frame of `shot`, drawn whole or, with `read`, only where it flags pixels
+    /// (the others black, [`Renderer::render_read`]): the bytes [`Simulation::render`] gave
+    /// when `shot` was taken.
+    pub fn render_shot(&self, shot: Shot, out: &mut Rgb, read: Option<&[bool]>) {
+        match read {
+            Some(read) => self.renderer.render_read(shot.pose, shot.frame, out, read),
+            None => self.renderer.render(shot.pose, shot.frame, out),
+        }
     }
 
     fn errors(&self) -> ([f64; 3], f64) {

@@ -23,21 +23,30 @@ fn run_on(
     error_deg: f64,
     online: bool,
 ) -> SimRun {
-    run_drawing(scenario, controller, track_file, error_deg, online, false)
+    run_drawing(
+        scenario,
+        controller,
+        track_file,
+        error_deg,
+        online,
+        (0.0, false),
+    )
 }
 
-/// [`run_on`], drawing every pixel of every frame where `full_frames` is set.
+/// [`run_on`] with a vision latency (seconds), drawing every pixel of every frame where
+/// `full_frames` is set.
 fn run_drawing(
     scenario: &str,
     controller: &str,
     track_file: &Path,
     error_deg: f64,
     online: bool,
-    full_frames: bool,
+    (latency_s, full_frames): (f64, bool),
 ) -> SimRun {
     let mut scenario = Scenario::load(&root().join("park-sim/scenarios").join(scenario)).unwrap();
     scenario.track = track_file.to_path_buf();
     scenario.vehicle.camera_pitch_error_deg = error_deg;
+    scenario.vision_latency_s = latency_s;
     let controller_file = root().join("controller/configs").join(controller);
     let controller = controller::sim::load_controller(&controller_file).unwrap();
     controller::sim::run(
@@ -119,26 +128,35 @@ fn frames_drawn_only_where_the_view_reads_them_change_nothing_even_when_the_view
     // The simulator draws a frame only where the pipeline's bird's-eye view samples it; the
     // online calibration replaces the view within the first seconds, and the drawn pixels
     // must follow it (a frame drawn for the old view would leave the new one's pixels black).
+    // With 50 ms of latency a frame is delivered a control period after it was taken, so a
+    // frame taken before the correction is read by the corrected view.
     let (dir, track_file) = common::left_turn_track("vpt-drawn", 15.0, 8.0);
-    let run = |full| run_drawing("e-v.ron", "e-v.ron", &track_file, 2.0, true, full);
-    let (part, whole) = (run(false), run(true));
-    std::fs::remove_dir_all(&dir).ok();
-    let est = part.online.expect("the estimator ran");
-    assert!(
-        est.rebuilds > 0,
-        "the view was never corrected: {}",
-        est.summary()
-    );
-    assert_eq!(part.records.len(), whole.records.len());
-    for (k, (p, w)) in part.records.iter().zip(&whole.records).enumerate() {
-        let what =
-            |r: &controller::run::FrameRecord| (r.measurement, r.cte, r.command_deg, r.stopping);
-        assert_eq!(what(p), what(w), "frame {k}");
+    for latency_s in [0.0, 0.05] {
+        let run = |full| {
+            let how = (latency_s, full);
+            run_drawing("e-v.ron", "e-v.ron", &track_file, 2.0, true, how)
+        };
+        let (part, whole) = (run(false), run(true));
+        let est = part.online.expect("the estimator ran");
+        assert!(
+            est.rebuilds > 0,
+            "the view was never corrected: {}",
+            est.summary()
+        );
+        assert_eq!(part.records.len(), whole.records.len());
+        for (k, (p, w)) in part.records.iter().zip(&whole.records).enumerate() {
+            let what = |r: &controller::run::FrameRecord| {
+                (r.measurement, r.cte, r.command_deg, r.stopping)
+            };
+            assert_eq!(what(p), what(w), "latency {latency_s} s, frame {k}");
+        }
+        assert!(part.samples == whole.samples, "latency {latency_s} s");
+        // The pictures are drawn whole either way.
+        assert!(
+            part.worst.as_ref().map(|w| (w.0, &w.2.data))
+                == whole.worst.as_ref().map(|w| (w.0, &w.2.data)),
+            "latency {latency_s} s"
+        );
     }
-    assert!(part.samples == whole.samples);
-    // The pictures are drawn whole either way.
-    assert!(
-        part.worst.as_ref().map(|w| (w.0, &w.2.data))
-            == whole.worst.as_ref().map(|w| (w.0, &w.2.data))
-    );
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -39,8 +39,9 @@ pub struct SimSource {
     /// Kept camera frames with their index.
     pub kept: Vec<(u64, Rgb)>,
     /// The frame taken where the midpoint's cross-track error was largest so far: its index,
-    /// that error (metres) and the image.
-    pub worst: Option<(u64, f64, Rgb)>,
+    /// that error (metres) and what it was drawn from (drawn whole once, at the end:
+    /// [`SimSource::worst_frame`]).
+    pub worst: Option<(u64, f64, Shot)>,
     progress: Option<Box<dyn FnMut(f64)>>,
     ideal: bool,
     far_point_m: f64,
@@ -85,27 +86,20 @@ impl FrameSource for SimSource {
         let (shot, pose, ideal) = self.delay.push((sim.shot(), self.pose_now, ideal));
         self.pose = pose;
         self.ideal_lane = ideal;
-        // A frame kept as a picture, or the worst so far (the error at the pose just reached is
-        // known before the frame is drawn), is drawn whole; the others only where the
-        // pipeline's view reads them, which gives the pipeline the same bytes.
-        let worst_yet = sim
-            .metrics()
-            .samples
-            .last()
-            .map(|s| s.mid_m.abs())
-            .is_some_and(|e| e.is_finite() && self.worst.as_ref().is_none_or(|w| e > w.1));
-        let pictured = worst_yet || self.keep.binary_search(&self.frame).is_ok();
+        // A frame kept as a picture is drawn whole; the others only where the pipeline's view
+        // reads them, which gives the pipeline the same bytes.
+        let kept = self.keep.binary_search(&self.frame).is_ok();
         let mut img = Rgb::default();
-        let read = self.read.as_deref().filter(|_| !pictured);
+        let read = self.read.as_deref().filter(|_| !kept);
         sim.render_shot(shot, &mut img, read);
-        if self.keep.binary_search(&self.frame).is_ok() {
+        if kept {
             self.kept.push((self.frame, img.clone()));
         }
         // The error at the pose just reached (the last control period's sample): the frame
-        // rendered from it is the one that shows what the camera saw when it was worst.
+        // delivered now is the one that shows what the camera saw when it was worst.
         if let Some(e) = sim.metrics().samples.last().map(|s| s.mid_m.abs()) {
             if e.is_finite() && self.worst.as_ref().is_none_or(|w| e > w.1) {
-                self.worst = Some((self.frame, e, img.clone()));
+                self.worst = Some((self.frame, e, shot));
             }
         }
         self.frame += 1;
@@ -130,6 +124,17 @@ impl FrameSource for SimSource {
 
     fn reads(&mut self, view: &lane_vision::ipm::BirdsEye) {
         self.read = (!self.full_frames).then(|| view.source_pixels());
+    }
+}
+
+impl SimSource {
+    /// The worst frame ([`SimSource::worst`]) drawn whole: the bytes it had in the run.
+    fn worst_frame(&self, sim: &Simulation) -> Option<(u64, f64, Rgb)> {
+        self.worst.map(|(frame, e, shot)| {
+            let mut img = Rgb::default();
+            sim.render_shot(shot, &mut img, None);
+            (frame, e, img)
+        })
     }
 }
 
@@ -359,8 +364,8 @@ pub struct RunOptions {
     pub online_calibration: Option<lane_vision::online::OnlineConfig>,
     /// Draw every pixel of every frame. By default a frame is drawn only where the lane
     /// pipeline's bird's-eye view reads it (a fifth of the shuttle camera's pixels), which
-    /// changes nothing the loop computes; kept pictures, the worst frame and recordings are
-    /// drawn whole either way.
+    /// changes nothing the loop computes; kept pictures, the worst frame (drawn again at the
+    /// end) and recordings are whole either way.
     pub full_frames: bool,
 }
 
@@ -504,7 +509,7 @@ pub fn run(
         samples: sim.metrics().samples.clone(),
         records: std::mem::take(&mut source.records),
         kept: std::mem::take(&mut source.kept),
-        worst: source.worst.take(),
+        worst: source.worst_frame(&sim),
         track_geometry,
         camera,
         far_point_m,

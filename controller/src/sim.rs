@@ -54,7 +54,7 @@ pub struct SimSource {
     delay: DelayLine<Sensed>,
     /// The pixels the pipeline's view reads, when only those are drawn
     /// ([`FrameSource::reads`]); `None`: every pixel.
-    read: Option<Vec<bool>>,
+    read: Option<park_sim::DrawnPixels>,
     /// Draw every pixel of every frame (see [`RunOptions::full_frames`]).
     full_frames: bool,
 }
@@ -90,7 +90,7 @@ impl FrameSource for SimSource {
         // reads them, which gives the pipeline the same bytes.
         let kept = self.keep.binary_search(&self.frame).is_ok();
         let mut img = Rgb::default();
-        let read = self.read.as_deref().filter(|_| !kept);
+        let read = self.read.as_ref().filter(|_| !kept);
         sim.render_shot(shot, &mut img, read);
         if kept {
             self.kept.push((self.frame, img.clone()));
@@ -123,7 +123,8 @@ impl FrameSource for SimSource {
     }
 
     fn reads(&mut self, view: &lane_vision::ipm::BirdsEye) {
-        self.read = (!self.full_frames).then(|| view.source_pixels());
+        self.read =
+            (!self.full_frames).then(|| self.sim.borrow().drawn_pixels(&view.source_pixels()));
     }
 }
 

@@ -37,9 +37,11 @@ fn bench(c: &mut Criterion) {
                 .unwrap(),
         )
         .unwrap();
-    let read = lane_vision::ipm::BirdsEye::new(&camera, pipeline.birdseye)
+    let flags = lane_vision::ipm::BirdsEye::new(&camera, pipeline.birdseye)
         .unwrap()
         .source_pixels();
+    let (w, h) = camera.size();
+    let read = park_sim::DrawnPixels::new(&flags, w as usize, h as usize);
     let mut out = Rgb::default();
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

@@ -23,7 +23,7 @@ pub mod track;
 pub mod vehicle;
 
 pub use metrics::{Metrics, Sample};
-pub use render::{Appearance, Renderer};
+pub use render::{Appearance, DrawnPixels, Renderer};
 pub use scenario::{Scenario, Shot, Simulation};
 pub use track::Track;
 pub use vehicle::{Vehicle, VehicleParams, VehicleState};

@@ -820,29 +820,6 @@ impl Renderer {
     /// of colours). The bytes do not depend on the number of threads, and equal
     /// [`Renderer::render_reference`]'s.
     pub fn render(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb) {
-        self.render_pixels(pose, frame, out, None);
-    }
-
-    /// [`Renderer::render`] of the pixels flagged in `read` alone (one flag a pixel, row by
-    /// row: what a lane pipeline's bird's-eye view reads, `BirdsEye::source_pixels`); the
-    /// others are left black. A drawn pixel has the bytes [`Renderer::render`] gives it, its
-    /// sensor noise included (the noise chain still runs through every pixel), so a pipeline
-    /// that reads only the flagged pixels sees the same frame; a closed loop that needs the
-    /// frame only for its lane pipeline draws the fifth of the shuttle camera's pixels its
-    /// view samples. A `read` of another length than the frame's draws every pixel.
-    pub fn render_read(&self, pose: (f64, f64, f64), frame: u64, out: &mut Rgb, read: &[bool]) {
-        let read = (read.len() == self.width * self.height).then_some(read);
-        self.render_pixels(pose, frame, out, read);
-    }
-
-    /// [`Renderer::render`], of every pixel or of those `read` flags.
-    fn render_pixels(
-        &self,
-        pose: (f64, f64, f64),
-        frame: u64,
-        out: &mut Rgb,
-        read: Option<&[bool]>,
-    ) {
         use rayon::prelude::*;
         out.resize(self.width, self.height);
         let w = self.width;
@@ -851,7 +828,6 @@ impl Renderer {
         }
         let rot = pose.2.sin_cos();
         let sigma = self.noise_sigma;
-        let drawn = |k: usize| read.is_none_or(|r| r[k]);
         if sigma <= 0.0 {
             out.data
                 .par_chunks_mut(3 * w * ROWS)
@@ -860,10 +836,6 @@ impl Renderer {
                     for (r, row) in bytes.chunks_exact_mut(3 * w).enumerate() {
                         let v = c * ROWS + r;
                         for (u, px) in row.chunks_exact_mut(3).enumerate() {
-                            if !drawn(v * w + u) {
-                                px.fill(0);
-                                continue;
-                            }
                             let rgb = self.lit(pose, rot, v * w + u, self.sky[v]);
                             for (o, ch) in px.iter_mut().zip(rgb) {
                                 // `as` saturates: below 0 is 0, above 255 is 255.
@@ -880,12 +852,8 @@ impl Renderer {
             // buffers and third pass buy nothing where no other core overlaps them.
             for (v, row) in out.data.chunks_exact_mut(3 * w).enumerate() {
                 for (u, px) in row.chunks_exact_mut(3).enumerate() {
-                    rng = hash(rng);
-                    if !drawn(v * w + u) {
-                        px.fill(0);
-                        continue;
-                    }
                     let rgb = self.lit(pose, rot, v * w + u, self.sky[v]);
+                    rng = hash(rng);
                     let n = noise_of(rng, sigma);
                     for (o, ch) in px.iter_mut().zip(rgb) {
                         // `as` saturates: below 0 is 0, above 255 is 255.
@@ -919,12 +887,9 @@ impl Renderer {
         rayon::join(
             || {
                 for (c, part) in noise.chunks(block).enumerate() {
-                    for (k, v) in part.iter().enumerate() {
+                    for v in part {
                         rng = hash(rng);
-                        // An undrawn pixel's noise is never read: the chain only passes it.
-                        if drawn(c * block + k) {
-                            v.store(noise_of(rng, sigma).to_bits(), Ordering::Relaxed);
-                        }
+                        v.store(noise_of(rng, sigma).to_bits(), Ordering::Relaxed);
                     }
                     ready.store(c * block + part.len(), Ordering::Release);
                 }
@@ -942,14 +907,7 @@ impl Renderer {
                             for r in 0..bytes.len() / (3 * w) {
                                 let v = c * ROWS + r;
                                 let sky = self.sky[v];
-                                lit.extend((0..w).map(|u| {
-                                    let k = v * w + u;
-                                    if drawn(k) {
-                                        self.lit(pose, rot, k, sky)
-                                    } else {
-                                        [0.0; 3]
-                                    }
-                                }));
+                                lit.extend((0..w).map(|u| self.lit(pose, rot, v * w + u, sky)));
                             }
                             let (start, end) = (c * block, c * block + lit.len());
                             let mut spins = 0u32;
@@ -961,21 +919,155 @@ impl Renderer {
                                     std::thread::yield_now();
                                 }
                             }
-                            for (k, ((px, rgb), nz)) in bytes
+                            for ((px, rgb), nz) in bytes
                                 .chunks_exact_mut(3)
                                 .zip(lit.iter())
                                 .zip(&noise[start..end])
-                                .enumerate()
                             {
-                                if !drawn(start + k) {
-                                    px.fill(0);
-                                    continue;
-                                }
                                 let n = f32::from_bits(nz.load(Ordering::Relaxed));
                                 for (o, &ch) in px.iter_mut().zip(rgb) {
                                     // `as` saturates: below 0 is 0, above 255 is 255.
                                     *o = (ch + n + 0.5) as u8;
                                 }
+                            }
+                        });
+                    });
+            },
+        );
+        if let Some(kept) = borrowed {
+            SCRATCH.with(|cell| {
+                if let Ok(mut slot) = cell.try_borrow_mut() {
+                    *slot = kept;
+                }
+            });
+        }
+    }
+
+    /// [`Renderer::render`] of the pixels `drawn` lists alone (what a lane pipeline's
+    /// bird's-eye view reads, `BirdsEye::source_pixels`); the others are left black. A drawn
+    /// pixel has the bytes [`Renderer::render`] gives it, its sensor noise included (the noise
+    /// chain still passes every pixel before the last drawn one), so a pipeline that reads only
+    /// those pixels sees the same frame: a closed loop that needs the frame only for its lane
+    /// pipeline draws the fifth of the shuttle camera's pixels its view samples. A list made
+    /// for another frame size draws the whole frame.
+    pub fn render_read(
+        &self,
+        pose: (f64, f64, f64),
+        frame: u64,
+        out: &mut Rgb,
+        drawn: &DrawnPixels,
+    ) {
+        use rayon::prelude::*;
+        let w = self.width;
+        if (drawn.width, drawn.height) != (w, self.height) || w == 0 {
+            self.render(pose, frame, out);
+            return;
+        }
+        out.resize(w, self.height);
+        out.data.fill(0);
+        let rot = pose.2.sin_cos();
+        let sigma = self.noise_sigma;
+        let shade = |&(k, v): &(u32, u32)| self.lit(pose, rot, k as usize, self.sky[v as usize]);
+        let pixels = &drawn.pixels;
+        let block = w * ROWS;
+        // Pixel `k`'s bytes in its block's bytes `bytes` (block `c`).
+        let put = |bytes: &mut [u8], c: usize, k: u32, rgb: [f32; 3], n: f32| {
+            let o = 3 * (k as usize - c * block);
+            for (o, ch) in bytes[o..o + 3].iter_mut().zip(rgb) {
+                // `as` saturates: below 0 is 0, above 255 is 255.
+                *o = (ch + n + 0.5) as u8;
+            }
+        };
+        if sigma <= 0.0 {
+            out.data
+                .par_chunks_mut(3 * block)
+                .enumerate()
+                .for_each(|(c, bytes)| {
+                    for p in &pixels[drawn.blocks[c]..drawn.blocks[c + 1]] {
+                        put(bytes, c, p.0, shade(p), 0.0);
+                    }
+                });
+            return;
+        }
+        let mut rng = hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407));
+        // The chain's value for pixel `k` is its `k + 1`-th hash: `passed` hashes so far.
+        let mut passed = 0usize;
+        let mut noise_at = move |k: u32| {
+            while passed <= k as usize {
+                rng = hash(rng);
+                passed += 1;
+            }
+            noise_of(rng, sigma)
+        };
+        if rayon::current_num_threads() == 1 {
+            for (c, bytes) in out.data.chunks_mut(3 * block).enumerate() {
+                for p in &pixels[drawn.blocks[c]..drawn.blocks[c + 1]] {
+                    let rgb = shade(p);
+                    put(bytes, c, p.0, rgb, noise_at(p.0));
+                }
+            }
+            return;
+        }
+        // As in `render`: one thread draws the drawn pixels' noise (the chain through every
+        // pixel) into `noise`, one entry a drawn pixel, telling how far it got in `ready`,
+        // while the pool shades blocks of rows and writes each once its noise is there.
+        let mut own = Vec::new();
+        let mut borrowed = SCRATCH.with(|cell| {
+            cell.try_borrow_mut()
+                .map(|mut slot| std::mem::take(&mut *slot))
+                .ok()
+        });
+        let noise = borrowed.as_mut().unwrap_or(&mut own);
+        if noise.len() < pixels.len() {
+            noise.resize_with(pixels.len(), || AtomicU32::new(0));
+        }
+        let noise = &noise[..pixels.len()];
+        let ready = AtomicUsize::new(0);
+        rayon::join(
+            || {
+                for ends in drawn.blocks.windows(2) {
+                    for (p, v) in pixels[ends[0]..ends[1]]
+                        .iter()
+                        .zip(&noise[ends[0]..ends[1]])
+                    {
+                        v.store(noise_at(p.0).to_bits(), Ordering::Relaxed);
+                    }
+                    ready.store(ends[1], Ordering::Release);
+                }
+            },
+            || {
+                out.data
+                    .par_chunks_mut(3 * block)
+                    .enumerate()
+                    .for_each(|(c, bytes)| {
+                        let (start, end) = (drawn.blocks[c], drawn.blocks[c + 1]);
+                        LIT.with(|cell| {
+                            let mut own = Vec::new();
+                            let mut held = cell.try_borrow_mut().ok();
+                            let lit = held.as_deref_mut().unwrap_or(&mut own);
+                            lit.clear();
+                            lit.extend(pixels[start..end].iter().map(shade));
+                            let mut spins = 0u32;
+                            while ready.load(Ordering::Acquire) < end {
+                                spins += 1;
+                                if spins < 64 {
+                                    std::hint::spin_loop();
+                                } else {
+                                    std::thread::yield_now();
+                                }
+                            }
+                            for ((p, &rgb), nz) in pixels[start..end]
+                                .iter()
+                                .zip(lit.iter())
+                                .zip(&noise[start..end])
+                            {
+                                put(
+                                    bytes,
+                                    c,
+                                    p.0,
+                                    rgb,
+                                    f32::from_bits(nz.load(Ordering::Relaxed)),
+                                );
                             }
                         });
                     });
@@ -1126,6 +1218,60 @@ fn noise_of(rng: u64, sigma: f32) -> f32 {
 
 /// Rows one parallel task shades.
 const ROWS: usize = 4;
+
+/// The pixels of a frame that [`Renderer::render_read`] draws: their indices in row order,
+/// with their rows, grouped as the renderer shades them (blocks of rows).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DrawnPixels {
+    width: usize,
+    height: usize,
+    /// Per drawn pixel: its index (row by row) and its row.
+    pixels: Vec<(u32, u32)>,
+    /// Per block of [`ROWS`] rows, where its pixels start in `pixels`, and then their end.
+    blocks: Vec<usize>,
+}
+
+impl DrawnPixels {
+    /// The pixels `flags` sets (one flag a pixel, row by row) of a `width` x `height` frame;
+    /// a list of flags of another length than the frame's sets every pixel.
+    #[must_use]
+    pub fn new(flags: &[bool], width: usize, height: usize) -> Self {
+        // No camera is larger (`lane_vision::camera::MAX_IMAGE_SIDE_PX`); a list for a larger
+        // frame is empty and of no frame's size, so the renderer draws the whole frame.
+        let side = lane_vision::camera::MAX_IMAGE_SIDE_PX as usize;
+        if width > side || height > side {
+            return Self::default();
+        }
+        let n = width * height;
+        let all = flags.len() != n;
+        let mut pixels = Vec::new();
+        let mut blocks = vec![0];
+        for v in 0..height {
+            for u in 0..width {
+                let k = v * width + u;
+                if all || flags[k] {
+                    // A frame is at most 4096 x 4096 pixels (the camera's limit).
+                    pixels.push((k as u32, v as u32));
+                }
+            }
+            if (v + 1) % ROWS == 0 || v + 1 == height {
+                blocks.push(pixels.len());
+            }
+        }
+        Self {
+            width,
+            height,
+            pixels,
+            blocks,
+        }
+    }
+
+    /// How many pixels are drawn.
+    #[must_use]
+    pub fn count(&self) -> usize {
+        self.pixels.len()
+    }
+}
 
 thread_local! {
     /// Per calling thread: a frame's noise (as `f32` bits), kept from frame to frame.

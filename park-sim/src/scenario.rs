@@ -10,7 +10,7 @@ use lane_vision::image::Rgb;
 use lane_vision::Camera;
 
 use crate::metrics::{Metrics, Sample};
-use crate::render::{Appearance, Renderer};
+use crate::render::{Appearance, DrawnPixels, Renderer};
 use crate::track::Track;
 use crate::vehicle::{Vehicle, VehicleParams};
 use crate::{within, SimError};
@@ -461,6 +461,14 @@ impl Simulation {
         self.renderer.render(self.pose(), self.frame, out);
     }
 
+    /// The pixels `flags` sets (one a pixel of the camera frame, row by row), ready for
+    /// [`Simulation::render_shot`].
+    #[must_use]
+    pub fn drawn_pixels(&self, flags: &[bool]) -> DrawnPixels {
+        let (w, h) = self.renderer.size();
+        DrawnPixels::new(flags, w, h)
+    }
+
     /// What the camera frame is drawn from now: the pose and the frame's number (which seeds
     /// its sensor noise). A delayed camera keeps it and draws the frame when it is delivered
     /// ([`Simulation::render_shot`]).
@@ -475,7 +483,7 @@ impl Simulation {
     /// The camera frame of `shot`, drawn whole or, with `read`, only where it flags pixels
     /// (the others black, [`Renderer::render_read`]): the bytes [`Simulation::render`] gave
     /// when `shot` was taken.
-    pub fn render_shot(&self, shot: Shot, out: &mut Rgb, read: Option<&[bool]>) {
+    pub fn render_shot(&self, shot: Shot, out: &mut Rgb, read: Option<&DrawnPixels>) {
         match read {
             Some(read) => self.renderer.render_read(shot.pose, shot.frame, out, read),
             None => self.renderer.render(shot.pose, shot.frame, out),

@@ -278,6 +278,15 @@ fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_
     // Every third pixel, whole rows and single pixels mixed: no pattern the rows' blocks or
     // the noise chain could line up with.
     let read: Vec<bool> = (0..n).map(|k| (k * 7 + k / 320) % 3 == 0).collect();
+    let drawn = park_sim::DrawnPixels::new(&read, w as usize, h as usize);
+    assert_eq!(drawn.count(), read.iter().filter(|&&r| r).count());
+    // Flags of another length than the frame's set every pixel.
+    assert_eq!(
+        park_sim::DrawnPixels::new(&read[1..], w as usize, h as usize).count(),
+        n
+    );
+    // Made for another frame's size: the whole frame.
+    let other = park_sim::DrawnPixels::new(&read[1..], w as usize, h as usize - 1);
     for (i, a) in appearances().iter().enumerate() {
         let r = Renderer::new(&cam, CAMERA_AHEAD_M, &track, a).expect("renderer");
         for (j, &pose) in poses(&track).iter().enumerate().take(4) {
@@ -285,7 +294,7 @@ fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_
             r.render(pose, j as u64, &mut whole);
             for pool in [&one, &two] {
                 let mut part = Rgb::default();
-                pool.install(|| r.render_read(pose, j as u64, &mut part, &read));
+                pool.install(|| r.render_read(pose, j as u64, &mut part, &drawn));
                 assert_eq!((part.width, part.height), (whole.width, whole.height));
                 for (k, &drawn) in read.iter().enumerate() {
                     let (p, w) = (&part.data[3 * k..3 * k + 3], &whole.data[3 * k..3 * k + 3]);
@@ -296,9 +305,8 @@ fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_
                     }
                 }
             }
-            // A flag list of another length than the frame's draws the whole frame.
             let mut all = Rgb::default();
-            r.render_read(pose, j as u64, &mut all, &read[1..]);
+            r.render_read(pose, j as u64, &mut all, &other);
             assert!(all.data == whole.data, "appearance {i}, pose {j}");
         }
     }

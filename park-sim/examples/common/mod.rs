@@ -15,7 +15,7 @@ pub fn shuttle_camera() -> Result<Camera, String> {
 /// The pixels of the shuttle camera's frame that the shuttle pipeline's bird's-eye view reads
 /// (`lane-vision/cameras/shuttle-pipeline.ron`, the simulator's vehicle).
 #[allow(dead_code)]
-pub fn shuttle_read_pixels(camera: &Camera) -> Result<Vec<bool>, String> {
+pub fn shuttle_read_pixels(camera: &Camera) -> Result<park_sim::DrawnPixels, String> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let file = root.join("../lane-vision/cameras/shuttle-pipeline.ron");
     let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
@@ -24,7 +24,12 @@ pub fn shuttle_read_pixels(camera: &Camera) -> Result<Vec<bool>, String> {
         .map_err(|e| format!("{}: {e}", file.display()))?;
     let view =
         lane_vision::ipm::BirdsEye::new(camera, config.birdseye).map_err(|e| e.to_string())?;
-    Ok(view.source_pixels())
+    let (w, h) = camera.size();
+    Ok(park_sim::DrawnPixels::new(
+        &view.source_pixels(),
+        w as usize,
+        h as usize,
+    ))
 }
 
 /// The scenario at `path`, its track, and a renderer of it through `camera`.

@@ -12,7 +12,7 @@ use crate::camera::{Camera, CameraError};
 use crate::clahe::{Clahe, ClaheConfig};
 use crate::color::{channels, channels_parallel, ChannelTables};
 use crate::image::{Gray, Rgb};
-use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M};
+use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
@@ -67,6 +67,122 @@ pub struct PipelineConfig {
     /// ([`crate::online`]): `Some(())` for its defaults. Off (`None`) by default. Needs a
     /// `Mounted` camera.
     pub online: Option<OnlineConfig>,
+    /// Stretch a dim or flat view's values to the range a well-exposed one spans before
+    /// CLAHE ([`Exposure`]). Off (`None`) by default.
+    pub exposure: Option<Exposure>,
+}
+
+/// The view's brightness range made up to a well-exposed frame's before the channels: at night,
+/// under-exposed or in haze the paint stands fewer grey levels above the road, and CLAHE, whose
+/// clip limit bounds how much it stretches a tile, gives it back only in part, so the ridge
+/// test's contrast in grey levels misses it. The range is read from the view's valid pixels'
+/// HSV V (the brightest channel) between two percentiles; a narrower one than `min_range` is
+/// stretched to it (at most `max_gain` times) about its low end, in the red, green and blue
+/// values alike (so that the paint's colour keeps its place in LAB B). A view already that
+/// wide is left as it is, byte for byte.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Exposure {
+    /// The range's low end: this share of the valid pixels is darker (0..1).
+    pub low_percentile: f64,
+    /// The range's high end: this share of the valid pixels is darker (0..1, above the low).
+    pub high_percentile: f64,
+    /// Grey levels a well-exposed view spans between the two percentiles (1..=255).
+    pub min_range: f64,
+    /// Most the range is stretched, times (1..=64): a black frame's noise is not made road.
+    pub max_gain: f64,
+}
+
+impl Exposure {
+    /// Checks the numbers: percentiles 0 <= low < high <= 1, a range of 1..=255 levels and a
+    /// gain of 1..=64.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        within("low_percentile", self.low_percentile, 0.0, 1.0)?;
+        within("high_percentile", self.high_percentile, 0.0, 1.0)?;
+        if self.high_percentile <= self.low_percentile {
+            return Err(Problem::new(
+                vec![Seg::Field("high_percentile")],
+                format!(
+                    "must lie above low_percentile ({}), got {}",
+                    self.low_percentile, self.high_percentile
+                ),
+            ));
+        }
+        within("min_range", self.min_range, 1.0, 255.0)?;
+        within("max_gain", self.max_gain, 1.0, 64.0)?;
+        Ok(())
+    }
+
+    /// The view's range and the gain for it: (low, high) HSV V at the two percentiles of the
+    /// pixels of `bird` where `valid` is [`VALID`], and the stretch (1 when the range is wide
+    /// enough or no pixel is valid).
+    #[must_use]
+    pub fn measure(&self, bird: &Rgb, valid: &Gray) -> ExposureStats {
+        let mut hist = [0u32; 256];
+        for (px, &ok) in bird.data.chunks_exact(3).zip(&valid.data) {
+            if ok == VALID {
+                hist[usize::from(px[0].max(px[1]).max(px[2]))] += 1;
+            }
+        }
+        let total: u64 = hist.iter().map(|&c| u64::from(c)).sum();
+        if total == 0 {
+            return ExposureStats {
+                low: 0,
+                high: 255,
+                gain: 1.0,
+            };
+        }
+        // The value below which `share` of the pixels lie.
+        let at = |share: f64| {
+            let want = (share * total as f64).ceil().max(1.0) as u64;
+            let mut sum = 0u64;
+            for (v, &c) in hist.iter().enumerate() {
+                sum += u64::from(c);
+                if sum >= want {
+                    return v as u8;
+                }
+            }
+            255
+        };
+        let (low, high) = (at(self.low_percentile), at(self.high_percentile));
+        let range = f64::from(high - low.min(high)).max(1.0);
+        let gain = (self.min_range / range).clamp(1.0, self.max_gain);
+        ExposureStats { low, high, gain }
+    }
+
+    /// Stretches `bird`'s red, green and blue values by `stats.gain` about `stats.low` (kept
+    /// where it lies unless the range would then end above 255); nothing when the gain is 1.
+    pub fn apply(stats: &ExposureStats, bird: &mut Rgb) {
+        if stats.gain <= 1.0 {
+            return;
+        }
+        let from = f64::from(stats.low);
+        let span = f64::from(stats.high.saturating_sub(stats.low)) * stats.gain;
+        let to = from.min((255.0 - span).max(0.0));
+        let mut table = [0u8; 256];
+        for (v, t) in table.iter_mut().enumerate() {
+            *t = (to + (v as f64 - from) * stats.gain)
+                .round()
+                .clamp(0.0, 255.0) as u8;
+        }
+        for v in &mut bird.data {
+            *v = table[usize::from(*v)];
+        }
+    }
+}
+
+/// What [`Exposure`] found in a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExposureStats {
+    /// HSV V at the low percentile.
+    pub low: u8,
+    /// HSV V at the high percentile.
+    pub high: u8,
+    /// The stretch applied (1: none).
+    pub gain: f64,
 }
 
 impl Default for PipelineConfig {
@@ -101,6 +217,7 @@ impl Default for PipelineConfig {
             fallback: false,
             fallback_reach_m: 2.5,
             online: None,
+            exposure: None,
         }
     }
 }
@@ -180,6 +297,9 @@ impl PipelineConfig {
         }
         if let Some(o) = &self.online {
             o.check().map_err(|p| p.under(&at("online")))?;
+        }
+        if let Some(e) = &self.exposure {
+            e.check().map_err(|p| p.under(&at("exposure")))?;
         }
         if !self.lines.iter().any(|l| l.name == self.track) {
             return Err(Problem::new(
@@ -303,6 +423,8 @@ pub struct LanePipeline {
     online: Option<OnlineCalibrator>,
     /// Run the warp, the channels and CLAHE on rayon's pool ([`LanePipeline::set_parallel`]).
     parallel: bool,
+    /// The last frame's exposure stretch, when the settings ask for one.
+    exposure: Option<ExposureStats>,
 }
 
 impl LanePipeline {
@@ -364,6 +486,7 @@ impl LanePipeline {
             config,
             view,
             parallel: false,
+            exposure: None,
         })
     }
 
@@ -378,7 +501,14 @@ impl LanePipeline {
         self.parallel = on;
     }
 
-    /// The bird's-eye view after the last frame.
+    /// What the exposure stretch ([`Exposure`]) found in the last frame; `None` when the
+    /// settings ask for none or no frame was run.
+    #[must_use]
+    pub fn exposure(&self) -> Option<ExposureStats> {
+        self.exposure
+    }
+
+    /// The bird's-eye view after the last frame (after the exposure stretch).
     #[must_use]
     pub fn birdseye(&self) -> &Rgb {
         &self.bird
@@ -505,6 +635,11 @@ impl LanePipeline {
         }
         times.warp_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
+        if let Some(e) = &self.config.exposure {
+            let stats = e.measure(&self.bird, self.view.valid());
+            Exposure::apply(&stats, &mut self.bird);
+            self.exposure = Some(stats);
+        }
         let [b, v, l] = &mut self.raw;
         if self.parallel {
             channels_parallel(&self.bird, b, v, l, &self.tables);
@@ -1023,5 +1158,87 @@ impl LanePipeline {
             let apart = self.config.lines[k].start_x_m - self.config.lines[j].start_x_m;
             self.trackers[k].reseed(&|y| f.x_at(y) + apart, noise);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const STRETCH: Exposure = Exposure {
+        low_percentile: 0.01,
+        high_percentile: 0.99,
+        min_range: 90.0,
+        max_gain: 4.0,
+    };
+
+    /// A view of `n` grey pixels from `from` in steps of `step`, all valid.
+    fn ramp(n: usize, from: u8, step: u8) -> (Rgb, Gray) {
+        let mut bird = Rgb::new(n, 1);
+        for (k, px) in bird.data.chunks_exact_mut(3).enumerate() {
+            px.fill(from + step * k as u8);
+        }
+        let mut valid = Gray::new(n, 1);
+        valid.data.fill(VALID);
+        (bird, valid)
+    }
+
+    #[test]
+    fn a_narrow_view_is_stretched_to_the_range_and_a_wide_one_left_alone() {
+        // 31 levels 10..=40: a range of 30 -> gain 3.
+        let (mut bird, valid) = ramp(31, 10, 1);
+        let stats = STRETCH.measure(&bird, &valid);
+        assert_eq!((stats.low, stats.high), (10, 40));
+        assert!((stats.gain - 3.0).abs() < 1e-12, "{stats:?}");
+        Exposure::apply(&stats, &mut bird);
+        let (lo, hi) = (bird.data[0], bird.data[bird.data.len() - 1]);
+        assert_eq!((lo, hi), (10, 100));
+        // A range of 100 levels: untouched.
+        let (mut wide, valid) = ramp(101, 50, 1);
+        let before = wide.data.clone();
+        let stats = STRETCH.measure(&wide, &valid);
+        assert_eq!(stats.gain, 1.0);
+        Exposure::apply(&stats, &mut wide);
+        assert_eq!(wide.data, before);
+    }
+
+    #[test]
+    fn the_gain_is_bounded_and_invalid_pixels_do_not_count() {
+        // A flat view: range 0 -> the most gain, not infinity.
+        let (bird, mut valid) = ramp(10, 20, 0);
+        assert_eq!(STRETCH.measure(&bird, &valid).gain, 4.0);
+        // No valid pixel: no stretch.
+        valid.data.fill(0);
+        assert_eq!(STRETCH.measure(&bird, &valid).gain, 1.0);
+        // A bright view (230..=240) stretched 4 times is moved down to end at 255, not past it.
+        let (mut bird, valid) = ramp(11, 230, 1);
+        let stats = STRETCH.measure(&bird, &valid);
+        Exposure::apply(&stats, &mut bird);
+        assert_eq!((bird.data[0], bird.data[bird.data.len() - 1]), (215, 255));
+    }
+
+    #[test]
+    fn exposure_settings_out_of_range_are_refused() {
+        for bad in [
+            Exposure {
+                high_percentile: 0.01,
+                ..STRETCH
+            },
+            Exposure {
+                min_range: 0.0,
+                ..STRETCH
+            },
+            Exposure {
+                max_gain: f64::NAN,
+                ..STRETCH
+            },
+            Exposure {
+                low_percentile: -0.1,
+                ..STRETCH
+            },
+        ] {
+            assert!(bad.check().is_err(), "{bad:?}");
+        }
+        assert!(STRETCH.check().is_ok());
     }
 }

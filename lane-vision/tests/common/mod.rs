@@ -1,0 +1,523 @@
+//! What `real_images.rs` and `appearance.rs` share: the labelled sets, the pipeline on them
+//! and the TuSimple metric on the ego lane's two lines.
+
+// Each test file uses its own share of these.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use lane_vision::image::Rgb;
+use lane_vision::pipeline::Exposure;
+use lane_vision::{Camera, LanePipeline, PipelineConfig};
+
+pub fn data() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../testdata/lanes")
+}
+
+/// x of a polyline label at row `v` (linear between labelled points), `None` outside it.
+pub fn label_x(points: &[(f64, f64)], v: f64) -> Option<f64> {
+    points.windows(2).find_map(|w| {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        let (lo, hi) = (y0.min(y1), y0.max(y1));
+        (v >= lo && v <= hi && hi > lo).then(|| x0 + (x1 - x0) * (v - y0) / (y1 - y0))
+    })
+}
+
+/// TuSimple accuracy of a prediction against one labelled line over `rows` (scaled by `scale`
+/// to the label's pixel size).
+pub fn accuracy(pred: &[Option<f64>], label: &[Option<f64>], tolerance_px: f64) -> f64 {
+    let good = pred.iter().zip(label).filter(|(p, l)| match (p, l) {
+        (None, None) => true,
+        (Some(p), Some(l)) => (p - l).abs() < tolerance_px,
+        _ => false,
+    });
+    good.count() as f64 / label.len().max(1) as f64
+}
+
+pub fn tolerance(label: &[Option<f64>], rows: &[f64]) -> f64 {
+    let pts: Vec<(f64, f64)> = label
+        .iter()
+        .zip(rows)
+        .filter_map(|(x, &y)| x.map(|x| (x, y)))
+        .collect();
+    if pts.len() < 2 {
+        return 20.0;
+    }
+    // The lane's angle from its end points, as the official script's polyfit of degree 1 does.
+    let (a, b) = (pts[0], pts[pts.len() - 1]);
+    let angle = ((b.0 - a.0) / (b.1 - a.1)).atan();
+    20.0 / angle.cos()
+}
+
+/// For a person tuning: where a labelled line's best prediction misses, by kind of row: the
+/// label there and no prediction above the prediction's top row (the drawn line ends too near)
+/// or below its bottom row, or inside it (a gap); both there but farther apart than the
+/// tolerance (`off`, with the largest offset in pixels); a prediction where the label has none
+/// (`extra`).
+pub fn miss_breakdown(
+    preds: &[Vec<Option<f64>>],
+    label: &[Option<f64>],
+    tol: f64,
+    rows: &[f64],
+) -> String {
+    let Some(best) = preds
+        .iter()
+        .max_by(|a, b| accuracy(a, label, tol).total_cmp(&accuracy(b, label, tol)))
+    else {
+        return "no prediction".into();
+    };
+    let drawn: Vec<f64> = best
+        .iter()
+        .zip(rows)
+        .filter_map(|(p, &r)| p.map(|_| r))
+        .collect();
+    let (top, bottom) = (
+        drawn.iter().copied().fold(f64::INFINITY, f64::min),
+        drawn.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    let (mut above, mut below, mut gap, mut off, mut extra) = (0, 0, 0, 0, 0);
+    let mut worst: f64 = 0.0;
+    let mut signed = 0.0;
+    let label_rows = label.iter().filter(|l| l.is_some()).count();
+    for ((p, l), &r) in best.iter().zip(label).zip(rows) {
+        match (p, l) {
+            (None, Some(_)) if r < top => above += 1,
+            (None, Some(_)) if r > bottom => below += 1,
+            (None, Some(_)) => gap += 1,
+            (Some(p), Some(l)) => {
+                let d = p - l;
+                if d.abs() >= tol {
+                    off += 1;
+                }
+                if d.abs() > worst.abs() {
+                    worst = d;
+                }
+                signed += d;
+            }
+            (Some(_), None) => extra += 1,
+            (None, None) => {}
+        }
+    }
+    let both = label
+        .iter()
+        .zip(best)
+        .filter(|(l, p)| l.is_some() && p.is_some())
+        .count();
+    format!(
+        "acc {:.3} tol {tol:.1}: {label_rows} label rows, drawn rows {top}..{bottom}; missing above {above}, below {below}, gap {gap}; off {off} (worst {worst:+.1} px, mean {:+.1}); extra {extra}",
+        accuracy(best, label, tol),
+        signed / both.max(1) as f64
+    )
+}
+
+#[derive(Debug, Default)]
+pub struct Score {
+    pub labels: usize,
+    pub matched: usize,
+    pub predictions: usize,
+    pub accuracy_sum: f64,
+    pub frames: usize,
+}
+
+impl Score {
+    pub fn add(
+        &mut self,
+        preds: &[Vec<Option<f64>>],
+        labels: &[Vec<Option<f64>>],
+        rows: &[f64],
+        scale: f64,
+    ) {
+        self.frames += 1;
+        let preds: Vec<Vec<Option<f64>>> = preds
+            .iter()
+            .filter(|p| p.iter().any(Option::is_some))
+            .map(|p| p.iter().map(|x| x.map(|x| x * scale)).collect())
+            .collect();
+        self.predictions += preds.len();
+        for l in labels {
+            self.labels += 1;
+            let tol = tolerance(l, rows);
+            let best = preds
+                .iter()
+                .map(|p| accuracy(p, l, tol))
+                .fold(0.0, f64::max);
+            self.accuracy_sum += best;
+            if std::env::var_os("VPT_REAL_LINES").is_some() {
+                println!("  {}", miss_breakdown(&preds, l, tol, rows));
+            }
+            if best >= 0.85 {
+                self.matched += 1;
+            }
+        }
+    }
+
+    /// Mean TuSimple accuracy of the labelled ego lines (rows right of all rows scored).
+    pub fn accuracy(&self) -> f64 {
+        self.accuracy_sum / self.labels.max(1) as f64
+    }
+
+    /// The issue's target: at least 90% of the labelled ego lines matched and a mean accuracy
+    /// of at least 0.90.
+    pub fn assert_target(&self, name: &str) {
+        assert!(
+            self.matched as f64 >= 0.9 * self.labels as f64 && self.accuracy() >= 0.9,
+            "{}",
+            self.line(name)
+        );
+    }
+
+    pub fn line(&self, name: &str) -> String {
+        format!(
+            "{name}: {} frames, {}/{} ego lines matched ({:.1}%), accuracy {:.3}, FP {}, FN {}",
+            self.frames,
+            self.matched,
+            self.labels,
+            100.0 * self.matched as f64 / self.labels.max(1) as f64,
+            self.accuracy(),
+            self.predictions - self.matched.min(self.predictions),
+            self.labels - self.matched
+        )
+    }
+}
+
+pub fn pipeline(camera: &str, config: &str) -> LanePipeline {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras");
+    let cam = Camera::from_ron(
+        &std::fs::read_to_string(dir.join(camera)).expect("camera"),
+        camera,
+    )
+    .expect("camera");
+    let text = std::fs::read_to_string(dir.join(config)).expect("pipeline config");
+    let mut cfg: PipelineConfig = ron::Options::default()
+        .from_str(&text)
+        .unwrap_or_else(|e| panic!("{config}: {e}"));
+    // For a person tuning: `VPT_REAL_EXPOSURE=off` or `low,high,range,gain` replaces the
+    // file's exposure stretch.
+    if let Ok(v) = std::env::var("VPT_REAL_EXPOSURE") {
+        let n: Vec<f64> = v.split(',').filter_map(|t| t.parse().ok()).collect();
+        cfg.exposure = (n.len() == 4).then(|| Exposure {
+            low_percentile: n[0],
+            high_percentile: n[1],
+            min_range: n[2],
+            max_gain: n[3],
+        });
+    }
+    LanePipeline::new(cam, cfg).expect("pipeline")
+}
+
+/// How far past its farthest seen window a line is drawn, metres (along its tangent beyond the
+/// view): the labels draw a lane line through the gaps of a broken line and on towards the
+/// horizon, well past the view's far edge. Chosen on TuSimple's tuning clip (accuracy 0.831,
+/// 0.857, 0.870, 0.875, 0.872 for 10, 30, 60, 100, 200 m); CULane's scored rows end inside its
+/// view, so it does not change CULane's score. `VPT_REAL_BEYOND_M` overrides it, for a person
+/// tuning.
+pub const BEYOND_M: f64 = 100.0;
+
+pub fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<f64>>> {
+    p.process(img).expect("frame");
+    p.fits()
+        .iter()
+        .flatten()
+        .filter(|f| f.windows_seen >= 3)
+        .map(|f| {
+            let beyond = std::env::var("VPT_REAL_BEYOND_M")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(BEYOND_M);
+            p.line_in_image(f, rows, beyond)
+        })
+        .collect()
+}
+
+/// A labelled set scored in its two parts: `tune`, the frames the settings were chosen on, and
+/// `validate`, frames no setting was chosen on.
+#[derive(Debug, Default)]
+pub struct Split {
+    pub tune: Score,
+    pub validate: Score,
+    /// The validation part without the frames of one near-stationary scene that fill a third
+    /// of it (CULane 01530-02310, issue 13); printed only, so that the scene does not hide
+    /// the rest.
+    pub validate_moving: Option<Score>,
+}
+
+impl Split {
+    /// Prints both parts; asserts the target on the validation part and that the two parts'
+    /// accuracies lie within 0.05 of each other (settings that only fit the tuning frames
+    /// show as a gap).
+    pub fn report_and_assert(&self, name: &str) {
+        println!("{}", self.tune.line(&format!("{name} tuning part")));
+        println!("{}", self.validate.line(&format!("{name} validation part")));
+        if let Some(m) = &self.validate_moving {
+            println!(
+                "{}",
+                m.line(&format!("{name} validation part without 01530-02310"))
+            );
+        }
+        self.validate
+            .assert_target(&format!("{name} validation part"));
+        let gap = (self.tune.accuracy() - self.validate.accuracy()).abs();
+        assert!(
+            gap <= 0.05,
+            "{name}: tuning {:.3} and validation {:.3} differ by {gap:.3}",
+            self.tune.accuracy(),
+            self.validate.accuracy()
+        );
+    }
+}
+
+/// The last CULane frame of the tuning part: frames 00000-01320 tune, 01350-02670 validate.
+pub const CULANE_LAST_TUNING_FRAME: u32 = 1320;
+
+/// The CULane sequence through `culane.ron` and `culane-pipeline.ron`, in order (the filters
+/// carry over), scored at rows 330..480, split at [`CULANE_LAST_TUNING_FRAME`].
+pub fn culane_score() -> Split {
+    culane_score_with(&|_, _| {}, u32::MAX)
+}
+
+/// [`culane_score`] of the frames changed by `edit` (given each frame and its number, a seed),
+/// up to frame `last` (the parts' lines are counted only on the frames scored).
+pub fn culane_score_with(edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
+    let dir = data().join("culane-seq");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("culane")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
+        .collect();
+    files.sort();
+    let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
+    let mut p = pipeline("culane.ron", "culane-pipeline.ron");
+    let mut split = Split::default();
+    for f in &files {
+        let frame: u32 = f
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .and_then(|s| s.parse().ok())
+            .expect("frames are named by number");
+        if frame > last {
+            break;
+        }
+        let mut img = Rgb::load(f).expect("image");
+        edit(&mut img, u64::from(frame));
+        let preds = predictions(&mut p, &img, &rows);
+        let label_file = f.with_extension("lines.txt");
+        let Ok(text) = std::fs::read_to_string(&label_file) else {
+            continue;
+        };
+        let labels: Vec<Vec<Option<f64>>> = text
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| {
+                let v: Vec<f64> = l
+                    .split_whitespace()
+                    .filter_map(|t| t.parse().ok())
+                    .collect();
+                let pts: Vec<(f64, f64)> = v.chunks(2).map(|c| (c[0], c[1])).collect();
+                rows.iter().map(|&r| label_x(&pts, r)).collect()
+            })
+            .collect();
+        if labels.is_empty() {
+            continue;
+        }
+        if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {
+            debug_dump(&p, Path::new(&dir), f, &preds, &labels, &rows);
+        }
+        if frame > CULANE_LAST_TUNING_FRAME && !(1530..=2310).contains(&frame) {
+            split
+                .validate_moving
+                .get_or_insert_with(Score::default)
+                .add(&preds, &labels, &rows, 1.0);
+        }
+        let part = if frame <= CULANE_LAST_TUNING_FRAME {
+            &mut split.tune
+        } else {
+            &mut split.validate
+        };
+        let before = part.matched;
+        part.add(&preds, &labels, &rows, 1.0);
+        if std::env::var_os("VPT_REAL_FRAMES").is_some() {
+            // For a person tuning: each frame's matched lines.
+            println!(
+                "{}: {}/{}",
+                f.display(),
+                part.matched - before,
+                labels.len()
+            );
+        }
+    }
+    assert!(
+        split.tune.labels > 50 && (last <= CULANE_LAST_TUNING_FRAME || split.validate.labels > 50)
+    );
+    split
+}
+
+/// For a person tuning: the vote image with the windows (seen 255, predicted 128) and the
+/// frame's predictions and labels as JSON, into `dir`.
+pub fn debug_dump(
+    p: &LanePipeline,
+    dir: &Path,
+    frame: &Path,
+    preds: &[Vec<Option<f64>>],
+    labels: &[Vec<Option<f64>>],
+    rows: &[f64],
+) {
+    std::fs::create_dir_all(dir).expect("dir");
+    // TuSimple frames are all `20.jpg`: their clip folders name them.
+    let name = frame
+        .iter()
+        .rev()
+        .take(3)
+        .map(|c| c.to_string_lossy().replace(".jpg", ""))
+        .collect::<Vec<_>>()
+        .join("-");
+    let mut v = p.votes().clone();
+    v.data.iter_mut().for_each(|x| *x = x.saturating_mul(60));
+    let cfg = *p.view().config();
+    for t in p.trackers() {
+        for w in t.windows() {
+            let c = ((w.x_m - cfg.left_m) / cfg.m_per_px) as isize;
+            let r = ((cfg.far_m - w.y_m) / cfg.m_per_px) as isize;
+            for dc in -2..=2 {
+                let cc = c + dc;
+                if cc >= 0 && (cc as usize) < v.width && r >= 0 && (r as usize) < v.height {
+                    v.data[r as usize * v.width + cc as usize] = if w.seen { 255 } else { 200 };
+                }
+            }
+        }
+    }
+    v.save_png(&dir.join(format!("{name}-votes.png")))
+        .expect("png");
+    p.birdseye()
+        .save_png(&dir.join(format!("{name}-bird.png")))
+        .expect("png");
+    for (k, c) in p.equalized().iter().enumerate() {
+        c.save_png(&dir.join(format!("{name}-eq{k}.png")))
+            .expect("png");
+    }
+    let windows: Vec<Vec<(f64, f64, bool)>> = p
+        .trackers()
+        .iter()
+        .map(|t| t.windows().iter().map(|w| (w.x_m, w.y_m, w.seen)).collect())
+        .collect();
+    let json = serde_json::json!({ "preds": preds, "labels": labels, "rows": rows,
+        "frame": frame.to_string_lossy(), "windows": windows });
+    std::fs::write(dir.join(format!("{name}.json")), json.to_string()).expect("json");
+}
+
+/// The two labelled lines nearest the image centre at the bottom row, left then right: the ego
+/// lane. A line that ends higher up (a road edge leaving the image's side) is extended to the
+/// bottom row along the straight line through its lowest five points, so that it is compared
+/// where the ego lane's lines are, not at its last labelled row.
+pub fn ego_lines(
+    lanes: &[Vec<Option<f64>>],
+    rows: &[f64],
+    centre_px: f64,
+) -> Vec<Vec<Option<f64>>> {
+    let bottom_row = rows.iter().copied().fold(f64::MIN, f64::max);
+    let bottom = |l: &Vec<Option<f64>>| -> Option<f64> {
+        let pts: Vec<(f64, f64)> = l
+            .iter()
+            .zip(rows)
+            .filter_map(|(x, &y)| x.map(|x| (x, y)))
+            .collect();
+        let low = &pts[pts.len().saturating_sub(5)..];
+        match low {
+            [] => None,
+            [(x, _)] => Some(*x),
+            _ => {
+                let n = low.len() as f64;
+                let (my, mx) = (
+                    low.iter().map(|p| p.1).sum::<f64>() / n,
+                    low.iter().map(|p| p.0).sum::<f64>() / n,
+                );
+                let syy: f64 = low.iter().map(|p| (p.1 - my).powi(2)).sum();
+                let sxy: f64 = low.iter().map(|p| (p.1 - my) * (p.0 - mx)).sum();
+                Some(mx + sxy / syy * (bottom_row - my))
+            }
+        }
+    };
+    let left = lanes
+        .iter()
+        .filter(|l| bottom(l).is_some_and(|x| x < centre_px))
+        .max_by(|a, b| bottom(a).partial_cmp(&bottom(b)).expect("finite"));
+    let right = lanes
+        .iter()
+        .filter(|l| bottom(l).is_some_and(|x| x >= centre_px))
+        .min_by(|a, b| bottom(a).partial_cmp(&bottom(b)).expect("finite"));
+    left.into_iter().chain(right).cloned().collect()
+}
+
+/// The TuSimple clip the settings were chosen on (and `tusimple.ron` calibrated on, frame
+/// 33600): its 4 frames are the tuning part, the 6 frames of clip 0313-2 the validation part.
+pub const TUSIMPLE_TUNING_CLIP: &str = "clips/0313-1/";
+
+/// The ten TuSimple frames, each a fresh start, scored on the full-resolution labels, split by
+/// clip ([`TUSIMPLE_TUNING_CLIP`]).
+pub fn tusimple_score() -> Split {
+    tusimple_score_with(&|_, _| {})
+}
+
+/// [`tusimple_score`] of the frames changed by `edit` (given each frame and its place in the
+/// label file, a seed).
+pub fn tusimple_score_with(edit: &dyn Fn(&mut Rgb, u64)) -> Split {
+    // Scored as the official script does, on the full-resolution labels (20 px tolerance):
+    // predictions at the 512x288 rows, scaled by 2.5.
+    let dir = data().join("tusimple");
+    let text =
+        std::fs::read_to_string(dir.join("label_data_fullres_1280x720.json")).expect("labels");
+    let mut split = Split::default();
+    for (k, line) in text.lines().filter(|l| !l.trim().is_empty()).enumerate() {
+        let v: serde_json::Value = serde_json::from_str(line).expect("JSON");
+        let rows: Vec<f64> = v["h_samples"]
+            .as_array()
+            .expect("h_samples")
+            .iter()
+            .filter_map(serde_json::Value::as_f64)
+            .collect();
+        let lanes: Vec<Vec<Option<f64>>> = v["lanes"]
+            .as_array()
+            .expect("lanes")
+            .iter()
+            .map(|l| {
+                l.as_array()
+                    .expect("lane")
+                    .iter()
+                    .map(|x| x.as_f64().filter(|&x| x >= 0.0))
+                    .collect()
+            })
+            .collect();
+        let labels = ego_lines(&lanes, &rows, 640.0);
+        let mut img =
+            Rgb::load(&dir.join(v["raw_file"].as_str().expect("raw_file"))).expect("image");
+        edit(&mut img, k as u64);
+        let mut p = pipeline("tusimple.ron", "tusimple-pipeline.ron");
+        let small: Vec<f64> = rows.iter().map(|r| r / 2.5).collect();
+        let preds = predictions(&mut p, &img, &small);
+        if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {
+            // Labels at the 512x288 image's scale, like the predictions.
+            let small_labels: Vec<Vec<Option<f64>>> = labels
+                .iter()
+                .map(|l| l.iter().map(|x| x.map(|x| x / 2.5)).collect())
+                .collect();
+            let frame = data()
+                .join("tusimple")
+                .join(v["raw_file"].as_str().expect("raw_file"));
+            debug_dump(&p, Path::new(&dir), &frame, &preds, &small_labels, &small);
+        }
+        let raw = v["raw_file"].as_str().expect("raw_file");
+        let part = if raw.starts_with(TUSIMPLE_TUNING_CLIP) {
+            &mut split.tune
+        } else {
+            &mut split.validate
+        };
+        let before = part.matched;
+        part.add(&preds, &labels, &rows, 2.5);
+        if std::env::var_os("VPT_REAL_FRAMES").is_some() {
+            println!("{raw}: {}/{}", part.matched - before, labels.len());
+        }
+    }
+    assert!(split.tune.labels >= 8 && split.validate.labels >= 12);
+    split
+}
+
+pub mod appearance;

@@ -48,10 +48,6 @@ fn appearance_table() {
 /// 0.897 and 4/8, 0.516), so that a regression shows. The validation parts are in
 /// docs/lane-vision.md, not asserted: nothing was chosen on them.
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "release only (4 s): cargo test -p lane-vision --release --test appearance"
-)]
 fn the_night_proxy_holds_on_the_tuning_parts() {
     let night = |img: &mut Rgb, seed| apply(NIGHT, img, seed);
     let c = culane_score_with(&night, CULANE_LAST_TUNING_FRAME).tune;

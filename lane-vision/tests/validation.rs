@@ -244,6 +244,24 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
+            "high_percentile: 0.99",
+            "high_percentile: 0.005",
+            "exposure.high_percentile",
+        ),
+        (
+            "culane-pipeline.ron",
+            "min_range: 90.0",
+            "min_range: 300.0",
+            "exposure.min_range",
+        ),
+        (
+            "tusimple-pipeline.ron",
+            "max_gain: 4.0",
+            "max_gain: NaN",
+            "exposure.max_gain",
+        ),
+        (
+            "culane-pipeline.ron",
             "bands: 12",
             "bands: 1000000000000",
             "windows.bands",

@@ -91,6 +91,12 @@ pub struct Exposure {
     pub min_range: f64,
     /// Most the range is stretched, times (1..=64): a black frame's noise is not made road.
     pub max_gain: f64,
+    /// A pixel the camera clipped (a value of 255 in red, green or blue, before the stretch)
+    /// gets a neutral LAB B (128): its colour is not known. Clipping one channel and not the
+    /// others turns a bright grey fence or barrier yellow, a ridge in LAB B beside the yellow
+    /// line (over-exposure). Off by default.
+    #[serde(default)]
+    pub neutral_clipped: bool,
 }
 
 impl Exposure {
@@ -151,6 +157,15 @@ impl Exposure {
         let range = f64::from(high - low.min(high)).max(1.0);
         let gain = (self.min_range / range).clamp(1.0, self.max_gain);
         ExposureStats { low, high, gain }
+    }
+
+    /// Marks in `clipped` (resized to `bird`) the pixels with a red, green or blue value of
+    /// 255 (1) and the others (0).
+    pub fn mark_clipped(bird: &Rgb, clipped: &mut Gray) {
+        clipped.resize(bird.width, bird.height);
+        for (px, c) in bird.data.chunks_exact(3).zip(&mut clipped.data) {
+            *c = u8::from(px[0].max(px[1]).max(px[2]) == u8::MAX);
+        }
     }
 
     /// Stretches `bird`'s red, green and blue values by `stats.gain` about `stats.low` (kept
@@ -425,6 +440,8 @@ pub struct LanePipeline {
     parallel: bool,
     /// The last frame's exposure stretch, when the settings ask for one.
     exposure: Option<ExposureStats>,
+    /// The view's pixels the camera clipped ([`Exposure::neutral_clipped`]).
+    clipped: Gray,
 }
 
 impl LanePipeline {
@@ -450,6 +467,11 @@ impl LanePipeline {
             .online
             .map(|o| OnlineCalibrator::new(o, &camera))
             .transpose()?;
+        // Sized now, so that the first frame does not allocate.
+        let clipped = match config.exposure {
+            Some(e) if e.neutral_clipped => Gray::new(view.size().0, view.size().1),
+            _ => Gray::default(),
+        };
         Ok(Self {
             online,
             tables: ChannelTables::new(config.exact_lab),
@@ -487,6 +509,7 @@ impl LanePipeline {
             view,
             parallel: false,
             exposure: None,
+            clipped,
         })
     }
 
@@ -637,6 +660,9 @@ impl LanePipeline {
         let t = Instant::now();
         if let Some(e) = &self.config.exposure {
             let stats = e.measure(&self.bird, self.view.valid());
+            if e.neutral_clipped {
+                Exposure::mark_clipped(&self.bird, &mut self.clipped);
+            }
             Exposure::apply(&stats, &mut self.bird);
             self.exposure = Some(stats);
         }
@@ -645,6 +671,13 @@ impl LanePipeline {
             channels_parallel(&self.bird, b, v, l, &self.tables);
         } else {
             channels(&self.bird, b, v, l, &self.tables);
+        }
+        if self.config.exposure.is_some_and(|e| e.neutral_clipped) {
+            for (b, &c) in self.raw[0].data.iter_mut().zip(&self.clipped.data) {
+                if c != 0 {
+                    *b = 128;
+                }
+            }
         }
         times.channels_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
@@ -1170,6 +1203,7 @@ mod tests {
         high_percentile: 0.99,
         min_range: 90.0,
         max_gain: 4.0,
+        neutral_clipped: false,
     };
 
     /// A view of `n` grey pixels from `from` in steps of `step`, all valid.
@@ -1215,6 +1249,16 @@ mod tests {
         let stats = STRETCH.measure(&bird, &valid);
         Exposure::apply(&stats, &mut bird);
         assert_eq!((bird.data[0], bird.data[bird.data.len() - 1]), (215, 255));
+    }
+
+    #[test]
+    fn clipped_pixels_are_marked() {
+        let mut bird = Rgb::new(4, 1);
+        bird.data
+            .copy_from_slice(&[255, 255, 200, 254, 254, 254, 0, 0, 255, 255, 255, 255]);
+        let mut clipped = Gray::default();
+        Exposure::mark_clipped(&bird, &mut clipped);
+        assert_eq!(clipped.data, [1, 0, 1, 1]);
     }
 
     #[test]

@@ -133,6 +133,31 @@ impl Exposure {
                 hist[usize::from(px[0].max(px[1]).max(px[2]))] += 1;
             }
         }
+        self.stats(&hist)
+    }
+
+    /// [`Exposure::measure`], and in the same pass over the view, `clipped` (resized to
+    /// `bird`) marks the pixels with a red, green or blue value of 255 (1; the others 0).
+    #[must_use]
+    pub fn measure_and_mark_clipped(
+        &self,
+        bird: &Rgb,
+        valid: &Gray,
+        clipped: &mut Gray,
+    ) -> ExposureStats {
+        clipped.resize(bird.width, bird.height);
+        let mut hist = [0u32; 256];
+        let pixels = bird.data.chunks_exact(3).zip(&valid.data);
+        for ((px, &ok), c) in pixels.zip(&mut clipped.data) {
+            let v = px[0].max(px[1]).max(px[2]);
+            *c = u8::from(v == u8::MAX);
+            hist[usize::from(v)] += u32::from(ok == VALID);
+        }
+        self.stats(&hist)
+    }
+
+    /// The percentiles and the gain from the valid pixels' histogram of HSV V.
+    fn stats(&self, hist: &[u32; 256]) -> ExposureStats {
         let total: u64 = hist.iter().map(|&c| u64::from(c)).sum();
         if total == 0 {
             return ExposureStats {
@@ -157,15 +182,6 @@ impl Exposure {
         let range = f64::from(high - low.min(high)).max(1.0);
         let gain = (self.min_range / range).clamp(1.0, self.max_gain);
         ExposureStats { low, high, gain }
-    }
-
-    /// Marks in `clipped` (resized to `bird`) the pixels with a red, green or blue value of
-    /// 255 (1) and the others (0).
-    pub fn mark_clipped(bird: &Rgb, clipped: &mut Gray) {
-        clipped.resize(bird.width, bird.height);
-        for (px, c) in bird.data.chunks_exact(3).zip(&mut clipped.data) {
-            *c = u8::from(px[0].max(px[1]).max(px[2]) == u8::MAX);
-        }
     }
 
     /// Stretches `bird`'s red, green and blue values by `stats.gain` about `stats.low` (kept
@@ -659,10 +675,11 @@ impl LanePipeline {
         times.warp_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         if let Some(e) = &self.config.exposure {
-            let stats = e.measure(&self.bird, self.view.valid());
-            if e.neutral_clipped {
-                Exposure::mark_clipped(&self.bird, &mut self.clipped);
-            }
+            let stats = if e.neutral_clipped {
+                e.measure_and_mark_clipped(&self.bird, self.view.valid(), &mut self.clipped)
+            } else {
+                e.measure(&self.bird, self.view.valid())
+            };
             Exposure::apply(&stats, &mut self.bird);
             self.exposure = Some(stats);
         }
@@ -1256,9 +1273,14 @@ mod tests {
         let mut bird = Rgb::new(4, 1);
         bird.data
             .copy_from_slice(&[255, 255, 200, 254, 254, 254, 0, 0, 255, 255, 255, 255]);
+        let mut valid = Gray::new(4, 1);
+        valid.data.copy_from_slice(&[VALID, VALID, VALID, 0]);
         let mut clipped = Gray::default();
-        Exposure::mark_clipped(&bird, &mut clipped);
+        let marked = STRETCH.measure_and_mark_clipped(&bird, &valid, &mut clipped);
         assert_eq!(clipped.data, [1, 0, 1, 1]);
+        // The same statistics as without the marks (the invalid pixel not counted).
+        assert_eq!(marked, STRETCH.measure(&bird, &valid));
+        assert_eq!((marked.low, marked.high), (254, 255));
     }
 
     #[test]

@@ -396,6 +396,10 @@ pub fn run(
         parts.pipeline = lane_vision::LanePipeline::new(parts.pipeline.camera().clone(), config)
             .map_err(|e| format!("{}: {e}", vehicle_file.display()))?;
     }
+    // The warp, the channels and CLAHE on rayon's pool, as the renderer's rows: the same bytes
+    // as the serial stages (lane-vision's tests/threads.rs), a fifth off an E-V run's wall
+    // time on two cores. The per-frame vision times of a simulated run are this mode's.
+    parts.pipeline.set_parallel(true);
     let far_point_m = parts.pipeline.config().far_point_m;
     let mut loop_config = parts.config.loop_config;
     loop_config.speed_mps = scenario.speed_mps();

@@ -869,13 +869,7 @@ impl Renderer {
         // The waits cannot deadlock: the chain runs on one thread without ever yielding to
         // the pool, so it is always either done or advancing.
         let mut own = Vec::new();
-        // The buffer is taken out of the thread's slot for the frame, so that a frame rendered on
-        // this thread meanwhile (a pool thread waiting in `join` may run one) gets its own.
-        let mut borrowed = SCRATCH.with(|cell| {
-            cell.try_borrow_mut()
-                .map(|mut slot| std::mem::take(&mut *slot))
-                .ok()
-        });
+        let mut borrowed = take_scratch();
         let noise = borrowed.as_mut().unwrap_or(&mut own);
         let n = w * self.height;
         if noise.len() < n {
@@ -910,15 +904,7 @@ impl Renderer {
                                 lit.extend((0..w).map(|u| self.lit(pose, rot, v * w + u, sky)));
                             }
                             let (start, end) = (c * block, c * block + lit.len());
-                            let mut spins = 0u32;
-                            while ready.load(Ordering::Acquire) < end {
-                                spins += 1;
-                                if spins < 64 {
-                                    std::hint::spin_loop();
-                                } else {
-                                    std::thread::yield_now();
-                                }
-                            }
+                            wait_until(&ready, end);
                             for ((px, rgb), nz) in bytes
                                 .chunks_exact_mut(3)
                                 .zip(lit.iter())
@@ -934,13 +920,7 @@ impl Renderer {
                     });
             },
         );
-        if let Some(kept) = borrowed {
-            SCRATCH.with(|cell| {
-                if let Ok(mut slot) = cell.try_borrow_mut() {
-                    *slot = kept;
-                }
-            });
-        }
+        put_back_scratch(borrowed);
     }
 
     /// [`Renderer::render`] of the pixels `drawn` lists alone (what a lane pipeline's
@@ -1012,11 +992,7 @@ impl Renderer {
         // pixel) into `noise`, one entry a drawn pixel, telling how far it got in `ready`,
         // while the pool shades blocks of rows and writes each once its noise is there.
         let mut own = Vec::new();
-        let mut borrowed = SCRATCH.with(|cell| {
-            cell.try_borrow_mut()
-                .map(|mut slot| std::mem::take(&mut *slot))
-                .ok()
-        });
+        let mut borrowed = take_scratch();
         let noise = borrowed.as_mut().unwrap_or(&mut own);
         if noise.len() < pixels.len() {
             noise.resize_with(pixels.len(), || AtomicU32::new(0));
@@ -1047,15 +1023,7 @@ impl Renderer {
                             let lit = held.as_deref_mut().unwrap_or(&mut own);
                             lit.clear();
                             lit.extend(pixels[start..end].iter().map(shade));
-                            let mut spins = 0u32;
-                            while ready.load(Ordering::Acquire) < end {
-                                spins += 1;
-                                if spins < 64 {
-                                    std::hint::spin_loop();
-                                } else {
-                                    std::thread::yield_now();
-                                }
-                            }
+                            wait_until(&ready, end);
                             for ((p, &rgb), nz) in pixels[start..end]
                                 .iter()
                                 .zip(lit.iter())
@@ -1073,13 +1041,7 @@ impl Renderer {
                     });
             },
         );
-        if let Some(kept) = borrowed {
-            SCRATCH.with(|cell| {
-                if let Ok(mut slot) = cell.try_borrow_mut() {
-                    *slot = kept;
-                }
-            });
-        }
+        put_back_scratch(borrowed);
     }
 
     /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the
@@ -1218,6 +1180,42 @@ fn noise_of(rng: u64, sigma: f32) -> f32 {
 
 /// Rows one parallel task shades.
 const ROWS: usize = 4;
+
+/// Waits until the noise chain has got to `end` (`ready`): spinning a little, then yielding.
+/// It cannot deadlock: the chain runs on one thread without ever yielding to the pool.
+fn wait_until(ready: &AtomicUsize, end: usize) {
+    let mut spins = 0u32;
+    while ready.load(Ordering::Acquire) < end {
+        spins += 1;
+        if spins < 64 {
+            std::hint::spin_loop();
+        } else {
+            std::thread::yield_now();
+        }
+    }
+}
+
+/// The calling thread's noise buffer, taken out of its slot for one frame (so that a frame
+/// rendered on this thread meanwhile, by a pool thread waiting in `join`, gets its own);
+/// `None` where the slot is in use.
+fn take_scratch() -> Option<Vec<AtomicU32>> {
+    SCRATCH.with(|cell| {
+        cell.try_borrow_mut()
+            .map(|mut slot| std::mem::take(&mut *slot))
+            .ok()
+    })
+}
+
+/// Puts a buffer [`take_scratch`] gave back in the thread's slot.
+fn put_back_scratch(kept: Option<Vec<AtomicU32>>) {
+    if let Some(kept) = kept {
+        SCRATCH.with(|cell| {
+            if let Ok(mut slot) = cell.try_borrow_mut() {
+                *slot = kept;
+            }
+        });
+    }
+}
 
 /// The pixels of a frame that [`Renderer::render_read`] draws: their indices in row order,
 /// with their rows, grouped as the renderer shades them (blocks of rows).

@@ -170,6 +170,23 @@ fn appearances() -> Vec<Appearance> {
     ]
 }
 
+/// The 5 m turn's track (SET-V's).
+fn turn5() -> Track {
+    Track::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tracks/turn5.ron"
+    )))
+    .expect("track")
+}
+
+/// A rayon pool of `n` threads.
+fn pool(n: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .expect("pool")
+}
+
 /// Poses on the 5 m turn's track: on the straight, in the turn, off the centre line, turned
 /// away from the road and beyond the track's end.
 fn poses(track: &Track) -> Vec<(f64, f64, f64)> {
@@ -186,11 +203,7 @@ fn poses(track: &Track) -> Vec<(f64, f64, f64)> {
 
 #[test]
 fn the_fast_renderer_draws_the_reference_bytes() {
-    let track = Track::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tracks/turn5.ron"
-    )))
-    .expect("track");
+    let track = turn5();
     let (mut fast, mut reference) = (Rgb::default(), Rgb::default());
     for (i, a) in appearances().iter().enumerate() {
         let r = Renderer::new(&camera(), CAMERA_AHEAD_M, &track, a).expect("renderer");
@@ -211,17 +224,7 @@ fn the_fast_renderer_draws_the_reference_bytes() {
 
 #[test]
 fn a_frame_does_not_depend_on_the_number_of_threads() {
-    let track = Track::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tracks/turn5.ron"
-    )))
-    .expect("track");
-    let pool = |n| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .expect("pool")
-    };
+    let track = turn5();
     let (one, two) = (pool(1), pool(2));
     for a in &appearances()[1..3] {
         let r = Renderer::new(&camera(), CAMERA_AHEAD_M, &track, a).expect("renderer");
@@ -260,17 +263,7 @@ fn far_from_the_origin_the_fast_renderer_still_draws_the_reference_bytes() {
 
 #[test]
 fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_elsewhere() {
-    let track = Track::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tracks/turn5.ron"
-    )))
-    .expect("track");
-    let pool = |n| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .expect("pool")
-    };
+    let track = turn5();
     let (one, two) = (pool(1), pool(2));
     let cam = camera();
     let (w, h) = cam.size();

@@ -206,6 +206,12 @@ impl FrameSource for Recording<'_> {
         Some(frame)
     }
 
+    /// Not passed on: a recording keeps whole frames, so a simulated source behind it draws
+    /// every pixel (told nothing, it draws them all), not only those the pipeline reads.
+    fn reads(&mut self, view: &lane_vision::ipm::BirdsEye) {
+        let _ = view;
+    }
+
     fn pose(&self) -> Option<Pose> {
         self.inner.pose()
     }

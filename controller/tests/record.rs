@@ -332,6 +332,16 @@ fn a_simulated_run_records_and_its_frames_replay_on_the_vehicle_loop() {
     assert!(line.ends_with("(dropped 0, write errors 0)"), "{line}");
     let sim_dir = rec.join("SHORT");
     assert_eq!(commands(&sim_dir).len(), frames);
+    // Recorded frames are whole: the simulator draws only the pixels the pipeline reads
+    // (black elsewhere) unless it is recorded. The park scene has no black pixel.
+    for name in ["00000.png", "00010.png"] {
+        let img = lane_vision::image::Rgb::load(&sim_dir.join(name)).expect("a recorded frame");
+        let black = img.data.chunks_exact(3).filter(|p| p == &[0, 0, 0]).count();
+        assert!(
+            black * 100 < img.data.len() / 3,
+            "{name}: {black} black pixels"
+        );
+    }
     // The simulator's camera is the vehicle's: its frames replay through `vpt run` (the
     // commands need not match, since the simulator's loop gets the scenario's speed).
     let o = run(&sim_dir, &base.join("replay.log"), None);

@@ -1047,8 +1047,8 @@ impl StartLine {
 /// where the ego lane's is expected, rather than a fence or kerb beside it. A line seen slanted (an imperfect
 /// homography makes parallel lines converge) is then one candidate, not a smear.
 ///
-/// `best` is scratch space for the candidates' scores (kept between frames, so that only the
-/// first frame allocates).
+/// `scratch` holds the candidates' scores and the marked rows (kept between frames, so that
+/// only the first frame allocates); the rows are marked once a call, for all its candidates.
 fn start_up(
     votes: &Gray,
     view: &BirdsEye,

@@ -14,7 +14,7 @@ use lane_vision::image::Rgb;
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let Some((frames, rest)) = args.split_first() else {
-        return Err("usage: render_count N [reference] SCENARIO.ron...".into());
+        return Err("usage: render_count N [reference|read] SCENARIO.ron...".into());
     };
     let frames: usize = frames.parse().map_err(|e| format!("N: {e}"))?;
     let (mode, scenarios) = match rest.split_first() {
@@ -22,7 +22,11 @@ fn main() -> Result<(), String> {
         _ => ("fast", rest),
     };
     let camera = common::shuttle_camera()?;
-    let read = common::shuttle_read_pixels(&camera)?;
+    let read = if mode == "read" {
+        common::shuttle_read_pixels(&camera)?
+    } else {
+        park_sim::DrawnPixels::default()
+    };
     for path in scenarios {
         let (scenario, track, r) = common::load(path, &camera)?;
         let mut img = Rgb::default();

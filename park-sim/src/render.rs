@@ -943,8 +943,9 @@ impl Renderer {
             self.render(pose, frame, out);
             return;
         }
+        // Emptied first, so that the resize's own zeroing blacks every pixel (one pass).
+        out.data.clear();
         out.resize(w, self.height);
-        out.data.fill(0);
         let rot = pose.2.sin_cos();
         let sigma = self.noise_sigma;
         let shade = |&(k, v): &(u32, u32)| self.lit(pose, rot, k as usize, self.sky[v as usize]);
@@ -1223,7 +1224,8 @@ fn put_back_scratch(kept: Option<Vec<AtomicU32>>) {
 pub struct DrawnPixels {
     width: usize,
     height: usize,
-    /// Per drawn pixel: its index (row by row) and its row.
+    /// Per drawn pixel: its index (row by row) and its row (kept, so that no pixel divides
+    /// to find its row's sky colour).
     pixels: Vec<(u32, u32)>,
     /// Per block of [`ROWS`] rows, where its pixels start in `pixels`, and then their end.
     blocks: Vec<usize>,

@@ -278,6 +278,12 @@ fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_
         park_sim::DrawnPixels::new(&read[1..], w as usize, h as usize).count(),
         n
     );
+    // No frame is larger than 4096 pixels a side: a list for one is empty (and draws whole).
+    assert_eq!(park_sim::DrawnPixels::new(&[], 5000, 10).count(), 0);
+    assert_eq!(
+        park_sim::DrawnPixels::new(&[], usize::MAX, usize::MAX).count(),
+        0
+    );
     // Made for another frame's size: the whole frame.
     let other = park_sim::DrawnPixels::new(&read[1..], w as usize, h as usize - 1);
     for (i, a) in appearances().iter().enumerate() {

@@ -601,6 +601,21 @@ mod tests {
         Camera::from_ron(&text, &path).expect("camera")
     }
 
+    /// A view of `(left_m, right_m, near_m, far_m, m_per_px)` at `samples` a side.
+    fn view_config(
+        (left_m, right_m, near_m, far_m, m_per_px): (f64, f64, f64, f64, f64),
+        samples: u32,
+    ) -> BirdsEyeConfig {
+        BirdsEyeConfig {
+            left_m,
+            right_m,
+            near_m,
+            far_m,
+            m_per_px,
+            samples,
+        }
+    }
+
     /// A frame of every value in every channel, no two neighbours alike.
     fn noise(width: usize, height: usize) -> Rgb {
         let mut img = Rgb::new(width, height);
@@ -709,14 +724,7 @@ mod tests {
                 Rgb::load(std::path::Path::new(&format!("{dir}{frame}"))).expect("frame")
             };
             for samples in [1, 3] {
-                let cfg = BirdsEyeConfig {
-                    left_m,
-                    right_m,
-                    near_m,
-                    far_m,
-                    m_per_px,
-                    samples,
-                };
+                let cfg = view_config((left_m, right_m, near_m, far_m, m_per_px), samples);
                 let view = BirdsEye::build(&cam, cfg, false).expect("view");
                 let (mut a, mut b) = (Rgb::default(), Rgb::default());
                 view.warp(&img, &mut a).expect("warp");
@@ -747,14 +755,7 @@ mod tests {
         for (file, (left_m, right_m, near_m, far_m, m_per_px), samples) in cases {
             let cam = camera(file);
             let (w, h) = cam.size();
-            let cfg = BirdsEyeConfig {
-                left_m,
-                right_m,
-                near_m,
-                far_m,
-                m_per_px,
-                samples,
-            };
+            let cfg = view_config((left_m, right_m, near_m, far_m, m_per_px), samples);
             let view = BirdsEye::new(&cam, cfg).expect("view");
             let read = view.source_pixels();
             assert_eq!(read.len(), (w * h) as usize);
@@ -792,14 +793,7 @@ mod tests {
             let (w, h) = cam.size();
             let img = noise(w as usize, h as usize);
             for samples in 2..=4 {
-                let cfg = BirdsEyeConfig {
-                    left_m,
-                    right_m,
-                    near_m,
-                    far_m,
-                    m_per_px,
-                    samples,
-                };
+                let cfg = view_config((left_m, right_m, near_m, far_m, m_per_px), samples);
                 let fast = BirdsEye::new(&cam, cfg).expect("view");
                 let slow = BirdsEye::build(&cam, cfg, false).expect("view");
                 if (file, samples) == ("culane.ron", 4) {

@@ -8,7 +8,8 @@
 //! of every sample are fixed in the vehicle frame, so they are computed once per camera; a
 //! frame only moves them to the world by the vehicle's pose.
 
-use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use serde::{Deserialize, Serialize};
 
@@ -235,6 +236,8 @@ pub struct Renderer {
     noise_sigma: f32,
     /// Whether anything drawn depends on the arc length (dashes, wear, shadows).
     needs_s: bool,
+    /// The sensor noise of the frame started last by [`Renderer::draw_noise_ahead`].
+    ahead: AheadSlot,
     /// The centre line is broken: its dash length and period, metres (always valid numbers,
     /// as the compiler may compute with them before testing `dashed`).
     dashed: bool,
@@ -452,6 +455,7 @@ impl Renderer {
                 .map_or((1.0, 2.0), |(d, g)| (d, d + g)),
             noise_sigma: (appearance.noise_sigma + appearance.night.map_or(0.0, |n| n.noise_sigma))
                 as f32,
+            ahead: AheadSlot::default(),
         })
     }
 
@@ -970,17 +974,24 @@ impl Renderer {
                 });
             return;
         }
-        let mut rng = hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407));
-        // The chain's value for pixel `k` is its `k + 1`-th hash: `passed` hashes so far.
-        let mut passed = 0usize;
-        let mut noise_at = move |k: u32| {
-            while passed <= k as usize {
-                rng = hash(rng);
-                passed += 1;
-            }
-            noise_of(rng, sigma)
-        };
-        if rayon::current_num_threads() == 1 {
+        let first = self.noise_seed(frame);
+        // This frame's noise, if it was started ahead ([`Renderer::draw_noise_ahead`]); and
+        // whether this call must draw it: it has not started on the pool (claimed here, the
+        // pool's task then skips it).
+        let ahead = self.ahead_for(frame, drawn);
+        let draw_here = ahead
+            .as_ref()
+            .is_none_or(|job| !job.claimed.swap(true, Ordering::AcqRel));
+        if rayon::current_num_threads() == 1 && draw_here {
+            // The chain's value for pixel `k` is its `k + 1`-th hash: `passed` hashes so far.
+            let (mut rng, mut passed) = (first, 0usize);
+            let mut noise_at = move |k: u32| {
+                while passed <= k as usize {
+                    rng = hash(rng);
+                    passed += 1;
+                }
+                noise_of(rng, sigma)
+            };
             for (c, bytes) in out.data.chunks_mut(3 * block).enumerate() {
                 for p in &pixels[drawn.blocks[c]..drawn.blocks[c + 1]] {
                     let rgb = shade(p);
@@ -991,58 +1002,118 @@ impl Renderer {
         }
         // As in `render`: one thread draws the drawn pixels' noise (the chain through every
         // pixel) into `noise`, one entry a drawn pixel, telling how far it got in `ready`,
-        // while the pool shades blocks of rows and writes each once its noise is there.
+        // while the pool shades blocks of rows and writes each once its noise is there. A
+        // chain started ahead is drawn on the pool already: the blocks wait on it alone.
         let mut own = Vec::new();
-        let mut borrowed = take_scratch();
-        let noise = borrowed.as_mut().unwrap_or(&mut own);
-        if noise.len() < pixels.len() {
-            noise.resize_with(pixels.len(), || AtomicU32::new(0));
-        }
-        let noise = &noise[..pixels.len()];
-        let ready = AtomicUsize::new(0);
-        rayon::join(
-            || {
-                for ends in drawn.blocks.windows(2) {
-                    for (p, v) in pixels[ends[0]..ends[1]]
-                        .iter()
-                        .zip(&noise[ends[0]..ends[1]])
-                    {
-                        v.store(noise_at(p.0).to_bits(), Ordering::Relaxed);
-                    }
-                    ready.store(ends[1], Ordering::Release);
+        let mut borrowed = None;
+        let own_ready = AtomicUsize::new(0);
+        let (noise, ready) = match &ahead {
+            Some(job) => (&job.noise[..], &job.ready),
+            None => {
+                borrowed = take_scratch();
+                let noise = borrowed.as_mut().unwrap_or(&mut own);
+                if noise.len() < pixels.len() {
+                    noise.resize_with(pixels.len(), || AtomicU32::new(0));
                 }
-            },
-            || {
-                out.data
-                    .par_chunks_mut(3 * block)
-                    .enumerate()
-                    .for_each(|(c, bytes)| {
-                        let (start, end) = (drawn.blocks[c], drawn.blocks[c + 1]);
-                        LIT.with(|cell| {
-                            let mut own = Vec::new();
-                            let mut held = cell.try_borrow_mut().ok();
-                            let lit = held.as_deref_mut().unwrap_or(&mut own);
-                            lit.clear();
-                            lit.extend(pixels[start..end].iter().map(shade));
-                            wait_until(&ready, end);
-                            for ((p, &rgb), nz) in pixels[start..end]
-                                .iter()
-                                .zip(lit.iter())
-                                .zip(&noise[start..end])
-                            {
-                                put(
-                                    bytes,
-                                    c,
-                                    p.0,
-                                    rgb,
-                                    f32::from_bits(nz.load(Ordering::Relaxed)),
-                                );
-                            }
-                        });
+                (&noise[..pixels.len()], &own_ready)
+            }
+        };
+        let mut shade_blocks = || {
+            out.data
+                .par_chunks_mut(3 * block)
+                .enumerate()
+                .for_each(|(c, bytes)| {
+                    let (start, end) = (drawn.blocks[c], drawn.blocks[c + 1]);
+                    LIT.with(|cell| {
+                        let mut own = Vec::new();
+                        let mut held = cell.try_borrow_mut().ok();
+                        let lit = held.as_deref_mut().unwrap_or(&mut own);
+                        lit.clear();
+                        lit.extend(pixels[start..end].iter().map(shade));
+                        wait_until(ready, end);
+                        for ((p, &rgb), nz) in pixels[start..end]
+                            .iter()
+                            .zip(lit.iter())
+                            .zip(&noise[start..end])
+                        {
+                            put(
+                                bytes,
+                                c,
+                                p.0,
+                                rgb,
+                                f32::from_bits(nz.load(Ordering::Relaxed)),
+                            );
+                        }
                     });
-            },
-        );
+                });
+        };
+        if draw_here {
+            rayon::join(
+                || draw_noise(first, sigma, drawn, noise, ready),
+                shade_blocks,
+            );
+        } else {
+            shade_blocks();
+        }
         put_back_scratch(borrowed);
+    }
+
+    /// The first hash of frame `frame`'s sensor-noise chain.
+    fn noise_seed(&self, frame: u64) -> u64 {
+        hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407))
+    }
+
+    /// Starts drawing frame `frame`'s sensor noise for the pixels `drawn` lists on rayon's
+    /// pool, so that [`Renderer::render_read`] of that frame and list finds it drawn (or being
+    /// drawn) instead of drawing it itself: the frame's bytes are the same either way. The
+    /// noise is one chain of hashes through the frame, which no thread can split, and it
+    /// depends on the frame's number alone, not on the pose: a closed loop starts the next
+    /// frame's chain when it has drawn a frame, and the pool draws it while the loop's
+    /// serial parts (the pipeline's tracking, the controller, the vehicle) leave a core free.
+    /// The one frame started last is kept; a frame with no noise, or a list made for another
+    /// frame size, starts nothing.
+    pub fn draw_noise_ahead(&self, frame: u64, drawn: &DrawnPixels) {
+        let sigma = self.noise_sigma;
+        if sigma <= 0.0
+            || (drawn.width, drawn.height) != (self.width, self.height)
+            || drawn.pixels.is_empty()
+        {
+            return;
+        }
+        let job = Arc::new(NoiseJob {
+            frame,
+            first: self.noise_seed(frame),
+            sigma,
+            drawn: drawn.clone(),
+            noise: (0..drawn.pixels.len()).map(|_| AtomicU32::new(0)).collect(),
+            ready: AtomicUsize::new(0),
+            claimed: AtomicBool::new(false),
+        });
+        if let Some(old) = self.ahead.slot().replace(Arc::clone(&job)) {
+            // Not taken: its task need not draw it.
+            old.claimed.store(true, Ordering::Release);
+        }
+        rayon::spawn(move || {
+            if !job.claimed.swap(true, Ordering::AcqRel) {
+                draw_noise(job.first, job.sigma, &job.drawn, &job.noise, &job.ready);
+            }
+        });
+    }
+
+    /// The noise started ahead for frame `frame` and the pixels `drawn`, taken out of its
+    /// slot; `None` (and the slot emptied) where none was or it was for another frame or list.
+    fn ahead_for(&self, frame: u64, drawn: &DrawnPixels) -> Option<Arc<NoiseJob>> {
+        let job = self.ahead.slot().take()?;
+        let same = job.frame == frame
+            && job.first == self.noise_seed(frame)
+            && job.sigma.to_bits() == self.noise_sigma.to_bits()
+            && job.drawn.same_as(drawn);
+        if same {
+            Some(job)
+        } else {
+            job.claimed.store(true, Ordering::Release);
+            None
+        }
     }
 
     /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the
@@ -1179,6 +1250,82 @@ fn noise_of(rng: u64, sigma: f32) -> f32 {
     (a - 1.0) * sigma * 2.449
 }
 
+/// Draws the sensor noise of the pixels `drawn` lists into `noise` (one entry a drawn pixel,
+/// as `f32` bits), from the frame's first hash `first`: the chain passes every pixel of the
+/// frame up to the last drawn one, since pixel `k`'s value is the chain's `k + 1`-th hash.
+/// After each block of rows it stores in `ready` how many entries are drawn. It waits on
+/// nothing, so a block waiting on it cannot deadlock.
+fn draw_noise(
+    first: u64,
+    sigma: f32,
+    drawn: &DrawnPixels,
+    noise: &[AtomicU32],
+    ready: &AtomicUsize,
+) {
+    let (mut rng, mut passed) = (first, 0usize);
+    for ends in drawn.blocks.windows(2) {
+        for (p, v) in drawn.pixels[ends[0]..ends[1]]
+            .iter()
+            .zip(&noise[ends[0]..ends[1]])
+        {
+            while passed <= p.0 as usize {
+                rng = hash(rng);
+                passed += 1;
+            }
+            v.store(noise_of(rng, sigma).to_bits(), Ordering::Relaxed);
+        }
+        ready.store(ends[1], Ordering::Release);
+    }
+}
+
+/// A frame's sensor noise for a list of drawn pixels, drawn ahead of the frame on rayon's
+/// pool ([`Renderer::draw_noise_ahead`]).
+struct NoiseJob {
+    /// The frame's number.
+    frame: u64,
+    /// The first hash of its chain.
+    first: u64,
+    /// The noise's standard deviation, grey levels.
+    sigma: f32,
+    /// The pixels it is drawn for.
+    drawn: DrawnPixels,
+    /// Per drawn pixel, its noise (`f32` bits).
+    noise: Vec<AtomicU32>,
+    /// How many entries of `noise` are drawn.
+    ready: AtomicUsize,
+    /// Whether a thread has taken on drawing it (the pool's task or the frame's render), or
+    /// it is no longer wanted: it is drawn once, by whoever claims it first.
+    claimed: AtomicBool,
+}
+
+/// A renderer's slot for the one frame's noise drawn ahead. A clone of a renderer starts
+/// with an empty slot (the noise is the same, so nothing is lost but the head start).
+#[derive(Default)]
+struct AheadSlot(Mutex<Option<Arc<NoiseJob>>>);
+
+impl AheadSlot {
+    /// The slot, locked (a panic elsewhere while it was held leaves a job that is still
+    /// whole: its noise is only read once it is marked drawn).
+    fn slot(&self) -> MutexGuard<'_, Option<Arc<NoiseJob>>> {
+        self.0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+impl Clone for AheadSlot {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl std::fmt::Debug for AheadSlot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let frame = self.slot().as_ref().map(|job| job.frame);
+        f.debug_tuple("AheadSlot").field(&frame).finish()
+    }
+}
+
 /// Rows one parallel task shades.
 const ROWS: usize = 4;
 
@@ -1225,8 +1372,9 @@ pub struct DrawnPixels {
     width: usize,
     height: usize,
     /// Per drawn pixel: its index (row by row) and its row (kept, so that no pixel divides
-    /// to find its row's sky colour).
-    pixels: Vec<(u32, u32)>,
+    /// to find its row's sky colour). Shared, so that noise drawn ahead for the list keeps
+    /// it without a copy.
+    pixels: Arc<Vec<(u32, u32)>>,
     /// Per block of [`ROWS`] rows, where its pixels start in `pixels`, and then their end.
     blocks: Vec<usize>,
 }
@@ -1261,9 +1409,16 @@ impl DrawnPixels {
         Self {
             width,
             height,
-            pixels,
+            pixels: Arc::new(pixels),
             blocks,
         }
+    }
+
+    /// Whether `other` lists the same pixels of a frame of the same size (a clone of this
+    /// list is recognised without comparing its pixels).
+    fn same_as(&self, other: &Self) -> bool {
+        (self.width, self.height, &self.blocks) == (other.width, other.height, &other.blocks)
+            && (Arc::ptr_eq(&self.pixels, &other.pixels) || self.pixels == other.pixels)
     }
 
     /// How many pixels are drawn.

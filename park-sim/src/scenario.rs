@@ -483,9 +483,15 @@ impl Simulation {
     /// The camera frame of `shot`, drawn whole or, with `read`, only where it flags pixels
     /// (the others black, [`Renderer::render_read`]): the bytes [`Simulation::render`] gave
     /// when `shot` was taken.
+    ///
+    /// Drawn for `read`, the next frame's sensor noise is started meanwhile on rayon's pool
+    /// ([`Renderer::draw_noise_ahead`]): a run's shots come one frame after another.
     pub fn render_shot(&self, shot: Shot, out: &mut Rgb, read: Option<&DrawnPixels>) {
         match read {
-            Some(read) => self.renderer.render_read(shot.pose, shot.frame, out, read),
+            Some(read) => {
+                self.renderer.render_read(shot.pose, shot.frame, out, read);
+                self.renderer.draw_noise_ahead(shot.frame + 1, read);
+            }
             None => self.renderer.render(shot.pose, shot.frame, out),
         }
     }

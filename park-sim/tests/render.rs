@@ -310,3 +310,71 @@ fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_
         }
     }
 }
+
+#[test]
+fn noise_drawn_ahead_gives_the_frame_drawn_alone_its_bytes() {
+    let track = turn5();
+    let (one, two) = (pool(1), pool(2));
+    let cam = camera();
+    let (w, h) = (cam.size().0 as usize, cam.size().1 as usize);
+    let read: Vec<bool> = (0..w * h).map(|k| (k * 7 + k / 320) % 3 == 0).collect();
+    let drawn = park_sim::DrawnPixels::new(&read, w, h);
+    let other = park_sim::DrawnPixels::new(&read.iter().map(|r| !r).collect::<Vec<_>>(), w, h);
+    // Day with shadows and night (noisier): the noise is what is drawn ahead.
+    for a in &appearances()[1..3] {
+        let r = Renderer::new(&cam, CAMERA_AHEAD_M, &track, a).expect("renderer");
+        for (j, &pose) in poses(&track).iter().enumerate().take(3) {
+            let frame = 10 + j as u64;
+            let mut alone = Rgb::default();
+            two.install(|| r.render_read(pose, frame, &mut alone, &drawn));
+            let drawn_with =
+                |pool: &rayon::ThreadPool, wait: bool, ahead: (u64, &park_sim::DrawnPixels)| {
+                    let mut img = Rgb::default();
+                    pool.install(|| {
+                        r.draw_noise_ahead(ahead.0, ahead.1);
+                        if wait {
+                            // The other pool thread takes the task meanwhile: the frame then
+                            // waits on (or finds done) the pool's chain.
+                            std::thread::sleep(std::time::Duration::from_millis(30));
+                        }
+                        r.render_read(pose, frame, &mut img, &drawn);
+                    });
+                    img
+                };
+            // One pool thread, busy here: the task cannot have started, the frame draws it.
+            assert!(
+                drawn_with(&one, false, (frame, &drawn)).data == alone.data,
+                "pose {j}: one thread"
+            );
+            assert!(
+                drawn_with(&two, false, (frame, &drawn)).data == alone.data,
+                "pose {j}: two threads"
+            );
+            assert!(
+                drawn_with(&two, true, (frame, &drawn)).data == alone.data,
+                "pose {j}: drawn ahead"
+            );
+            assert!(
+                drawn_with(&one, true, (frame, &drawn)).data == alone.data,
+                "pose {j}: one thread, waited"
+            );
+            // Started for another frame or another list: not taken.
+            assert!(
+                drawn_with(&two, true, (frame + 1, &drawn)).data == alone.data,
+                "pose {j}: next frame"
+            );
+            assert!(
+                drawn_with(&two, true, (frame, &other)).data == alone.data,
+                "pose {j}: other pixels"
+            );
+            // A clone of the list is the same list.
+            let mut img = Rgb::default();
+            two.install(|| {
+                r.draw_noise_ahead(frame, &drawn.clone());
+                std::thread::sleep(std::time::Duration::from_millis(30));
+                r.render_read(pose, frame, &mut img, &drawn);
+            });
+            assert!(img.data == alone.data, "pose {j}: a clone of the list");
+        }
+    }
+}

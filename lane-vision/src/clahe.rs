@@ -87,6 +87,13 @@ struct Layout {
     column_weights: Vec<i32>,
     /// Per row: (tile 1, tile 2, weight of tile 2 in 1/2048) of the interpolation.
     rows: Vec<(usize, usize, i32)>,
+    /// The bands of rows between the same two tile rows: (first row, end).
+    bands: Vec<(usize, usize)>,
+}
+
+thread_local! {
+    /// Per pool thread: a band's interleaved tables ([`Clahe::apply_parallel`]).
+    static PAIRS: std::cell::RefCell<Vec<[u64; 256]>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// OpenCV's BORDER_REFLECT_101 index into `0..n`.
@@ -145,12 +152,19 @@ impl Layout {
                 _ => segments.push((x, x + 1, t1, t2)),
             }
         }
-        let rows = (0..h)
+        let rows: Vec<(usize, usize, i32)> = (0..h)
             .map(|y| {
                 let (t1, t2, a) = tile_of(y as f32 * inv_th - 0.5, ty);
                 (t1, t2, a as i32)
             })
             .collect();
+        let mut bands: Vec<(usize, usize)> = Vec::new();
+        for (y, r) in rows.iter().enumerate() {
+            match bands.last_mut() {
+                Some(b) if (rows[b.0].0, rows[b.0].1) == (r.0, r.1) => b.1 = y + 1,
+                _ => bands.push((y, y + 1)),
+            }
+        }
         Self {
             sized_for: (w, h),
             source_rows: (0..eh).map(|y| reflect101(y as isize, h)).collect(),
@@ -158,6 +172,7 @@ impl Layout {
             segments,
             column_weights,
             rows,
+            bands,
         }
     }
 }
@@ -190,36 +205,87 @@ impl Clahe {
     /// ones: neither half carries into the other). The blend's inner loop went from about 31
     /// to 20 instructions a pixel.
     pub fn apply(&mut self, src: &Gray, dst: &mut Gray) {
+        if !self.prepare(src, dst, false) {
+            return;
+        }
+        let mut pairs = std::mem::take(&mut self.pairs);
+        let w = src.width;
+        let mut rest = &mut dst.data[..];
+        for &(start, end) in &self.layout.bands {
+            let (band, tail) = rest.split_at_mut((end - start) * w);
+            self.blend_band(src, start, band, &mut pairs);
+            rest = tail;
+        }
+        self.pairs = pairs;
+    }
+
+    /// [`Clahe::apply`] with the tables' rows of tiles and then the blend's bands of rows on
+    /// rayon's pool: the same bytes whatever the threads, as each band is blended
+    /// alone. Three channels each split into bands balance on two threads, where three whole
+    /// channels leave one thread idle for a third of the time.
+    pub fn apply_parallel(&mut self, src: &Gray, dst: &mut Gray) {
+        use rayon::prelude::*;
+        if !self.prepare(src, dst, true) {
+            return;
+        }
+        let w = src.width;
+        let mut bands = Vec::with_capacity(self.layout.bands.len());
+        let mut rest = &mut dst.data[..];
+        for &(start, end) in &self.layout.bands {
+            let (band, tail) = rest.split_at_mut((end - start) * w);
+            bands.push((start, band));
+            rest = tail;
+        }
+        let this = &*self;
+        bands.into_par_iter().for_each(|(start, band)| {
+            PAIRS.with(|cell| {
+                let mut own = Vec::new();
+                let mut held = cell.try_borrow_mut().ok();
+                let pairs = held.as_deref_mut().unwrap_or(&mut own);
+                this.blend_band(src, start, band, pairs);
+            });
+        });
+    }
+
+    /// Sizes `dst`, makes the layout for `src`'s size and the tiles' tables; `false` for an
+    /// empty image (nothing to blend).
+    fn prepare(&mut self, src: &Gray, dst: &mut Gray, parallel: bool) -> bool {
         let (w, h) = (src.width, src.height);
         dst.resize(w, h);
         if w == 0 || h == 0 {
-            return;
+            return false;
         }
         let (tx, ty) = (self.config.tiles_x, self.config.tiles_y);
         if self.layout.sized_for != (w, h) {
             self.layout = Layout::new(w, h, tx, ty);
         }
-        self.tables(src);
+        self.tables(src, parallel);
+        true
+    }
+
+    /// Blends the band of rows from `first` (rows between the same two tile rows) of `src`
+    /// into `out` (those rows), with `pairs` as scratch for the band's interleaved tables.
+    fn blend_band(&self, src: &Gray, first: usize, out: &mut [u8], pairs: &mut Vec<[u64; 256]>) {
+        let (w, tx) = (src.width, self.config.tiles_x);
         let layout = &self.layout;
-        self.pairs.resize(tx, [0; 256]);
-        let mut band = None;
-        for (y, &(ty1, ty2, ya)) in layout.rows.iter().enumerate() {
-            if band != Some((ty1, ty2)) {
-                // Rows come in bands between the same two tile rows: each tile's two tables
-                // side by side, once a band.
-                band = Some((ty1, ty2));
-                let (upper, lower) = (&self.luts[ty1 * tx..][..tx], &self.luts[ty2 * tx..][..tx]);
-                for ((pair, u), l) in self.pairs.iter_mut().zip(upper).zip(lower) {
-                    for ((p, &u), &l) in pair.iter_mut().zip(u).zip(l) {
-                        *p = u64::from(u) | u64::from(l) << 32;
-                    }
-                }
+        let Some(&(ty1, ty2, _)) = layout.rows.get(first) else {
+            return;
+        };
+        // Each tile's two tables side by side, once a band.
+        pairs.resize(tx, [0; 256]);
+        let (upper, lower) = (&self.luts[ty1 * tx..][..tx], &self.luts[ty2 * tx..][..tx]);
+        for ((pair, u), l) in pairs.iter_mut().zip(upper).zip(lower) {
+            for ((p, &u), &l) in pair.iter_mut().zip(u).zip(l) {
+                *p = u64::from(u) | u64::from(l) << 32;
             }
+        }
+        for (r, out) in out.chunks_exact_mut(w).enumerate() {
+            let y = first + r;
+            let ya = layout.rows[y].2;
             let row = &src.data[y * w..(y + 1) * w];
-            let out = &mut dst.data[y * w..(y + 1) * w];
             let (ya, other_ya) = (ya as u32, ONE - ya as u32);
             for &(start, end, tx1, tx2) in &layout.segments {
-                let (left, right) = (&self.pairs[tx1.min(tx - 1)], &self.pairs[tx2.min(tx - 1)]);
+                let (left, right) = (&pairs[tx1.min(tx - 1)], &pairs[tx2.min(tx - 1)]);
                 let pixels = row[start..end]
                     .iter()
                     .zip(&mut out[start..end])
@@ -240,60 +306,77 @@ impl Clahe {
 
     /// The tiles' tables of `src` (whose layout is made): per tile a histogram of its pixels
     /// (the padding reflected), clipped, the excess spread, cumulated and scaled.
-    fn tables(&mut self, src: &Gray) {
-        let (w, h) = (src.width, src.height);
-        let (tx, ty) = (self.config.tiles_x, self.config.tiles_y);
-        let (ew, eh) = padded(w, h, tx, ty);
-        let (tw, th) = (ew / tx, eh / ty);
-        let area = tw * th;
-        let clip = if self.config.clip_limit > 0.0 {
-            ((self.config.clip_limit * area as f64 / 256.0) as usize).max(1)
+    fn tables(&mut self, src: &Gray, parallel: bool) {
+        use rayon::prelude::*;
+        let tx = self.config.tiles_x;
+        let (config, layout) = (&self.config, &self.layout);
+        let row =
+            |(j, luts): (usize, &mut [[u8; 256]])| tile_row_tables(config, layout, src, j, luts);
+        if parallel {
+            self.luts.par_chunks_mut(tx).enumerate().for_each(row);
         } else {
-            0
+            self.luts.chunks_mut(tx).enumerate().for_each(row);
+        }
+    }
+}
+
+/// The tables of tile row `j` of `src` into `luts` (one a tile across), as [`Clahe::tables`]
+/// makes them.
+fn tile_row_tables(
+    config: &ClaheConfig,
+    layout: &Layout,
+    src: &Gray,
+    j: usize,
+    luts: &mut [[u8; 256]],
+) {
+    let (w, h) = (src.width, src.height);
+    let (tx, ty) = (config.tiles_x, config.tiles_y);
+    let (ew, eh) = padded(w, h, tx, ty);
+    let (tw, th) = (ew / tx, eh / ty);
+    let area = tw * th;
+    let clip = if config.clip_limit > 0.0 {
+        ((config.clip_limit * area as f64 / 256.0) as usize).max(1)
+    } else {
+        0
+    };
+    let lut_scale = 255.0f32 / area as f32;
+    for (i, lut) in luts.iter_mut().enumerate() {
+        // Tiles hold a few hundred pixels: one histogram, and every pass over its 256
+        // bins free of branches, so that they vectorise.
+        // Two histograms, for even and odd pixels, summed after: equal neighbours (a
+        // smooth view has many) then do not wait on each other's increment.
+        let (mut hist, mut odd) = ([0u32; 256], [0u32; 256]);
+        let (x0, x1) = (i * tw, (i + 1) * tw);
+        let inside = x1.min(w);
+        let pad: &[usize] = if x1 > w {
+            &layout.pad_columns[x0.max(w) - w..x1 - w]
+        } else {
+            &[]
         };
-        let lut_scale = 255.0f32 / area as f32;
-        let layout = &self.layout;
-        for j in 0..ty {
-            for i in 0..tx {
-                // Tiles hold a few hundred pixels: one histogram, and every pass over its 256
-                // bins free of branches, so that they vectorise.
-                // Two histograms, for even and odd pixels, summed after: equal neighbours (a
-                // smooth view has many) then do not wait on each other's increment.
-                let (mut hist, mut odd) = ([0u32; 256], [0u32; 256]);
-                let (x0, x1) = (i * tw, (i + 1) * tw);
-                let inside = x1.min(w);
-                let pad: &[usize] = if x1 > w {
-                    &layout.pad_columns[x0.max(w) - w..x1 - w]
-                } else {
-                    &[]
-                };
-                for &sy in &layout.source_rows[j * th..(j + 1) * th] {
-                    let row = &src.data[sy * w..(sy + 1) * w];
-                    let pixels = &row[x0.min(inside)..inside];
-                    let mut pairs = pixels.chunks_exact(2);
-                    for p in &mut pairs {
-                        hist[usize::from(p[0])] += 1;
-                        odd[usize::from(p[1])] += 1;
-                    }
-                    for &v in pairs.remainder() {
-                        hist[usize::from(v)] += 1;
-                    }
-                    // Columns of the padding, reflected.
-                    for &x in pad {
-                        hist[usize::from(row[x])] += 1;
-                    }
-                }
-                for (a, b) in hist.iter_mut().zip(odd) {
-                    *a += b;
-                }
-                clip_and_accumulate(&mut hist, clip);
-                let lut = &mut self.luts[j * tx + i];
-                // A count is at most the tile's area (< 2^31): as `i32` it converts to the
-                // same float in one instruction (from `u32`, SSE2 needs six).
-                for (&c, out) in hist.iter().zip(lut.iter_mut()) {
-                    *out = rounded_level(c as i32 as f32 * lut_scale);
-                }
+        for &sy in &layout.source_rows[j * th..(j + 1) * th] {
+            let row = &src.data[sy * w..(sy + 1) * w];
+            let pixels = &row[x0.min(inside)..inside];
+            let mut pairs = pixels.chunks_exact(2);
+            for p in &mut pairs {
+                hist[usize::from(p[0])] += 1;
+                odd[usize::from(p[1])] += 1;
             }
+            for &v in pairs.remainder() {
+                hist[usize::from(v)] += 1;
+            }
+            // Columns of the padding, reflected.
+            for &x in pad {
+                hist[usize::from(row[x])] += 1;
+            }
+        }
+        for (a, b) in hist.iter_mut().zip(odd) {
+            *a += b;
+        }
+        clip_and_accumulate(&mut hist, clip);
+        // A count is at most the tile's area (< 2^31): as `i32` it converts to the
+        // same float in one instruction (from `u32`, SSE2 needs six).
+        for (&c, out) in hist.iter().zip(lut.iter_mut()) {
+            *out = rounded_level(c as i32 as f32 * lut_scale);
         }
     }
 }
@@ -470,11 +553,24 @@ mod tests {
 
     /// One [`Clahe`] (its tables and layout reused, as in the pipeline) against the reference
     /// on every image in turn, byte for byte.
+    /// The fast path, serial and on a pool of 3 threads ([`Clahe::apply_parallel`]), against
+    /// the reference.
     fn assert_as_reference(config: ClaheConfig, images: &[Gray]) {
-        let mut fast = Clahe::new(config);
+        let (mut fast, mut parallel) = (Clahe::new(config), Clahe::new(config));
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .expect("pool");
         for img in images {
-            let (mut a, mut b) = (Gray::default(), Gray::default());
+            let (mut a, mut b, mut c) = (Gray::default(), Gray::default(), Gray::default());
             fast.apply(img, &mut a);
+            pool.install(|| parallel.apply_parallel(img, &mut c));
+            assert!(
+                a == c,
+                "parallel, {}x{} with {config:?}",
+                img.width,
+                img.height
+            );
             apply_reference(fast.config, img, &mut b);
             assert_eq!((a.width, a.height), (img.width, img.height));
             let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();

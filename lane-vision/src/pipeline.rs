@@ -16,8 +16,8 @@ use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, place_prior, vote, Consensus, LineFit, LineTracker, Ridge, Thresholds,
-    WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M,
+    coverage, fit, place_prior, vote, vote_parallel, Consensus, LineFit, LineTracker, Ridge,
+    Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -398,17 +398,16 @@ pub struct FrameResult {
     pub times: StageTimes,
 }
 
-/// The votes of the view's three equalised channels with thresholds `t`.
 /// The votes at [`Ridge::retry_contrast`] into `out`, made at most once a frame: `made` says
 /// whether this frame's are already there (the first start-ups and the partner's second search
-/// read the same image).
+/// read the same image); on rayon's pool when `parallel`.
 fn retry_votes_once(
     eq: &[Gray; 3],
     view: &BirdsEye,
     t: &Thresholds,
     (ridge, contrast): (Ridge, u8),
-    out: &mut Gray,
-    made: &mut bool,
+    (out, made): (&mut Gray, &mut bool),
+    parallel: bool,
 ) {
     if *made {
         return;
@@ -420,12 +419,15 @@ fn retry_votes_once(
         }),
         ..*t
     };
-    vote_view(eq, view, &t, out);
+    vote_view(eq, view, &t, out, parallel);
     *made = true;
 }
 
-fn vote_view(eq: &[Gray; 3], view: &BirdsEye, t: &Thresholds, out: &mut Gray) {
+/// The votes of the view's three equalised channels with thresholds `t` (on rayon's pool when
+/// `parallel`: the same bytes).
+fn vote_view(eq: &[Gray; 3], view: &BirdsEye, t: &Thresholds, out: &mut Gray, parallel: bool) {
     let [b, v, l] = eq;
+    let vote = if parallel { vote_parallel } else { vote };
     vote(b, v, l, view.valid(), t, view.config().m_per_px, out);
 }
 
@@ -713,11 +715,12 @@ impl LanePipeline {
         let equalise =
             |((clahe, src), dst): ((&mut Clahe, &Gray), &mut Gray)| clahe.apply(src, dst);
         if self.parallel {
+            // The channels' tables in parallel, then every channel's bands of rows.
             self.clahe
                 .par_iter_mut()
                 .zip(&self.raw)
                 .zip(&mut self.eq)
-                .for_each(equalise);
+                .for_each(|((clahe, src), dst)| clahe.apply_parallel(src, dst));
         } else {
             self.clahe
                 .iter_mut()
@@ -732,6 +735,7 @@ impl LanePipeline {
             &self.view,
             &self.config.thresholds,
             &mut self.votes,
+            self.parallel,
         );
         times.vote_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
@@ -765,8 +769,8 @@ impl LanePipeline {
                 &self.view,
                 &self.config.thresholds,
                 (ridge, contrast),
-                &mut self.retry_votes,
-                &mut self.retry_votes_made,
+                (&mut self.retry_votes, &mut self.retry_votes_made),
+                self.parallel,
             );
             tracker.restart(unseen);
             tracker.track(&self.retry_votes, &self.view, windows, min_vote);
@@ -1031,8 +1035,8 @@ impl LanePipeline {
                     &self.view,
                     &self.config.thresholds,
                     retry,
-                    &mut self.retry_votes,
-                    &mut self.retry_votes_made,
+                    (&mut self.retry_votes, &mut self.retry_votes_made),
+                    self.parallel,
                 );
                 let tracker = &mut self.trackers[k];
                 tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);

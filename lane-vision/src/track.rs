@@ -98,6 +98,36 @@ pub fn vote(
     m_per_px: f64,
     out: &mut Gray,
 ) {
+    vote_with([lab_b, hsv_v, hls_l], valid, t, m_per_px, out, false);
+}
+
+/// [`vote`] with the ridge test's rows in blocks on rayon's pool: each pixel's vote alone, so
+/// the bytes are [`vote`]'s whatever the threads (the paper's votes alone stay on the calling
+/// thread: a few microseconds, less than handing them over).
+pub fn vote_parallel(
+    lab_b: &Gray,
+    hsv_v: &Gray,
+    hls_l: &Gray,
+    valid: &Gray,
+    t: &Thresholds,
+    m_per_px: f64,
+    out: &mut Gray,
+) {
+    vote_with([lab_b, hsv_v, hls_l], valid, t, m_per_px, out, true);
+}
+
+/// Rows a parallel task of [`vote_parallel`] votes.
+const VOTE_ROWS: usize = 8;
+
+fn vote_with(
+    [lab_b, hsv_v, hls_l]: [&Gray; 3],
+    valid: &Gray,
+    t: &Thresholds,
+    m_per_px: f64,
+    out: &mut Gray,
+    parallel: bool,
+) {
+    use rayon::prelude::*;
     out.resize(lab_b.width, lab_b.height);
     let w = lab_b.width;
     if t.ridge.is_none() {
@@ -119,24 +149,23 @@ pub fn vote(
     let o = (r.offset_m / m_per_px).round().max(1.0) as usize;
     let n = out.data.len();
     let h = n.checked_div(w).unwrap_or(0);
-    let general = |k: usize| ridge_vote_at([lab_b, hsv_v, hls_l], valid, t, r, o, k);
-    if w <= 2 * o || h <= 2 * o {
-        for k in 0..n {
-            out.data[k] = general(k);
-        }
+    if w == 0 || h == 0 {
         return;
     }
+    let general = |k: usize| ridge_vote_at([lab_b, hsv_v, hls_l], valid, t, r, o, k);
+    let inside = w > 2 * o && h > 2 * o;
     // Inside, where the four background pixels are in the image: the same rule over row slices
     // (no per-pixel index arithmetic or bounds checks); pixels beside invalid ones are marked and done by `general`.
     const REDO: u8 = u8::MAX;
-    let span = w - 2 * o;
-    for row in 0..h {
+    let span = w.saturating_sub(2 * o);
+    // Row `row`'s votes into `out` (that row).
+    let vote_row = |row: usize, out: &mut [u8]| {
         let base = row * w;
-        if row < o || row + o >= h {
-            for k in base..base + w {
-                out.data[k] = general(k);
+        if !inside || row < o || row + o >= h {
+            for (x, v) in out.iter_mut().enumerate() {
+                *v = general(base + x);
             }
-            continue;
+            return;
         }
         let c = base + o;
         let (up, down) = (c - o * w, c + o * w);
@@ -157,7 +186,7 @@ pub fn vote(
                 *o += u8::from(ridge) + u8::from(!only && by_threshold);
             }
         };
-        let dst = &mut out.data[c..c + span];
+        let dst = &mut out[o..o + span];
         dst.fill(0);
         vote_ch(lab_b, t.lab_b, dst);
         vote_ch(hsv_v, t.hsv_v, dst);
@@ -172,14 +201,30 @@ pub fn vote(
                 *v = REDO;
             }
         }
-        for k in (base..c).chain(c + span..base + w) {
-            out.data[k] = general(k);
+        for x in (0..o).chain(o + span..w) {
+            out[x] = general(base + x);
         }
-        for k in c..c + span {
-            if out.data[k] == REDO {
-                out.data[k] = general(k);
+        for (x, v) in out.iter_mut().enumerate().skip(o).take(span) {
+            if *v == REDO {
+                *v = general(base + x);
             }
         }
+    };
+    let block = |(b, rows): (usize, &mut [u8])| {
+        for (r, row) in rows.chunks_exact_mut(w).enumerate() {
+            vote_row(b * VOTE_ROWS + r, row);
+        }
+    };
+    if parallel {
+        out.data
+            .par_chunks_mut(w * VOTE_ROWS)
+            .enumerate()
+            .for_each(block);
+    } else {
+        out.data
+            .chunks_mut(w * VOTE_ROWS)
+            .enumerate()
+            .for_each(block);
     }
 }
 

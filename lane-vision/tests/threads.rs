@@ -1,7 +1,8 @@
-//! With [`LanePipeline::set_parallel`], the pipeline's parallel stages (the warp's and the channels' blocks, CLAHE's three
-//! channels) give the same bytes and measurements on one thread as on several: real CULane
-//! frames in order (the filters carried from frame to frame) and the park and shuttle cameras'
-//! drawn frames.
+//! With [`LanePipeline::set_parallel`], the pipeline's parallel stages (the warp's and the
+//! channels' blocks, CLAHE's channels, rows of tiles and bands of rows, the ridge votes' blocks
+//! of rows) give the serial pipeline's bytes and measurements, on one thread as on several:
+//! real CULane frames in order (the filters carried from frame to frame) and the park and
+//! shuttle cameras' drawn frames.
 
 use lane_vision::image::Rgb;
 use lane_vision::synthetic::draw_lines;
@@ -23,14 +24,21 @@ fn settings(file: &str) -> PipelineConfig {
 /// the measurement, per frame.
 type Trace = Vec<(Vec<u8>, [Vec<u8>; 3], Vec<u8>, lane_vision::LaneMeasurement)>;
 
-fn run(threads: usize, camera: &Camera, config: &PipelineConfig, frames: &[Rgb]) -> Trace {
+/// The trace of `frames` on a pool of `threads` threads, with the parallel stages or not.
+fn run(
+    threads: usize,
+    parallel: bool,
+    camera: &Camera,
+    config: &PipelineConfig,
+    frames: &[Rgb],
+) -> Trace {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
     pool.install(|| {
         let mut p = LanePipeline::new(camera.clone(), config.clone()).expect("pipeline");
-        p.set_parallel(true);
+        p.set_parallel(parallel);
         frames
             .iter()
             .map(|f| {
@@ -43,24 +51,19 @@ fn run(threads: usize, camera: &Camera, config: &PipelineConfig, frames: &[Rgb])
 }
 
 fn assert_same_on_1_and_3_threads(camera: &Camera, config: &PipelineConfig, frames: &[Rgb]) {
-    // And as the serial pipeline's.
-    let serial = {
-        let mut p = LanePipeline::new(camera.clone(), config.clone()).expect("pipeline");
-        frames
-            .iter()
-            .map(|f| p.process(f).expect("frame").measurement)
-            .collect::<Vec<_>>()
-    };
-    let one = run(1, camera, config, frames);
-    let measured: Vec<_> = one.iter().map(|t| t.3).collect();
-    assert_eq!(measured, serial, "parallel against serial");
-    let three = run(3, camera, config, frames);
-    assert_eq!(one.len(), frames.len());
-    for (k, (a, b)) in one.iter().zip(&three).enumerate() {
-        assert!(a.0 == b.0, "frame {k}: bird's-eye view");
-        assert!(a.1 == b.1, "frame {k}: equalised channels");
-        assert!(a.2 == b.2, "frame {k}: votes");
-        assert_eq!(a.3, b.3, "frame {k}: measurement");
+    let serial = run(1, false, camera, config, frames);
+    assert_eq!(serial.len(), frames.len());
+    for threads in [1, 3] {
+        let parallel = run(threads, true, camera, config, frames);
+        for (k, (a, b)) in serial.iter().zip(&parallel).enumerate() {
+            assert!(a.0 == b.0, "{threads} threads, frame {k}: bird's-eye view");
+            assert!(
+                a.1 == b.1,
+                "{threads} threads, frame {k}: equalised channels"
+            );
+            assert!(a.2 == b.2, "{threads} threads, frame {k}: votes");
+            assert_eq!(a.3, b.3, "{threads} threads, frame {k}: measurement");
+        }
     }
 }
 

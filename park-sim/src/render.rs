@@ -236,7 +236,7 @@ pub struct Renderer {
     noise_sigma: f32,
     /// Whether anything drawn depends on the arc length (dashes, wear, shadows).
     needs_s: bool,
-    /// The sensor noise of the frame started last by [`Renderer::draw_noise_ahead`].
+    /// The sensor noise of the frames started last by [`Renderer::draw_noise_ahead`].
     ahead: AheadSlot,
     /// The centre line is broken: its dash length and period, metres (always valid numbers,
     /// as the compiler may compute with them before testing `dashed`).
@@ -975,14 +975,15 @@ impl Renderer {
             return;
         }
         let first = self.noise_seed(frame);
-        // This frame's noise, if it was started ahead ([`Renderer::draw_noise_ahead`]); and
-        // whether this call must draw it: it has not started on the pool (claimed here, the
-        // pool's task then skips it).
+        // This frame's noise, if it was started ahead ([`Renderer::draw_noise_ahead`]), and
+        // its place among the job's frames; and whether this call must draw it: it has not
+        // started on the pool (claimed here, the pool's task then skips it).
         let ahead = self.ahead_for(frame, drawn);
         let draw_here = ahead
             .as_ref()
-            .is_none_or(|job| !job.claimed.swap(true, Ordering::AcqRel));
-        if rayon::current_num_threads() == 1 && draw_here {
+            .is_none_or(|(job, _)| !job.claimed.swap(true, Ordering::AcqRel));
+        let one_thread = rayon::current_num_threads() == 1;
+        if one_thread && ahead.is_none() {
             // The chain's value for pixel `k` is its `k + 1`-th hash: `passed` hashes so far.
             let (mut rng, mut passed) = (first, 0usize);
             let mut noise_at = move |k: u32| {
@@ -1007,8 +1008,15 @@ impl Renderer {
         let mut own = Vec::new();
         let mut borrowed = None;
         let own_ready = AtomicUsize::new(0);
+        if one_thread && draw_here {
+            // Claimed here on a pool of one: its frames' chains first, as its task would.
+            if let Some((job, _)) = &ahead {
+                job.draw();
+            }
+        }
+        let n = pixels.len();
         let (noise, ready) = match &ahead {
-            Some(job) => (&job.noise[..], &job.ready),
+            Some((job, i)) => (&job.noise[i * n..(i + 1) * n], &job.ready),
             None => {
                 borrowed = take_scratch();
                 let noise = borrowed.as_mut().unwrap_or(&mut own);
@@ -1047,9 +1055,14 @@ impl Renderer {
                     });
                 });
         };
-        if draw_here {
+        if draw_here && !one_thread {
             rayon::join(
-                || draw_noise(first, sigma, drawn, noise, ready),
+                || match &ahead {
+                    // Claimed here before the pool's task started: all its frames, at about
+                    // the cost of one (their chains interleaved).
+                    Some((job, _)) => job.draw(),
+                    None => draw_noise([first], sigma, drawn, noise, ready),
+                },
                 shade_blocks,
             );
         } else {
@@ -1063,15 +1076,18 @@ impl Renderer {
         hash(self.appearance.seed ^ frame.wrapping_mul(0xA24B_AED4_963E_E407))
     }
 
-    /// Starts drawing frame `frame`'s sensor noise for the pixels `drawn` lists on rayon's
-    /// pool, so that [`Renderer::render_read`] of that frame and list finds it drawn (or being
-    /// drawn) instead of drawing it itself: the frame's bytes are the same either way. The
-    /// noise is one chain of hashes through the frame, which no thread can split, and it
-    /// depends on the frame's number alone, not on the pose: a closed loop starts the next
-    /// frame's chain when it has drawn a frame, and the pool draws it while the loop's
-    /// serial parts (the pipeline's tracking, the controller, the vehicle) leave a core free.
-    /// The one frame started last is kept; a frame with no noise, or a list made for another
-    /// frame size, starts nothing.
+    /// Starts drawing the sensor noise of frame `frame` and the [`AHEAD_FRAMES`] - 1 after it
+    /// for the pixels `drawn` lists, on rayon's pool, so that [`Renderer::render_read`] of
+    /// those frames and that list finds it drawn (or being drawn) instead of drawing it itself:
+    /// the frames' bytes are the same either way. A frame's noise is one chain of hashes
+    /// through the frame, which no thread can split, and it depends on the frame's number
+    /// alone, not on the pose: a closed loop calls this for the next frame when it has drawn
+    /// one, and the pool draws the chains while the loop's serial parts (the pipeline's
+    /// tracking, the controller, the vehicle) leave a core free. The frames' chains are drawn
+    /// together, interleaved: a chain waits on its multiplications, and three keep the core
+    /// busy for the time of one. Nothing is started where the frame is one the last job
+    /// covers already; the job started last is kept; a frame with no noise, or a list made for
+    /// another frame size, starts nothing.
     pub fn draw_noise_ahead(&self, frame: u64, drawn: &DrawnPixels) {
         let sigma = self.noise_sigma;
         if sigma <= 0.0
@@ -1080,39 +1096,69 @@ impl Renderer {
         {
             return;
         }
+        let mut slot = self.ahead.slot();
+        if slot
+            .as_ref()
+            .is_some_and(|job| self.job_covers(job, frame, drawn).is_some())
+        {
+            return;
+        }
+        let firsts = std::array::from_fn(|i| self.noise_seed(frame.wrapping_add(i as u64)));
         let job = Arc::new(NoiseJob {
             frame,
-            first: self.noise_seed(frame),
+            firsts,
             sigma,
             drawn: drawn.clone(),
-            noise: (0..drawn.pixels.len()).map(|_| AtomicU32::new(0)).collect(),
+            noise: (0..AHEAD_FRAMES * drawn.pixels.len())
+                .map(|_| AtomicU32::new(0))
+                .collect(),
             ready: AtomicUsize::new(0),
             claimed: AtomicBool::new(false),
         });
-        if let Some(old) = self.ahead.slot().replace(Arc::clone(&job)) {
+        if let Some(old) = slot.replace(Arc::clone(&job)) {
             // Not taken: its task need not draw it.
             old.claimed.store(true, Ordering::Release);
         }
+        drop(slot);
         rayon::spawn(move || {
             if !job.claimed.swap(true, Ordering::AcqRel) {
-                draw_noise(job.first, job.sigma, &job.drawn, &job.noise, &job.ready);
+                job.draw();
             }
         });
     }
 
-    /// The noise started ahead for frame `frame` and the pixels `drawn`, taken out of its
-    /// slot; `None` (and the slot emptied) where none was or it was for another frame or list.
-    fn ahead_for(&self, frame: u64, drawn: &DrawnPixels) -> Option<Arc<NoiseJob>> {
-        let job = self.ahead.slot().take()?;
-        let same = job.frame == frame
-            && job.first == self.noise_seed(frame)
+    /// The place of frame `frame` among `job`'s frames, if the job is this renderer's noise
+    /// of that frame for the pixels `drawn`.
+    fn job_covers(&self, job: &NoiseJob, frame: u64, drawn: &DrawnPixels) -> Option<usize> {
+        let i = usize::try_from(frame.wrapping_sub(job.frame)).ok()?;
+        (i < AHEAD_FRAMES
+            && job.firsts[i] == self.noise_seed(frame)
             && job.sigma.to_bits() == self.noise_sigma.to_bits()
-            && job.drawn.same_as(drawn);
-        if same {
-            Some(job)
-        } else {
-            job.claimed.store(true, Ordering::Release);
-            None
+            && job.drawn.same_as(drawn))
+        .then_some(i)
+    }
+
+    /// The noise started ahead for frame `frame` and the pixels `drawn`, with the frame's
+    /// place among the job's frames; `None` where none was or it was for other frames or
+    /// another list (the slot is then emptied). The job stays in its slot for its later
+    /// frames.
+    fn ahead_for(&self, frame: u64, drawn: &DrawnPixels) -> Option<(Arc<NoiseJob>, usize)> {
+        let mut slot = self.ahead.slot();
+        let job = slot.as_ref()?;
+        match self.job_covers(job, frame, drawn) {
+            Some(i) => {
+                let job = if i + 1 == AHEAD_FRAMES {
+                    slot.take()?
+                } else {
+                    Arc::clone(job)
+                };
+                Some((job, i))
+            }
+            None => {
+                let job = slot.take()?;
+                job.claimed.store(true, Ordering::Release);
+                None
+            }
         }
     }
 
@@ -1250,55 +1296,76 @@ fn noise_of(rng: u64, sigma: f32) -> f32 {
     (a - 1.0) * sigma * 2.449
 }
 
-/// Draws the sensor noise of the pixels `drawn` lists into `noise` (one entry a drawn pixel,
-/// as `f32` bits), from the frame's first hash `first`: the chain passes every pixel of the
-/// frame up to the last drawn one, since pixel `k`'s value is the chain's `k + 1`-th hash.
-/// After each block of rows it stores in `ready` how many entries are drawn. It waits on
-/// nothing, so a block waiting on it cannot deadlock.
-fn draw_noise(
-    first: u64,
+/// Draws the sensor noise of `K` frames for the pixels `drawn` lists into `noise` (frame `i`'s
+/// entry for drawn pixel `j` at `i x count + j`, as `f32` bits), from each frame's first hash
+/// `firsts[i]`: a chain passes every pixel of the frame up to the last drawn one, since pixel
+/// `k`'s value is the chain's `k + 1`-th hash. The `K` chains advance together, so that one
+/// chain's multiplications overlap the others'. After each block of rows it stores in `ready`
+/// how many pixels' entries are drawn (in every frame). It waits on nothing, so a block
+/// waiting on it cannot deadlock.
+fn draw_noise<const K: usize>(
+    firsts: [u64; K],
     sigma: f32,
     drawn: &DrawnPixels,
     noise: &[AtomicU32],
     ready: &AtomicUsize,
 ) {
-    let (mut rng, mut passed) = (first, 0usize);
+    let count = drawn.pixels.len();
+    let (mut rng, mut passed) = (firsts, 0usize);
     for ends in drawn.blocks.windows(2) {
-        for (p, v) in drawn.pixels[ends[0]..ends[1]]
-            .iter()
-            .zip(&noise[ends[0]..ends[1]])
-        {
+        for (j, p) in drawn.pixels[ends[0]..ends[1]].iter().enumerate() {
             while passed <= p.0 as usize {
-                rng = hash(rng);
+                for r in &mut rng {
+                    *r = hash(*r);
+                }
                 passed += 1;
             }
-            v.store(noise_of(rng, sigma).to_bits(), Ordering::Relaxed);
+            for (i, &r) in rng.iter().enumerate() {
+                noise[i * count + ends[0] + j]
+                    .store(noise_of(r, sigma).to_bits(), Ordering::Relaxed);
+            }
         }
         ready.store(ends[1], Ordering::Release);
     }
 }
 
-/// A frame's sensor noise for a list of drawn pixels, drawn ahead of the frame on rayon's
-/// pool ([`Renderer::draw_noise_ahead`]).
+/// Frames a job of [`Renderer::draw_noise_ahead`] draws the noise of.
+pub const AHEAD_FRAMES: usize = 3;
+
+/// The sensor noise of [`AHEAD_FRAMES`] frames in a row for a list of drawn pixels, drawn
+/// ahead of the frames on rayon's pool ([`Renderer::draw_noise_ahead`]).
 struct NoiseJob {
-    /// The frame's number.
+    /// The first frame's number.
     frame: u64,
-    /// The first hash of its chain.
-    first: u64,
+    /// The first hash of each frame's chain.
+    firsts: [u64; AHEAD_FRAMES],
     /// The noise's standard deviation, grey levels.
     sigma: f32,
     /// The pixels it is drawn for.
     drawn: DrawnPixels,
-    /// Per drawn pixel, its noise (`f32` bits).
+    /// Per frame, per drawn pixel, its noise (`f32` bits).
     noise: Vec<AtomicU32>,
-    /// How many entries of `noise` are drawn.
+    /// For how many drawn pixels the noise is drawn (in every frame).
     ready: AtomicUsize,
     /// Whether a thread has taken on drawing it (the pool's task or the frame's render), or
     /// it is no longer wanted: it is drawn once, by whoever claims it first.
     claimed: AtomicBool,
 }
 
-/// A renderer's slot for the one frame's noise drawn ahead. A clone of a renderer starts
+impl NoiseJob {
+    /// Draws its frames' noise (by whoever claimed it).
+    fn draw(&self) {
+        draw_noise(
+            self.firsts,
+            self.sigma,
+            &self.drawn,
+            &self.noise,
+            &self.ready,
+        );
+    }
+}
+
+/// A renderer's slot for the one job of noise drawn ahead. A clone of a renderer starts
 /// with an empty slot (the noise is the same, so nothing is lost but the head start).
 #[derive(Default)]
 struct AheadSlot(Mutex<Option<Arc<NoiseJob>>>);

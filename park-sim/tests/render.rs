@@ -312,7 +312,7 @@ fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_
 }
 
 #[test]
-fn noise_drawn_ahead_gives_the_frame_drawn_alone_its_bytes() {
+fn noise_drawn_ahead_gives_the_frames_drawn_alone_their_bytes() {
     let track = turn5();
     let (one, two) = (pool(1), pool(2));
     let cam = camera();
@@ -320,61 +320,60 @@ fn noise_drawn_ahead_gives_the_frame_drawn_alone_its_bytes() {
     let read: Vec<bool> = (0..w * h).map(|k| (k * 7 + k / 320) % 3 == 0).collect();
     let drawn = park_sim::DrawnPixels::new(&read, w, h);
     let other = park_sim::DrawnPixels::new(&read.iter().map(|r| !r).collect::<Vec<_>>(), w, h);
+    let pause = || std::thread::sleep(std::time::Duration::from_millis(30));
     // Day with shadows and night (noisier): the noise is what is drawn ahead.
     for a in &appearances()[1..3] {
         let r = Renderer::new(&cam, CAMERA_AHEAD_M, &track, a).expect("renderer");
-        for (j, &pose) in poses(&track).iter().enumerate().take(3) {
-            let frame = 10 + j as u64;
-            let mut alone = Rgb::default();
-            two.install(|| r.render_read(pose, frame, &mut alone, &drawn));
-            let drawn_with =
-                |pool: &rayon::ThreadPool, wait: bool, ahead: (u64, &park_sim::DrawnPixels)| {
-                    let mut img = Rgb::default();
-                    pool.install(|| {
-                        r.draw_noise_ahead(ahead.0, ahead.1);
+        let poses = poses(&track);
+        // More frames than one job draws, so that the next job is started and taken too.
+        let frames = 2 * park_sim::render::AHEAD_FRAMES + 1;
+        let alone: Vec<Rgb> = (0..frames)
+            .map(|f| {
+                let mut img = Rgb::default();
+                two.install(|| r.render_read(poses[f % 3], 10 + f as u64, &mut img, &drawn));
+                img
+            })
+            .collect();
+        for (threads, pool) in [(1, &one), (2, &two)] {
+            // `wait`: the pool's other thread takes the task meanwhile, and the frame finds
+            // it done or waits on it; else (on one thread, always) the frame claims it.
+            for wait in [false, true] {
+                let mut img = Rgb::default();
+                pool.install(|| {
+                    r.draw_noise_ahead(10, &drawn);
+                    for (f, alone) in alone.iter().enumerate() {
                         if wait {
-                            // The other pool thread takes the task meanwhile: the frame then
-                            // waits on (or finds done) the pool's chain.
-                            std::thread::sleep(std::time::Duration::from_millis(30));
+                            pause();
                         }
-                        r.render_read(pose, frame, &mut img, &drawn);
-                    });
-                    img
-                };
-            // One pool thread, busy here: the task cannot have started, the frame draws it.
-            assert!(
-                drawn_with(&one, false, (frame, &drawn)).data == alone.data,
-                "pose {j}: one thread"
-            );
-            assert!(
-                drawn_with(&two, false, (frame, &drawn)).data == alone.data,
-                "pose {j}: two threads"
-            );
-            assert!(
-                drawn_with(&two, true, (frame, &drawn)).data == alone.data,
-                "pose {j}: drawn ahead"
-            );
-            assert!(
-                drawn_with(&one, true, (frame, &drawn)).data == alone.data,
-                "pose {j}: one thread, waited"
-            );
-            // Started for another frame or another list: not taken.
-            assert!(
-                drawn_with(&two, true, (frame + 1, &drawn)).data == alone.data,
-                "pose {j}: next frame"
-            );
-            assert!(
-                drawn_with(&two, true, (frame, &other)).data == alone.data,
-                "pose {j}: other pixels"
-            );
-            // A clone of the list is the same list.
-            let mut img = Rgb::default();
-            two.install(|| {
-                r.draw_noise_ahead(frame, &drawn.clone());
-                std::thread::sleep(std::time::Duration::from_millis(30));
-                r.render_read(pose, frame, &mut img, &drawn);
-            });
-            assert!(img.data == alone.data, "pose {j}: a clone of the list");
+                        r.render_read(poses[f % 3], 10 + f as u64, &mut img, &drawn);
+                        assert!(
+                            img.data == alone.data,
+                            "{threads} threads, wait {wait}, frame {f}"
+                        );
+                        // As the closed loop does.
+                        r.draw_noise_ahead(11 + f as u64, &drawn);
+                    }
+                });
+            }
+            // Started for other frames, another list or a clone of the list.
+            for (start, list, what) in [
+                (11, &drawn, "the next frame"),
+                (
+                    10 - park_sim::render::AHEAD_FRAMES as u64,
+                    &drawn,
+                    "frames before",
+                ),
+                (10, &other, "other pixels"),
+                (10, &drawn.clone(), "a clone of the list"),
+            ] {
+                let mut img = Rgb::default();
+                pool.install(|| {
+                    r.draw_noise_ahead(start, list);
+                    pause();
+                    r.render_read(poses[0], 10, &mut img, &drawn);
+                });
+                assert!(img.data == alone[0].data, "{threads} threads: {what}");
+            }
         }
     }
 }

@@ -2,7 +2,9 @@
 //! at night with shadows; in the turn, the fast renderer on a pool of one thread (`_1thread`: a
 //! core's cost, which a shared machine disturbs less than the two-thread figures) and the
 //! reference renderer (one thread, per pixel); `_read`: only the pixels the shuttle pipeline's
-//! bird's-eye view reads (`shuttle-pipeline.ron`), as the closed loop draws its frames.
+//! bird's-eye view reads (`shuttle-pipeline.ron`), as the closed loop draws its frames;
+//! `_read_noise_ahead`: that, with the frame's sensor noise drawn beforehand, as the loop
+//! draws it between frames (`Renderer::draw_noise_ahead`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lane_vision::image::Rgb;
@@ -62,6 +64,23 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_function(&format!("render_{name}_turn_read"), |b| {
             b.iter(|| r.render_read(turn, 1, &mut out, &read));
+        });
+        // As the closed loop draws a frame: its noise drawn ahead meanwhile
+        // (`draw_noise_ahead`, done in the pause, which is not timed), the shading alone.
+        c.bench_function(&format!("render_{name}_turn_read_noise_ahead"), |b| {
+            let mut frame = 0u64;
+            b.iter_custom(|iters| {
+                let mut shading = std::time::Duration::ZERO;
+                for _ in 0..iters {
+                    frame += park_sim::render::AHEAD_FRAMES as u64;
+                    r.draw_noise_ahead(frame, &read);
+                    std::thread::sleep(std::time::Duration::from_millis(2));
+                    let t = std::time::Instant::now();
+                    r.render_read(turn, frame, &mut out, &read);
+                    shading += t.elapsed();
+                }
+                shading
+            });
         });
         c.bench_function(&format!("render_{name}_turn_read_1thread"), |b| {
             b.iter(|| one.install(|| r.render_read(turn, 1, &mut out, &read)));

@@ -976,12 +976,9 @@ impl Renderer {
         }
         let first = self.noise_seed(frame);
         // This frame's noise, if it was started ahead ([`Renderer::draw_noise_ahead`]), and
-        // its place among the job's frames; and whether this call must draw it: it has not
-        // started on the pool (claimed here, the pool's task then skips it).
-        let ahead = self.ahead_for(frame, drawn);
-        let draw_here = ahead
-            .as_ref()
-            .is_none_or(|(job, _)| !job.claimed.swap(true, Ordering::AcqRel));
+        // its place among the job's frames; and whether this call must draw it (no job, or
+        // one its task had not started: claimed here, the task then skips it).
+        let (ahead, draw_here) = self.ahead_for(frame, drawn);
         let one_thread = rayon::current_num_threads() == 1;
         if one_thread && ahead.is_none() {
             // The chain's value for pixel `k` is its `k + 1`-th hash: `passed` hashes so far.
@@ -1090,7 +1087,12 @@ impl Renderer {
     /// another frame size, starts nothing.
     pub fn draw_noise_ahead(&self, frame: u64, drawn: &DrawnPixels) {
         let sigma = self.noise_sigma;
+        // On the only thread of its pool, a task spawned here could not run before the
+        // frame needs it (the frame would claim it), and would hold its job until the pool is
+        // free: nothing to gain.
+        let alone = rayon::current_thread_index().is_some() && rayon::current_num_threads() == 1;
         if sigma <= 0.0
+            || alone
             || (drawn.width, drawn.height) != (self.width, self.height)
             || drawn.pixels.is_empty()
         {
@@ -1120,11 +1122,26 @@ impl Renderer {
             old.claimed.store(true, Ordering::Release);
         }
         drop(slot);
+        // The task holds the job weakly: a job given up or taken is freed at once, not when
+        // its task comes off the pool's queue.
+        let job = Arc::downgrade(&job);
         rayon::spawn(move || {
-            if !job.claimed.swap(true, Ordering::AcqRel) {
-                job.draw();
+            if let Some(job) = job.upgrade() {
+                if !job.claimed.swap(true, Ordering::AcqRel) {
+                    job.draw();
+                }
             }
         });
+    }
+
+    /// The frames whose sensor noise was started ahead ([`Renderer::draw_noise_ahead`]) and
+    /// is waiting in the renderer for their [`Renderer::render_read`]: `None` when none is.
+    #[must_use]
+    pub fn noise_ahead_frames(&self) -> Option<std::ops::Range<u64>> {
+        self.ahead
+            .slot()
+            .as_ref()
+            .map(|job| job.frame..job.frame.wrapping_add(AHEAD_FRAMES as u64))
     }
 
     /// The place of frame `frame` among `job`'s frames, if the job is this renderer's noise
@@ -1139,27 +1156,34 @@ impl Renderer {
     }
 
     /// The noise started ahead for frame `frame` and the pixels `drawn`, with the frame's
-    /// place among the job's frames; `None` where none was or it was for other frames or
-    /// another list (the slot is then emptied). The job stays in its slot for its later
-    /// frames.
-    fn ahead_for(&self, frame: u64, drawn: &DrawnPixels) -> Option<(Arc<NoiseJob>, usize)> {
+    /// place among the job's frames, and whether the caller must draw it: `(None, true)`
+    /// where none was or it was for other frames or another list (the slot is then emptied);
+    /// `true` with a job its task had not started, claimed here. The job stays in its slot
+    /// for its later frames.
+    ///
+    /// The claim is made with the slot locked: a job is given up (marked claimed, so that
+    /// its task skips it) only as it leaves the slot, also under the lock, so a job found
+    /// claimed here is being drawn or is drawn. Claimed after the unlock, a job given up in
+    /// between by another thread's [`Renderer::draw_noise_ahead`] would look drawn and never
+    /// be: the frame's blocks would wait on it for ever.
+    fn ahead_for(&self, frame: u64, drawn: &DrawnPixels) -> (Option<(Arc<NoiseJob>, usize)>, bool) {
         let mut slot = self.ahead.slot();
-        let job = slot.as_ref()?;
-        match self.job_covers(job, frame, drawn) {
-            Some(i) => {
-                let job = if i + 1 == AHEAD_FRAMES {
-                    slot.take()?
-                } else {
-                    Arc::clone(job)
-                };
-                Some((job, i))
-            }
-            None => {
-                let job = slot.take()?;
+        let Some(job) = slot.as_ref() else {
+            return (None, true);
+        };
+        let Some(i) = self.job_covers(job, frame, drawn) else {
+            if let Some(job) = slot.take() {
                 job.claimed.store(true, Ordering::Release);
-                None
             }
-        }
+            return (None, true);
+        };
+        let draw_here = !job.claimed.swap(true, Ordering::AcqRel);
+        let job = if i + 1 == AHEAD_FRAMES {
+            slot.take()
+        } else {
+            Some(Arc::clone(job))
+        };
+        (job.map(|job| (job, i)), draw_here)
     }
 
     /// Pixel `k`'s colour at `pose` (whose yaw's sine and cosine are `rot`), lit, before the

@@ -485,12 +485,16 @@ impl Simulation {
     /// when `shot` was taken.
     ///
     /// Drawn for `read`, the next frame's sensor noise is started meanwhile on rayon's pool
-    /// ([`Renderer::draw_noise_ahead`]): a run's shots come one frame after another.
+    /// ([`Renderer::draw_noise_ahead`]): a run's shots mostly come one frame after another.
+    /// Where they do not (a latency's first frames repeat frame 0; a frame kept as a picture
+    /// is drawn whole; the view's pixels change), the frame draws its own noise, with the
+    /// same bytes.
     pub fn render_shot(&self, shot: Shot, out: &mut Rgb, read: Option<&DrawnPixels>) {
         match read {
             Some(read) => {
                 self.renderer.render_read(shot.pose, shot.frame, out, read);
-                self.renderer.draw_noise_ahead(shot.frame + 1, read);
+                self.renderer
+                    .draw_noise_ahead(shot.frame.wrapping_add(1), read);
             }
             None => self.renderer.render(shot.pose, shot.frame, out),
         }

@@ -311,69 +311,183 @@ fn a_frame_drawn_for_its_read_pixels_has_the_whole_frames_bytes_there_and_black_
     }
 }
 
+/// Runs `f` on its own thread and fails if it has not returned within `secs` seconds: a hang
+/// is a failure here, not a stuck test run.
+fn within_seconds<F: FnOnce() + Send + 'static>(what: &str, secs: u64, f: F) {
+    let (done, finished) = std::sync::mpsc::channel();
+    let worker = std::thread::spawn(move || {
+        f();
+        let _ = done.send(());
+    });
+    match finished.recv_timeout(std::time::Duration::from_secs(secs)) {
+        Ok(()) => worker.join().expect("test thread"),
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+            // The thread panicked: its panic is the failure.
+            if let Err(panic) = worker.join() {
+                std::panic::resume_unwind(panic);
+            }
+        }
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => panic!("{what}: hung"),
+    }
+}
+
+/// Runs `f` on `pool` (of two threads) while the pool's other thread is held busy, so that
+/// nothing `f` spawns can start before `f` yields to the pool.
+fn with_the_other_thread_busy<R: Send>(
+    pool: &rayon::ThreadPool,
+    f: impl FnOnce() -> R + Send,
+) -> R {
+    let (started, is_started) = std::sync::mpsc::channel();
+    let (release, released) = std::sync::mpsc::channel::<()>();
+    pool.install(move || {
+        let me = rayon::current_thread_index();
+        rayon::spawn(move || {
+            // Held only on the other thread (one spawned task could come back to this one
+            // while it waits in `f`'s joins: it then returns at once).
+            if rayon::current_thread_index() != me {
+                let _ = started.send(());
+                let _ = released.recv_timeout(std::time::Duration::from_secs(20));
+            }
+        });
+        is_started
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("the other pool thread took the task");
+        let r = f();
+        let _ = release.send(());
+        r
+    })
+}
+
 #[test]
 fn noise_drawn_ahead_gives_the_frames_drawn_alone_their_bytes() {
-    let track = turn5();
-    let (one, two) = (pool(1), pool(2));
-    let cam = camera();
-    let (w, h) = (cam.size().0 as usize, cam.size().1 as usize);
-    let read: Vec<bool> = (0..w * h).map(|k| (k * 7 + k / 320) % 3 == 0).collect();
-    let drawn = park_sim::DrawnPixels::new(&read, w, h);
-    let other = park_sim::DrawnPixels::new(&read.iter().map(|r| !r).collect::<Vec<_>>(), w, h);
-    let pause = || std::thread::sleep(std::time::Duration::from_millis(30));
-    // Day with shadows and night (noisier): the noise is what is drawn ahead.
-    for a in &appearances()[1..3] {
-        let r = Renderer::new(&cam, CAMERA_AHEAD_M, &track, a).expect("renderer");
-        let poses = poses(&track);
-        // More frames than one job draws, so that the next job is started and taken too.
-        let frames = 2 * park_sim::render::AHEAD_FRAMES + 1;
-        let alone: Vec<Rgb> = (0..frames)
-            .map(|f| {
-                let mut img = Rgb::default();
-                two.install(|| r.render_read(poses[f % 3], 10 + f as u64, &mut img, &drawn));
-                img
-            })
-            .collect();
-        for (threads, pool) in [(1, &one), (2, &two)] {
-            // `wait`: the pool's other thread takes the task meanwhile, and the frame finds
-            // it done or waits on it; else (on one thread, always) the frame claims it.
-            for wait in [false, true] {
-                let mut img = Rgb::default();
-                pool.install(|| {
+    within_seconds("noise drawn ahead", 120, || {
+        let track = turn5();
+        let (one, two) = (pool(1), pool(2));
+        let cam = camera();
+        let (w, h) = (cam.size().0 as usize, cam.size().1 as usize);
+        let read: Vec<bool> = (0..w * h).map(|k| (k * 7 + k / 320) % 3 == 0).collect();
+        let drawn = park_sim::DrawnPixels::new(&read, w, h);
+        let other = park_sim::DrawnPixels::new(&read.iter().map(|r| !r).collect::<Vec<_>>(), w, h);
+        let pause = || std::thread::sleep(std::time::Duration::from_millis(30));
+        let jobs = park_sim::render::AHEAD_FRAMES as u64;
+        // Day with shadows and night (noisier): the noise is what is drawn ahead.
+        for a in &appearances()[1..3] {
+            let r = Renderer::new(&cam, CAMERA_AHEAD_M, &track, a).expect("renderer");
+            let poses = poses(&track);
+            // More frames than one job draws, so that the next job is started and taken too.
+            let frames = 2 * jobs + 1;
+            let alone: Vec<Rgb> = (0..frames)
+                .map(|f| {
+                    let mut img = Rgb::default();
+                    let pose = poses[f as usize % 3];
+                    two.install(|| r.render_read(pose, 10 + f, &mut img, &drawn));
+                    img
+                })
+                .collect();
+            // On two threads the job waits in the renderer until its last frame takes it;
+            // the pool's task has drawn it (`wait`), or draws it meanwhile, or (the other
+            // thread held busy) has not started, so the frame draws it. On the only thread
+            // of its pool nothing is started (the frame could not have its noise sooner).
+            for (threads, wait, busy) in [
+                (1, false, false),
+                (2, false, false),
+                (2, true, false),
+                (2, false, true),
+            ] {
+                let pool = if threads == 1 { &one } else { &two };
+                let run = || {
+                    let mut img = Rgb::default();
                     r.draw_noise_ahead(10, &drawn);
-                    for (f, alone) in alone.iter().enumerate() {
+                    for (f, alone) in (0..frames).zip(&alone) {
+                        let ahead = r.noise_ahead_frames();
+                        if threads == 1 {
+                            assert_eq!(ahead, None, "one thread, frame {f}");
+                        } else {
+                            let start = 10 + f / jobs * jobs;
+                            assert_eq!(ahead, Some(start..start + jobs), "frame {f}");
+                        }
                         if wait {
                             pause();
                         }
-                        r.render_read(poses[f % 3], 10 + f as u64, &mut img, &drawn);
+                        r.render_read(poses[f as usize % 3], 10 + f, &mut img, &drawn);
                         assert!(
                             img.data == alone.data,
-                            "{threads} threads, wait {wait}, frame {f}"
+                            "{threads} threads, wait {wait}, busy {busy}, frame {f}"
                         );
+                        // A job's last frame takes it out of the renderer.
+                        let last = (f + 1) % jobs == 0;
+                        assert_eq!(r.noise_ahead_frames().is_none(), threads == 1 || last);
                         // As the closed loop does.
-                        r.draw_noise_ahead(11 + f as u64, &drawn);
+                        r.draw_noise_ahead(11 + f, &drawn);
                     }
-                });
+                };
+                if busy {
+                    with_the_other_thread_busy(pool, run);
+                } else {
+                    pool.install(run);
+                }
             }
             // Started for other frames, another list or a clone of the list.
             for (start, list, what) in [
                 (11, &drawn, "the next frame"),
-                (
-                    10 - park_sim::render::AHEAD_FRAMES as u64,
-                    &drawn,
-                    "frames before",
-                ),
+                (10 - jobs, &drawn, "frames before"),
                 (10, &other, "other pixels"),
                 (10, &drawn.clone(), "a clone of the list"),
             ] {
                 let mut img = Rgb::default();
-                pool.install(|| {
+                two.install(|| {
                     r.draw_noise_ahead(start, list);
                     pause();
                     r.render_read(poses[0], 10, &mut img, &drawn);
                 });
-                assert!(img.data == alone[0].data, "{threads} threads: {what}");
+                assert!(img.data == alone[0].data, "{what}");
             }
+            // Not covering frame 10, the job is dropped; covering it, kept for frame 11.
+            assert_eq!(
+                r.noise_ahead_frames(),
+                Some(10..10 + jobs),
+                "the clone's job"
+            );
         }
-    }
+    });
+}
+
+#[test]
+fn a_renderer_shared_by_two_threads_does_not_hang() {
+    // One thread draws frame 10 again and again while another keeps starting frame 10's
+    // noise and replacing it with other frames', on a pool whose tasks cannot start: each job
+    // is claimed by a frame or given up. A frame that claimed a job after another thread had
+    // given it up (the job marked as taken, its task skipping it) waited on it for ever.
+    within_seconds("a shared renderer", 120, || {
+        let track = turn5();
+        let cam = camera();
+        let (w, h) = (cam.size().0 as usize, cam.size().1 as usize);
+        let read: Vec<bool> = (0..w * h).map(|k| k % 97 == 0).collect();
+        let drawn = park_sim::DrawnPixels::new(&read, w, h);
+        let r =
+            Renderer::new(&cam, CAMERA_AHEAD_M, &track, &Appearance::default()).expect("renderer");
+        let pose = track.pose_at(12.0);
+        let mut alone = Rgb::default();
+        r.render_read(pose, 10, &mut alone, &drawn);
+        let (starter, renderer_pool) = (pool(2), pool(2));
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    with_the_other_thread_busy(&starter, || {
+                        for k in 0..64u64 {
+                            r.draw_noise_ahead(10, &drawn);
+                            r.draw_noise_ahead(1000 + k % 2 * 10, &drawn);
+                        }
+                    });
+                }
+            });
+            let mut img = Rgb::default();
+            for i in 0..3000 {
+                renderer_pool.install(|| r.render_read(pose, 10, &mut img, &drawn));
+                assert!(img.data == alone.data, "frame {i}");
+            }
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        });
+    });
 }

@@ -1626,53 +1626,82 @@ mod tests {
         assert!(votes(&c, &valid, Some(ridge)).data.iter().all(|&v| v == 0));
     }
 
+    /// On random channels with a few invalid blocks, at sizes from one pixel to wider than
+    /// the ridge's reach (2 pixels each way here), in blocks of rows and not: the rule itself
+    /// at every pixel, whatever the pool's threads.
     #[test]
     fn the_sliced_ridge_votes_are_the_rule_at_every_pixel() {
-        // Random channels with a few invalid blocks, thresholds that some pixels pass.
-        let (w, h) = (53, 37);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .expect("pool");
         let mut seed: u32 = 7;
         let mut next = || {
             seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
             (seed >> 24) as u8
         };
-        let mut chans: Vec<Gray> = (0..3).map(|_| Gray::new(w, h)).collect();
-        for c in &mut chans {
-            c.data.iter_mut().for_each(|v| *v = next());
-        }
-        let mut valid = Gray::new(w, h);
-        for (k, v) in valid.data.iter_mut().enumerate() {
-            let (x, y) = (k % w, k / w);
-            *v = if (10..14).contains(&x) && y > 20 || x + y < 6 {
-                0
-            } else {
-                255
-            };
-        }
-        for only in [false, true] {
-            let r = Ridge {
-                offset_m: 0.1,
-                min_contrast: 30,
-                only,
-                retry_contrast: None,
-            };
-            let t = Thresholds {
-                lab_b: 200,
-                hsv_v: 220,
-                hls_l: 180,
-                min_vote: 1,
-                ridge: Some(r),
-            };
-            let mut out = Gray::default();
-            vote(&chans[0], &chans[1], &chans[2], &valid, &t, 0.05, &mut out);
-            for k in 0..w * h {
-                let want = ridge_vote_at([&chans[0], &chans[1], &chans[2]], &valid, &t, r, 2, k);
-                assert_eq!(
-                    out.data[k],
-                    want,
-                    "pixel {k} ({}, {}), only {only}",
-                    k % w,
-                    k / w
-                );
+        for (w, h) in [
+            (53, 37),
+            (1, 1),
+            (3, 5),
+            (4, 9),
+            (5, 4),
+            (5, 5),
+            (17, 3),
+            (2, 30),
+        ] {
+            let mut chans: Vec<Gray> = (0..3).map(|_| Gray::new(w, h)).collect();
+            for c in &mut chans {
+                c.data.iter_mut().for_each(|v| *v = next());
+            }
+            let mut valid = Gray::new(w, h);
+            for (k, v) in valid.data.iter_mut().enumerate() {
+                let (x, y) = (k % w, k / w);
+                *v = if (10..14).contains(&x) && y > 20 || x + y < 6 && w > 20 {
+                    0
+                } else {
+                    255
+                };
+            }
+            for only in [false, true] {
+                let r = Ridge {
+                    offset_m: 0.1,
+                    min_contrast: 30,
+                    only,
+                    retry_contrast: None,
+                };
+                let t = Thresholds {
+                    lab_b: 200,
+                    hsv_v: 220,
+                    hls_l: 180,
+                    min_vote: 1,
+                    ridge: Some(r),
+                };
+                let (mut out, mut parallel) = (Gray::default(), Gray::default());
+                vote(&chans[0], &chans[1], &chans[2], &valid, &t, 0.05, &mut out);
+                pool.install(|| {
+                    vote_parallel(
+                        &chans[0],
+                        &chans[1],
+                        &chans[2],
+                        &valid,
+                        &t,
+                        0.05,
+                        &mut parallel,
+                    );
+                });
+                assert!(out == parallel, "{w}x{h}, only {only}: in blocks of rows");
+                for k in 0..w * h {
+                    let want =
+                        ridge_vote_at([&chans[0], &chans[1], &chans[2]], &valid, &t, r, 2, k);
+                    assert_eq!(
+                        out.data[k],
+                        want,
+                        "{w}x{h}: pixel {k} ({}, {}), only {only}",
+                        k % w,
+                        k / w
+                    );
+                }
             }
         }
     }

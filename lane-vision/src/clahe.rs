@@ -308,10 +308,23 @@ impl Clahe {
     /// (the padding reflected), clipped, the excess spread, cumulated and scaled.
     fn tables(&mut self, src: &Gray, parallel: bool) {
         use rayon::prelude::*;
-        let tx = self.config.tiles_x;
-        let (config, layout) = (&self.config, &self.layout);
+        let (w, h) = (src.width, src.height);
+        let (tx, ty) = (self.config.tiles_x, self.config.tiles_y);
+        let (ew, eh) = padded(w, h, tx, ty);
+        let (tw, th) = (ew / tx, eh / ty);
+        let area = tw * th;
+        let tiles = Tiles {
+            size: (tw, th),
+            clip: if self.config.clip_limit > 0.0 {
+                ((self.config.clip_limit * area as f64 / 256.0) as usize).max(1)
+            } else {
+                0
+            },
+            lut_scale: 255.0f32 / area as f32,
+        };
+        let layout = &self.layout;
         let row =
-            |(j, luts): (usize, &mut [[u8; 256]])| tile_row_tables(config, layout, src, j, luts);
+            |(j, luts): (usize, &mut [[u8; 256]])| tile_row_tables(tiles, layout, src, j, luts);
         if parallel {
             self.luts.par_chunks_mut(tx).enumerate().for_each(row);
         } else {
@@ -320,26 +333,20 @@ impl Clahe {
     }
 }
 
+/// What every tile's table shares: the tile's size in pixels `(width, height)`, the clip
+/// limit in counts a level (0: none) and the table's scale (255 / the tile's area).
+#[derive(Debug, Clone, Copy)]
+struct Tiles {
+    size: (usize, usize),
+    clip: usize,
+    lut_scale: f32,
+}
+
 /// The tables of tile row `j` of `src` into `luts` (one a tile across), as [`Clahe::tables`]
 /// makes them.
-fn tile_row_tables(
-    config: &ClaheConfig,
-    layout: &Layout,
-    src: &Gray,
-    j: usize,
-    luts: &mut [[u8; 256]],
-) {
-    let (w, h) = (src.width, src.height);
-    let (tx, ty) = (config.tiles_x, config.tiles_y);
-    let (ew, eh) = padded(w, h, tx, ty);
-    let (tw, th) = (ew / tx, eh / ty);
-    let area = tw * th;
-    let clip = if config.clip_limit > 0.0 {
-        ((config.clip_limit * area as f64 / 256.0) as usize).max(1)
-    } else {
-        0
-    };
-    let lut_scale = 255.0f32 / area as f32;
+fn tile_row_tables(tiles: Tiles, layout: &Layout, src: &Gray, j: usize, luts: &mut [[u8; 256]]) {
+    let w = src.width;
+    let ((tw, th), clip, lut_scale) = (tiles.size, tiles.clip, tiles.lut_scale);
     for (i, lut) in luts.iter_mut().enumerate() {
         // Tiles hold a few hundred pixels: one histogram, and every pass over its 256
         // bins free of branches, so that they vectorise.

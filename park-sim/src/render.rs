@@ -1136,6 +1136,7 @@ impl Renderer {
 
     /// The frames whose sensor noise was started ahead ([`Renderer::draw_noise_ahead`]) and
     /// is waiting in the renderer for their [`Renderer::render_read`]: `None` when none is.
+    /// Frame numbers wrap: across the last one the range's end is below its start.
     #[must_use]
     pub fn noise_ahead_frames(&self) -> Option<std::ops::Range<u64>> {
         self.ahead
@@ -1147,12 +1148,10 @@ impl Renderer {
     /// The place of frame `frame` among `job`'s frames, if the job is this renderer's noise
     /// of that frame for the pixels `drawn`.
     fn job_covers(&self, job: &NoiseJob, frame: u64, drawn: &DrawnPixels) -> Option<usize> {
+        // The job was made by this renderer (a clone starts with an empty slot), whose seed
+        // and noise never change: the frame and the list decide.
         let i = usize::try_from(frame.wrapping_sub(job.frame)).ok()?;
-        (i < AHEAD_FRAMES
-            && job.firsts[i] == self.noise_seed(frame)
-            && job.sigma.to_bits() == self.noise_sigma.to_bits()
-            && job.drawn.same_as(drawn))
-        .then_some(i)
+        (i < AHEAD_FRAMES && job.drawn.same_as(drawn)).then_some(i)
     }
 
     /// The noise started ahead for frame `frame` and the pixels `drawn`, with the frame's

@@ -448,6 +448,26 @@ fn noise_drawn_ahead_gives_the_frames_drawn_alone_their_bytes() {
                 Some(10..10 + jobs),
                 "the clone's job"
             );
+            // A list made for another frame size starts nothing (and a job waiting is kept).
+            let small = park_sim::DrawnPixels::new(&read[..w * (h - 1)], w, h - 1);
+            r.draw_noise_ahead(40, &small);
+            assert_eq!(r.noise_ahead_frames(), Some(10..10 + jobs), "another size");
+            // Frame numbers wrap: a job started two frames before the last number covers
+            // the last and frame 0.
+            let last = u64::MAX - 1;
+            let fresh = Renderer::new(&cam, CAMERA_AHEAD_M, &track, a).expect("renderer");
+            two.install(|| {
+                r.draw_noise_ahead(last, &drawn);
+                assert_eq!(r.noise_ahead_frames(), Some(last..last.wrapping_add(jobs)));
+                pause();
+                for (k, frame) in [last, u64::MAX, 0].into_iter().enumerate() {
+                    let (mut ahead, mut alone) = (Rgb::default(), Rgb::default());
+                    r.render_read(poses[k], frame, &mut ahead, &drawn);
+                    fresh.render_read(poses[k], frame, &mut alone, &drawn);
+                    assert!(ahead.data == alone.data, "frame {frame}");
+                }
+            });
+            assert_eq!(r.noise_ahead_frames(), None, "taken by its last frame");
         }
     });
 }

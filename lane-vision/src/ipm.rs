@@ -193,12 +193,21 @@ enum Table {
     },
 }
 
+/// Entries a merged table may always hold (32 MiB), however few samples it merges.
+const MERGED_ENTRIES_ALWAYS: usize = 1 << 22;
+
 /// The [`Table::Merged`] form of a sample table, or `None` where it would hold more than
-/// twice as many entries as samples (samples that share few source pixels).
+/// [`MERGED_ENTRIES_ALWAYS`] entries and more than twice as many entries as samples (samples
+/// that share few source pixels).
 fn merge(index: &[u32], weight: &[(u16, u16)], taps: usize, source_width: usize) -> Option<Table> {
-    // At most twice the entries of samples (twice the memory, 16 bytes a sample at most):
-    // still faster, as an entry is 3 products and a sample 12.
-    let (pixels, limit) = (index.len() / taps, 2 * index.len());
+    // An entry is 3 products and a sample 12, so a merged table (at most four entries a
+    // sample) is never slower; its size is what is bounded: at most twice the samples' memory
+    // (16 bytes a sample), or 32 MiB. `udacity.ron`'s view through TuSimple's settings merges
+    // 435 200 samples into 910 115 entries, as its near pixels' samples share few pixels.
+    let (pixels, limit) = (
+        index.len() / taps,
+        (2 * index.len()).max(MERGED_ENTRIES_ALWAYS),
+    );
     let mut ends = Vec::with_capacity(pixels);
     let mut entries: Vec<(u32, u32)> = Vec::new();
     let mut pixel: Vec<(u32, u32)> = Vec::with_capacity(4 * taps);

@@ -179,8 +179,8 @@ fn vote_with(
                 .zip(&d[up..up + span])
                 .zip(&d[down..down + span]);
             for (o, ((((&m, &l), &r2), &u), &dn)) in dst.iter_mut().zip(cols) {
-                let across = m >= l.max(r2).saturating_add(r.min_contrast);
-                let along = m >= u.max(dn).saturating_add(r.min_contrast);
+                let across = ridge_over(m, l, r2, r.min_contrast);
+                let along = ridge_over(m, u, dn, r.min_contrast);
                 let by_threshold = m >= thr;
                 let ridge = (only || !by_threshold) && (across || along);
                 *o += u8::from(ridge) + u8::from(!only && by_threshold);
@@ -228,6 +228,17 @@ fn vote_with(
     }
 }
 
+/// Whether level `m` is a ridge `by` levels above its two background levels `a` and `b` (one
+/// of them alone at the view's edge: pass it twice). A level of 255 may stand for any brighter
+/// one (the top of the range), so the sum saturates: 255 passes over a background up to
+/// `255 - by` and above. Between two backgrounds at 255 too nothing is known of the
+/// difference, and it is no ridge: a clipped white area (sun glare, every level 255) voted
+/// everywhere before.
+#[inline]
+fn ridge_over(m: u8, a: u8, b: u8, by: u8) -> bool {
+    a.min(b) < u8::MAX && m >= a.max(b).saturating_add(by)
+}
+
 /// The vote of pixel `k` with the ridge test `r` at `o` pixels, by the rule itself: what
 /// [`vote`] computes at the view's border and beside invalid pixels, and elsewhere as slices.
 fn ridge_vote_at(
@@ -268,10 +279,13 @@ fn ridge_vote_at(
         let ridge = |c: &Gray, thr: u8| {
             let m = c.data[k];
             let above = |pair: [Option<usize>; 2]| {
-                pair.iter().any(Option::is_some)
-                    && pair.iter().flatten().all(|&i| {
-                        valid.data[i] == VALID && m >= c.data[i].saturating_add(r.min_contrast)
-                    })
+                let mut levels = pair.iter().flatten().map(|&i| c.data[i]);
+                let Some(a) = levels.next() else {
+                    return false;
+                };
+                let b = levels.next().unwrap_or(a);
+                pair.iter().flatten().all(|&i| valid.data[i] == VALID)
+                    && ridge_over(m, a, b, r.min_contrast)
             };
             (only || m < thr) && (above([sides[0], sides[1]]) || above([sides[2], sides[3]]))
         };
@@ -1041,7 +1055,7 @@ fn rounded_column(v: f64) -> Option<isize> {
 
 /// Standard deviation of the start-up's prior on a line's place around its start position,
 /// metres.
-const START_PRIOR_M: f64 = 0.6;
+pub(crate) const START_PRIOR_M: f64 = 0.6;
 
 /// Standard deviation of the prior on a line's place a lane's width from the other ego line,
 /// metres ([`LineTracker::start_up_near`]): lanes differ in width by a few decimetres (US
@@ -1624,6 +1638,18 @@ mod tests {
         // Too little contrast is no ridge.
         let (c, valid) = scene(100, 130, 0);
         assert!(votes(&c, &valid, Some(ridge)).data.iter().all(|&v| v == 0));
+        // Clipped white (sun glare): every level 255 is no ridge, though 255 + 40 saturates
+        // to 255; a stripe at 255 (perhaps brighter) is one over a ground below 255.
+        let (c, valid) = scene(255, 255, 0);
+        assert!(votes(&c, &valid, Some(ridge)).data.iter().all(|&v| v == 0));
+        let (c, valid) = scene(254, 255, 0);
+        assert_eq!(votes(&c, &valid, Some(ridge)).data[5 * 40 + 19], 3);
+        // With one side clipped and one not, the stripe still votes.
+        let (mut c, valid) = scene(254, 255, 0);
+        for r in 0..20 {
+            c.data[r * 40 + 23..r * 40 + 40].fill(255);
+        }
+        assert_eq!(votes(&c, &valid, Some(ridge)).data[5 * 40 + 19], 3);
     }
 
     /// On random channels with a few invalid blocks, at sizes from one pixel to wider than

@@ -17,7 +17,7 @@ use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
     coverage, fit, place_prior, vote, vote_parallel, Consensus, LineFit, LineTracker, Ridge,
-    Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M,
+    Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -253,6 +253,28 @@ impl Default for PipelineConfig {
     }
 }
 
+/// The other side's inner line of line `k` (of start positions `starts`, metres): the line
+/// nearest the vehicle among those starting on the other side, `None` for a line starting
+/// straight ahead or with no line across.
+fn partner_of(starts: &[f64], k: usize) -> Option<usize> {
+    let side = |x: f64| x.partial_cmp(&0.0).map_or(0, |o| o as i32);
+    let s = side(starts[k]);
+    if s == 0 {
+        return None;
+    }
+    (0..starts.len())
+        .filter(|&j| side(starts[j]) == -s)
+        .min_by(|&a, &b| starts[a].abs().total_cmp(&starts[b].abs()))
+}
+
+/// How much further from a lane's width, metres, a candidate line may make the lane than the
+/// tracked line does and still take its place under [`Consensus`]. Above the 0.35 m by which
+/// CULane's view reads its 3.75 m lane at the near edge (4.1 m: the homography's horizon is
+/// off) and the few decimetres lanes differ by. On CULane's tuning part (frames
+/// 00000-01320) over the ten appearances of tests/appearance.rs, 0.6 and 1.0 m give the same
+/// 691 of 760 lines as no such test; 0.3 m gives 696 but one night line fewer (66/76).
+const LANE_SLACK_M: f64 = 0.6;
+
 /// How many times better seen ([`crate::track`]'s coverage) a candidate line must be than the
 /// tracked one to take its place under [`Consensus`].
 const SWITCH_RATIO: f64 = 1.5;
@@ -450,6 +472,11 @@ pub struct LanePipeline {
     retry_votes_made: bool,
     trackers: Vec<LineTracker>,
     fits: Vec<Option<LineFit>>,
+    /// Under [`Consensus`], per line, where it was last seen in enough windows (metres at the
+    /// view's near edge): a line lost for want of evidence (glare) while the other side's ego
+    /// line is lost too starts up there, not at its start position; `None` once it was dropped
+    /// as implausible.
+    recall: [Option<f64>; MAX_LINES],
     tracked: usize,
     last: LaneMeasurement,
     /// The online calibration, when the settings ask for it.
@@ -513,6 +540,7 @@ impl LanePipeline {
                 .map(|l| LineTracker::new(&l.name, l.start_x_m, bands))
                 .collect(),
             fits: vec![None; config.lines.len()],
+            recall: [None; MAX_LINES],
             tracked,
             last: LaneMeasurement {
                 eod_m: 0.0,
@@ -751,10 +779,31 @@ impl LanePipeline {
         let mut retried = [false; MAX_LINES];
         // Which lines started up this frame, and their count of unseen frames before it.
         let mut started = [None; MAX_LINES];
+        let consensus = windows.consensus.is_some();
+        // A line lost with the other side's ego line seen starts up from that one
+        // (`start_up_from_partner`); with both lost, each where it was last seen.
+        let n = self.fits.len().min(MAX_LINES);
+        let mut starts = [0.0; MAX_LINES];
+        for (s, l) in starts.iter_mut().zip(&self.config.lines) {
+            *s = l.start_x_m;
+        }
+        let partner_seen = |k: usize| {
+            partner_of(&starts[..n], k)
+                .and_then(|j| self.fits[j])
+                .is_some_and(|f| f.windows_seen >= windows.min_windows)
+        };
+        let mut recalls = [None; MAX_LINES];
+        for (k, r) in recalls.iter_mut().enumerate().take(n) {
+            *r = self.recall[k].filter(|_| consensus && !partner_seen(k));
+        }
         for (k, tracker) in self.trackers.iter_mut().enumerate() {
             let (fresh, unseen) = (tracker.is_fresh(), tracker.unseen_frames());
+            let recall = recalls.get(k).copied().flatten();
             if fresh {
                 started[k] = Some(unseen);
+                if let Some(x) = recall {
+                    tracker.start_up_near(x, START_PRIOR_M, None, unseen);
+                }
             }
             tracker.track(&self.votes, &self.view, windows, min_vote);
             let Some((ridge, contrast)) = retry else {
@@ -772,14 +821,28 @@ impl LanePipeline {
                 (&mut self.retry_votes, &mut self.retry_votes_made),
                 self.parallel,
             );
-            tracker.restart(unseen);
+            match recall {
+                Some(x) => tracker.start_up_near(x, START_PRIOR_M, None, unseen),
+                None => tracker.restart(unseen),
+            }
             tracker.track(&self.retry_votes, &self.view, windows, min_vote);
             retried[k] = true;
         }
+        // Each line's fit first, so that each line's challenger below is judged beside the
+        // other side's fit of this frame.
+        if let Some(c) = &windows.consensus {
+            let noise = windows.measurement_noise_m;
+            for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
+                *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
+            }
+        }
+        // Copies on the stack: a frame allocates nothing once the first has run.
+        let mut firsts = [None; MAX_LINES];
+        firsts[..n].copy_from_slice(&self.fits[..n]);
+        let starts = &starts[..n];
         for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
             if let Some(c) = &windows.consensus {
                 let noise = windows.measurement_noise_m;
-                *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
                 // The tracked line against the best candidate where it is expected: a
                 // candidate seen along clearly more of the view than the tracked line (a chain
                 // caught on a shadow's stripes, a line lost in a 1 m jump between frames) takes
@@ -805,7 +868,23 @@ impl LanePipeline {
                     let elsewhere = slot.is_none_or(|f| {
                         (f.x_at(near) - candidate.x_at(near)).abs() > 0.5 * windows.width_m
                     });
-                    if elsewhere && challenger > SWITCH_RATIO * holder {
+                    // Beside a clearly seen ego line on the other side, a candidate that makes
+                    // the lane further from a lane's width (the start positions' spacing) than
+                    // the tracked line does, by more than [`LANE_SLACK_M`], is no better
+                    // placed: the prior alone would hand a line the car drove 1.5 m from its
+                    // start position (weight 0.04) to a mark seen in a tenth of the rows there
+                    // (failure_classes.rs, the tar seams beside an off-centre car).
+                    let worse_lane = slot.is_some_and(|f| {
+                        partner_of(starts, k)
+                            .and_then(|j| firsts[j].map(|g| (j, g)))
+                            .filter(|(_, g)| g.windows_seen >= windows.min_windows)
+                            .is_some_and(|(j, g)| {
+                                let lane = (starts[k] - starts[j]).abs();
+                                let off = |x: f64| ((x - g.x_at(near)).abs() - lane).abs();
+                                off(candidate.x_at(near)) > off(f.x_at(near)) + LANE_SLACK_M
+                            })
+                    });
+                    if elsewhere && !worse_lane && challenger > SWITCH_RATIO * holder {
                         tracker.reset();
                         tracker.track(votes, &self.view, windows, min_vote);
                         *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
@@ -831,6 +910,13 @@ impl LanePipeline {
             self.start_up_from_partner(&c, &started, &retried);
             self.choose_lines(&c);
             self.share_shape(&c);
+            let near = self.view.config().near_m;
+            let min_windows = self.config.windows.min_windows;
+            for (r, f) in self.recall.iter_mut().zip(&self.fits) {
+                if let Some(f) = f.filter(|f| f.windows_seen >= min_windows) {
+                    *r = Some(f.x_at(near));
+                }
+            }
         }
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;
@@ -1195,6 +1281,8 @@ impl LanePipeline {
             let Err(crossed) = verdicts[k] else { continue };
             let f = self.fits[k].take();
             self.trackers[k].reset();
+            // Not where it was: a line dropped as implausible starts up afresh.
+            self.recall[k] = None;
             let (Some(f), Some(x)) = (f, crossed) else {
                 continue;
             };
@@ -1209,8 +1297,12 @@ impl LanePipeline {
                     xa.total_cmp(&xb)
                 });
             let Some(j) = other else { continue };
-            let keeps_own =
-                verdicts[j].is_ok() && self.fits[j].is_some_and(|g| g.x_at(near).abs() <= x.abs());
+            // A crossing line seen in fewer than `min_windows` windows (a restart on a
+            // truck's edge) does not displace a plausible fit there either.
+            let min_windows = self.config.windows.min_windows;
+            let keeps_own = verdicts[j].is_ok()
+                && self.fits[j]
+                    .is_some_and(|g| g.x_at(near).abs() <= x.abs() || f.windows_seen < min_windows);
             if keeps_own {
                 continue;
             }

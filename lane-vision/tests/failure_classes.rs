@@ -165,6 +165,44 @@ fn an_off_centre_car_keeps_both_lines() {
     }
 }
 
+/// Short marks (tar seams, 1.5 m of 0.15 m paint every 6 m) at `x_m` on the road.
+fn seams(x: &dyn Fn(f64) -> f64) -> Paint<'_> {
+    Paint {
+        painted: &|y| y.rem_euclid(6.0) < 1.5,
+        ..white(x)
+    }
+}
+
+#[test]
+fn an_off_centre_car_keeps_its_lines_beside_marks_where_centred_lines_would_be() {
+    // The car drifts right of its lane's centre by 0.15 m a frame to 1.5 m and stays there.
+    // Tar seams lie on the road 1.875 m either side of where it ends up: where a centred
+    // car's lines start. The lines, seen the whole depth of the view, stay the lines; the
+    // seams, seen in a quarter of it, do not take their place because they lie where the
+    // lines were expected.
+    let mut p = pipeline();
+    let end = 1.5;
+    for k in 0..=16 {
+        let d = (0.15 * f64::from(k)).min(end);
+        let (left, right) = (move |_: f64| -1.875 - d, move |_: f64| 1.875 - d);
+        // The seams in the car's frame: on the road at the car's final place +- 1.875 m.
+        let (sl, sr) = (
+            move |_: f64| -1.875 + end - d,
+            move |_: f64| 1.875 + end - d,
+        );
+        p.process(&frame(
+            &[white(&left), white(&right), seams(&sl), seams(&sr)],
+            None,
+        ))
+        .expect("frame");
+        for (name, truth) in [("left", &left as &dyn Fn(f64) -> f64), ("right", &right)] {
+            let f = reported(&p, name).unwrap_or_else(|| panic!("{d:.2} m off: {name} lost"));
+            let e = worst_error(&p, f, truth);
+            assert!(e < 0.15, "{d:.2} m off: {name} off by {e:.2} m: {f:?}");
+        }
+    }
+}
+
 #[test]
 fn an_off_centre_car_finds_both_lines_from_the_start() {
     // Started up 0.7 m left of the lane's centre (within the 0.8 m start-up search of

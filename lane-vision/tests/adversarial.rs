@@ -1,0 +1,939 @@
+//! Adversarial scenarios for the CULane lane model: synthetic drives drawn through the CULane
+//! camera (`cameras/culane.ron`) and run through its shipped pipeline
+//! (`cameras/culane-pipeline.ron`), each over a sequence of frames so that the state carried
+//! between frames matters: occlusion by a car, dashed lines, curves, road marks inside the
+//! lane, a ghost of old paint beside a line, shadows and bright patches, a merge taper, the car
+//! heading off the lane's direction, a junction without lines and sun glare.
+//!
+//! Each asserts the product's promise of tests/failure_classes.rs: a line the pipeline reports
+//! is the line that is there (within [`TOL_M`] over the part of the view it lies in), or it is
+//! lost; never a confident wrong line; and where both ego lines are clearly painted, both are
+//! found in most frames. A scenario that fails on today's code is kept, ignored with the
+//! reason, so that CI stays green and the failure stays on record (run with
+//! `--include-ignored`).
+//!
+//! The frame drawing is tests/failure_classes.rs's, with ground patches added (a car, a
+//! shadow, road marks). One frame is one second of the CULane sequence. Every scenario runs
+//! under two asphalt textures (failure_classes.rs's, which is diagonal stripes in the image,
+//! and a hash of the pixel), as some failures show under one only; each frame's verdict is
+//! printed with `--nocapture` (the reported lines, the exposure gain, each line's seen
+//! windows as x@y metres).
+
+use std::cell::Cell;
+use std::path::Path;
+use std::sync::OnceLock;
+
+use lane_vision::image::Rgb;
+use lane_vision::track::LineFit;
+use lane_vision::{Camera, LanePipeline, PipelineConfig};
+
+/// How far, metres, a reported line may lie from the painted one (failure_classes.rs uses
+/// 0.15 m for a still scene and 0.2 m in a lane change).
+const TOL_M: f64 = 0.2;
+
+fn read(name: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("cameras")
+            .join(name),
+    )
+    .expect("shipped file")
+}
+
+fn camera() -> Camera {
+    Camera::from_ron(&read("culane.ron"), "culane.ron").expect("camera")
+}
+
+fn pipeline() -> LanePipeline {
+    let cfg = PipelineConfig::from_ron(&read("culane-pipeline.ron"), "culane-pipeline.ron")
+        .expect("pipeline");
+    LanePipeline::new(camera(), cfg).expect("pipeline")
+}
+
+/// The hood of the CULane car (failure_classes.rs): below this polyline, pixels.
+const HOOD: [(f64, f64); 14] = [
+    (240.0, 599.0),
+    (300.0, 563.0),
+    (400.0, 520.0),
+    (500.0, 490.0),
+    (600.0, 471.0),
+    (700.0, 460.0),
+    (800.0, 455.0),
+    (1000.0, 455.0),
+    (1100.0, 463.0),
+    (1200.0, 473.0),
+    (1300.0, 488.0),
+    (1400.0, 510.0),
+    (1500.0, 535.0),
+    (1640.0, 563.0),
+];
+
+fn in_hood(u: f64, v: f64) -> bool {
+    if u < HOOD[0].0 {
+        return v >= 590.0;
+    }
+    HOOD.windows(2).any(|s| {
+        let ((u0, v0), (u1, v1)) = (s[0], s[1]);
+        u >= u0 && u <= u1 && v >= v0 + (v1 - v0) * (u - u0) / (u1 - u0)
+    })
+}
+
+/// What each pixel sees: the hood, the sky, or the ground point (metres); computed once.
+enum Seen {
+    Hood,
+    Sky,
+    Ground(f64, f64),
+}
+
+fn pixels() -> &'static (usize, usize, Vec<Seen>) {
+    static MAP: OnceLock<(usize, usize, Vec<Seen>)> = OnceLock::new();
+    MAP.get_or_init(|| {
+        let cam = camera();
+        let (w, h) = cam.size();
+        let (w, h) = (w as usize, h as usize);
+        let mut seen = Vec::with_capacity(w * h);
+        for v in 0..h {
+            for u in 0..w {
+                seen.push(if in_hood(u as f64, v as f64) {
+                    Seen::Hood
+                } else {
+                    match cam.pixel_to_ground(u as f64, v as f64) {
+                        Some((x, y)) => Seen::Ground(x, y),
+                        None => Seen::Sky,
+                    }
+                });
+            }
+        }
+        (w, h, seen)
+    })
+}
+
+type Curve = Box<dyn Fn(f64) -> f64>;
+type Mask = Box<dyn Fn(f64) -> bool>;
+
+/// One painted line: centre `x(y)` metres (car frame), `width_m` wide, `grey`, painted where
+/// `painted(y)`.
+struct Paint {
+    x: Curve,
+    width_m: f64,
+    grey: u8,
+    painted: Mask,
+}
+
+/// A 0.15 m white line along `x(y)`.
+fn white(x: impl Fn(f64) -> f64 + 'static) -> Paint {
+    Paint {
+        x: Box::new(x),
+        width_m: 0.15,
+        grey: 210,
+        painted: Box::new(|_| true),
+    }
+}
+
+/// A 0.15 m white line straight ahead at `x_m`.
+fn at(x_m: f64) -> Paint {
+    white(move |_| x_m)
+}
+
+/// Dashes along `x(y)`: `paint_m` painted every `period_m`, the pattern shifted by `phase_m`
+/// (the car's travel).
+fn dashed(x: impl Fn(f64) -> f64 + 'static, paint_m: f64, period_m: f64, phase_m: f64) -> Paint {
+    Paint {
+        painted: Box::new(move |y| (y + phase_m).rem_euclid(period_m) < paint_m),
+        ..white(x)
+    }
+}
+
+/// What a ground patch does to the pixels over it.
+#[derive(Clone, Copy)]
+enum Effect {
+    /// Covered by something of this colour (a car in the next lane, its body and shadow).
+    Cover([u8; 3]),
+    /// Painted white (arrows, text, zebra stripes, a stop line).
+    Paint(u8),
+    /// Lit by this factor (a shadow below 1, a bright patch above).
+    Light(f64),
+}
+
+/// A rectangle on the ground, metres (car frame), and its effect; later patches lie on top.
+#[derive(Clone, Copy)]
+struct Patch {
+    x_m: (f64, f64),
+    y_m: (f64, f64),
+    effect: Effect,
+}
+
+/// The asphalt's texture at pixel (u, v): 0-22 grey levels. failure_classes.rs's
+/// `(7919 u + 104729 v) mod 23` is `(7 u + 10 v) mod 23`, diagonal stripes in the image;
+/// with [`HASHED`] set, a hash of the pixel, without that structure. Either is one image
+/// pixel's value whatever the distance it sees (a real camera averages the far asphalt's
+/// grain within a pixel), so both are rougher far away than a real road.
+fn texture(u: usize, v: usize) -> u8 {
+    if HASHED.with(Cell::get) {
+        let mut z = (u as u64) << 32 | v as u64;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) % 23) as u8
+    } else {
+        ((u * 7919 + v * 104_729) % 23) as u8
+    }
+}
+
+thread_local! {
+    /// Which texture [`texture`] draws on this test's thread.
+    static HASHED: Cell<bool> = const { Cell::new(false) };
+}
+
+/// The two textures, by name.
+const TEXTURES: [(&str, bool); 2] = [("striped texture", false), ("hashed texture", true)];
+
+/// A frame of the CULane camera: asphalt with a fixed texture, the `lines`, the `patches` and
+/// the car's hood.
+fn frame(lines: &[Paint], patches: &[Patch]) -> Rgb {
+    let (w, h, seen) = pixels();
+    let (w, h) = (*w, *h);
+    let mut img = Rgb::new(w, h);
+    for v in 0..h {
+        for u in 0..w {
+            let k = 3 * (v * w + u);
+            let noise = texture(u, v);
+            let px = match seen[v * w + u] {
+                Seen::Hood => [20 + noise / 2, 45 + noise / 2, 30 + noise / 2],
+                Seen::Sky => [180, 180, 185],
+                Seen::Ground(x, y) => {
+                    let paint = lines
+                        .iter()
+                        .filter(|l| (l.painted)(y) && (x - (l.x)(y)).abs() < 0.5 * l.width_m)
+                        .map(|l| l.grey)
+                        .max();
+                    let mut px = match paint {
+                        Some(g) => [
+                            g + noise / 2,
+                            g + noise / 2,
+                            g.saturating_sub(4) + noise / 2,
+                        ],
+                        None => [80 + noise, 80 + noise, 82 + noise],
+                    };
+                    for p in patches.iter().filter(|p| {
+                        (p.x_m.0..p.x_m.1).contains(&x) && (p.y_m.0..p.y_m.1).contains(&y)
+                    }) {
+                        px = match p.effect {
+                            Effect::Cover(c) => {
+                                [c[0] + noise / 2, c[1] + noise / 2, c[2] + noise / 2]
+                            }
+                            Effect::Paint(g) => [g + noise / 2, g + noise / 2, g - 4 + noise / 2],
+                            Effect::Light(f) => px.map(|c| (f64::from(c) * f).min(255.0) as u8),
+                        };
+                    }
+                    px
+                }
+            };
+            img.data[k..k + 3].copy_from_slice(&px);
+        }
+    }
+    img
+}
+
+/// The fit of line `name` if the pipeline reports it: at least the 3 windows the real-image
+/// scoring draws a line from.
+fn reported<'a>(p: &'a LanePipeline, name: &str) -> Option<&'a LineFit> {
+    let k = p.config().lines.iter().position(|l| l.name == name)?;
+    p.fits()[k].as_ref().filter(|f| f.windows_seen >= 3)
+}
+
+/// The worst lateral error of `fit` against `truth` over the part of the view the true line
+/// lies in, metres, and the distance ahead where it is worst.
+fn worst_error(p: &LanePipeline, fit: &LineFit, truth: &dyn Fn(f64) -> f64) -> (f64, f64) {
+    let v = p.view().config();
+    (0..=40)
+        .map(|k| v.near_m + (v.far_m - v.near_m) * f64::from(k) / 40.0)
+        .filter(|&y| (v.left_m..=v.right_m).contains(&truth(y)))
+        .map(|y| ((fit.x_at(y) - truth(y)).abs(), y))
+        .fold((0.0, v.near_m), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+/// One frame's truth for a line: where the ego line is (`None`: no such line in view, so any
+/// reported line is wrong), and whether it is clearly painted (counted in "both found").
+struct Truth<'a> {
+    name: &'static str,
+    line: Option<&'a dyn Fn(f64) -> f64>,
+    /// Another line that is as right (the other line of a double line).
+    also: Option<&'a dyn Fn(f64) -> f64>,
+    clear: bool,
+}
+
+/// The record of a run: every frame's verdict per line, and the promise's breaches.
+#[derive(Default)]
+struct Record {
+    log: Vec<String>,
+    wrong: Vec<String>,
+    clear_frames: usize,
+    both_found: usize,
+}
+
+impl Record {
+    /// Judges this frame's reported lines against `truths`.
+    fn judge(&mut self, p: &LanePipeline, frame: usize, truths: &[Truth]) {
+        let mut line = format!("frame {frame:2}:");
+        let mut found = 0;
+        let mut clear = 0;
+        for t in truths {
+            clear += usize::from(t.clear);
+            let f = reported(p, t.name);
+            match (f, t.line) {
+                (None, _) => line += &format!(" {} lost;", t.name),
+                (Some(f), Some(want)) => {
+                    // Against the nearer of the line and its alternative.
+                    let (mut e, mut y) = worst_error(p, f, want);
+                    let mut truth = want;
+                    if let Some(also) = t.also {
+                        let (e2, y2) = worst_error(p, f, also);
+                        if e2 < e {
+                            (e, y, truth) = (e2, y2, also);
+                        }
+                    }
+                    line += &format!(
+                        " {} at {:+.2} m (true {:+.2}), {} windows, off {e:.2} m at {y:.0} m;",
+                        t.name,
+                        f.x_at(20.0),
+                        truth(20.0),
+                        f.windows_seen
+                    );
+                    if e > TOL_M {
+                        self.wrong.push(format!(
+                            "frame {frame}: {} off by {e:.2} m at {y:.0} m ahead \
+                             (fit {:+.2} m, line {:+.2} m there; {} windows)",
+                            t.name,
+                            f.x_at(y),
+                            truth(y),
+                            f.windows_seen
+                        ));
+                    } else if t.clear {
+                        found += 1;
+                    }
+                }
+                (Some(f), None) => {
+                    line += &format!(" {} at {:+.2} m with no line there;", t.name, f.x_at(20.0));
+                    self.wrong.push(format!(
+                        "frame {frame}: {} reported at {:+.2} m (20 m ahead) where no line is",
+                        t.name,
+                        f.x_at(20.0)
+                    ));
+                }
+            }
+        }
+        // What the pipeline saw: the exposure stretch and each line's seen windows (x at y).
+        if let Some(e) = p.exposure() {
+            line += &format!(" gain {:.1};", e.gain);
+        }
+        for (t, l) in p.trackers().iter().zip(&p.config().lines) {
+            let seen: Vec<String> = t
+                .windows()
+                .iter()
+                .filter(|w| w.seen)
+                .map(|w| format!("{:+.1}@{:.0}", w.x_m, w.y_m))
+                .collect();
+            line += &format!(" {} seen [{}];", l.name, seen.join(" "));
+        }
+        if clear == truths.len() && clear > 0 {
+            self.clear_frames += 1;
+            self.both_found += usize::from(found == clear);
+        }
+        println!("{line}");
+        self.log.push(line);
+    }
+
+    /// The promise: no wrong line, and both ego lines in at least `share` of the frames where
+    /// both are clearly painted; what broke it otherwise.
+    fn verdict(&self, share: f64) -> Result<(), String> {
+        let mut broken = Vec::new();
+        if !self.wrong.is_empty() {
+            broken.push(format!("confident wrong lines:\n{}", self.wrong.join("\n")));
+        }
+        let need = (share * self.clear_frames as f64).ceil() as usize;
+        if self.both_found < need {
+            broken.push(format!(
+                "both ego lines right in only {} of {} clear frames (need {need})",
+                self.both_found, self.clear_frames
+            ));
+        }
+        if broken.is_empty() {
+            Ok(())
+        } else {
+            Err(broken.join("\n"))
+        }
+    }
+}
+
+/// Runs `drive` (a scene run to its record) under both textures and asserts the promise
+/// (`share`: see [`Record::verdict`]) under each, naming the texture where it broke.
+fn under_both_textures(share: f64, drive: impl Fn() -> Record) {
+    let mut broken = Vec::new();
+    for (name, hashed) in TEXTURES {
+        HASHED.with(|h| h.set(hashed));
+        println!("-- {name}");
+        if let Err(e) = drive().verdict(share) {
+            broken.push(format!("with the {name}: {e}"));
+        }
+    }
+    assert!(broken.is_empty(), "{}", broken.join("\n"));
+}
+
+/// Runs `frames` frames of a scene: `scene(k)` gives frame `k`'s paint, patches and the ego
+/// lines' truth (left, right, each `None` when not there, and whether clearly painted).
+fn run<S>(frames: usize, scene: S) -> Record
+where
+    S: Fn(usize) -> (Vec<Paint>, Vec<Patch>, [(Option<Curve>, bool); 2]),
+{
+    let mut p = pipeline();
+    let mut r = Record::default();
+    for k in 0..frames {
+        let (paint, patches, [(l, lc), (rt, rc)]) = scene(k);
+        p.process(&frame(&paint, &patches)).expect("frame");
+        r.judge(
+            &p,
+            k,
+            &[
+                Truth {
+                    name: "left",
+                    line: l.as_deref(),
+                    also: None,
+                    clear: lc,
+                },
+                Truth {
+                    name: "right",
+                    line: rt.as_deref(),
+                    also: None,
+                    clear: rc,
+                },
+            ],
+        );
+    }
+    r
+}
+
+fn straight(x_m: f64) -> Option<Curve> {
+    Some(Box::new(move |_| x_m))
+}
+
+/// The car's offset right of its lane's centre in frame `k`: drifting by `rate_m` a frame
+/// from the centre to `to_m`.
+fn drift(k: usize, rate_m: f64, to_m: f64) -> f64 {
+    let d = rate_m * k as f64;
+    if to_m >= 0.0 {
+        d.min(to_m)
+    } else {
+        (-d).max(to_m)
+    }
+}
+
+/// A car in the next lane on the right (its body and the ground it hides, 2.5 m across and
+/// `y_m` ahead), covering the ego lane's right line at `line_x_m`.
+fn car_over(line_x_m: f64, y_m: (f64, f64)) -> Patch {
+    Patch {
+        x_m: (line_x_m - 0.6, line_x_m + 1.9),
+        y_m,
+        effect: Effect::Cover([30, 32, 38]),
+    }
+}
+
+#[test]
+fn a_car_over_the_right_line_while_off_centre() {
+    // The car drifts 1 m right of its lane's centre (0.2 m a frame), then a car in the next
+    // lane hides the right line from 11 m to 30 m for frames 8-11 (the line beyond shows),
+    // then pulls ahead.
+    under_both_textures(0.8, || {
+        run(18, |k| {
+            let d = drift(k, 0.2, 1.0);
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let patches = if (8..12).contains(&k) {
+                vec![car_over(rt, (9.0, 30.0))]
+            } else {
+                vec![]
+            };
+            let clear = !(8..12).contains(&k);
+            (
+                vec![at(l), at(rt)],
+                patches,
+                [(straight(l), true), (straight(rt), clear)],
+            )
+        })
+    });
+}
+
+#[test]
+fn a_truck_hides_the_whole_right_line_while_off_centre() {
+    // As above, but a truck hides the right line over the whole view for frames 8-12: it is
+    // not there to report; it must come back when the truck has gone.
+    under_both_textures(0.8, || {
+        run(20, |k| {
+            let d = drift(k, 0.2, 1.0);
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let hidden = (8..13).contains(&k);
+            let patches = if hidden {
+                vec![car_over(rt, (0.0, 80.0))]
+            } else {
+                vec![]
+            };
+            (
+                vec![at(l), at(rt)],
+                patches,
+                [
+                    (straight(l), true),
+                    (if hidden { None } else { straight(rt) }, !hidden),
+                ],
+            )
+        })
+    });
+}
+
+#[test]
+fn a_dashed_right_line_while_off_centre() {
+    // CULane's right line is dashed (3 m paint, 6 m gap); the car drives at 12 m/s (one frame
+    // a second) and drifts 1.1 m left of centre, towards the solid left line.
+    under_both_textures(0.8, || {
+        run(16, |k| {
+            let d = drift(k, 0.15, -1.1);
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let phase = 12.0 * k as f64;
+            (
+                vec![at(l), dashed(move |_| rt, 3.0, 9.0, phase)],
+                vec![],
+                [(straight(l), true), (straight(rt), true)],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: no wrong line, but both ego lines in only 9 (striped) / 11 (hashed) of 18 frames: both lost for 6 frames mid-change"]
+fn a_lane_change_across_dashed_lines() {
+    // Lanes 3.75 m wide, the lines between them dashed (3 m paint, 6 m gap), the outer ones
+    // solid; the car moves right by 0.25 m a frame over one lane, at 12 m/s.
+    let steps = 15;
+    under_both_textures(0.7, || {
+        run(steps + 3, |k| {
+            let d = 3.75 * (k.min(steps) as f64) / steps as f64;
+            let xs: Vec<f64> = [-5.625, -1.875, 1.875, 5.625, 9.375]
+                .iter()
+                .map(|x| x - d)
+                .collect();
+            let phase = 12.0 * k as f64;
+            let paint = xs
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| {
+                    if i == 0 || i == 4 {
+                        at(x)
+                    } else {
+                        dashed(move |_| x, 3.0, 9.0, phase)
+                    }
+                })
+                .collect();
+            let ego_l = xs
+                .iter()
+                .copied()
+                .filter(|&x| x < 0.0)
+                .fold(f64::MIN, f64::max);
+            let ego_r = xs
+                .iter()
+                .copied()
+                .filter(|&x| x > 0.0)
+                .fold(f64::MAX, f64::min);
+            (
+                paint,
+                vec![],
+                [(straight(ego_l), true), (straight(ego_r), true)],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: on a 400 m curve the solid left line is fitted straight from 4-6 windows in frames 0-1 (to frame 4 with the hashed texture), 2.0-3.8 m off at 60 m"]
+fn a_right_curve_while_off_centre() {
+    // A right curve of 400 m radius (x grows by y^2 / 800), the right line dashed; the car
+    // drifts 0.9 m left of centre. The right line leaves the view past ~45 m.
+    let radius = 400.0;
+    under_both_textures(0.7, || {
+        run(14, move |k| {
+            let d = drift(k, 0.15, -0.9);
+            let (l0, r0) = (-1.875 - d, 1.875 - d);
+            let bend = move |y: f64| y * y / (2.0 * radius);
+            let phase = 12.0 * k as f64;
+            (
+                vec![
+                    white(move |y| l0 + bend(y)),
+                    dashed(move |y| r0 + bend(y), 3.0, 9.0, phase),
+                ],
+                vec![],
+                [
+                    (Some(Box::new(move |y| l0 + bend(y))), true),
+                    (Some(Box::new(move |y| r0 + bend(y))), true),
+                ],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: dashed lines on a 600 m curve: both lines fitted straight from 3-6 windows, 0.4-4.7 m off at 50-60 m in most frames"]
+fn a_lane_change_on_a_left_curve() {
+    // A left curve of 600 m radius; the car changes one lane to the left (0.25 m a frame)
+    // across dashed lines.
+    let radius = 600.0;
+    let steps = 15;
+    under_both_textures(0.7, || {
+        run(steps + 3, move |k| {
+            let d = -3.75 * (k.min(steps) as f64) / steps as f64;
+            let bend = move |y: f64| -y * y / (2.0 * radius);
+            let xs: Vec<f64> = [-5.625, -1.875, 1.875, 5.625]
+                .iter()
+                .map(|x| x - d)
+                .collect();
+            let phase = 12.0 * k as f64;
+            let paint = xs
+                .iter()
+                .map(|&x| dashed(move |y| x + bend(y), 3.0, 9.0, phase))
+                .collect();
+            let ego_l = xs
+                .iter()
+                .copied()
+                .filter(|&x| x < 0.0)
+                .fold(f64::MIN, f64::max);
+            let ego_r = xs
+                .iter()
+                .copied()
+                .filter(|&x| x > 0.0)
+                .fold(f64::MAX, f64::min);
+            (
+                paint,
+                vec![],
+                [
+                    (Some(Box::new(move |y| ego_l + bend(y))), true),
+                    (Some(Box::new(move |y| ego_r + bend(y))), true),
+                ],
+            )
+        })
+    });
+}
+
+/// A straight-ahead arrow painted in the lane at `x_m`, its tip `tip_m` ahead: a 0.2 m shaft
+/// of 4 m and a head of 1.2 m widening to 0.9 m (in three steps).
+fn arrow(x_m: f64, tip_m: f64) -> Vec<Patch> {
+    let mut v = vec![Patch {
+        x_m: (x_m - 0.1, x_m + 0.1),
+        y_m: (tip_m - 5.2, tip_m - 1.2),
+        effect: Effect::Paint(210),
+    }];
+    for (i, half) in [0.45, 0.3, 0.15].iter().enumerate() {
+        let y0 = tip_m - 1.2 + 0.4 * i as f64;
+        v.push(Patch {
+            x_m: (x_m - half, x_m + half),
+            y_m: (y0, y0 + 0.4),
+            effect: Effect::Paint(210),
+        });
+    }
+    v
+}
+
+#[test]
+fn arrows_and_text_in_the_lane_while_off_centre() {
+    // The car drifts 1 m right of centre; arrows every 30 m and "BUS" text blocks (three
+    // 0.6 x 1.6 m letters) along the lane's centre, passing at 12 m/s; the right line dashed.
+    under_both_textures(0.8, || {
+        run(16, |k| {
+            let d = drift(k, 0.2, 1.0);
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let centre = -d;
+            let travel = 12.0 * k as f64;
+            let mut patches = Vec::new();
+            for n in 0..8 {
+                let tip = 15.0 + 30.0 * n as f64 - travel.rem_euclid(30.0);
+                patches.extend(arrow(centre, tip));
+                let text = tip + 8.0;
+                for (i, dx) in [-0.8, 0.0, 0.8].iter().enumerate() {
+                    let _ = i;
+                    patches.push(Patch {
+                        x_m: (centre + dx - 0.3, centre + dx + 0.3),
+                        y_m: (text, text + 1.6),
+                        effect: Effect::Paint(200),
+                    });
+                }
+            }
+            (
+                vec![at(l), dashed(move |_| rt, 3.0, 9.0, travel)],
+                patches,
+                [(straight(l), true), (straight(rt), true)],
+            )
+        })
+    });
+}
+
+#[test]
+fn a_zebra_crossing_and_a_stop_line_ahead() {
+    // The car 0.6 m left of centre approaches a stop line (0.4 m deep, across the lane) with
+    // a zebra crossing 2 m beyond it (0.5 m stripes along the road, 0.5 m apart, 4 m long,
+    // across the whole road), at 8 m/s from 60 m ahead; the lines stop 1 m before the stop
+    // line and resume beyond the crossing.
+    under_both_textures(0.5, || {
+        run(8, |k| {
+            let d = -0.6;
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let stop = 58.0 - 8.0 * k as f64;
+            let (zebra0, zebra1) = (stop + 2.4, stop + 6.4);
+            let mut patches = vec![Patch {
+                x_m: (l, rt),
+                y_m: (stop, stop + 0.4),
+                effect: Effect::Paint(215),
+            }];
+            let mut x = -8.0;
+            while x < 8.0 {
+                patches.push(Patch {
+                    x_m: (x, x + 0.5),
+                    y_m: (zebra0, zebra1),
+                    effect: Effect::Paint(215),
+                });
+                x += 1.0;
+            }
+            let gap = move |y: f64| !(stop - 1.0..zebra1 + 1.0).contains(&y);
+            let line = |x: f64| Paint {
+                painted: Box::new(gap),
+                ..at(x)
+            };
+            // Clearly painted while the lines are seen over most of the view.
+            let clear = stop > 40.0;
+            (
+                vec![line(l), line(rt)],
+                patches,
+                [(straight(l), clear), (straight(rt), clear)],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: a faint solid ghost line 0.5 m outside the dashed right line is reported as the right line from frame 0 on (0.49-0.56 m off, 10-11 windows)"]
+fn a_ghost_of_old_paint_beside_the_dashed_line() {
+    // After re-striping, the old right line shows as a faint ghost (grey 125, solid) 0.5 m
+    // outside the new dashed one; the car drifts 0.8 m right of centre towards it.
+    under_both_textures(0.8, || {
+        run(14, |k| {
+            let d = drift(k, 0.15, 0.8);
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let travel = 12.0 * k as f64;
+            let ghost = Paint {
+                x: Box::new(move |_| rt + 0.5),
+                width_m: 0.15,
+                grey: 125,
+                painted: Box::new(|_| true),
+            };
+            (
+                vec![at(l), dashed(move |_| rt, 3.0, 9.0, travel), ghost],
+                vec![],
+                [(straight(l), true), (straight(rt), true)],
+            )
+        })
+    });
+}
+
+#[test]
+fn a_double_left_line_while_off_centre() {
+    // The left line is double (two 0.12 m lines, centres 0.3 m apart); either of the pair is
+    // the line. The car drifts 0.8 m left of centre, towards it.
+    under_both_textures(0.8, || {
+        let mut p = pipeline();
+        let mut r = Record::default();
+        for k in 0..14 {
+            let d = drift(k, 0.15, -0.8);
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let thin = |x: f64| Paint {
+                width_m: 0.12,
+                ..at(x)
+            };
+            p.process(&frame(&[thin(l), thin(l - 0.3), at(rt)], &[]))
+                .expect("frame");
+            let (inner, outer, right) = (move |_: f64| l, move |_: f64| l - 0.3, move |_: f64| rt);
+            r.judge(
+                &p,
+                k,
+                &[
+                    Truth {
+                        name: "left",
+                        line: Some(&inner),
+                        also: Some(&outer),
+                        clear: true,
+                    },
+                    Truth {
+                        name: "right",
+                        line: Some(&right),
+                        also: None,
+                        clear: true,
+                    },
+                ],
+            );
+        }
+        r
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: a light solid seam 0.4 m inside the dashed right line is reported as the right line from frame 0 on (0.36-0.46 m off, 11 windows)"]
+fn a_light_tar_seam_inside_the_dashed_right_line() {
+    // A light repair seam (grey 140, 0.1 m, solid) runs 0.4 m inside the dashed right line
+    // (3 m paint, 6 m gap); the car drifts 0.8 m left of centre.
+    under_both_textures(0.8, || {
+        run(14, |k| {
+            let d = drift(k, 0.15, -0.8);
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let travel = 12.0 * k as f64;
+            let seam = Paint {
+                x: Box::new(move |_| rt - 0.4),
+                width_m: 0.1,
+                grey: 140,
+                painted: Box::new(|_| true),
+            };
+            (
+                vec![at(l), dashed(move |_| rt, 3.0, 9.0, travel), seam],
+                vec![],
+                [(straight(l), true), (straight(rt), true)],
+            )
+        })
+    });
+}
+
+#[test]
+fn shadow_bands_and_a_bright_patch() {
+    // A tree's shadow (light x0.4, 5 m deep, across the road) and a bright new-concrete patch
+    // (x1.6, 2.5 m wide, 6 m) in the right half of the lane pass at 10 m/s; the car 0.7 m
+    // right of centre; the right line worn (grey 150).
+    under_both_textures(0.8, || {
+        run(10, |k| {
+            let d = 0.7;
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let y = 55.0 - 10.0 * k as f64;
+            let patches = vec![
+                Patch {
+                    x_m: (-10.0, 10.0),
+                    y_m: (y, y + 5.0),
+                    effect: Effect::Light(0.4),
+                },
+                Patch {
+                    x_m: (-d - 0.5, -d + 2.0),
+                    y_m: (y - 15.0, y - 9.0),
+                    effect: Effect::Light(1.6),
+                },
+            ];
+            let worn = Paint {
+                grey: 150,
+                ..at(rt)
+            };
+            (
+                vec![at(l), worn],
+                patches,
+                [(straight(l), true), (straight(rt), true)],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: hashed texture: frame 3 the right line is 0.22 m off at 60 m as the taper enters the view (marginal)"]
+fn a_merge_taper_brings_the_right_line_in() {
+    // The lane narrows from 3.75 m to 2.95 m over a 40 m taper (smooth), which comes nearer
+    // by 8 m a frame; the car keeps its place 0.4 m left of the lane's start centre.
+    under_both_textures(0.8, || {
+        run(12, |k| {
+            let d = -0.4;
+            let y0 = 60.0 - 8.0 * k as f64;
+            let (l, r0) = (-1.875 - d, 1.875 - d);
+            let right = move |y: f64| {
+                let t = ((y - y0) / 40.0).clamp(0.0, 1.0);
+                r0 - 0.8 * t * t * (3.0 - 2.0 * t)
+            };
+            (
+                vec![at(l), white(right)],
+                vec![],
+                [(straight(l), true), (Some(Box::new(right)), true)],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: at 4.5-6 deg of yaw the right line is fitted from 3-4 windows 0.64-0.75 m off (both textures; 3-5 m off with the hashed one, whose frame 1 at 1.5 deg is 0.85/1.39 m off at 60 m)"]
+fn the_car_heading_off_the_lane() {
+    // The car yaws right by 1.5 deg a frame to 6 deg off the lane's direction, holds it 4
+    // frames and turns back; it stays in its lane's centre at its own position (y = 0).
+    under_both_textures(0.7, || {
+        run(14, |k| {
+            let deg = match k {
+                0..=3 => 1.5 * k as f64,
+                4..=7 => 6.0,
+                _ => (6.0 - 1.5 * (k - 7) as f64).max(0.0),
+            };
+            // Yawed right: the road turns left across the view.
+            let s = -deg.to_radians().tan();
+            let (l, rt) = (move |y: f64| -1.875 + s * y, move |y: f64| 1.875 + s * y);
+            (
+                vec![white(l), white(rt)],
+                vec![],
+                [(Some(Box::new(l)), true), (Some(Box::new(rt)), true)],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: with no paint in view both lines are reported on the asphalt's texture (3+ windows) through all 10 junction frames"]
+fn a_junction_without_lines_then_shifted_lines() {
+    // The car 0.5 m right of centre; across a junction no line is painted for 10 frames;
+    // beyond it the lane is 0.5 m further left (the car is 1 m right of its new centre).
+    under_both_textures(0.8, || {
+        run(22, |k| {
+            let d = if k < 15 { 0.5 } else { 1.0 };
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let gone = (5..15).contains(&k);
+            if gone {
+                (vec![], vec![], [(None, false), (None, false)])
+            } else {
+                (
+                    vec![at(l), at(rt)],
+                    vec![],
+                    [(straight(l), true), (straight(rt), true)],
+                )
+            }
+        })
+    });
+}
+
+#[test]
+fn sun_glare_for_two_frames_while_off_centre() {
+    // The car drifts 1 m right of its lane's centre (0.2 m a frame); in frames 8 and 9 low sun
+    // washes the road out (the ground's light x4, all of it clipped white); then the same
+    // lines are back where they were.
+    under_both_textures(0.8, || {
+        run(16, |k| {
+            let d = drift(k, 0.2, 1.0);
+            let (l, rt) = (-1.875 - d, 1.875 - d);
+            let glare = (8..10).contains(&k);
+            let patches = if glare {
+                vec![Patch {
+                    x_m: (-100.0, 100.0),
+                    y_m: (0.0, 1000.0),
+                    effect: Effect::Light(4.0),
+                }]
+            } else {
+                vec![]
+            };
+            (
+                vec![at(l), at(rt)],
+                patches,
+                [
+                    (if glare { None } else { straight(l) }, !glare),
+                    (if glare { None } else { straight(rt) }, !glare),
+                ],
+            )
+        })
+    });
+}

@@ -267,6 +267,15 @@ fn partner_of(starts: &[f64], k: usize) -> Option<usize> {
         .min_by(|&a, &b| starts[a].abs().total_cmp(&starts[b].abs()))
 }
 
+/// The start positions of `lines`, metres, in their order (the first [`MAX_LINES`]).
+fn start_positions(lines: &[LineConfig]) -> [f64; MAX_LINES] {
+    let mut starts = [0.0; MAX_LINES];
+    for (s, l) in starts.iter_mut().zip(lines) {
+        *s = l.start_x_m;
+    }
+    starts
+}
+
 /// How much further from a lane's width, metres, a candidate line may make the lane than the
 /// tracked line does and still take its place under [`Consensus`]. Above the 0.35 m by which
 /// CULane's view reads its 3.75 m lane at the near edge (4.1 m: the homography's horizon is
@@ -783,10 +792,7 @@ impl LanePipeline {
         // A line lost with the other side's ego line seen starts up from that one
         // (`start_up_from_partner`); with both lost, each where it was last seen.
         let n = self.fits.len().min(MAX_LINES);
-        let mut starts = [0.0; MAX_LINES];
-        for (s, l) in starts.iter_mut().zip(&self.config.lines) {
-            *s = l.start_x_m;
-        }
+        let starts = start_positions(&self.config.lines);
         let partner_seen = |k: usize| {
             partner_of(&starts[..n], k)
                 .and_then(|j| self.fits[j])
@@ -1065,28 +1071,20 @@ impl LanePipeline {
         let near = self.view.config().near_m;
         let windows = self.config.windows;
         let min_vote = self.config.thresholds.min_vote;
-        let n = self.fits.len();
-        let side = |x: f64| x.partial_cmp(&0.0).map_or(0, |o| o as i32);
+        let n = self.fits.len().min(MAX_LINES);
+        let starts = start_positions(&self.config.lines);
         for k in 0..n {
             let Some(unseen) = started[k] else { continue };
-            let sk = self.config.lines[k].start_x_m;
-            if side(sk) == 0 {
+            let sk = starts[k];
+            let Some(j) = partner_of(&starts[..n], k) else {
                 continue;
-            }
-            // The other side's inner line.
-            let partner = (0..n)
-                .filter(|&j| side(self.config.lines[j].start_x_m) == -side(sk))
-                .min_by(|&a, &b| {
-                    let x = |j: usize| self.config.lines[j].start_x_m.abs();
-                    x(a).total_cmp(&x(b))
-                });
-            let Some(j) = partner else { continue };
+            };
             let Some(fj) = self.fits[j] else { continue };
             let seen_k = self.fits[k].map_or(0, |f| f.windows_seen);
             if fj.windows_seen < windows.min_windows || fj.windows_seen <= seen_k {
                 continue;
             }
-            let expected = fj.x_at(near) + (sk - self.config.lines[j].start_x_m);
+            let expected = fj.x_at(near) + (sk - starts[j]);
             if self.fits[k]
                 .is_some_and(|f| (f.x_at(near) - expected).abs() <= 0.5 * windows.width_m)
             {
@@ -1226,7 +1224,8 @@ impl LanePipeline {
                 0.0
             }
         };
-        let n = self.fits.len();
+        let n = self.fits.len().min(MAX_LINES);
+        let starts = start_positions(&self.config.lines);
         // Per line: Ok(()) plausible, Err(Some(x)) crossed to the other side at x, Err(None) not
         // plausible.
         let mut verdicts = [Ok(()); MAX_LINES];
@@ -1286,17 +1285,11 @@ impl LanePipeline {
             let (Some(f), Some(x)) = (f, crossed) else {
                 continue;
             };
-            // The inner line of the other side takes it over.
-            let other = (0..n)
-                .filter(|&j| side(self.config.lines[j].start_x_m) == side(x))
-                .min_by(|&a, &b| {
-                    let (xa, xb) = (
-                        self.config.lines[a].start_x_m.abs(),
-                        self.config.lines[b].start_x_m.abs(),
-                    );
-                    xa.total_cmp(&xb)
-                });
-            let Some(j) = other else { continue };
+            // The inner line of the other side takes it over (the side `x` is on: a crossed
+            // line's `x` is never 0, as the lateral range starts at 0 or beyond).
+            let Some(j) = partner_of(&starts[..n], k) else {
+                continue;
+            };
             // A crossing line seen in fewer than `min_windows` windows (a restart on a
             // truck's edge) does not displace a plausible fit there either.
             let min_windows = self.config.windows.min_windows;
@@ -1313,7 +1306,7 @@ impl LanePipeline {
             // The line that handed over looks next frame where its next line should be: as far
             // beyond the one it handed over as the two lines' start positions lie apart (the
             // lane's width).
-            let apart = self.config.lines[k].start_x_m - self.config.lines[j].start_x_m;
+            let apart = starts[k] - starts[j];
             self.trackers[k].reseed(&|y| f.x_at(y) + apart, noise);
         }
     }

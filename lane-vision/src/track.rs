@@ -971,6 +971,31 @@ struct StartUpScratch {
     best: Vec<(usize, f64)>,
     /// The vote image's rows as [`coverage`] samples them.
     hits: HitRows,
+    /// Per candidate slope, per sampled row, the column offset of the line from its start
+    /// column ([`column_offset`]).
+    offsets: Vec<Option<i32>>,
+}
+
+/// How near, pixels, a column offset may lie to a half-way point between two columns and
+/// still be taken as rounded: far above the rounding error of the column's own computation
+/// (some 1e-12 pixel in a view of thousands of columns), far below any real line's place.
+const TIE_MARGIN_PX: f64 = 1e-6;
+
+/// The whole number of columns `t` (a line's offset, in columns, from a column centre) rounds
+/// to, when it lies farther than [`TIE_MARGIN_PX`] from a half-way point: then a line through
+/// column `c`'s centre lies in column `c` plus it, as [`coverage`]'s own arithmetic finds it
+/// (whose result differs from `c + t` by far less than the margin). `None` near a half, for
+/// non-finite `t` and beyond `i32`: the caller then computes the column itself.
+fn column_offset(t: f64) -> Option<i32> {
+    if !(t.abs() < f64::from(i32::MAX / 2)) {
+        return None;
+    }
+    let below = t.floor();
+    let frac = t - below;
+    if (frac - 0.5).abs() < TIE_MARGIN_PX {
+        return None;
+    }
+    Some(below as i32 + i32::from(frac > 0.5))
 }
 
 /// [`coverage`]'s sampled rows of one vote image with each column's strip already searched: a
@@ -1015,14 +1040,30 @@ impl HitRows {
         }
     }
 
-    /// [`coverage`] of the line `x_at(y)` (metres) in the marked rows.
-    fn coverage(&self, view: &BirdsEye, x_at: impl Fn(f64) -> f64) -> usize {
+    /// [`coverage`] of the line `x_at(y)` (metres) in the marked rows, for a line through the
+    /// centre of column `col` at the view's near edge whose column offsets from `col` at the
+    /// marked rows are `offsets` ([`column_offset`], one a marked row). Where an offset is
+    /// `None`, the row's column is computed from `x_at` as [`coverage`] computes it: with all
+    /// `None`, any line. The same count, with a look-up a row instead of a division and a
+    /// rounding where the offsets are known.
+    fn coverage_from(
+        &self,
+        view: &BirdsEye,
+        col: usize,
+        offsets: &[Option<i32>],
+        x_at: impl Fn(f64) -> f64,
+    ) -> usize {
         let vc = view.config();
         let m = vc.m_per_px;
         let mut n = 0;
-        for (row, &y) in self.marks.chunks_exact(self.stride).zip(&self.y_m) {
-            let Some(c) = rounded_column((x_at(y) - vc.left_m) / m - 0.5) else {
-                continue;
+        let rows = self.marks.chunks_exact(self.stride).zip(&self.y_m);
+        for ((row, &y), &offset) in rows.zip(offsets) {
+            let c = match offset {
+                Some(o) => col as isize + o as isize,
+                None => match rounded_column((x_at(y) - vc.left_m) / m - 0.5) {
+                    Some(c) => c,
+                    None => continue,
+                },
             };
             if let Some(&hit) = c
                 .checked_add(self.strip)
@@ -1164,13 +1205,30 @@ fn start_up(
             };
             scratch.hits.fill(votes, view, min_vote);
             let hits = &scratch.hits;
+            // Every start column's candidates share their slopes' column offsets at each row
+            // (a line through a column centre): computed once, not per column.
+            let rows = hits.y_m.len();
+            let offsets = &mut scratch.offsets;
+            offsets.clear();
+            for k in -n_slopes..=n_slopes {
+                let slope = base_slope + k as f64 * step;
+                offsets.extend(
+                    hits.y_m
+                        .iter()
+                        .map(|&y| column_offset(slope * (y - vc.near_m) / m)),
+                );
+            }
+            let offsets = &scratch.offsets;
             // A line that leaves its range within the view is no candidate.
-            let score = |x0: f64, slope: f64| -> usize {
+            let score = |col: usize, x0: f64, k: isize, slope: f64| -> usize {
                 let x_far = x0 + slope * depth;
                 if !(range_lo..=range_hi).contains(&x_far) {
                     return 0;
                 }
-                hits.coverage(view, |y| x0 + slope * (y - vc.near_m))
+                let i = (k + n_slopes) as usize * rows;
+                hits.coverage_from(view, col, &offsets[i..i + rows], |y| {
+                    x0 + slope * (y - vc.near_m)
+                })
             };
             // Per start column, the best slope (a fixed pass per column: nothing stored).
             let best_at = |col: usize| -> (usize, f64) {
@@ -1178,7 +1236,7 @@ fn start_up(
                 (-n_slopes..=n_slopes)
                     .map(|k| {
                         let slope = base_slope + k as f64 * step;
-                        (score(x0, slope), slope)
+                        (score(col, x0, k, slope), slope)
                     })
                     .fold((0, 0.0), |acc, v| if v.0 > acc.0 { v } else { acc })
             };
@@ -1823,23 +1881,99 @@ mod hit_rows_tests {
                 let mut hits = HitRows::default();
                 for min_vote in [1, 2] {
                     hits.fill(&votes, &view, min_vote);
+                    // No offsets known: every row's column from the line itself.
+                    let exact = vec![None; hits.y_m.len()];
                     for _ in 0..400 {
                         let x0 = (f64::from(next() % 2000) - 1000.0) * 0.005;
                         let slope = (f64::from(next() % 200) - 100.0) * 0.002;
                         let line = |y: f64| x0 + slope * (y - cfg.near_m);
                         assert_eq!(
-                            hits.coverage(&view, line),
+                            hits.coverage_from(&view, 0, &exact, line),
                             coverage(&votes, &view, min_vote, line),
                             "{m_per_px} m, density {density}, vote {min_vote}, x0 {x0}, slope {slope}"
                         );
                     }
                     let huge = |_: f64| 1e300;
-                    assert_eq!(hits.coverage(&view, huge), 0);
+                    assert_eq!(hits.coverage_from(&view, 0, &exact, huge), 0);
                     assert_eq!(coverage(&votes, &view, min_vote, huge), 0);
                     let nan = |_: f64| f64::NAN;
-                    assert_eq!(hits.coverage(&view, nan), 0);
+                    assert_eq!(hits.coverage_from(&view, 0, &exact, nan), 0);
                 }
             }
         }
+    }
+
+    /// Start-up's lines through a column centre count the same from their slope's column
+    /// offsets as [`coverage`] counts them: at every column, for random slopes and for slopes
+    /// that put the line half-way between two columns at some row (where the offset is left
+    /// to the exact arithmetic), at 3, 5 and 10 cm pixels.
+    #[test]
+    fn column_offsets_count_as_coverage_does() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/shuttle.ron");
+        let text = std::fs::read_to_string(file).expect("camera file");
+        let cam = Camera::from_ron(&text, file).expect("camera");
+        let mut state = 0x2545_f491_u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        let mut ties = 0;
+        for m_per_px in [0.03, 0.05, 0.1] {
+            let cfg = BirdsEyeConfig {
+                left_m: -3.5,
+                right_m: 3.5,
+                near_m: 0.65,
+                far_m: 5.5,
+                m_per_px,
+                samples: 1,
+            };
+            let view = BirdsEye::new(&cam, cfg).expect("view");
+            let (w, h) = view.size();
+            let mut votes = Gray::new(w, h);
+            for v in &mut votes.data {
+                *v = u8::from(next() % 1000 < 150);
+            }
+            let mut hits = HitRows::default();
+            hits.fill(&votes, &view, 1);
+            let rows = hits.y_m.clone();
+            let mut slopes: Vec<f64> = (0..60)
+                .map(|_| (f64::from(next() % 2000) - 1000.0) * 1e-4)
+                .collect();
+            // Half-way between columns at one row: (j + 1/2) columns over that row's distance.
+            for (i, &y) in rows.iter().enumerate().skip(1).step_by(3) {
+                let j = f64::from(next() % 5) - 2.0;
+                slopes.push((j + 0.5) * m_per_px / (y - cfg.near_m));
+                slopes.push(-(j + 0.5) * m_per_px / (y - cfg.near_m) * (1.0 + 1e-15 * i as f64));
+            }
+            for slope in slopes {
+                let offsets: Vec<Option<i32>> = rows
+                    .iter()
+                    .map(|&y| column_offset(slope * (y - cfg.near_m) / m_per_px))
+                    .collect();
+                ties += offsets.iter().filter(|o| o.is_none()).count();
+                for col in 0..w {
+                    let x0 = cfg.left_m + (col as f64 + 0.5) * m_per_px;
+                    let line = |y: f64| x0 + slope * (y - cfg.near_m);
+                    assert_eq!(
+                        hits.coverage_from(&view, col, &offsets, line),
+                        coverage(&votes, &view, 1, line),
+                        "{m_per_px} m, column {col}, slope {slope}"
+                    );
+                }
+            }
+        }
+        assert!(
+            ties > 10,
+            "the half-way slopes left {ties} offsets to the exact arithmetic"
+        );
+        assert_eq!(column_offset(0.5), None);
+        assert_eq!(column_offset(-2.5), None);
+        assert_eq!(column_offset(f64::NAN), None);
+        assert_eq!(column_offset(1e300), None);
+        assert_eq!(column_offset(-2.4), Some(-2));
+        assert_eq!(column_offset(-2.6), Some(-3));
+        assert_eq!(column_offset(0.49), Some(0));
     }
 }

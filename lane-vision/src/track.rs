@@ -987,7 +987,8 @@ const TIE_MARGIN_PX: f64 = 1e-6;
 /// (whose result differs from `c + t` by far less than the margin). `None` near a half, for
 /// non-finite `t` and beyond `i32`: the caller then computes the column itself.
 fn column_offset(t: f64) -> Option<i32> {
-    if !(t.abs() < f64::from(i32::MAX / 2)) {
+    // NaN and infinities fail the test too.
+    if !t.is_finite() || t.abs() >= f64::from(i32::MAX / 2) {
         return None;
     }
     let below = t.floor();

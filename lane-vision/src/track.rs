@@ -974,26 +974,43 @@ struct StartUpScratch {
     /// Per candidate slope, per sampled row, the column offset of the line from its start
     /// column ([`column_offset`]).
     offsets: Vec<Option<i32>>,
+    /// Tests only: no offsets, every column computed as [`coverage`] computes it (the
+    /// reference the offsets are tested against).
+    #[cfg(test)]
+    exact: bool,
 }
 
-/// How near, pixels, a column offset may lie to a half-way point between two columns and
-/// still be taken as rounded: far above the rounding error of the column's own computation
-/// (some 1e-12 pixel in a view of thousands of columns), far below any real line's place.
+/// The least margin, pixels, by which a column offset must miss a half-way point between two
+/// columns to be taken as rounded ([`tie_margin_px`]): far below any real line's place.
 const TIE_MARGIN_PX: f64 = 1e-6;
 
+/// How near, pixels, a column offset may lie to a half-way point between two columns and
+/// still be taken as rounded, for lines whose places in metres stay within `reach_m` of the
+/// vehicle's axis in a view of `m_per_px` metres a pixel: 1024 times the bound on the
+/// rounding error of the column's own computation (a few roundings of values up to `reach_m`,
+/// each off by at most `reach_m` x machine epsilon, then divided by the pixel size), and at
+/// least [`TIE_MARGIN_PX`]. For a 10 cm view 8 m wide about 1e-10 pixel, so the least margin
+/// applies; a view of nanometre pixels still gets a safe one. Infinite for an infinite reach
+/// (every column then computed as [`coverage`] computes it).
+fn tie_margin_px(reach_m: f64, m_per_px: f64) -> f64 {
+    TIE_MARGIN_PX.max(1024.0 * f64::EPSILON * reach_m / m_per_px)
+}
+
 /// The whole number of columns `t` (a line's offset, in columns, from a column centre) rounds
-/// to, when it lies farther than [`TIE_MARGIN_PX`] from a half-way point: then a line through
-/// column `c`'s centre lies in column `c` plus it, as [`coverage`]'s own arithmetic finds it
-/// (whose result differs from `c + t` by far less than the margin). `None` near a half, for
-/// non-finite `t` and beyond `i32`: the caller then computes the column itself.
-fn column_offset(t: f64) -> Option<i32> {
+/// to, when it lies farther than `margin_px` ([`tie_margin_px`]) from a half-way point: then a
+/// line through column `c`'s centre lies in column `c` plus it, as [`coverage`]'s own
+/// arithmetic finds it (whose result differs from `c + t` by far less than the margin).
+/// `None` near a half, for non-finite `t` and beyond `i32`: the caller then computes the
+/// column itself.
+fn column_offset(t: f64, margin_px: f64) -> Option<i32> {
     // NaN and infinities fail the test too.
     if !t.is_finite() || t.abs() >= f64::from(i32::MAX / 2) {
         return None;
     }
     let below = t.floor();
     let frac = t - below;
-    if (frac - 0.5).abs() < TIE_MARGIN_PX {
+    // A NaN margin would pass every offset: it counts as infinite.
+    if (frac - 0.5).abs() < margin_px || margin_px.is_nan() {
         return None;
     }
     Some(below as i32 + i32::from(frac > 0.5))
@@ -1003,7 +1020,8 @@ fn column_offset(t: f64) -> Option<i32> {
 /// column is marked where a line pixel lies within the strip either side of it. Start-up
 /// scores some thousand candidate lines a frame against the same rows; with the marks each
 /// row costs one look-up instead of a strip of them, and the count is [`coverage`]'s, to the
-/// row (the same column arithmetic).
+/// row (the same column arithmetic, or an offset that rounds to the same column:
+/// [`HitRows::coverage_from`]).
 #[derive(Debug, Clone, Default)]
 struct HitRows {
     /// Per sampled row, its distance ahead, metres (W frame y).
@@ -1148,8 +1166,9 @@ impl StartLine {
 /// where the ego lane's is expected, rather than a fence or kerb beside it. A line seen slanted (an imperfect
 /// homography makes parallel lines converge) is then one candidate, not a smear.
 ///
-/// `scratch` holds the candidates' scores and the marked rows (kept between frames, so that
-/// only the first frame allocates); the rows are marked once a call, for all its candidates.
+/// `scratch` holds the candidates' scores, the marked rows and the slopes' column offsets
+/// (kept between frames, so that only the first frame allocates); the rows are marked and the
+/// offsets made once a call, for all its candidates.
 fn start_up(
     votes: &Gray,
     view: &BirdsEye,
@@ -1209,6 +1228,13 @@ fn start_up(
             // Every start column's candidates share their slopes' column offsets at each row
             // (a line through a column centre): computed once, not per column.
             let rows = hits.y_m.len();
+            // How far from the axis the candidates' columns are computed: the view's sides,
+            // and as far again as the steepest candidate leans over the view's depth.
+            let steepest = base_slope.abs() + n_slopes as f64 * step;
+            let reach_m = vc.left_m.abs().max(vc.right_m.abs()) + steepest * depth + m;
+            let margin = tie_margin_px(reach_m, m);
+            #[cfg(test)]
+            let margin = if scratch.exact { f64::INFINITY } else { margin };
             let offsets = &mut scratch.offsets;
             offsets.clear();
             for k in -n_slopes..=n_slopes {
@@ -1216,7 +1242,7 @@ fn start_up(
                 offsets.extend(
                     hits.y_m
                         .iter()
-                        .map(|&y| column_offset(slope * (y - vc.near_m) / m)),
+                        .map(|&y| column_offset(slope * (y - vc.near_m) / m, margin)),
                 );
             }
             let offsets = &scratch.offsets;
@@ -1951,7 +1977,7 @@ mod hit_rows_tests {
             for slope in slopes {
                 let offsets: Vec<Option<i32>> = rows
                     .iter()
-                    .map(|&y| column_offset(slope * (y - cfg.near_m) / m_per_px))
+                    .map(|&y| column_offset(slope * (y - cfg.near_m) / m_per_px, TIE_MARGIN_PX))
                     .collect();
                 ties += offsets.iter().filter(|o| o.is_none()).count();
                 for col in 0..w {
@@ -1969,12 +1995,106 @@ mod hit_rows_tests {
             ties > 10,
             "the half-way slopes left {ties} offsets to the exact arithmetic"
         );
-        assert_eq!(column_offset(0.5), None);
-        assert_eq!(column_offset(-2.5), None);
-        assert_eq!(column_offset(f64::NAN), None);
-        assert_eq!(column_offset(1e300), None);
-        assert_eq!(column_offset(-2.4), Some(-2));
-        assert_eq!(column_offset(-2.6), Some(-3));
-        assert_eq!(column_offset(0.49), Some(0));
+        let least = TIE_MARGIN_PX;
+        assert_eq!(column_offset(0.5, least), None);
+        assert_eq!(column_offset(-2.5, least), None);
+        assert_eq!(column_offset(f64::NAN, least), None);
+        assert_eq!(column_offset(1e300, least), None);
+        assert_eq!(column_offset(-2.4, least), Some(-2));
+        assert_eq!(column_offset(-2.6, least), Some(-3));
+        assert_eq!(column_offset(0.49, least), Some(0));
+        assert_eq!(column_offset(0.4999, 1e-3), None);
+        assert_eq!(column_offset(0.4, f64::INFINITY), None);
+        assert_eq!(column_offset(0.4, f64::NAN), None);
+        // The margin: the least one for real views; wider for absurdly small pixels, by the
+        // error bound (values of 8 m at 1e-9 m a pixel: some 2e-3 pixel).
+        assert_eq!(tie_margin_px(8.0, 0.1), TIE_MARGIN_PX);
+        assert_eq!(tie_margin_px(8.0, 0.001), TIE_MARGIN_PX);
+        let tiny = tie_margin_px(8.0, 1e-9);
+        assert!(tiny > 1e-3 && tiny < 1e-2, "{tiny}");
+        assert!(tie_margin_px(f64::INFINITY, 0.1).is_infinite());
+    }
+
+    /// Start-up picks the very line with its offset table that it picks with every column
+    /// computed as [`coverage`] computes it: votes of noise and a few painted lines, left and
+    /// right start positions, no guide and guiding slopes either way, views 4.85 and 29.35 m
+    /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
+    #[test]
+    fn start_up_picks_the_same_line_with_offsets_as_without() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/shuttle.ron");
+        let text = std::fs::read_to_string(file).expect("camera file");
+        let cam = Camera::from_ron(&text, file).expect("camera");
+        let mut state = 0x1234_5679_u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        let windows = WindowConfig {
+            consensus: Some(Consensus {
+                inlier_m: 0.2,
+                curve_min_windows: 6,
+                curve_min_span_m: 2.0,
+                curve_frames: 2,
+                decay: 0.5,
+                lateral_m: (0.0, 3.5),
+                max_heading_deg: 15.0,
+                lane_width_m: None,
+            }),
+            min_pixels: 3,
+            ..WindowConfig::default()
+        };
+        let mut picks = 0;
+        for (m_per_px, far_m) in [(0.05, 5.5), (0.1, 5.5), (0.05, 30.0), (0.1, 30.0)] {
+            let cfg = BirdsEyeConfig {
+                left_m: -3.5,
+                right_m: 3.5,
+                near_m: 0.65,
+                far_m,
+                m_per_px,
+                samples: 1,
+            };
+            let view = BirdsEye::new(&cam, cfg).expect("view");
+            let (w, h) = view.size();
+            for _ in 0..20 {
+                let mut votes = Gray::new(w, h);
+                for v in &mut votes.data {
+                    *v = u8::from(next() % 1000 < 20);
+                }
+                // Three lines, each at a random place and heading (up to 0.06 m/m).
+                for _ in 0..3 {
+                    let x0 = (f64::from(next() % 600) - 300.0) * 0.01;
+                    let slope = (f64::from(next() % 120) - 60.0) * 0.001;
+                    for r in 0..h {
+                        let y = far_m - (r as f64 + 0.5) * m_per_px;
+                        let c = ((x0 + slope * (y - 0.65) + 3.5) / m_per_px - 0.5).round();
+                        if c >= 0.0 && (c as usize) < w && next() % 4 != 0 {
+                            votes.data[r * w + c as usize] = 2;
+                        }
+                    }
+                }
+                for start in [-1.75, 1.75] {
+                    for guide in [None, Some(0.013), Some(-0.04)] {
+                        let centre = start + (f64::from(next() % 100) - 50.0) * 0.01;
+                        let prior = (centre, START_PRIOR_M, guide);
+                        let mut fast = StartUpScratch::default();
+                        let mut exact = StartUpScratch {
+                            exact: true,
+                            ..StartUpScratch::default()
+                        };
+                        let a = start_up(&votes, &view, &windows, start, prior, 1, &mut fast);
+                        let b = start_up(&votes, &view, &windows, start, prior, 1, &mut exact);
+                        assert_eq!(
+                            a, b,
+                            "{m_per_px} m, {far_m} m deep, start {start}, guide {guide:?}"
+                        );
+                        picks += usize::from(a.slope != 0.0 || a.x_m != centre);
+                    }
+                }
+            }
+        }
+        // Most calls picked a line (not the straight fallback at the centre).
+        assert!(picks > 300, "{picks} of 480 calls picked a line");
     }
 }

@@ -1874,21 +1874,30 @@ mod hit_rows_tests {
     use crate::ipm::BirdsEyeConfig;
     use crate::Camera;
 
+    /// The shuttle's camera, as shipped.
+    fn shuttle_camera() -> Camera {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/shuttle.ron");
+        let text = std::fs::read_to_string(file).expect("camera file");
+        Camera::from_ron(&text, file).expect("camera")
+    }
+
+    /// A xorshift32 stream from `state` (not 0): the tests' random votes and lines.
+    fn xorshift(mut state: u32) -> impl FnMut() -> u32 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        }
+    }
+
     /// The marked rows count what [`coverage`] counts, to the row: lines of every slope
     /// start-up tries (and steeper), through views of 5 and 10 cm pixels (strips of 2 and 1
     /// pixels), starting inside, beside and far outside the view, on sparse and dense votes.
     #[test]
     fn marked_rows_count_as_coverage_does() {
-        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/shuttle.ron");
-        let text = std::fs::read_to_string(file).expect("camera file");
-        let cam = Camera::from_ron(&text, file).expect("camera");
-        let mut state = 0x9e37_79b9_u32;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state
-        };
+        let cam = shuttle_camera();
+        let mut next = xorshift(0x9e37_79b9);
         for m_per_px in [0.05, 0.1] {
             let cfg = BirdsEyeConfig {
                 left_m: -3.5,
@@ -1936,16 +1945,8 @@ mod hit_rows_tests {
     /// to the exact arithmetic), at 3, 5 and 10 cm pixels.
     #[test]
     fn column_offsets_count_as_coverage_does() {
-        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/shuttle.ron");
-        let text = std::fs::read_to_string(file).expect("camera file");
-        let cam = Camera::from_ron(&text, file).expect("camera");
-        let mut state = 0x2545_f491_u32;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state
-        };
+        let cam = shuttle_camera();
+        let mut next = xorshift(0x2545_f491);
         let mut ties = 0;
         for m_per_px in [0.03, 0.05, 0.1] {
             let cfg = BirdsEyeConfig {
@@ -2021,16 +2022,8 @@ mod hit_rows_tests {
     /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
     #[test]
     fn start_up_picks_the_same_line_with_offsets_as_without() {
-        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/shuttle.ron");
-        let text = std::fs::read_to_string(file).expect("camera file");
-        let cam = Camera::from_ron(&text, file).expect("camera");
-        let mut state = 0x1234_5679_u32;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state
-        };
+        let cam = shuttle_camera();
+        let mut next = xorshift(0x1234_5679);
         let windows = WindowConfig {
             consensus: Some(Consensus {
                 inlier_m: 0.2,

@@ -7,59 +7,12 @@
 //! Only the public API that predates the robust lane model is used, so that the same file
 //! shows what the pipeline did before it.
 
-use std::path::Path;
-
 use lane_vision::image::Rgb;
 use lane_vision::track::LineFit;
-use lane_vision::{Camera, LanePipeline, PipelineConfig};
+mod culane_scene;
 
-fn read(name: &str) -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("cameras")
-            .join(name),
-    )
-    .expect("shipped file")
-}
-
-fn camera() -> Camera {
-    Camera::from_ron(&read("culane.ron"), "culane.ron").expect("camera")
-}
-
-fn pipeline() -> LanePipeline {
-    let cfg = PipelineConfig::from_ron(&read("culane-pipeline.ron"), "culane-pipeline.ron")
-        .expect("pipeline");
-    LanePipeline::new(camera(), cfg).expect("pipeline")
-}
-
-/// The hood of the CULane car in its images: below this polyline (pixels), drawn 8 px under
-/// the edge `culane.ron`'s mask traces, so that all of it lies in the mask.
-const HOOD: [(f64, f64); 14] = [
-    (240.0, 599.0),
-    (300.0, 563.0),
-    (400.0, 520.0),
-    (500.0, 490.0),
-    (600.0, 471.0),
-    (700.0, 460.0),
-    (800.0, 455.0),
-    (1000.0, 455.0),
-    (1100.0, 463.0),
-    (1200.0, 473.0),
-    (1300.0, 488.0),
-    (1400.0, 510.0),
-    (1500.0, 535.0),
-    (1640.0, 563.0),
-];
-
-fn in_hood(u: f64, v: f64) -> bool {
-    if u < HOOD[0].0 {
-        return v >= 590.0;
-    }
-    HOOD.windows(2).any(|s| {
-        let ((u0, v0), (u1, v1)) = (s[0], s[1]);
-        u >= u0 && u <= u1 && v >= v0 + (v1 - v0) * (u - u0) / (u1 - u0)
-    })
-}
+use culane_scene::{camera, in_hood, pipeline};
+use lane_vision::LanePipeline;
 
 /// One painted line: centre `x(y)` metres, `width_m` wide, `grey` level, and painted where
 /// `painted(y)` (dashes).

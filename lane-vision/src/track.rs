@@ -1072,6 +1072,7 @@ impl HitRows {
         offsets: &[Option<i32>],
         x_at: impl Fn(f64) -> f64,
     ) -> usize {
+        debug_assert_eq!(offsets.len(), self.y_m.len(), "one offset a marked row");
         let vc = view.config();
         let m = vc.m_per_px;
         let mut n = 0;
@@ -1881,6 +1882,20 @@ mod hit_rows_tests {
         Camera::from_ron(&text, file).expect("camera")
     }
 
+    /// The shuttle's view (3.5 m either side, from 0.65 m) to `far_m` at `m_per_px`, one
+    /// sample a pixel, and its settings.
+    fn shuttle_view(cam: &Camera, m_per_px: f64, far_m: f64) -> (BirdsEyeConfig, BirdsEye) {
+        let cfg = BirdsEyeConfig {
+            left_m: -3.5,
+            right_m: 3.5,
+            near_m: 0.65,
+            far_m,
+            m_per_px,
+            samples: 1,
+        };
+        (cfg, BirdsEye::new(cam, cfg).expect("view"))
+    }
+
     /// A xorshift32 stream from `state` (not 0): the tests' random votes and lines.
     fn xorshift(mut state: u32) -> impl FnMut() -> u32 {
         move || {
@@ -1899,15 +1914,7 @@ mod hit_rows_tests {
         let cam = shuttle_camera();
         let mut next = xorshift(0x9e37_79b9);
         for m_per_px in [0.05, 0.1] {
-            let cfg = BirdsEyeConfig {
-                left_m: -3.5,
-                right_m: 3.5,
-                near_m: 0.65,
-                far_m: 5.5,
-                m_per_px,
-                samples: 1,
-            };
-            let view = BirdsEye::new(&cam, cfg).expect("view");
+            let (cfg, view) = shuttle_view(&cam, m_per_px, 5.5);
             let (w, h) = view.size();
             for density in [3, 40, 200] {
                 let mut votes = Gray::new(w, h);
@@ -1949,15 +1956,7 @@ mod hit_rows_tests {
         let mut next = xorshift(0x2545_f491);
         let mut ties = 0;
         for m_per_px in [0.03, 0.05, 0.1] {
-            let cfg = BirdsEyeConfig {
-                left_m: -3.5,
-                right_m: 3.5,
-                near_m: 0.65,
-                far_m: 5.5,
-                m_per_px,
-                samples: 1,
-            };
-            let view = BirdsEye::new(&cam, cfg).expect("view");
+            let (cfg, view) = shuttle_view(&cam, m_per_px, 5.5);
             let (w, h) = view.size();
             let mut votes = Gray::new(w, h);
             for v in &mut votes.data {
@@ -2040,15 +2039,7 @@ mod hit_rows_tests {
         };
         let mut picks = 0;
         for (m_per_px, far_m) in [(0.05, 5.5), (0.1, 5.5), (0.05, 30.0), (0.1, 30.0)] {
-            let cfg = BirdsEyeConfig {
-                left_m: -3.5,
-                right_m: 3.5,
-                near_m: 0.65,
-                far_m,
-                m_per_px,
-                samples: 1,
-            };
-            let view = BirdsEye::new(&cam, cfg).expect("view");
+            let (_, view) = shuttle_view(&cam, m_per_px, far_m);
             let (w, h) = view.size();
             for _ in 0..20 {
                 let mut votes = Gray::new(w, h);

@@ -672,24 +672,7 @@ fn a_zebra_crossing_and_a_stop_line_ahead() {
 fn a_ghost_of_old_paint_beside_the_dashed_line() {
     // After re-striping, the old right line shows as a faint ghost (grey 125, solid) 0.5 m
     // outside the new dashed one; the car drifts 0.8 m right of centre towards it.
-    under_both_textures(0.8, || {
-        run(14, |k| {
-            let d = drift(k, 0.15, 0.8);
-            let (l, rt) = (-1.875 - d, 1.875 - d);
-            let travel = 12.0 * k as f64;
-            let ghost = Paint {
-                x: Box::new(move |_| rt + 0.5),
-                width_m: 0.15,
-                grey: 125,
-                painted: Box::new(|_| true),
-            };
-            (
-                vec![at(l), dashed(move |_| rt, 3.0, 9.0, travel), ghost],
-                vec![],
-                [(straight(l), true), (straight(rt), true)],
-            )
-        })
-    });
+    faint_solid_mark_beside_the_dashed_right_line(0.8, 0.5, 0.15, 125);
 }
 
 #[test]
@@ -736,20 +719,33 @@ fn a_double_left_line_while_off_centre() {
 #[ignore = "found by the adversarial pass: a light solid seam 0.4 m inside the dashed right line is reported as the right line from frame 0 on (0.36-0.46 m off, 11 windows)"]
 fn a_light_tar_seam_inside_the_dashed_right_line() {
     // A light repair seam (grey 140, 0.1 m, solid) runs 0.4 m inside the dashed right line
-    // (3 m paint, 6 m gap); the car drifts 0.8 m left of centre.
+    // (3 m paint, 9 m period); the car drifts 0.8 m left of centre.
+    faint_solid_mark_beside_the_dashed_right_line(-0.8, -0.4, 0.1, 140);
+}
+
+/// A faint solid mark (`grey`, `width_m` wide) `offset_m` beside (+ outside) the dashed right
+/// line (3 m paint in a 9 m period, travelling 12 m a frame), with a solid left line; the car
+/// drifts to `drift_m` from centre (0.15 m a frame). The truth of both lines is the paint,
+/// not the mark.
+fn faint_solid_mark_beside_the_dashed_right_line(
+    drift_m: f64,
+    offset_m: f64,
+    width_m: f64,
+    grey: u8,
+) {
     under_both_textures(0.8, || {
         run(14, |k| {
-            let d = drift(k, 0.15, -0.8);
+            let d = drift(k, 0.15, drift_m);
             let (l, rt) = (-1.875 - d, 1.875 - d);
             let travel = 12.0 * k as f64;
-            let seam = Paint {
-                x: Box::new(move |_| rt - 0.4),
-                width_m: 0.1,
-                grey: 140,
+            let mark = Paint {
+                x: Box::new(move |_| rt + offset_m),
+                width_m,
+                grey,
                 painted: Box::new(|_| true),
             };
             (
-                vec![at(l), dashed(move |_| rt, 3.0, 9.0, travel), seam],
+                vec![at(l), dashed(move |_| rt, 3.0, 9.0, travel), mark],
                 vec![],
                 [(straight(l), true), (straight(rt), true)],
             )

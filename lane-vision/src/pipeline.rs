@@ -16,8 +16,8 @@ use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, place_prior, vote, vote_parallel, Consensus, LineFit, LineTracker, Ridge,
-    Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
+    coverage, fit, place_prior, vote, vote_parallel, Consensus, LineFit, LineTracker, NearStretch,
+    Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -57,7 +57,9 @@ pub struct PipelineConfig {
     /// Compute LAB b exactly per pixel (slower) instead of from a 6-bit table.
     pub exact_lab: bool,
     /// When the tracked line is seen in too few windows, take the values from the best-seen
-    /// other line, shifted by its `offset_m` (`LaneMeasurement::line` says which), and re-seed
+    /// other line, shifted by its `offset_m` (`LaneMeasurement::line` says which) beside the
+    /// nearest stretch of its windows that is one arc or one straight
+    /// ([`NearStretch`](crate::track::NearStretch); else beside its polynomial), and re-seed
     /// the lines not seen from it. Off by default: it needs lines whose offsets are right.
     pub fallback: bool,
     /// ... from a line whose nearest seen window is at most this far from the far point,
@@ -981,12 +983,32 @@ impl LanePipeline {
                 };
                 // The image centre line on the ground: the camera's azimuth gamma through (d, l).
                 let centre = d + (y - l0) * gamma.tan();
-                let slope = f.slope_at(y);
-                // Parallel curves `offset` apart are `offset / cos(tangent)` apart along a row.
+                // A line standing in for the tracked one is seen farther ahead (the tracked
+                // one left the view nearer): through the nearest stretch of its windows that
+                // is one arc or one straight (`NearStretch`), else through its polynomial, as
+                // the tracked line.
+                let stretch = (source != self.tracked)
+                    .then(|| {
+                        let seen = self.trackers[source].windows().iter().filter(|w| w.seen);
+                        let points = seen.map(|w| (w.x_m, w.y_m));
+                        NearStretch::fit(points, min_windows, NearStretch::MAX_RESIDUAL_M)
+                    })
+                    .flatten()
+                    .and_then(|a| a.at(line.offset_m, y));
+                let (x, slope, curvature) = stretch.unwrap_or_else(|| {
+                    let slope = f.slope_at(y);
+                    // Parallel curves `offset` apart are `offset / cos(tangent)` apart along
+                    // a row.
+                    (
+                        f.x_at(y) + line.offset_m * (1.0 + slope * slope).sqrt(),
+                        slope,
+                        f.second_at(y) / (1.0 + slope * slope).powf(1.5),
+                    )
+                });
                 let m = LaneMeasurement {
-                    eod_m: f.x_at(y) + line.offset_m * (1.0 + slope * slope).sqrt() - centre,
+                    eod_m: x - centre,
                     eoa_deg: slope.atan().to_degrees() - gamma.to_degrees(),
-                    curvature_per_m: f.second_at(y) / (1.0 + slope * slope).powf(1.5),
+                    curvature_per_m: curvature,
                     windows_seen: f.windows_seen as u32,
                     windows_total: bands,
                     residual_m: f.residual_m,

@@ -1323,6 +1323,189 @@ fn start_up(
 /// Highest polynomial degree of a fit.
 pub const MAX_DEGREE: usize = 3;
 
+/// A circle through a line's window centres (W frame, metres), for carrying a line seen only
+/// farther ahead over to the path beside it: a park road is straights and arcs, and the path
+/// `offset` beside an arc is the concentric arc, exact however far the line bends, where a
+/// polynomial `x(y)` fitted to an arc that turns by 40 degrees and extrapolated back to the
+/// far point turned 50 degrees the wrong way in the 5 m turn (docs/lane-vision.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArcTransfer {
+    /// Centre, metres (W frame).
+    pub centre_m: (f64, f64),
+    /// Radius, metres.
+    pub radius_m: f64,
+    /// +1 where the windows lie on the side of larger x than the centre (the line bends
+    /// towards -x), -1 on the other side.
+    pub side: f64,
+}
+
+impl ArcTransfer {
+    /// Radii above this are straight enough for the polynomial (its extrapolation is then
+    /// exact to millimetres over the view).
+    pub const MAX_RADIUS_M: f64 = 200.0;
+
+    /// The least-squares circle through `points` (the algebraic fit of Kasa, on centred
+    /// coordinates): `None` for fewer than three points, points on a line or nearly
+    /// (radius above [`ArcTransfer::MAX_RADIUS_M`]), points on both sides of the centre
+    /// (more than half a circle: not one line's arc in view), or points farther from the
+    /// circle than `max_residual_m` (RMS): not an arc.
+    #[must_use]
+    pub fn fit(
+        points: impl Iterator<Item = (f64, f64)> + Clone,
+        max_residual_m: f64,
+    ) -> Option<Self> {
+        let n = points.clone().count();
+        if n < 3 {
+            return None;
+        }
+        let (sx, sy) = points
+            .clone()
+            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+        let (mx, my) = (sx / n as f64, sy / n as f64);
+        // x^2 + y^2 + D x + E y + F = 0 in least squares, on coordinates about the mean.
+        let mut ata = nalgebra::Matrix3::<f64>::zeros();
+        let mut atb = nalgebra::Vector3::<f64>::zeros();
+        for (x, y) in points.clone() {
+            let (u, v) = (x - mx, y - my);
+            let row = nalgebra::Vector3::new(u, v, 1.0);
+            ata += row * row.transpose();
+            atb -= row * (u * u + v * v);
+        }
+        let sol = ata.lu().solve(&atb)?;
+        let (cu, cv) = (-sol[0] / 2.0, -sol[1] / 2.0);
+        let r2 = cu * cu + cv * cv - sol[2];
+        if !(r2.is_finite() && r2 > 0.0) {
+            return None;
+        }
+        let radius_m = r2.sqrt();
+        if radius_m > Self::MAX_RADIUS_M {
+            return None;
+        }
+        let centre_m = (cu + mx, cv + my);
+        let squares: f64 = points
+            .clone()
+            .map(|(x, y)| ((x - centre_m.0).hypot(y - centre_m.1) - radius_m).powi(2))
+            .sum();
+        let rms = (squares / n as f64).sqrt();
+        if rms.is_nan() || rms > max_residual_m {
+            return None;
+        }
+        let right = points.clone().filter(|&(x, _)| x > centre_m.0).count();
+        let side = match right {
+            r if r == n => 1.0,
+            0 => -1.0,
+            _ => return None,
+        };
+        Some(Self {
+            centre_m,
+            radius_m,
+            side,
+        })
+    }
+
+    /// The path `offset_m` beside the arc (towards +x along a row, as
+    /// [`LineConfig::offset_m`](crate::pipeline::LineConfig)), at `y_m` ahead: its x, its
+    /// slope dx/dy and its curvature (1/m, > 0 bending towards +x). `None` where that arc has
+    /// no point at `y_m` or no radius left (the offset reaches the centre).
+    #[must_use]
+    pub fn at(&self, offset_m: f64, y_m: f64) -> Option<(f64, f64, f64)> {
+        // Moving every point by `offset_m` along the normal that points towards +x moves it
+        // away from the centre on the +x side, towards it on the other.
+        let r = self.radius_m + self.side * offset_m;
+        let dy = y_m - self.centre_m.1;
+        let dx2 = r * r - dy * dy;
+        if !(r > 0.0 && dx2 > 0.0) {
+            return None;
+        }
+        let dx = self.side * dx2.sqrt();
+        Some((self.centre_m.0 + dx, -dy / dx, -self.side / r))
+    }
+}
+
+/// The nearest stretch of a line's windows that is one arc or one straight (W frame,
+/// metres), for carrying a line seen only farther ahead over to the path beside it. A turn's
+/// exit holds both: its windows fit neither one circle nor one polynomial, while its nearest
+/// windows lie on one of them, and the far point is nearest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NearStretch {
+    /// An arc ([`ArcTransfer`]).
+    Arc(ArcTransfer),
+    /// A straight `x = x0_m + slope * y`.
+    Straight {
+        /// x at y = 0, metres.
+        x0_m: f64,
+        /// dx/dy.
+        slope: f64,
+    },
+}
+
+impl NearStretch {
+    /// How closely a stretch's windows lie on its arc or straight (RMS), metres. The
+    /// Kalman-filtered windows of a painted line on one arc lie within a centimetre of it
+    /// (SET-V's 5 m turn, the simulator's training scenario, where this was chosen); with
+    /// 5 cm (a window's measurement noise) a turn's exit passed as one arc, 14 deg off at the
+    /// far point, against 9 deg at 2 cm (docs/lane-vision.md).
+    pub const MAX_RESIDUAL_M: f64 = 0.02;
+
+    /// The longest run of `points` from the first (nearest first, as the windows lie) that
+    /// is a straight or an arc within `max_residual_m` (RMS), at least `min_points` (and
+    /// three) long; a straight where both fit. `None` where no run is.
+    #[must_use]
+    pub fn fit(
+        points: impl Iterator<Item = (f64, f64)> + Clone,
+        min_points: usize,
+        max_residual_m: f64,
+    ) -> Option<Self> {
+        let n = points.clone().count();
+        (min_points.max(3)..=n).rev().find_map(|k| {
+            let run = points.clone().take(k);
+            Self::straight(run.clone(), max_residual_m)
+                .or_else(|| ArcTransfer::fit(run, max_residual_m).map(Self::Arc))
+        })
+    }
+
+    /// The least-squares straight `x(y)` through `points` if they lie within `max_residual_m`
+    /// (RMS, across the line) of it.
+    fn straight(
+        points: impl Iterator<Item = (f64, f64)> + Clone,
+        max_residual_m: f64,
+    ) -> Option<Self> {
+        let n = points.clone().count() as f64;
+        let (sx, sy) = points
+            .clone()
+            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+        let (mx, my) = (sx / n, sy / n);
+        let (sxy, syy) = points.clone().fold((0.0, 0.0), |(a, b), (x, y)| {
+            (a + (x - mx) * (y - my), b + (y - my) * (y - my))
+        });
+        let slope = sxy / syy;
+        if !slope.is_finite() {
+            return None;
+        }
+        let x0_m = mx - slope * my;
+        let across = (1.0 + slope * slope).sqrt();
+        let squares: f64 = points
+            .map(|(x, y)| ((x - x0_m - slope * y) / across).powi(2))
+            .sum();
+        ((squares / n).sqrt() <= max_residual_m).then_some(Self::Straight { x0_m, slope })
+    }
+
+    /// The path `offset_m` beside the stretch at `y_m` ahead, as [`ArcTransfer::at`]: its
+    /// x, slope dx/dy and curvature (1/m, > 0 bending towards +x).
+    #[must_use]
+    pub fn at(&self, offset_m: f64, y_m: f64) -> Option<(f64, f64, f64)> {
+        match self {
+            Self::Arc(arc) => arc.at(offset_m, y_m),
+            // Parallel straights `offset` apart are `offset / cos(heading)` apart along a row.
+            &Self::Straight { x0_m, slope } => Some((
+                x0_m + slope * y_m + offset_m * (1.0 + slope * slope).sqrt(),
+                slope,
+                0.0,
+            )),
+        }
+    }
+}
+
 /// The fit x(y) of one line and what it says at the far point.
 ///
 /// The polynomial is in `t = (y - y0) / scale` (the windows' mean distance and spread), which
@@ -1866,6 +2049,170 @@ mod tests {
             v.data[5 * 40..5 * 40 + 15].iter().all(|&x| x == 0),
             "invalid is 0"
         );
+    }
+}
+
+#[cfg(test)]
+mod arc_tests {
+    use super::ArcTransfer;
+
+    /// Points of the circle of `radius` about `centre` at `ys` on its +x side.
+    fn arc(centre: (f64, f64), radius: f64, ys: &[f64]) -> Vec<(f64, f64)> {
+        ys.iter()
+            .map(|&y| {
+                let dy = y - centre.1;
+                (centre.0 + (radius * radius - dy * dy).sqrt(), y)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_path_beside_an_arc_is_the_concentric_arc() {
+        // The 5 m turn's right edge line (radius 6.75 m), the car yawed 22 deg out of the turn:
+        // seen from 2.1 to 4.5 m; the centre line 1.75 m inside it read 0.5 m ahead.
+        let yaw = 22f64.to_radians();
+        let centre = (-5.0 * yaw.cos(), -5.0 * yaw.sin());
+        let ys: Vec<f64> = (0..7).map(|k| 2.1 + 0.4 * f64::from(k)).collect();
+        let a = ArcTransfer::fit(arc(centre, 6.75, &ys).into_iter(), 0.02).expect("an arc");
+        assert!((a.radius_m - 6.75).abs() < 1e-9, "{a:?}");
+        assert_eq!(a.side, 1.0);
+        let (x, slope, curvature) = a.at(-1.75, 0.5).expect("in reach");
+        let dy: f64 = 0.5 - centre.1;
+        let want_x = centre.0 + (25.0 - dy * dy).sqrt();
+        assert!((x - want_x).abs() < 1e-9, "{x} vs {want_x}");
+        assert!(
+            (slope - (-dy / (want_x - centre.0))).abs() < 1e-9,
+            "{slope}"
+        );
+        // Bending left (towards -x) at 1 / 5 m.
+        assert!((curvature + 0.2).abs() < 1e-9, "{curvature}");
+        // Mirrored: a right turn, the windows on the -x side of its centre.
+        let mirrored: Vec<(f64, f64)> = arc(centre, 6.75, &ys)
+            .iter()
+            .map(|&(x, y)| (-x, y))
+            .collect();
+        let m = ArcTransfer::fit(mirrored.into_iter(), 0.02).expect("an arc");
+        assert_eq!(m.side, -1.0);
+        let (mx, ms, mc) = m.at(1.75, 0.5).expect("in reach");
+        assert!((mx + x).abs() < 1e-9 && (ms + slope).abs() < 1e-9 && (mc - 0.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn noisy_windows_give_the_arc_within_their_noise() {
+        let centre = (-4.6, -1.9);
+        let ys: Vec<f64> = (0..7).map(|k| 2.1 + 0.4 * f64::from(k)).collect();
+        let noisy: Vec<(f64, f64)> = arc(centre, 6.75, &ys)
+            .iter()
+            .enumerate()
+            .map(|(k, &(x, y))| (x + if k % 2 == 0 { 0.01 } else { -0.01 }, y))
+            .collect();
+        let a = ArcTransfer::fit(noisy.into_iter(), 0.02).expect("an arc");
+        assert!((a.radius_m - 6.75).abs() < 0.3, "{a:?}");
+        let (x, _, _) = a.at(-1.75, 0.5).expect("in reach");
+        let dy: f64 = 0.5 - centre.1;
+        assert!(
+            (x - (centre.0 + (25.0 - dy * dy).sqrt())).abs() < 0.05,
+            "{x}"
+        );
+    }
+
+    #[test]
+    fn straight_or_too_few_windows_are_left_to_the_polynomial() {
+        let line: Vec<(f64, f64)> = (0..6)
+            .map(|k| (0.3 + 0.1 * f64::from(k), f64::from(k)))
+            .collect();
+        assert_eq!(ArcTransfer::fit(line.into_iter(), 0.02), None);
+        // A 500 m curve is straight enough.
+        let gentle = arc((-500.0, 0.0), 501.75, &[1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(ArcTransfer::fit(gentle.into_iter(), 0.02), None);
+        let two = arc((-5.0, 0.0), 6.75, &[1.0, 2.0]);
+        assert_eq!(ArcTransfer::fit(two.into_iter(), 0.02), None);
+        assert_eq!(ArcTransfer::fit(std::iter::empty(), 0.02), None);
+        // Windows 0.1 m either side of an arc in turn are no arc at 0.02 m.
+        let zigzag: Vec<(f64, f64)> = arc((-5.0, 0.0), 6.75, &[1.0, 1.5, 2.0, 2.5, 3.0, 3.5])
+            .iter()
+            .enumerate()
+            .map(|(k, &(x, y))| (x + if k % 2 == 0 { 0.1 } else { -0.1 }, y))
+            .collect();
+        assert_eq!(ArcTransfer::fit(zigzag.into_iter(), 0.02), None);
+    }
+
+    #[test]
+    fn a_turns_exit_is_read_from_its_nearest_windows() {
+        use super::NearStretch;
+        // An arc of 6.75 m about (-5, 0) up to y = 3 m, then its tangent straight on: all
+        // seven windows fit neither, the nearest four lie on the arc.
+        let (c, r) = ((-5.0f64, 0.0f64), 6.75f64);
+        let end: f64 = 3.0;
+        let x_end = c.0 + (r * r - end * end).sqrt();
+        let slope_end = -end / (x_end - c.0);
+        let ys = [1.2, 1.8, 2.4, 3.0, 3.6, 4.2, 4.8];
+        let points: Vec<(f64, f64)> = ys
+            .iter()
+            .map(|&y: &f64| {
+                if y <= end {
+                    (c.0 + (r * r - y * y).sqrt(), y)
+                } else {
+                    (x_end + slope_end * (y - end), y)
+                }
+            })
+            .collect();
+        assert_eq!(ArcTransfer::fit(points.iter().copied(), 0.01), None);
+        // Within 2 mm only the arc's own four windows are one arc: exact.
+        let s = NearStretch::fit(points.iter().copied(), 4, 0.002).expect("a stretch");
+        assert!(
+            matches!(s, NearStretch::Arc(a) if (a.radius_m - r).abs() < 1e-6),
+            "{s:?}"
+        );
+        let want_x = c.0 + (25.0f64 - 0.25).sqrt();
+        let want_slope = -0.5 / (want_x - c.0);
+        let (x, slope, _) = s.at(-1.75, 0.5).expect("in reach");
+        assert!(
+            (x - want_x).abs() < 1e-6 && (slope - want_slope).abs() < 1e-6,
+            "{x} {slope}"
+        );
+        // Within 1 cm the first straight window joins (the straight leaves the arc's circle
+        // by the square of the distance): the far point still within 2 cm and 3 deg.
+        let s = NearStretch::fit(points.iter().copied(), 4, 0.01).expect("a stretch");
+        let (x, slope, _) = s.at(-1.75, 0.5).expect("in reach");
+        let deg = (slope.atan() - want_slope.atan()).to_degrees();
+        assert!(
+            (x - want_x).abs() < 0.02 && deg.abs() < 3.0,
+            "{s:?}: {x} {deg}"
+        );
+        // Past the turn, its windows on the straight alone: the straight, parallel.
+        let straight: Vec<(f64, f64)> = [3.6, 4.2, 4.8, 5.4]
+            .iter()
+            .map(|&y| (x_end + slope_end * (y - end), y))
+            .collect();
+        let s = NearStretch::fit(straight.into_iter(), 4, 0.01).expect("a straight");
+        let (x, slope, curvature) = s.at(-1.75, 0.5).expect("a straight reaches every row");
+        assert!(
+            (slope - slope_end).abs() < 1e-9 && curvature == 0.0,
+            "{s:?}"
+        );
+        let row = x_end + slope_end * (0.5 - end) - 1.75 * (1.0 + slope_end * slope_end).sqrt();
+        assert!((x - row).abs() < 1e-9, "{x} vs {row}");
+        // Three windows are too few when four are asked for.
+        assert_eq!(
+            NearStretch::fit(points.iter().copied().take(3), 4, 0.01),
+            None
+        );
+    }
+
+    #[test]
+    fn an_offset_past_the_centre_or_beyond_the_arc_has_no_point() {
+        let a = ArcTransfer::fit(
+            arc((-5.0, 0.0), 6.75, &[1.0, 2.0, 3.0, 4.0]).into_iter(),
+            0.02,
+        )
+        .expect("an arc");
+        // 7 m inwards is past the centre; 10 m ahead is beyond the inner arc of 5 m.
+        assert_eq!(a.at(-7.0, 0.5), None);
+        assert_eq!(a.at(-1.75, 10.0), None);
+        // Points on both sides of the centre are no one line's arc in view.
+        let both = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
+        assert_eq!(ArcTransfer::fit(both.into_iter(), 0.02), None);
     }
 }
 

@@ -481,3 +481,68 @@ fn the_culane_hood_is_masked_in_the_view() {
     assert_eq!(at(1.0, 30.0), VALID);
     assert_eq!(at(-1.875, 30.0), VALID);
 }
+
+/// The shuttle's camera and settings (`shuttle.ron`, `shuttle-pipeline.ron`: three lines,
+/// the centre one tracked, an edge line standing in when it leaves the view).
+fn shuttle() -> LanePipeline {
+    let cam = Camera::from_ron(
+        &std::fs::read_to_string("cameras/shuttle.ron").expect("camera"),
+        "shuttle.ron",
+    )
+    .expect("valid");
+    let text = std::fs::read_to_string("cameras/shuttle-pipeline.ron").expect("settings");
+    let cfg: PipelineConfig = ron::Options::default().from_str(&text).expect("settings");
+    LanePipeline::new(cam, cfg).expect("pipeline")
+}
+
+#[test]
+fn an_edge_line_standing_in_for_the_centre_line_in_the_5_m_turn_gives_its_path() {
+    // The 5 m left turn of SET-V, the car yawed 22 deg out of it (the shuttle runs wide in
+    // the turn): the centre line (radius 5 m) leaves the 60 deg field of view within a metre,
+    // the right edge line (6.75 m) is seen from 2 m on, bending 40 deg across the view. Its
+    // arc carried 1.75 m inwards gives the centre line at the far point (0.5 m ahead); its
+    // polynomial extrapolated back from 2 m turned some 50 deg the wrong way (frames 144-160
+    // of SET-V, docs/lane-vision.md "An edge line standing in").
+    // The car turns out of the turn's heading 2 deg a frame, the lines followed from the
+    // start, as on a drive (a cold start on the last frame takes the edge line for the centre).
+    let on_arc = |centre: (f64, f64), radius: f64, y: f64| {
+        let dy = y - centre.1;
+        let dx2 = radius * radius - dy * dy;
+        (dx2 > 0.0).then(|| centre.0 + dx2.sqrt())
+    };
+    let centre_at = |deg: f64| {
+        let yaw = deg.to_radians();
+        (-5.0 * yaw.cos(), -5.0 * yaw.sin())
+    };
+    let mut p = shuttle();
+    let mut m = None;
+    for k in 0..25 {
+        let centre = centre_at((2.0 * f64::from(k)).min(22.0));
+        let img = draw(p.camera(), &|y| {
+            [5.0, 3.25, 6.75]
+                .iter()
+                .filter_map(|&r| on_arc(centre, r, y))
+                .collect()
+        });
+        m = Some(p.process(&img).expect("frame").measurement);
+    }
+    let m = m.expect("a frame");
+    let centre = centre_at(22.0);
+    let y = p.config().far_point_m;
+    let dy: f64 = y - centre.1;
+    let want_x = on_arc(centre, 5.0, y).expect("the centre line at the far point");
+    let want_deg = (-dy / (want_x - centre.0)).atan().to_degrees();
+    assert!(!m.lost, "{m:?}");
+    assert_eq!(m.line, 2, "the right edge line stands in: {m:?}");
+    assert!((m.eod_m - want_x).abs() < 0.05, "{m:?}: EOD {want_x:.3} m");
+    // Measured: 0.05 m and 3.2 deg off (the windows of a line 50 deg across the view sit
+    // a little off it); the polynomial gave 0.54 m and 45 deg.
+    assert!(
+        (m.eoa_deg - want_deg).abs() < 5.0,
+        "{m:?}: EOA {want_deg:.1} deg"
+    );
+    assert!(
+        (m.curvature_per_m + 0.2).abs() < 0.05,
+        "{m:?}: bending left at 1/5 m"
+    );
+}

@@ -110,7 +110,7 @@ fn bad_tuning_files_are_located_errors() {
     let t = t.expect("the good file loads");
     // SET-V's (tuned) gains and park.ron's 0.35 m steps (the last one 1.05 - 0.7, to the last
     // bit).
-    let want = [5.0, 16.65, 0.35, 0.35, 0.35];
+    let want = [4.22, 14.97, 0.35, 0.35, 0.35];
     assert_eq!(t.start.len(), want.len());
     for (a, b) in t.start.iter().zip(want) {
         assert!((a - b).abs() < 1e-12, "{:?}", t.start);

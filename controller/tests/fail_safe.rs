@@ -286,7 +286,7 @@ fn vehicle_values_are_validated_with_their_position() {
             "(\"STOP_REQUEST\", 1.0, 1.0)",
             "can.stop_signal",
         ),
-        ("kp: 5.0", "kp: inf", "controller.pid"),
+        ("kp: 4.22", "kp: inf", "controller.pid"),
     ] {
         let bad = good.replacen(from, to, 1);
         assert_ne!(bad, good, "{from}");

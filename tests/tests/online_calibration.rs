@@ -3,7 +3,7 @@
 //! shortened E-V (a straight, then one of the park loop's 8 m turns, with its tree shadows)
 //! the estimator recovers the pitch and tracking stays within 0.02 m of the run without the
 //! error (the issue's "within 0.02 m of Table 2"); on a shortened SET-V (the 5 m turn) it
-//! does not yet.
+//! does at +2 deg and not yet at -2 deg.
 
 mod common;
 
@@ -112,10 +112,12 @@ fn a_camera_pitched_2_deg_off_tracks_the_park_loops_turn_as_well_with_the_online
 }
 
 #[test]
-#[ignore = "issue 13, not met yet: in SET-V's 5 m turn the corrected pipeline loses the lane at \
-            +2 deg (the centre line leaves the view and the outer edge line, the fallback, is in \
-            view only from 3 m ahead, in too few windows) and at -2 deg (where the run without the \
-            estimator stops too); the park loop's 8 m turn passes; docs/lane-vision.md"]
+#[ignore = "issue 13, not met yet: at +2 deg it holds (0.105 m against 0.107 m without the \
+            error) since the edge line standing in gives its true path (NearStretch); at -2 deg \
+            the estimate is applied only after the turn on this 12 m straight (on = off, \
+            0.321 m), and on Table 2's SET-V (20 m) the corrected pipeline then loses the edge \
+            line's windows in the turn, where it runs 50 deg across the view (their spread test); \
+            docs/lane-vision.md"]
 fn a_camera_pitched_2_deg_off_tracks_the_5_m_turn_as_well_with_the_online_calibration() {
     // 12 m of straight (86 frames at 10 km/h) before the turn: the estimate settles there.
     let (dir, track_file) = common::turn_track("vpt-online", 12.0);

@@ -791,6 +791,12 @@ impl LineTracker {
         }
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
+        // Whether `rate_along` was measured this frame (two windows seen), and the previous
+        // band's filter prediction: until two windows are seen, a window's slope is the
+        // filters' (where the line is seen only farther ahead, as an edge line in a tight
+        // turn, the first windows' slope would be 0 and the windows after the first too
+        // narrow and too strict for a line 50 deg across the view).
+        let (mut measured, mut previous): (bool, Option<f64>) = (false, None);
         // Where start-up puts a window chain without a filter (found once a frame).
         let mut startup: Option<StartLine> = None;
         for band in 0..bands {
@@ -828,7 +834,13 @@ impl LineTracker {
             // An oblique line crosses the band over its height times its slope: the window
             // widens by that much, so that it holds the whole crossing, not a biased part.
             let band_m = band_h * m;
-            let slope = (rate_along / band_m).abs().min(1.5);
+            let predicted = filter.is_some().then_some(centre);
+            let rate = match (measured, previous, predicted) {
+                (false, Some(p), Some(c)) => c - p,
+                _ => rate_along,
+            };
+            previous = predicted;
+            let slope = (rate / band_m).abs().min(1.5);
             let half = 0.5 * (cfg.width_m + band_m * slope);
             let (mut c0, mut c1) = (
                 col_of(centre - half).ceil().max(0.0) as usize,
@@ -890,6 +902,7 @@ impl LineTracker {
                 f.update(mean, cfg.measurement_noise_m);
                 if let Some((b, px)) = last_seen {
                     rate_along = (f.x - px) / (band - b) as f64;
+                    measured = true;
                 }
                 last_seen = Some((band, f.x));
                 f.x

@@ -2,8 +2,8 @@
 //! vehicle's camera file, the paper's controller driving through the vehicle's own loop. On a
 //! shortened E-V (a straight, then one of the park loop's 8 m turns, with its tree shadows)
 //! the estimator recovers the pitch and tracking stays within 0.02 m of the run without the
-//! error (the issue's "within 0.02 m of Table 2"); on a shortened SET-V (the 5 m turn) it
-//! does at +2 deg and not yet at -2 deg.
+//! error (the issue's "within 0.02 m of Table 2"); so it does in SET-V's 5 m turn (with the
+//! 20 m straight before it, and 14 m after).
 
 mod common;
 
@@ -112,15 +112,11 @@ fn a_camera_pitched_2_deg_off_tracks_the_park_loops_turn_as_well_with_the_online
 }
 
 #[test]
-#[ignore = "issue 13, not met yet: at +2 deg it holds (0.105 m against 0.107 m without the \
-            error) since the edge line standing in gives its true path (NearStretch); at -2 deg \
-            the estimate is applied only after the turn on this 12 m straight (on = off, \
-            0.321 m), and on Table 2's SET-V (20 m) the corrected pipeline then loses the edge \
-            line's windows in the turn, where it runs 50 deg across the view (their spread test); \
-            docs/lane-vision.md"]
 fn a_camera_pitched_2_deg_off_tracks_the_5_m_turn_as_well_with_the_online_calibration() {
-    // 12 m of straight (86 frames at 10 km/h) before the turn: the estimate settles there.
-    let (dir, track_file) = common::turn_track("vpt-online", 12.0);
+    // Table 2's SET-V: 20 m of straight (144 frames at 10 km/h) before the turn, where the
+    // estimate settles. (With 12 m the -2 deg estimate was applied only after the turn: it
+    // needs 30 frames with straight lines, and the turn is in the view 5 m before it.)
+    let (dir, track_file) = common::turn_track("vpt-online", 20.0);
     check_both_errors("set-v.ron", "set-v.ron", &track_file);
     std::fs::remove_dir_all(&dir).ok();
 }

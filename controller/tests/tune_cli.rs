@@ -45,9 +45,9 @@ fn temp(name: &str) -> PathBuf {
 const GOOD: [&str; 16] = [
     "(",
     "    vehicle: \"../../../configs/vehicle.ron\",",
-    "    controller: \"../../../configs/set-v.ron\",",
+    "    controller: \"tiny-controller.ron\",",
     "    parameters: [",
-    "        Kp(min: 2.0, max: 20.0),",
+    "        Kp(min: 5.0, max: 20.0),",
     "        Ki(min: 5.0, max: 20.0),",
     "        Peaks(variable: \"EOD\", steps: [(min: 0.2, max: 0.5), (min: 0.2, max: 0.5), (min: 0.2, max: 0.5)]),",
     "    ],",
@@ -67,8 +67,8 @@ fn bad_tuning_files_are_located_errors() {
     let cases: &[(usize, &str, &str)] = &[
         (13, "    seed: 7, colour: 3,", "colour"),
         (5, "        Kp(min: 20.0, max: 5.0),", "min < max"),
-        (5, "        Kp(min: 12.0, max: 20.0),", "start value 4.22"),
-        (6, "        Kp(min: 2.0, max: 20.0),", "Kp is tuned twice"),
+        (5, "        Kp(min: 12.0, max: 20.0),", "start value 10"),
+        (6, "        Kp(min: 5.0, max: 20.0),", "Kp is tuned twice"),
         (5, "        Lookahead(min: 2.0, max: 9.0),", "not PurePursuit"),
         (5, "        Kp(min: -1.0, max: 20.0),", "must not be negative"),
         (7, "        Peaks(variable: \"EOX\", steps: []),", "no variable EOX"),
@@ -108,9 +108,9 @@ fn bad_tuning_files_are_located_errors() {
     let t = Tuning::load(&file);
     let _ = std::fs::remove_file(&file);
     let t = t.expect("the good file loads");
-    // SET-V's (tuned) gains and park.ron's 0.35 m steps (the last one 1.05 - 0.7, to the last
-    // bit).
-    let want = [4.22, 14.97, 0.35, 0.35, 0.35];
+    // tiny-controller.ron's gains (the paper's SET-V Kp and Ki) and park.ron's 0.35 m steps
+    // (the last one 1.05 - 0.7, to the last bit).
+    let want = [10.0, 14.0, 0.35, 0.35, 0.35];
     assert_eq!(t.start.len(), want.len());
     for (a, b) in t.start.iter().zip(want) {
         assert!((a - b).abs() < 1e-12, "{:?}", t.start);
@@ -121,7 +121,7 @@ fn bad_tuning_files_are_located_errors() {
 }
 
 fn files(dir: &Path) -> Vec<(String, String)> {
-    let mut v: Vec<(String, String)> = ["set-v.ron", "park.ron", "runs.jsonl"]
+    let mut v: Vec<(String, String)> = ["tiny-controller.ron", "park.ron", "runs.jsonl"]
         .iter()
         .map(|n| {
             (

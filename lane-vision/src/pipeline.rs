@@ -986,7 +986,8 @@ impl LanePipeline {
                 // A line standing in for the tracked one is seen farther ahead (the tracked
                 // one left the view nearer): through the nearest stretch of its windows that
                 // is one arc or one straight (`NearStretch`), else through its polynomial, as
-                // the tracked line.
+                // the tracked line. (`residual_m`, `windows_seen` and the confidence stay the
+                // polynomial's: how much evidence the line had.)
                 let stretch = (source != self.tracked)
                     .then(|| {
                         let seen = self.trackers[source].windows().iter().filter(|w| w.seen);

@@ -1354,15 +1354,20 @@ pub struct ArcTransfer {
 }
 
 impl ArcTransfer {
-    /// Radii above this are straight enough for the polynomial (its extrapolation is then
-    /// exact to millimetres over the view).
+    /// Radii above this are straight enough to be fitted as straights ([`NearStretch`]): over
+    /// the view's few metres such an arc leaves its chord by millimetres.
     pub const MAX_RADIUS_M: f64 = 200.0;
 
     /// The least-squares circle through `points` (the algebraic fit of Kasa, on centred
     /// coordinates): `None` for fewer than three points, points on a line or nearly
-    /// (radius above [`ArcTransfer::MAX_RADIUS_M`]), points on both sides of the centre
-    /// (more than half a circle: not one line's arc in view), or points farther from the
-    /// circle than `max_residual_m` (RMS): not an arc.
+    /// (radius above [`ArcTransfer::MAX_RADIUS_M`]), points on both sides of the centre's x
+    /// (the arc would pass its top or bottom, across the view: not one x a row, as a line's
+    /// windows are), or points farther from the circle than `max_residual_m` (RMS): not an
+    /// arc. An RMS spreads one stray window's distance over the run: a turn's exit whose
+    /// last windows have left the arc can pass as a wider arc (in `arc_tests`, 6 windows at
+    /// 2 cm as 9.88 m for 6.75 m: 3.1 cm and 4.6 deg off at the far point; a per-window
+    /// limit of 2 cm fell back to the polynomial too often in SET-V, and of 4 cm measured
+    /// better there but was not taken with gains tuned on this one: docs/lane-vision.md).
     #[must_use]
     pub fn fit(
         points: impl Iterator<Item = (f64, f64)> + Clone,
@@ -1417,10 +1422,10 @@ impl ArcTransfer {
         })
     }
 
-    /// The path `offset_m` beside the arc (towards +x along a row, as
-    /// [`LineConfig::offset_m`](crate::pipeline::LineConfig)), at `y_m` ahead: its x, its
-    /// slope dx/dy and its curvature (1/m, > 0 bending towards +x). `None` where that arc has
-    /// no point at `y_m` or no radius left (the offset reaches the centre).
+    /// The path `offset_m` beside the arc (along its normal, > 0 on the side of larger x, as
+    /// [`LineConfig::offset_m`](crate::pipeline::LineConfig) is across a row), at `y_m`
+    /// ahead: its x, its slope dx/dy and its curvature (1/m, > 0 bending towards +x). `None`
+    /// where that arc has no point at `y_m` or no radius left (the offset reaches the centre).
     #[must_use]
     pub fn at(&self, offset_m: f64, y_m: f64) -> Option<(f64, f64, f64)> {
         // Moving every point by `offset_m` along the normal that points towards +x moves it
@@ -2192,6 +2197,16 @@ mod arc_tests {
         let deg = (slope.atan() - want_slope.atan()).to_degrees();
         assert!(
             (x - want_x).abs() < 0.02 && deg.abs() < 3.0,
+            "{s:?}: {x} {deg}"
+        );
+        // At the shipped 2 cm the RMS lets the first two straight windows join a wider arc
+        // (9.88 m): measured 3.1 cm and 4.6 deg off at the far point, the RMS's price.
+        let s = NearStretch::fit(points.iter().copied(), 4, NearStretch::MAX_RESIDUAL_M)
+            .expect("a stretch");
+        let (x, slope, _) = s.at(-1.75, 0.5).expect("in reach");
+        let deg = (slope.atan() - want_slope.atan()).to_degrees();
+        assert!(
+            (x - want_x).abs() < 0.035 && deg.abs() < 5.0,
             "{s:?}: {x} {deg}"
         );
         // Past the turn, its windows on the straight alone: the straight, parallel.

@@ -535,7 +535,7 @@ fn an_edge_line_standing_in_for_the_centre_line_in_the_5_m_turn_gives_its_path()
     assert!(!m.lost, "{m:?}");
     assert_eq!(m.line, 2, "the right edge line stands in: {m:?}");
     assert!((m.eod_m - want_x).abs() < 0.05, "{m:?}: EOD {want_x:.3} m");
-    // Measured: 0.05 m and 3.2 deg off (the windows of a line 50 deg across the view sit
+    // Measured: 0.047 m and 3.2 deg off (the windows of a line 50 deg across the view sit
     // a little off it); the polynomial gave 0.54 m and 45 deg.
     assert!(
         (m.eoa_deg - want_deg).abs() < 5.0,

@@ -791,13 +791,6 @@ impl LineTracker {
         }
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
-        // Whether `rate_along` was measured this frame (two windows seen), and the previous
-        // band's filter prediction: until two windows are seen, the spread test allows for
-        // the filters' slope (where the line is seen only farther ahead, as an edge line in a
-        // tight turn, the slope would be 0 and the test too strict for a line 50 deg across
-        // the view). The window's width keeps the seen slope: widened by the predicted one,
-        // CULane's 4 m deep windows took in the clutter beside the line (docs/lane-vision.md).
-        let (mut measured, mut previous): (bool, Option<f64>) = (false, None);
         // Where start-up puts a window chain without a filter (found once a frame).
         let mut startup: Option<StartLine> = None;
         for band in 0..bands {
@@ -835,12 +828,6 @@ impl LineTracker {
             // An oblique line crosses the band over its height times its slope: the window
             // widens by that much, so that it holds the whole crossing, not a biased part.
             let band_m = band_h * m;
-            let predicted = filter.is_some().then_some(centre);
-            let allowed_rate = match (measured, previous, predicted) {
-                (false, Some(p), Some(c)) => c - p,
-                _ => rate_along,
-            };
-            previous = predicted;
             let slope = (rate_along / band_m).abs().min(1.5);
             let half = 0.5 * (cfg.width_m + band_m * slope);
             let (mut c0, mut c1) = (
@@ -894,16 +881,15 @@ impl LineTracker {
             };
             // A line crossing the band obliquely spreads over the band's height times its
             // slope (a uniform spread of that width has a standard deviation of width/sqrt 12),
-            // so the limit grows with the slope seen in the nearer bands (or predicted, above):
-            // in a tight turn the line runs at 40-60 deg across the view.
-            let oblique = band_m * (allowed_rate / band_m).abs().min(1.5) / 12f64.sqrt();
+            // so the limit grows with the slope seen in the nearer bands: in a tight turn the
+            // line runs at 40-60 deg across the view.
+            let oblique = band_m * slope / 12f64.sqrt();
             let seen = n >= cfg.min_pixels && spread <= cfg.max_spread_m + oblique;
             let x = if seen {
                 let f = filter.get_or_insert_with(|| Kalman::new(mean, cfg.measurement_noise_m));
                 f.update(mean, cfg.measurement_noise_m);
                 if let Some((b, px)) = last_seen {
                     rate_along = (f.x - px) / (band - b) as f64;
-                    measured = true;
                 }
                 last_seen = Some((band, f.x));
                 f.x

@@ -1445,11 +1445,10 @@ pub enum NearStretch {
 }
 
 impl NearStretch {
-    /// How closely a stretch's windows lie on its arc or straight (RMS), metres. The
-    /// Kalman-filtered windows of a painted line on one arc lie within a centimetre of it
-    /// (SET-V's 5 m turn, the simulator's training scenario, where this was chosen); with
-    /// 5 cm (a window's measurement noise) a turn's exit passed as one arc, 14 deg off at the
-    /// far point, against 9 deg at 2 cm (docs/lane-vision.md).
+    /// How closely a stretch's windows lie on its arc or straight (RMS), metres. Chosen on
+    /// SET-V's 5 m turn (the simulator's training scenario): with 5 cm (a window's
+    /// measurement noise) a turn's exit passed as one arc, 14 deg off at the far point,
+    /// against 9 deg at 2 cm (docs/lane-vision.md).
     pub const MAX_RESIDUAL_M: f64 = 0.02;
 
     /// The longest run of `points` from the first (nearest first, as the windows lie) that

@@ -1345,7 +1345,8 @@ impl ArcTransfer {
     pub const MAX_RADIUS_M: f64 = 200.0;
 
     /// The least-squares circle through `points` (the algebraic fit of Kasa, on centred
-    /// coordinates): `None` for fewer than three points, points on a line or nearly
+    /// coordinates): `None` for fewer than three points, a point outside any view or not a
+    /// number, points on a line or nearly
     /// (radius above [`ArcTransfer::MAX_RADIUS_M`]), points on both sides of the centre's x
     /// (the arc would pass its top or bottom, across the view: not one x a row, as a line's
     /// windows are), or points farther from the circle than `max_residual_m` (RMS): not an
@@ -1359,14 +1360,10 @@ impl ArcTransfer {
         points: impl Iterator<Item = (f64, f64)> + Clone,
         max_residual_m: f64,
     ) -> Option<Self> {
-        let n = points.clone().count();
+        let (n, mx, my) = centroid(points.clone())?;
         if n < 3 {
             return None;
         }
-        let (sx, sy) = points
-            .clone()
-            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
-        let (mx, my) = (sx / n as f64, sy / n as f64);
         // x^2 + y^2 + D x + E y + F = 0 in least squares, on coordinates about the mean.
         let mut ata = nalgebra::Matrix3::<f64>::zeros();
         let mut atb = nalgebra::Vector3::<f64>::zeros();
@@ -1419,12 +1416,25 @@ impl ArcTransfer {
         let r = self.radius_m + self.side * offset_m;
         let dy = y_m - self.centre_m.1;
         let dx2 = r * r - dy * dy;
-        if !(r > 0.0 && dx2 > 0.0) {
+        if !(r > 0.0 && r.is_finite() && dx2 > 0.0) {
             return None;
         }
         let dx = self.side * dx2.sqrt();
         Some((self.centre_m.0 + dx, -dy / dx, -self.side / r))
     }
+}
+
+/// How many `points` there are and their mean `(x, y)` (NaN for none), for the fits of
+/// [`ArcTransfer`] and [`NearStretch`]; `None` where one lies outside any view
+/// ([`MAX_VIEW_EXTENT_M`](crate::ipm::MAX_VIEW_EXTENT_M) either way, or not a number), which
+/// no window of a view does: a window at 1e300 m made a "straight" whose residual, taken
+/// across a line that steep, was nothing.
+fn centroid(mut points: impl Iterator<Item = (f64, f64)>) -> Option<(usize, f64, f64)> {
+    let inside = |v: f64| v.abs() <= crate::ipm::MAX_VIEW_EXTENT_M;
+    let (n, sx, sy) = points.try_fold((0usize, 0.0, 0.0), |(k, a, b), (x, y)| {
+        (inside(x) && inside(y)).then_some((k + 1, a + x, b + y))
+    })?;
+    Some((n, sx / n as f64, sy / n as f64))
 }
 
 /// The nearest stretch of a line's windows that is one arc or one straight (W frame,
@@ -1474,11 +1484,8 @@ impl NearStretch {
         points: impl Iterator<Item = (f64, f64)> + Clone,
         max_residual_m: f64,
     ) -> Option<Self> {
-        let n = points.clone().count() as f64;
-        let (sx, sy) = points
-            .clone()
-            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
-        let (mx, my) = (sx / n, sy / n);
+        let (n, mx, my) = centroid(points.clone())?;
+        let n = n as f64;
         let (sxy, syy) = points.clone().fold((0.0, 0.0), |(a, b), (x, y)| {
             (a + (x - mx) * (y - my), b + (y - my) * (y - my))
         });
@@ -1495,17 +1502,18 @@ impl NearStretch {
     }
 
     /// The path `offset_m` beside the stretch at `y_m` ahead, as [`ArcTransfer::at`]: its
-    /// x, slope dx/dy and curvature (1/m, > 0 bending towards +x).
+    /// x, slope dx/dy and curvature (1/m, > 0 bending towards +x); `None` where it is not a
+    /// number (a bad offset or distance).
     #[must_use]
     pub fn at(&self, offset_m: f64, y_m: f64) -> Option<(f64, f64, f64)> {
         match self {
             Self::Arc(arc) => arc.at(offset_m, y_m),
             // Parallel straights `offset` apart are `offset / cos(heading)` apart along a row.
-            &Self::Straight { x0_m, slope } => Some((
-                x0_m + slope * y_m + offset_m * (1.0 + slope * slope).sqrt(),
-                slope,
-                0.0,
-            )),
+            &Self::Straight { x0_m, slope } => {
+                Some(x0_m + slope * y_m + offset_m * (1.0 + slope * slope).sqrt())
+                    .filter(|x| x.is_finite())
+                    .map(|x| (x, slope, 0.0))
+            }
         }
     }
 }
@@ -2212,6 +2220,51 @@ mod arc_tests {
             NearStretch::fit(points.iter().copied().take(3), 4, 0.01),
             None
         );
+    }
+
+    #[test]
+    fn bad_windows_give_no_stretch_and_no_panic() {
+        use super::NearStretch;
+        let good = arc((-5.0, 0.0), 6.75, &[1.0, 1.5, 2.0, 2.5, 3.0, 3.5]);
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300, -1e300] {
+            for k in 0..good.len() {
+                for coordinate in 0..2 {
+                    let mut points = good.clone();
+                    if coordinate == 0 {
+                        points[k].0 = bad;
+                    } else {
+                        points[k].1 = bad;
+                    }
+                    let s = NearStretch::fit(points.iter().copied(), 4, 0.02);
+                    // Only the windows before the bad one may make a stretch, and then a
+                    // finite one at the far point.
+                    if let Some(s) = s {
+                        assert!(k >= 4, "{bad} at {k}: {s:?}");
+                        if let Some((x, slope, c)) = s.at(-1.75, 0.5) {
+                            assert!(x.is_finite() && slope.is_finite() && c.is_finite(), "{s:?}");
+                        }
+                    }
+                    let a = ArcTransfer::fit(points.iter().copied(), 0.02);
+                    assert_eq!(a, None, "{bad} at window {k}, coordinate {coordinate}");
+                }
+            }
+        }
+        // The same window six times: no line, no arc.
+        let same = [(0.5, 2.0); 6];
+        assert_eq!(NearStretch::fit(same.into_iter(), 4, 0.02), None);
+        assert_eq!(ArcTransfer::fit(same.into_iter(), 0.02), None);
+        // A bad offset or distance: no point on the arc or the straight.
+        let a = ArcTransfer::fit(good.iter().copied(), 0.02).expect("an arc");
+        let line = NearStretch::Straight {
+            x0_m: 0.3,
+            slope: 0.1,
+        };
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(a.at(bad, 0.5), None);
+            assert_eq!(a.at(-1.75, bad), None);
+            assert_eq!(line.at(bad, 0.5), None);
+            assert_eq!(line.at(-1.75, bad), None);
+        }
     }
 
     #[test]

@@ -1046,9 +1046,15 @@ impl LanePipeline {
     /// Feeds this frame's lines to the online calibration and, when it has a corrected camera,
     /// warps with it from the next frame on, through the view the file's view becomes for that
     /// camera ([`OnlineCalibrator::view_for`]: the file's view, clipped to the ground the image
-    /// shows). The lines' windows are kept: a rebuild moves the view's edges by centimetres to
-    /// a metre, once or a few times a run, and the trackers follow within a few frames. A
-    /// camera whose view cannot be built is not taken.
+    /// shows). The next frame starts every line up afresh through the new view, from its own
+    /// votes (no frame is lost), as the lines' filters were estimated through the old camera.
+    /// Kept, a filter held the old geometry for as long as its band stayed unseen: with SET-V's
+    /// camera pitched 2 deg up, the rebuild at frame 30 left filters in the five nearest bands
+    /// of an edge line, which the corrected view does not see there on the straight (outside
+    /// the field of view); stale, they centred those windows 1.75 m out for the next 110 frames,
+    /// while the 5 m turn brought the edge line into them 0.9 m out, so the edge line standing
+    /// in for the centre line kept 2 windows and the loop stopped the car after 7 s. A camera
+    /// whose view cannot be built is not taken.
     fn calibrate_online(&mut self) {
         let Some(online) = &mut self.online else {
             return;
@@ -1064,6 +1070,7 @@ impl LanePipeline {
             self.view = view;
             self.views_built += 1;
             self.camera = camera;
+            self.reset();
         }
     }
 

@@ -2,8 +2,9 @@
 //! vehicle's camera file, the paper's controller driving through the vehicle's own loop. On a
 //! shortened E-V (a straight, then one of the park loop's 8 m turns, with its tree shadows)
 //! the estimator recovers the pitch and tracking stays within 0.02 m of the run without the
-//! error (the issue's "within 0.02 m of Table 2"); in SET-V's 5 m turn (with the 20 m
-//! straight before it, and 14 m after) it does at +2 deg and not yet at -2 deg.
+//! error (the issue's "within 0.02 m of Table 2"); so it does in SET-V's 5 m turn (with the
+//! 20 m straight before it, and 14 m after), where at -2 deg the loop stopped the car after 7 s
+//! while the pipeline kept its lines' filters across the warp's rebuild.
 
 mod common;
 
@@ -112,12 +113,6 @@ fn a_camera_pitched_2_deg_off_tracks_the_park_loops_turn_as_well_with_the_online
 }
 
 #[test]
-#[ignore = "issue 13, not met yet: +2 deg holds (0.102 m against 0.099 m) since the edge line \
-            standing in gives its true path (NearStretch); at -2 deg the corrected pipeline loses \
-            that edge line in the turn (seen from 2.9 m on at 50 deg across the view, its windows \
-            after the first fail the spread test, whose oblique allowance is 0 until two are seen) \
-            and the loop stops the car at 7 s; allowing for the filters' predicted slope held it \
-            but stopped the radii track; docs/lane-vision.md"]
 fn a_camera_pitched_2_deg_off_tracks_the_5_m_turn_as_well_with_the_online_calibration() {
     // Table 2's SET-V: 20 m of straight (144 frames at 10 km/h) before the turn, where the
     // estimate settles. (With 12 m the -2 deg estimate was applied only after the turn: it

@@ -104,6 +104,13 @@ pub struct CostWeights {
     /// Per degree of the RMS frame-to-frame change of the steering command (its fluctuation).
     #[serde(default)]
     pub steer_change_rms: f64,
+    /// Per metre of the front axle's largest cross-track error.
+    #[serde(default)]
+    pub max_front: f64,
+    /// Per metre of the rear axle's largest cross-track error: the midpoint's figure alone
+    /// lets a tuning trade it for a rear axle that cuts a tight turn (its wheels on the kerb).
+    #[serde(default)]
+    pub max_rear: f64,
 }
 
 /// The optimiser and its budget.
@@ -766,6 +773,8 @@ impl Tuning {
             ("rms_mid", w.rms_mid),
             ("left_road", w.left_road),
             ("steer_change_rms", w.steer_change_rms),
+            ("max_front", w.max_front),
+            ("max_rear", w.max_rear),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(At(problem(
@@ -774,7 +783,9 @@ impl Tuning {
                 )));
             }
         }
-        if w.max_mid + w.rms_mid + w.left_road + w.steer_change_rms <= 0.0 {
+        if w.max_mid + w.rms_mid + w.left_road + w.steer_change_rms + w.max_front + w.max_rear
+            <= 0.0
+        {
             return Err(At(problem(
                 field("cost"),
                 "every weight is 0: every candidate would cost the same",
@@ -921,7 +932,9 @@ impl Tuning {
             } else {
                 0.0
             }
-            + w.steer_change_rms * f.steer_change_rms_deg;
+            + w.steer_change_rms * f.steer_change_rms_deg
+            + w.max_front * f.front_max_m
+            + w.max_rear * f.rear_max_m;
         if c.is_finite() {
             c.min(REFUSED_COST)
         } else {
@@ -951,6 +964,14 @@ pub struct RunFigures {
     pub stopped: bool,
     /// RMS of the frame-to-frame change of the steering command, degrees.
     pub steer_change_rms_deg: f64,
+    /// The front axle's largest cross-track error, metres (0 in results written before it
+    /// was recorded).
+    #[serde(default)]
+    pub front_max_m: f64,
+    /// The rear axle's largest cross-track error, metres (0 in results written before it was
+    /// recorded).
+    #[serde(default)]
+    pub rear_max_m: f64,
 }
 
 /// One run to make: a point on one scenario.
@@ -1045,6 +1066,8 @@ pub fn evaluate(t: &Tuning, run: &RunSpec) -> Result<RunFigures, String> {
                 left_road: false,
                 stopped: false,
                 steer_change_rms_deg: 0.0,
+                front_max_m: 0.0,
+                rear_max_m: 0.0,
             });
         }
         if let ControllerConfig::FuzzyPid(f) = &mut controller {
@@ -1085,6 +1108,8 @@ pub fn evaluate(t: &Tuning, run: &RunSpec) -> Result<RunFigures, String> {
         left_road: s.left_road,
         stopped: r.stopped_at_s.is_some(),
         steer_change_rms_deg: finite(s.steer_change_rms_deg),
+        front_max_m: finite(s.front_max_m),
+        rear_max_m: finite(s.rear_max_m),
     })
 }
 

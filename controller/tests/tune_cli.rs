@@ -79,6 +79,8 @@ fn bad_tuning_files_are_located_errors() {
         (9, "    training: [(scenario: \"tiny.ron\", weight: -1.0)],", "weight must be positive"),
         (11, "    cost: (),", "every weight is 0"),
         (11, "    cost: (max_mid: -1.0),", "not negative"),
+        (11, "    cost: (max_rear: -0.5),", "max_rear"),
+        (11, "    cost: (max_front: -0.1),", "max_front"),
         (12, "    optimiser: Cmaes(population: 2, sigma: 0.3, generations: 2),", "population must be"),
         (12, "    optimiser: Cmaes(population: 4, sigma: 0.0, generations: 2),", "sigma"),
         (12, "    optimiser: Cmaes(population: 4, sigma: 0.3, generations: 0),", "generations must be"),
@@ -350,6 +352,43 @@ fn merge_refuses_shards_that_do_not_make_one_list() {
         assert!(bad.parse::<controller::shard::Shard>().is_err(), "{bad}");
     }
     assert!("2/3".parse::<controller::shard::Shard>().is_ok());
+}
+
+/// The cost adds each axle's largest error by its weight, and counts nothing for an axle
+/// whose weight is absent (0: the files written before the axles had weights cost the same).
+#[test]
+fn the_axles_cost_what_their_weights_say() {
+    let mut t = tiny();
+    let f = tune::RunFigures {
+        refused: false,
+        mid_max_m: 0.1,
+        mid_rms_m: 0.04,
+        left_road: false,
+        stopped: false,
+        steer_change_rms_deg: 0.5,
+        front_max_m: 0.3,
+        rear_max_m: 0.2,
+    };
+    let base = t.run_cost(&f);
+    t.cost.max_front = 2.0;
+    t.cost.max_rear = 0.5;
+    let with_axles = t.run_cost(&f);
+    assert!(
+        (with_axles - base - (2.0 * 0.3 + 0.5 * 0.2)).abs() < 1e-12,
+        "{base} {with_axles}"
+    );
+    // A rear axle that cuts the turn deeper costs more, the midpoint unchanged.
+    let deeper = t.run_cost(&tune::RunFigures {
+        rear_max_m: 0.4,
+        ..f
+    });
+    assert!((deeper - with_axles - 0.5 * 0.2).abs() < 1e-12);
+    // Results written before the axles were recorded read as 0 there.
+    let old: tune::RunFigures = serde_json::from_str(
+        r#"{"refused":false,"mid_max_m":0.1,"mid_rms_m":0.04,"left_road":false,"stopped":false,"steer_change_rms_deg":0.5}"#,
+    )
+    .expect("an old result reads");
+    assert_eq!((old.front_max_m, old.rear_max_m), (0.0, 0.0));
 }
 
 fn tiny() -> Tuning {

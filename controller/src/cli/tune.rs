@@ -311,29 +311,38 @@ pub fn report_text(t: &Tuning, r: &Report) -> String {
         ));
     }
     s.push_str(&format!(
-        "\n{:<10} {:<12} | {:>8} {:>8} {:>5} {:>7} {:>8} | {:>8} {:>8} {:>5} {:>7} {:>8}\n",
-        "", "", "start", "", "", "", "", "best", "", "", "", ""
+        "\n{:<10} {:<12} | {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8} | {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8}\n",
+        "", "", "start", "", "", "", "", "", "", "best", "", "", "", "", "", ""
     ));
+    let heads = [
+        "mid max", "mid RMS", "left", "RMS dc", "front", "rear", "cost",
+    ];
     s.push_str(&format!(
-        "{:<10} {:<12} | {:>8} {:>8} {:>5} {:>7} {:>8} | {:>8} {:>8} {:>5} {:>7} {:>8}\n",
+        "{:<10} {:<12} | {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8} | {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8}\n",
         "role",
         "scenario",
-        "mid max",
-        "mid RMS",
-        "left",
-        "RMS dc",
-        "cost",
-        "mid max",
-        "mid RMS",
-        "left",
-        "RMS dc",
-        "cost"
+        heads[0],
+        heads[1],
+        heads[2],
+        heads[3],
+        heads[4],
+        heads[5],
+        heads[6],
+        heads[0],
+        heads[1],
+        heads[2],
+        heads[3],
+        heads[4],
+        heads[5],
+        heads[6]
     ));
     let cell = |f: &RunFigures| {
         if f.refused {
             return format!(
-                "{:>8} {:>8} {:>5} {:>7} {:>8.4}",
+                "{:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8.4}",
                 "refused",
+                "",
+                "",
                 "",
                 "",
                 "",
@@ -341,7 +350,7 @@ pub fn report_text(t: &Tuning, r: &Report) -> String {
             );
         }
         format!(
-            "{:>8.3} {:>8.3} {:>5} {:>7.3} {:>8.4}",
+            "{:>8.3} {:>8.3} {:>5} {:>7.3} {:>6.3} {:>6.3} {:>8.4}",
             f.mid_max_m,
             f.mid_rms_m,
             if f.stopped {
@@ -352,6 +361,8 @@ pub fn report_text(t: &Tuning, r: &Report) -> String {
                 "no"
             },
             f.steer_change_rms_deg,
+            f.front_max_m,
+            f.rear_max_m,
             t.run_cost(f)
         )
     };

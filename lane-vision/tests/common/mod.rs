@@ -287,7 +287,13 @@ pub fn culane_score_with(edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
         .collect();
     files.sort();
     let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
-    let mut p = pipeline("culane.ron", "culane-pipeline.ron");
+    // For a person tuning: `VPT_REAL_CULANE_CAMERA=culane-calibrated.ron` (a file of
+    // lane-vision/cameras) scores the sequence through another camera, and
+    // `VPT_REAL_CULANE_PIPELINE` through another pipeline file.
+    let camera = std::env::var("VPT_REAL_CULANE_CAMERA").unwrap_or_else(|_| "culane.ron".into());
+    let config =
+        std::env::var("VPT_REAL_CULANE_PIPELINE").unwrap_or_else(|_| "culane-pipeline.ron".into());
+    let mut p = pipeline(&camera, &config);
     let mut split = Split::default();
     for f in &files {
         let frame: u32 = f
@@ -491,7 +497,12 @@ pub fn tusimple_score_with(edit: &dyn Fn(&mut Rgb, u64)) -> Split {
         let mut img =
             Rgb::load(&dir.join(v["raw_file"].as_str().expect("raw_file"))).expect("image");
         edit(&mut img, k as u64);
-        let mut p = pipeline("tusimple.ron", "tusimple-pipeline.ron");
+        // For a person tuning, as CULane's: `VPT_REAL_TUSIMPLE_CAMERA`, `_PIPELINE`.
+        let camera =
+            std::env::var("VPT_REAL_TUSIMPLE_CAMERA").unwrap_or_else(|_| "tusimple.ron".into());
+        let config = std::env::var("VPT_REAL_TUSIMPLE_PIPELINE")
+            .unwrap_or_else(|_| "tusimple-pipeline.ron".into());
+        let mut p = pipeline(&camera, &config);
         let small: Vec<f64> = rows.iter().map(|r| r / 2.5).collect();
         let preds = predictions(&mut p, &img, &small);
         if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {

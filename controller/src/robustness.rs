@@ -605,7 +605,14 @@ pub fn experiments(
     };
     let t0 = std::time::Instant::now();
     let progress = |c: &Cell, k: usize, n: usize| {
-        eprintln!("[{k}/{n}] {} / {}: {}", c.controller, c.condition, c.text());
+        // Progress only: a closed stderr must not stop the matrix (`eprintln!` would panic).
+        let _ = writeln!(
+            std::io::stderr(),
+            "[{k}/{n}] {} / {}: {}",
+            c.controller,
+            c.condition,
+            c.text()
+        );
     };
     let m = run(&f, threads, args.ideal_perception, &progress).map_err(usage)?;
     let wall_s = t0.elapsed().as_secs_f64();

@@ -209,6 +209,52 @@ pub struct Case {
     pub tuned: bool,
     /// Its share of the cost.
     pub weight: f64,
+    /// What its runs depend on besides the point ([`case_fingerprint`]): part of each run's
+    /// key, so that a result made with another scenario, track, vehicle or controller is not
+    /// taken for this one's.
+    pub fingerprint: u64,
+}
+
+/// FNV-1a, 64 bits: a stable hash (the same in every build and on every machine, which
+/// `std`'s hasher does not promise), for the runs' keys.
+fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(hash, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// A fingerprint of what a case's runs read besides the point: the scenario and the
+/// controller as loaded, and the bytes of the scenario, track, vehicle, camera, pipeline and
+/// ruleset files (a file that cannot be read adds its name alone; its run fails anyway).
+#[must_use]
+pub fn case_fingerprint(case: &Case, vehicle: &Path) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325;
+    let add_file = |h: &mut u64, p: &Path| {
+        *h = fnv1a(*h, p.to_string_lossy().as_bytes());
+        if let Ok(bytes) = std::fs::read(p) {
+            *h = fnv1a(*h, &(bytes.len() as u64).to_le_bytes());
+            *h = fnv1a(*h, &bytes);
+        }
+    };
+    h = fnv1a(h, format!("{:?}", case.scenario).as_bytes());
+    h = fnv1a(h, format!("{:?}", case.controller).as_bytes());
+    add_file(&mut h, &case.file);
+    let scenario_dir = case.file.parent().unwrap_or(Path::new("."));
+    add_file(&mut h, &relative(scenario_dir, &case.scenario.track));
+    add_file(&mut h, vehicle);
+    if let Ok(text) = std::fs::read_to_string(vehicle) {
+        if let Ok(v) = crate::run::VehicleConfig::from_ron(&text, vehicle) {
+            let dir = vehicle.parent().unwrap_or(Path::new("."));
+            add_file(&mut h, &relative(dir, &v.camera));
+            if let Some(p) = &v.pipeline {
+                add_file(&mut h, &relative(dir, p));
+            }
+        }
+    }
+    if let ControllerConfig::FuzzyPid(f) = &case.controller {
+        add_file(&mut h, &relative(&case.controller_dir, &f.ruleset));
+    }
+    h
 }
 
 /// A checked tuning, ready to run.
@@ -721,6 +767,7 @@ impl Tuning {
                 }
             }
         }
+        let vehicle = relative(base, &f.vehicle);
         let cases = |list: &[CaseSpec], name: &'static str| -> Result<Vec<Case>, Checked> {
             list.iter()
                 .enumerate()
@@ -748,14 +795,17 @@ impl Tuning {
                             )
                         }
                     };
-                    Ok(Case {
+                    let mut case = Case {
                         file,
                         scenario,
                         controller,
                         controller_dir,
                         tuned,
                         weight: c.weight,
-                    })
+                        fingerprint: 0,
+                    };
+                    case.fingerprint = case_fingerprint(&case, &vehicle);
+                    Ok(case)
                 })
                 .collect()
         };
@@ -819,7 +869,7 @@ impl Tuning {
         }
         Ok(Self {
             file: path.to_path_buf(),
-            vehicle: relative(base, &f.vehicle),
+            vehicle,
             controller_file,
             controller,
             ruleset,
@@ -964,14 +1014,32 @@ pub struct RunFigures {
     pub stopped: bool,
     /// RMS of the frame-to-frame change of the steering command, degrees.
     pub steer_change_rms_deg: f64,
-    /// The front axle's largest cross-track error, metres (0 in results written before it
-    /// was recorded).
-    #[serde(default)]
+    /// The front axle's largest cross-track error, metres.
     pub front_max_m: f64,
-    /// The rear axle's largest cross-track error, metres (0 in results written before it was
-    /// recorded).
-    #[serde(default)]
+    /// The rear axle's largest cross-track error, metres.
     pub rear_max_m: f64,
+}
+
+impl RunFigures {
+    /// Checks a result read from a file: every figure a finite number, not negative (a run
+    /// that could not be measured holds a large finite value).
+    ///
+    /// # Errors
+    /// The first figure that is not, named.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("mid_max_m", self.mid_max_m),
+            ("mid_rms_m", self.mid_rms_m),
+            ("steer_change_rms_deg", self.steer_change_rms_deg),
+            ("front_max_m", self.front_max_m),
+            ("rear_max_m", self.rear_max_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} must be a number of at least 0 (got {v})"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// One run to make: a point on one scenario.
@@ -987,15 +1055,16 @@ pub struct RunSpec {
     pub case: usize,
 }
 
-/// The key of a run: the same point on the same scenario is the same run.
+/// The key of a run: the same point on the same case (its place and its
+/// [`Case::fingerprint`]) is the same run.
 #[must_use]
-pub fn run_key(role: Role, case: usize, x: &[f64]) -> String {
+pub fn run_key(role: Role, case: usize, fingerprint: u64, x: &[f64]) -> String {
     let bits: Vec<String> = x.iter().map(|v| format!("{:016x}", v.to_bits())).collect();
     let r = match role {
         Role::Training => "training",
         Role::Validation => "validation",
     };
-    format!("{r}[{case}] {}", bits.join(","))
+    format!("{r}[{case}] {fingerprint:016x} {}", bits.join(","))
 }
 
 /// One result line, as `runs.jsonl` and the shards hold it.
@@ -1034,7 +1103,20 @@ pub fn read_results(
                 .cloned()
                 .ok_or_else(|| format!("{}: no 'figures'", at()))?,
         )
-        .map_err(|e| format!("{}: figures: {e}", at()))?;
+        .map_err(|e| {
+            let old = ["front_max_m", "rear_max_m"]
+                .iter()
+                .any(|f| e.to_string().contains(&format!("missing field `{f}`")));
+            let hint = if old {
+                " (a result of a vpt from before the axles were recorded: run it again)"
+            } else {
+                ""
+            };
+            format!("{}: figures: {e}{hint}", at())
+        })?;
+        figures
+            .check()
+            .map_err(|e| format!("{}: figures: {e}", at()))?;
         into.insert(key, figures);
     }
     Ok(())
@@ -1163,7 +1245,7 @@ impl Tuning {
         let mut weights = 0.0;
         let mut complete = true;
         for (k, c) in self.training.iter().enumerate() {
-            let key = run_key(Role::Training, k, x);
+            let key = run_key(Role::Training, k, c.fingerprint, x);
             match results.get(&key) {
                 Some(f) => {
                     sum += c.weight * self.run_cost(f);
@@ -1198,8 +1280,8 @@ impl Tuning {
             validation: Vec::new(),
         };
         for &role in roles {
-            for k in 0..self.cases(role).len() {
-                let key = run_key(role, k, x);
+            for (k, c) in self.cases(role).iter().enumerate() {
+                let key = run_key(role, k, c.fingerprint, x);
                 match results.get(&key) {
                     Some(f) => match role {
                         Role::Training => out.training.push(*f),

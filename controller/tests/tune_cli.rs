@@ -383,12 +383,65 @@ fn the_axles_cost_what_their_weights_say() {
         ..f
     });
     assert!((deeper - with_axles - 0.5 * 0.2).abs() < 1e-12);
-    // Results written before the axles were recorded read as 0 there.
-    let old: tune::RunFigures = serde_json::from_str(
-        r#"{"refused":false,"mid_max_m":0.1,"mid_rms_m":0.04,"left_road":false,"stopped":false,"steer_change_rms_deg":0.5}"#,
-    )
-    .expect("an old result reads");
-    assert_eq!((old.front_max_m, old.rear_max_m), (0.0, 0.0));
+    // A result written before the axles were recorded is refused where it is, not read as 0
+    // (which would make every cached point look cheap to a cost that weighs the axles); so is
+    // a figure below 0 or not a number.
+    let mut into = std::collections::HashMap::new();
+    let file = Path::new("old.jsonl");
+    let old = r#"{"key":"k","figures":{"refused":false,"mid_max_m":0.1,"mid_rms_m":0.04,"left_road":false,"stopped":false,"steer_change_rms_deg":0.5}}"#;
+    let err = tune::read_results(file, &format!("\n{old}\n"), &mut into).expect_err("old result");
+    assert!(
+        err.starts_with("old.jsonl:2:")
+            && err.contains("front_max_m")
+            && err.contains("run it again"),
+        "{err}"
+    );
+    let negative = old.replace(
+        r#""steer_change_rms_deg":0.5"#,
+        r#""steer_change_rms_deg":0.5,"front_max_m":-5.0,"rear_max_m":0.2"#,
+    );
+    let err = tune::read_results(file, &negative, &mut into).expect_err("negative figure");
+    assert!(
+        err.contains("old.jsonl:1:") && err.contains("front_max_m"),
+        "{err}"
+    );
+    assert!(into.is_empty());
+    let good = negative.replace("-5.0", "0.3");
+    tune::read_results(file, &good, &mut into).expect("a whole result reads");
+    assert_eq!(into["k"], f);
+}
+
+/// A run's key holds what the run read besides the point: the same tuning file with another
+/// training scenario gives other keys, so a cache of the first is not taken for the second
+/// (the keys were once the case's place and the point alone).
+#[test]
+fn a_cache_is_not_taken_for_another_scenario() {
+    let t = tiny();
+    let x = t.start.clone();
+    let key = |t: &Tuning| tune::run_key(tune::Role::Training, 0, t.training[0].fingerprint, &x);
+    let text = std::fs::read_to_string(data().join("tiny-tune.ron")).expect("tiny-tune.ron");
+    let load = |name: &str, text: &str| {
+        let file = data().join(format!("{name}-{}.ron", std::process::id()));
+        std::fs::write(&file, text).expect("write");
+        let t = Tuning::load(&file);
+        let _ = std::fs::remove_file(&file);
+        t.expect("loads")
+    };
+    assert_eq!(
+        key(&t),
+        key(&load("same", &text)),
+        "the same files, the same key"
+    );
+    let other = text.replace(
+        r#"training: [(scenario: "tiny.ron")]"#,
+        r#"training: [(scenario: "tiny-offset.ron")]"#,
+    );
+    assert_ne!(other, text);
+    assert_ne!(
+        key(&t),
+        key(&load("other", &other)),
+        "another scenario, another key"
+    );
 }
 
 fn tiny() -> Tuning {
@@ -435,4 +488,26 @@ proptest! {
             prop_assert!((plus + minus).abs() < 1e-9, "{plus} {minus}");
         }
     }
+}
+
+/// Output into closed pipes (`vpt tune ... 2>&1 | head -1`) ends the command with its error
+/// status, not a panic's (101): the error message itself, which could not be written either,
+/// once panicked in `eprintln!`.
+#[test]
+fn closed_pipes_end_the_command_without_a_panic() {
+    let out = temp("closed-pipes");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_vpt"))
+        .args(["tune", "tests/data/tune/tiny-tune.ron", "--out"])
+        .arg(&out)
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("vpt runs");
+    // Both read ends closed before the first line is written (the start stage runs first).
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let status = child.wait().expect("vpt ends");
+    let _ = std::fs::remove_dir_all(&out);
+    assert_eq!(status.code(), Some(1), "{status:?}");
 }

@@ -1047,7 +1047,9 @@ impl LanePipeline {
     /// warps with it from the next frame on, through the view the file's view becomes for that
     /// camera ([`OnlineCalibrator::view_for`]: the file's view, clipped to the ground the image
     /// shows). The next frame starts every line up afresh through the new view, from its own
-    /// votes (no frame is lost), as the lines' filters were estimated through the old camera.
+    /// votes, as the lines' filters were estimated through the old camera (measured: no frame
+    /// lost in SET-V, E-V and E-VN at +-2 deg, E-VN's -2 deg run rebuilding 31 times; the
+    /// robust model's pipelines, CULane's and TuSimple's, were not run with the estimator).
     /// Kept, a filter held the old geometry for as long as its band stayed unseen: with SET-V's
     /// camera pitched 2 deg up, the rebuild at frame 30 left filters in the five nearest bands
     /// of an edge line, which the corrected view does not see there on the straight (outside

@@ -1,5 +1,6 @@
 //! `vpt`: the park shuttle's command (see `vpt --help`).
 
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::Parser;
@@ -11,7 +12,9 @@ fn main() -> ExitCode {
     match controller::cli::run(cli, &mut stdin.lock(), &mut stdout.lock()) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("vpt: {e}");
+            // Not `eprintln!`, which panics when stderr is a closed pipe (`vpt ... 2>&1 |
+            // head -1`): the error is then lost, and the exit status still says it.
+            let _ = writeln!(std::io::stderr(), "vpt: {e}");
             ExitCode::from(1)
         }
     }

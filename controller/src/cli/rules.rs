@@ -92,7 +92,8 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
             );
             write_output(output.as_deref(), &text, out)?;
             for n in &import.notes {
-                eprintln!("note: {n}");
+                // Not `eprintln!`: a closed stderr would panic after the output was written.
+                let _ = writeln!(std::io::stderr(), "note: {n}");
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -270,6 +270,14 @@ impl Split {
 /// The last CULane frame of the tuning part: frames 00000-01320 tune, 01350-02670 validate.
 pub const CULANE_LAST_TUNING_FRAME: u32 = 1320;
 
+/// Says which files a set is scored through when a person tuning chose others than
+/// `shipped` (camera, pipeline): an asserting test run with them left set says so.
+fn say_files(set: &str, camera: &str, config: &str, shipped: (&str, &str)) {
+    if (camera, config) != shipped {
+        println!("{set} scored through {camera} and {config} (not the shipped files)");
+    }
+}
+
 /// The CULane sequence through `culane.ron` and `culane-pipeline.ron`, in order (the filters
 /// carry over), scored at rows 330..480, split at [`CULANE_LAST_TUNING_FRAME`].
 pub fn culane_score() -> Split {
@@ -293,6 +301,12 @@ pub fn culane_score_with(edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
     let camera = std::env::var("VPT_REAL_CULANE_CAMERA").unwrap_or_else(|_| "culane.ron".into());
     let config =
         std::env::var("VPT_REAL_CULANE_PIPELINE").unwrap_or_else(|_| "culane-pipeline.ron".into());
+    say_files(
+        "CULane",
+        &camera,
+        &config,
+        ("culane.ron", "culane-pipeline.ron"),
+    );
     let mut p = pipeline(&camera, &config);
     let mut split = Split::default();
     for f in &files {
@@ -472,6 +486,17 @@ pub fn tusimple_score_with(edit: &dyn Fn(&mut Rgb, u64)) -> Split {
     let dir = data().join("tusimple");
     let text =
         std::fs::read_to_string(dir.join("label_data_fullres_1280x720.json")).expect("labels");
+    // For a person tuning, as CULane's: `VPT_REAL_TUSIMPLE_CAMERA`, `_PIPELINE`.
+    let camera =
+        std::env::var("VPT_REAL_TUSIMPLE_CAMERA").unwrap_or_else(|_| "tusimple.ron".into());
+    let config = std::env::var("VPT_REAL_TUSIMPLE_PIPELINE")
+        .unwrap_or_else(|_| "tusimple-pipeline.ron".into());
+    say_files(
+        "TuSimple",
+        &camera,
+        &config,
+        ("tusimple.ron", "tusimple-pipeline.ron"),
+    );
     let mut split = Split::default();
     for (k, line) in text.lines().filter(|l| !l.trim().is_empty()).enumerate() {
         let v: serde_json::Value = serde_json::from_str(line).expect("JSON");
@@ -497,11 +522,6 @@ pub fn tusimple_score_with(edit: &dyn Fn(&mut Rgb, u64)) -> Split {
         let mut img =
             Rgb::load(&dir.join(v["raw_file"].as_str().expect("raw_file"))).expect("image");
         edit(&mut img, k as u64);
-        // For a person tuning, as CULane's: `VPT_REAL_TUSIMPLE_CAMERA`, `_PIPELINE`.
-        let camera =
-            std::env::var("VPT_REAL_TUSIMPLE_CAMERA").unwrap_or_else(|_| "tusimple.ron".into());
-        let config = std::env::var("VPT_REAL_TUSIMPLE_PIPELINE")
-            .unwrap_or_else(|_| "tusimple-pipeline.ron".into());
         let mut p = pipeline(&camera, &config);
         let small: Vec<f64> = rows.iter().map(|r| r / 2.5).collect();
         let preds = predictions(&mut p, &img, &small);

@@ -541,8 +541,32 @@ impl Tuning {
     fn check(f: TuneFile, base: &Path, path: &Path) -> Result<Self, Checked> {
         use Checked::At;
         let field = |name: &'static str| vec![Seg::Field(name)];
+        // A file the tuning names that cannot be read is located at its field here; one that
+        // reads but is wrong, in itself (its loader's message).
+        let readable = |path: Vec<Seg>, file: &Path| -> Result<(), Checked> {
+            std::fs::metadata(file)
+                .and_then(|m| {
+                    if m.is_file() {
+                        Ok(())
+                    } else {
+                        Err(std::io::Error::other("not a file"))
+                    }
+                })
+                .map_err(|e| At(problem(path, format!("{}: {e}", file.display()))))
+        };
         let controller_file = relative(base, &f.controller);
+        readable(field("controller"), &controller_file)?;
         let controller = sim::load_controller(&controller_file).map_err(Checked::Other)?;
+        let vehicle_file = relative(base, &f.vehicle);
+        readable(field("vehicle"), &vehicle_file)?;
+        let vehicle_text = std::fs::read_to_string(&vehicle_file).map_err(|e| {
+            At(problem(
+                field("vehicle"),
+                format!("{}: {e}", vehicle_file.display()),
+            ))
+        })?;
+        crate::run::VehicleConfig::from_ron(&vehicle_text, &vehicle_file)
+            .map_err(Checked::Other)?;
         let controller_dir = controller_file
             .parent()
             .unwrap_or(Path::new("."))
@@ -767,7 +791,7 @@ impl Tuning {
                 }
             }
         }
-        let vehicle = relative(base, &f.vehicle);
+        let vehicle = vehicle_file;
         let cases = |list: &[CaseSpec], name: &'static str| -> Result<Vec<Case>, Checked> {
             list.iter()
                 .enumerate()
@@ -779,6 +803,10 @@ impl Tuning {
                         )));
                     }
                     let file = relative(base, &c.scenario);
+                    readable(
+                        vec![Seg::Field(name), Seg::Index(k), Seg::Field("scenario")],
+                        &file,
+                    )?;
                     let scenario = Scenario::load(&file).map_err(|e| {
                         Checked::Other(format!("{}: {name}[{k}]: {e}", path.display()))
                     })?;
@@ -786,6 +814,10 @@ impl Tuning {
                         None => (controller.clone(), controller_dir.clone(), true),
                         Some(p) => {
                             let p = relative(base, p);
+                            readable(
+                                vec![Seg::Field(name), Seg::Index(k), Seg::Field("controller")],
+                                &p,
+                            )?;
                             let same = p.canonicalize().ok().is_some()
                                 && p.canonicalize().ok() == controller_file.canonicalize().ok();
                             (

@@ -206,3 +206,56 @@ fn a_lost_line_is_written_empty_not_as_zeros() {
     assert_eq!(rows[2][8], "false");
     assert!(rows[2][2].parse::<f64>().is_ok(), "{csv}");
 }
+
+/// `--beyond-m` and `--h-samples` take what they can mean: a distance of [0, 10000] m, rows
+/// of the camera's image; NaN, infinities and rows outside the image are refused by name (they
+/// were taken, and wrote lines drawn to nowhere).
+#[test]
+fn frames_refuses_rows_and_distances_that_mean_nothing() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-args-{}", std::process::id()));
+    let frames = dir.join("in");
+    let (code, _, err) = vpt(&[
+        "synth",
+        "--camera",
+        "lane-vision/cameras/park.ron",
+        "--out",
+        frames.to_str().expect("utf-8"),
+        "--count",
+        "1",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let lanes = dir.join("lanes.json");
+    for (arg, says) in [
+        ("--beyond-m=NaN", "--beyond-m"),
+        ("--beyond-m=inf", "--beyond-m"),
+        ("--beyond-m=1e9", "--beyond-m"),
+        ("--h-samples=-5,100", "'-5'"),
+        ("--h-samples=100,NaN", "'NaN'"),
+        ("--h-samples=100,240", "'240'"),
+    ] {
+        let (code, _, err) = vpt(&[
+            "frames",
+            frames.to_str().expect("utf-8"),
+            "--out",
+            dir.join("out").to_str().expect("utf-8"),
+            "--lanes-out",
+            lanes.to_str().expect("utf-8"),
+            arg,
+        ]);
+        assert_ne!(code, Some(0), "{arg}: taken");
+        assert_ne!(code, Some(101), "{arg}: {err}");
+        assert!(err.contains(says), "{arg}: {err}");
+    }
+    let (code, _, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--out",
+        dir.join("out").to_str().expect("utf-8"),
+        "--lanes-out",
+        lanes.to_str().expect("utf-8"),
+        "--h-samples=0,239",
+        "--beyond-m=0",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

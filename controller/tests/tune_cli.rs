@@ -85,6 +85,13 @@ fn bad_tuning_files_are_located_errors() {
         (12, "    optimiser: Cmaes(population: 4, sigma: 0.0, generations: 2),", "sigma"),
         (12, "    optimiser: Cmaes(population: 4, sigma: 0.3, generations: 0),", "generations must be"),
         (12, "    optimiser: Annealing(steps: 3),", "Annealing"),
+        // Files it names that cannot be read, at their fields (they were reported without
+        // the tuning file's place once the runs started).
+        (2, "    vehicle: \"no-such-vehicle.ron\",", "vehicle: "),
+        (3, "    controller: \"no-such-controller.ron\",", "controller: "),
+        (9, "    training: [(scenario: \"no-such-scenario.ron\")],", "training[0].scenario"),
+        (9, "    training: [(scenario: \"tiny.ron\", controller: \"nope.ron\")],", "training[0].controller"),
+        (10, "    validation: [(scenario: \".\")],", "not a file"),
     ];
     let dir = data();
     for (line, replacement, says) in cases {

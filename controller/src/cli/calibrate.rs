@@ -265,7 +265,14 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
         lane_width_m: o.lane_width_m,
         ..CalibrationSettings::default()
     };
-    let fit = calibrate(&start, &tune, &settings).map_err(|e| usage(e.to_string()))?;
+    // The fit's failures are of the starting camera and the labels together: both named.
+    let fit = calibrate(&start, &tune, &settings).map_err(|e| {
+        usage(format!(
+            "calibrating {} on {}: {e}",
+            o.camera.display(),
+            o.labels.display()
+        ))
+    })?;
     let fitted = Camera::new(fit.config.clone()).map_err(|e| usage(e.to_string()))?;
 
     let mut s = String::new();

@@ -254,15 +254,27 @@ pub fn frames(
     (lanes_out, h_samples, beyond_m): (Option<&Path>, Option<&str>, f64),
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
+    if !(beyond_m.is_finite() && (0.0..=10_000.0).contains(&beyond_m)) {
+        return Err(usage(format!(
+            "--beyond-m must lie in [0, 10000] m, got {beyond_m}"
+        )));
+    }
     let mut p = pipeline(camera_for(dir, camera)?, settings)?;
     let files = crate::run::image_files(dir).map_err(usage)?;
+    let height = f64::from(p.camera().size().1);
     let rows: Vec<f64> = match h_samples {
         Some(text) => text
             .split(',')
             .map(|v| {
                 v.trim()
                     .parse::<f64>()
-                    .map_err(|_| usage(format!("--h-samples: '{v}' is not a row")))
+                    .ok()
+                    .filter(|r| r.is_finite() && (0.0..height).contains(r))
+                    .ok_or_else(|| {
+                        usage(format!(
+                            "--h-samples: '{v}' is not a row of the camera's {height}-row image"
+                        ))
+                    })
             })
             .collect::<Result<_>>()?,
         None => (0..p.camera().size().1)

@@ -388,6 +388,23 @@ impl Camera {
                 let to_image = to_ground
                     .try_inverse()
                     .ok_or_else(|| Problem::new(points(), "the homography is singular"))?;
+                // A camera on a vehicle sees the ground to its right on the image's right and
+                // farther ground higher up; two image points swapped make a mirror image,
+                // which maps every line to the wrong side (and the lane's width to nonsense).
+                let pixel = |x: f64, y: f64| {
+                    let p = to_image * Vector3::new(x, y, 1.0);
+                    (p.x / p.z, p.y / p.z)
+                };
+                let (gx, gy) = c.ground_points[0];
+                let step = 0.01 * (1.0 + gx.abs().max(gy.abs()));
+                let here = pixel(gx, gy);
+                let (right, farther) = (pixel(gx + step, gy), pixel(gx, gy + step));
+                if !(right.0 > here.0 && farther.1 < here.1) {
+                    return Err(Problem::new(
+                        points(),
+                        "the points make a mirrored or upside-down view: ground to the right must appear to the right, and farther ground higher up (two points swapped?)",
+                    ));
+                }
                 Ok(Self::Homography {
                     config: c,
                     to_ground,
@@ -603,6 +620,21 @@ mod tests {
             mask: Vec::new(),
         }));
         assert!(e.is_err());
+        // Two image points swapped: the left and right of the ground, or near and far,
+        // mirrored. Refused by name (they were taken, and lines came out on the wrong side).
+        for (a, b) in [(0, 1), (0, 3)] {
+            let mut swapped = px.to_vec();
+            swapped.swap(a, b);
+            let e = Camera::new(CameraConfig::Homography(HomographyCamera {
+                width_px: 320,
+                height_px: 240,
+                image_points: swapped,
+                ground_points: ground.to_vec(),
+                mask: Vec::new(),
+            }))
+            .expect_err("mirrored");
+            assert!(e.to_string().contains("mirrored"), "{e}");
+        }
     }
 
     #[test]

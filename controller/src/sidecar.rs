@@ -34,8 +34,16 @@ pub fn write(dir: &Path, camera_ron: &str) -> Result<(), String> {
 /// A sidecar that does not read or is not a valid camera (located).
 pub fn read(dir: &Path) -> Result<Option<(PathBuf, Camera)>, String> {
     let path = dir.join(FILE);
-    if !path.is_file() {
+    if !path.exists() {
         return Ok(None);
+    }
+    // A folder (or anything else) by that name is not "no camera": falling back to the
+    // default camera would read the frames through the wrong one without a word.
+    if !path.is_file() {
+        return Err(format!(
+            "{}: not a file (the folder's camera description is a RON file)",
+            path.display()
+        ));
     }
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let camera = Camera::from_ron(&text, &path.display().to_string()).map_err(|e| e.to_string())?;

@@ -259,3 +259,36 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
     assert_eq!(code, Some(0), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A folder whose `camera.ron` is not a file (a folder by that name) is refused, not read
+/// through the default camera without a word.
+#[test]
+fn a_camera_ron_that_is_not_a_file_is_refused() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-sidecar-{}", std::process::id()));
+    let frames = dir.join("in");
+    let (code, _, err) = vpt(&[
+        "synth",
+        "--camera",
+        "lane-vision/cameras/park.ron",
+        "--out",
+        frames.to_str().expect("utf-8"),
+        "--count",
+        "1",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let sidecar = frames.join("camera.ron");
+    let _ = std::fs::remove_file(&sidecar);
+    std::fs::create_dir_all(&sidecar).expect("a folder named camera.ron");
+    let (code, _, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--out",
+        dir.join("out").to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("camera.ron") && err.contains("not a file"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -207,13 +207,8 @@ fn a_lost_line_is_written_empty_not_as_zeros() {
     assert!(rows[2][2].parse::<f64>().is_ok(), "{csv}");
 }
 
-/// `--beyond-m` and `--h-samples` take what they can mean: a distance of [0, 10000] m, rows
-/// of the camera's image; NaN, infinities and rows outside the image are refused by name (they
-/// were taken, and wrote lines drawn to nowhere).
-#[test]
-fn frames_refuses_rows_and_distances_that_mean_nothing() {
-    let dir = std::env::temp_dir().join(format!("vpt-frames-args-{}", std::process::id()));
-    let frames = dir.join("in");
+/// One park frame drawn into `frames` (`vpt synth`).
+fn synth_one(frames: &std::path::Path) {
     let (code, _, err) = vpt(&[
         "synth",
         "--camera",
@@ -224,6 +219,16 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         "1",
     ]);
     assert_eq!(code, Some(0), "{err}");
+}
+
+/// `--beyond-m` and `--h-samples` take what they can mean: a distance of [0, 10000] m, rows
+/// of the camera's image; NaN, infinities and rows outside the image are refused by name (they
+/// were taken, and wrote lines drawn to nowhere).
+#[test]
+fn frames_refuses_rows_and_distances_that_mean_nothing() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-args-{}", std::process::id()));
+    let frames = dir.join("in");
+    synth_one(&frames);
     let lanes = dir.join("lanes.json");
     for (arg, says) in [
         ("--beyond-m=NaN", "--beyond-m"),
@@ -266,16 +271,7 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
 fn a_camera_ron_that_is_not_a_file_is_refused() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-sidecar-{}", std::process::id()));
     let frames = dir.join("in");
-    let (code, _, err) = vpt(&[
-        "synth",
-        "--camera",
-        "lane-vision/cameras/park.ron",
-        "--out",
-        frames.to_str().expect("utf-8"),
-        "--count",
-        "1",
-    ]);
-    assert_eq!(code, Some(0), "{err}");
+    synth_one(&frames);
     let sidecar = frames.join("camera.ron");
     let _ = std::fs::remove_file(&sidecar);
     std::fs::create_dir_all(&sidecar).expect("a folder named camera.ron");

@@ -314,27 +314,13 @@ pub fn report_text(t: &Tuning, r: &Report) -> String {
         "\n{:<10} {:<12} | {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8} | {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8}\n",
         "", "", "start", "", "", "", "", "", "", "best", "", "", "", "", "", ""
     ));
-    let heads = [
-        "mid max", "mid RMS", "left", "RMS dc", "front", "rear", "cost",
-    ];
+    let heads = format!(
+        "{:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8}",
+        "mid max", "mid RMS", "left", "RMS dc", "front", "rear", "cost"
+    );
     s.push_str(&format!(
-        "{:<10} {:<12} | {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8} | {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>8}\n",
-        "role",
-        "scenario",
-        heads[0],
-        heads[1],
-        heads[2],
-        heads[3],
-        heads[4],
-        heads[5],
-        heads[6],
-        heads[0],
-        heads[1],
-        heads[2],
-        heads[3],
-        heads[4],
-        heads[5],
-        heads[6]
+        "{:<10} {:<12} | {heads} | {heads}\n",
+        "role", "scenario"
     ));
     let cell = |f: &RunFigures| {
         if f.refused {

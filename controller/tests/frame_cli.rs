@@ -237,6 +237,8 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         ("--h-samples=-5,100", "'-5'"),
         ("--h-samples=100,NaN", "'NaN'"),
         ("--h-samples=100,240", "'240'"),
+        // Played once whatever it said, before: a folder played no times is no run.
+        ("--repeat=0", "--repeat"),
     ] {
         let (code, _, err) = vpt(&[
             "frames",

@@ -109,8 +109,8 @@ pub enum Command {
         /// Where to write measurements.csv.
         #[arg(long, default_value = "out/frames")]
         out: PathBuf,
-        /// Play the folder this many times (for timing).
-        #[arg(long, default_value_t = 1)]
+        /// Play the folder this many times (for timing; at least once).
+        #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
         repeat: usize,
         /// Write every fitted line in image coordinates, one TuSimple JSON object a frame.
         #[arg(long, value_name = "FILE.json")]
@@ -176,8 +176,8 @@ pub enum Command {
         /// `v4l2` cargo feature).
         #[arg(long)]
         device: Option<PathBuf>,
-        /// Play the folder this many times.
-        #[arg(long, default_value_t = 1)]
+        /// Play the folder this many times (at least once).
+        #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
         repeat: usize,
         /// Send on this SocketCAN interface (can0, vcan0).
         #[arg(long, conflicts_with = "log")]

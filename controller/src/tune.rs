@@ -223,36 +223,41 @@ fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
     })
 }
 
-/// A fingerprint of what a case's runs read besides the point: the scenario and the
-/// controller as loaded, and the bytes of the scenario, track, vehicle, camera, pipeline and
-/// ruleset files (a file that cannot be read adds its name alone; its run fails anyway).
-#[must_use]
-pub fn case_fingerprint(case: &Case, vehicle: &Path) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325;
-    let add_file = |h: &mut u64, p: &Path| {
-        *h = fnv1a(*h, p.to_string_lossy().as_bytes());
-        if let Ok(bytes) = std::fs::read(p) {
-            *h = fnv1a(*h, &(bytes.len() as u64).to_le_bytes());
-            *h = fnv1a(*h, &bytes);
-        }
-    };
-    h = fnv1a(h, format!("{:?}", case.scenario).as_bytes());
-    h = fnv1a(h, format!("{:?}", case.controller).as_bytes());
-    add_file(&mut h, &case.file);
-    let scenario_dir = case.file.parent().unwrap_or(Path::new("."));
-    add_file(&mut h, &relative(scenario_dir, &case.scenario.track));
-    add_file(&mut h, vehicle);
-    if let Ok(text) = std::fs::read_to_string(vehicle) {
-        if let Ok(v) = crate::run::VehicleConfig::from_ron(&text, vehicle) {
-            let dir = vehicle.parent().unwrap_or(Path::new("."));
-            add_file(&mut h, &relative(dir, &v.camera));
-            if let Some(p) = &v.pipeline {
-                add_file(&mut h, &relative(dir, p));
-            }
-        }
+/// Hashes file `p` into `h`: its name, and its length and bytes when it can be read (a file
+/// that cannot be read adds its name alone; a run that needs it fails anyway).
+fn hash_file(h: u64, p: &Path) -> u64 {
+    let h = fnv1a(h, p.to_string_lossy().as_bytes());
+    match std::fs::read(p) {
+        Ok(bytes) => fnv1a(fnv1a(h, &(bytes.len() as u64).to_le_bytes()), &bytes),
+        Err(_) => h,
     }
+}
+
+/// What every case's runs read of the vehicle: the text of its file `file` and the bytes of
+/// the camera and pipeline files it names (`config`, as loaded from that text).
+#[must_use]
+pub fn vehicle_fingerprint(file: &Path, text: &str, config: &crate::run::VehicleConfig) -> u64 {
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let mut h = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
+    h = hash_file(h, &relative(dir, &config.camera));
+    if let Some(p) = &config.pipeline {
+        h = hash_file(h, &relative(dir, p));
+    }
+    h
+}
+
+/// A fingerprint of what a case's runs read besides the point: the vehicle's
+/// ([`vehicle_fingerprint`]), the scenario and the controller as loaded, and the bytes of the
+/// scenario, track and ruleset files.
+#[must_use]
+pub fn case_fingerprint(case: &Case, vehicle: u64) -> u64 {
+    let mut h = fnv1a(vehicle, format!("{:?}", case.scenario).as_bytes());
+    h = fnv1a(h, format!("{:?}", case.controller).as_bytes());
+    h = hash_file(h, &case.file);
+    let scenario_dir = case.file.parent().unwrap_or(Path::new("."));
+    h = hash_file(h, &relative(scenario_dir, &case.scenario.track));
     if let ControllerConfig::FuzzyPid(f) = &case.controller {
-        add_file(&mut h, &relative(&case.controller_dir, &f.ruleset));
+        h = hash_file(h, &relative(&case.controller_dir, &f.ruleset));
     }
     h
 }
@@ -565,8 +570,9 @@ impl Tuning {
                 format!("{}: {e}", vehicle_file.display()),
             ))
         })?;
-        crate::run::VehicleConfig::from_ron(&vehicle_text, &vehicle_file)
+        let vehicle_config = crate::run::VehicleConfig::from_ron(&vehicle_text, &vehicle_file)
             .map_err(Checked::Other)?;
+        let vehicle_print = vehicle_fingerprint(&vehicle_file, &vehicle_text, &vehicle_config);
         let controller_dir = controller_file
             .parent()
             .unwrap_or(Path::new("."))
@@ -836,7 +842,7 @@ impl Tuning {
                         weight: c.weight,
                         fingerprint: 0,
                     };
-                    case.fingerprint = case_fingerprint(&case, &vehicle);
+                    case.fingerprint = case_fingerprint(&case, vehicle_print);
                     Ok(case)
                 })
                 .collect()

@@ -449,6 +449,14 @@ fn a_cache_is_not_taken_for_another_scenario() {
         key(&load("other", &other)),
         "another scenario, another key"
     );
+    // And another vehicle file (here one comment more) is another vehicle.
+    let file = root().join("configs/vehicle.ron");
+    let text = std::fs::read_to_string(&file).expect("vehicle.ron");
+    let config = controller::run::VehicleConfig::from_ron(&text, &file).expect("loads");
+    assert_ne!(
+        tune::vehicle_fingerprint(&file, &text, &config),
+        tune::vehicle_fingerprint(&file, &format!("// edited\n{text}"), &config)
+    );
 }
 
 fn tiny() -> Tuning {

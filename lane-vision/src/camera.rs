@@ -388,28 +388,30 @@ impl Camera {
                 let to_image = to_ground
                     .try_inverse()
                     .ok_or_else(|| Problem::new(points(), "the homography is singular"))?;
+                let (gx, gy) = c.ground_points[0];
+                let camera = Self::Homography {
+                    config: c,
+                    to_ground,
+                    to_image,
+                };
                 // A camera on a vehicle sees the ground to its right on the image's right and
                 // farther ground higher up; two image points swapped make a mirror image,
                 // which maps every line to the wrong side (and the lane's width to nonsense).
-                let pixel = |x: f64, y: f64| {
-                    let p = to_image * Vector3::new(x, y, 1.0);
-                    (p.x / p.z, p.y / p.z)
-                };
-                let (gx, gy) = c.ground_points[0];
                 let step = 0.01 * (1.0 + gx.abs().max(gy.abs()));
-                let here = pixel(gx, gy);
-                let (right, farther) = (pixel(gx + step, gy), pixel(gx, gy + step));
-                if !(right.0 > here.0 && farther.1 < here.1) {
+                let pixel = |x, y| camera.ground_to_pixel(x, y);
+                let upright = match (pixel(gx, gy), pixel(gx + step, gy), pixel(gx, gy + step)) {
+                    (Some(here), Some(right), Some(farther)) => {
+                        right.0 > here.0 && farther.1 < here.1
+                    }
+                    _ => false,
+                };
+                if !upright {
                     return Err(Problem::new(
                         points(),
                         "the points make a mirrored or upside-down view: ground to the right must appear to the right, and farther ground higher up (two points swapped?)",
                     ));
                 }
-                Ok(Self::Homography {
-                    config: c,
-                    to_ground,
-                    to_image,
-                })
+                Ok(camera)
             }
         }
     }

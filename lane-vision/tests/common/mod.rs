@@ -270,12 +270,23 @@ impl Split {
 /// The last CULane frame of the tuning part: frames 00000-01320 tune, 01350-02670 validate.
 pub const CULANE_LAST_TUNING_FRAME: u32 = 1320;
 
-/// Says which files a set is scored through when a person tuning chose others than
-/// `shipped` (camera, pipeline): an asserting test run with them left set says so.
-fn say_files(set: &str, camera: &str, config: &str, shipped: (&str, &str)) {
-    if (camera, config) != shipped {
+/// The camera and pipeline files (under lane-vision/cameras) a set is scored through: the
+/// `shipped` ones, or for a person tuning those `VPT_REAL_{SET}_CAMERA` and
+/// `VPT_REAL_{SET}_PIPELINE` name (`set` upper-cased), which the run then says, so that an
+/// asserting test run with them left set shows it.
+fn scored_files(set: &str, shipped: (&str, &str)) -> (String, String) {
+    let var = |what: &str, default: &str| {
+        // Set but empty (`VPT_REAL_CULANE_CAMERA= cargo test ...`) is the default too.
+        std::env::var(format!("VPT_REAL_{}_{what}", set.to_uppercase()))
+            .ok()
+            .filter(|v| !v.trim().is_empty())
+            .unwrap_or_else(|| default.to_string())
+    };
+    let (camera, config) = (var("CAMERA", shipped.0), var("PIPELINE", shipped.1));
+    if (camera.as_str(), config.as_str()) != shipped {
         println!("{set} scored through {camera} and {config} (not the shipped files)");
     }
+    (camera, config)
 }
 
 /// The CULane sequence through `culane.ron` and `culane-pipeline.ron`, in order (the filters
@@ -295,18 +306,8 @@ pub fn culane_score_with(edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
         .collect();
     files.sort();
     let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
-    // For a person tuning: `VPT_REAL_CULANE_CAMERA=culane-calibrated.ron` (a file of
-    // lane-vision/cameras) scores the sequence through another camera, and
-    // `VPT_REAL_CULANE_PIPELINE` through another pipeline file.
-    let camera = std::env::var("VPT_REAL_CULANE_CAMERA").unwrap_or_else(|_| "culane.ron".into());
-    let config =
-        std::env::var("VPT_REAL_CULANE_PIPELINE").unwrap_or_else(|_| "culane-pipeline.ron".into());
-    say_files(
-        "CULane",
-        &camera,
-        &config,
-        ("culane.ron", "culane-pipeline.ron"),
-    );
+    // `VPT_REAL_CULANE_CAMERA=culane-calibrated.ron` scores through the fitted camera.
+    let (camera, config) = scored_files("CULane", ("culane.ron", "culane-pipeline.ron"));
     let mut p = pipeline(&camera, &config);
     let mut split = Split::default();
     for f in &files {
@@ -486,17 +487,7 @@ pub fn tusimple_score_with(edit: &dyn Fn(&mut Rgb, u64)) -> Split {
     let dir = data().join("tusimple");
     let text =
         std::fs::read_to_string(dir.join("label_data_fullres_1280x720.json")).expect("labels");
-    // For a person tuning, as CULane's: `VPT_REAL_TUSIMPLE_CAMERA`, `_PIPELINE`.
-    let camera =
-        std::env::var("VPT_REAL_TUSIMPLE_CAMERA").unwrap_or_else(|_| "tusimple.ron".into());
-    let config = std::env::var("VPT_REAL_TUSIMPLE_PIPELINE")
-        .unwrap_or_else(|_| "tusimple-pipeline.ron".into());
-    say_files(
-        "TuSimple",
-        &camera,
-        &config,
-        ("tusimple.ron", "tusimple-pipeline.ron"),
-    );
+    let (camera, config) = scored_files("TuSimple", ("tusimple.ron", "tusimple-pipeline.ron"));
     let mut split = Split::default();
     for (k, line) in text.lines().filter(|l| !l.trim().is_empty()).enumerate() {
         let v: serde_json::Value = serde_json::from_str(line).expect("JSON");

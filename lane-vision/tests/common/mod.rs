@@ -182,12 +182,13 @@ impl Score {
 
 pub fn pipeline(camera: &str, config: &str) -> LanePipeline {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras");
-    let cam = Camera::from_ron(
-        &std::fs::read_to_string(dir.join(camera)).expect("camera"),
-        camera,
-    )
-    .expect("camera");
-    let text = std::fs::read_to_string(dir.join(config)).expect("pipeline config");
+    // The files may be a person's choice (`scored_files`): a wrong one is named.
+    let read = |name: &str| {
+        std::fs::read_to_string(dir.join(name))
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.join(name).display()))
+    };
+    let cam = Camera::from_ron(&read(camera), camera).unwrap_or_else(|e| panic!("{e}"));
+    let text = read(config);
     let mut cfg: PipelineConfig = ron::Options::default()
         .from_str(&text)
         .unwrap_or_else(|e| panic!("{config}: {e}"));

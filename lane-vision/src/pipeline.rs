@@ -16,8 +16,8 @@ use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, place_prior, vote, vote_parallel, Consensus, LineFit, LineTracker, NearStretch,
-    Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
+    coverage, fit, place_prior_of, vote, vote_parallel, Consensus, LineFit, LineTracker,
+    NearStretch, Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -862,13 +862,28 @@ impl LanePipeline {
                     } else {
                         &self.votes
                     };
-                    let candidate = tracker.candidate(votes, &self.view, windows, min_vote);
                     let near = self.view.config().near_m;
+                    // Where the line is expected, and how surely: a lane's width from the
+                    // other side's ego line seen clearly, with `partner_prior_m` set; else at
+                    // its start position.
+                    let beside = c.partner_prior_m.and_then(|sigma| {
+                        let (j, g) =
+                            partner_of(starts, k).and_then(|j| firsts[j].map(|g| (j, g)))?;
+                        (g.windows_seen >= windows.min_windows)
+                            .then(|| (g.x_at(near) + (starts[k] - starts[j]), sigma))
+                    });
+                    let candidate = match beside {
+                        Some(place) => {
+                            tracker.candidate_near(place, votes, &self.view, windows, min_vote)
+                        }
+                        None => tracker.candidate(votes, &self.view, windows, min_vote),
+                    };
+                    let (expected, sigma) = beside.unwrap_or((start_x, START_PRIOR_M));
                     let seen =
                         |x_at: &dyn Fn(f64) -> f64| coverage(votes, &self.view, min_vote, x_at);
                     // Scored as start-up scores its candidates: seen rows weighted by the prior
                     // on the line's place.
-                    let prior = |x: f64| place_prior(x - start_x);
+                    let prior = |x: f64| place_prior_of(x - expected, sigma);
                     let challenger =
                         seen(&|y| candidate.x_at(y)) as f64 * prior(candidate.x_at(near));
                     let holder =
@@ -893,7 +908,9 @@ impl LanePipeline {
                             })
                     });
                     if elsewhere && !worse_lane && challenger > SWITCH_RATIO * holder {
-                        tracker.reset();
+                        // On the candidate itself: a fresh start-up would search around the
+                        // start position again.
+                        tracker.start_on(candidate);
                         tracker.track(votes, &self.view, windows, min_vote);
                         *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
                     }

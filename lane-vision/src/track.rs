@@ -401,11 +401,24 @@ pub struct Consensus {
     /// calibration's rows) and parallelism is not checked. `None` (the default): no check.
     #[serde(default)]
     pub lane_width_m: Option<(f64, f64)>,
+    /// Where the other side's ego line is seen in `min_windows` windows, a line is expected a
+    /// lane's width (the start positions' spacing) from it, with this standard deviation on
+    /// its place, metres: the tracked line and the best candidate there are judged by that
+    /// prior instead of the one around the start position, so that a fence's foot 0.5 m
+    /// outside the line does not keep the line's place when the car drives off-centre towards
+    /// it. Only for a camera whose view shows the lane its true width at the near edge (one
+    /// fitted by `vpt calibrate`): through a homography from one frame, which reads CULane's
+    /// 3.75 m lane 4.1 m wide there, the expected place is 0.35 m off the line
+    /// (docs/lane-vision.md, "The prior beside the other ego line"). `None` (the default): the
+    /// start position's prior.
+    #[serde(default)]
+    pub partner_prior_m: Option<f64>,
 }
 
 impl Consensus {
     /// Checks the numbers: distances finite in (0, 100] m (the nearest lateral distance may be
-    /// 0 and must not exceed the farthest; a lane width range narrowest first), at least 3
+    /// 0 and must not exceed the farthest; a lane width range narrowest first; the partner's
+    /// prior), at least 3
     /// windows and 1 frame for a curve, a decay in [0, 1] and a heading in (0, 90) deg. Paths are relative to the consensus.
     ///
     /// # Errors
@@ -451,6 +464,14 @@ impl Consensus {
                 return Err(Problem::new(
                     at("lane_width_m"),
                     format!("must be (narrowest, widest) with 0 < narrowest <= widest <= 100 m, got ({lo}, {hi})"),
+                ));
+            }
+        }
+        if let Some(v) = self.partner_prior_m {
+            if !(v > 0.0 && v <= 100.0) {
+                return Err(Problem::new(
+                    at("partner_prior_m"),
+                    format!("must lie in (0, 100] m, got {v}"),
                 ));
             }
         }
@@ -633,6 +654,9 @@ pub struct LineTracker {
     /// Where the next start-up centres its search and prior instead of the start position
     /// (set by [`LineTracker::start_up_near`], cleared by the start-up).
     start_near_m: Option<(f64, f64, Option<f64>)>,
+    /// Where the next start-up puts the windows, found already ([`LineTracker::start_on`]);
+    /// taken by the next frame.
+    start_on: Option<StartLine>,
 }
 
 impl LineTracker {
@@ -651,6 +675,7 @@ impl LineTracker {
             fitted_before: false,
             scratch: StartUpScratch::default(),
             start_near_m: None,
+            start_on: None,
         }
     }
 
@@ -673,6 +698,35 @@ impl LineTracker {
             min_vote,
             &mut self.scratch,
         )
+    }
+
+    /// [`LineTracker::candidate`] with the search and its prior centred on `x_m` (metres at the
+    /// view's near edge) with standard deviation `prior_m`, instead of the start position.
+    pub(crate) fn candidate_near(
+        &mut self,
+        (x_m, prior_m): (f64, f64),
+        votes: &Gray,
+        view: &BirdsEye,
+        cfg: &WindowConfig,
+        min_vote: u8,
+    ) -> StartLine {
+        let centre = (x_m, prior_m, None);
+        start_up(
+            votes,
+            view,
+            cfg,
+            self.start_x_m,
+            centre,
+            min_vote,
+            &mut self.scratch,
+        )
+    }
+
+    /// Forgets the line and puts its windows on `line` in the next frame's start-up (a
+    /// candidate found already) instead of searching for one.
+    pub(crate) fn start_on(&mut self, line: StartLine) {
+        self.reset();
+        self.start_on = Some(line);
     }
 
     /// Forgets the line and has its next start-up look around `x_m` (metres at the view's near
@@ -792,7 +846,7 @@ impl LineTracker {
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
         // Where start-up puts a window chain without a filter (found once a frame).
-        let mut startup: Option<StartLine> = None;
+        let mut startup: Option<StartLine> = self.start_on.take();
         for band in 0..bands {
             // Band 0 is the nearest, at the bottom of the view.
             let r1 = h as f64 - band as f64 * band_h;
@@ -1124,15 +1178,9 @@ pub(crate) const START_PRIOR_M: f64 = 0.6;
 /// lane. Judged by design: TuSimple's tuning clip scores the same at 0.2-0.3 m.
 pub(crate) const PARTNER_PRIOR_M: f64 = 0.3;
 
-/// The prior on a line's place `off_m` from its start position (1 there): a normal of
-/// [`START_PRIOR_M`].
-pub(crate) fn place_prior(off_m: f64) -> f64 {
-    place_prior_of(off_m, START_PRIOR_M)
-}
-
 /// A normal prior of standard deviation `prior_m` on a line's place `off_m` from where it is
 /// expected (1 there).
-fn place_prior_of(off_m: f64, prior_m: f64) -> f64 {
+pub(crate) fn place_prior_of(off_m: f64, prior_m: f64) -> f64 {
     let z = off_m / prior_m;
     (-0.5 * z * z).exp()
 }
@@ -2447,6 +2495,7 @@ mod hit_rows_tests {
                 lateral_m: (0.0, 3.5),
                 max_heading_deg: 15.0,
                 lane_width_m: None,
+                partner_prior_m: None,
             }),
             min_pixels: 3,
             ..WindowConfig::default()

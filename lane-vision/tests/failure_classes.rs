@@ -333,3 +333,50 @@ fn a_faint_line_beside_a_bright_kerb_is_the_line() {
     }
     assert!(reported(&p, "right").is_some(), "the faint line is found");
 }
+
+#[test]
+fn a_line_beside_a_fence_stays_the_line_when_the_car_jumps_towards_the_fence_with_the_partners_prior(
+) {
+    // A fence's foot (bright, broken by posts: 1.6 m of every 2 m) runs 0.5 m outside the
+    // left line. Between two frames the car moves 0.35 m to the left (CULane's labelled frames
+    // are a second apart), so that the fence's foot lies where the left line was, 0.15 m from
+    // its start position, and the line 0.35 m from it. The right line, seen clearly, says
+    // where the left one is: a lane's width away, with `partner_prior_m` (the shipped file
+    // leaves it off: its one-frame homography reads the lane 4.1 m wide at the near edge, so
+    // the expected place would be 0.35 m off; this scene's camera draws and sees the same
+    // ground). Without it the fence keeps the left line's place (0.48 m off, measured).
+    let foot = |y: f64| y.rem_euclid(2.0) < 1.6;
+    let mut cfg = pipeline().config().clone();
+    if let Some(c) = &mut cfg.windows.consensus {
+        c.partner_prior_m = Some(0.3);
+    }
+    let mut p = LanePipeline::new(camera(), cfg).expect("pipeline");
+    for k in 0..6 {
+        let d = if k == 0 { 0.0 } else { 0.35 };
+        let (left, right, fence) = (
+            move |_: f64| -1.875 + d,
+            move |_: f64| 1.875 + d,
+            move |_: f64| -2.375 + d,
+        );
+        let fence_foot = Paint {
+            x: &fence,
+            width_m: 0.15,
+            grey: 200,
+            painted: &foot,
+        };
+        p.process(&frame(&[white(&left), white(&right), fence_foot], None))
+            .expect("frame");
+        // One frame to notice.
+        if k < 2 {
+            continue;
+        }
+        for (name, truth) in [("left", &left as &dyn Fn(f64) -> f64), ("right", &right)] {
+            let f = reported(&p, name).unwrap_or_else(|| panic!("frame {k}: {name} lost"));
+            let e = worst_error(&p, f, truth);
+            assert!(
+                e < 0.15,
+                "frame {k}: {name} off by {e:.2} m (on the fence?): {f:?}"
+            );
+        }
+    }
+}

@@ -77,7 +77,13 @@ fn frames_allocate_nothing_with_the_robust_lane_model() {
         lateral_m: (0.0, 3.0),
         max_heading_deg: 40.0,
         lane_width_m: Some((2.0, 5.0)),
+        partner_prior_m: None,
     });
+    frames_allocate_nothing(cfg.clone());
+    // With the prior beside the other ego line (its candidate searched for there).
+    if let Some(c) = &mut cfg.windows.consensus {
+        c.partner_prior_m = Some(0.3);
+    }
     frames_allocate_nothing(cfg);
 }
 

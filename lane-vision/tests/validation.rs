@@ -376,6 +376,12 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
+            "lane_width_m: Some((2.5, 5.5))",
+            "partner_prior_m: Some(0.0), lane_width_m: Some((2.5, 5.5))",
+            "windows.consensus.partner_prior_m",
+        ),
+        (
+            "culane-pipeline.ron",
             "start_x_m: 1.875",
             "start_x_m: NaN",
             "lines[1].start_x_m",

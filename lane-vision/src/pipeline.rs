@@ -286,6 +286,14 @@ fn start_positions(lines: &[LineConfig]) -> [f64; MAX_LINES] {
 /// 691 of 760 lines as no such test; 0.3 m gives 696 but one night line fewer (66/76).
 const LANE_SLACK_M: f64 = 0.6;
 
+/// How nearly parallel, in metres across per metre ahead at the view's near edge, the tracked
+/// line and the other side's ego line must be for [`Consensus::partner_prior_m`] to place
+/// the line a lane's width from that one: 0.5 m over CULane's 49 m deep view. CULane's
+/// shipped one-frame homography makes the ego lines converge by about 0.03 (4.1 m apart at
+/// 11 m, 3.55 m at 30 m), so that through it the prior stays about the start position; chosen
+/// on the tuning parts (0.005 and 0.02 measured too: docs/lane-vision.md).
+const PARTNER_PARALLEL: f64 = 0.01;
+
 /// How many times better seen ([`crate::track`]'s coverage) a candidate line must be than the
 /// tracked one to take its place under [`Consensus`].
 const SWITCH_RATIO: f64 = 1.5;
@@ -869,7 +877,13 @@ impl LanePipeline {
                     let beside = c.partner_prior_m.and_then(|sigma| {
                         let (j, g) =
                             partner_of(starts, k).and_then(|j| firsts[j].map(|g| (j, g)))?;
-                        (g.windows_seen >= windows.min_windows)
+                        // Only where the view shows the two lines parallel: through a
+                        // homography that makes them converge, the width it reads at the near
+                        // edge is not a lane's.
+                        let parallel = slot.is_none_or(|f| {
+                            (f.slope_at(near) - g.slope_at(near)).abs() <= PARTNER_PARALLEL
+                        });
+                        (g.windows_seen >= windows.min_windows && parallel)
                             .then(|| (g.x_at(near) + (starts[k] - starts[j]), sigma))
                     });
                     let candidate = match beside {
@@ -910,9 +924,22 @@ impl LanePipeline {
                     if elsewhere && !worse_lane && challenger > SWITCH_RATIO * holder {
                         // On the candidate itself: a fresh start-up would search around the
                         // start position again.
+                        let before = *slot;
+                        tracker.save();
                         tracker.start_on(candidate);
                         tracker.track(votes, &self.view, windows, min_vote);
                         *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
+                        // Judged beside the other ego line, a challenger whose windows then
+                        // see less of it than the tracked line's saw of that one is not the
+                        // better seen line (its windows caught between the two lines of a
+                        // double line, adversarial.rs): the tracked one stays. (Without the
+                        // other line's prior, such switches mend more than they break: on
+                        // CULane's tuning part 690 -> 671 of 760 lines with this test there.)
+                        let seen = |f: Option<LineFit>| f.map_or(0, |f| f.windows_seen);
+                        if beside.is_some() && before.is_some() && seen(*slot) < seen(before) {
+                            tracker.restore();
+                            *slot = before;
+                        }
                     }
                 }
                 continue;

@@ -401,16 +401,16 @@ pub struct Consensus {
     /// calibration's rows) and parallelism is not checked. `None` (the default): no check.
     #[serde(default)]
     pub lane_width_m: Option<(f64, f64)>,
-    /// Where the other side's ego line is seen in `min_windows` windows, a line is expected a
-    /// lane's width (the start positions' spacing) from it, with this standard deviation on
-    /// its place, metres: the tracked line and the best candidate there are judged by that
-    /// prior instead of the one around the start position, so that a fence's foot 0.5 m
-    /// outside the line does not keep the line's place when the car drives off-centre towards
-    /// it. Only for a camera whose view shows the lane its true width at the near edge (one
-    /// fitted by `vpt calibrate`): through a homography from one frame, which reads CULane's
-    /// 3.75 m lane 4.1 m wide there, the expected place is 0.35 m off the line
-    /// (docs/lane-vision.md, "The prior beside the other ego line"). `None` (the default): the
-    /// start position's prior.
+    /// Where the other side's ego line is seen in `min_windows` windows and runs parallel to
+    /// this one in the view, a line is expected a lane's width (the start positions' spacing)
+    /// from it, with this standard deviation on its place, metres: the best candidate is
+    /// searched for there, it and the tracked line are judged by that prior instead of the
+    /// one around the start position, and a candidate that wins but is then seen in fewer
+    /// windows than the tracked line was leaves it in place. A fence's foot 0.5 m outside the
+    /// line then no longer keeps the line's place when the car drives off-centre towards it.
+    /// Through a homography from one frame, which makes the ego lines converge, it seldom
+    /// applies (`PARTNER_PARALLEL` in pipeline.rs; docs/lane-vision.md, "The prior beside the
+    /// other ego line"). `None` (the default): the start position's prior.
     #[serde(default)]
     pub partner_prior_m: Option<f64>,
 }
@@ -657,6 +657,20 @@ pub struct LineTracker {
     /// Where the next start-up puts the windows, found already ([`LineTracker::start_on`]);
     /// taken by the next frame.
     start_on: Option<StartLine>,
+    /// The state [`LineTracker::save`] kept (reused).
+    saved: Saved,
+}
+
+/// A line's windows and filters as [`LineTracker::save`] keeps them, for
+/// [`LineTracker::restore`].
+#[derive(Debug, Clone, Default)]
+struct Saved {
+    filters: Vec<Option<Kalman>>,
+    windows: Vec<Window>,
+    unseen_frames: usize,
+    curve_on: bool,
+    curve_streak: usize,
+    fitted_before: bool,
 }
 
 impl LineTracker {
@@ -676,6 +690,11 @@ impl LineTracker {
             scratch: StartUpScratch::default(),
             start_near_m: None,
             start_on: None,
+            saved: Saved {
+                filters: Vec::with_capacity(bands),
+                windows: Vec::with_capacity(bands),
+                ..Saved::default()
+            },
         }
     }
 
@@ -727,6 +746,37 @@ impl LineTracker {
     pub(crate) fn start_on(&mut self, line: StartLine) {
         self.reset();
         self.start_on = Some(line);
+    }
+
+    /// Keeps the line's windows, filters and curve state for [`LineTracker::restore`].
+    pub(crate) fn save(&mut self) {
+        let s = &mut self.saved;
+        s.filters.clear();
+        s.filters.extend_from_slice(&self.filters);
+        s.windows.clear();
+        s.windows.extend_from_slice(&self.windows);
+        (s.unseen_frames, s.curve_on, s.curve_streak, s.fitted_before) = (
+            self.unseen_frames,
+            self.curve_on,
+            self.curve_streak,
+            self.fitted_before,
+        );
+    }
+
+    /// Puts back what [`LineTracker::save`] kept.
+    pub(crate) fn restore(&mut self) {
+        let s = &self.saved;
+        self.filters.clear();
+        self.filters.extend_from_slice(&s.filters);
+        self.windows.clear();
+        self.windows.extend_from_slice(&s.windows);
+        (
+            self.unseen_frames,
+            self.curve_on,
+            self.curve_streak,
+            self.fitted_before,
+        ) = (s.unseen_frames, s.curve_on, s.curve_streak, s.fitted_before);
+        self.start_on = None;
     }
 
     /// Forgets the line and has its next start-up look around `x_m` (metres at the view's near

@@ -44,22 +44,41 @@ fn appearance_table() {
 }
 
 /// The night proxy ([`NIGHT`]) on the tuning parts holds the figures measured with the
-/// exposure stretch (CULane 67/76 lines, accuracy 0.938; TuSimple 6/8, 0.812; without it 66/76,
-/// 0.897 and 4/8, 0.516), so that a regression shows. The validation parts are in
-/// docs/lane-vision.md, not asserted: nothing was chosen on them.
+/// exposure stretch and the prior beside the other ego line (CULane 66/76 lines, accuracy
+/// 0.927, through the fitted camera `culane-calibrated.ron` 69/76, 0.946; TuSimple 6/8, 0.812),
+/// so that a regression shows. (With the exposure stretch alone CULane 67/76, 0.938 and
+/// through the fitted camera 55/76, 0.841: the prior traded frame 00090's right line for
+/// fourteen left lines kept off a fence's foot; without the stretch 66/76, 0.897 and TuSimple
+/// 4/8, 0.516.) The validation parts are in docs/lane-vision.md, not asserted: nothing was
+/// chosen on them.
 #[test]
 fn the_night_proxy_holds_on_the_tuning_parts() {
     let night = |img: &mut Rgb, seed| apply(NIGHT, img, seed);
     let c = culane_score_with(&night, CULANE_LAST_TUNING_FRAME).tune;
     println!("{}", c.line("CULane tuning part, night proxy"));
+    let fitted = common::culane_score_through(
+        ("culane-calibrated.ron", "culane-pipeline.ron"),
+        &night,
+        CULANE_LAST_TUNING_FRAME,
+    )
+    .tune;
+    println!(
+        "{}",
+        fitted.line("CULane tuning part through the fitted camera, night proxy")
+    );
     let t = tusimple_score_with(&night).tune;
     println!("{}", t.line("TuSimple tuning part, night proxy"));
     assert!(c.labels >= 76, "{}", c.line("CULane"));
     assert!(t.labels >= 8, "{}", t.line("TuSimple"));
     assert!(
-        c.matched >= 67 && c.accuracy() >= 0.935,
+        c.matched >= 66 && c.accuracy() >= 0.925,
         "{}",
         c.line("CULane tuning part, night proxy")
+    );
+    assert!(
+        fitted.matched >= 69 && fitted.accuracy() >= 0.945,
+        "{}",
+        fitted.line("CULane tuning part through the fitted camera, night proxy")
     );
     assert!(
         t.matched >= 6 && t.accuracy() >= 0.81,

@@ -341,16 +341,11 @@ fn a_line_beside_a_fence_stays_the_line_when_the_car_jumps_towards_the_fence_wit
     // left line. Between two frames the car moves 0.35 m to the left (CULane's labelled frames
     // are a second apart), so that the fence's foot lies where the left line was, 0.15 m from
     // its start position, and the line 0.35 m from it. The right line, seen clearly, says
-    // where the left one is: a lane's width away, with `partner_prior_m` (the shipped file
-    // leaves it off: its one-frame homography reads the lane 4.1 m wide at the near edge, so
-    // the expected place would be 0.35 m off; this scene's camera draws and sees the same
-    // ground). Without it the fence keeps the left line's place (0.48 m off, measured).
+    // where the left one is: a lane's width away (`partner_prior_m`; the scene is drawn and
+    // seen through the same camera, so the two lines are parallel in its view). With
+    // `partner_prior_m: None` the fence keeps the left line's place (0.48 m off, measured).
     let foot = |y: f64| y.rem_euclid(2.0) < 1.6;
-    let mut cfg = pipeline().config().clone();
-    if let Some(c) = &mut cfg.windows.consensus {
-        c.partner_prior_m = Some(0.3);
-    }
-    let mut p = LanePipeline::new(camera(), cfg).expect("pipeline");
+    let mut p = pipeline();
     for k in 0..6 {
         let d = if k == 0 { 0.0 } else { 0.35 };
         let (left, right, fence) = (

@@ -376,8 +376,8 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
-            "lane_width_m: Some((2.5, 5.5))",
-            "partner_prior_m: Some(0.0), lane_width_m: Some((2.5, 5.5))",
+            "partner_prior_m: Some(0.3)",
+            "partner_prior_m: Some(0.0)",
             "windows.consensus.partner_prior_m",
         ),
         (

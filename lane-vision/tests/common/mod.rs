@@ -299,6 +299,16 @@ pub fn culane_score() -> Split {
 /// [`culane_score`] of the frames changed by `edit` (given each frame and its number, a seed),
 /// up to frame `last` (the parts' lines are counted only on the frames scored).
 pub fn culane_score_with(edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
+    culane_score_through(("culane.ron", "culane-pipeline.ron"), edit, last)
+}
+
+/// [`culane_score_with`] through the shipped camera and pipeline files `shipped` of
+/// `cameras/` (`VPT_REAL_CULANE_CAMERA` and `VPT_REAL_CULANE_PIPELINE` override them).
+pub fn culane_score_through(
+    shipped: (&str, &str),
+    edit: &dyn Fn(&mut Rgb, u64),
+    last: u32,
+) -> Split {
     let dir = data().join("culane-seq");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("culane")
@@ -308,7 +318,7 @@ pub fn culane_score_with(edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
     files.sort();
     let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
     // `VPT_REAL_CULANE_CAMERA=culane-calibrated.ron` scores through the fitted camera.
-    let (camera, config) = scored_files("CULane", ("culane.ron", "culane-pipeline.ron"));
+    let (camera, config) = scored_files("CULane", shipped);
     let mut p = pipeline(&camera, &config);
     let mut split = Split::default();
     for f in &files {

@@ -879,7 +879,9 @@ impl LanePipeline {
                             partner_of(starts, k).and_then(|j| firsts[j].map(|g| (j, g)))?;
                         // Only where the view shows the two lines parallel: through a
                         // homography that makes them converge, the width it reads at the near
-                        // edge is not a lane's.
+                        // edge is not a lane's. A line with no fit this frame has no slope to
+                        // compare: it is looked for beside the other line, as start-up from
+                        // the other line looks for a lost one.
                         let parallel = slot.is_none_or(|f| {
                             (f.slope_at(near) - g.slope_at(near)).abs() <= PARTNER_PARALLEL
                         });

@@ -410,7 +410,9 @@ pub struct Consensus {
     /// line then no longer keeps the line's place when the car drives off-centre towards it.
     /// Through a homography from one frame, which makes the ego lines converge, it seldom
     /// applies (`PARTNER_PARALLEL` in pipeline.rs; docs/lane-vision.md, "The prior beside the
-    /// other ego line"). `None` (the default): the start position's prior.
+    /// other ego line"), but to a line with no fit this frame (lost) it applies whatever the
+    /// view, as start-up from the other line places a lost line there too. `None` (the
+    /// default): the start position's prior.
     #[serde(default)]
     pub partner_prior_m: Option<f64>,
 }
@@ -418,8 +420,8 @@ pub struct Consensus {
 impl Consensus {
     /// Checks the numbers: distances finite in (0, 100] m (the nearest lateral distance may be
     /// 0 and must not exceed the farthest; a lane width range narrowest first; the partner's
-    /// prior), at least 3
-    /// windows and 1 frame for a curve, a decay in [0, 1] and a heading in (0, 90) deg. Paths are relative to the consensus.
+    /// prior), at least 3 windows and 1 frame for a curve, a decay in [0, 1] and a heading in
+    /// (0, 90) deg. Paths are relative to the consensus.
     ///
     /// # Errors
     /// The first value out of range, with its field.
@@ -655,7 +657,7 @@ pub struct LineTracker {
     /// (set by [`LineTracker::start_up_near`], cleared by the start-up).
     start_near_m: Option<(f64, f64, Option<f64>)>,
     /// Where the next start-up puts the windows, found already ([`LineTracker::start_on`]);
-    /// taken by the next frame.
+    /// taken by the next [`LineTracker::track`], in the same frame.
     start_on: Option<StartLine>,
     /// The state [`LineTracker::save`] kept (reused).
     saved: Saved,
@@ -741,8 +743,8 @@ impl LineTracker {
         )
     }
 
-    /// Forgets the line and puts its windows on `line` in the next frame's start-up (a
-    /// candidate found already) instead of searching for one.
+    /// Forgets the line and puts its windows on `line` (a candidate found already) in the
+    /// next [`LineTracker::track`]'s start-up instead of searching for one.
     pub(crate) fn start_on(&mut self, line: StartLine) {
         self.reset();
         self.start_on = Some(line);

@@ -335,8 +335,7 @@ fn a_faint_line_beside_a_bright_kerb_is_the_line() {
 }
 
 #[test]
-fn a_line_beside_a_fence_stays_the_line_when_the_car_jumps_towards_the_fence_with_the_partners_prior(
-) {
+fn a_line_beside_a_fence_stays_the_line_when_the_car_jumps_towards_the_fence() {
     // A fence's foot (bright, broken by posts: 1.6 m of every 2 m) runs 0.5 m outside the
     // left line. Between two frames the car moves 0.35 m to the left (CULane's labelled frames
     // are a second apart), so that the fence's foot lies where the left line was, 0.15 m from

@@ -709,16 +709,8 @@ impl LineTracker {
         cfg: &WindowConfig,
         min_vote: u8,
     ) -> StartLine {
-        let centre = (self.start_x_m, START_PRIOR_M, None);
-        start_up(
-            votes,
-            view,
-            cfg,
-            self.start_x_m,
-            centre,
-            min_vote,
-            &mut self.scratch,
-        )
+        let centre = (self.start_x_m, START_PRIOR_M);
+        self.candidate_near(centre, votes, view, cfg, min_vote)
     }
 
     /// [`LineTracker::candidate`] with the search and its prior centred on `x_m` (metres at the

@@ -117,16 +117,7 @@ fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
 fn frames_reports_a_bad_frame_and_goes_on() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-bad-{}", std::process::id()));
     let frames = dir.join("in");
-    let (code, _, err) = vpt(&[
-        "synth",
-        "--camera",
-        "lane-vision/cameras/park.ron",
-        "--out",
-        frames.to_str().expect("utf-8"),
-        "--count",
-        "3",
-    ]);
-    assert_eq!(code, Some(0), "{err}");
+    synth_park(&frames, 3);
     // A truncated PNG between the good ones.
     let good = std::fs::read(frames.join("00000.png")).expect("png");
     std::fs::write(frames.join("00001.png"), &good[..good.len() / 2]).expect("writes");
@@ -158,16 +149,7 @@ fn frames_reports_a_bad_frame_and_goes_on() {
 fn a_lost_line_is_written_empty_not_as_zeros() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-lost-{}", std::process::id()));
     let frames = dir.join("in");
-    let (code, _, err) = vpt(&[
-        "synth",
-        "--camera",
-        "lane-vision/cameras/park.ron",
-        "--out",
-        frames.to_str().expect("utf-8"),
-        "--count",
-        "2",
-    ]);
-    assert_eq!(code, Some(0), "{err}");
+    synth_park(&frames, 2);
     // A black frame: nothing to see, the line is lost (the filters only predict).
     lane_vision::image::Rgb::new(320, 240)
         .save_png(&frames.join("00000.png"))
@@ -207,8 +189,9 @@ fn a_lost_line_is_written_empty_not_as_zeros() {
     assert!(rows[2][2].parse::<f64>().is_ok(), "{csv}");
 }
 
-/// One park frame drawn into `frames` (`vpt synth`).
-fn synth_one(frames: &std::path::Path) {
+/// `count` park frames drawn into `frames` (`vpt synth`).
+fn synth_park(frames: &std::path::Path, count: usize) {
+    let count = count.to_string();
     let (code, _, err) = vpt(&[
         "synth",
         "--camera",
@@ -216,7 +199,7 @@ fn synth_one(frames: &std::path::Path) {
         "--out",
         frames.to_str().expect("utf-8"),
         "--count",
-        "1",
+        &count,
     ]);
     assert_eq!(code, Some(0), "{err}");
 }
@@ -228,7 +211,7 @@ fn synth_one(frames: &std::path::Path) {
 fn frames_refuses_rows_and_distances_that_mean_nothing() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-args-{}", std::process::id()));
     let frames = dir.join("in");
-    synth_one(&frames);
+    synth_park(&frames, 1);
     let lanes = dir.join("lanes.json");
     for (arg, says) in [
         ("--beyond-m=NaN", "--beyond-m"),
@@ -273,7 +256,7 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
 fn a_camera_ron_that_is_not_a_file_is_refused() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-sidecar-{}", std::process::id()));
     let frames = dir.join("in");
-    synth_one(&frames);
+    synth_park(&frames, 1);
     let sidecar = frames.join("camera.ron");
     let _ = std::fs::remove_file(&sidecar);
     std::fs::create_dir_all(&sidecar).expect("a folder named camera.ron");

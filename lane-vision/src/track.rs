@@ -2526,6 +2526,52 @@ mod hit_rows_tests {
     /// right start positions, no guide and guiding slopes either way, views 4.85 and 29.35 m
     /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
     #[test]
+    fn a_restored_tracker_is_the_tracker_saved() {
+        // A line tracked over a few frames, saved, started on another line and tracked there
+        // (what a challenger's trial does), then restored: the windows, filters and curve
+        // state are those saved, and the next frame follows the saved line again.
+        let cam = shuttle_camera();
+        let (_, view) = shuttle_view(&cam, 0.05, 5.5);
+        let (w, h) = view.size();
+        let mut votes = Gray::new(w, h);
+        for (x, grey) in [(-1.75f64, 2u8), (-0.9, 2)] {
+            let c = ((x + 3.5) / 0.05 - 0.5).round() as usize;
+            for r in 0..h {
+                votes.data[r * w + c] = grey;
+            }
+        }
+        let cfg = WindowConfig {
+            min_pixels: 3,
+            ..WindowConfig::default()
+        };
+        let mut t = LineTracker::new("left", -1.75, cfg.bands);
+        for _ in 0..3 {
+            t.track(&votes, &view, &cfg, 1);
+        }
+        let state = |t: &LineTracker| {
+            format!(
+                "{:?} {:?} {} {} {} {}",
+                t.filters, t.windows, t.unseen_frames, t.curve_on, t.curve_streak, t.fitted_before
+            )
+        };
+        let before = state(&t);
+        t.save();
+        t.start_on(StartLine {
+            x_m: -0.9,
+            y_m: view.config().near_m,
+            slope: 0.0,
+        });
+        t.track(&votes, &view, &cfg, 1);
+        assert_ne!(state(&t), before, "the trial moved the windows");
+        assert!(t.windows.iter().all(|w| (w.x_m + 0.9).abs() < 0.1));
+        t.restore();
+        assert_eq!(state(&t), before);
+        assert!(t.start_on.is_none());
+        t.track(&votes, &view, &cfg, 1);
+        assert!(t.windows.iter().all(|w| (w.x_m + 1.75).abs() < 0.1));
+    }
+
+    #[test]
     fn start_up_picks_the_same_line_with_offsets_as_without() {
         let cam = shuttle_camera();
         let mut next = xorshift(0x1234_5679);

@@ -927,7 +927,9 @@ impl LanePipeline {
                         // On the candidate itself: a fresh start-up would search around the
                         // start position again.
                         let before = *slot;
-                        tracker.save();
+                        if beside.is_some() {
+                            tracker.save();
+                        }
                         tracker.start_on(candidate);
                         tracker.track(votes, &self.view, windows, min_vote);
                         *slot = tracker.consensus_fit(k, self.config.degree, c, noise);
@@ -937,8 +939,11 @@ impl LanePipeline {
                         // double line, adversarial.rs): the tracked one stays. (Without the
                         // other line's prior, such switches mend more than they break: on
                         // CULane's tuning part 690 -> 671 of 760 lines with this test there.)
-                        let seen = |f: Option<LineFit>| f.map_or(0, |f| f.windows_seen);
-                        if beside.is_some() && before.is_some() && seen(*slot) < seen(before) {
+                        let windows_seen = |f: Option<LineFit>| f.map_or(0, |f| f.windows_seen);
+                        if beside.is_some()
+                            && before.is_some()
+                            && windows_seen(*slot) < windows_seen(before)
+                        {
                             tracker.restore();
                             *slot = before;
                         }

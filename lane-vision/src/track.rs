@@ -2521,10 +2521,6 @@ mod hit_rows_tests {
         assert!(tie_margin_px(f64::INFINITY, 0.1).is_infinite());
     }
 
-    /// Start-up picks the very line with its offset table that it picks with every column
-    /// computed as [`coverage`] computes it: votes of noise and a few painted lines, left and
-    /// right start positions, no guide and guiding slopes either way, views 4.85 and 29.35 m
-    /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
     #[test]
     fn a_restored_tracker_is_the_tracker_saved() {
         // A line tracked over a few frames, saved, started on another line and tracked there
@@ -2571,6 +2567,10 @@ mod hit_rows_tests {
         assert!(t.windows.iter().all(|w| (w.x_m + 1.75).abs() < 0.1));
     }
 
+    /// Start-up picks the very line with its offset table that it picks with every column
+    /// computed as [`coverage`] computes it: votes of noise and a few painted lines, left and
+    /// right start positions, no guide and guiding slopes either way, views 4.85 and 29.35 m
+    /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
     #[test]
     fn start_up_picks_the_same_line_with_offsets_as_without() {
         let cam = shuttle_camera();

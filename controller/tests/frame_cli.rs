@@ -19,18 +19,7 @@ fn vpt(args: &[&str]) -> (Option<i32>, String, String) {
 fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-{}", std::process::id()));
     let frames = dir.join("in");
-    let (code, _, err) = vpt(&[
-        "synth",
-        "--camera",
-        "lane-vision/cameras/park.ron",
-        "--out",
-        frames.to_str().expect("utf-8"),
-        "--count",
-        "4",
-        "--offset-m",
-        "0.4",
-    ]);
-    assert_eq!(code, Some(0), "{err}");
+    synth_park(&frames, 4, &["--offset-m", "0.4"]);
     let pics = dir.join("pics");
     let (code, out, err) = vpt(&[
         "frame",
@@ -117,7 +106,7 @@ fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
 fn frames_reports_a_bad_frame_and_goes_on() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-bad-{}", std::process::id()));
     let frames = dir.join("in");
-    synth_park(&frames, 3);
+    synth_park(&frames, 3, &[]);
     // A truncated PNG between the good ones.
     let good = std::fs::read(frames.join("00000.png")).expect("png");
     std::fs::write(frames.join("00001.png"), &good[..good.len() / 2]).expect("writes");
@@ -149,7 +138,7 @@ fn frames_reports_a_bad_frame_and_goes_on() {
 fn a_lost_line_is_written_empty_not_as_zeros() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-lost-{}", std::process::id()));
     let frames = dir.join("in");
-    synth_park(&frames, 2);
+    synth_park(&frames, 2, &[]);
     // A black frame: nothing to see, the line is lost (the filters only predict).
     lane_vision::image::Rgb::new(320, 240)
         .save_png(&frames.join("00000.png"))
@@ -189,10 +178,10 @@ fn a_lost_line_is_written_empty_not_as_zeros() {
     assert!(rows[2][2].parse::<f64>().is_ok(), "{csv}");
 }
 
-/// `count` park frames drawn into `frames` (`vpt synth`).
-fn synth_park(frames: &std::path::Path, count: usize) {
+/// `count` park frames drawn into `frames` (`vpt synth`, with `more` arguments).
+fn synth_park(frames: &std::path::Path, count: usize, more: &[&str]) {
     let count = count.to_string();
-    let (code, _, err) = vpt(&[
+    let mut args = vec![
         "synth",
         "--camera",
         "lane-vision/cameras/park.ron",
@@ -200,7 +189,9 @@ fn synth_park(frames: &std::path::Path, count: usize) {
         frames.to_str().expect("utf-8"),
         "--count",
         &count,
-    ]);
+    ];
+    args.extend_from_slice(more);
+    let (code, _, err) = vpt(&args);
     assert_eq!(code, Some(0), "{err}");
 }
 
@@ -211,7 +202,7 @@ fn synth_park(frames: &std::path::Path, count: usize) {
 fn frames_refuses_rows_and_distances_that_mean_nothing() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-args-{}", std::process::id()));
     let frames = dir.join("in");
-    synth_park(&frames, 1);
+    synth_park(&frames, 1, &[]);
     let lanes = dir.join("lanes.json");
     for (arg, says) in [
         ("--beyond-m=NaN", "--beyond-m"),
@@ -256,7 +247,7 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
 fn a_camera_ron_that_is_not_a_file_is_refused() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-sidecar-{}", std::process::id()));
     let frames = dir.join("in");
-    synth_park(&frames, 1);
+    synth_park(&frames, 1, &[]);
     let sidecar = frames.join("camera.ron");
     let _ = std::fs::remove_file(&sidecar);
     std::fs::create_dir_all(&sidecar).expect("a folder named camera.ron");

@@ -382,6 +382,18 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
+            "partner_prior_m: Some(0.3)",
+            "partner_prior_m: Some(NaN)",
+            "windows.consensus.partner_prior_m",
+        ),
+        (
+            "culane-pipeline.ron",
+            "partner_prior_m: Some(0.3)",
+            "partner_prior_m: Some(inf)",
+            "windows.consensus.partner_prior_m",
+        ),
+        (
+            "culane-pipeline.ron",
             "start_x_m: 1.875",
             "start_x_m: NaN",
             "lines[1].start_x_m",

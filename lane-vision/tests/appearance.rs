@@ -48,7 +48,7 @@ fn appearance_table() {
 /// 0.927, through the fitted camera `culane-calibrated.ron` 69/76, 0.946; TuSimple 6/8, 0.812),
 /// so that a regression shows. (With the exposure stretch alone CULane 67/76, 0.938 and
 /// through the fitted camera 55/76, 0.841: the prior traded frame 00090's right line for
-/// fourteen left lines kept off a fence's foot; without the stretch 66/76, 0.897 and TuSimple
+/// the lines of fourteen frames, 00240-00630, that a fence's foot had taken; without the stretch 66/76, 0.897 and TuSimple
 /// 4/8, 0.516.) The validation parts are in docs/lane-vision.md, not asserted: nothing was
 /// chosen on them.
 #[test]

@@ -62,7 +62,10 @@ impl ClaheConfig {
 #[derive(Debug, Clone)]
 pub struct Clahe {
     config: ClaheConfig,
-    luts: Vec<[u8; 256]>,
+    /// Per tile (row by row), its table: a level's new level, in 32 bits so that a band's
+    /// pairs of tables interleave in one shuffle a pair of entries (from bytes, the widening
+    /// took the compiler scalar steps: 220 against 100 ns a pair of tables).
+    luts: Vec<[u32; 256]>,
     /// What depends on the image size only, made once per size.
     layout: Layout,
     /// Per tile column, the tables of the band of rows being blended: the upper tile's entry
@@ -202,8 +205,9 @@ impl Clahe {
     /// size; the blend runs per row over those runs, and the upper and lower tiles' tables
     /// are interleaved once per band of rows into one `u64` a level, so that a pixel blends
     /// both tile rows across in one pair of 64-bit products (the same integers as four 32-bit
-    /// ones: neither half carries into the other). The blend's inner loop went from about 31
-    /// to 20 instructions a pixel.
+    /// ones: neither half carries into the other), and the two down in a third. The blend's
+    /// inner loop went from about 31 to 20 instructions a pixel, then to 15 with the third
+    /// product (it had taken two 32-bit ones and the halves' split).
     pub fn apply(&mut self, src: &Gray, dst: &mut Gray) {
         if !self.prepare(src, dst, false) {
             return;
@@ -283,7 +287,11 @@ impl Clahe {
             let y = first + r;
             let ya = layout.rows[y].2;
             let row = &src.data[y * w..(y + 1) * w];
-            let (ya, other_ya) = (ya as u32, ONE - ya as u32);
+            // The blend down in one 64-bit product as well: `both` times `ya + (ONE - ya) <<
+            // 32` holds top x ya in its low 32 bits (< 2^30: no carry) and top x (ONE - ya)
+            // + bottom x ya in its high 32 (< 2^30; bottom x (ONE - ya) x 2^64 wraps away), to
+            // which the rounding half is added there.
+            let down = ya as u64 | u64::from(ONE - ya as u32) << 32;
             for &(start, end, tx1, tx2) in &layout.segments {
                 let (left, right) = (&pairs[tx1.min(tx - 1)], &pairs[tx2.min(tx - 1)]);
                 let pixels = row[start..end]
@@ -296,9 +304,8 @@ impl Clahe {
                     // the lower's in the high (each at most 255 x 2048 < 2^19: no carry).
                     let xa = xa as u64;
                     let both = left[v] * (u64::from(ONE) - xa) + right[v] * xa;
-                    let (top, bottom) = (both as u32, (both >> 32) as u32);
-                    // At most 255 x 2^22 < 2^30.
-                    *o = ((top * other_ya + bottom * ya + HALF) >> (2 * SHIFT)) as u8;
+                    let blended = both.wrapping_mul(down) + (u64::from(HALF) << 32);
+                    *o = (blended >> (32 + 2 * SHIFT)) as u8;
                 }
             }
         }
@@ -324,7 +331,7 @@ impl Clahe {
         };
         let layout = &self.layout;
         let row =
-            |(j, luts): (usize, &mut [[u8; 256]])| tile_row_tables(tiles, layout, src, j, luts);
+            |(j, luts): (usize, &mut [[u32; 256]])| tile_row_tables(tiles, layout, src, j, luts);
         if parallel {
             self.luts.par_chunks_mut(tx).enumerate().for_each(row);
         } else {
@@ -344,7 +351,7 @@ struct Tiles {
 
 /// The tables of tile row `j` of `src` into `luts` (one a tile across), as [`Clahe::tables`]
 /// makes them.
-fn tile_row_tables(tiles: Tiles, layout: &Layout, src: &Gray, j: usize, luts: &mut [[u8; 256]]) {
+fn tile_row_tables(tiles: Tiles, layout: &Layout, src: &Gray, j: usize, luts: &mut [[u32; 256]]) {
     let w = src.width;
     let ((tw, th), clip, lut_scale) = (tiles.size, tiles.clip, tiles.lut_scale);
     for (i, lut) in luts.iter_mut().enumerate() {
@@ -383,7 +390,7 @@ fn tile_row_tables(tiles: Tiles, layout: &Layout, src: &Gray, j: usize, luts: &m
         // A count is at most the tile's area (< 2^31): as `i32` it converts to the
         // same float in one instruction (from `u32`, SSE2 needs six).
         for (&c, out) in hist.iter().zip(lut.iter_mut()) {
-            *out = rounded_level(c as i32 as f32 * lut_scale);
+            *out = u32::from(rounded_level(c as i32 as f32 * lut_scale));
         }
     }
 }

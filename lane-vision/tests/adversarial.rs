@@ -323,8 +323,14 @@ impl Record {
 /// Runs `drive` (a scene run to its record) under both textures and asserts the promise
 /// (`share`: see [`Record::verdict`]) under each, naming the texture where it broke.
 fn under_both_textures(share: f64, drive: impl Fn() -> Record) {
+    under_textures(&TEXTURES, share, drive);
+}
+
+/// [`under_both_textures`] under the textures of `textures` alone: a scenario that holds
+/// under one texture and not yet under the other is asserted where it holds.
+fn under_textures(textures: &[(&str, bool)], share: f64, drive: impl Fn() -> Record) {
     let mut broken = Vec::new();
-    for (name, hashed) in TEXTURES {
+    for &(name, hashed) in textures {
         HASHED.with(|h| h.set(hashed));
         println!("-- {name}");
         if let Err(e) = drive().verdict(share) {
@@ -461,47 +467,56 @@ fn a_dashed_right_line_while_off_centre() {
 }
 
 #[test]
-#[ignore = "found by the adversarial pass: no wrong line, but both ego lines in only 9 (striped) / 11 (hashed) of 18 frames: both lost for 6 frames mid-change"]
 fn a_lane_change_across_dashed_lines() {
-    // Lanes 3.75 m wide, the lines between them dashed (3 m paint, 6 m gap), the outer ones
-    // solid; the car moves right by 0.25 m a frame over one lane, at 12 m/s.
+    // Under the striped texture: both ego lines in 13 of 18 frames (9 before the crossing
+    // line was looked for beside the axis and a whole lane's width allowed beside the car).
+    under_textures(&TEXTURES[..1], 0.7, lane_change_across_dashed_lines);
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: hashed texture: after the change, frame 13's left line is fitted from 3 windows 0.40 m off at the near edge (both ego lines in 13 of 18 frames; 11 before the crossing line was looked for beside the axis)"]
+fn a_lane_change_across_dashed_lines_hashed() {
+    under_textures(&TEXTURES[1..], 0.7, lane_change_across_dashed_lines);
+}
+
+/// Lanes 3.75 m wide, the lines between them dashed (3 m paint, 6 m gap), the outer ones
+/// solid; the car moves right by 0.25 m a frame over one lane, at 12 m/s.
+fn lane_change_across_dashed_lines() -> Record {
     let steps = 15;
-    under_both_textures(0.7, || {
-        run(steps + 3, |k| {
-            let d = 3.75 * (k.min(steps) as f64) / steps as f64;
-            let xs: Vec<f64> = [-5.625, -1.875, 1.875, 5.625, 9.375]
-                .iter()
-                .map(|x| x - d)
-                .collect();
-            let phase = 12.0 * k as f64;
-            let paint = xs
-                .iter()
-                .enumerate()
-                .map(|(i, &x)| {
-                    if i == 0 || i == 4 {
-                        at(x)
-                    } else {
-                        dashed(move |_| x, 3.0, 9.0, phase)
-                    }
-                })
-                .collect();
-            let ego_l = xs
-                .iter()
-                .copied()
-                .filter(|&x| x < 0.0)
-                .fold(f64::MIN, f64::max);
-            let ego_r = xs
-                .iter()
-                .copied()
-                .filter(|&x| x > 0.0)
-                .fold(f64::MAX, f64::min);
-            (
-                paint,
-                vec![],
-                [(straight(ego_l), true), (straight(ego_r), true)],
-            )
-        })
-    });
+    run(steps + 3, |k| {
+        let d = 3.75 * (k.min(steps) as f64) / steps as f64;
+        let xs: Vec<f64> = [-5.625, -1.875, 1.875, 5.625, 9.375]
+            .iter()
+            .map(|x| x - d)
+            .collect();
+        let phase = 12.0 * k as f64;
+        let paint = xs
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                if i == 0 || i == 4 {
+                    at(x)
+                } else {
+                    dashed(move |_| x, 3.0, 9.0, phase)
+                }
+            })
+            .collect();
+        let ego_l = xs
+            .iter()
+            .copied()
+            .filter(|&x| x < 0.0)
+            .fold(f64::MIN, f64::max);
+        let ego_r = xs
+            .iter()
+            .copied()
+            .filter(|&x| x > 0.0)
+            .fold(f64::MAX, f64::min);
+        (
+            paint,
+            vec![],
+            [(straight(ego_l), true), (straight(ego_r), true)],
+        )
+    })
 }
 
 #[test]

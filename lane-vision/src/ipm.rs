@@ -545,28 +545,29 @@ impl BirdsEye {
 const WARP_BLOCK_PX: usize = 2048;
 
 /// One bilinear sample at source pixel `i` (its top-left) with weights `(wx, wy)` in 1/256,
-/// all three channels, in 1/65536: the two-step blend expanded, the same integers with four
-/// products a channel. Always inlined: as a closure it was a call a sample, a third of the
-/// one-sample warp's instructions.
+/// all three channels, in 1/65536: the same integers as the four corners' weighted sum (the
+/// tests' `warp_reference`), in two steps of three products a channel (the park's one-sample
+/// warp 137-143 -> 123-127 us at its minimum). Always inlined: as a closure it was a call a
+/// sample, a third of the one-sample warp's instructions.
 #[inline(always)]
 fn bilinear(data: &[u8], stride: usize, i: u32, (wx, wy): (u16, u16)) -> [u32; 3] {
     let base = 3 * i as usize;
-    let (wx, wy) = (u32::from(wx), u32::from(wy));
-    let w = [
-        (256 - wx) * (256 - wy),
-        wx * (256 - wy),
-        (256 - wx) * wy,
-        wx * wy,
-    ];
+    let (wx, wy) = (i32::from(wx), i32::from(wy));
     let (top, bottom) = (
         &data[base..base + 6],
         &data[base + stride..base + stride + 6],
     );
+    // Across each row, then down, each step as `a x 256 + (b - a) x w`: three products a
+    // channel and none for the weights, where the four corner weights took four and the
+    // channel four more. The same integers (the product distributes; every partial sum lies
+    // within +-2^24).
     let channel = |ch: usize| {
-        u32::from(top[ch]) * w[0]
-            + u32::from(top[ch + 3]) * w[1]
-            + u32::from(bottom[ch]) * w[2]
-            + u32::from(bottom[ch + 3]) * w[3]
+        let across = |row: &[u8]| {
+            let (a, b) = (i32::from(row[ch]), i32::from(row[ch + 3]));
+            a * 256 + (b - a) * wx
+        };
+        let (t, b) = (across(top), across(bottom));
+        (t * 256 + (b - t) * wy) as u32
     };
     [channel(0), channel(1), channel(2)]
 }

@@ -827,7 +827,7 @@ fn a_merge_taper_brings_the_right_line_in() {
 }
 
 #[test]
-#[ignore = "found by the adversarial pass: at 4.5-6 deg of yaw the right line is fitted from 3-4 windows 0.64-0.75 m off (both textures; 3-5 m off with the hashed one, whose frame 1 at 1.5 deg is 0.85/1.39 m off at 60 m)"]
+#[ignore = "found by the adversarial pass: at 4.5-6 deg of yaw the right line is fitted from 3-4 windows 0.64-0.75 m off (both textures; 3-5 m off with the hashed one, whose frame 1 at 1.5 deg is 0.85/1.39 m off at 60 m); at 3 deg both lines are lost, as an unguided start-up candidate must end within its start band (docs/lane-vision.md)"]
 fn the_car_heading_off_the_lane() {
     // The car yaws right by 1.5 deg a frame to 6 deg off the lane's direction, holds it 4
     // frames and turns back; it stays in its lane's centre at its own position (y = 0).

@@ -16,8 +16,9 @@ use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, place_prior_of, vote, vote_parallel, Consensus, LineFit, LineTracker,
-    NearStretch, Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
+    coverage, fit, place_prior_of, start_pair, vote, vote_parallel, Consensus, LineFit,
+    LineTracker, NearStretch, Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M,
+    START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -990,6 +991,7 @@ impl LanePipeline {
         }
         if let Some(c) = self.config.windows.consensus {
             self.start_up_from_partner(&c, &started, &retried);
+            self.start_up_as_pair(&c);
             self.choose_lines(&c);
             self.share_shape(&c);
             let near = self.view.config().near_m;
@@ -1158,6 +1160,59 @@ impl LanePipeline {
             lost: true,
             confidence: 0.0,
             ..self.last
+        }
+    }
+
+    /// Neither ego line seen in `min_windows` windows after this frame's tracking and
+    /// start-ups (a line's own start-up keeps a candidate's far end in the band its near end
+    /// starts in, and start-up from the other line needs that one seen, so a car yawed 3 deg
+    /// in its lane lost both): both started up again together, on the pair of parallel
+    /// straight lines a lane's width apart that [`start_pair`] finds, heading up to
+    /// `max_heading_deg` off the vehicle's. Kept only where both are then seen in
+    /// `min_windows` windows; else both are as they were.
+    fn start_up_as_pair(&mut self, c: &Consensus) {
+        let n = self.fits.len().min(MAX_LINES);
+        let starts = start_positions(&self.config.lines);
+        let windows = self.config.windows;
+        let min_vote = self.config.thresholds.min_vote;
+        let missed = |f: Option<LineFit>| f.is_none_or(|f| f.windows_seen < windows.min_windows);
+        for k in (0..n).filter(|&k| starts[k] < 0.0) {
+            // The ego pair: each the other's partner (the inner lines of the two sides).
+            let Some(j) = partner_of(&starts[..n], k) else {
+                continue;
+            };
+            if partner_of(&starts[..n], j) != Some(k)
+                || !missed(self.fits[k])
+                || !missed(self.fits[j])
+            {
+                continue;
+            }
+            let max_slope = c.max_heading_deg.to_radians().tan();
+            let Some((left, right)) = start_pair(
+                &self.votes,
+                &self.view,
+                &windows,
+                min_vote,
+                (starts[k], starts[j]),
+                (max_slope, LANE_SLACK_M),
+            ) else {
+                continue;
+            };
+            let before = (self.fits[k], self.fits[j]);
+            let noise = windows.measurement_noise_m;
+            for (i, line) in [(k, left), (j, right)] {
+                let tracker = &mut self.trackers[i];
+                tracker.save();
+                tracker.start_on(line);
+                tracker.track(&self.votes, &self.view, &windows, min_vote);
+                self.fits[i] = tracker.consensus_fit(i, self.config.degree, c, noise);
+            }
+            if missed(self.fits[k]) || missed(self.fits[j]) {
+                for i in [k, j] {
+                    self.trackers[i].restore();
+                }
+                (self.fits[k], self.fits[j]) = before;
+            }
         }
     }
 

@@ -1045,21 +1045,33 @@ pub(crate) fn coverage(
     min_vote: u8,
     x_at: impl Fn(f64) -> f64,
 ) -> usize {
+    coverage_in_view(votes, view, min_vote, x_at).0
+}
+
+/// [`coverage`], and of the same rows those where the line lies in the view (its column in
+/// the image): how many rows it could have been seen in.
+pub(crate) fn coverage_in_view(
+    votes: &Gray,
+    view: &BirdsEye,
+    min_vote: u8,
+    x_at: impl Fn(f64) -> f64,
+) -> (usize, usize) {
     let (w, h) = (votes.width, votes.height);
     let vc = view.config();
     let m = vc.m_per_px;
     let strip = ((0.1 / m).round() as isize).max(1);
-    let mut n = 0;
+    let (mut n, mut inside) = (0, 0);
     for r in (0..h).step_by(COVERAGE_ROW_STEP) {
         let y = vc.far_m - (r as f64 + 0.5) * m;
         let Some(c) = rounded_column((x_at(y) - vc.left_m) / m - 0.5) else {
             continue;
         };
+        inside += usize::from(c >= 0 && c < w as isize);
         let hit = (c.saturating_sub(strip).max(0)..=c.saturating_add(strip).min(w as isize - 1))
             .any(|cc| votes.data[r * w + cc as usize] >= min_vote);
         n += usize::from(hit);
     }
-    n
+    (n, inside)
 }
 
 /// Start-up's buffers, kept between frames so that only the first frame allocates.
@@ -1410,6 +1422,96 @@ fn start_up(
             straight(best.1)
         }
     }
+}
+
+/// Most near-edge places a side of [`start_pair`] scores (on the stack: no allocation).
+const PAIR_PLACES: usize = 64;
+
+/// Where start-up puts the two ego lines' windows when neither was found alone (under
+/// [`WindowConfig::consensus`]): the pair of straight lines with one slope, up to `max_slope`
+/// metres across per metre ahead either way, which pass the vehicle (y = 0) within `search_m`
+/// of the start positions `(left_m, right_m)`, lie as far apart as those (the lane's width)
+/// within `slack_m`, start at the view's near edge on their sides of the vehicle, and are each
+/// seen ([`coverage_in_view`]) in at least a quarter of the rows in which they cross the view;
+/// of those, the pair whose weaker line is seen in the most rows (then the most rows of
+/// both). No band holds their far ends, as one holds a line's own start-up's: a car yawed 3
+/// deg in its lane sees its right line cross the axis 36 m ahead, and the two lines, parallel
+/// a lane apart, are what a slanted mark (a truck's edge) is not. `None` where no pair
+/// qualifies. The places are a pixel apart, or [`PAIR_PLACES`] evenly over the search where
+/// that is more.
+pub(crate) fn start_pair(
+    votes: &Gray,
+    view: &BirdsEye,
+    cfg: &WindowConfig,
+    min_vote: u8,
+    (left_m, right_m): (f64, f64),
+    (max_slope, slack_m): (f64, f64),
+) -> Option<(StartLine, StartLine)> {
+    let vc = view.config();
+    let m = vc.m_per_px;
+    // NaN fails both tests.
+    let (slopes_ok, ordered) = (max_slope >= 0.0, left_m < right_m);
+    if votes.width == 0 || votes.height == 0 || !slopes_ok || !ordered {
+        return None;
+    }
+    let depth = (vc.far_m - vc.near_m).max(m);
+    let strip = ((0.1 / m).round()).max(1.0);
+    // Slopes a strip apart at the far edge, as start-up's (at most a few hundred either way).
+    let step = (2.0 * strip * m / depth).max(1e-3);
+    let n_slopes = (max_slope / step).floor().min(1000.0) as isize;
+    let n = ((2.0 * cfg.search_m / m).floor() as usize + 1).clamp(1, PAIR_PLACES);
+    let dx = if n > 1 {
+        2.0 * cfg.search_m / (n - 1) as f64
+    } else {
+        0.0
+    };
+    let place = |start: f64, i: usize| start - cfg.search_m + dx * i as f64;
+    let lane = right_m - left_m;
+    let mut best: Option<((usize, usize), StartLine, StartLine)> = None;
+    for k in -n_slopes..=n_slopes {
+        let slope = k as f64 * step;
+        // Through `x_m` at the vehicle (y = 0): a yawed car's lines keep their places there,
+        // where at the view's near edge (11 m ahead through CULane's camera) 4.5 deg moves
+        // them 0.87 m, past the search.
+        let line = |x_m: f64| StartLine {
+            x_m,
+            y_m: 0.0,
+            slope,
+        };
+        // A line counts where it is seen in a quarter of the rows it crosses the view in (a
+        // dashed line, 3 m painted in 9, in a third): a candidate that only crosses a slanted
+        // mark is seen in a few rows.
+        let seen = |x_m: f64, side: f64| {
+            let l = line(x_m);
+            if l.x_at(vc.near_m) * side <= 0.0 {
+                return 0;
+            }
+            let (n, inside) = coverage_in_view(votes, view, min_vote, |y| l.x_at(y));
+            if 4 * n >= inside {
+                n
+            } else {
+                0
+            }
+        };
+        let (mut left, mut right) = ([0usize; PAIR_PLACES], [0usize; PAIR_PLACES]);
+        for i in 0..n {
+            left[i] = seen(place(left_m, i), -1.0);
+            right[i] = seen(place(right_m, i), 1.0);
+        }
+        for (i, &a) in left.iter().enumerate().take(n) {
+            for (j, &b) in right.iter().enumerate().take(n) {
+                let width = place(right_m, j) - place(left_m, i);
+                if a == 0 || b == 0 || (width - lane).abs() > slack_m {
+                    continue;
+                }
+                let score = (a.min(b), a + b);
+                if best.is_none_or(|(s, _, _)| score > s) {
+                    best = Some((score, line(place(left_m, i)), line(place(right_m, j))));
+                }
+            }
+        }
+    }
+    best.map(|(_, l, r)| (l, r))
 }
 
 /// Highest polynomial degree of a fit.
@@ -2571,6 +2673,59 @@ mod hit_rows_tests {
     /// computed as [`coverage`] computes it: votes of noise and a few painted lines, left and
     /// right start positions, no guide and guiding slopes either way, views 4.85 and 29.35 m
     /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
+    #[test]
+    fn a_yawed_pair_is_found_together_and_a_lone_slanted_line_is_no_pair() {
+        let cam = shuttle_camera();
+        let (_, view) = shuttle_view(&cam, 0.05, 12.0);
+        let (w, h) = view.size();
+        let vc = *view.config();
+        let windows = WindowConfig {
+            search_m: 0.6,
+            ..WindowConfig::default()
+        };
+        // Lines `x = x0 + slope y` (through x0 at the vehicle), drawn into every row.
+        let draw = |votes: &mut Gray, x0: f64, slope: f64| {
+            for r in 0..h {
+                let y = vc.far_m - (r as f64 + 0.5) * vc.m_per_px;
+                let c = ((x0 + slope * y - vc.left_m) / vc.m_per_px - 0.5).round();
+                if c >= 0.0 && (c as usize) < w {
+                    votes.data[r * w + c as usize] = 2;
+                }
+            }
+        };
+        // Yawed 8 deg right: the right line crosses the axis 12.5 m ahead, out of the view.
+        let slope = -(8.0f64.to_radians().tan());
+        let mut votes = Gray::new(w, h);
+        draw(&mut votes, -1.75, slope);
+        draw(&mut votes, 1.75, slope);
+        let limits = (15f64.to_radians().tan(), 0.6);
+        let (l, r) =
+            start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), limits).expect("the pair");
+        for (line, x0) in [(l, -1.75), (r, 1.75)] {
+            for y in [vc.near_m, vc.far_m] {
+                let off = (line.x_at(y) - (x0 + slope * y)).abs();
+                assert!(off < 0.1, "{line:?} {off:.3} m off at {y} m");
+            }
+        }
+        // One slanted line alone (a truck's edge) has no partner a lane away.
+        let mut votes = Gray::new(w, h);
+        draw(&mut votes, 1.75, slope);
+        assert_eq!(
+            start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), limits),
+            None
+        );
+        // Nothing to score in an empty view, and no panic for slopes that are no numbers.
+        let empty = Gray::new(w, h);
+        assert_eq!(
+            start_pair(&empty, &view, &windows, 1, (-1.75, 1.75), limits),
+            None
+        );
+        assert_eq!(
+            start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), (f64::NAN, 0.6)),
+            None
+        );
+    }
+
     #[test]
     fn start_up_picks_the_same_line_with_offsets_as_without() {
         let cam = shuttle_camera();

@@ -468,15 +468,10 @@ fn a_dashed_right_line_while_off_centre() {
 
 #[test]
 fn a_lane_change_across_dashed_lines() {
-    // Under the striped texture: both ego lines in 13 of 18 frames (9 before the crossing
-    // line was looked for beside the axis and a whole lane's width allowed beside the car).
-    under_textures(&TEXTURES[..1], 0.7, lane_change_across_dashed_lines);
-}
-
-#[test]
-#[ignore = "found by the adversarial pass: hashed texture: after the change, frame 13's left line is fitted from 3 windows 0.40 m off at the near edge (both ego lines in 13 of 18 frames; 11 before the crossing line was looked for beside the axis)"]
-fn a_lane_change_across_dashed_lines_hashed() {
-    under_textures(&TEXTURES[1..], 0.7, lane_change_across_dashed_lines);
+    // Both ego lines in 15 of 18 frames under the striped texture and 14 under the hashed one
+    // (9 and 11 before the crossing line was looked for beside the axis, a whole lane's width
+    // allowed beside the car and the two lines started up as a pair when both were lost).
+    under_both_textures(0.7, lane_change_across_dashed_lines);
 }
 
 /// Lanes 3.75 m wide, the lines between them dashed (3 m paint, 6 m gap), the outer ones
@@ -827,7 +822,32 @@ fn a_merge_taper_brings_the_right_line_in() {
 }
 
 #[test]
-#[ignore = "found by the adversarial pass: at 4.5-6 deg of yaw the right line is fitted from 3-4 windows 0.64-0.75 m off (both textures; 3-5 m off with the hashed one, whose frame 1 at 1.5 deg is 0.85/1.39 m off at 60 m); at 3 deg both lines are lost, as an unguided start-up candidate must end within its start band (docs/lane-vision.md)"]
+fn the_car_yawed_3_deg_off_the_lane() {
+    // The car yaws right by 1.5 deg a frame to 3 deg off the lane's direction, holds it 6
+    // frames and turns back, in its lane's centre: the right line crosses the axis 36 m ahead.
+    // Both lines were lost from the first 3 deg frame on (an unguided start-up candidate ends in
+    // its start band); started up as a pair they come back. Under the striped texture (the
+    // hashed one mistracks the slanted lines from 1.5 deg on, before any start-up).
+    under_textures(&TEXTURES[..1], 0.8, || {
+        run(12, |k| {
+            let deg = match k {
+                0..=2 => 1.5 * k as f64,
+                3..=8 => 3.0,
+                _ => (3.0 - 1.5 * (k - 8) as f64).max(0.0),
+            };
+            let s = -deg.to_radians().tan();
+            let (l, rt) = (move |y: f64| -1.875 + s * y, move |y: f64| 1.875 + s * y);
+            (
+                vec![white(l), white(rt)],
+                vec![],
+                [(Some(Box::new(l)), true), (Some(Box::new(rt)), true)],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: at 6 deg of yaw the left line leaves the view 20 m ahead and the right line is fitted 0.29-0.71 m off (striped, frames 4-5; 3 and 4.5 deg hold since the pair start-up); the hashed texture mistracks the slanted lines from 1.5 deg on (0.85 / 1.39 m off at 60 m in frame 1), before any start-up"]
 fn the_car_heading_off_the_lane() {
     // The car yaws right by 1.5 deg a frame to 6 deg off the lane's direction, holds it 4
     // frames and turns back; it stays in its lane's centre at its own position (y = 0).

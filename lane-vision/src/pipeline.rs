@@ -16,9 +16,8 @@ use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, place_prior_of, start_pair, vote, vote_parallel, Consensus, LineFit,
-    LineTracker, NearStretch, Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M,
-    START_PRIOR_M,
+    coverage, fit, place_prior_of, vote, vote_parallel, Consensus, LineFit, LineTracker,
+    NearStretch, Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -1167,7 +1166,7 @@ impl LanePipeline {
     /// start-ups (a line's own start-up keeps a candidate's far end in the band its near end
     /// starts in, and start-up from the other line needs that one seen, so a car yawed 3 deg
     /// in its lane lost both): both started up again together, on the pair of parallel
-    /// straight lines a lane's width apart that [`start_pair`] finds, heading up to
+    /// straight lines a lane's width apart that [`LineTracker::find_pair`] finds, heading up to
     /// `max_heading_deg` off the vehicle's. Kept only where both are then seen in
     /// `min_windows` windows; else both are as they were.
     fn start_up_as_pair(&mut self, c: &Consensus) {
@@ -1188,9 +1187,8 @@ impl LanePipeline {
                 continue;
             }
             let max_slope = c.max_heading_deg.to_radians().tan();
-            let Some((left, right)) = start_pair(
-                &self.votes,
-                &self.view,
+            let Some((left, right)) = self.trackers[k].find_pair(
+                (&self.votes, &self.view),
                 &windows,
                 min_vote,
                 (starts[k], starts[j]),

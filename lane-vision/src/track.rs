@@ -735,6 +735,22 @@ impl LineTracker {
         )
     }
 
+    /// [`start_pair`] in `votes` with this line's start-up buffers (sized by its start-ups,
+    /// so that no frame allocates): the two ego lines' places as a pair, for lines starting at
+    /// `starts` (left, right), heading up to `limits.0` metres across per metre ahead, a lane's
+    /// width apart within `limits.1` metres.
+    pub(crate) fn find_pair(
+        &mut self,
+        (votes, view): (&Gray, &BirdsEye),
+        cfg: &WindowConfig,
+        min_vote: u8,
+        starts: (f64, f64),
+        limits: (f64, f64),
+    ) -> Option<(StartLine, StartLine)> {
+        let hits = &mut self.scratch.hits;
+        start_pair(votes, view, cfg, min_vote, starts, limits, hits)
+    }
+
     /// Forgets the line and puts its windows on `line` (a candidate found already) in the
     /// next [`LineTracker::track`]'s start-up instead of searching for one.
     pub(crate) fn start_on(&mut self, line: StartLine) {
@@ -1045,33 +1061,21 @@ pub(crate) fn coverage(
     min_vote: u8,
     x_at: impl Fn(f64) -> f64,
 ) -> usize {
-    coverage_in_view(votes, view, min_vote, x_at).0
-}
-
-/// [`coverage`], and of the same rows those where the line lies in the view (its column in
-/// the image): how many rows it could have been seen in.
-pub(crate) fn coverage_in_view(
-    votes: &Gray,
-    view: &BirdsEye,
-    min_vote: u8,
-    x_at: impl Fn(f64) -> f64,
-) -> (usize, usize) {
     let (w, h) = (votes.width, votes.height);
     let vc = view.config();
     let m = vc.m_per_px;
     let strip = ((0.1 / m).round() as isize).max(1);
-    let (mut n, mut inside) = (0, 0);
+    let mut n = 0;
     for r in (0..h).step_by(COVERAGE_ROW_STEP) {
         let y = vc.far_m - (r as f64 + 0.5) * m;
         let Some(c) = rounded_column((x_at(y) - vc.left_m) / m - 0.5) else {
             continue;
         };
-        inside += usize::from(c >= 0 && c < w as isize);
         let hit = (c.saturating_sub(strip).max(0)..=c.saturating_add(strip).min(w as isize - 1))
             .any(|cc| votes.data[r * w + cc as usize] >= min_vote);
         n += usize::from(hit);
     }
-    (n, inside)
+    n
 }
 
 /// Start-up's buffers, kept between frames so that only the first frame allocates.
@@ -1432,81 +1436,121 @@ const PAIR_PLACES: usize = 64;
 /// metres across per metre ahead either way, which pass the vehicle (y = 0) within `search_m`
 /// of the start positions `(left_m, right_m)`, lie as far apart as those (the lane's width)
 /// within `slack_m`, start at the view's near edge on their sides of the vehicle, and are each
-/// seen ([`coverage_in_view`]) in at least a quarter of the rows in which they cross the view;
+/// seen (in `hits`, the rows [`coverage`] samples, marked once) in at least a quarter of the
+/// rows in which they cross the view;
 /// of those, the pair whose weaker line is seen in the most rows (then the most rows of
 /// both). No band holds their far ends, as one holds a line's own start-up's: a car yawed 3
 /// deg in its lane sees its right line cross the axis 36 m ahead, and the two lines, parallel
 /// a lane apart, are what a slanted mark (a truck's edge) is not. `None` where no pair
 /// qualifies. The places are a pixel apart, or [`PAIR_PLACES`] evenly over the search where
 /// that is more.
-pub(crate) fn start_pair(
+fn start_pair(
     votes: &Gray,
     view: &BirdsEye,
     cfg: &WindowConfig,
     min_vote: u8,
     (left_m, right_m): (f64, f64),
     (max_slope, slack_m): (f64, f64),
+    hits: &mut HitRows,
 ) -> Option<(StartLine, StartLine)> {
     let vc = view.config();
-    let m = vc.m_per_px;
+    let (m, w) = (vc.m_per_px, votes.width);
     // NaN fails both tests.
     let (slopes_ok, ordered) = (max_slope >= 0.0, left_m < right_m);
-    if votes.width == 0 || votes.height == 0 || !slopes_ok || !ordered {
+    if w == 0 || votes.height == 0 || !slopes_ok || !ordered {
+        return None;
+    }
+    hits.fill(votes, view, min_vote);
+    if !hits.marks.contains(&true) {
         return None;
     }
     let depth = (vc.far_m - vc.near_m).max(m);
     let strip = ((0.1 / m).round()).max(1.0);
-    // Slopes a strip apart at the far edge, as start-up's (at most a few hundred either way).
+    // Slopes a strip apart at the far edge, as start-up's (at most a thousand either way).
     let step = (2.0 * strip * m / depth).max(1e-3);
     let n_slopes = (max_slope / step).floor().min(1000.0) as isize;
-    let n = ((2.0 * cfg.search_m / m).floor() as usize + 1).clamp(1, PAIR_PLACES);
-    let dx = if n > 1 {
-        2.0 * cfg.search_m / (n - 1) as f64
-    } else {
-        0.0
-    };
-    let place = |start: f64, i: usize| start - cfg.search_m + dx * i as f64;
+    // Candidates start at near-edge column centres, every `stride` columns, so that a side
+    // has at most PAIR_PLACES.
+    let span = (2.0 * cfg.search_m / m).floor() as usize + 1;
+    let stride = span.div_ceil(PAIR_PLACES).max(1);
+    let x_of = |c: usize| vc.left_m + (c as f64 + 0.5) * m;
     let lane = right_m - left_m;
     let mut best: Option<((usize, usize), StartLine, StartLine)> = None;
     for k in -n_slopes..=n_slopes {
         let slope = k as f64 * step;
-        // Through `x_m` at the vehicle (y = 0): a yawed car's lines keep their places there,
-        // where at the view's near edge (11 m ahead through CULane's camera) 4.5 deg moves
-        // them 0.87 m, past the search.
-        let line = |x_m: f64| StartLine {
-            x_m,
-            y_m: 0.0,
-            slope,
+        // The near-edge columns of the lines passing the vehicle (y = 0) within `search_m`
+        // of `start` and starting on its side.
+        let columns = |start: f64, side: f64| {
+            let near = |x: f64| x + slope * vc.near_m;
+            let lo = ((near(start - cfg.search_m) - vc.left_m) / m - 0.5)
+                .ceil()
+                .max(0.0);
+            let hi = ((near(start + cfg.search_m) - vc.left_m) / m - 0.5).floor();
+            let (lo, hi) = (lo as usize, (hi.max(-1.0) as isize).min(w as isize - 1));
+            (lo..=hi.max(0) as usize)
+                .step_by(stride)
+                .filter(move |&c| hi >= 0 && x_of(c) * side > 0.0)
+                .take(PAIR_PLACES)
         };
+        let mut cols = [[0usize; PAIR_PLACES]; 2];
+        let mut count = [0usize; 2];
+        for (side, (start, sign)) in [(left_m, -1.0), (right_m, 1.0)].into_iter().enumerate() {
+            for c in columns(start, sign) {
+                cols[side][count[side]] = c;
+                count[side] += 1;
+            }
+        }
+        if count[0] == 0 || count[1] == 0 {
+            continue;
+        }
+        // Per candidate, the rows it is seen in and the rows it crosses the view in: row by
+        // row, the slope's shift from the near edge once for all candidates.
+        let mut seen = [[0usize; PAIR_PLACES]; 2];
+        let mut inside = [[0usize; PAIR_PLACES]; 2];
+        for (row, &y) in hits.marks.chunks_exact(hits.stride).zip(&hits.y_m) {
+            let Some(shift) = rounded_column(slope * (y - vc.near_m) / m) else {
+                continue;
+            };
+            for side in 0..2 {
+                for (i, &c) in cols[side][..count[side]].iter().enumerate() {
+                    let at = c as isize + shift;
+                    if at >= 0 && at < w as isize {
+                        inside[side][i] += 1;
+                        seen[side][i] += usize::from(row[(at + hits.strip) as usize]);
+                    }
+                }
+            }
+        }
         // A line counts where it is seen in a quarter of the rows it crosses the view in (a
         // dashed line, 3 m painted in 9, in a third): a candidate that only crosses a slanted
         // mark is seen in a few rows.
-        let seen = |x_m: f64, side: f64| {
-            let l = line(x_m);
-            if l.x_at(vc.near_m) * side <= 0.0 {
-                return 0;
-            }
-            let (n, inside) = coverage_in_view(votes, view, min_vote, |y| l.x_at(y));
-            if 4 * n >= inside {
+        let counted = |side: usize, i: usize| {
+            let n = seen[side][i];
+            if n > 0 && 4 * n >= inside[side][i] {
                 n
             } else {
                 0
             }
         };
-        let (mut left, mut right) = ([0usize; PAIR_PLACES], [0usize; PAIR_PLACES]);
-        for i in 0..n {
-            left[i] = seen(place(left_m, i), -1.0);
-            right[i] = seen(place(right_m, i), 1.0);
-        }
-        for (i, &a) in left.iter().enumerate().take(n) {
-            for (j, &b) in right.iter().enumerate().take(n) {
-                let width = place(right_m, j) - place(left_m, i);
-                if a == 0 || b == 0 || (width - lane).abs() > slack_m {
+        for i in 0..count[0] {
+            let a = counted(0, i);
+            if a == 0 {
+                continue;
+            }
+            for j in 0..count[1] {
+                let b = counted(1, j);
+                let width = x_of(cols[1][j]) - x_of(cols[0][i]);
+                if b == 0 || (width - lane).abs() > slack_m {
                     continue;
                 }
                 let score = (a.min(b), a + b);
                 if best.is_none_or(|(s, _, _)| score > s) {
-                    best = Some((score, line(place(left_m, i)), line(place(right_m, j))));
+                    let line = |c: usize| StartLine {
+                        x_m: x_of(c),
+                        y_m: vc.near_m,
+                        slope,
+                    };
+                    best = Some((score, line(cols[0][i]), line(cols[1][j])));
                 }
             }
         }
@@ -2699,8 +2743,9 @@ mod hit_rows_tests {
         draw(&mut votes, -1.75, slope);
         draw(&mut votes, 1.75, slope);
         let limits = (15f64.to_radians().tan(), 0.6);
-        let (l, r) =
-            start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), limits).expect("the pair");
+        let mut hits = HitRows::default();
+        let (l, r) = start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), limits, &mut hits)
+            .expect("the pair");
         for (line, x0) in [(l, -1.75), (r, 1.75)] {
             for y in [vc.near_m, vc.far_m] {
                 let off = (line.x_at(y) - (x0 + slope * y)).abs();
@@ -2711,17 +2756,25 @@ mod hit_rows_tests {
         let mut votes = Gray::new(w, h);
         draw(&mut votes, 1.75, slope);
         assert_eq!(
-            start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), limits),
+            start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), limits, &mut hits),
             None
         );
         // Nothing to score in an empty view, and no panic for slopes that are no numbers.
         let empty = Gray::new(w, h);
         assert_eq!(
-            start_pair(&empty, &view, &windows, 1, (-1.75, 1.75), limits),
+            start_pair(&empty, &view, &windows, 1, (-1.75, 1.75), limits, &mut hits),
             None
         );
         assert_eq!(
-            start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), (f64::NAN, 0.6)),
+            start_pair(
+                &votes,
+                &view,
+                &windows,
+                1,
+                (-1.75, 1.75),
+                (f64::NAN, 0.6),
+                &mut hits
+            ),
             None
         );
     }

@@ -65,6 +65,9 @@ fn pixels() -> &'static (usize, usize, Vec<Seen>) {
 
 type Curve = Box<dyn Fn(f64) -> f64>;
 type Mask = Box<dyn Fn(f64) -> bool>;
+/// A frame's scene: its paint, its ground patches and the ego lines' truth (left, right:
+/// each `None` when not there, and whether clearly painted), as [`run`] takes it.
+type Scene = (Vec<Paint>, Vec<Patch>, [(Option<Curve>, bool); 2]);
 
 /// One painted line: centre `x(y)` metres (car frame), `width_m` wide, `grey`, painted where
 /// `painted(y)`.
@@ -344,7 +347,7 @@ fn under_textures(textures: &[(&str, bool)], share: f64, drive: impl Fn() -> Rec
 /// lines' truth (left, right, each `None` when not there, and whether clearly painted).
 fn run<S>(frames: usize, scene: S) -> Record
 where
-    S: Fn(usize) -> (Vec<Paint>, Vec<Patch>, [(Option<Curve>, bool); 2]),
+    S: Fn(usize) -> Scene,
 {
     let mut p = pipeline();
     let mut r = Record::default();
@@ -828,22 +831,25 @@ fn the_car_yawed_3_deg_off_the_lane() {
     // Both lines were lost from the first 3 deg frame on (an unguided start-up candidate ends in
     // its start band); started up as a pair they come back. Under the striped texture (the
     // hashed one mistracks the slanted lines from 1.5 deg on, before any start-up).
-    under_textures(&TEXTURES[..1], 0.8, || {
-        run(12, |k| {
-            let deg = match k {
-                0..=2 => 1.5 * k as f64,
-                3..=8 => 3.0,
-                _ => (3.0 - 1.5 * (k - 8) as f64).max(0.0),
-            };
-            let s = -deg.to_radians().tan();
-            let (l, rt) = (move |y: f64| -1.875 + s * y, move |y: f64| 1.875 + s * y);
-            (
-                vec![white(l), white(rt)],
-                vec![],
-                [(Some(Box::new(l)), true), (Some(Box::new(rt)), true)],
-            )
-        })
-    });
+    under_textures(&TEXTURES[..1], 0.8, || run(12, |k| yawed(k, 3.0, 8)));
+}
+
+/// Frame `k` of a car in its lane's centre (at its own position, y = 0) yawing right by 1.5
+/// deg a frame to `max_deg` off the lane's direction, holding it to frame `held_to`, then
+/// turning back by 1.5 deg a frame: yawed right, the road turns left across the view.
+fn yawed(k: usize, max_deg: f64, held_to: usize) -> Scene {
+    let deg = if k <= held_to {
+        (1.5 * k as f64).min(max_deg)
+    } else {
+        (max_deg - 1.5 * (k - held_to) as f64).max(0.0)
+    };
+    let s = -deg.to_radians().tan();
+    let (l, rt) = (move |y: f64| -1.875 + s * y, move |y: f64| 1.875 + s * y);
+    (
+        vec![white(l), white(rt)],
+        vec![],
+        [(Some(Box::new(l)), true), (Some(Box::new(rt)), true)],
+    )
 }
 
 #[test]
@@ -851,23 +857,7 @@ fn the_car_yawed_3_deg_off_the_lane() {
 fn the_car_heading_off_the_lane() {
     // The car yaws right by 1.5 deg a frame to 6 deg off the lane's direction, holds it 4
     // frames and turns back; it stays in its lane's centre at its own position (y = 0).
-    under_both_textures(0.7, || {
-        run(14, |k| {
-            let deg = match k {
-                0..=3 => 1.5 * k as f64,
-                4..=7 => 6.0,
-                _ => (6.0 - 1.5 * (k - 7) as f64).max(0.0),
-            };
-            // Yawed right: the road turns left across the view.
-            let s = -deg.to_radians().tan();
-            let (l, rt) = (move |y: f64| -1.875 + s * y, move |y: f64| 1.875 + s * y);
-            (
-                vec![white(l), white(rt)],
-                vec![],
-                [(Some(Box::new(l)), true), (Some(Box::new(rt)), true)],
-            )
-        })
-    });
+    under_both_textures(0.7, || run(14, |k| yawed(k, 6.0, 7)));
 }
 
 #[test]

@@ -809,37 +809,14 @@ impl LanePipeline {
                 .is_some_and(|f| f.windows_seen >= windows.min_windows)
         };
         let mut recalls = [None; MAX_LINES];
-        // Per line: whether the other side's ego line, lost too, was last seen within
-        // `search_m` of the vehicle's axis: half way through a lane change it may have crossed
-        // under the car, and it is then this side's ego line (the nearest on this side).
-        let mut crossing = [false; MAX_LINES];
         for (k, r) in recalls.iter_mut().enumerate().take(n) {
             *r = self.recall[k].filter(|_| consensus && !partner_seen(k));
-            crossing[k] = consensus
-                && !partner_seen(k)
-                && partner_of(&starts[..n], k)
-                    .and_then(|j| self.recall[j])
-                    .is_some_and(|x| x.abs() <= windows.search_m);
         }
         for (k, tracker) in self.trackers.iter_mut().enumerate() {
             let (fresh, unseen) = (tracker.is_fresh(), tracker.unseen_frames());
             let recall = recalls.get(k).copied().flatten();
             if fresh {
                 started[k] = Some(unseen);
-                // First beside the axis on this side, where the crossing line would be; where
-                // it is not seen there, where this line was (or its start position).
-                let crossed = crossing.get(k).copied().unwrap_or(false) && {
-                    tracker.start_up_near(0.0, START_PRIOR_M, None, unseen);
-                    tracker.track(&self.votes, &self.view, windows, min_vote);
-                    let seen = tracker.windows().iter().filter(|w| w.seen).count();
-                    seen >= windows.min_windows || {
-                        tracker.restart(unseen);
-                        false
-                    }
-                };
-                if crossed {
-                    continue;
-                }
                 if let Some(x) = recall {
                     tracker.start_up_near(x, START_PRIOR_M, None, unseen);
                 }
@@ -1175,6 +1152,7 @@ impl LanePipeline {
         let windows = self.config.windows;
         let min_vote = self.config.thresholds.min_vote;
         let missed = |f: Option<LineFit>| f.is_none_or(|f| f.windows_seen < windows.min_windows);
+        let max_slope = c.max_heading_deg.to_radians().tan();
         for k in (0..n).filter(|&k| starts[k] < 0.0) {
             // The ego pair: each the other's partner (the inner lines of the two sides).
             let Some(j) = partner_of(&starts[..n], k) else {
@@ -1186,7 +1164,6 @@ impl LanePipeline {
             {
                 continue;
             }
-            let max_slope = c.max_heading_deg.to_radians().tan();
             let Some((left, right)) = self.trackers[k].find_pair(
                 (&self.votes, &self.view),
                 &windows,

@@ -375,7 +375,11 @@ pub struct WindowConfig {
 /// view's near edge and heads within `max_heading_deg` of the vehicle; otherwise it is `lost`
 /// (and searched for afresh). A line that crosses under the vehicle to the other side (a lane
 /// change) is handed over to the line on that side, and `lane_width_m` drops the weaker of two
-/// ego lines an implausible lane apart ([`crate::LanePipeline`]).
+/// ego lines an implausible lane apart ([`crate::LanePipeline`]). Where neither ego line is
+/// seen after a frame's tracking, the two are searched for as a pair of parallel straight
+/// lines a lane's width apart, heading up to `max_heading_deg`, each within `search_m` of its
+/// start position where it passes the vehicle (y = 0) and starting on its side; the pair's far
+/// ends are in no band, and the lateral range is checked on its fit as on any.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Consensus {
@@ -1455,9 +1459,9 @@ fn start_pair(
 ) -> Option<(StartLine, StartLine)> {
     let vc = view.config();
     let (m, w) = (vc.m_per_px, votes.width);
-    // NaN fails both tests.
-    let (slopes_ok, ordered) = (max_slope >= 0.0, left_m < right_m);
-    if w == 0 || votes.height == 0 || !slopes_ok || !ordered {
+    // NaN fails these tests.
+    let (limits_ok, ordered) = (max_slope >= 0.0 && slack_m >= 0.0, left_m < right_m);
+    if w == 0 || votes.height == 0 || !limits_ok || !ordered {
         return None;
     }
     hits.fill(votes, view, min_vote);
@@ -1465,17 +1469,18 @@ fn start_pair(
         return None;
     }
     let depth = (vc.far_m - vc.near_m).max(m);
-    let strip = ((0.1 / m).round()).max(1.0);
+    let strip = hits.strip as f64;
     // Slopes a strip apart at the far edge, as start-up's (at most a thousand either way).
     let step = (2.0 * strip * m / depth).max(1e-3);
     let n_slopes = (max_slope / step).floor().min(1000.0) as isize;
     // Candidates start at near-edge column centres, every `stride` columns, so that a side
     // has at most PAIR_PLACES.
-    let span = (2.0 * cfg.search_m / m).floor() as usize + 1;
+    let span = ((2.0 * cfg.search_m / m).floor() as usize).saturating_add(1);
     let stride = span.div_ceil(PAIR_PLACES).max(1);
     let x_of = |c: usize| vc.left_m + (c as f64 + 0.5) * m;
     let lane = right_m - left_m;
-    let mut best: Option<((usize, usize), StartLine, StartLine)> = None;
+    type Score = (usize, usize, std::cmp::Reverse<usize>);
+    let mut best: Option<(Score, StartLine, StartLine)> = None;
     for k in -n_slopes..=n_slopes {
         let slope = k as f64 * step;
         // The near-edge columns of the lines passing the vehicle (y = 0) within `search_m`
@@ -1543,7 +1548,8 @@ fn start_pair(
                 if b == 0 || (width - lane).abs() > slack_m {
                     continue;
                 }
-                let score = (a.min(b), a + b);
+                // Ties to the pair nearest the vehicle's heading, as start-up's to the straight line.
+                let score = (a.min(b), a + b, std::cmp::Reverse(k.unsigned_abs()));
                 if best.is_none_or(|(s, _, _)| score > s) {
                     let line = |c: usize| StartLine {
                         x_m: x_of(c),
@@ -2713,10 +2719,9 @@ mod hit_rows_tests {
         assert!(t.windows.iter().all(|w| (w.x_m + 1.75).abs() < 0.1));
     }
 
-    /// Start-up picks the very line with its offset table that it picks with every column
-    /// computed as [`coverage`] computes it: votes of noise and a few painted lines, left and
-    /// right start positions, no guide and guiding slopes either way, views 4.85 and 29.35 m
-    /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
+    /// [`start_pair`] finds two lines of one slope a lane apart that cross the axis within the
+    /// view, finds no pair for one slanted line alone, and none in an empty view or for a
+    /// slope limit that is no number.
     #[test]
     fn a_yawed_pair_is_found_together_and_a_lone_slanted_line_is_no_pair() {
         let cam = shuttle_camera();
@@ -2779,6 +2784,10 @@ mod hit_rows_tests {
         );
     }
 
+    /// Start-up picks the very line with its offset table that it picks with every column
+    /// computed as [`coverage`] computes it: votes of noise and a few painted lines, left and
+    /// right start positions, no guide and guiding slopes either way, views 4.85 and 29.35 m
+    /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
     #[test]
     fn start_up_picks_the_same_line_with_offsets_as_without() {
         let cam = shuttle_camera();

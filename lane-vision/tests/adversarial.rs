@@ -471,9 +471,9 @@ fn a_dashed_right_line_while_off_centre() {
 
 #[test]
 fn a_lane_change_across_dashed_lines() {
-    // Both ego lines in 15 of 18 frames under the striped texture and 14 under the hashed one
-    // (9 and 11 before the crossing line was looked for beside the axis, a whole lane's width
-    // allowed beside the car and the two lines started up as a pair when both were lost).
+    // Both ego lines in 14 of 18 frames under either texture (9 and 11 before a whole lane's
+    // width was allowed beside the car and the two lines were started up as a pair when both
+    // were lost; either alone is not enough).
     under_both_textures(0.7, lane_change_across_dashed_lines);
 }
 
@@ -826,8 +826,8 @@ fn a_merge_taper_brings_the_right_line_in() {
 
 #[test]
 fn the_car_yawed_3_deg_off_the_lane() {
-    // The car yaws right by 1.5 deg a frame to 3 deg off the lane's direction, holds it 6
-    // frames and turns back, in its lane's centre: the right line crosses the axis 36 m ahead.
+    // The car yaws right by 1.5 deg a frame to 3 deg off the lane's direction (frames 2-8)
+    // and turns back, in its lane's centre: the right line crosses the axis 36 m ahead.
     // Both lines were lost from the first 3 deg frame on (an unguided start-up candidate ends in
     // its start band); started up as a pair they come back. Under the striped texture (the
     // hashed one mistracks the slanted lines from 1.5 deg on, before any start-up).

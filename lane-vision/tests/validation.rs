@@ -364,7 +364,7 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
-            "lateral_m: (0.0, 4.0)",
+            "lateral_m: (0.0, 4.5)",
             "lateral_m: (3.0, 1.0)",
             "windows.consensus.lateral_m",
         ),

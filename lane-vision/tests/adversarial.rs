@@ -376,6 +376,22 @@ where
     r
 }
 
+/// The ego lane's lines among lines at `xs` (metres across at the car): the nearest left of
+/// the car and the nearest right of it.
+fn ego_lines(xs: &[f64]) -> (f64, f64) {
+    let left = xs
+        .iter()
+        .copied()
+        .filter(|&x| x < 0.0)
+        .fold(f64::MIN, f64::max);
+    let right = xs
+        .iter()
+        .copied()
+        .filter(|&x| x > 0.0)
+        .fold(f64::MAX, f64::min);
+    (left, right)
+}
+
 fn straight(x_m: f64) -> Option<Curve> {
     Some(Box::new(move |_| x_m))
 }
@@ -499,16 +515,7 @@ fn lane_change_across_dashed_lines() -> Record {
                 }
             })
             .collect();
-        let ego_l = xs
-            .iter()
-            .copied()
-            .filter(|&x| x < 0.0)
-            .fold(f64::MIN, f64::max);
-        let ego_r = xs
-            .iter()
-            .copied()
-            .filter(|&x| x > 0.0)
-            .fold(f64::MAX, f64::min);
+        let (ego_l, ego_r) = ego_lines(&xs);
         (
             paint,
             vec![],
@@ -564,16 +571,7 @@ fn a_lane_change_on_a_left_curve() {
                 .iter()
                 .map(|&x| dashed(move |y| x + bend(y), 3.0, 9.0, phase))
                 .collect();
-            let ego_l = xs
-                .iter()
-                .copied()
-                .filter(|&x| x < 0.0)
-                .fold(f64::MIN, f64::max);
-            let ego_r = xs
-                .iter()
-                .copied()
-                .filter(|&x| x > 0.0)
-                .fold(f64::MAX, f64::min);
+            let (ego_l, ego_r) = ego_lines(&xs);
             (
                 paint,
                 vec![],

@@ -1490,11 +1490,13 @@ fn start_pair(
             let lo = ((near(start - cfg.search_m) - vc.left_m) / m - 0.5)
                 .ceil()
                 .max(0.0);
-            let hi = ((near(start + cfg.search_m) - vc.left_m) / m - 0.5).floor();
-            let (lo, hi) = (lo as usize, (hi.max(-1.0) as isize).min(w as isize - 1));
-            (lo..=hi.max(0) as usize)
+            // One past the last column (0: none), at most the view's width.
+            let end = ((near(start + cfg.search_m) - vc.left_m) / m + 0.5)
+                .floor()
+                .clamp(0.0, w as f64);
+            (lo as usize..end as usize)
                 .step_by(stride)
-                .filter(move |&c| hi >= 0 && x_of(c) * side > 0.0)
+                .filter(move |&c| x_of(c) * side > 0.0)
                 .take(PAIR_PLACES)
         };
         let mut cols = [[0usize; PAIR_PLACES]; 2];
@@ -2764,7 +2766,8 @@ mod hit_rows_tests {
             start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), limits, &mut hits),
             None
         );
-        // Nothing to score in an empty view, and no panic for slopes that are no numbers.
+        // Nothing to score in an empty view, and no pair for limits that are no numbers or
+        // negative.
         let empty = Gray::new(w, h);
         assert_eq!(
             start_pair(&empty, &view, &windows, 1, (-1.75, 1.75), limits, &mut hits),
@@ -2782,6 +2785,13 @@ mod hit_rows_tests {
             ),
             None
         );
+        let mut votes = Gray::new(w, h);
+        draw(&mut votes, -1.75, slope);
+        draw(&mut votes, 1.75, slope);
+        for limits in [(0.3, f64::NAN), (0.3, -0.1), (-0.1, 0.6)] {
+            let found = start_pair(&votes, &view, &windows, 1, (-1.75, 1.75), limits, &mut hits);
+            assert_eq!(found, None, "{limits:?}");
+        }
     }
 
     /// Start-up picks the very line with its offset table that it picks with every column

@@ -26,7 +26,7 @@ use lane_vision::image::Rgb;
 use lane_vision::track::LineFit;
 mod culane_scene;
 
-use culane_scene::{camera, in_hood, pipeline};
+use culane_scene::{camera, ego_lines, in_hood, pipeline, shifted};
 use lane_vision::LanePipeline;
 
 /// How far, metres, a reported line may lie from the painted one (failure_classes.rs uses
@@ -376,22 +376,6 @@ where
     r
 }
 
-/// The ego lane's lines among lines at `xs` (metres across at the car): the nearest left of
-/// the car and the nearest right of it.
-fn ego_lines(xs: &[f64]) -> (f64, f64) {
-    let left = xs
-        .iter()
-        .copied()
-        .filter(|&x| x < 0.0)
-        .fold(f64::MIN, f64::max);
-    let right = xs
-        .iter()
-        .copied()
-        .filter(|&x| x > 0.0)
-        .fold(f64::MAX, f64::min);
-    (left, right)
-}
-
 fn straight(x_m: f64) -> Option<Curve> {
     Some(Box::new(move |_| x_m))
 }
@@ -499,10 +483,7 @@ fn lane_change_across_dashed_lines() -> Record {
     let steps = 15;
     run(steps + 3, |k| {
         let d = 3.75 * (k.min(steps) as f64) / steps as f64;
-        let xs: Vec<f64> = [-5.625, -1.875, 1.875, 5.625, 9.375]
-            .iter()
-            .map(|x| x - d)
-            .collect();
+        let xs = shifted(&[-5.625, -1.875, 1.875, 5.625, 9.375], d);
         let phase = 12.0 * k as f64;
         let paint = xs
             .iter()
@@ -562,10 +543,7 @@ fn a_lane_change_on_a_left_curve() {
         run(steps + 3, move |k| {
             let d = -3.75 * (k.min(steps) as f64) / steps as f64;
             let bend = move |y: f64| -y * y / (2.0 * radius);
-            let xs: Vec<f64> = [-5.625, -1.875, 1.875, 5.625]
-                .iter()
-                .map(|x| x - d)
-                .collect();
+            let xs = shifted(&[-5.625, -1.875, 1.875, 5.625], d);
             let phase = 12.0 * k as f64;
             let paint = xs
                 .iter()

@@ -11,7 +11,7 @@ use lane_vision::image::Rgb;
 use lane_vision::track::LineFit;
 mod culane_scene;
 
-use culane_scene::{camera, in_hood, pipeline};
+use culane_scene::{camera, ego_lines, in_hood, pipeline, shifted};
 use lane_vision::LanePipeline;
 
 /// One painted line: centre `x(y)` metres, `width_m` wide, `grey` level, and painted where
@@ -182,26 +182,14 @@ fn a_lane_change_hands_the_line_over() {
     let steps = 15;
     for k in 0..=steps {
         let d = 3.75 * f64::from(k) / f64::from(steps);
-        let xs: Vec<f64> = [-5.625, -1.875, 1.875, 5.625, 9.375]
-            .iter()
-            .map(|x| x - d)
-            .collect();
+        let xs = shifted(&[-5.625, -1.875, 1.875, 5.625, 9.375], d);
         let fs: Vec<Box<dyn Fn(f64) -> f64>> = xs
             .iter()
             .map(|&x| Box::new(move |_: f64| x) as Box<dyn Fn(f64) -> f64>)
             .collect();
         let paints: Vec<Paint> = fs.iter().map(|f| white(f.as_ref())).collect();
         p.process(&frame(&paints, None)).expect("frame");
-        let ego_left = xs
-            .iter()
-            .copied()
-            .filter(|&x| x < 0.0)
-            .fold(f64::MIN, f64::max);
-        let ego_right = xs
-            .iter()
-            .copied()
-            .filter(|&x| x > 0.0)
-            .fold(f64::MAX, f64::min);
+        let (ego_left, ego_right) = ego_lines(&xs);
         let mut found = 0;
         for (name, want) in [("left", ego_left), ("right", ego_right)] {
             if let Some(f) = reported(&p, name) {

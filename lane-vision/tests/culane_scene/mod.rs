@@ -1,5 +1,6 @@
 //! What the CULane scenes of `failure_classes.rs` and `adversarial.rs` share: the shipped
-//! camera and pipeline files, and the hood of the CULane car in its images.
+//! camera and pipeline files, the hood of the CULane car in its images, and the lane lines of
+//! a lane change.
 
 use std::path::Path;
 
@@ -55,4 +56,25 @@ pub fn in_hood(u: f64, v: f64) -> bool {
         let ((u0, v0), (u1, v1)) = (s[0], s[1]);
         u >= u0 && u <= u1 && v >= v0 + (v1 - v0) * (u - u0) / (u1 - u0)
     })
+}
+
+/// Lines at `xs` (metres across, car frame) after the car moved `d_m` to the right.
+pub fn shifted(xs: &[f64], d_m: f64) -> Vec<f64> {
+    xs.iter().map(|x| x - d_m).collect()
+}
+
+/// The ego lane's lines among lines at `xs` (metres across at the car): the nearest left of
+/// the car and the nearest right of it.
+pub fn ego_lines(xs: &[f64]) -> (f64, f64) {
+    let left = xs
+        .iter()
+        .copied()
+        .filter(|&x| x < 0.0)
+        .fold(f64::MIN, f64::max);
+    let right = xs
+        .iter()
+        .copied()
+        .filter(|&x| x > 0.0)
+        .fold(f64::MAX, f64::min);
+    (left, right)
 }

@@ -1,6 +1,6 @@
 //! Per-stage time of the pipeline on the bench's 320x240 park frame, over many frames: the
 //! minimum and the median, which a noisy machine disturbs less than a mean.
-//! `cargo run --release -p lane-vision --example stage_times [FRAMES [CAMERA PIPELINE [IMAGE]]] [--parallel]`
+//! `cargo run --release -p lane-vision --example stage_times [FRAMES [CAMERA PIPELINE [IMAGE]]] [--parallel] [--baseline]`
 //! (camera and pipeline settings as RON files; the park camera and the defaults otherwise; a
 //! JPEG or PNG frame of the camera's size instead of the drawn curve). With FRAMES 0 it only
 //! sets up, so that `valgrind --tool=cachegrind` of N frames minus that of 0 counts the
@@ -10,14 +10,14 @@ use lane_vision::pipeline::StageTimes;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn main() {
-    let frames: usize = std::env::args()
-        .filter(|a| a != "--parallel")
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(3000);
     // `--parallel` anywhere: the parallel stages on rayon's pool.
     let parallel = std::env::args().any(|a| a == "--parallel");
-    let args: Vec<String> = std::env::args().filter(|a| a != "--parallel").collect();
+    // `--baseline` anywhere: the pixel loops' baseline copy, not the best this CPU runs.
+    let baseline = std::env::args().any(|a| a == "--baseline");
+    let args: Vec<String> = std::env::args()
+        .filter(|a| a != "--parallel" && a != "--baseline")
+        .collect();
+    let frames: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(3000);
     let camera = args.get(2).map_or(
         concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/park.ron"),
         String::as_str,
@@ -40,6 +40,9 @@ fn main() {
     };
     let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
     p.set_parallel(parallel);
+    if baseline {
+        p.set_isa(lane_vision::isa::Isa::BASELINE);
+    }
     let mut t: [Vec<f64>; 6] = Default::default();
     for _ in 0..frames {
         let s = p.process(&img).expect("frame").times;

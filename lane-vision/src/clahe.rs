@@ -10,6 +10,7 @@
 
 use crate::camera::within;
 use crate::image::Gray;
+use crate::isa::{multiversion, Isa};
 use crate::span::{Problem, Seg};
 
 /// CLAHE parameters.
@@ -71,6 +72,8 @@ pub struct Clahe {
     /// Per tile column, the tables of the band of rows being blended: the upper tile's entry
     /// in the low 32 bits, the lower tile's in the high 32.
     pairs: Vec<[u64; 256]>,
+    /// The instruction set the tables and the blend run with.
+    isa: Isa,
 }
 
 /// The parts of CLAHE that depend on the image size only (and the tiles), computed once per
@@ -194,7 +197,14 @@ impl Clahe {
             luts: vec![[0; 256]; config.tiles_x * config.tiles_y],
             layout: Layout::default(),
             pairs: Vec::new(),
+            isa: Isa::best(),
         }
+    }
+
+    /// Runs the tables and the blend with `isa` (by default the best this CPU has; the same
+    /// bytes with any).
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.isa = isa;
     }
 
     /// Equalises `src` into `dst` (resized to match).
@@ -217,7 +227,7 @@ impl Clahe {
         let mut rest = &mut dst.data[..];
         for &(start, end) in &self.layout.bands {
             let (band, tail) = rest.split_at_mut((end - start) * w);
-            self.blend_band(src, start, band, &mut pairs);
+            blend_band(self.isa, self, src, start, band, &mut pairs);
             rest = tail;
         }
         self.pairs = pairs;
@@ -246,7 +256,7 @@ impl Clahe {
                 let mut own = Vec::new();
                 let mut held = cell.try_borrow_mut().ok();
                 let pairs = held.as_deref_mut().unwrap_or(&mut own);
-                this.blend_band(src, start, band, pairs);
+                blend_band(this.isa, this, src, start, band, pairs);
             });
         });
     }
@@ -268,8 +278,16 @@ impl Clahe {
     }
 
     /// Blends the band of rows from `first` (rows between the same two tile rows) of `src`
-    /// into `out` (those rows), with `pairs` as scratch for the band's interleaved tables.
-    fn blend_band(&self, src: &Gray, first: usize, out: &mut [u8], pairs: &mut Vec<[u64; 256]>) {
+    /// into `out` (those rows), with `pairs` as scratch for the band's interleaved tables
+    /// (run through [`blend_band`]).
+    #[inline(always)]
+    fn blend_band_body(
+        &self,
+        src: &Gray,
+        first: usize,
+        out: &mut [u8],
+        pairs: &mut Vec<[u64; 256]>,
+    ) {
         let (w, tx) = (src.width, self.config.tiles_x);
         let layout = &self.layout;
         let Some(&(ty1, ty2, _)) = layout.rows.get(first) else {
@@ -329,9 +347,10 @@ impl Clahe {
             },
             lut_scale: 255.0f32 / area as f32,
         };
-        let layout = &self.layout;
-        let row =
-            |(j, luts): (usize, &mut [[u32; 256]])| tile_row_tables(tiles, layout, src, j, luts);
+        let (layout, isa) = (&self.layout, self.isa);
+        let row = |(j, luts): (usize, &mut [[u32; 256]])| {
+            tile_row_tables(isa, tiles, layout, src, j, luts);
+        };
         if parallel {
             self.luts.par_chunks_mut(tx).enumerate().for_each(row);
         } else {
@@ -349,9 +368,40 @@ struct Tiles {
     lut_scale: f32,
 }
 
+multiversion! {
+    /// [`Clahe::blend_band_body`] with `isa`'s instructions.
+    fn blend_band(
+        isa,
+        this: &Clahe,
+        src: &Gray,
+        first: usize,
+        out: &mut [u8],
+        pairs: &mut Vec<[u64; 256]>,
+    ) => Clahe::blend_band_body;
+}
+
+multiversion! {
+    /// [`tile_row_tables_body`] with `isa`'s instructions.
+    fn tile_row_tables(
+        isa,
+        tiles: Tiles,
+        layout: &Layout,
+        src: &Gray,
+        j: usize,
+        luts: &mut [[u32; 256]],
+    ) => tile_row_tables_body;
+}
+
 /// The tables of tile row `j` of `src` into `luts` (one a tile across), as [`Clahe::tables`]
 /// makes them.
-fn tile_row_tables(tiles: Tiles, layout: &Layout, src: &Gray, j: usize, luts: &mut [[u32; 256]]) {
+#[inline(always)]
+fn tile_row_tables_body(
+    tiles: Tiles,
+    layout: &Layout,
+    src: &Gray,
+    j: usize,
+    luts: &mut [[u32; 256]],
+) {
     let w = src.width;
     let ((tw, th), clip, lut_scale) = (tiles.size, tiles.clip, tiles.lut_scale);
     for (i, lut) in luts.iter_mut().enumerate() {
@@ -399,6 +449,7 @@ fn tile_row_tables(tiles: Tiles, layout: &Layout, src: &Gray, j: usize, luts: &m
 /// off spread over the levels as OpenCV spreads them (a whole share to every level, the rest
 /// one a level at a regular step), then turned into its running sum. The fast tables and the
 /// reference of the tests share it: neither the speed pass nor the reference changes it.
+#[inline(always)]
 fn clip_and_accumulate(hist: &mut [u32; 256], clip: usize) {
     if clip > 0 {
         let clip = clip as u32;
@@ -566,35 +617,38 @@ mod tests {
     }
 
     /// One [`Clahe`] (its tables and layout reused, as in the pipeline) against the reference
-    /// on every image in turn, byte for byte.
-    /// The fast path, serial and on a pool of 3 threads ([`Clahe::apply_parallel`]), against
-    /// the reference.
+    /// on every image in turn, byte for byte: serial and on a pool of 3 threads
+    /// ([`Clahe::apply_parallel`]), each with every instruction set this CPU runs.
     fn assert_as_reference(config: ClaheConfig, images: &[Gray]) {
-        let (mut fast, mut parallel) = (Clahe::new(config), Clahe::new(config));
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(3)
-            .build()
-            .expect("pool");
-        for img in images {
-            let (mut a, mut b, mut c) = (Gray::default(), Gray::default(), Gray::default());
-            fast.apply(img, &mut a);
-            pool.install(|| parallel.apply_parallel(img, &mut c));
-            assert!(
-                a == c,
-                "parallel, {}x{} with {config:?}",
-                img.width,
-                img.height
-            );
-            apply_reference(fast.config, img, &mut b);
-            assert_eq!((a.width, a.height), (img.width, img.height));
-            let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
-            assert_eq!(
-                (differ, a.data.len()),
-                (0, b.data.len()),
-                "{}x{} with {config:?}",
-                img.width,
-                img.height
-            );
+        for isa in Isa::all() {
+            let (mut fast, mut parallel) = (Clahe::new(config), Clahe::new(config));
+            fast.set_isa(isa);
+            parallel.set_isa(isa);
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(3)
+                .build()
+                .expect("pool");
+            for img in images {
+                let (mut a, mut b, mut c) = (Gray::default(), Gray::default(), Gray::default());
+                fast.apply(img, &mut a);
+                pool.install(|| parallel.apply_parallel(img, &mut c));
+                assert!(
+                    a == c,
+                    "parallel, {}x{} with {config:?}, {isa:?}",
+                    img.width,
+                    img.height
+                );
+                apply_reference(fast.config, img, &mut b);
+                assert_eq!((a.width, a.height), (img.width, img.height));
+                let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
+                assert_eq!(
+                    (differ, a.data.len()),
+                    (0, b.data.len()),
+                    "{}x{} with {config:?}, {isa:?}",
+                    img.width,
+                    img.height
+                );
+            }
         }
     }
 

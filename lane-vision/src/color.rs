@@ -7,6 +7,7 @@
 use rayon::prelude::*;
 
 use crate::image::{Gray, Rgb};
+use crate::isa::{multiversion, Isa};
 
 /// sRGB to linear light for each 8-bit value.
 fn linear_table() -> [f64; 256] {
@@ -77,11 +78,11 @@ fn channels_on(src: &Rgb, out: [&mut Gray; 3], table: &ChannelTables, parallel: 
         &mut hls_l.data[..],
     ];
     if table.exact {
-        convert(&src.data, outs, parallel, |r, g, b| {
+        convert(&src.data, outs, parallel, table.isa, |r, g, b| {
             lab_b(r, g, b, &table.linear)
         });
     } else {
-        convert(&src.data, outs, parallel, |r, g, b| {
+        convert(&src.data, outs, parallel, table.isa, |r, g, b| {
             table.lab_b
                 [(usize::from(r) >> 2) << 12 | (usize::from(g) >> 2) << 6 | usize::from(b) >> 2]
         });
@@ -89,15 +90,16 @@ fn channels_on(src: &Rgb, out: [&mut Gray; 3], table: &ChannelTables, parallel: 
 }
 
 /// The per-pixel loop of [`channels`], one copy per way of computing LAB B, in blocks of
-/// pixels (on rayon's pool when `parallel`).
+/// pixels (on rayon's pool when `parallel`), with `isa`'s instructions.
 fn convert(
     src: &[u8],
     [lab_b_out, hsv_v, hls_l]: [&mut [u8]; 3],
     parallel: bool,
+    isa: Isa,
     lab: impl Fn(u8, u8, u8) -> u8 + Sync,
 ) {
     const BLOCK_PX: usize = 4096;
-    let block = |(((src, b), v), l)| convert_block(src, b, v, l, &lab);
+    let block = |(((src, b), v), l)| convert_block(isa, src, b, v, l, &lab);
     if parallel {
         src.par_chunks(3 * BLOCK_PX)
             .zip(lab_b_out.par_chunks_mut(BLOCK_PX))
@@ -113,9 +115,21 @@ fn convert(
     }
 }
 
+multiversion! {
+    /// [`convert_block_body`] with `isa`'s instructions.
+    fn convert_block(
+        isa,
+        src: &[u8],
+        lab_b_out: &mut [u8],
+        hsv_v: &mut [u8],
+        hls_l: &mut [u8],
+        lab: &(impl Fn(u8, u8, u8) -> u8 + Sync),
+    ) => convert_block_body;
+}
+
 /// [`convert`] of one block.
-#[inline]
-fn convert_block(
+#[inline(always)]
+fn convert_block_body(
     src: &[u8],
     lab_b_out: &mut [u8],
     hsv_v: &mut [u8],
@@ -147,6 +161,8 @@ pub struct ChannelTables {
     lab_b: Vec<u8>,
     /// Compute LAB b exactly per pixel instead of from the 6-bit table.
     pub exact: bool,
+    /// The instruction set the per-pixel loop runs with.
+    isa: Isa,
 }
 
 impl ChannelTables {
@@ -169,7 +185,14 @@ impl ChannelTables {
             linear,
             lab_b: lab,
             exact,
+            isa: Isa::best(),
         }
+    }
+
+    /// Runs the per-pixel loop with `isa` (by default the best this CPU has; the same bytes
+    /// with any).
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.isa = isa;
     }
 }
 
@@ -248,8 +271,12 @@ mod tests {
             }
             images.push(img);
         }
-        for exact in [false, true] {
-            let table = ChannelTables::new(exact);
+        for (exact, isa) in [false, true]
+            .into_iter()
+            .flat_map(|e| Isa::all().map(move |i| (e, i)))
+        {
+            let mut table = ChannelTables::new(exact);
+            table.set_isa(isa);
             for img in &images {
                 let (mut b, mut v, mut l) = (Gray::default(), Gray::default(), Gray::default());
                 let want = channels_reference(img, &table);
@@ -263,7 +290,7 @@ mod tests {
                         assert_eq!((got.width, got.height), (img.width, img.height));
                         assert!(
                             got.data == *want,
-                            "{}x{} exact {exact}",
+                            "{}x{} exact {exact}, {isa:?}",
                             img.width,
                             img.height
                         );

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use crate::camera::{finite, within, Camera, CameraError};
 use crate::image::{Gray, Rgb};
+use crate::isa::{multiversion, Isa};
 use crate::span::{Problem, Seg};
 
 /// The ground area the bird's-eye view shows, metres in the W frame, and its resolution.
@@ -164,6 +165,8 @@ pub struct BirdsEye {
     taps: usize,
     table: Table,
     valid: Gray,
+    /// The instruction set the warp runs with.
+    isa: Isa,
 }
 
 /// How a frame is sampled into the view.
@@ -351,7 +354,19 @@ impl BirdsEye {
             taps,
             table,
             valid,
+            isa: Isa::best(),
         })
+    }
+
+    /// Runs the warp with `isa` (by default the best this CPU has; the same bytes with any).
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.isa = isa;
+    }
+
+    /// The instruction set the warp runs with.
+    #[must_use]
+    pub fn isa(&self) -> Isa {
+        self.isa
     }
 
     /// The view's configuration.
@@ -460,8 +475,9 @@ impl BirdsEye {
             )));
         }
         dst.resize(self.width, self.height);
-        let block =
-            |(k, out): (usize, &mut [u8])| self.warp_block(&src.data, k * WARP_BLOCK_PX, out);
+        let block = |(k, out): (usize, &mut [u8])| {
+            warp_block(self.isa, self, &src.data, k * WARP_BLOCK_PX, out)
+        };
         if parallel {
             dst.data
                 .par_chunks_mut(3 * WARP_BLOCK_PX)
@@ -477,8 +493,9 @@ impl BirdsEye {
     }
 
     /// The warp of the view pixels from `first` on, into `out` (three bytes a pixel), from a
-    /// frame `data` of the camera's size.
-    fn warp_block(&self, data: &[u8], first: usize, out: &mut [u8]) {
+    /// frame `data` of the camera's size (run through [`warp_block`]).
+    #[inline(always)]
+    fn warp_block_body(&self, data: &[u8], first: usize, out: &mut [u8]) {
         let taps = self.taps;
         let pixels = out.len() / 3;
         let (index, weight) = match &self.table {
@@ -539,6 +556,12 @@ impl BirdsEye {
     }
 }
 
+multiversion! {
+    /// [`BirdsEye::warp_block_body`] with `isa`'s instructions.
+    fn warp_block(isa, this: &BirdsEye, data: &[u8], first: usize, out: &mut [u8])
+        => BirdsEye::warp_block_body;
+}
+
 /// View pixels a block of the warp takes, a parallel task in [`BirdsEye::warp_parallel`]: a few tens of microseconds of work, so that
 /// the pool's overhead (about a microsecond a task) stays small and the 320x240 frame's view
 /// (20 000 pixels) still splits into ten.
@@ -575,7 +598,7 @@ fn bilinear(data: &[u8], stride: usize, i: u32, (wx, wy): (u16, u16)) -> [u32; 3
 /// The warp through a [`Table::Merged`]: per view pixel of a block (`ends` its entries'
 /// ends, the first starting at `start`), its source pixels' weighted sum per channel, rounded
 /// by `round` (an invalid pixel has no entries: 0).
-#[inline]
+#[inline(always)]
 fn merged(
     data: &[u8],
     mut start: usize,
@@ -733,18 +756,22 @@ mod tests {
             } else {
                 Rgb::load(std::path::Path::new(&format!("{dir}{frame}"))).expect("frame")
             };
-            for samples in [1, 3] {
+            for (samples, isa) in [1, 3]
+                .into_iter()
+                .flat_map(|s| Isa::all().map(move |i| (s, i)))
+            {
                 let cfg = view_config((left_m, right_m, near_m, far_m, m_per_px), samples);
-                let view = BirdsEye::build(&cam, cfg, false).expect("view");
+                let mut view = BirdsEye::build(&cam, cfg, false).expect("view");
+                view.set_isa(isa);
                 let (mut a, mut b) = (Rgb::default(), Rgb::default());
                 view.warp(&img, &mut a).expect("warp");
                 warp_reference(&view, &img, &mut b);
                 let mut c = Rgb::default();
                 view.warp_parallel(&img, &mut c).expect("warp");
-                assert!(a == c, "{file} {frame}: parallel");
+                assert!(a == c, "{file} {frame}: parallel, {isa:?}");
                 assert_eq!((a.width, a.height), (b.width, b.height));
                 let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
-                assert_eq!(differ, 0, "{file} {frame} at {samples} samples");
+                assert_eq!(differ, 0, "{file} {frame} at {samples} samples, {isa:?}");
                 assert!(a.data.iter().any(|&v| v > 0), "{file} {frame}");
             }
         }
@@ -802,10 +829,13 @@ mod tests {
             let cam = camera(file);
             let (w, h) = cam.size();
             let img = noise(w as usize, h as usize);
-            for samples in 2..=4 {
+            for (samples, isa) in (2..=4).flat_map(|s| Isa::all().map(move |i| (s, i))) {
                 let cfg = view_config((left_m, right_m, near_m, far_m, m_per_px), samples);
-                let fast = BirdsEye::new(&cam, cfg).expect("view");
-                let slow = BirdsEye::build(&cam, cfg, false).expect("view");
+                let mut fast = BirdsEye::new(&cam, cfg).expect("view");
+                fast.set_isa(isa);
+                // The reference: one sample at a time, on the baseline.
+                let mut slow = BirdsEye::build(&cam, cfg, false).expect("view");
+                slow.set_isa(Isa::BASELINE);
                 if (file, samples) == ("culane.ron", 4) {
                     // The shipped CULane view.
                     assert!(matches!(fast.table, Table::Merged { .. }));
@@ -817,10 +847,10 @@ mod tests {
                 slow.warp(&img, &mut b).expect("warp");
                 let mut c = Rgb::default();
                 fast.warp_parallel(&img, &mut c).expect("warp");
-                assert!(a == c, "{file} at {samples} samples: parallel");
+                assert!(a == c, "{file} at {samples} samples: parallel, {isa:?}");
                 assert_eq!((a.width, a.height), (b.width, b.height));
                 let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
-                assert_eq!(differ, 0, "{file} at {samples} samples");
+                assert_eq!(differ, 0, "{file} at {samples} samples, {isa:?}");
                 // Invalid pixels stay black.
                 assert!(a.data.iter().any(|&v| v > 0));
             }

@@ -8,7 +8,8 @@
 //! buffers, and with [`LanePipeline::set_parallel`] the warp, the channels and CLAHE on
 //! rayon's pool (the same bytes on any number of threads). The warp, the channels and CLAHE
 //! are written for speed and tested byte for byte against straightforward versions kept in
-//! their modules' tests. [`online`] (hand-written) estimates the camera's pitch from the lines found over a
+//! their modules' tests; [`isa`] runs those loops compiled for x86-64-v3 (AVX2) where the CPU
+//! has it, chosen at run time, the same bytes. [`online`] (hand-written) estimates the camera's pitch from the lines found over a
 //! sequence and corrects the pipeline's camera, when its settings ask for it.
 //!
 //! Signs (design.md): EOD > 0 when the tracked line's far point lies right of the image centre,
@@ -23,6 +24,7 @@ pub mod clahe;
 pub mod color;
 pub mod image;
 pub mod ipm;
+pub mod isa;
 pub mod online;
 pub mod pipeline;
 /// Source positions of RON values (the workspace's `ron-span` crate).

@@ -13,6 +13,7 @@ use crate::clahe::{Clahe, ClaheConfig};
 use crate::color::{channels, channels_parallel, ChannelTables};
 use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
+use crate::isa::Isa;
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
@@ -592,6 +593,17 @@ impl LanePipeline {
         self.parallel = on;
     }
 
+    /// Runs the warp, the channels and CLAHE with `isa`'s instructions (by default the best
+    /// this CPU has, [`Isa::best`]); the bytes and measurements are the same with any
+    /// (`tests/threads.rs`). For benchmarks and tests of the baseline copy.
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.view.set_isa(isa);
+        self.tables.set_isa(isa);
+        for c in &mut self.clahe {
+            c.set_isa(isa);
+        }
+    }
+
     /// What the exposure stretch ([`Exposure`]) found in the last frame; `None` when the
     /// settings ask for none or no frame was run.
     #[must_use]
@@ -1119,8 +1131,9 @@ impl LanePipeline {
         let Some(birdseye) = online.view_for(&self.config.birdseye, &camera) else {
             return;
         };
-        if let Ok(view) = BirdsEye::new(&camera, birdseye) {
+        if let Ok(mut view) = BirdsEye::new(&camera, birdseye) {
             online.applied(&camera);
+            view.set_isa(self.view.isa());
             self.view = view;
             self.views_built += 1;
             self.camera = camera;

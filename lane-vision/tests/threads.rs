@@ -2,9 +2,11 @@
 //! channels' blocks, CLAHE's channels, rows of tiles and bands of rows, the ridge votes' blocks
 //! of rows) give the serial pipeline's bytes and measurements, on one thread as on several:
 //! real CULane frames in order (the filters carried from frame to frame) and the park and
-//! shuttle cameras' drawn frames.
+//! shuttle cameras' drawn frames. So do the pixel loops' copies for each instruction set this
+//! CPU runs ([`LanePipeline::set_isa`]), serial and parallel.
 
 use lane_vision::image::Rgb;
+use lane_vision::isa::Isa;
 use lane_vision::synthetic::draw_lines;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
@@ -24,10 +26,12 @@ fn settings(file: &str) -> PipelineConfig {
 /// the measurement, per frame.
 type Trace = Vec<(Vec<u8>, [Vec<u8>; 3], Vec<u8>, lane_vision::LaneMeasurement)>;
 
-/// The trace of `frames` on a pool of `threads` threads, with the parallel stages or not.
+/// The trace of `frames` on a pool of `threads` threads, with the parallel stages or not,
+/// the pixel loops on `isa`.
 fn run(
     threads: usize,
     parallel: bool,
+    isa: Isa,
     camera: &Camera,
     config: &PipelineConfig,
     frames: &[Rgb],
@@ -39,6 +43,7 @@ fn run(
     pool.install(|| {
         let mut p = LanePipeline::new(camera.clone(), config.clone()).expect("pipeline");
         p.set_parallel(parallel);
+        p.set_isa(isa);
         frames
             .iter()
             .map(|f| {
@@ -51,18 +56,22 @@ fn run(
 }
 
 fn assert_same_on_1_and_3_threads(camera: &Camera, config: &PipelineConfig, frames: &[Rgb]) {
-    let serial = run(1, false, camera, config, frames);
+    let serial = run(1, false, Isa::BASELINE, camera, config, frames);
     assert_eq!(serial.len(), frames.len());
-    for threads in [1, 3] {
-        let parallel = run(threads, true, camera, config, frames);
-        for (k, (a, b)) in serial.iter().zip(&parallel).enumerate() {
-            assert!(a.0 == b.0, "{threads} threads, frame {k}: bird's-eye view");
-            assert!(
-                a.1 == b.1,
-                "{threads} threads, frame {k}: equalised channels"
-            );
-            assert!(a.2 == b.2, "{threads} threads, frame {k}: votes");
-            assert_eq!(a.3, b.3, "{threads} threads, frame {k}: measurement");
+    let others = Isa::all().flat_map(|isa| {
+        [(1, false), (1, true), (3, true)]
+            .into_iter()
+            .filter(move |&run| isa != Isa::BASELINE || run != (1, false))
+            .map(move |(threads, parallel)| (threads, parallel, isa))
+    });
+    for (threads, parallel, isa) in others {
+        let other = run(threads, parallel, isa, camera, config, frames);
+        let how = format!("{threads} threads, parallel {parallel}, {isa:?}");
+        for (k, (a, b)) in serial.iter().zip(&other).enumerate() {
+            assert!(a.0 == b.0, "{how}, frame {k}: bird's-eye view");
+            assert!(a.1 == b.1, "{how}, frame {k}: equalised channels");
+            assert!(a.2 == b.2, "{how}, frame {k}: votes");
+            assert_eq!(a.3, b.3, "{how}, frame {k}: measurement");
         }
     }
 }

@@ -152,7 +152,10 @@ fn vote_with(
     if w == 0 || h == 0 {
         return;
     }
-    let general = |k: usize| ridge_vote_at([lab_b, hsv_v, hls_l], valid, t, r, o, k);
+    // Pixel `x` of the row starting at `base`.
+    let general = |base: usize, x: usize| {
+        ridge_vote_beside([lab_b, hsv_v, hls_l], valid, (t, r, o), base + x, x)
+    };
     let inside = w > 2 * o && h > 2 * o;
     // Inside, where the four background pixels are in the image: the same rule over row slices
     // (no per-pixel index arithmetic or bounds checks); pixels beside invalid ones are marked and done by `general`.
@@ -163,7 +166,7 @@ fn vote_with(
         let base = row * w;
         if !inside || row < o || row + o >= h {
             for (x, v) in out.iter_mut().enumerate() {
-                *v = general(base + x);
+                *v = general(base, x);
             }
             return;
         }
@@ -202,11 +205,11 @@ fn vote_with(
             }
         }
         for x in (0..o).chain(o + span..w) {
-            out[x] = general(base + x);
+            out[x] = general(base, x);
         }
         for (x, v) in out.iter_mut().enumerate().skip(o).take(span) {
             if *v == REDO {
-                *v = general(base + x);
+                *v = general(base, x);
             }
         }
     };
@@ -239,8 +242,65 @@ fn ridge_over(m: u8, a: u8, b: u8, by: u8) -> bool {
     a.min(b) < u8::MAX && m >= a.max(b).saturating_add(by)
 }
 
+/// [`ridge_vote_at`] of pixel `k` (column `x`), as [`vote`] computes it at the view's border
+/// and beside pixels not [`VALID`] (a tenth of the CULane view's, along its hood mask): the
+/// sides' state once a pixel, not a channel, and no division for the column. The rule's
+/// statement, [`ridge_vote_at`], is the tests' reference: the CULane frame's votes took 185
+/// us, most of them in it.
+#[inline]
+fn ridge_vote_beside(
+    [lab_b, hsv_v, hls_l]: [&Gray; 3],
+    valid: &Gray,
+    (t, r, o): (&Thresholds, Ridge, usize),
+    k: usize,
+    x: usize,
+) -> u8 {
+    let (w, n) = (lab_b.width, lab_b.data.len());
+    if valid.data[k] != VALID {
+        return 0;
+    }
+    let v = if r.only {
+        0
+    } else {
+        u8::from(lab_b.data[k] >= t.lab_b)
+            + u8::from(hsv_v.data[k] >= t.hsv_v)
+            + u8::from(hls_l.data[k] >= t.hls_l)
+    };
+    if v == 3 {
+        return v;
+    }
+    let dy = o * w;
+    // A side in the image (VALID or in the camera's mask), or none.
+    let side = |inside: bool, i: usize| (inside && valid.data[i] != 0).then_some(i);
+    // The two background pixels a pair of sides gives: none where neither is in the image or
+    // one is in the mask; the one twice at the view's edge.
+    let pair = |a: Option<usize>, b: Option<usize>| match (a, b) {
+        _ if [a, b].iter().flatten().any(|&i| valid.data[i] != VALID) => None,
+        (Some(i), Some(j)) => Some((i, j)),
+        (Some(i), None) | (None, Some(i)) => Some((i, i)),
+        (None, None) => None,
+    };
+    let across = pair(side(x >= o, k.wrapping_sub(o)), side(x + o < w, k + o));
+    let along = pair(side(k >= dy, k.wrapping_sub(dy)), side(k + dy < n, k + dy));
+    if across.is_none() && along.is_none() {
+        return v;
+    }
+    let ridge = |c: &Gray, thr: u8| {
+        let m = c.data[k];
+        let over = |p: Option<(usize, usize)>| {
+            p.is_some_and(|(i, j)| ridge_over(m, c.data[i], c.data[j], r.min_contrast))
+        };
+        (r.only || m < thr) && (over(across) || over(along))
+    };
+    v + u8::from(ridge(lab_b, t.lab_b))
+        + u8::from(ridge(hsv_v, t.hsv_v))
+        + u8::from(ridge(hls_l, t.hls_l))
+}
+
 /// The vote of pixel `k` with the ridge test `r` at `o` pixels, by the rule itself: what
-/// [`vote`] computes at the view's border and beside invalid pixels, and elsewhere as slices.
+/// [`vote`] computes at the view's border and beside invalid pixels (as
+/// [`ridge_vote_beside`]), and elsewhere as slices.
+#[cfg(test)]
 fn ridge_vote_at(
     [lab_b, hsv_v, hls_l]: [&Gray; 3],
     valid: &Gray,
@@ -1092,6 +1152,8 @@ struct StartUpScratch {
     /// Per candidate slope, per sampled row, the column offset of the line from its start
     /// column ([`column_offset`]).
     offsets: Vec<Option<i32>>,
+    /// Per candidate slope, per start column, the rows that see the candidate.
+    counts: Vec<u32>,
     /// Tests only: no offsets, every column computed as [`coverage`] computes it (the
     /// reference the offsets are tested against).
     #[cfg(test)]
@@ -1139,7 +1201,7 @@ fn column_offset(t: f64, margin_px: f64) -> Option<i32> {
 /// scores some thousand candidate lines a frame against the same rows; with the marks each
 /// row costs one look-up instead of a strip of them, and the count is [`coverage`]'s, to the
 /// row (the same column arithmetic, or an offset that rounds to the same column:
-/// [`HitRows::coverage_from`]).
+/// [`HitRows::count_columns`]).
 #[derive(Debug, Clone, Default)]
 struct HitRows {
     /// Per sampled row, its distance ahead, metres (W frame y).
@@ -1177,41 +1239,58 @@ impl HitRows {
         }
     }
 
-    /// [`coverage`] of the line `x_at(y)` (metres) in the marked rows, for a line through the
-    /// centre of column `col` at the view's near edge whose column offsets from `col` at the
-    /// marked rows are `offsets` ([`column_offset`], one a marked row). Where an offset is
-    /// `None`, the row's column is computed from `x_at` as [`coverage`] computes it: with all
-    /// `None`, any line. The same count, with a look-up a row instead of a division and a
-    /// rounding where the offsets are known.
-    fn coverage_from(
+    /// [`coverage`] in the marked rows of the lines through the centres of the start columns
+    /// `lo..lo + counts.len()` at the view's near edge, added into `counts` (one a column):
+    /// lines of one slope, whose column offsets from their start column at the marked rows
+    /// are `offsets` ([`column_offset`], one a marked row). Where an offset is `None`, each
+    /// line's column in that row is computed from `x_at(col, y)` (metres; the line of start
+    /// column `col`) as [`coverage`] computes it: with all `None`, any lines. The same counts,
+    /// a row at a time: where the offset is known a row adds a slice of marks to a slice of
+    /// counts (it had been a look-up a line and a row, most of start-up's time on CULane).
+    fn count_columns(
         &self,
         view: &BirdsEye,
-        col: usize,
+        lo: usize,
         offsets: &[Option<i32>],
-        x_at: impl Fn(f64) -> f64,
-    ) -> usize {
+        x_at: impl Fn(usize, f64) -> f64,
+        counts: &mut [u32],
+    ) {
         debug_assert_eq!(offsets.len(), self.y_m.len(), "one offset a marked row");
         let vc = view.config();
         let m = vc.m_per_px;
-        let mut n = 0;
+        let n = counts.len() as isize;
+        let stride = self.stride as isize;
         let rows = self.marks.chunks_exact(self.stride).zip(&self.y_m);
         for ((row, &y), &offset) in rows.zip(offsets) {
-            let c = match offset {
-                Some(o) => col as isize + o as isize,
-                None => match rounded_column((x_at(y) - vc.left_m) / m - 0.5) {
-                    Some(c) => c,
-                    None => continue,
-                },
-            };
-            if let Some(&hit) = c
-                .checked_add(self.strip)
-                .and_then(|k| usize::try_from(k).ok())
-                .and_then(|k| row.get(k))
-            {
-                n += usize::from(hit);
+            match offset {
+                Some(o) => {
+                    // The mark of column `lo + j` lies at `first + j`, in the row where
+                    // 0 <= first + j < stride.
+                    let first = lo as isize + o as isize + self.strip;
+                    let (j0, j1) = ((-first).clamp(0, n), (stride - first).clamp(0, n));
+                    if j0 < j1 {
+                        let marks = &row[(first + j0) as usize..(first + j1) as usize];
+                        let counts = &mut counts[j0 as usize..j1 as usize];
+                        for (c, &mark) in counts.iter_mut().zip(marks) {
+                            *c += u32::from(mark);
+                        }
+                    }
+                }
+                None => {
+                    for (j, c) in counts.iter_mut().enumerate() {
+                        let Some(col) = rounded_column((x_at(lo + j, y) - vc.left_m) / m - 0.5)
+                        else {
+                            continue;
+                        };
+                        let hit = col
+                            .checked_add(self.strip)
+                            .and_then(|k| usize::try_from(k).ok())
+                            .and_then(|k| row.get(k));
+                        *c += u32::from(hit.is_some_and(|&h| h));
+                    }
+                }
             }
         }
-        n
     }
 }
 
@@ -1359,18 +1438,33 @@ fn start_up(
                 );
             }
             let offsets = &scratch.offsets;
+            // Every candidate's rows counted, a slope at a time over all start columns.
+            let columns = hi - lo + 1;
+            let counts = &mut scratch.counts;
+            counts.clear();
+            // Room for every column of the view, so that no later frame allocates.
+            counts.reserve((2 * n_slopes + 1) as usize * w);
+            counts.resize((2 * n_slopes + 1) as usize * columns, 0);
+            for (i, counts) in counts.chunks_exact_mut(columns).enumerate() {
+                let slope = base_slope + (i as isize - n_slopes) as f64 * step;
+                hits.count_columns(
+                    view,
+                    lo,
+                    &offsets[i * rows..(i + 1) * rows],
+                    |col, y| x_of(col) + slope * (y - vc.near_m),
+                    counts,
+                );
+            }
+            let counts = &scratch.counts;
             // A line that leaves its range within the view is no candidate.
             let score = |col: usize, x0: f64, k: isize, slope: f64| -> usize {
                 let x_far = x0 + slope * depth;
                 if !(range_lo..=range_hi).contains(&x_far) {
                     return 0;
                 }
-                let i = (k + n_slopes) as usize * rows;
-                hits.coverage_from(view, col, &offsets[i..i + rows], |y| {
-                    x0 + slope * (y - vc.near_m)
-                })
+                counts[(k + n_slopes) as usize * columns + col - lo] as usize
             };
-            // Per start column, the best slope (a fixed pass per column: nothing stored).
+            // Per start column, the best slope.
             let best_at = |col: usize| -> (usize, f64) {
                 let x0 = x_of(col);
                 (-n_slopes..=n_slopes)
@@ -2210,8 +2304,12 @@ mod tests {
             let mut valid = Gray::new(w, h);
             for (k, v) in valid.data.iter_mut().enumerate() {
                 let (x, y) = (k % w, k / w);
+                // Outside the image, in the camera's mask (beside which the slices hand
+                // pixels to `ridge_vote_beside`), or valid.
                 *v = if (10..14).contains(&x) && y > 20 || x + y < 6 && w > 20 {
                     0
+                } else if x % 7 == 3 && y % 5 < 2 {
+                    crate::ipm::MASKED
                 } else {
                     255
                 };
@@ -2566,6 +2664,18 @@ mod hit_rows_tests {
         }
     }
 
+    /// [`HitRows::count_columns`] of one line, through `x_at`.
+    fn count_one(
+        hits: &HitRows,
+        view: &BirdsEye,
+        offsets: &[Option<i32>],
+        x_at: impl Fn(f64) -> f64,
+    ) -> usize {
+        let mut n = [0];
+        hits.count_columns(view, 0, offsets, |_, y| x_at(y), &mut n);
+        n[0] as usize
+    }
+
     /// The marked rows count what [`coverage`] counts, to the row: lines of every slope
     /// start-up tries (and steeper), through views of 5 and 10 cm pixels (strips of 2 and 1
     /// pixels), starting inside, beside and far outside the view, on sparse and dense votes.
@@ -2591,16 +2701,16 @@ mod hit_rows_tests {
                         let slope = (f64::from(next() % 200) - 100.0) * 0.002;
                         let line = |y: f64| x0 + slope * (y - cfg.near_m);
                         assert_eq!(
-                            hits.coverage_from(&view, 0, &exact, line),
+                            count_one(&hits, &view, &exact, line),
                             coverage(&votes, &view, min_vote, line),
                             "{m_per_px} m, density {density}, vote {min_vote}, x0 {x0}, slope {slope}"
                         );
                     }
                     let huge = |_: f64| 1e300;
-                    assert_eq!(hits.coverage_from(&view, 0, &exact, huge), 0);
+                    assert_eq!(count_one(&hits, &view, &exact, huge), 0);
                     assert_eq!(coverage(&votes, &view, min_vote, huge), 0);
                     let nan = |_: f64| f64::NAN;
-                    assert_eq!(hits.coverage_from(&view, 0, &exact, nan), 0);
+                    assert_eq!(count_one(&hits, &view, &exact, nan), 0);
                 }
             }
         }
@@ -2640,11 +2750,19 @@ mod hit_rows_tests {
                     .map(|&y| column_offset(slope * (y - cfg.near_m) / m_per_px, TIE_MARGIN_PX))
                     .collect();
                 ties += offsets.iter().filter(|o| o.is_none()).count();
-                for col in 0..w {
-                    let x0 = cfg.left_m + (col as f64 + 0.5) * m_per_px;
-                    let line = |y: f64| x0 + slope * (y - cfg.near_m);
+                // Every column at once, and a range that starts inside the view.
+                let x_at = |col: usize, y: f64| {
+                    cfg.left_m + (col as f64 + 0.5) * m_per_px + slope * (y - cfg.near_m)
+                };
+                let lo = w / 3;
+                let (mut all, mut some) = (vec![0; w], vec![0; w - lo]);
+                hits.count_columns(&view, 0, &offsets, x_at, &mut all);
+                hits.count_columns(&view, lo, &offsets, x_at, &mut some);
+                assert_eq!(all[lo..], some[..], "{m_per_px} m, slope {slope}");
+                for (col, &n) in all.iter().enumerate() {
+                    let line = |y: f64| x_at(col, y);
                     assert_eq!(
-                        hits.coverage_from(&view, col, &offsets, line),
+                        n as usize,
                         coverage(&votes, &view, 1, line),
                         "{m_per_px} m, column {col}, slope {slope}"
                     );

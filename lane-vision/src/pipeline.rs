@@ -13,7 +13,7 @@ use crate::clahe::{Clahe, ClaheConfig};
 use crate::color::{channels, channels_parallel, ChannelTables};
 use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
-use crate::isa::Isa;
+use crate::isa::{multiversion, Isa};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
@@ -102,6 +102,60 @@ pub struct Exposure {
     pub neutral_clipped: bool,
 }
 
+multiversion! {
+    /// [`value_histogram_body`] with `isa`'s instructions.
+    fn value_histogram(isa, bird: &Rgb, valid: &Gray, clipped: Option<&mut Gray>) -> [u32; 256]
+        => value_histogram_body;
+}
+
+/// The histogram of HSV V over the pixels of `bird` where `valid` is [`VALID`]; with
+/// `clipped` (of `bird`'s size), in the same pass, 1 there where a pixel has a red, green or
+/// blue value of 255 and 0 elsewhere. Two histograms, for even and odd pixels, summed after:
+/// equal neighbours (a smooth view has many) then do not wait on each other's increment.
+#[inline(always)]
+fn value_histogram_body(bird: &Rgb, valid: &Gray, clipped: Option<&mut Gray>) -> [u32; 256] {
+    let (mut even, mut odd) = ([0u32; 256], [0u32; 256]);
+    let value = |px: &[u8]| px[0].max(px[1]).max(px[2]);
+    // The pixels both images have (the view's: the same size).
+    let n = (bird.data.len() / 3).min(valid.data.len());
+    let (bird, valid) = (&bird.data[..3 * n], &valid.data[..n]);
+    let pairs = bird.chunks_exact(6).zip(valid.chunks_exact(2));
+    let rest = (bird.chunks_exact(6).remainder()).chunks_exact(3);
+    let rest_valid = valid.chunks_exact(2).remainder();
+    match clipped {
+        Some(clipped) => {
+            let n = n.min(clipped.data.len());
+            let marks = clipped.data[..n].chunks_exact_mut(2);
+            for ((px, ok), c) in pairs.zip(marks) {
+                let (a, b) = (value(&px[..3]), value(&px[3..]));
+                c[0] = u8::from(a == u8::MAX);
+                c[1] = u8::from(b == u8::MAX);
+                even[usize::from(a)] += u32::from(ok[0] == VALID);
+                odd[usize::from(b)] += u32::from(ok[1] == VALID);
+            }
+            let last = clipped.data[..n].chunks_exact_mut(2).into_remainder();
+            for ((px, &ok), c) in rest.zip(rest_valid).zip(last) {
+                let v = value(px);
+                *c = u8::from(v == u8::MAX);
+                even[usize::from(v)] += u32::from(ok == VALID);
+            }
+        }
+        None => {
+            for (px, ok) in pairs {
+                even[usize::from(value(&px[..3]))] += u32::from(ok[0] == VALID);
+                odd[usize::from(value(&px[3..]))] += u32::from(ok[1] == VALID);
+            }
+            for (px, &ok) in rest.zip(rest_valid) {
+                even[usize::from(value(px))] += u32::from(ok == VALID);
+            }
+        }
+    }
+    for (e, o) in even.iter_mut().zip(odd) {
+        *e += o;
+    }
+    even
+}
+
 impl Exposure {
     /// Checks the numbers: percentiles 0 <= low < high <= 1, a range of 1..=255 levels and a
     /// gain of 1..=64.
@@ -130,13 +184,19 @@ impl Exposure {
     /// enough or no pixel is valid).
     #[must_use]
     pub fn measure(&self, bird: &Rgb, valid: &Gray) -> ExposureStats {
-        let mut hist = [0u32; 256];
-        for (px, &ok) in bird.data.chunks_exact(3).zip(&valid.data) {
-            if ok == VALID {
-                hist[usize::from(px[0].max(px[1]).max(px[2]))] += 1;
-            }
-        }
-        self.stats(&hist)
+        self.measure_on(Isa::best(), bird, valid, None)
+    }
+
+    /// [`Exposure::measure`] with `isa`'s instructions, marking the clipped pixels in
+    /// `clipped` (of `bird`'s size) where given.
+    fn measure_on(
+        &self,
+        isa: Isa,
+        bird: &Rgb,
+        valid: &Gray,
+        clipped: Option<&mut Gray>,
+    ) -> ExposureStats {
+        self.stats(&value_histogram(isa, bird, valid, clipped))
     }
 
     /// [`Exposure::measure`], and in the same pass over the view, `clipped` (resized to
@@ -149,14 +209,7 @@ impl Exposure {
         clipped: &mut Gray,
     ) -> ExposureStats {
         clipped.resize(bird.width, bird.height);
-        let mut hist = [0u32; 256];
-        let pixels = bird.data.chunks_exact(3).zip(&valid.data);
-        for ((px, &ok), c) in pixels.zip(&mut clipped.data) {
-            let v = px[0].max(px[1]).max(px[2]);
-            *c = u8::from(v == u8::MAX);
-            hist[usize::from(v)] += u32::from(ok == VALID);
-        }
-        self.stats(&hist)
+        self.measure_on(Isa::best(), bird, valid, Some(clipped))
     }
 
     /// The percentiles and the gain from the valid pixels' histogram of HSV V.
@@ -476,6 +529,8 @@ fn vote_view(eq: &[Gray; 3], view: &BirdsEye, t: &Thresholds, out: &mut Gray, pa
 /// The pipeline and its buffers.
 #[derive(Debug, Clone)]
 pub struct LanePipeline {
+    /// The instruction set of the pixel loops ([`LanePipeline::set_isa`]).
+    isa: Isa,
     camera: Camera,
     config: PipelineConfig,
     view: BirdsEye,
@@ -540,6 +595,7 @@ impl LanePipeline {
             _ => Gray::default(),
         };
         Ok(Self {
+            isa: Isa::best(),
             online,
             views_built: 0,
             tables: ChannelTables::new(config.exact_lab),
@@ -593,10 +649,12 @@ impl LanePipeline {
         self.parallel = on;
     }
 
-    /// Runs the warp, the channels and CLAHE with `isa`'s instructions (by default the best
-    /// this CPU has, [`Isa::best`]); the bytes and measurements are the same with any
-    /// (`tests/threads.rs`). For benchmarks and tests of the baseline copy.
+    /// Runs the warp, the exposure's histogram, the channels and CLAHE with `isa`'s
+    /// instructions (by default the best this CPU has, [`Isa::best`]); the bytes and
+    /// measurements are the same with any (`tests/threads.rs`). For benchmarks and tests of
+    /// the baseline copy.
     pub fn set_isa(&mut self, isa: Isa) {
+        self.isa = isa;
         self.view.set_isa(isa);
         self.tables.set_isa(isa);
         for c in &mut self.clahe {
@@ -747,10 +805,12 @@ impl LanePipeline {
         times.warp_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         if let Some(e) = &self.config.exposure {
+            let (bird, valid) = (&self.bird, self.view.valid());
             let stats = if e.neutral_clipped {
-                e.measure_and_mark_clipped(&self.bird, self.view.valid(), &mut self.clipped)
+                self.clipped.resize(bird.width, bird.height);
+                e.measure_on(self.isa, bird, valid, Some(&mut self.clipped))
             } else {
-                e.measure(&self.bird, self.view.valid())
+                e.measure_on(self.isa, bird, valid, None)
             };
             Exposure::apply(&stats, &mut self.bird);
             self.exposure = Some(stats);
@@ -1531,6 +1591,45 @@ mod tests {
         // The same statistics as without the marks (the invalid pixel not counted).
         assert_eq!(marked, STRETCH.measure(&bird, &valid));
         assert_eq!((marked.low, marked.high), (254, 255));
+    }
+
+    /// The value histogram and the clipped marks, on every instruction set this CPU runs,
+    /// against the straightforward count: noise of odd and even sizes (one pixel, none), with
+    /// valid, invalid and masked pixels, some with a channel at 255.
+    #[test]
+    fn the_value_histogram_is_the_straightforward_count() {
+        let mut state = 0x2545_f491_u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        for (w, h) in [(1, 1), (0, 0), (3, 1), (80, 49), (97, 61)] {
+            let mut bird = Rgb::new(w, h);
+            for v in &mut bird.data {
+                let r = next();
+                *v = if r % 17 == 0 { 255 } else { (r >> 24) as u8 };
+            }
+            let mut valid = Gray::new(w, h);
+            for v in &mut valid.data {
+                *v = [VALID, VALID, 0, crate::ipm::MASKED][(next() % 4) as usize];
+            }
+            let mut want = [0u32; 256];
+            let mut want_marks = Vec::new();
+            for (px, &ok) in bird.data.chunks_exact(3).zip(&valid.data) {
+                let v = px[0].max(px[1]).max(px[2]);
+                want[usize::from(v)] += u32::from(ok == VALID);
+                want_marks.push(u8::from(v == 255));
+            }
+            for isa in Isa::all() {
+                let mut clipped = Gray::new(w, h);
+                let marked = value_histogram(isa, &bird, &valid, Some(&mut clipped));
+                assert_eq!(marked, want, "{w}x{h}, {isa:?}");
+                assert_eq!(clipped.data, want_marks, "{w}x{h}, {isa:?}");
+                assert_eq!(value_histogram(isa, &bird, &valid, None), want);
+            }
+        }
     }
 
     #[test]

@@ -136,11 +136,8 @@ fn convert_block_body(
     hls_l: &mut [u8],
     lab: &impl Fn(u8, u8, u8) -> u8,
 ) {
-    let outs = lab_b_out
-        .iter_mut()
-        .zip(hsv_v.iter_mut())
-        .zip(hls_l.iter_mut());
-    for (px, ((ob, ov), ol)) in src.chunks_exact(3).zip(outs) {
+    // V and L in a loop of their own, which vectorises; LAB B's look-ups in another.
+    for (px, (ov, ol)) in src.chunks_exact(3).zip(hsv_v.iter_mut().zip(hls_l.iter_mut())) {
         let (r, g, b) = (px[0], px[1], px[2]);
         let max = r.max(g).max(b);
         let min = r.min(g).min(b);
@@ -149,7 +146,9 @@ fn convert_block_body(
         // goes up when the floor is odd.
         let sum = u16::from(max) + u16::from(min);
         *ol = ((sum + ((sum >> 1) & 1)) >> 1) as u8;
-        *ob = lab(r, g, b);
+    }
+    for (px, ob) in src.chunks_exact(3).zip(lab_b_out.iter_mut()) {
+        *ob = lab(px[0], px[1], px[2]);
     }
 }
 

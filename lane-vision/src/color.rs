@@ -137,7 +137,10 @@ fn convert_block_body(
     lab: &impl Fn(u8, u8, u8) -> u8,
 ) {
     // V and L in a loop of their own, which vectorises; LAB B's look-ups in another.
-    for (px, (ov, ol)) in src.chunks_exact(3).zip(hsv_v.iter_mut().zip(hls_l.iter_mut())) {
+    for (px, (ov, ol)) in src
+        .chunks_exact(3)
+        .zip(hsv_v.iter_mut().zip(hls_l.iter_mut()))
+    {
         let (r, g, b) = (px[0], px[1], px[2]);
         let max = r.max(g).max(b);
         let min = r.min(g).min(b);

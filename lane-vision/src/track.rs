@@ -157,77 +157,85 @@ fn vote_with(
         ridge_vote_beside([lab_b, hsv_v, hls_l], valid, (t, r, o), base + x, x)
     };
     let inside = w > 2 * o && h > 2 * o;
-    // Inside, where the four background pixels are in the image: the same rule over row slices
-    // (no per-pixel index arithmetic or bounds checks); pixels beside invalid ones are marked and done by `general`.
+    // Inside, where the four background pixels are in the image: the same rule over one slice
+    // of a block's inner rows, from the first's column `o` to the last's column `w - o` (no
+    // per-pixel index arithmetic or bounds checks, and one long loop a channel, not a short one
+    // a row); the columns within `o` of a side, which the slice passes between two rows, and
+    // pixels beside invalid ones are marked and done by `general`.
     const REDO: u8 = u8::MAX;
-    let span = w.saturating_sub(2 * o);
-    // Row `row`'s votes into `out` (that row).
-    let vote_row = |row: usize, out: &mut [u8]| {
-        let base = row * w;
-        if !inside || row < o || row + o >= h {
-            for (x, v) in out.iter_mut().enumerate() {
-                *v = general(base, x);
-            }
-            return;
-        }
-        let c = base + o;
-        let (up, down) = (c - o * w, c + o * w);
-        let valid_all = |k: usize| valid.data[k..k + span].iter();
-        let vote_ch = |ch: &Gray, thr: u8, dst: &mut [u8]| {
-            let d = &ch.data;
-            let cols = d[c..c + span]
-                .iter()
-                .zip(&d[c - o..c - o + span])
-                .zip(&d[c + o..c + o + span])
-                .zip(&d[up..up + span])
-                .zip(&d[down..down + span]);
-            for (o, ((((&m, &l), &r2), &u), &dn)) in dst.iter_mut().zip(cols) {
-                let across = ridge_over(m, l, r2, r.min_contrast);
-                let along = ridge_over(m, u, dn, r.min_contrast);
-                let by_threshold = m >= thr;
-                let ridge = (only || !by_threshold) && (across || along);
-                *o += u8::from(ridge) + u8::from(!only && by_threshold);
-            }
+    // The votes of the rows from `first` into `out` (those rows).
+    let vote_rows = |first: usize, out: &mut [u8]| {
+        let rows = out.len() / w;
+        let (r0, r1) = if inside {
+            (first.max(o), (first + rows).min(h - o))
+        } else {
+            (0, 0)
         };
-        let dst = &mut out[o..o + span];
-        dst.fill(0);
-        vote_ch(lab_b, t.lab_b, dst);
-        vote_ch(hsv_v, t.hsv_v, dst);
-        vote_ch(hls_l, t.hls_l, dst);
-        let valids = valid_all(c)
-            .zip(valid_all(c - o))
-            .zip(valid_all(c + o))
-            .zip(valid_all(up))
-            .zip(valid_all(down));
-        for (v, ((((&a, &b), &cc), &d), &e)) in dst.iter_mut().zip(valids) {
-            if [a, b, cc, d, e].iter().any(|&x| x != VALID) {
-                *v = REDO;
+        if r0 < r1 {
+            let (c, end) = (r0 * w + o, (r1 - 1) * w + w - o);
+            let len = end - c;
+            let (up, down) = (c - o * w, c + o * w);
+            let vote_ch = |ch: &Gray, thr: u8, dst: &mut [u8]| {
+                let d = &ch.data;
+                let cols = d[c..c + len]
+                    .iter()
+                    .zip(&d[c - o..c - o + len])
+                    .zip(&d[c + o..c + o + len])
+                    .zip(&d[up..up + len])
+                    .zip(&d[down..down + len]);
+                for (o, ((((&m, &l), &r2), &u), &dn)) in dst.iter_mut().zip(cols) {
+                    let across = ridge_over(m, l, r2, r.min_contrast);
+                    let along = ridge_over(m, u, dn, r.min_contrast);
+                    let by_threshold = m >= thr;
+                    let ridge = (only || !by_threshold) && (across || along);
+                    *o += u8::from(ridge) + u8::from(!only && by_threshold);
+                }
+            };
+            let dst = &mut out[c - first * w..end - first * w];
+            dst.fill(0);
+            vote_ch(lab_b, t.lab_b, dst);
+            vote_ch(hsv_v, t.hsv_v, dst);
+            vote_ch(hls_l, t.hls_l, dst);
+            let valid_all = |k: usize| valid.data[k..k + len].iter();
+            let valids = valid_all(c)
+                .zip(valid_all(c - o))
+                .zip(valid_all(c + o))
+                .zip(valid_all(up))
+                .zip(valid_all(down));
+            for (v, ((((&a, &b), &cc), &d), &e)) in dst.iter_mut().zip(valids) {
+                if [a, b, cc, d, e].iter().any(|&x| x != VALID) {
+                    *v = REDO;
+                }
             }
         }
-        for x in (0..o).chain(o + span..w) {
-            out[x] = general(base, x);
-        }
-        for (x, v) in out.iter_mut().enumerate().skip(o).take(span) {
-            if *v == REDO {
-                *v = general(base, x);
+        for (i, row) in out.chunks_exact_mut(w).enumerate() {
+            let y = first + i;
+            let base = y * w;
+            if !(r0..r1).contains(&y) {
+                for (x, v) in row.iter_mut().enumerate() {
+                    *v = general(base, x);
+                }
+                continue;
+            }
+            for x in (0..o).chain(w - o..w) {
+                row[x] = general(base, x);
+            }
+            for (x, v) in row.iter_mut().enumerate().skip(o).take(w - 2 * o) {
+                if *v == REDO {
+                    *v = general(base, x);
+                }
             }
         }
     };
-    let block = |(b, rows): (usize, &mut [u8])| {
-        for (r, row) in rows.chunks_exact_mut(w).enumerate() {
-            vote_row(b * VOTE_ROWS + r, row);
-        }
-    };
+    let block = |(b, rows): (usize, &mut [u8])| vote_rows(b * VOTE_ROWS, rows);
     if parallel {
         out.data
             .par_chunks_mut(w * VOTE_ROWS)
             .enumerate()
             .for_each(block);
     } else {
-        out.data
-            .chunks_mut(w * VOTE_ROWS)
-            .enumerate()
-            .for_each(block);
+        // One block: the longest slices.
+        vote_rows(0, &mut out.data);
     }
 }
 

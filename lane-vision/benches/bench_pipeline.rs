@@ -1,6 +1,8 @@
 //! The pipeline over a 320x240 frame of the park camera, per stage and whole; the whole frame
 //! of the shuttle's camera and of the CULane camera (1640x590, drawn and real); the park and
-//! the real CULane frame also with the parallel stages (`*_parallel`, rayon's pool).
+//! the real CULane frame also with the parallel stages (`*_parallel`, rayon's pool) and with
+//! the pixel loops' baseline copy (`*_baseline`: what a CPU without AVX2 runs; the others run
+//! the best copy this CPU has, `lane_vision::isa`).
 
 use std::hint::black_box;
 
@@ -9,6 +11,7 @@ use lane_vision::clahe::{Clahe, ClaheConfig};
 use lane_vision::color::{channels, ChannelTables};
 use lane_vision::image::{Gray, Rgb};
 use lane_vision::ipm::BirdsEye;
+use lane_vision::isa::Isa;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 fn frame(cam: &Camera) -> Rgb {
@@ -64,6 +67,11 @@ fn bench(c: &mut Criterion) {
     g.bench_function("whole_frame", |b| {
         b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
     });
+    let mut p = LanePipeline::new(cam.clone(), cfg.clone()).expect("pipeline");
+    p.set_isa(Isa::BASELINE);
+    g.bench_function("whole_frame_baseline", |b| {
+        b.iter(|| p.process(black_box(&img)).expect("frame").measurement)
+    });
     // The same on rayon's pool (`RAYON_NUM_THREADS=1` for one thread).
     let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
     p.set_parallel(true);
@@ -107,6 +115,10 @@ fn bench(c: &mut Criterion) {
         b.iter(|| view.warp(black_box(&real), &mut bird).expect("warp"))
     });
     g.bench_function("whole_frame_culane_real", |b| {
+        b.iter(|| p.process(black_box(&real)).expect("frame").measurement)
+    });
+    p.set_isa(Isa::BASELINE);
+    g.bench_function("whole_frame_culane_real_baseline", |b| {
         b.iter(|| p.process(black_box(&real)).expect("frame").measurement)
     });
     g.bench_function("warp_culane_real_parallel", |b| {

@@ -6,9 +6,10 @@
 //!
 //! The loops are the same Rust, compiled twice: integer arithmetic, and floating point that
 //! Rust never contracts into fused multiply-adds, so both copies give the same bytes (the
-//! warp's, the channels' and CLAHE's tests run each on every copy this CPU has). On the
-//! shuttle's 320x240 frame the copy for v3 took CLAHE from 252 to 170 us and the whole
-//! frame from 446 to 352 us at their minimum (`stage_times 3000`, AMD EPYC).
+//! warp's, the channels', CLAHE's and the exposure histogram's tests run each on every copy
+//! this CPU has). On the park camera's 320x240 frame the v3 copies took CLAHE from 252 to
+//! 172 us and the whole frame from 446 to 361 us at their minimum (`stage_times 3000`, AMD
+//! EPYC; docs/lane-vision.md has the rest).
 //!
 //! Hand-written rather than the `multiversion` crate: that crate picks the copy itself, and
 //! the tests here run every copy by name to check that they agree.
@@ -92,6 +93,8 @@ macro_rules! multiversion {
             fn v3($($arg: $ty),*) $(-> $ret)? {
                 $inner($($arg),*)
             }
+            #[cfg(not(target_arch = "x86_64"))]
+            let _ = $isa;
             #[cfg(target_arch = "x86_64")]
             if $isa.is_v3() {
                 // SAFETY: an `Isa` is v3 only where the CPU reported every feature `v3`
@@ -121,6 +124,20 @@ mod tests {
         #[inline(always)]
         fn sum_body(v: &[u32]) -> u32 {
             v.iter().sum()
+        }
+        // A CPU with the main features of v3 (this machine's) gets its copies, so that the
+        // tests that run every copy run both.
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+            && std::arch::is_x86_feature_detected!("bmi2")
+            && std::arch::is_x86_feature_detected!("movbe")
+        {
+            assert!(
+                Isa::best().is_v3(),
+                "x86-64-v3 reported, the baseline chosen"
+            );
+            assert_eq!(all.len(), 2);
         }
         let v: Vec<u32> = (0..1000).collect();
         for isa in all {

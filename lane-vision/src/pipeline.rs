@@ -116,15 +116,16 @@ multiversion! {
 fn value_histogram_body(bird: &Rgb, valid: &Gray, clipped: Option<&mut Gray>) -> [u32; 256] {
     let (mut even, mut odd) = ([0u32; 256], [0u32; 256]);
     let value = |px: &[u8]| px[0].max(px[1]).max(px[2]);
-    // The pixels both images have (the view's: the same size).
-    let n = (bird.data.len() / 3).min(valid.data.len());
+    // The pixels all the images have (the view's: the same size).
+    let n = (bird.data.len() / 3)
+        .min(valid.data.len())
+        .min(clipped.as_ref().map_or(usize::MAX, |c| c.data.len()));
     let (bird, valid) = (&bird.data[..3 * n], &valid.data[..n]);
     let pairs = bird.chunks_exact(6).zip(valid.chunks_exact(2));
     let rest = (bird.chunks_exact(6).remainder()).chunks_exact(3);
     let rest_valid = valid.chunks_exact(2).remainder();
     match clipped {
         Some(clipped) => {
-            let n = n.min(clipped.data.len());
             let marks = clipped.data[..n].chunks_exact_mut(2);
             for ((px, ok), c) in pairs.zip(marks) {
                 let (a, b) = (value(&px[..3]), value(&px[3..]));

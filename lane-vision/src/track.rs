@@ -250,11 +250,11 @@ fn ridge_over(m: u8, a: u8, b: u8, by: u8) -> bool {
     a.min(b) < u8::MAX && m >= a.max(b).saturating_add(by)
 }
 
-/// [`ridge_vote_at`] of pixel `k` (column `x`), as [`vote`] computes it at the view's border
-/// and beside pixels not [`VALID`] (a tenth of the CULane view's, along its hood mask): the
-/// sides' state once a pixel, not a channel, and no division for the column. The rule's
-/// statement, [`ridge_vote_at`], is the tests' reference: the CULane frame's votes took 185
-/// us, most of them in it.
+/// The ridge vote of pixel `k` (column `x`), as [`vote`] computes it at the view's border and
+/// beside pixels not [`VALID`] (a tenth of the CULane view's, along its hood mask): the sides'
+/// state once a pixel, not a channel, and no division for the column. The rule's statement,
+/// `ridge_vote_at`, is the tests' reference; the CULane frame's votes took 188 us when every
+/// such pixel went through it, 158 us with this.
 #[inline]
 fn ridge_vote_beside(
     [lab_b, hsv_v, hls_l]: [&Gray; 3],
@@ -307,7 +307,7 @@ fn ridge_vote_beside(
 
 /// The vote of pixel `k` with the ridge test `r` at `o` pixels, by the rule itself: what
 /// [`vote`] computes at the view's border and beside invalid pixels (as
-/// [`ridge_vote_beside`]), and elsewhere as slices.
+/// `ridge_vote_beside`), and elsewhere as slices.
 #[cfg(test)]
 fn ridge_vote_at(
     [lab_b, hsv_v, hls_l]: [&Gray; 3],

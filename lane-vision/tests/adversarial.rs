@@ -282,7 +282,7 @@ impl Record {
         }
         // What the pipeline saw: the exposure stretch and each line's seen windows (x at y).
         if let Some(e) = p.exposure() {
-            line += &format!(" gain {:.1};", e.gain);
+            line += &format!(" gain {:.1} ({}..{});", e.gain, e.low, e.high);
         }
         for (t, l) in p.trackers().iter().zip(&p.config().lines) {
             let seen: Vec<String> = t

@@ -1,5 +1,6 @@
 //! After the first frame the pipeline allocates nothing: counted by a global allocator.
-//! (The one place with `unsafe`: a counting allocator must implement `GlobalAlloc`.)
+//! (`unsafe` here because a counting allocator must implement `GlobalAlloc`; the crate's only
+//! other `unsafe` is the call into its x86-64-v3 copies, `lane_vision::isa`.)
 
 #![allow(unsafe_code)]
 

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{data, pipeline, predictions, CULANE_LAST_TUNING_FRAME};
+use common::{pipeline, predictions, CULANE_LAST_TUNING_FRAME};
 use lane_vision::image::Rgb;
 use lane_vision::Camera;
 
@@ -52,13 +52,6 @@ fn erase(img: &mut Rgb, cam: &Camera, lines: &[Vec<(f64, f64)>]) {
 #[test]
 #[ignore = "a measurement for docs/lane-vision.md (about a minute in release)"]
 fn lines_reported_on_culane_frames_without_paint() {
-    let dir = data().join("culane-seq");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .expect("culane")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
-        .collect();
-    files.sort();
     let cam_path = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/culane.ron");
     let cam = Camera::from_ron(
         &std::fs::read_to_string(cam_path).expect("camera"),
@@ -69,26 +62,11 @@ fn lines_reported_on_culane_frames_without_paint() {
     let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
     // Per part: frames, frames with a line reported, lines reported, frames stretched.
     let mut parts = [[0usize; 4]; 2];
-    for f in &files {
-        let frame: u32 = f
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .and_then(|s| s.parse().ok())
-            .expect("frames are named by number");
-        let Ok(text) = std::fs::read_to_string(f.with_extension("lines.txt")) else {
+    for (f, frame) in &common::culane_frames() {
+        let (f, frame) = (f, *frame);
+        let Some(lines) = common::culane_lines(f) else {
             continue;
         };
-        let lines: Vec<Vec<(f64, f64)>> = text
-            .lines()
-            .filter(|l| !l.trim().is_empty())
-            .map(|l| {
-                let v: Vec<f64> = l
-                    .split_whitespace()
-                    .filter_map(|t| t.parse().ok())
-                    .collect();
-                v.chunks(2).map(|c| (c[0], c[1])).collect()
-            })
-            .collect();
         let mut img = Rgb::load(f).expect("image");
         erase(&mut img, &cam, &lines);
         if let Some(out) = std::env::var_os("VPT_NO_PAINT_DUMP") {

@@ -302,13 +302,8 @@ pub fn culane_score_with(edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
     culane_score_through(("culane.ron", "culane-pipeline.ron"), edit, last)
 }
 
-/// [`culane_score_with`] through the shipped camera and pipeline files `shipped` of
-/// `cameras/` (`VPT_REAL_CULANE_CAMERA` and `VPT_REAL_CULANE_PIPELINE` override them).
-pub fn culane_score_through(
-    shipped: (&str, &str),
-    edit: &dyn Fn(&mut Rgb, u64),
-    last: u32,
-) -> Split {
+/// The CULane sequence's frames in order, each with its number.
+pub fn culane_frames() -> Vec<(PathBuf, u32)> {
     let dir = data().join("culane-seq");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("culane")
@@ -316,38 +311,63 @@ pub fn culane_score_through(
         .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
         .collect();
     files.sort();
-    let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
-    // `VPT_REAL_CULANE_CAMERA=culane-calibrated.ron` scores through the fitted camera.
-    let (camera, config) = scored_files("CULane", shipped);
-    let mut p = pipeline(&camera, &config);
-    let mut split = Split::default();
-    for f in &files {
-        let frame: u32 = f
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .and_then(|s| s.parse().ok())
-            .expect("frames are named by number");
-        if frame > last {
-            break;
-        }
-        let mut img = Rgb::load(f).expect("image");
-        edit(&mut img, u64::from(frame));
-        let preds = predictions(&mut p, &img, &rows);
-        let label_file = f.with_extension("lines.txt");
-        let Ok(text) = std::fs::read_to_string(&label_file) else {
-            continue;
-        };
-        let labels: Vec<Vec<Option<f64>>> = text
-            .lines()
+    files
+        .into_iter()
+        .map(|f| {
+            let frame: u32 = f
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(|s| s.parse().ok())
+                .expect("frames are named by number");
+            (f, frame)
+        })
+        .collect()
+}
+
+/// The labelled lines of CULane frame `frame` (its `.lines.txt`), each as image points `(x,
+/// y)`; `None` where the frame has no label file.
+pub fn culane_lines(frame: &Path) -> Option<Vec<Vec<(f64, f64)>>> {
+    let text = std::fs::read_to_string(frame.with_extension("lines.txt")).ok()?;
+    Some(
+        text.lines()
             .filter(|l| !l.trim().is_empty())
             .map(|l| {
                 let v: Vec<f64> = l
                     .split_whitespace()
                     .filter_map(|t| t.parse().ok())
                     .collect();
-                let pts: Vec<(f64, f64)> = v.chunks(2).map(|c| (c[0], c[1])).collect();
-                rows.iter().map(|&r| label_x(&pts, r)).collect()
+                v.chunks(2).map(|c| (c[0], c[1])).collect()
             })
+            .collect(),
+    )
+}
+
+/// [`culane_score_with`] through the shipped camera and pipeline files `shipped` of
+/// `cameras/` (`VPT_REAL_CULANE_CAMERA` and `VPT_REAL_CULANE_PIPELINE` override them).
+pub fn culane_score_through(
+    shipped: (&str, &str),
+    edit: &dyn Fn(&mut Rgb, u64),
+    last: u32,
+) -> Split {
+    let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
+    // `VPT_REAL_CULANE_CAMERA=culane-calibrated.ron` scores through the fitted camera.
+    let (camera, config) = scored_files("CULane", shipped);
+    let mut p = pipeline(&camera, &config);
+    let mut split = Split::default();
+    for (f, frame) in &culane_frames() {
+        let (f, frame) = (f, *frame);
+        if frame > last {
+            break;
+        }
+        let mut img = Rgb::load(f).expect("image");
+        edit(&mut img, u64::from(frame));
+        let preds = predictions(&mut p, &img, &rows);
+        let Some(lines) = culane_lines(f) else {
+            continue;
+        };
+        let labels: Vec<Vec<Option<f64>>> = lines
+            .iter()
+            .map(|pts| rows.iter().map(|&r| label_x(pts, r)).collect())
             .collect();
         if labels.is_empty() {
             continue;

@@ -40,7 +40,7 @@ pub struct SimSource {
     pub kept: Vec<(u64, Rgb)>,
     /// The frame taken where the midpoint's cross-track error was largest so far: its index,
     /// that error (metres) and what it was drawn from (drawn whole once, at the end:
-    /// [`SimSource::worst_frame`]).
+    /// `SimSource::worst_frame`).
     pub worst: Option<(u64, f64, Shot)>,
     progress: Option<Box<dyn FnMut(f64)>>,
     ideal: bool,

@@ -320,7 +320,7 @@ impl OnlineCalibrator {
 
     /// One frame's estimate of the camera's pitch and yaw from the lines `fits` (with their
     /// trackers' windows) that the pipeline found through `camera`; `None` when fewer than two
-    /// lines at least [`MIN_SPREAD_M`] apart pass the gates, or the estimate lies beyond
+    /// lines at least `MIN_SPREAD_M` (1 m) apart pass the gates, or the estimate lies beyond
     /// [`OnlineConfig::max_correction_deg`] of the file's.
     pub fn frame_angles(
         &mut self,

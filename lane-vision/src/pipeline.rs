@@ -60,7 +60,7 @@ pub struct PipelineConfig {
     /// When the tracked line is seen in too few windows, take the values from the best-seen
     /// other line, shifted by its `offset_m` (`LaneMeasurement::line` says which) beside the
     /// nearest stretch of its windows that is one arc or one straight
-    /// ([`NearStretch`](crate::track::NearStretch); else beside its polynomial), and re-seed
+    /// ([`crate::track::NearStretch`]; else beside its polynomial), and re-seed
     /// the lines not seen from it. Off by default: it needs lines whose offsets are right.
     pub fallback: bool,
     /// ... from a line whose nearest seen window is at most this far from the far point,

@@ -868,7 +868,7 @@ impl LineTracker {
     ///
     /// `prior_m` is the prior's standard deviation on the place; with `slope` (metres across
     /// per metre ahead, the other line's chord over the view) the candidates head within
-    /// [`MAX_START_SLOPE`] of it and must end within `search_m` of where that line, shifted,
+    /// `MAX_START_SLOPE` (0.05) of it and must end within `search_m` of where that line, shifted,
     /// ends, instead of staying on their side of the vehicle's axis: a car angled in its lane
     /// sees its lines cross the axis ahead.
     pub fn start_up_near(

@@ -121,35 +121,23 @@ fn value_histogram_body(bird: &Rgb, valid: &Gray, clipped: Option<&mut Gray>) ->
         .min(valid.data.len())
         .min(clipped.as_ref().map_or(usize::MAX, |c| c.data.len()));
     let (bird, valid) = (&bird.data[..3 * n], &valid.data[..n]);
-    let pairs = bird.chunks_exact(6).zip(valid.chunks_exact(2));
-    let rest = (bird.chunks_exact(6).remainder()).chunks_exact(3);
-    let rest_valid = valid.chunks_exact(2).remainder();
-    match clipped {
-        Some(clipped) => {
-            let marks = clipped.data[..n].chunks_exact_mut(2);
-            for ((px, ok), c) in pairs.zip(marks) {
-                let (a, b) = (value(&px[..3]), value(&px[3..]));
-                c[0] = u8::from(a == u8::MAX);
-                c[1] = u8::from(b == u8::MAX);
-                even[usize::from(a)] += u32::from(ok[0] == VALID);
-                odd[usize::from(b)] += u32::from(ok[1] == VALID);
-            }
-            let last = clipped.data[..n].chunks_exact_mut(2).into_remainder();
-            for ((px, &ok), c) in rest.zip(rest_valid).zip(last) {
-                let v = value(px);
-                *c = u8::from(v == u8::MAX);
-                even[usize::from(v)] += u32::from(ok == VALID);
-            }
+    let mut marks = clipped.map(|c| &mut c.data[..n]);
+    for (i, (px, ok)) in bird.chunks_exact(6).zip(valid.chunks_exact(2)).enumerate() {
+        let (a, b) = (value(&px[..3]), value(&px[3..]));
+        if let Some(m) = marks.as_deref_mut() {
+            m[2 * i] = u8::from(a == u8::MAX);
+            m[2 * i + 1] = u8::from(b == u8::MAX);
         }
-        None => {
-            for (px, ok) in pairs {
-                even[usize::from(value(&px[..3]))] += u32::from(ok[0] == VALID);
-                odd[usize::from(value(&px[3..]))] += u32::from(ok[1] == VALID);
-            }
-            for (px, &ok) in rest.zip(rest_valid) {
-                even[usize::from(value(px))] += u32::from(ok == VALID);
-            }
+        even[usize::from(a)] += u32::from(ok[0] == VALID);
+        odd[usize::from(b)] += u32::from(ok[1] == VALID);
+    }
+    // The last pixel of an odd count.
+    if n % 2 == 1 {
+        let v = value(&bird[3 * (n - 1)..]);
+        if let Some(m) = marks {
+            m[n - 1] = u8::from(v == u8::MAX);
         }
+        even[usize::from(v)] += u32::from(valid[n - 1] == VALID);
     }
     for (e, o) in even.iter_mut().zip(odd) {
         *e += o;
@@ -188,15 +176,18 @@ impl Exposure {
         self.measure_on(Isa::best(), bird, valid, None)
     }
 
-    /// [`Exposure::measure`] with `isa`'s instructions, marking the clipped pixels in
-    /// `clipped` (of `bird`'s size) where given.
+    /// [`Exposure::measure`] with `isa`'s instructions, and, where `clipped` is given, what
+    /// [`Exposure::measure_and_mark_clipped`] marks in it.
     fn measure_on(
         &self,
         isa: Isa,
         bird: &Rgb,
         valid: &Gray,
-        clipped: Option<&mut Gray>,
+        mut clipped: Option<&mut Gray>,
     ) -> ExposureStats {
+        if let Some(c) = clipped.as_deref_mut() {
+            c.resize(bird.width, bird.height);
+        }
         self.stats(&value_histogram(isa, bird, valid, clipped))
     }
 
@@ -209,7 +200,6 @@ impl Exposure {
         valid: &Gray,
         clipped: &mut Gray,
     ) -> ExposureStats {
-        clipped.resize(bird.width, bird.height);
         self.measure_on(Isa::best(), bird, valid, Some(clipped))
     }
 
@@ -530,8 +520,6 @@ fn vote_view(eq: &[Gray; 3], view: &BirdsEye, t: &Thresholds, out: &mut Gray, pa
 /// The pipeline and its buffers.
 #[derive(Debug, Clone)]
 pub struct LanePipeline {
-    /// The instruction set of the pixel loops ([`LanePipeline::set_isa`]).
-    isa: Isa,
     camera: Camera,
     config: PipelineConfig,
     view: BirdsEye,
@@ -596,7 +584,6 @@ impl LanePipeline {
             _ => Gray::default(),
         };
         Ok(Self {
-            isa: Isa::best(),
             online,
             views_built: 0,
             tables: ChannelTables::new(config.exact_lab),
@@ -655,7 +642,6 @@ impl LanePipeline {
     /// measurements are the same with any (`tests/threads.rs`). For benchmarks and tests of
     /// the baseline copy.
     pub fn set_isa(&mut self, isa: Isa) {
-        self.isa = isa;
         self.view.set_isa(isa);
         self.tables.set_isa(isa);
         for c in &mut self.clahe {
@@ -806,13 +792,9 @@ impl LanePipeline {
         times.warp_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         if let Some(e) = &self.config.exposure {
-            let (bird, valid) = (&self.bird, self.view.valid());
-            let stats = if e.neutral_clipped {
-                self.clipped.resize(bird.width, bird.height);
-                e.measure_on(self.isa, bird, valid, Some(&mut self.clipped))
-            } else {
-                e.measure_on(self.isa, bird, valid, None)
-            };
+            // The exposure's histogram on the instruction set the view was given.
+            let clipped = e.neutral_clipped.then_some(&mut self.clipped);
+            let stats = e.measure_on(self.view.isa(), &self.bird, self.view.valid(), clipped);
             Exposure::apply(&stats, &mut self.bird);
             self.exposure = Some(stats);
         }

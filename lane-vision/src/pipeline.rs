@@ -94,6 +94,14 @@ pub struct Exposure {
     pub min_range: f64,
     /// Most the range is stretched, times (1..=64): a black frame's noise is not made road.
     pub max_gain: f64,
+    /// The least contrast of the range, `(high - low) / high` (0..1), for a stretch: a view
+    /// flatter than that is left as it is. With paint on 1% of the view, the range spans at
+    /// least from the asphalt to the paint, so it is flatter only where no paint is in view
+    /// (a junction, new asphalt) and the stretch would make the asphalt's grain vote. Dimness
+    /// keeps the contrast (a night view's paint is as many times brighter as by day); haze
+    /// lowers it. 0 (the default): every narrow view is stretched.
+    #[serde(default)]
+    pub min_contrast: f64,
     /// A pixel the camera clipped (a value of 255 in red, green or blue, before the stretch)
     /// gets a neutral LAB B (128): its colour is not known. Clipping one channel and not the
     /// others turns a bright grey fence or barrier yellow, a ridge in LAB B beside the yellow
@@ -165,12 +173,13 @@ impl Exposure {
         }
         within("min_range", self.min_range, 1.0, 255.0)?;
         within("max_gain", self.max_gain, 1.0, 64.0)?;
+        within("min_contrast", self.min_contrast, 0.0, 1.0)?;
         Ok(())
     }
 
     /// The view's range and the gain for it: (low, high) HSV V at the two percentiles of the
     /// pixels of `bird` where `valid` is [`VALID`], and the stretch (1 when the range is wide
-    /// enough or no pixel is valid).
+    /// enough, flatter than [`Exposure::min_contrast`], or no pixel is valid).
     #[must_use]
     pub fn measure(&self, bird: &Rgb, valid: &Gray) -> ExposureStats {
         self.measure_on(Isa::best(), bird, valid, None)
@@ -226,8 +235,12 @@ impl Exposure {
             255
         };
         let (low, high) = (at(self.low_percentile), at(self.high_percentile));
-        let range = f64::from(high - low.min(high)).max(1.0);
-        let gain = (self.min_range / range).clamp(1.0, self.max_gain);
+        let range = f64::from(high - low.min(high));
+        let gain = if range < self.min_contrast * f64::from(high) {
+            1.0
+        } else {
+            (self.min_range / range.max(1.0)).clamp(1.0, self.max_gain)
+        };
         ExposureStats { low, high, gain }
     }
 
@@ -1513,6 +1526,7 @@ mod tests {
         high_percentile: 0.99,
         min_range: 90.0,
         max_gain: 4.0,
+        min_contrast: 0.0,
         neutral_clipped: false,
     };
 
@@ -1559,6 +1573,31 @@ mod tests {
         let stats = STRETCH.measure(&bird, &valid);
         Exposure::apply(&stats, &mut bird);
         assert_eq!((bird.data[0], bird.data[bird.data.len() - 1]), (215, 255));
+    }
+
+    #[test]
+    fn a_flat_view_is_left_alone_and_a_dim_one_with_paint_stretched() {
+        let guarded = Exposure {
+            min_contrast: 0.2,
+            ..STRETCH
+        };
+        // Asphalt alone, 90..=96: contrast 6 / 96 = 0.06, under 0.2 -> no stretch (the
+        // guard off: the most gain).
+        let (mut flat, valid) = ramp(7, 90, 1);
+        let before = flat.data.clone();
+        let stats = guarded.measure(&flat, &valid);
+        assert_eq!((stats.low, stats.high, stats.gain), (90, 96, 1.0));
+        Exposure::apply(&stats, &mut flat);
+        assert_eq!(flat.data, before);
+        assert_eq!(STRETCH.measure(&flat, &valid).gain, 4.0);
+        // A dim view, 10..=40 (paint four times the asphalt): contrast 0.75 -> stretched.
+        let (dim, valid) = ramp(31, 10, 1);
+        assert!((guarded.measure(&dim, &valid).gain - 3.0).abs() < 1e-12);
+        // Just above and below the bound: 80..=100 has 0.2, stretched; 81..=100, 0.19, not.
+        let (edge, valid) = ramp(21, 80, 1);
+        assert!(guarded.measure(&edge, &valid).gain > 1.0);
+        let (under, valid) = ramp(20, 81, 1);
+        assert_eq!(guarded.measure(&under, &valid).gain, 1.0);
     }
 
     #[test]
@@ -1632,6 +1671,14 @@ mod tests {
             },
             Exposure {
                 low_percentile: -0.1,
+                ..STRETCH
+            },
+            Exposure {
+                min_contrast: 1.5,
+                ..STRETCH
+            },
+            Exposure {
+                min_contrast: f64::NAN,
                 ..STRETCH
             },
         ] {

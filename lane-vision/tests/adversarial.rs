@@ -837,10 +837,13 @@ fn the_car_heading_off_the_lane() {
 }
 
 #[test]
-#[ignore = "found by the adversarial pass: with no paint in view both lines are reported on the asphalt's texture (3+ windows) through all 10 junction frames"]
 fn a_junction_without_lines_then_shifted_lines() {
     // The car 0.5 m right of centre; across a junction no line is painted for 10 frames;
     // beyond it the lane is 0.5 m further left (the car is 1 m right of its new centre).
+    // Without paint the view spans 6 (12) levels about 90: too flat for the exposure stretch
+    // (`min_contrast`), which at a gain of 4 made the asphalt's grain into lines. (Under the
+    // night proxy the headlights' falloff gives the same asphalt a contrast of 0.25 and it
+    // is stretched as before: docs/lane-vision.md.)
     under_both_textures(0.8, || {
         run(22, |k| {
             let d = if k < 15 { 0.5 } else { 1.0 };

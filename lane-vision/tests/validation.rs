@@ -262,6 +262,12 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
+            "min_contrast: 0.2",
+            "min_contrast: 2.0",
+            "exposure.min_contrast",
+        ),
+        (
+            "culane-pipeline.ron",
             "bands: 12",
             "bands: 1000000000000",
             "windows.bands",

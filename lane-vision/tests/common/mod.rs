@@ -192,8 +192,9 @@ pub fn pipeline(camera: &str, config: &str) -> LanePipeline {
     let mut cfg: PipelineConfig = ron::Options::default()
         .from_str(&text)
         .unwrap_or_else(|e| panic!("{config}: {e}"));
-    // For a person tuning: `VPT_REAL_EXPOSURE=off` or `low,high,range,gain[,neutral_clipped 0/1]` replaces the
-    // file's exposure stretch.
+    // For a person tuning: `VPT_REAL_EXPOSURE=off` or
+    // `low,high,range,gain[,neutral_clipped 0/1[,min_contrast]]` replaces the file's exposure
+    // stretch.
     if let Ok(v) = std::env::var("VPT_REAL_EXPOSURE") {
         let n: Vec<f64> = v.split(',').filter_map(|t| t.parse().ok()).collect();
         cfg.exposure = (n.len() >= 4).then(|| Exposure {
@@ -202,6 +203,7 @@ pub fn pipeline(camera: &str, config: &str) -> LanePipeline {
             min_range: n[2],
             max_gain: n[3],
             neutral_clipped: n.get(4).is_some_and(|&c| c != 0.0),
+            min_contrast: n.get(5).copied().unwrap_or(0.0),
         });
     }
     LanePipeline::new(cam, cfg).expect("pipeline")

@@ -125,7 +125,7 @@ fn frames_reports_a_bad_frame_and_goes_on() {
     let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows.len(), 4, "{csv}");
-    assert!(rows[2].ends_with("00001.png,,,,,,,,"), "{}", rows[2]);
+    assert!(rows[2].ends_with("00001.png,,,,,,,,,"), "{}", rows[2]);
     let eod: f64 = rows[3]
         .split(',')
         .nth(2)
@@ -164,6 +164,7 @@ fn a_lost_line_is_written_empty_not_as_zeros() {
             "confidence",
             "residual_m",
             "lost",
+            "crossing_m",
             "time_ms"
         ]
     );

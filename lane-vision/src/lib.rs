@@ -10,7 +10,9 @@
 //! are written for speed and tested byte for byte against straightforward versions kept in
 //! their modules' tests; [`isa`] runs those loops compiled for x86-64-v3 (AVX2) where the CPU
 //! has it, chosen at run time, the same bytes. [`online`] (hand-written) estimates the camera's pitch from the lines found over a
-//! sequence and corrects the pipeline's camera, when its settings ask for it.
+//! sequence and corrects the pipeline's camera, when its settings ask for it. [`crossing`]
+//! (hand-written) finds a zebra crossing at which the ego lines end, so that they are not drawn
+//! past it.
 //!
 //! Signs (design.md): EOD > 0 when the tracked line's far point lies right of the image centre,
 //! EOA > 0 when the line turns right there; curvature > 0 when it bends right.
@@ -22,6 +24,7 @@ pub mod calibrate;
 pub mod camera;
 pub mod clahe;
 pub mod color;
+pub mod crossing;
 pub mod image;
 pub mod ipm;
 pub mod isa;

@@ -11,6 +11,7 @@ use crate::camera::within;
 use crate::camera::{Camera, CameraError};
 use crate::clahe::{Clahe, ClaheConfig};
 use crate::color::{channels, channels_parallel, ChannelTables};
+use crate::crossing::{find_crossing, CrossingConfig};
 use crate::image::{Gray, Rgb};
 use crate::ipm::{BirdsEye, BirdsEyeConfig, MAX_VIEW_EXTENT_M, VALID};
 use crate::isa::{multiversion, Isa};
@@ -73,6 +74,9 @@ pub struct PipelineConfig {
     /// Stretch a dim or flat view's values to the range a well-exposed one spans before
     /// CLAHE ([`Exposure`]). Off (`None`) by default.
     pub exposure: Option<Exposure>,
+    /// Where the ego lines end at a zebra crossing, no line is drawn past its near edge
+    /// ([`crate::crossing`], [`LanePipeline::crossing_m`]). Off (`None`) by default.
+    pub crossing: Option<CrossingConfig>,
 }
 
 /// The view's brightness range made up to a well-exposed frame's before the channels: at night,
@@ -309,6 +313,7 @@ impl Default for PipelineConfig {
             fallback_reach_m: 2.5,
             online: None,
             exposure: None,
+            crossing: None,
         }
     }
 }
@@ -430,6 +435,9 @@ impl PipelineConfig {
         }
         if let Some(e) = &self.exposure {
             e.check().map_err(|p| p.under(&at("exposure")))?;
+        }
+        if let Some(c) = &self.crossing {
+            c.check().map_err(|p| p.under(&at("crossing")))?;
         }
         if !self.lines.iter().any(|l| l.name == self.track) {
             return Err(Problem::new(
@@ -564,6 +572,10 @@ pub struct LanePipeline {
     views_built: u64,
     /// The last frame's exposure stretch, when the settings ask for one.
     exposure: Option<ExposureStats>,
+    /// The near edge of the crossing where the ego lines ended in the last frame, metres.
+    crossing_m: Option<f64>,
+    /// The crossing's counts across the lane (scratch of the view's width).
+    crossing_counts: Vec<u16>,
     /// The view's pixels the camera clipped ([`Exposure::neutral_clipped`]).
     clipped: Gray,
 }
@@ -596,6 +608,11 @@ impl LanePipeline {
             Some(e) if e.neutral_clipped => Gray::new(view.size().0, view.size().1),
             _ => Gray::default(),
         };
+        let crossing_counts = Vec::with_capacity(if config.crossing.is_some() {
+            view.size().0
+        } else {
+            0
+        });
         Ok(Self {
             online,
             views_built: 0,
@@ -635,6 +652,8 @@ impl LanePipeline {
             view,
             parallel: false,
             exposure: None,
+            crossing_m: None,
+            crossing_counts,
             clipped,
         })
     }
@@ -733,8 +752,9 @@ impl LanePipeline {
     /// a hood hides it: lane labels run on under a hood, so the camera's mask does not stop
     /// the line; stopping it there cost CULane 36 of its 76 tuning lines), and a lane line
     /// goes on past the view's far edge. Outside the view it is drawn along its tangent at the
-    /// view's edge (no window saw its curvature there). This is what lane-detection
-    /// benchmarks score (TuSimple's `lanes`).
+    /// view's edge (no window saw its curvature there), unless the last frame found a crossing
+    /// where the ego lines end ([`LanePipeline::crossing_m`]): no line is drawn past its near
+    /// edge. This is what lane-detection benchmarks score (TuSimple's `lanes`).
     #[must_use]
     pub fn line_in_image(&self, fit: &LineFit, rows: &[f64], beyond_m: f64) -> Vec<Option<f64>> {
         let view = self.view.config();
@@ -746,6 +766,7 @@ impl LanePipeline {
             .pixel_to_ground(0.5 * width, height - 0.5)
             .map_or(view.near_m, |(_, y)| y.clamp(0.0, view.near_m));
         let far = (fit.seen_far_m + beyond_m.max(0.0)).clamp(view.near_m, MAX_VIEW_EXTENT_M);
+        let far = self.crossing_m.map_or(far, |c| far.min(c).max(view.near_m));
         let (x_near, s_near) = (fit.x_at(view.near_m), fit.slope_at(view.near_m));
         let far_edge = view.far_m.min(far);
         let (x_far, s_far) = (fit.x_at(far_edge), fit.slope_at(far_edge));
@@ -1046,6 +1067,7 @@ impl LanePipeline {
                 }
             }
         }
+        self.crossing_m = self.find_crossing();
         times.track_s = t.elapsed().as_secs_f64();
         let bands = self.config.windows.bands.max(1) as u32;
         let min_windows = self.config.windows.min_windows;
@@ -1155,6 +1177,44 @@ impl LanePipeline {
         self.last = measurement;
         self.calibrate_online();
         Ok(FrameResult { measurement, times })
+    }
+
+    /// The near edge, metres ahead, of the zebra crossing at which the ego lines ended in the
+    /// last frame ([`crate::crossing`]; `None` where there was none, or the settings ask for
+    /// no search). No line is drawn past it ([`LanePipeline::line_in_image`]).
+    #[must_use]
+    pub fn crossing_m(&self) -> Option<f64> {
+        self.crossing_m
+    }
+
+    /// This frame's crossing, with [`PipelineConfig::crossing`]: crossing bars between the
+    /// ego lines' fits ([`find_crossing`]), where both lines end, neither seen in the view's
+    /// farthest window. A car ahead in the lane shows as marks side by side too, but the lines
+    /// beside it are seen on past it.
+    fn find_crossing(&mut self) -> Option<f64> {
+        let cfg = self.config.crossing?;
+        let n = self.fits.len().min(MAX_LINES);
+        let starts = start_positions(&self.config.lines);
+        // The ego lines: the nearest on each side of the vehicle.
+        let left = (0..n)
+            .filter(|&k| starts[k] < 0.0)
+            .max_by(|&a, &b| starts[a].total_cmp(&starts[b]))?;
+        let right = partner_of(&starts[..n], left)?;
+        let (l, r) = (self.fits[left]?, self.fits[right]?);
+        let vc = self.view.config();
+        let band_m = (vc.far_m - vc.near_m) / self.config.windows.bands.max(1) as f64;
+        let last_window_m = vc.far_m - 0.5 * band_m;
+        if l.seen_far_m >= last_window_m || r.seen_far_m >= last_window_m {
+            return None;
+        }
+        find_crossing(
+            &self.votes,
+            &self.view,
+            self.config.thresholds.min_vote,
+            &cfg,
+            (&|y| l.x_at(y), &|y| r.x_at(y)),
+            &mut self.crossing_counts,
+        )
     }
 
     /// The online calibration's estimate (`None` when the settings do not ask for it).

@@ -863,6 +863,86 @@ fn a_junction_without_lines_then_shifted_lines() {
 }
 
 #[test]
+fn lines_that_end_at_a_zebra_crossing_are_drawn_to_it_and_no_further() {
+    // The car approaches a zebra crossing (0.3 m bars every metre across the road, 4 m deep)
+    // at 6 m a frame, from 45 m; the lines end 1 m before it and nothing is painted beyond (a
+    // junction). The crossing is found at the bars' near edge (within 0.5 m, the line's gap
+    // before it), and the lines, drawn into the image as a benchmark scores them, stop there
+    // instead of running on 100 m. (Bars of 0.4 m or more give the ridge test, 0.2 m either
+    // side, no votes in this sharp synthetic image; CULane's blurred far bars vote.)
+    for &(name, hashed) in &TEXTURES {
+        HASHED.with(|h| h.set(hashed));
+        let mut p = pipeline();
+        for k in 0..4 {
+            let zebra = 45.0 - 6.0 * k as f64;
+            let mut patches = Vec::new();
+            let mut x = -8.0;
+            while x < 8.0 {
+                patches.push(Patch {
+                    x_m: (x, x + 0.3),
+                    y_m: (zebra, zebra + 4.0),
+                    effect: Effect::Paint(215),
+                });
+                x += 1.0;
+            }
+            let line = |x: f64| Paint {
+                painted: Box::new(move |y| y < zebra - 1.0),
+                ..at(x)
+            };
+            p.process(&frame(&[line(-1.875), line(1.875)], &patches))
+                .expect("frame");
+            let c = p.crossing_m();
+            assert!(
+                c.is_some_and(|c| (c - zebra).abs() < 0.5),
+                "{name}, frame {k}: crossing at {c:?}, the bars from {zebra} m"
+            );
+            // The crossing's image row (rows count down the image: a farther point's is less).
+            let (_, v_c) = p
+                .camera()
+                .ground_to_pixel(0.0, zebra)
+                .expect("in the image");
+            let rows: Vec<f64> = (0..59).map(|r| 10.0 * f64::from(r)).collect();
+            for f in p.fits().iter().flatten() {
+                let drawn = p.line_in_image(f, &rows, 100.0);
+                let top = rows
+                    .iter()
+                    .zip(&drawn)
+                    .find_map(|(&v, u)| u.map(|_| v))
+                    .expect("drawn");
+                assert!(
+                    top >= v_c - 10.0,
+                    "{name}, frame {k}: drawn up to row {top}, the crossing at {v_c:.0}"
+                );
+            }
+        }
+        // A car ahead in the lane, the lines going on beside it: its dark body from 35 m and,
+        // smeared along the road by the warp as a real car's are, three bright streaks 0.8 m
+        // apart (its edges and lights), which the bars' test alone takes for a crossing.
+        let mut p = pipeline();
+        for _ in 0..3 {
+            let streak = |x: f64| Patch {
+                x_m: (x - 0.1, x + 0.1),
+                y_m: (35.0, 45.0),
+                effect: Effect::Paint(230),
+            };
+            let car = [
+                Patch {
+                    x_m: (-0.9, 0.9),
+                    y_m: (35.0, 45.0),
+                    effect: Effect::Cover([30, 30, 35]),
+                },
+                streak(-0.8),
+                streak(0.0),
+                streak(0.8),
+            ];
+            p.process(&frame(&[at(-1.875), at(1.875)], &car))
+                .expect("frame");
+            assert_eq!(p.crossing_m(), None, "{name}: a car taken for a crossing");
+        }
+    }
+}
+
+#[test]
 fn sun_glare_for_two_frames_while_off_centre() {
     // The car drifts 1 m right of its lane's centre (0.2 m a frame); in frames 8 and 9 low sun
     // washes the road out (the ground's light x4, all of it clipped white); then the same

@@ -69,6 +69,7 @@ fn frames_allocate_nothing_with_the_robust_lane_model() {
         retry_contrast: Some(20),
     });
     cfg.windows.reacquire_frames = 1;
+    cfg.crossing = Some(lane_vision::crossing::CrossingConfig::default());
     cfg.windows.consensus = Some(lane_vision::track::Consensus {
         inlier_m: 0.2,
         curve_min_windows: 6,
@@ -118,4 +119,33 @@ fn frames_allocate_nothing(cfg: PipelineConfig) {
     let after = ALLOCATIONS.with(Cell::get);
     assert_eq!(after - before, 0, "frames allocated");
     assert!(seen >= 15, "the line was measured: {seen}");
+}
+
+#[test]
+fn the_crossing_search_allocates_nothing_once_its_counts_are_sized() {
+    use lane_vision::crossing::{find_crossing, CrossingConfig};
+    use lane_vision::image::Gray;
+    use lane_vision::ipm::{BirdsEye, BirdsEyeConfig};
+    let text = std::fs::read_to_string("cameras/park.ron").expect("camera");
+    let cam = Camera::from_ron(&text, "park.ron").expect("camera");
+    let view = BirdsEye::new(&cam, BirdsEyeConfig::default()).expect("view");
+    let (w, h) = view.size();
+    let vc = *view.config();
+    // Bars 0.3 m wide every metre across the view, from half its depth on.
+    let mut votes = Gray::new(w, h);
+    for r in 0..h / 2 {
+        for c in 0..w {
+            let x = vc.left_m + (c as f64 + 0.5) * vc.m_per_px;
+            votes.data[r * w + c] = u8::from((x + 10.0).rem_euclid(1.0) < 0.3);
+        }
+    }
+    let cfg = CrossingConfig::default();
+    let (left, right) = (|_: f64| vc.left_m - 1.0, |_: f64| vc.right_m + 1.0);
+    let lines: (&dyn Fn(f64) -> f64, &dyn Fn(f64) -> f64) = (&left, &right);
+    let mut counts = Vec::with_capacity(w);
+    let before = ALLOCATIONS.with(Cell::get);
+    let found = find_crossing(&votes, &view, 1, &cfg, lines, &mut counts);
+    let after = ALLOCATIONS.with(Cell::get);
+    assert!(found.is_some(), "the bars are a crossing");
+    assert_eq!(after - before, 0, "the search allocated");
 }

@@ -268,6 +268,18 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
+            "min_stripes: 3",
+            "min_stripes: 1",
+            "crossing.min_stripes",
+        ),
+        (
+            "tusimple-pipeline.ron",
+            "depth_m: 2.0",
+            "depth_m: -2.0",
+            "crossing.depth_m",
+        ),
+        (
+            "culane-pipeline.ron",
             "bands: 12",
             "bands: 1000000000000",
             "windows.bands",

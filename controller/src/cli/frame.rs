@@ -288,7 +288,7 @@ pub fn frames(
     })?;
     let csv_path = out_dir.join("measurements.csv");
     let mut csv = String::from(
-        "frame,file,eod_m,eoa_deg,curvature_per_m,windows_seen,confidence,residual_m,lost,time_ms\n",
+        "frame,file,eod_m,eoa_deg,curvature_per_m,windows_seen,confidence,residual_m,lost,crossing_m,time_ms\n",
     );
     let mut lanes = String::new();
     let mut times: [Vec<f64>; 6] = Default::default();
@@ -306,7 +306,7 @@ pub fn frames(
                     if pass == 0 {
                         bad += 1;
                         let _ = writeln!(std::io::stderr(), "bad frame {}: {e}", f.display());
-                        csv.push_str(&format!("{n},{},,,,,,,,\n", f.display()));
+                        csv.push_str(&format!("{n},{},,,,,,,,,\n", f.display()));
                         if lanes_out.is_some() {
                             let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
                             lanes.push_str(&format!(
@@ -332,8 +332,10 @@ pub fn frames(
                         v.to_string()
                     }
                 };
+                // Where the ego lines ended at a zebra crossing: empty where they did not.
+                let crossing = p.crossing_m().map_or(String::new(), |c| format!("{c:.2}"));
                 csv.push_str(&format!(
-                    "{n},{},{},{},{},{},{},{},{},{:.3}\n",
+                    "{n},{},{},{},{},{},{},{},{},{crossing},{:.3}\n",
                     f.display(),
                     value(m.eod_m),
                     value(m.eoa_deg),

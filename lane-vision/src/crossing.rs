@@ -1,0 +1,389 @@
+//! Where the ego lane's lines end at a zebra crossing. Lane lines stop at a crossing, yet
+//! their fits, drawn on past the last window that saw them (as lane-detection benchmarks
+//! label a line almost to the horizon), would run on across it. A crossing is a stretch of
+//! the bird's-eye view in which the lane between its two lines is painted along in several
+//! evenly spaced places side by side, where both lines end: neither is seen in the view's
+//! farthest window. The pipeline then draws no line past the crossing's near edge
+//! (`LanePipeline::crossing_m`).
+//!
+//! Hand-written: no crate reads a crossing from a vote image. What each part rules out:
+//! - A car ahead in the lane also shows as a few marks side by side (its edges, smeared along
+//!   the road by the warp), and so does texture. The lines beside the car, though, are still
+//!   seen to the view's far edge, and that keeps it from counting as a crossing.
+//! - A lane's arrow or text paints one or two places, not evenly spaced bars.
+
+use serde::{Deserialize, Serialize};
+
+use crate::image::Gray;
+use crate::ipm::BirdsEye;
+use crate::span::{Problem, Seg};
+
+/// How a crossing is told in the vote image (`PipelineConfig::crossing`; off by default).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrossingConfig {
+    /// Places side by side across the lane, each painted along the road, that make a stretch
+    /// of it a crossing's bars (2..=32).
+    pub min_stripes: usize,
+    /// How far inside each line the lane is read, metres (0..=2): the lines' own votes stay
+    /// out.
+    pub margin_m: f64,
+    /// How deep a stretch of the lane is judged at once, metres ahead (0.1..=20): a place is
+    /// painted along where it votes in at least half the stretch's rows.
+    pub depth_m: f64,
+}
+
+impl Default for CrossingConfig {
+    /// Three bars over 2 m, read 0.3 m inside the lines.
+    fn default() -> Self {
+        Self {
+            min_stripes: 3,
+            margin_m: 0.3,
+            depth_m: 2.0,
+        }
+    }
+}
+
+impl CrossingConfig {
+    /// Checks the numbers: 2..=32 stripes, a margin of 0..=2 m, a depth of 0.1..=20 m.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        if !(2..=MAX_STRIPES).contains(&self.min_stripes) {
+            return Err(Problem::new(
+                vec![Seg::Field("min_stripes")],
+                format!("must be 2..={MAX_STRIPES}, got {}", self.min_stripes),
+            ));
+        }
+        for (name, v, lo, hi) in [
+            ("margin_m", self.margin_m, 0.0, 2.0),
+            ("depth_m", self.depth_m, 0.1, 20.0),
+        ] {
+            if !(lo..=hi).contains(&v) {
+                return Err(Problem::new(
+                    vec![Seg::Field(name)],
+                    format!("must be {lo}..={hi} metres, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Most bars [`striped`] reads across a lane (a lane of 3.75 m holds about four).
+const MAX_STRIPES: usize = 32;
+
+/// The least spacing of a crossing's bars, metres centre to centre. Bars of 0.4-0.5 m with
+/// gaps of 0.5-0.6 m (Chinese and European practice) are about 1 m apart; a homography off by
+/// a tenth in scale brings that nearer.
+const MIN_PERIOD_M: f64 = 0.5;
+
+/// The most spacing of a crossing's bars, metres centre to centre.
+const MAX_PERIOD_M: f64 = 1.5;
+
+/// How much wider than the narrowest a crossing's widest spacing may be: evenly painted bars,
+/// not a car's edges and lights.
+const MAX_SPACING_RATIO: f64 = 1.5;
+
+/// The near edge, metres ahead, of the nearest stretch of crossing bars in `votes` (the vote
+/// image of `view`, pixels at `min_vote` or more voting) between the lines `left(y)` and
+/// `right(y)` (metres, left < right), or `None`. Whether the lines end there is the caller's
+/// to judge.
+///
+/// The lane is read `margin_m` inside each line. Each row is read from the left line's side,
+/// so that a place keeps its distance from the line whatever the lines' slant. Over every
+/// `depth_m` of rows, slid a row at a time away from the car, a place voting in at least half
+/// the rows is painted along. `min_stripes` or more runs of painted places, evenly spaced as
+/// [`MIN_PERIOD_M`], [`MAX_PERIOD_M`] and [`MAX_SPACING_RATIO`] say, are a crossing's bars.
+/// In the nearest such stretch they run from their near edge to its far end, so that edge lies
+/// as many rows short of the far end as the bars' places vote in. `counts` is scratch, kept by the caller so
+/// that no frame allocates once it holds the view's width.
+#[must_use]
+pub fn find_crossing(
+    votes: &Gray,
+    view: &BirdsEye,
+    min_vote: u8,
+    cfg: &CrossingConfig,
+    (left, right): (&dyn Fn(f64) -> f64, &dyn Fn(f64) -> f64),
+    counts: &mut Vec<u16>,
+) -> Option<f64> {
+    let vc = view.config();
+    let (w, h) = (votes.width, votes.height);
+    let m = vc.m_per_px;
+    if w == 0 || h == 0 || m.is_nan() || m <= 0.0 || votes.data.len() < w * h {
+        return None;
+    }
+    let y_of = |r: usize| vc.far_m - (r as f64 + 0.5) * m;
+    // A row's lane: its first column and its width in columns (none where the lines leave no
+    // lane inside the margins, or are not finite).
+    let lane = |r: usize| -> (usize, usize) {
+        let y = y_of(r);
+        let lo = (left(y) + cfg.margin_m - vc.left_m) / m;
+        let hi = (right(y) - cfg.margin_m - vc.left_m) / m;
+        // Not finite, or no lane inside the margins.
+        if !lo.is_finite() || !hi.is_finite() || lo >= hi {
+            return (0, 0);
+        }
+        let lo = lo.ceil().clamp(0.0, w as f64) as usize;
+        let hi = hi.floor().clamp(0.0, w as f64) as usize;
+        (lo, hi.saturating_sub(lo))
+    };
+    let depth = ((cfg.depth_m / m).round() as usize).clamp(1, h);
+    counts.clear();
+    counts.resize(w, 0);
+    // Row `r`'s votes added to (or taken from) the count of each place across its lane.
+    let tally = |counts: &mut [u16], r: usize, add: bool| {
+        let (lo, n) = lane(r);
+        let row = &votes.data[r * w + lo..r * w + lo + n];
+        for (c, &v) in counts.iter_mut().zip(row) {
+            if v >= min_vote {
+                *c = if add {
+                    c.saturating_add(1)
+                } else {
+                    c.saturating_sub(1)
+                };
+            }
+        }
+    };
+    // The `i`-th row from the view's near edge (its bottom row).
+    let row_at = |i: usize| h - 1 - i;
+    for i in 0..depth {
+        tally(counts, row_at(i), true);
+    }
+    for start in 0..=h - depth {
+        if start > 0 {
+            tally(counts, row_at(start - 1), false);
+            tally(counts, row_at(start + depth - 1), true);
+        }
+        if let Some(most) = striped(counts, depth, m, cfg.min_stripes) {
+            // The bars run on from where they begin (in the nearest stretch to hold them,
+            // usually in its farther half): as many rows short of its far end as they vote in.
+            let begin = (start + depth).saturating_sub(most).min(h - 1);
+            return Some(y_of(row_at(begin)) - 0.5 * m);
+        }
+    }
+    None
+}
+
+/// Whether `counts` (per place across the lane, how many of the stretch's `depth` rows vote
+/// there) holds at least `min_stripes` runs of places painted along (voting in half the rows
+/// or more), with centres evenly spaced as a crossing's bars are: then the most rows a place
+/// of theirs votes in.
+fn striped(counts: &[u16], depth: usize, m_per_px: f64, min_stripes: usize) -> Option<usize> {
+    let mut centres = [0.0f64; MAX_STRIPES];
+    let mut n = 0;
+    let mut most = 0;
+    let mut from = None;
+    // A place not painted after the last closes a run there.
+    for (i, &c) in counts.iter().chain([0].iter()).enumerate() {
+        let painted = 2 * usize::from(c) >= depth;
+        if painted {
+            most = most.max(usize::from(c));
+        }
+        match (painted, from) {
+            (true, None) => from = Some(i),
+            (false, Some(a)) => {
+                if n < MAX_STRIPES {
+                    centres[n] = 0.5 * (a + i - 1) as f64 * m_per_px;
+                    n += 1;
+                }
+                from = None;
+            }
+            _ => {}
+        }
+    }
+    if n < min_stripes.max(2) {
+        return None;
+    }
+    let (lo, hi) = centres[..n]
+        .windows(2)
+        .map(|p| p[1] - p[0])
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
+            (lo.min(s), hi.max(s))
+        });
+    (lo >= MIN_PERIOD_M && hi <= MAX_PERIOD_M && hi <= MAX_SPACING_RATIO * lo).then_some(most)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ipm::BirdsEyeConfig;
+    use crate::Camera;
+
+    /// CULane's view (4 m either side, 11..60 m, 0.1 m pixels) through its shipped camera.
+    fn culane_view() -> BirdsEye {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/culane.ron");
+        let text = std::fs::read_to_string(file).expect("camera file");
+        let cam = Camera::from_ron(&text, file).expect("camera");
+        let cfg = BirdsEyeConfig {
+            left_m: -4.0,
+            right_m: 4.0,
+            near_m: 11.0,
+            far_m: 60.0,
+            m_per_px: 0.1,
+            samples: 1,
+        };
+        BirdsEye::new(&cam, cfg).expect("view")
+    }
+
+    /// A vote image of `view` voting (1) where `paint(x, y)` holds at a pixel's centre.
+    fn votes(view: &BirdsEye, paint: impl Fn(f64, f64) -> bool) -> Gray {
+        let vc = view.config();
+        let (w, h) = view.size();
+        let mut g = Gray::new(w, h);
+        for r in 0..h {
+            for c in 0..w {
+                let (x, y) = (
+                    vc.left_m + (c as f64 + 0.5) * vc.m_per_px,
+                    vc.far_m - (r as f64 + 0.5) * vc.m_per_px,
+                );
+                g.data[r * w + c] = u8::from(paint(x, y));
+            }
+        }
+        g
+    }
+
+    /// The lane's lines at -1.875 and +1.875 m, 0.15 m wide, up to `end_m`.
+    fn lines(x: f64, y: f64, end_m: f64) -> bool {
+        y < end_m && ((x + 1.875).abs() < 0.075 || (x - 1.875).abs() < 0.075)
+    }
+
+    /// Bars 0.2 m wide every 0.8 m across the road (a crossing's, as the ridge test votes
+    /// them), from `from_m` to `to_m` ahead.
+    fn bars(x: f64, y: f64, from_m: f64, to_m: f64) -> bool {
+        (from_m..to_m).contains(&y) && (x + 8.0).rem_euclid(0.8) < 0.2
+    }
+
+    fn find(view: &BirdsEye, g: &Gray, cfg: &CrossingConfig) -> Option<f64> {
+        let mut counts = Vec::new();
+        find_crossing(g, view, 1, cfg, (&|_| -1.875, &|_| 1.875), &mut counts)
+    }
+
+    #[test]
+    fn a_crossings_near_edge_is_found_within_a_pixel() {
+        let view = culane_view();
+        let cfg = CrossingConfig::default();
+        for from in [20.0, 35.3, 47.0] {
+            let g = votes(&view, |x, y| {
+                lines(x, y, from - 2.0) || bars(x, y, from, from + 4.0)
+            });
+            let found = find(&view, &g, &cfg).expect("a crossing");
+            assert!((found - from).abs() <= 0.1 + 1e-9, "{found} against {from}");
+        }
+        // Slanted with the lines (the view's lines lean where the homography is off).
+        let mut counts = Vec::new();
+        let slant = |y: f64| 0.02 * (y - 11.0);
+        let g = votes(&view, |x, y| bars(x - slant(y), y, 30.0, 34.0));
+        let found = find_crossing(
+            &g,
+            &view,
+            1,
+            &cfg,
+            (&|y| slant(y) - 1.875, &|y| slant(y) + 1.875),
+            &mut counts,
+        );
+        assert!(
+            found.is_some_and(|f| (f - 30.0).abs() <= 0.1 + 1e-9),
+            "{found:?}"
+        );
+    }
+
+    #[test]
+    fn lines_arrows_cars_and_texture_are_no_crossing() {
+        let view = culane_view();
+        let cfg = CrossingConfig::default();
+        // The lines alone, and with an arrow's shaft and head in the lane.
+        let g = votes(&view, |x, y| lines(x, y, 60.0));
+        assert_eq!(find(&view, &g, &cfg), None);
+        let arrow = |x: f64, y: f64| {
+            ((25.0..30.0).contains(&y) && x.abs() < 0.1)
+                || ((30.0..32.0).contains(&y) && x.abs() < 0.5 - 0.25 * (y - 30.0))
+        };
+        let g = votes(&view, |x, y| lines(x, y, 60.0) || arrow(x, y));
+        assert_eq!(find(&view, &g, &cfg), None);
+        // A car's edges and lights, smeared along the road: three marks, unevenly spaced
+        // (0.6 and 1.1 m apart).
+        let car = |x: f64, y: f64| {
+            (40.0..60.0).contains(&y) && [-0.9, -0.3, 0.8].iter().any(|c| (x - c).abs() < 0.1)
+        };
+        let g = votes(&view, |x, y| lines(x, y, 60.0) || car(x, y));
+        assert_eq!(find(&view, &g, &cfg), None);
+        // Scattered votes (a rough road): no place paints half the rows of 2 m.
+        let g = votes(&view, |x, y| {
+            let k = ((x * 37.0).floor() * 13.0 + (y * 91.0).floor() * 7.0).rem_euclid(11.0);
+            lines(x, y, 60.0) || k < 2.0
+        });
+        assert_eq!(find(&view, &g, &cfg), None);
+        // Two bars are no crossing at three; the same crossing is found at two.
+        let g = votes(&view, |x, y| {
+            (30.0..34.0).contains(&y) && (x.abs() - 0.4).abs() < 0.1
+        });
+        assert_eq!(find(&view, &g, &cfg), None);
+        let two = CrossingConfig {
+            min_stripes: 2,
+            ..cfg
+        };
+        assert!(find(&view, &g, &two).is_some());
+    }
+
+    #[test]
+    fn bad_lines_and_images_give_no_crossing_and_no_panic() {
+        let view = culane_view();
+        let cfg = CrossingConfig::default();
+        let g = votes(&view, |x, y| bars(x, y, 30.0, 34.0));
+        let mut counts = Vec::new();
+        for (l, r) in [
+            (1.875, -1.875),
+            (f64::NAN, 1.875),
+            (-1.875, f64::INFINITY),
+            (-1e300, 1e300),
+            (-0.2, 0.2),
+        ] {
+            let found = find_crossing(&g, &view, 1, &cfg, (&|_| l, &|_| r), &mut counts);
+            // The widest lane reads the whole view: the bars are still there.
+            if l == -1e300 {
+                assert!(found.is_some());
+            } else {
+                assert_eq!(found, None, "{l} {r}");
+            }
+        }
+        // An empty image and one of another size than the view's.
+        assert_eq!(find(&view, &Gray::default(), &cfg), None);
+        assert_eq!(find(&view, &Gray::new(3, 2), &cfg), None);
+        // A depth deeper than the view.
+        let deep = CrossingConfig {
+            depth_m: 20.0,
+            ..cfg
+        };
+        let g = votes(&view, |x, y| bars(x, y, 11.0, 60.0));
+        assert!(find(&view, &g, &deep).is_some_and(|f| (f - 11.0).abs() < 0.2));
+    }
+
+    #[test]
+    fn settings_out_of_range_are_refused() {
+        let ok = CrossingConfig::default();
+        assert!(ok.check().is_ok());
+        for bad in [
+            CrossingConfig {
+                min_stripes: 1,
+                ..ok
+            },
+            CrossingConfig {
+                min_stripes: 33,
+                ..ok
+            },
+            CrossingConfig {
+                margin_m: -0.1,
+                ..ok
+            },
+            CrossingConfig {
+                depth_m: f64::NAN,
+                ..ok
+            },
+            CrossingConfig { depth_m: 0.0, ..ok },
+        ] {
+            assert!(bad.check().is_err(), "{bad:?}");
+        }
+    }
+}

@@ -94,8 +94,9 @@ const MAX_SPACING_RATIO: f64 = 1.5;
 /// The lane is read `margin_m` inside each line. Each row is read from the left line's side,
 /// so that a place keeps its distance from the line whatever the lines' slant. Over every
 /// `depth_m` of rows, slid a row at a time away from the car, a place voting in at least half
-/// the rows is painted along. `min_stripes` or more runs of painted places, evenly spaced as
-/// [`MIN_PERIOD_M`], [`MAX_PERIOD_M`] and [`MAX_SPACING_RATIO`] say, are a crossing's bars.
+/// the rows is painted along. `min_stripes` or more runs of painted places, evenly spaced
+/// (centres 0.5-1.5 m apart, the widest spacing at most 1.5 times the narrowest), are a
+/// crossing's bars.
 /// In the nearest such stretch they run from their near edge to its far end, so that edge lies
 /// as many rows short of the far end as the bars' places vote in. `counts` is scratch, kept by the caller so
 /// that no frame allocates once it holds the view's width.

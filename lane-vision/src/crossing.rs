@@ -75,11 +75,13 @@ impl CrossingConfig {
 const MAX_STRIPES: usize = 32;
 
 /// The least spacing of a crossing's bars, metres centre to centre. Bars of 0.4-0.5 m with
-/// gaps of 0.5-0.6 m (Chinese and European practice) are about 1 m apart; a homography off by
-/// a tenth in scale brings that nearer.
+/// gaps of 0.5-0.6 m (Chinese and European practice) are about 1 m apart; US practice allows
+/// 0.3-0.6 m bars with gaps from 0.3 m. Half the usual period, a design margin for those and
+/// for a homography's error in scale (CULane's view read 0.75-0.85 m).
 const MIN_PERIOD_M: f64 = 0.5;
 
-/// The most spacing of a crossing's bars, metres centre to centre.
+/// The most spacing of a crossing's bars, metres centre to centre: 1.5 times the usual period,
+/// the same margin the other way (a homography reading wide, wider gaps).
 const MAX_PERIOD_M: f64 = 1.5;
 
 /// How much wider than the narrowest a crossing's widest spacing may be: evenly painted bars,
@@ -87,19 +89,19 @@ const MAX_PERIOD_M: f64 = 1.5;
 const MAX_SPACING_RATIO: f64 = 1.5;
 
 /// The near edge, metres ahead, of the nearest stretch of crossing bars in `votes` (the vote
-/// image of `view`, pixels at `min_vote` or more voting) between the lines `left(y)` and
-/// `right(y)` (metres, left < right), or `None`. Whether the lines end there is the caller's
-/// to judge.
+/// image of `view`, pixels at `min_vote` or more voting) between the lines `left(y)` and `right(y)` (metres, left < right), or `None`. Whether the lines end
+/// there is the caller's to judge.
 ///
 /// The lane is read `margin_m` inside each line. Each row is read from the left line's side,
 /// so that a place keeps its distance from the line whatever the lines' slant. Over every
 /// `depth_m` of rows, slid a row at a time away from the car, a place voting in at least half
 /// the rows is painted along. `min_stripes` or more runs of painted places, evenly spaced
 /// (centres 0.5-1.5 m apart, the widest spacing at most 1.5 times the narrowest), are a
-/// crossing's bars.
-/// In the nearest such stretch they run from their near edge to its far end, so that edge lies
-/// as many rows short of the far end as the bars' places vote in. `counts` is scratch, kept by the caller so
-/// that no frame allocates once it holds the view's width.
+/// crossing's bars. Assumed to run on from their near edge to the far end of the nearest
+/// stretch that holds them, the bars begin as many rows short of its far end as they vote in
+/// (the median over the bars of each bar's most, so that one long mark does not pull the edge
+/// nearer). `counts` is scratch, kept by the caller so that no frame allocates once it holds
+/// the view's width.
 #[must_use]
 pub fn find_crossing(
     votes: &Gray,
@@ -107,7 +109,7 @@ pub fn find_crossing(
     min_vote: u8,
     cfg: &CrossingConfig,
     (left, right): (&dyn Fn(f64) -> f64, &dyn Fn(f64) -> f64),
-    counts: &mut Vec<u16>,
+    counts: &mut Vec<u32>,
 ) -> Option<f64> {
     let vc = view.config();
     let (w, h) = (votes.width, votes.height);
@@ -134,7 +136,7 @@ pub fn find_crossing(
     counts.clear();
     counts.resize(w, 0);
     // Row `r`'s votes added to (or taken from) the count of each place across its lane.
-    let tally = |counts: &mut [u16], r: usize, add: bool| {
+    let tally = |counts: &mut [u32], r: usize, add: bool| {
         let (lo, n) = lane(r);
         let row = &votes.data[r * w + lo..r * w + lo + n];
         for (c, &v) in counts.iter_mut().zip(row) {
@@ -157,10 +159,8 @@ pub fn find_crossing(
             tally(counts, row_at(start - 1), false);
             tally(counts, row_at(start + depth - 1), true);
         }
-        if let Some(most) = striped(counts, depth, m, cfg.min_stripes) {
-            // The bars run on from where they begin (in the nearest stretch to hold them,
-            // usually in its farther half): as many rows short of its far end as they vote in.
-            let begin = (start + depth).saturating_sub(most).min(h - 1);
+        if let Some(voted) = striped(counts, depth, m, cfg.min_stripes) {
+            let begin = (start + depth).saturating_sub(voted).min(h - 1);
             return Some(y_of(row_at(begin)) - 0.5 * m);
         }
     }
@@ -169,29 +169,33 @@ pub fn find_crossing(
 
 /// Whether `counts` (per place across the lane, how many of the stretch's `depth` rows vote
 /// there) holds at least `min_stripes` runs of places painted along (voting in half the rows
-/// or more), with centres evenly spaced as a crossing's bars are: then the most rows a place
-/// of theirs votes in.
-fn striped(counts: &[u16], depth: usize, m_per_px: f64, min_stripes: usize) -> Option<usize> {
+/// or more), with centres evenly spaced as a crossing's bars are: then the median over the
+/// runs of each run's most rows. Past [`MAX_STRIPES`] runs, the first are judged.
+fn striped(counts: &[u32], depth: usize, m_per_px: f64, min_stripes: usize) -> Option<usize> {
     let mut centres = [0.0f64; MAX_STRIPES];
+    let mut peaks = [0usize; MAX_STRIPES];
     let mut n = 0;
-    let mut most = 0;
     let mut from = None;
+    let mut peak = 0;
     // A place not painted after the last closes a run there.
     for (i, &c) in counts.iter().chain([0].iter()).enumerate() {
-        let painted = 2 * usize::from(c) >= depth;
-        if painted {
-            most = most.max(usize::from(c));
-        }
+        let c = c as usize;
+        let painted = 2 * c >= depth;
         match (painted, from) {
-            (true, None) => from = Some(i),
+            (true, None) => {
+                from = Some(i);
+                peak = c;
+            }
+            (true, Some(_)) => peak = peak.max(c),
             (false, Some(a)) => {
                 if n < MAX_STRIPES {
                     centres[n] = 0.5 * (a + i - 1) as f64 * m_per_px;
+                    peaks[n] = peak;
                     n += 1;
                 }
                 from = None;
             }
-            _ => {}
+            (false, None) => {}
         }
     }
     if n < min_stripes.max(2) {
@@ -203,7 +207,13 @@ fn striped(counts: &[u16], depth: usize, m_per_px: f64, min_stripes: usize) -> O
         .fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
             (lo.min(s), hi.max(s))
         });
-    (lo >= MIN_PERIOD_M && hi <= MAX_PERIOD_M && hi <= MAX_SPACING_RATIO * lo).then_some(most)
+    let even = lo >= MIN_PERIOD_M && hi <= MAX_PERIOD_M && hi <= MAX_SPACING_RATIO * lo;
+    if !even {
+        return None;
+    }
+    let peaks = &mut peaks[..n];
+    peaks.sort_unstable();
+    Some(peaks[n / 2])
 }
 
 #[cfg(test)]
@@ -212,11 +222,15 @@ mod tests {
     use crate::ipm::BirdsEyeConfig;
     use crate::Camera;
 
+    /// A camera description shipped in `cameras/`.
+    fn camera(name: &str) -> Camera {
+        let file = format!("{}/cameras/{name}", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&file).expect("camera file");
+        Camera::from_ron(&text, &file).expect("camera")
+    }
+
     /// CULane's view (4 m either side, 11..60 m, 0.1 m pixels) through its shipped camera.
     fn culane_view() -> BirdsEye {
-        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/culane.ron");
-        let text = std::fs::read_to_string(file).expect("camera file");
-        let cam = Camera::from_ron(&text, file).expect("camera");
         let cfg = BirdsEyeConfig {
             left_m: -4.0,
             right_m: 4.0,
@@ -225,7 +239,7 @@ mod tests {
             m_per_px: 0.1,
             samples: 1,
         };
-        BirdsEye::new(&cam, cfg).expect("view")
+        BirdsEye::new(&camera("culane.ron"), cfg).expect("view")
     }
 
     /// A vote image of `view` voting (1) where `paint(x, y)` holds at a pixel's centre.
@@ -256,9 +270,25 @@ mod tests {
         (from_m..to_m).contains(&y) && (x + 8.0).rem_euclid(0.8) < 0.2
     }
 
+    /// Straight lines at `l` and `r` metres.
+    fn at(l: f64, r: f64) -> (impl Fn(f64) -> f64, impl Fn(f64) -> f64) {
+        (move |_| l, move |_| r)
+    }
+
+    /// The crossing in `g` between `lines`.
+    fn search(
+        view: &BirdsEye,
+        g: &Gray,
+        cfg: &CrossingConfig,
+        lines: (&dyn Fn(f64) -> f64, &dyn Fn(f64) -> f64),
+    ) -> Option<f64> {
+        find_crossing(g, view, 1, cfg, lines, &mut Vec::new())
+    }
+
+    /// The crossing between the lines at -1.875 and 1.875 m.
     fn find(view: &BirdsEye, g: &Gray, cfg: &CrossingConfig) -> Option<f64> {
-        let mut counts = Vec::new();
-        find_crossing(g, view, 1, cfg, (&|_| -1.875, &|_| 1.875), &mut counts)
+        let (l, r) = at(-1.875, 1.875);
+        search(view, g, cfg, (&l, &r))
     }
 
     #[test]
@@ -272,18 +302,12 @@ mod tests {
             let found = find(&view, &g, &cfg).expect("a crossing");
             assert!((found - from).abs() <= 0.1 + 1e-9, "{found} against {from}");
         }
-        // Slanted with the lines (the view's lines lean where the homography is off).
-        let mut counts = Vec::new();
-        let slant = |y: f64| 0.02 * (y - 11.0);
+        // Slanted with the lines, 0.4 m over the 2 m read at once (twice the bars' width:
+        // read by fixed columns, no place would vote in half the rows).
+        let slant = |y: f64| 0.2 * (y - 30.0);
         let g = votes(&view, |x, y| bars(x - slant(y), y, 30.0, 34.0));
-        let found = find_crossing(
-            &g,
-            &view,
-            1,
-            &cfg,
-            (&|y| slant(y) - 1.875, &|y| slant(y) + 1.875),
-            &mut counts,
-        );
+        let (l, r) = (|y: f64| slant(y) - 1.875, |y: f64| slant(y) + 1.875);
+        let found = search(&view, &g, &cfg, (&l, &r));
         assert!(
             found.is_some_and(|f| (f - 30.0).abs() <= 0.1 + 1e-9),
             "{found:?}"
@@ -316,7 +340,7 @@ mod tests {
             lines(x, y, 60.0) || k < 2.0
         });
         assert_eq!(find(&view, &g, &cfg), None);
-        // Two bars are no crossing at three; the same crossing is found at two.
+        // Two bars are no crossing at three; the same bars are one at two.
         let g = votes(&view, |x, y| {
             (30.0..34.0).contains(&y) && (x.abs() - 0.4).abs() < 0.1
         });
@@ -326,6 +350,16 @@ mod tests {
             ..cfg
         };
         assert!(find(&view, &g, &two).is_some());
+        // One long mark among the bars (a line's edge from the near edge on) does not pull
+        // the near edge to its own: the median bar's is taken.
+        let g = votes(&view, |x, y| {
+            bars(x, y, 30.0, 34.0) || (y < 34.0 && (x + 1.5).abs() < 0.05)
+        });
+        let found = find(&view, &g, &cfg);
+        assert!(
+            found.is_some_and(|f| (f - 30.0).abs() <= 0.1 + 1e-9),
+            "{found:?}"
+        );
     }
 
     #[test]
@@ -333,32 +367,33 @@ mod tests {
         let view = culane_view();
         let cfg = CrossingConfig::default();
         let g = votes(&view, |x, y| bars(x, y, 30.0, 34.0));
-        let mut counts = Vec::new();
         for (l, r) in [
             (1.875, -1.875),
             (f64::NAN, 1.875),
             (-1.875, f64::INFINITY),
-            (-1e300, 1e300),
             (-0.2, 0.2),
         ] {
-            let found = find_crossing(&g, &view, 1, &cfg, (&|_| l, &|_| r), &mut counts);
-            // The widest lane reads the whole view: the bars are still there.
-            if l == -1e300 {
-                assert!(found.is_some());
-            } else {
-                assert_eq!(found, None, "{l} {r}");
-            }
+            let (left, right) = at(l, r);
+            assert_eq!(search(&view, &g, &cfg, (&left, &right)), None, "{l} {r}");
         }
-        // An empty image and one of another size than the view's.
+        // The widest lane reads the whole view: the bars are still there.
+        let (left, right) = at(-1e300, 1e300);
+        assert!(search(&view, &g, &cfg, (&left, &right)).is_some());
+        // An empty image, and one of another size than the view's voting everywhere.
         assert_eq!(find(&view, &Gray::default(), &cfg), None);
-        assert_eq!(find(&view, &Gray::new(3, 2), &cfg), None);
-        // A depth deeper than the view.
+        let mut small = Gray::new(30, 20);
+        small.data.fill(1);
+        assert_eq!(find(&view, &small, &cfg), None);
+        // A depth deeper than the view: the park's (2..12 m) read as one 10 m stretch.
+        let park = BirdsEye::new(&camera("park.ron"), BirdsEyeConfig::default()).expect("view");
         let deep = CrossingConfig {
             depth_m: 20.0,
             ..cfg
         };
-        let g = votes(&view, |x, y| bars(x, y, 11.0, 60.0));
-        assert!(find(&view, &g, &deep).is_some_and(|f| (f - 11.0).abs() < 0.2));
+        let g = votes(&park, |x, y| bars(x, y, 2.0, 12.0));
+        let (l, r) = at(-2.4, 2.4);
+        let found = search(&park, &g, &deep, (&l, &r));
+        assert!(found.is_some_and(|f| (f - 2.0).abs() < 0.1), "{found:?}");
     }
 
     #[test]

@@ -575,7 +575,7 @@ pub struct LanePipeline {
     /// The near edge of the crossing where the ego lines ended in the last frame, metres.
     crossing_m: Option<f64>,
     /// The crossing's counts across the lane (scratch of the view's width).
-    crossing_counts: Vec<u16>,
+    crossing_counts: Vec<u32>,
     /// The view's pixels the camera clipped ([`Exposure::neutral_clipped`]).
     clipped: Gray,
 }
@@ -806,9 +806,10 @@ impl LanePipeline {
             .collect()
     }
 
-    /// Forgets every line (the next frame starts up from histograms).
+    /// Forgets every line (the next frame starts up from histograms), and the crossing.
     pub fn reset(&mut self) {
         self.trackers.iter_mut().for_each(LineTracker::reset);
+        self.crossing_m = None;
     }
 
     /// Runs one frame.
@@ -816,6 +817,8 @@ impl LanePipeline {
     /// # Errors
     /// A frame of another size than the camera's.
     pub fn process(&mut self, frame: &Rgb) -> Result<FrameResult, CameraError> {
+        // A frame refused below leaves no crossing of an earlier one.
+        self.crossing_m = None;
         let mut times = StageTimes::default();
         let t = Instant::now();
         if self.parallel {
@@ -1188,9 +1191,13 @@ impl LanePipeline {
     }
 
     /// This frame's crossing, with [`PipelineConfig::crossing`]: crossing bars between the
-    /// ego lines' fits ([`find_crossing`]), where both lines end, neither seen in the view's
-    /// farthest window. A car ahead in the lane shows as marks side by side too, but the lines
-    /// beside it are seen on past it.
+    /// ego lines' fits ([`find_crossing`]) where both lines end. Each line must be seen in
+    /// `min_windows` windows, and not in the view's farthest: a car ahead in the lane shows as
+    /// marks side by side too, but the lines beside it are seen on past it. The bars are looked
+    /// for between the lines drawn on along their tangents past their seen windows (a
+    /// polynomial swings out there), from the view's near edge: a line's windows run on over
+    /// the bars, which lie along the road, and over the asphalt's grain beyond, so where they
+    /// end says little about where the line does.
     fn find_crossing(&mut self) -> Option<f64> {
         let cfg = self.config.crossing?;
         let n = self.fits.len().min(MAX_LINES);
@@ -1201,18 +1208,33 @@ impl LanePipeline {
             .max_by(|&a, &b| starts[a].total_cmp(&starts[b]))?;
         let right = partner_of(&starts[..n], left)?;
         let (l, r) = (self.fits[left]?, self.fits[right]?);
+        let windows = &self.config.windows;
         let vc = self.view.config();
-        let band_m = (vc.far_m - vc.near_m) / self.config.windows.bands.max(1) as f64;
+        let band_m = (vc.far_m - vc.near_m) / windows.bands.max(1) as f64;
         let last_window_m = vc.far_m - 0.5 * band_m;
-        if l.seen_far_m >= last_window_m || r.seen_far_m >= last_window_m {
+        let ends =
+            |f: &LineFit| f.windows_seen >= windows.min_windows && f.seen_far_m < last_window_m;
+        if !ends(&l) || !ends(&r) {
             return None;
         }
+        let along = |f: LineFit| {
+            let end = f.seen_far_m;
+            let (x, slope) = (f.x_at(end), f.slope_at(end));
+            move |y: f64| {
+                if y <= end {
+                    f.x_at(y)
+                } else {
+                    x + slope * (y - end)
+                }
+            }
+        };
+        let (l_at, r_at) = (along(l), along(r));
         find_crossing(
             &self.votes,
             &self.view,
             self.config.thresholds.min_vote,
             &cfg,
-            (&|y| l.x_at(y), &|y| r.x_at(y)),
+            (&l_at, &r_at),
             &mut self.crossing_counts,
         )
     }

@@ -866,8 +866,8 @@ fn a_junction_without_lines_then_shifted_lines() {
 fn lines_that_end_at_a_zebra_crossing_are_drawn_to_it_and_no_further() {
     // The car approaches a zebra crossing (0.3 m bars every metre across the road, 4 m deep)
     // at 6 m a frame, from 45 m; the lines end 1 m before it and nothing is painted beyond (a
-    // junction). The crossing is found at the bars' near edge (within 0.5 m, the line's gap
-    // before it), and the lines, drawn into the image as a benchmark scores them, stop there
+    // junction). The crossing is found at the bars' near edge (within 0.5 m, half the lines'
+    // 1 m gap before it), and the lines, drawn into the image as a benchmark scores them, stop there
     // instead of running on 100 m. (Bars of 0.4 m or more give the ridge test, 0.2 m either
     // side, no votes in this sharp synthetic image; CULane's blurred far bars vote.)
     for &(name, hashed) in &TEXTURES {
@@ -938,6 +938,27 @@ fn lines_that_end_at_a_zebra_crossing_are_drawn_to_it_and_no_further() {
             p.process(&frame(&[at(-1.875), at(1.875)], &car))
                 .expect("frame");
             assert_eq!(p.crossing_m(), None, "{name}: a car taken for a crossing");
+            // The streaks alone pass for bars: it is the lines seen on beside the car that
+            // keep it from being a crossing.
+            let [Some(l), Some(r)] = [p.fits()[0], p.fits()[1]] else {
+                panic!("{name}: both lines fitted beside the car");
+            };
+            let cfg = p
+                .config()
+                .crossing
+                .expect("the CULane pipeline looks for crossings");
+            let bars = lane_vision::crossing::find_crossing(
+                p.votes(),
+                p.view(),
+                p.config().thresholds.min_vote,
+                &cfg,
+                (&|y| l.x_at(y), &|y| r.x_at(y)),
+                &mut Vec::new(),
+            );
+            assert!(
+                bars.is_some(),
+                "{name}: the car's streaks do not vote as bars"
+            );
         }
     }
 }

@@ -219,15 +219,8 @@ fn striped(counts: &[u32], depth: usize, m_per_px: f64, min_stripes: usize) -> O
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ipm::tests::camera;
     use crate::ipm::BirdsEyeConfig;
-    use crate::Camera;
-
-    /// A camera description shipped in `cameras/`.
-    fn camera(name: &str) -> Camera {
-        let file = format!("{}/cameras/{name}", env!("CARGO_MANIFEST_DIR"));
-        let text = std::fs::read_to_string(&file).expect("camera file");
-        Camera::from_ron(&text, &file).expect("camera")
-    }
 
     /// CULane's view (4 m either side, 11..60 m, 0.1 m pixels) through its shipped camera.
     fn culane_view() -> BirdsEye {

@@ -625,10 +625,11 @@ fn merged(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn camera(file: &str) -> Camera {
+    /// A camera description shipped in `cameras/` (the other modules' tests use it too).
+    pub(crate) fn camera(file: &str) -> Camera {
         let path = format!("{}/cameras/{file}", env!("CARGO_MANIFEST_DIR"));
         let text = std::fs::read_to_string(&path).expect("camera file");
         Camera::from_ron(&text, &path).expect("camera")

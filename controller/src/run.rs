@@ -802,12 +802,11 @@ pub(crate) fn parse_ron<T: serde::de::DeserializeOwned>(
     file: &Path,
 ) -> Result<T, String> {
     fuzzy_engine::ron_options().from_str(text).map_err(|e| {
+        let (line, column) = (e.span.start.line, e.span.start.col);
         format!(
-            "{}:{}:{}: {}",
+            "{}:{line}:{column}: {}",
             file.display(),
-            e.span.start.line,
-            e.span.start.col,
-            e.code
+            fuzzy_engine::span::name_position(text, line, column, &e.code)
         )
     })
 }

@@ -119,7 +119,7 @@ pub fn load_str(text: &str, file: impl AsRef<Path>) -> Result<Loaded, LoadError>
             file: file.clone(),
             line: e.span.start.line,
             column: e.span.start.col,
-            message: e.code.to_string(),
+            message: span::name_position(text, e.span.start.line, e.span.start.col, &e.code),
         })?;
     from_system(system, text, file)
 }

@@ -47,13 +47,14 @@ impl CameraError {
         Self::Value(problem.locate(text, file))
     }
 
-    /// RON's error, with its position.
-    pub(crate) fn syntax(file: &str, e: &ron::error::SpannedError) -> Self {
+    /// RON's error about `text`, with its position and the field it lies in.
+    pub(crate) fn syntax(text: &str, file: &str, e: &ron::error::SpannedError) -> Self {
+        let (line, column) = (e.span.start.line, e.span.start.col);
         Self::Syntax {
             file: file.to_string(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
+            line,
+            column,
+            message: crate::span::name_position(text, line, column, &e.code),
         }
     }
 }
@@ -352,7 +353,7 @@ impl Camera {
             .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
         let config: CameraConfig = options
             .from_str(text)
-            .map_err(|e| CameraError::syntax(file, &e))?;
+            .map_err(|e| CameraError::syntax(text, file, &e))?;
         Self::build(config).map_err(|p| CameraError::located(text, file, &p))
     }
 

@@ -375,7 +375,7 @@ impl PipelineConfig {
     pub fn from_ron(text: &str, file: &str) -> Result<Self, CameraError> {
         let config: Self = ron::Options::default()
             .from_str(text)
-            .map_err(|e| CameraError::syntax(file, &e))?;
+            .map_err(|e| CameraError::syntax(text, file, &e))?;
         config
             .check()
             .map_err(|p| CameraError::located(text, file, &p))?;

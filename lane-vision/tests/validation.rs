@@ -499,3 +499,58 @@ fn a_frame_whose_buffer_disagrees_with_its_size_is_an_error() {
     let good = draw_lines(p.camera(), &|_| vec![-1.75, 0.0, 1.75]);
     assert!(!p.process(&good).expect("frame").measurement.lost);
 }
+
+/// A value of the wrong type is refused where it is written, and the message names its field
+/// (ron's own message does not): `exposure.min_contrast: Expected float`.
+#[test]
+fn a_value_of_the_wrong_type_is_refused_naming_its_field() {
+    for (file, from, to, field) in [
+        (
+            "culane-pipeline.ron",
+            "min_contrast: 0.2",
+            "min_contrast: \"0.2\"",
+            "exposure.min_contrast",
+        ),
+        (
+            "culane-pipeline.ron",
+            "min_stripes: 3",
+            "min_stripes: 3.5",
+            "crossing.min_stripes",
+        ),
+        (
+            "shuttle-pipeline.ron",
+            "m_per_px: 0.05",
+            "m_per_px: true",
+            "birdseye.m_per_px",
+        ),
+        (
+            "culane.ron",
+            "width_px: 1640",
+            "width_px: \"wide\"",
+            "width_px",
+        ),
+    ] {
+        let (text, (line, _)) = edited(file, from, to);
+        let e = if file.ends_with("pipeline.ron") {
+            PipelineConfig::from_ron(&text, file)
+                .map(|_| ())
+                .expect_err("refused")
+        } else {
+            Camera::from_ron(&text, file)
+                .map(|_| ())
+                .expect_err("refused")
+        };
+        match &e {
+            CameraError::Syntax {
+                file: f,
+                line: l,
+                message,
+                ..
+            } => {
+                assert_eq!((f.as_str(), *l), (file, line), "{e}");
+                assert!(message.starts_with(&format!("{field}: ")), "{e}");
+            }
+            other => panic!("not a syntax error: {other}"),
+        }
+    }
+}

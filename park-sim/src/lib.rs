@@ -100,6 +100,11 @@ fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T
         file: file.to_string(),
         line: e.span.start.line,
         column: e.span.start.col,
-        message: e.code.to_string(),
+        message: lane_vision::span::name_position(
+            text,
+            e.span.start.line,
+            e.span.start.col,
+            &e.code,
+        ),
     })
 }

@@ -2,7 +2,9 @@
 //!
 //! serde forgets where a value came from, so after `ron` has parsed a document successfully we
 //! scan it once more with this small structural reader and look up the line and column of the
-//! value a validation message is about (`birdseye.m_per_px`, `elements[3].length_m`).
+//! value a validation message is about (`birdseye.m_per_px`, `elements[3].length_m`); and the
+//! other way, the field a position lies in, to name the field of ron's own error about a value
+//! of the wrong type ([`name_position`]).
 //!
 //! Hand-written: neither `ron` nor serde offer spans of deserialized values. One crate for the
 //! whole workspace, since fuzzy-engine, lane-vision and park-sim may not depend on each other:
@@ -136,7 +138,8 @@ const MAX_DEPTH: usize = 256;
 #[derive(Debug)]
 enum Kind {
     Scalar,
-    Struct(Vec<(String, Node)>),
+    /// Named fields: the name, where the name is written, the value.
+    Struct(Vec<(String, Position, Node)>),
     Seq(Vec<Node>),
 }
 
@@ -179,13 +182,15 @@ impl SourceMap {
         for seg in path {
             let next = match (seg, &node.kind) {
                 (Seg::Field(name), Kind::Struct(fields)) => {
-                    fields.iter().find(|(n, _)| n == name).map(|(_, v)| v)
+                    fields.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v)
                 }
                 (Seg::Index(i), Kind::Seq(items)) => items.get(*i),
                 // `Some((a: 1))` and newtype variants wrap the struct in a one-element tuple:
                 // a field is looked up inside it.
                 (Seg::Field(name), Kind::Seq(items)) if items.len() == 1 => match &items[0].kind {
-                    Kind::Struct(fields) => fields.iter().find(|(n, _)| n == name).map(|(_, v)| v),
+                    Kind::Struct(fields) => {
+                        fields.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v)
+                    }
                     _ => None,
                 },
                 _ => None,
@@ -196,6 +201,67 @@ impl SourceMap {
             }
         }
         node.pos
+    }
+
+    /// The path, as messages write it, of the innermost field or element whose text holds
+    /// `at`: a field's from its name to the next field's, an element's from its value to the
+    /// next one's. `None` where `at` lies outside every field, or the scanner could not follow
+    /// the document. A struct inside `Some(...)` or a newtype variant is looked into, as
+    /// [`SourceMap::locate`] does, without an index of its own.
+    #[must_use]
+    pub fn path_at(&self, at: Position) -> Option<String> {
+        let before = |p: Position| (p.line, p.column) <= (at.line, at.column);
+        let mut node = self.root.as_ref()?;
+        let mut path = String::new();
+        loop {
+            match &node.kind {
+                Kind::Struct(fields) => {
+                    let Some((name, _, value)) =
+                        fields.iter().rev().find(|(_, name_at, _)| before(*name_at))
+                    else {
+                        break;
+                    };
+                    if !path.is_empty() {
+                        path.push('.');
+                    }
+                    path.push_str(name);
+                    node = value;
+                }
+                Kind::Seq(items)
+                    if items.len() == 1 && matches!(items[0].kind, Kind::Struct(_)) =>
+                {
+                    node = &items[0];
+                }
+                Kind::Seq(items) => {
+                    let Some((i, item)) =
+                        items.iter().enumerate().rev().find(|(_, n)| before(n.pos))
+                    else {
+                        break;
+                    };
+                    path.push_str(&format!("[{i}]"));
+                    node = item;
+                }
+                Kind::Scalar => break,
+            }
+        }
+        (!path.is_empty()).then_some(path)
+    }
+}
+
+/// RON's `message` about a document it could not read as its type, at `line` and `column` of
+/// `text`, led by the path of the field it is about where [`SourceMap::path_at`] finds one:
+/// `exposure.min_contrast: Expected float`. ron names a misspelled or missing field, but not
+/// the field whose value has the wrong type.
+#[must_use]
+pub fn name_position(
+    text: &str,
+    line: usize,
+    column: usize,
+    message: impl std::fmt::Display,
+) -> String {
+    match SourceMap::new(text).path_at(Position { line, column }) {
+        Some(path) => format!("{path}: {message}"),
+        None => message.to_string(),
     }
 }
 
@@ -411,6 +477,7 @@ impl Reader {
                 self.bump();
                 return Some(Kind::Struct(fields));
             }
+            let at = self.pos();
             let name = self.ident();
             if name.is_empty() {
                 return None;
@@ -420,7 +487,7 @@ impl Reader {
                 return None;
             }
             let v = self.value(depth + 1)?;
-            fields.push((name, v));
+            fields.push((name, at, v));
             self.skip_trivia();
             match self.peek() {
                 Some(',') => {
@@ -542,6 +609,34 @@ mod tests {
             ]),
             "elements[3].length_m"
         );
+    }
+
+    #[test]
+    fn names_the_field_a_position_lies_in() {
+        let text = "(\n  birdseye: (left_m: -4.0, m_per_px: \"x\"),\n  exposure: Some((gain: 4.0, min_contrast: \"0.2\")),\n  lines: [(name: \"left\"), (name: 3.0)],\n)";
+        let map = SourceMap::new(text);
+        let at = |line, column| map.path_at(Position { line, column });
+        // On a value, on the space before it (where ron reports a wrong type), on its name.
+        assert_eq!(at(2, 38).as_deref(), Some("birdseye.m_per_px"));
+        assert_eq!(at(2, 37).as_deref(), Some("birdseye.m_per_px"));
+        assert_eq!(at(2, 28).as_deref(), Some("birdseye.m_per_px"));
+        assert_eq!(at(2, 14).as_deref(), Some("birdseye.left_m"));
+        assert_eq!(at(2, 13).as_deref(), Some("birdseye"));
+        // Inside `Some((...))`, with no index of its own.
+        assert_eq!(at(3, 45).as_deref(), Some("exposure.min_contrast"));
+        // An element of a list, and a field inside it.
+        assert_eq!(at(4, 34).as_deref(), Some("lines[1].name"));
+        // Before every field, and in a document the scanner cannot follow: nothing.
+        assert_eq!(at(1, 1), None);
+        assert_eq!(
+            SourceMap::new("(a: [1, 2").path_at(Position { line: 1, column: 6 }),
+            None
+        );
+        assert_eq!(
+            super::name_position(text, 2, 37, "Expected float"),
+            "birdseye.m_per_px: Expected float"
+        );
+        assert_eq!(super::name_position("(a: [1", 1, 5, "Expected"), "Expected");
     }
 
     #[test]

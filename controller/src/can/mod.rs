@@ -404,13 +404,16 @@ impl FrameSpec {
     /// # Errors
     /// ron's message with its position, or a failed [`FrameSpec::validate`].
     pub fn from_ron(text: &str) -> Result<Self, CanError> {
-        let spec: Self =
-            fuzzy_engine::ron_options()
-                .from_str(text)
-                .map_err(|e| CanError::Spec {
-                    frame: "?".into(),
-                    message: format!("{}:{}: {}", e.span.start.line, e.span.start.col, e.code),
-                })?;
+        let spec: Self = fuzzy_engine::ron_options().from_str(text).map_err(|e| {
+            let (line, column) = (e.span.start.line, e.span.start.col);
+            CanError::Spec {
+                frame: "?".into(),
+                message: format!(
+                    "{line}:{column}: {}",
+                    fuzzy_engine::span::name_position(text, line, column, &e.code)
+                ),
+            }
+        })?;
         spec.validate()?;
         Ok(spec)
     }

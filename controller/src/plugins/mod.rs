@@ -272,11 +272,10 @@ impl ControllerConfig {
     /// ron's message with the position (an unknown plugin name is listed with the known ones).
     pub fn from_ron(text: &str, file: &str) -> Result<Self, ControlError> {
         fuzzy_engine::ron_options().from_str(text).map_err(|e| {
+            let (line, column) = (e.span.start.line, e.span.start.col);
             ControlError::Config(format!(
-                "{file}:{}:{}: {} (plugins: {})",
-                e.span.start.line,
-                e.span.start.col,
-                e.code,
+                "{file}:{line}:{column}: {} (plugins: {})",
+                fuzzy_engine::span::name_position(text, line, column, &e.code),
                 PLUGINS.join(", ")
             ))
         })

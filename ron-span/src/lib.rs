@@ -140,12 +140,26 @@ enum Kind {
     Scalar,
     /// Named fields: the name, where the name is written, the value.
     Struct(Vec<(String, Position, Node)>),
-    Seq(Vec<Node>),
+    /// Elements, and how they are written.
+    Seq(Vec<Node>, Brackets),
+}
+
+/// How a sequence is written: its elements are named differently in messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Brackets {
+    /// `[a, b]`: elements by index.
+    List,
+    /// `(a, b)`, `Some(a)`, `Name(a)`: a tuple; with one element, the value it wraps.
+    Parens,
+    /// `{k: v}`: keys and values alternate; named by entry.
+    Map,
 }
 
 #[derive(Debug)]
 struct Node {
     pos: Position,
+    /// Just past the value's last character.
+    end: Position,
     kind: Kind,
 }
 
@@ -184,10 +198,11 @@ impl SourceMap {
                 (Seg::Field(name), Kind::Struct(fields)) => {
                     fields.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v)
                 }
-                (Seg::Index(i), Kind::Seq(items)) => items.get(*i),
+                (Seg::Index(i), Kind::Seq(items, _)) => items.get(*i),
                 // `Some((a: 1))` and newtype variants wrap the struct in a one-element tuple:
                 // a field is looked up inside it.
-                (Seg::Field(name), Kind::Seq(items)) if items.len() == 1 => match &items[0].kind {
+                (Seg::Field(name), Kind::Seq(items, _)) if items.len() == 1 => match &items[0].kind
+                {
                     Kind::Struct(fields) => {
                         fields.iter().find(|(n, _, _)| n == name).map(|(_, _, v)| v)
                     }
@@ -204,20 +219,22 @@ impl SourceMap {
     }
 
     /// The path, as messages write it, of the innermost field or element whose text holds
-    /// `at`: a field's from its name to the next field's, an element's from its value to the
-    /// next one's. `None` where `at` lies outside every field, or the scanner could not follow
-    /// the document. A struct inside `Some(...)` or a newtype variant is looked into, as
-    /// [`SourceMap::locate`] does, without an index of its own.
+    /// `at`: a field's from its name to its value's end, an element's its value, a map entry's
+    /// from its key to its value's end. `None` where `at` lies outside every field (before the
+    /// first, or past a struct's last value, where ron reports a missing field), or the
+    /// scanner could not follow the document. The value inside `Some(...)` or a newtype
+    /// variant is looked into, as [`SourceMap::locate`] does, without an index of its own.
     #[must_use]
     pub fn path_at(&self, at: Position) -> Option<String> {
-        let before = |p: Position| (p.line, p.column) <= (at.line, at.column);
+        let key = |p: Position| (p.line, p.column);
+        let holds = |from: Position, to: Position| key(from) <= key(at) && key(at) < key(to);
         let mut node = self.root.as_ref()?;
         let mut path = String::new();
         loop {
-            match &node.kind {
+            node = match &node.kind {
                 Kind::Struct(fields) => {
                     let Some((name, _, value)) =
-                        fields.iter().rev().find(|(_, name_at, _)| before(*name_at))
+                        fields.iter().find(|(_, name_at, v)| holds(*name_at, v.end))
                     else {
                         break;
                     };
@@ -225,24 +242,36 @@ impl SourceMap {
                         path.push('.');
                     }
                     path.push_str(name);
-                    node = value;
+                    value
                 }
-                Kind::Seq(items)
-                    if items.len() == 1 && matches!(items[0].kind, Kind::Struct(_)) =>
-                {
-                    node = &items[0];
+                Kind::Seq(items, Brackets::Parens) if items.len() == 1 => &items[0],
+                Kind::Seq(items, Brackets::Map) => {
+                    let Some(k) = (0..items.len() / 2)
+                        .find(|&k| holds(items[2 * k].pos, items[2 * k + 1].end))
+                    else {
+                        break;
+                    };
+                    path.push_str(&format!("[{k}]"));
+                    let (key_node, value) = (&items[2 * k], &items[2 * k + 1]);
+                    if holds(value.pos, value.end) {
+                        value
+                    } else if holds(key_node.pos, key_node.end) {
+                        key_node
+                    } else {
+                        break;
+                    }
                 }
-                Kind::Seq(items) => {
+                Kind::Seq(items, _) => {
                     let Some((i, item)) =
-                        items.iter().enumerate().rev().find(|(_, n)| before(n.pos))
+                        items.iter().enumerate().find(|(_, n)| holds(n.pos, n.end))
                     else {
                         break;
                     };
                     path.push_str(&format!("[{i}]"));
-                    node = item;
+                    item
                 }
                 Kind::Scalar => break,
-            }
+            };
         }
         (!path.is_empty()).then_some(path)
     }
@@ -259,9 +288,13 @@ pub fn name_position(
     column: usize,
     message: impl std::fmt::Display,
 ) -> String {
+    let message = message.to_string();
     match SourceMap::new(text).path_at(Position { line, column }) {
-        Some(path) => format!("{path}: {message}"),
-        None => message.to_string(),
+        // ron names an unknown top-level field itself.
+        Some(path) if !message.contains(&format!("named `{path}`")) => {
+            format!("{path}: {message}")
+        }
+        _ => message,
     }
 }
 
@@ -423,12 +456,12 @@ impl Reader {
             }
             '[' => {
                 self.bump();
-                Kind::Seq(self.elements(']', depth)?)
+                Kind::Seq(self.elements(']', depth)?, Brackets::List)
             }
             '{' => {
                 self.bump();
                 // Maps are located by entry index; keys and values alternate.
-                Kind::Seq(self.map_entries(depth)?)
+                Kind::Seq(self.map_entries(depth)?, Brackets::Map)
             }
             '(' => self.parens(depth)?,
             c if c.is_alphabetic() || c == '_' => {
@@ -454,7 +487,11 @@ impl Reader {
                 Kind::Scalar
             }
         };
-        Some(Node { pos, kind })
+        Some(Node {
+            pos,
+            end: self.pos(),
+            kind,
+        })
     }
 
     /// `( ... )`: named fields make a struct, anything else a tuple.
@@ -468,7 +505,7 @@ impl Reader {
             !first.is_empty() && self.peek() == Some(':') && self.peek_at(1) != Some(':');
         (self.i, self.line, self.column) = save;
         if !is_struct {
-            return Some(Kind::Seq(self.elements(')', depth)?));
+            return Some(Kind::Seq(self.elements(')', depth)?, Brackets::Parens));
         }
         let mut fields = Vec::new();
         loop {
@@ -637,6 +674,31 @@ mod tests {
             "birdseye.m_per_px: Expected float"
         );
         assert_eq!(super::name_position("(a: [1", 1, 5, "Expected"), "Expected");
+    }
+
+    #[test]
+    fn past_a_value_its_parent_is_named_and_wrappers_keep_their_meaning() {
+        let at = |text: &str, line, column| SourceMap::new(text).path_at(Position { line, column });
+        // A struct's closing paren (where ron reports a missing field) is the struct's, not
+        // its last field's; past the document's end, nothing.
+        let text = "(\n  steering: (max_deg: 30.0, rate: 5.0),\n  speed: 2.0,\n)";
+        assert_eq!(at(text, 2, 38).as_deref(), Some("steering"));
+        assert_eq!(at(text, 2, 37).as_deref(), Some("steering.rate"));
+        assert_eq!(at(text, 4, 2), None);
+        // A list of one struct keeps its index; `Some(x)` and `Some((a, b))` add none.
+        let text = "(lines: [(name: 3)], peak: Some(\"a\"), width: Some((2.5, x)))";
+        assert_eq!(at(text, 1, 17).as_deref(), Some("lines[0].name"));
+        assert_eq!(at(text, 1, 33).as_deref(), Some("peak"));
+        assert_eq!(at(text, 1, 57).as_deref(), Some("width[1]"));
+        // A map's entries by their index, key and value alike.
+        let text = "(choices: {0: \"drive\", 1: 2}, k: 1)";
+        assert_eq!(at(text, 1, 27).as_deref(), Some("choices[1]"));
+        assert_eq!(at(text, 1, 15).as_deref(), Some("choices[0]"));
+        // An unknown top-level field is named once, by ron.
+        assert_eq!(
+            super::name_position("(bogus: 1)", 1, 2, "Unexpected field named `bogus`"),
+            "Unexpected field named `bogus`"
+        );
     }
 
     #[test]

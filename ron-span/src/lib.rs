@@ -281,6 +281,10 @@ impl SourceMap {
 /// `text`, led by the path of the field it is about where [`SourceMap::path_at`] finds one:
 /// `exposure.min_contrast: Expected float`. ron names a misspelled or missing field, but not
 /// the field whose value has the wrong type.
+///
+/// A text nested deeper than [`NAMING_MAX_DEPTH`] (counted without recursion) is not scanned:
+/// ron refuses such texts for their depth, and the scanner's recursion would need more stack
+/// than a reader on a small thread has.
 #[must_use]
 pub fn name_position(
     text: &str,
@@ -289,6 +293,9 @@ pub fn name_position(
     message: impl std::fmt::Display,
 ) -> String {
     let message = message.to_string();
+    if nesting_depth(text) > NAMING_MAX_DEPTH {
+        return message;
+    }
     match SourceMap::new(text).path_at(Position { line, column }) {
         // ron names an unknown top-level field itself.
         Some(path) if !message.contains(&format!("named `{path}`")) => {
@@ -296,6 +303,56 @@ pub fn name_position(
         }
         _ => message,
     }
+}
+
+/// How deeply nested, in brackets of any kind, a text may be for [`name_position`] to name a
+/// field in it: far deeper than any configuration, camera or ruleset file is written.
+pub const NAMING_MAX_DEPTH: usize = 32;
+
+/// The deepest nesting of `(`, `[` and `{` in `text`, outside strings and comments, counted
+/// in one pass without recursion.
+fn nesting_depth(text: &str) -> usize {
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '(' | '[' | '{' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            ')' | ']' | '}' => depth = depth.saturating_sub(1),
+            '"' => {
+                while let Some(c) = chars.next() {
+                    match c {
+                        '\\' => {
+                            chars.next();
+                        }
+                        '"' => break,
+                        _ => {}
+                    }
+                }
+            }
+            '/' if chars.peek() == Some(&'/') => {
+                for c in chars.by_ref() {
+                    if c == '\n' {
+                        break;
+                    }
+                }
+            }
+            '/' if chars.peek() == Some(&'*') => {
+                chars.next();
+                let mut prev = ' ';
+                for c in chars.by_ref() {
+                    if prev == '*' && c == '/' {
+                        break;
+                    }
+                    prev = c;
+                }
+            }
+            _ => {}
+        }
+    }
+    deepest
 }
 
 struct Reader {
@@ -699,6 +756,26 @@ mod tests {
             super::name_position("(bogus: 1)", 1, 2, "Unexpected field named `bogus`"),
             "Unexpected field named `bogus`"
         );
+    }
+
+    #[test]
+    fn a_text_nested_too_deep_is_not_scanned_for_a_name() {
+        let deep = format!("(a: {}1{})", "[".repeat(40), "]".repeat(40));
+        assert_eq!(super::nesting_depth(&deep), 41);
+        assert_eq!(super::name_position(&deep, 1, 5, "too deep"), "too deep");
+        // Brackets in strings and comments do not count.
+        let text = "(a: \"((((\", // [[[[\n b: /* {{{ */ [1])";
+        assert_eq!(super::nesting_depth(text), 2);
+        assert_eq!(super::name_position(text, 2, 5, "Expected"), "b: Expected");
+        // A deep text is answered on a small stack without overflowing it.
+        let deep = format!("(a: {}1{})", "[".repeat(100_000), "]".repeat(100_000));
+        let named = std::thread::Builder::new()
+            .stack_size(64 * 1024)
+            .spawn(move || super::name_position(&deep, 1, 5, "x"))
+            .expect("thread")
+            .join()
+            .expect("no overflow");
+        assert_eq!(named, "x");
     }
 
     #[test]

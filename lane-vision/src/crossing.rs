@@ -14,6 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::camera::within;
 use crate::image::Gray;
 use crate::ipm::BirdsEye;
 use crate::span::{Problem, Seg};
@@ -56,18 +57,8 @@ impl CrossingConfig {
                 format!("must be 2..={MAX_STRIPES}, got {}", self.min_stripes),
             ));
         }
-        for (name, v, lo, hi) in [
-            ("margin_m", self.margin_m, 0.0, 2.0),
-            ("depth_m", self.depth_m, 0.1, 20.0),
-        ] {
-            if !(lo..=hi).contains(&v) {
-                return Err(Problem::new(
-                    vec![Seg::Field(name)],
-                    format!("must be {lo}..={hi} metres, got {v}"),
-                ));
-            }
-        }
-        Ok(())
+        within("margin_m", self.margin_m, 0.0, 2.0)?;
+        within("depth_m", self.depth_m, 0.1, 20.0)
     }
 }
 

@@ -77,6 +77,146 @@ pub struct PipelineConfig {
     /// Where the ego lines end at a zebra crossing, no line is drawn past its near edge
     /// ([`crate::crossing`], [`LanePipeline::crossing_m`]). Off (`None`) by default.
     pub crossing: Option<CrossingConfig>,
+    /// Red light gives no evidence ([`RedLight`]): no vote where the view is red (tail and
+    /// brake lights, their streaks on a wet road at night). Off (`None`) by default.
+    pub red_light: Option<RedLight>,
+}
+
+/// Where the view is red, no channel votes. Lane paint is white or yellow, so a red pixel is
+/// never paint; but a tail light is bright in HSV V, high in LAB B (red lies on B's yellow
+/// side) and its streak on a wet road at night runs down the image as straight and as narrow
+/// as a line, so all three channels vote for it. A pixel is red when its red value stands at
+/// least `min_excess` levels above the larger of green and blue, and green and blue lie within
+/// half that excess of each other: a red light added to grey asphalt raises red alone. Yellow
+/// paint, and grey or white under a warm cast or sodium street light, raise green well above
+/// blue, and are not red. Read on the view's colours before the exposure stretch. A light's
+/// glow fades into the road around its red core, and stretched it is still a ridge: the pixels
+/// within `margin_m` across the view of a red one give no vote either, and all of them are
+/// painted over with the road beside them ([`RedLight::fill`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RedLight {
+    /// Red at least this many grey levels above green and above blue (1..=255).
+    pub min_excess: u8,
+    /// Green and blue at most this share of red (0..=1).
+    pub max_ratio: f64,
+    /// Pixels this close across the view to a red one give no vote, metres (0..=1).
+    #[serde(default)]
+    pub margin_m: f64,
+}
+
+impl RedLight {
+    /// Checks the numbers: an excess of 1..=255 levels and a margin of 0..=1 m.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        within("min_excess", f64::from(self.min_excess), 1.0, 255.0)?;
+        within("max_ratio", self.max_ratio, 0.0, 1.0)?;
+        within("margin_m", self.margin_m, 0.0, 1.0)?;
+        Ok(())
+    }
+
+    /// Marks in `red` (resized to `view`'s size) the pixels of `view`, a view of `m_per_px`
+    /// metres a pixel, that give no vote: 1 where red, 2 within [`RedLight::margin_m`] of a
+    /// red pixel in its row, 0 elsewhere and wherever `valid` (of `view`'s size) is not
+    /// [`VALID`] (the hood's reflections are no light on the road). Returns whether any pixel
+    /// is red.
+    pub fn mark(&self, view: &Rgb, valid: &Gray, m_per_px: f64, red: &mut Gray) -> bool {
+        red.resize(view.width, view.height);
+        let min = i32::from(self.min_excess);
+        // Green and blue against red in 1/256ths, in integers.
+        let ratio = (self.max_ratio * 256.0).round() as i32;
+        let pixels = red.data.iter_mut().zip(view.data.chunks_exact(3));
+        for ((m, px), &ok) in pixels.zip(&valid.data) {
+            let (r, g, b) = (i32::from(px[0]), i32::from(px[1]), i32::from(px[2]));
+            let excess = r - g.max(b);
+            *m = u8::from(
+                ok == VALID
+                    && excess >= min
+                    && 2 * (g - b).abs() <= excess
+                    && 256 * g.max(b) <= ratio * r,
+            );
+        }
+        let any = red.data.iter().any(|&m| m != 0);
+        let reach = (self.margin_m / m_per_px).round() as usize;
+        if !any || reach == 0 || view.width == 0 {
+            return any;
+        }
+        // Each row twice, counting the pixels since the last red one (1) each way.
+        let rows = red.data.chunks_exact_mut(view.width);
+        for (row, ok) in rows.zip(valid.data.chunks_exact(view.width)) {
+            let mut since = usize::MAX;
+            for (m, &ok) in row.iter_mut().zip(ok) {
+                since = if *m == 1 { 0 } else { since.saturating_add(1) };
+                if *m == 0 && since <= reach && ok == VALID {
+                    *m = 2;
+                }
+            }
+            since = usize::MAX;
+            for (m, &ok) in row.iter_mut().zip(ok).rev() {
+                since = if *m == 1 { 0 } else { since.saturating_add(1) };
+                if *m == 0 && since <= reach && ok == VALID {
+                    *m = 2;
+                }
+            }
+        }
+        any
+    }
+
+    /// Paints over the pixels of `view` marked in `red` (by [`RedLight::mark`], both of
+    /// `view`'s size) with the road beside them: each run of marked pixels in a row gets the
+    /// colours from the pixel before it to the pixel after it, blended linearly (one of them
+    /// alone where the other is the row's end or not [`VALID`] in `valid`; a run with neither
+    /// is left). A light is no road, and left in the view its brightness would set the range
+    /// the exposure stretches the paint to, and CLAHE's tables about it: a car's lights in a
+    /// night view left the paint beside them dim.
+    pub fn fill(view: &mut Rgb, valid: &Gray, red: &Gray) {
+        let w = view.width;
+        let n = view.data.len() / 3;
+        if w == 0 || red.data.len() != n || valid.data.len() != n {
+            return;
+        }
+        let rows = view
+            .data
+            .chunks_exact_mut(3 * w)
+            .zip(red.data.chunks_exact(w));
+        for ((row, marks), ok) in rows.zip(valid.data.chunks_exact(w)) {
+            let mut x = 0;
+            while x < w {
+                if marks[x] == 0 {
+                    x += 1;
+                    continue;
+                }
+                let start = x;
+                while x < w && marks[x] != 0 {
+                    x += 1;
+                }
+                // The run is start..x; its two neighbours, where the row has them.
+                let before = start.checked_sub(1).filter(|&a| ok[a] == VALID);
+                let after = (x < w && ok[x] == VALID).then_some(x);
+                let (a, b) = match (before, after) {
+                    (Some(a), Some(b)) => (a, b),
+                    (Some(a), None) => (a, a),
+                    (None, Some(b)) => (b, b),
+                    (None, None) => continue,
+                };
+                let (ca, cb) = (
+                    [row[3 * a], row[3 * a + 1], row[3 * a + 2]],
+                    [row[3 * b], row[3 * b + 1], row[3 * b + 2]],
+                );
+                let span = (x - start + 1) as u32;
+                for (i, k) in (start..x).enumerate() {
+                    let t = i as u32 + 1;
+                    for c in 0..3 {
+                        let v = (u32::from(ca[c]) * (span - t) + u32::from(cb[c]) * t + span / 2)
+                            / span;
+                        row[3 * k + c] = v as u8;
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The view's brightness range made up to a well-exposed frame's before the channels: at night,
@@ -314,6 +454,7 @@ impl Default for PipelineConfig {
             online: None,
             exposure: None,
             crossing: None,
+            red_light: None,
         }
     }
 }
@@ -439,6 +580,9 @@ impl PipelineConfig {
         if let Some(c) = &self.crossing {
             c.check().map_err(|p| p.under(&at("crossing")))?;
         }
+        if let Some(r) = &self.red_light {
+            r.check().map_err(|p| p.under(&at("red_light")))?;
+        }
         if !self.lines.iter().any(|l| l.name == self.track) {
             return Err(Problem::new(
                 at("track"),
@@ -512,6 +656,7 @@ fn retry_votes_once(
     eq: &[Gray; 3],
     view: &BirdsEye,
     t: &Thresholds,
+    silent: Option<&Gray>,
     (ridge, contrast): (Ridge, u8),
     (out, made): (&mut Gray, &mut bool),
     parallel: bool,
@@ -526,16 +671,29 @@ fn retry_votes_once(
         }),
         ..*t
     };
-    vote_view(eq, view, &t, out, parallel);
+    vote_view(eq, view, &t, silent, out, parallel);
     *made = true;
 }
 
 /// The votes of the view's three equalised channels with thresholds `t` (on rayon's pool when
 /// `parallel`: the same bytes).
-fn vote_view(eq: &[Gray; 3], view: &BirdsEye, t: &Thresholds, out: &mut Gray, parallel: bool) {
+/// Where `silent` (of the view's size) is not 0, the vote is 0 ([`RedLight`]).
+fn vote_view(
+    eq: &[Gray; 3],
+    view: &BirdsEye,
+    t: &Thresholds,
+    silent: Option<&Gray>,
+    out: &mut Gray,
+    parallel: bool,
+) {
     let [b, v, l] = eq;
     let vote = if parallel { vote_parallel } else { vote };
     vote(b, v, l, view.valid(), t, view.config().m_per_px, out);
+    if let Some(s) = silent {
+        for (o, &q) in out.data.iter_mut().zip(&s.data) {
+            *o = if q == 0 { *o } else { 0 };
+        }
+    }
 }
 
 /// The pipeline and its buffers.
@@ -578,6 +736,10 @@ pub struct LanePipeline {
     crossing_counts: Vec<u32>,
     /// The view's pixels the camera clipped ([`Exposure::neutral_clipped`]).
     clipped: Gray,
+    /// The view's red pixels ([`RedLight`]).
+    red: Gray,
+    /// Whether the last frame's view had any.
+    red_seen: bool,
 }
 
 impl LanePipeline {
@@ -607,6 +769,10 @@ impl LanePipeline {
         let clipped = match config.exposure {
             Some(e) if e.neutral_clipped => Gray::new(view.size().0, view.size().1),
             _ => Gray::default(),
+        };
+        let red = match config.red_light {
+            Some(_) => Gray::new(view.size().0, view.size().1),
+            None => Gray::default(),
         };
         let crossing_counts = Vec::with_capacity(if config.crossing.is_some() {
             view.size().0
@@ -655,6 +821,8 @@ impl LanePipeline {
             crossing_m: None,
             crossing_counts,
             clipped,
+            red,
+            red_seen: false,
         })
     }
 
@@ -688,7 +856,15 @@ impl LanePipeline {
         self.exposure
     }
 
-    /// The bird's-eye view after the last frame (after the exposure stretch).
+    /// Whether the last frame's view had red light in it ([`RedLight`]), painted over and
+    /// voting nothing; false when the settings ask for no such gate.
+    #[must_use]
+    pub fn red_light_seen(&self) -> bool {
+        self.red_seen
+    }
+
+    /// The bird's-eye view after the last frame (after the red light's fill and the exposure
+    /// stretch).
     #[must_use]
     pub fn birdseye(&self) -> &Rgb {
         &self.bird
@@ -828,6 +1004,15 @@ impl LanePipeline {
         }
         times.warp_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
+        // Red is read on the camera's colours, before the stretch moves them.
+        self.red_seen = false;
+        if let Some(r) = &self.config.red_light {
+            let (valid, m_per_px) = (self.view.valid(), self.view.config().m_per_px);
+            self.red_seen = r.mark(&self.bird, valid, m_per_px, &mut self.red);
+            if self.red_seen {
+                RedLight::fill(&mut self.bird, valid, &self.red);
+            }
+        }
         if let Some(e) = &self.config.exposure {
             // The exposure's histogram on the instruction set the view was given.
             let clipped = e.neutral_clipped.then_some(&mut self.clipped);
@@ -869,10 +1054,12 @@ impl LanePipeline {
         }
         times.clahe_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
+        let silent = self.red_seen.then_some(&self.red);
         vote_view(
             &self.eq,
             &self.view,
             &self.config.thresholds,
+            silent,
             &mut self.votes,
             self.parallel,
         );
@@ -925,6 +1112,7 @@ impl LanePipeline {
                 &self.eq,
                 &self.view,
                 &self.config.thresholds,
+                silent,
                 (ridge, contrast),
                 (&mut self.retry_votes, &mut self.retry_votes_made),
                 self.parallel,
@@ -1405,6 +1593,7 @@ impl LanePipeline {
                     &self.eq,
                     &self.view,
                     &self.config.thresholds,
+                    self.red_seen.then_some(&self.red),
                     retry,
                     (&mut self.retry_votes, &mut self.retry_votes_made),
                     self.parallel,
@@ -1767,5 +1956,137 @@ mod tests {
             assert!(bad.check().is_err(), "{bad:?}");
         }
         assert!(STRETCH.check().is_ok());
+    }
+
+    const RED: RedLight = RedLight {
+        min_excess: 30,
+        max_ratio: 0.6,
+        margin_m: 0.2,
+    };
+
+    /// A one-row view of these colours, all valid.
+    fn row(colours: &[[u8; 3]]) -> (Rgb, Gray) {
+        let mut view = Rgb::new(colours.len(), 1);
+        for (px, c) in view.data.chunks_exact_mut(3).zip(colours) {
+            px.copy_from_slice(c);
+        }
+        let mut valid = Gray::new(colours.len(), 1);
+        valid.data.fill(VALID);
+        (view, valid)
+    }
+
+    #[test]
+    fn a_tail_light_is_red_and_paint_or_a_warm_cast_is_not() {
+        let colours = [
+            [255, 45, 30],   // a tail light
+            [62, 32, 30],    // its streak's dim end on night asphalt (25 + a red of 37)
+            [150, 30, 30],   // a red car
+            [200, 170, 60],  // yellow paint by day
+            [210, 210, 205], // white paint
+            [255, 170, 90],  // white paint under sodium light
+            [115, 100, 70],  // grey asphalt under a warm cast (1.15, 1, 0.7)
+            [150, 110, 100], // brown dirt: red, but green and blue near it (0.73)
+            [40, 15, 14],    // dark noise: an excess under 30 levels
+        ];
+        let (view, valid) = row(&colours);
+        let mut red = Gray::default();
+        let none = RedLight {
+            margin_m: 0.0,
+            ..RED
+        };
+        assert!(none.mark(&view, &valid, 0.1, &mut red));
+        assert_eq!(red.data, [1, 1, 1, 0, 0, 0, 0, 0, 0]);
+        let (grey, valid) = row(&[[80, 80, 82]; 4]);
+        assert!(!none.mark(&grey, &valid, 0.1, &mut red), "{:?}", red.data);
+        assert_eq!(red.data, [0; 4]);
+    }
+
+    #[test]
+    fn the_margin_reaches_across_the_row_and_not_into_invalid_pixels() {
+        let grey = [80, 80, 82];
+        let mut colours = [grey; 9];
+        colours[4] = [255, 45, 30];
+        let (view, mut valid) = row(&colours);
+        let mut red = Gray::default();
+        // 0.2 m at 0.1 m a pixel: two pixels either side.
+        assert!(RED.mark(&view, &valid, 0.1, &mut red));
+        assert_eq!(red.data, [0, 0, 2, 2, 1, 2, 2, 0, 0]);
+        valid.data[5] = 0;
+        valid.data[4] = 0;
+        assert!(
+            !RED.mark(&view, &valid, 0.1, &mut red),
+            "no red pixel is valid"
+        );
+        valid.data[4] = VALID;
+        assert!(RED.mark(&view, &valid, 0.1, &mut red));
+        assert_eq!(red.data, [0, 0, 2, 2, 1, 0, 2, 0, 0]);
+    }
+
+    #[test]
+    fn red_runs_are_painted_with_the_road_beside_them() {
+        let (a, b) = ([40, 40, 40], [80, 80, 80]);
+        let light = [255, 45, 30];
+        let (mut view, valid) = row(&[a, light, light, light, b, light, light]);
+        let red = Gray {
+            width: 7,
+            height: 1,
+            data: vec![0, 1, 1, 1, 0, 1, 2],
+        };
+        RedLight::fill(&mut view, &valid, &red);
+        // 40 to 80 over the run of three: 50, 60, 70; the run at the row's end takes 80.
+        let greys: Vec<u8> = view.data.chunks_exact(3).map(|p| p[0]).collect();
+        assert_eq!(greys, [40, 50, 60, 70, 80, 80, 80]);
+        assert!(view
+            .data
+            .chunks_exact(3)
+            .all(|p| p[0] == p[1] && p[1] == p[2]));
+        // A neighbour outside the view's valid pixels is not road: the other one alone.
+        let (mut view, mut valid) = row(&[a, light, b]);
+        valid.data[0] = 0;
+        let red = Gray {
+            width: 3,
+            height: 1,
+            data: vec![0, 1, 0],
+        };
+        RedLight::fill(&mut view, &valid, &red);
+        assert_eq!(&view.data[3..6], &b);
+        // A row red from end to end is left.
+        let (mut view, valid) = row(&[light, light]);
+        let red = Gray {
+            width: 2,
+            height: 1,
+            data: vec![1, 1],
+        };
+        RedLight::fill(&mut view, &valid, &red);
+        assert_eq!(&view.data[..3], &light);
+    }
+
+    #[test]
+    fn red_light_settings_out_of_range_are_refused() {
+        for bad in [
+            RedLight {
+                min_excess: 0,
+                ..RED
+            },
+            RedLight {
+                max_ratio: 1.5,
+                ..RED
+            },
+            RedLight {
+                max_ratio: f64::NAN,
+                ..RED
+            },
+            RedLight {
+                margin_m: -0.1,
+                ..RED
+            },
+            RedLight {
+                margin_m: f64::INFINITY,
+                ..RED
+            },
+        ] {
+            assert!(bad.check().is_err(), "{bad:?}");
+        }
+        assert!(RED.check().is_ok());
     }
 }

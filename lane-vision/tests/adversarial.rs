@@ -24,7 +24,11 @@ use std::sync::OnceLock;
 
 use lane_vision::image::Rgb;
 use lane_vision::track::LineFit;
+#[allow(dead_code)]
+#[path = "common/appearance.rs"]
+mod appearance;
 mod culane_scene;
+use appearance::{apply, NIGHT};
 
 use culane_scene::{camera, ego_lines, in_hood, pipeline, shifted};
 use lane_vision::LanePipeline;
@@ -69,12 +73,13 @@ type Mask = Box<dyn Fn(f64) -> bool>;
 /// each `None` when not there, and whether clearly painted), as [`run`] takes it.
 type Scene = (Vec<Paint>, Vec<Patch>, [(Option<Curve>, bool); 2]);
 
-/// One painted line: centre `x(y)` metres (car frame), `width_m` wide, `grey`, painted where
-/// `painted(y)`.
+/// One painted line: centre `x(y)` metres (car frame), `width_m` wide, `grey` (or `colour`,
+/// where given), painted where `painted(y)`.
 struct Paint {
     x: Curve,
     width_m: f64,
     grey: u8,
+    colour: Option<[u8; 3]>,
     painted: Mask,
 }
 
@@ -84,6 +89,7 @@ fn white(x: impl Fn(f64) -> f64 + 'static) -> Paint {
         x: Box::new(x),
         width_m: 0.15,
         grey: 210,
+        colour: None,
         painted: Box::new(|_| true),
     }
 }
@@ -162,10 +168,12 @@ fn frame(lines: &[Paint], patches: &[Patch]) -> Rgb {
                     let paint = lines
                         .iter()
                         .filter(|l| (l.painted)(y) && (x - (l.x)(y)).abs() < 0.5 * l.width_m)
-                        .map(|l| l.grey)
-                        .max();
+                        .max_by_key(|l| l.grey);
                     let mut px = match paint {
-                        Some(g) => [
+                        Some(Paint {
+                            colour: Some(c), ..
+                        }) => c.map(|c| c.saturating_add(noise / 2)),
+                        Some(&Paint { grey: g, .. }) => [
                             g + noise / 2,
                             g + noise / 2,
                             g.saturating_sub(4) + noise / 2,
@@ -349,11 +357,22 @@ fn run<S>(frames: usize, scene: S) -> Record
 where
     S: Fn(usize) -> Scene,
 {
+    run_edited(frames, scene, |_, _| {})
+}
+
+/// [`run`] with each frame `k` changed by `edit` after it is drawn (the light of a night).
+fn run_edited<S, E>(frames: usize, scene: S, edit: E) -> Record
+where
+    S: Fn(usize) -> Scene,
+    E: Fn(&mut Rgb, usize),
+{
     let mut p = pipeline();
     let mut r = Record::default();
     for k in 0..frames {
         let (paint, patches, [(l, lc), (rt, rc)]) = scene(k);
-        p.process(&frame(&paint, &patches)).expect("frame");
+        let mut img = frame(&paint, &patches);
+        edit(&mut img, k);
+        p.process(&img).expect("frame");
         r.judge(
             &p,
             k,
@@ -614,6 +633,93 @@ fn arrows_and_text_in_the_lane_while_off_centre() {
     });
 }
 
+/// Adds tail lights' streaks on a wet road at night to `img`: for each light at `(x, y)`
+/// metres, red light along the ray from the camera to it (its mirror image smeared towards
+/// the viewer), 0.2 m wide, from `y` down to `near_m`, fading from 0.6 of a saturated red at
+/// the light to nothing (as `night_traffic` in common/appearance.rs draws them).
+fn streaks(img: &mut Rgb, lights: &[(f64, f64)], near_m: f64) {
+    let (_, _, seen) = pixels();
+    for (k, s) in seen.iter().enumerate() {
+        let Seen::Ground(x, y) = *s else { continue };
+        for &(lx, ly) in lights {
+            if !(near_m..ly).contains(&y) || (x - lx * y / ly).abs() >= 0.1 {
+                continue;
+            }
+            let level = 0.6 * (y - near_m) / (ly - near_m);
+            let px = &mut img.data[3 * k..3 * k + 3];
+            for (v, c) in px.iter_mut().zip([255.0, 45.0, 30.0]) {
+                *v = (f64::from(*v) + c * level).min(255.0) as u8;
+            }
+        }
+    }
+}
+
+#[test]
+fn tail_lights_streaks_on_a_wet_road_at_night() {
+    // At night (common/appearance.rs's night proxy), the car 0.5 m right of centre on dashed
+    // lines (3 m paint, 6 m gap, 12 m/s); a car ahead in the ego lane 26 m away and one in
+    // the lane on the left 20 m away, each centred in its lane, their tail lights (1.5 m
+    // apart) streaking red down the wet road to 10 m ahead. The streaks are continuous where
+    // the lines are dashed, and the left car's inner one crosses the left line's place.
+    under_both_textures(0.8, || {
+        run_edited(
+            12,
+            |k| {
+                let d = 0.5;
+                let (l, rt) = (-1.875 - d, 1.875 - d);
+                let phase = 12.0 * k as f64;
+                (
+                    vec![
+                        dashed(move |_| l, 3.0, 9.0, phase),
+                        dashed(move |_| rt, 3.0, 9.0, phase),
+                    ],
+                    vec![],
+                    [(straight(l), true), (straight(rt), true)],
+                )
+            },
+            |img, k| {
+                apply(NIGHT, img, k as u64);
+                let d = 0.5;
+                let mut lights = Vec::new();
+                for (centre, y) in [(-d, 26.0), (-3.75 - d, 20.0)] {
+                    lights.extend([(centre - 0.75, y), (centre + 0.75, y)]);
+                }
+                streaks(img, &lights, 10.0);
+            },
+        )
+    });
+}
+
+/// The exposure stretch of a night view is the paint's, not the lights': with the streaks
+/// of [`tail_lights_streaks_on_a_wet_road_at_night`] in view, the stretch is within 5% of the
+/// same frame's without them. (Without `PipelineConfig::red_light` the streaks set the
+/// range's top: gain 1.53 with them against 2.73 without, measured; in the drive above 1.2
+/// against 4.0.)
+#[test]
+fn tail_lights_do_not_set_a_night_views_exposure() {
+    let d = 0.5;
+    let (l, rt) = (-1.875 - d, 1.875 - d);
+    let mut plain = frame(&[at(l), dashed(move |_| rt, 3.0, 9.0, 0.0)], &[]);
+    apply(NIGHT, &mut plain, 1);
+    let mut lit = plain.clone();
+    streaks(&mut lit, &[(-d - 0.75, 26.0), (-d + 0.75, 26.0)], 10.0);
+    assert!(lit.data != plain.data, "the streaks are drawn");
+    let gain = |img: &Rgb| {
+        let mut p = pipeline();
+        p.process(img).expect("frame");
+        p.exposure().expect("the CULane pipeline stretches").gain
+    };
+    let (without, with) = (gain(&plain), gain(&lit));
+    assert!(
+        without > 2.0,
+        "a night view is stretched: gain {without:.2}"
+    );
+    assert!(
+        (with - without).abs() <= 0.05 * without,
+        "gain {with:.2} with the streaks, {without:.2} without"
+    );
+}
+
 #[test]
 fn a_zebra_crossing_and_a_stop_line_ahead() {
     // The car 0.6 m left of centre approaches a stop line (0.4 m deep, across the lane) with
@@ -731,6 +837,7 @@ fn faint_solid_mark_beside_the_dashed_right_line(
                 x: Box::new(move |_| rt + offset_m),
                 width_m,
                 grey,
+                colour: None,
                 painted: Box::new(|_| true),
             };
             (

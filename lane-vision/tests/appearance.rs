@@ -5,18 +5,21 @@
 
 mod common;
 
-use common::appearance::{apply, mean_level, Shift, NIGHT, SHIFTS};
+use common::appearance::{apply, mean_level, night_traffic, Shift, NIGHT, SHIFTS, WET_TRAFFIC};
 use common::{culane_score_with, data, tusimple_score_with, Score, CULANE_LAST_TUNING_FRAME};
 use lane_vision::image::Rgb;
+use lane_vision::Camera;
 
 fn cell(s: &Score) -> String {
     format!("{}/{} | {:.3}", s.matched, s.labels, s.accuracy())
 }
 
 /// For a person tuning: every shift on both sets and both parts, as a Markdown table (the one
-/// in docs/lane-vision.md). Run with
+/// in docs/lane-vision.md), and last the night proxy with traffic on a wet road
+/// ([`night_traffic`]). Run with
 /// `cargo test -p lane-vision --release --test appearance -- --ignored --nocapture`
-/// (`VPT_SHIFTS=night,contrast` runs the shifts whose names begin so).
+/// (`VPT_SHIFTS=night,contrast` runs the shifts whose names begin so; `VPT_TRAFFIC_PNG=DIR`
+/// saves the traffic row's first CULane frame and its TuSimple frames there as PNG).
 #[test]
 #[ignore = "a table for docs/lane-vision.md (90 s in release on the 2-core machine)"]
 fn appearance_table() {
@@ -41,6 +44,73 @@ fn appearance_table() {
             cell(&t.validate)
         );
     }
+    let name = "night + wet traffic";
+    if only.is_empty() || only.split(',').any(|o| name.starts_with(o)) {
+        let culane = camera("culane.ron");
+        let tusimple = camera("tusimple.ron");
+        let mut img = frame.clone();
+        night_traffic(&mut img, &culane, WET_TRAFFIC, 0);
+        if let Some(dir) = std::env::var_os("VPT_TRAFFIC_PNG") {
+            img.save_png(&std::path::Path::new(&dir).join("00000.png"))
+                .expect("png");
+        }
+        let c = culane_score_with(
+            &|img, seed| night_traffic(img, &culane, WET_TRAFFIC, seed),
+            u32::MAX,
+        );
+        let t = tusimple_score_with(&|img, seed| {
+            night_traffic(img, &tusimple, WET_TRAFFIC, seed);
+            if let Some(dir) = std::env::var_os("VPT_TRAFFIC_PNG") {
+                img.save_png(&std::path::Path::new(&dir).join(format!("t{seed}.png")))
+                    .expect("png");
+            }
+        });
+        println!(
+            "| {name} | {:.0} | {} | {} | {} | {} |",
+            mean_level(&img, 330, 480),
+            cell(&c.tune),
+            cell(&c.validate),
+            cell(&t.tune),
+            cell(&t.validate)
+        );
+    }
+}
+
+/// A shipped camera file, by name under `lane-vision/cameras/`.
+fn camera(name: &str) -> Camera {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cameras")
+        .join(name);
+    let text = std::fs::read_to_string(&path).expect("camera file");
+    Camera::from_ron(&text, name).expect("camera")
+}
+
+/// The night proxy with traffic on a wet road ([`night_traffic`], [`WET_TRAFFIC`]) on the
+/// tuning parts holds what the red light's gate (`red_light` in the pipeline files) was
+/// chosen for: TuSimple 7/8 lines, accuracy 0.844, CULane 69/76, 0.964. Without the gate
+/// TuSimple's start-up takes the tail lights' streaks, 2/8, 0.294 (CULane 71/76, 0.951).
+#[test]
+fn tail_lights_on_a_wet_night_on_the_tuning_parts() {
+    let (culane, tusimple) = (camera("culane.ron"), camera("tusimple.ron"));
+    let t = tusimple_score_with(&|img, seed| night_traffic(img, &tusimple, WET_TRAFFIC, seed)).tune;
+    println!("{}", t.line("TuSimple tuning part, night with wet traffic"));
+    let c = culane_score_with(
+        &|img, seed| night_traffic(img, &culane, WET_TRAFFIC, seed),
+        CULANE_LAST_TUNING_FRAME,
+    )
+    .tune;
+    println!("{}", c.line("CULane tuning part, night with wet traffic"));
+    assert!(t.labels >= 8 && c.labels >= 76);
+    assert!(
+        t.matched >= 7 && t.accuracy() >= 0.84,
+        "{}",
+        t.line("TuSimple tuning part, night with wet traffic")
+    );
+    assert!(
+        c.matched >= 69 && c.accuracy() >= 0.96,
+        "{}",
+        c.line("CULane tuning part, night with wet traffic")
+    );
 }
 
 /// The night proxy ([`NIGHT`]) on the tuning parts holds the figures measured with the

@@ -70,6 +70,12 @@ fn frames_allocate_nothing_with_the_robust_lane_model() {
     });
     cfg.windows.reacquire_frames = 1;
     cfg.crossing = Some(lane_vision::crossing::CrossingConfig::default());
+    // The red light's marks and fill (the frames below carry a red light).
+    cfg.red_light = Some(lane_vision::pipeline::RedLight {
+        min_excess: 30,
+        max_ratio: 0.6,
+        margin_m: 0.2,
+    });
     cfg.windows.consensus = Some(lane_vision::track::Consensus {
         inlier_m: 0.2,
         curve_min_windows: 6,
@@ -98,7 +104,15 @@ fn frames_allocate_nothing(cfg: PipelineConfig) {
     let frames: Vec<_> = (0..20)
         .map(|k| {
             let s = 0.02 + 0.01 * f64::from(k);
-            draw_lines(&cam, &|y| vec![0.2 + s * y, -1.5, 2.0])
+            let mut img = draw_lines(&cam, &|y| vec![0.2 + s * y, -1.5, 2.0]);
+            // A tail light low in the image, where the view sees it.
+            for v in 200..212 {
+                for u in 100..108 {
+                    let i = 3 * (v * img.width + u);
+                    img.data[i..i + 3].copy_from_slice(&[255, 45, 30]);
+                }
+            }
+            img
         })
         .collect();
     let line = &frames[0];
@@ -106,7 +120,7 @@ fn frames_allocate_nothing(cfg: PipelineConfig) {
     let mut p = LanePipeline::new(cam, cfg).expect("pipeline");
     p.process(line).expect("frame");
     let before = ALLOCATIONS.with(Cell::get);
-    let mut seen = 0;
+    let (mut seen, mut red) = (0, 0);
     for (k, line) in frames.iter().enumerate() {
         let img = if k % 5 == 4 { &black } else { line };
         if k == 9 {
@@ -115,10 +129,14 @@ fn frames_allocate_nothing(cfg: PipelineConfig) {
         }
         let r = p.process(img).expect("frame");
         seen += u32::from(!r.measurement.lost);
+        red += u32::from(p.red_light_seen());
     }
     let after = ALLOCATIONS.with(Cell::get);
     assert_eq!(after - before, 0, "frames allocated");
     assert!(seen >= 15, "the line was measured: {seen}");
+    if p.config().red_light.is_some() {
+        assert_eq!(red, 16, "the red light was in every lit frame's view");
+    }
 }
 
 #[test]

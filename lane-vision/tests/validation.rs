@@ -280,6 +280,24 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
+            "max_ratio: 0.6",
+            "max_ratio: 6.0",
+            "red_light.max_ratio",
+        ),
+        (
+            "tusimple-pipeline.ron",
+            "margin_m: 0.2)",
+            "margin_m: NaN)",
+            "red_light.margin_m",
+        ),
+        (
+            "culane-pipeline.ron",
+            "min_excess: 30",
+            "min_excess: 0",
+            "red_light.min_excess",
+        ),
+        (
+            "culane-pipeline.ron",
             "bands: 12",
             "bands: 1000000000000",
             "windows.bands",
@@ -516,6 +534,12 @@ fn a_value_of_the_wrong_type_is_refused_naming_its_field() {
             "min_stripes: 3",
             "min_stripes: 3.5",
             "crossing.min_stripes",
+        ),
+        (
+            "culane-pipeline.ron",
+            "min_excess: 30",
+            "min_excess: 300",
+            "red_light.min_excess",
         ),
         (
             "shuttle-pipeline.ron",

@@ -214,3 +214,124 @@ pub fn mean_level(img: &Rgb, from: usize, to: usize) -> f64 {
     let rows = &img.data[from * img.width * 3..to.min(img.height) * img.width * 3];
     rows.iter().map(|&v| f64::from(v)).sum::<f64>() / rows.len().max(1) as f64
 }
+
+/// How [`night_traffic`] lights a frame: the cars' tail lights and their streaks on the road,
+/// and street lamps' pools of light.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Traffic {
+    /// Chance of a car ahead in the ego lane, and in each lane beside it.
+    pub car_chance: [f64; 3],
+    /// How far down the image a tail light's streak on the road runs, in multiples of the
+    /// light's height above the road (1: the mirror image only, a dry road; 3-5: wet).
+    pub streak: f64,
+    /// The streak's brightness at its top, as a share of the light's.
+    pub streak_level: f64,
+    /// Brightness a street lamp's pool adds at its centre, as a share of the frame's own value
+    /// (before the night darkening).
+    pub pool_gain: f64,
+}
+
+/// Cars ahead on a wet road: a car ahead in half the frames, one beside in each lane in a
+/// third, streaks three times the lights' height, lamps every 25 m on the left.
+pub const WET_TRAFFIC: Traffic = Traffic {
+    car_chance: [0.5, 0.35, 0.35],
+    streak: 3.0,
+    streak_level: 0.6,
+    pool_gain: 1.0,
+};
+
+/// A night drive in traffic: the frame lit by street lamps in pools (every 25 m, on the
+/// left, 4 m wide), then [`NIGHT`], then tail lights added: each car ahead (a lane's width
+/// apart, 8-40 m away, `traffic.car_chance` per lane) shows two red lights 1.5 m apart, 0.9 m
+/// above the road, 0.18 m across, saturated at their centre with a glare twice as wide, and
+/// below each light its streak on the road, down the image to `traffic.streak` times the
+/// light's height, fading to nothing. The geometry is `camera`'s (the lane centred on its
+/// ground origin, a vertical metre as many pixels as a lateral one at the same distance:
+/// a pinhole without roll), so the lights are where that camera would see them.
+pub fn night_traffic(img: &mut Rgb, camera: &lane_vision::Camera, traffic: Traffic, seed: u64) {
+    let mut rng = SplitMix(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x0074_7261_6666);
+    let mut uniform = || (rng.next() >> 11) as f64 / (1u64 << 53) as f64;
+    let (w, h) = (img.width, img.height);
+    // Street lamps' pools, on the frame's own values (they light the road as daylight did).
+    let phase = uniform() * 25.0;
+    for y in 0..h {
+        for x in 0..w {
+            let Some((gx, gy)) = camera.pixel_to_ground(x as f64, y as f64) else {
+                continue;
+            };
+            if !(0.0..200.0).contains(&gy) {
+                continue;
+            }
+            let along = (gy - phase).rem_euclid(25.0);
+            let d2 = (along.min(25.0 - along)).powi(2) + (gx + 5.0).powi(2) * 0.25;
+            let gain = 1.0 + traffic.pool_gain * (-d2 / (2.0 * 16.0)).exp();
+            for c in 0..3 {
+                let v = &mut img.data[(y * w + x) * 3 + c];
+                *v = to_u8(f64::from(*v) * gain);
+            }
+        }
+    }
+    apply(NIGHT, img, seed);
+    let mut cars = Vec::new();
+    for (lane, chance) in [0.0, -3.75, 3.75].into_iter().zip(traffic.car_chance) {
+        if uniform() < chance {
+            let x0 = lane + (uniform() - 0.5) * 0.6;
+            let y0 = 8.0 + uniform() * 32.0;
+            cars.push((x0, y0));
+        }
+    }
+    // Light added to a pixel, clipped at 255.
+    let mut add = |x: isize, y: isize, rgb: [f64; 3], level: f64| {
+        if x < 0 || y < 0 || x as usize >= w || y as usize >= h {
+            return;
+        }
+        let i = (y as usize * w + x as usize) * 3;
+        for (c, k) in rgb.iter().enumerate() {
+            img.data[i + c] = to_u8(f64::from(img.data[i + c]) + k * level);
+        }
+    };
+    const RED: [f64; 3] = [255.0, 45.0, 30.0];
+    const HOT: [f64; 3] = [255.0, 210.0, 190.0];
+    for (x0, y0) in cars {
+        for side in [-0.75, 0.75] {
+            let (gx, gy) = (x0 + side, y0);
+            let (Some((u, v)), Some((u1, _))) = (
+                camera.ground_to_pixel(gx, gy),
+                camera.ground_to_pixel(gx + 1.0, gy),
+            ) else {
+                continue;
+            };
+            let per_m = (u1 - u).abs();
+            let r = (0.09 * per_m).max(1.0);
+            let (lu, lv) = (u, v - 0.9 * per_m);
+            // The light and its glare.
+            let reach = (3.0 * r).ceil() as isize;
+            for dy in -reach..=reach {
+                for dx in -reach..=reach {
+                    let d = ((dx * dx + dy * dy) as f64).sqrt() / r;
+                    let (px, py) = (lu.round() as isize + dx, lv.round() as isize + dy);
+                    if d < 0.6 {
+                        add(px, py, HOT, 1.0);
+                    }
+                    add(px, py, RED, (-0.5 * (d / 1.0).powi(2)).exp());
+                }
+            }
+            // The streak on the road, from the contact row down.
+            let len = traffic.streak * 0.9 * per_m;
+            for k in 0..len.ceil() as isize {
+                let t = k as f64 / len.max(1.0);
+                let level = traffic.streak_level * (1.0 - t);
+                let half = (r * 1.5).ceil() as isize;
+                for dx in -half..=half {
+                    let f = (-0.5 * (dx as f64 / r).powi(2)).exp();
+                    add(
+                        u.round() as isize + dx,
+                        v.round() as isize + k,
+                        RED,
+                        level * f,
+                    );
+                }
+            }
+        }
+    }
+}

@@ -117,6 +117,24 @@ fn bench(c: &mut Criterion) {
     g.bench_function("whole_frame_culane_real", |b| {
         b.iter(|| p.process(black_box(&real)).expect("frame").measurement)
     });
+    // The same without the red light's gate (`red_light: None`): what its marks cost a frame
+    // with no red in view; and the frame with two tail lights' streaks drawn in, painted over.
+    let mut plain_cfg = p.config().clone();
+    plain_cfg.red_light = None;
+    let mut plain = LanePipeline::new(p.camera().clone(), plain_cfg).expect("pipeline");
+    g.bench_function("whole_frame_culane_real_no_red_light", |b| {
+        b.iter(|| plain.process(black_box(&real)).expect("frame").measurement)
+    });
+    let mut lit = real.clone();
+    for v in 400..480 {
+        for u in (760..768).chain(900..908) {
+            let i = 3 * (v * lit.width + u);
+            lit.data[i..i + 3].copy_from_slice(&[230, 40, 30]);
+        }
+    }
+    g.bench_function("whole_frame_culane_real_red_streaks", |b| {
+        b.iter(|| p.process(black_box(&lit)).expect("frame").measurement)
+    });
     p.set_isa(Isa::BASELINE);
     g.bench_function("whole_frame_culane_real_baseline", |b| {
         b.iter(|| p.process(black_box(&real)).expect("frame").measurement)

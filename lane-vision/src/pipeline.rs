@@ -105,6 +105,34 @@ pub struct RedLight {
     pub margin_m: f64,
 }
 
+multiversion! {
+    /// [`red_pixels_body`] with `isa`'s instructions.
+    fn red_pixels(isa, view: &Rgb, valid: &Gray, rule: (u8, u32), red: &mut Gray) -> bool
+        => red_pixels_body;
+}
+
+/// Marks in `red` (of `view`'s size) 1 where `view`'s pixel is [`VALID`] in `valid` and red by
+/// `rule` (the least excess of red over green and blue, in levels, and the most green or
+/// blue against red, in 1/256ths), 0 elsewhere; whether any is. Branch-free, so that the loop
+/// vectorises.
+#[inline(always)]
+fn red_pixels_body(view: &Rgb, valid: &Gray, (min, ratio): (u8, u32), red: &mut Gray) -> bool {
+    let mut any = 0u8;
+    let pixels = red.data.iter_mut().zip(view.data.chunks_exact(3));
+    for ((m, px), &ok) in pixels.zip(&valid.data) {
+        let (r, g, b) = (px[0], px[1], px[2]);
+        let high = g.max(b);
+        let excess = r.saturating_sub(high);
+        let near = 2 * u16::from(g.abs_diff(b)) <= u16::from(excess);
+        let pale = 256 * u32::from(high) <= ratio * u32::from(r);
+        let mark =
+            u8::from(ok == VALID) & u8::from(excess >= min) & u8::from(near) & u8::from(pale);
+        *m = mark;
+        any |= mark;
+    }
+    any != 0
+}
+
 impl RedLight {
     /// Checks the numbers: an excess of 1..=255 levels and a margin of 0..=1 m.
     ///
@@ -123,22 +151,15 @@ impl RedLight {
     /// [`VALID`] (the hood's reflections are no light on the road). Returns whether any pixel
     /// is red.
     pub fn mark(&self, view: &Rgb, valid: &Gray, m_per_px: f64, red: &mut Gray) -> bool {
+        self.mark_on(Isa::best(), view, valid, m_per_px, red)
+    }
+
+    /// [`RedLight::mark`] with `isa`'s instructions for the pass over the pixels.
+    fn mark_on(&self, isa: Isa, view: &Rgb, valid: &Gray, m_per_px: f64, red: &mut Gray) -> bool {
         red.resize(view.width, view.height);
-        let min = i32::from(self.min_excess);
         // Green and blue against red in 1/256ths, in integers.
-        let ratio = (self.max_ratio * 256.0).round() as i32;
-        let pixels = red.data.iter_mut().zip(view.data.chunks_exact(3));
-        for ((m, px), &ok) in pixels.zip(&valid.data) {
-            let (r, g, b) = (i32::from(px[0]), i32::from(px[1]), i32::from(px[2]));
-            let excess = r - g.max(b);
-            *m = u8::from(
-                ok == VALID
-                    && excess >= min
-                    && 2 * (g - b).abs() <= excess
-                    && 256 * g.max(b) <= ratio * r,
-            );
-        }
-        let any = red.data.iter().any(|&m| m != 0);
+        let ratio = (self.max_ratio * 256.0).round() as u32;
+        let any = red_pixels(isa, view, valid, (self.min_excess, ratio), red);
         let reach = (self.margin_m / m_per_px).round() as usize;
         if !any || reach == 0 || view.width == 0 {
             return any;
@@ -1008,7 +1029,8 @@ impl LanePipeline {
         self.red_seen = false;
         if let Some(r) = &self.config.red_light {
             let (valid, m_per_px) = (self.view.valid(), self.view.config().m_per_px);
-            self.red_seen = r.mark(&self.bird, valid, m_per_px, &mut self.red);
+            let isa = self.view.isa();
+            self.red_seen = r.mark_on(isa, &self.bird, valid, m_per_px, &mut self.red);
             if self.red_seen {
                 RedLight::fill(&mut self.bird, valid, &self.red);
             }

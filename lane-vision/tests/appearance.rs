@@ -93,23 +93,34 @@ fn camera(name: &str) -> Camera {
 fn tail_lights_on_a_wet_night_on_the_tuning_parts() {
     let (culane, tusimple) = (camera("culane.ron"), camera("tusimple.ron"));
     let t = tusimple_score_with(&|img, seed| night_traffic(img, &tusimple, WET_TRAFFIC, seed)).tune;
-    println!("{}", t.line("TuSimple tuning part, night with wet traffic"));
     let c = culane_score_with(
         &|img, seed| night_traffic(img, &culane, WET_TRAFFIC, seed),
         CULANE_LAST_TUNING_FRAME,
     )
     .tune;
-    println!("{}", c.line("CULane tuning part, night with wet traffic"));
-    assert!(t.labels >= 8 && c.labels >= 76);
-    assert!(
-        t.matched >= 7 && t.accuracy() >= 0.84,
-        "{}",
-        t.line("TuSimple tuning part, night with wet traffic")
+    holds(
+        &t,
+        "TuSimple tuning part, night with wet traffic",
+        (8, 7),
+        0.84,
     );
+    holds(
+        &c,
+        "CULane tuning part, night with wet traffic",
+        (76, 69),
+        0.96,
+    );
+}
+
+/// Prints `score` as `name` and asserts its labels, lines matched (at least `labels`,
+/// `matched`) and accuracy (at least `accuracy`).
+fn holds(score: &Score, name: &str, (labels, matched): (usize, usize), accuracy: f64) {
+    println!("{}", score.line(name));
+    assert!(score.labels >= labels, "{}", score.line(name));
     assert!(
-        c.matched >= 69 && c.accuracy() >= 0.96,
+        score.matched >= matched && score.accuracy() >= accuracy,
         "{}",
-        c.line("CULane tuning part, night with wet traffic")
+        score.line(name)
     );
 }
 
@@ -125,36 +136,17 @@ fn tail_lights_on_a_wet_night_on_the_tuning_parts() {
 fn the_night_proxy_holds_on_the_tuning_parts() {
     let night = |img: &mut Rgb, seed| apply(NIGHT, img, seed);
     let c = culane_score_with(&night, CULANE_LAST_TUNING_FRAME).tune;
-    println!("{}", c.line("CULane tuning part, night proxy"));
     let fitted = common::culane_score_through(
         ("culane-calibrated.ron", "culane-pipeline.ron"),
         &night,
         CULANE_LAST_TUNING_FRAME,
     )
     .tune;
-    println!(
-        "{}",
-        fitted.line("CULane tuning part through the fitted camera, night proxy")
-    );
     let t = tusimple_score_with(&night).tune;
-    println!("{}", t.line("TuSimple tuning part, night proxy"));
-    assert!(c.labels >= 76, "{}", c.line("CULane"));
-    assert!(t.labels >= 8, "{}", t.line("TuSimple"));
-    assert!(
-        c.matched >= 66 && c.accuracy() >= 0.925,
-        "{}",
-        c.line("CULane tuning part, night proxy")
-    );
-    assert!(
-        fitted.matched >= 69 && fitted.accuracy() >= 0.945,
-        "{}",
-        fitted.line("CULane tuning part through the fitted camera, night proxy")
-    );
-    assert!(
-        t.matched >= 6 && t.accuracy() >= 0.81,
-        "{}",
-        t.line("TuSimple tuning part, night proxy")
-    );
+    holds(&c, "CULane tuning part, night proxy", (76, 66), 0.925);
+    let name = "CULane tuning part through the fitted camera, night proxy";
+    holds(&fitted, name, (76, 69), 0.945);
+    holds(&t, "TuSimple tuning part, night proxy", (8, 6), 0.81);
 }
 
 /// The night proxy does what it says: the scored rows of a CULane frame keep 0.2-0.35 of

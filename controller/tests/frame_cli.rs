@@ -125,7 +125,7 @@ fn frames_reports_a_bad_frame_and_goes_on() {
     let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows.len(), 4, "{csv}");
-    assert!(rows[2].ends_with("00001.png,,,,,,,,,"), "{}", rows[2]);
+    assert!(rows[2].ends_with("00001.png,,,,,,,,,,"), "{}", rows[2]);
     let eod: f64 = rows[3]
         .split(',')
         .nth(2)
@@ -165,6 +165,7 @@ fn a_lost_line_is_written_empty_not_as_zeros() {
             "residual_m",
             "lost",
             "crossing_m",
+            "red_light",
             "time_ms"
         ]
     );
@@ -177,6 +178,39 @@ fn a_lost_line_is_written_empty_not_as_zeros() {
     assert_eq!(rows[1][6], "0", "no evidence");
     assert_eq!(rows[2][8], "false");
     assert!(rows[2][2].parse::<f64>().is_ok(), "{csv}");
+}
+
+#[test]
+fn frames_says_where_red_light_was_painted_over() {
+    // Two real CULane frames: 00030 has no red in view, 01620 the stationary scene's red,
+    // white and blue bus beside the ego lane (its view's red pixels counted in
+    // docs/lane-vision.md).
+    let dir = std::env::temp_dir().join(format!("vpt-frames-red-{}", std::process::id()));
+    let frames = dir.join("in");
+    std::fs::create_dir_all(&frames).expect("folder");
+    for f in ["00030.jpg", "01620.jpg"] {
+        std::fs::copy(format!("../testdata/lanes/culane-seq/{f}"), frames.join(f)).expect("copy");
+    }
+    let (code, out, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--pipeline",
+        "lane-vision/cameras/culane-pipeline.ron",
+        "--out",
+        dir.join("m").to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("painted over in 1 of 2 frames"), "{out}");
+    let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
+    let column: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(10).expect("red_light"))
+        .collect();
+    assert_eq!(column, ["false", "true"], "{csv}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `count` park frames drawn into `frames` (`vpt synth`, with `more` arguments).

@@ -288,12 +288,14 @@ pub fn frames(
     })?;
     let csv_path = out_dir.join("measurements.csv");
     let mut csv = String::from(
-        "frame,file,eod_m,eoa_deg,curvature_per_m,windows_seen,confidence,residual_m,lost,crossing_m,time_ms\n",
+        "frame,file,eod_m,eoa_deg,curvature_per_m,windows_seen,confidence,residual_m,lost,crossing_m,red_light,time_ms\n",
     );
     let mut lanes = String::new();
     let mut times: [Vec<f64>; 6] = Default::default();
     let mut n = 0usize;
     let mut bad = 0usize;
+    // Frames whose view had red light painted over (the pipeline's `red_light`).
+    let mut red = 0usize;
     for pass in 0..repeat.max(1) {
         for f in &files {
             // A bad frame is reported and counted, and its row left empty; the others go on.
@@ -306,7 +308,7 @@ pub fn frames(
                     if pass == 0 {
                         bad += 1;
                         let _ = writeln!(std::io::stderr(), "bad frame {}: {e}", f.display());
-                        csv.push_str(&format!("{n},{},,,,,,,,,\n", f.display()));
+                        csv.push_str(&format!("{n},{},,,,,,,,,,\n", f.display()));
                         if lanes_out.is_some() {
                             let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
                             lanes.push_str(&format!(
@@ -334,8 +336,10 @@ pub fn frames(
                 };
                 // Where the ego lines ended at a zebra crossing: empty where they did not.
                 let crossing = p.crossing_m().map_or(String::new(), |c| format!("{c:.2}"));
+                let lit = p.red_light_seen();
+                red += usize::from(lit);
                 csv.push_str(&format!(
-                    "{n},{},{},{},{},{},{},{},{},{crossing},{:.3}\n",
+                    "{n},{},{},{},{},{},{},{},{},{crossing},{lit},{:.3}\n",
                     f.display(),
                     value(m.eod_m),
                     value(m.eoa_deg),
@@ -390,6 +394,14 @@ pub fn frames(
         csv_path.display()
     )
     .map_err(Error::stdio)?;
+    if p.config().red_light.is_some() {
+        writeln!(
+            out,
+            "red light (tail lights, red cars) painted over in {red} of {} frames' views",
+            n / repeat.max(1)
+        )
+        .map_err(Error::stdio)?;
+    }
     writeln!(out, "stage        median ms   p99 ms   max ms").map_err(Error::stdio)?;
     for (name, v) in lane_vision::pipeline::StageTimes::NAMES.iter().zip(&times) {
         let (m, p99, x) = stats(v);

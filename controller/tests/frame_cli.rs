@@ -178,6 +178,7 @@ fn a_lost_line_is_written_empty_not_as_zeros() {
     assert_eq!(rows[1][6], "0", "no evidence");
     assert_eq!(rows[2][8], "false");
     assert!(rows[2][2].parse::<f64>().is_ok(), "{csv}");
+    assert_eq!(rows[2][10], "", "no red light gate in this pipeline: {csv}");
 }
 
 #[test]
@@ -210,6 +211,20 @@ fn frames_says_where_red_light_was_painted_over() {
         .map(|l| l.split(',').nth(10).expect("red_light"))
         .collect();
     assert_eq!(column, ["false", "true"], "{csv}");
+    // A bad frame is not counted among the frames looked at.
+    std::fs::write(frames.join("01621.jpg"), b"not a JPEG").expect("bad frame");
+    let (code, out, _) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--pipeline",
+        "lane-vision/cameras/culane-pipeline.ron",
+        "--out",
+        dir.join("m").to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, Some(1));
+    assert!(out.contains("painted over in 1 of 2 frames"), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -86,13 +86,17 @@ pub struct PipelineConfig {
 /// never paint; but a tail light is bright in HSV V, high in LAB B (red lies on B's yellow
 /// side) and its streak on a wet road at night runs down the image as straight and as narrow
 /// as a line, so all three channels vote for it. A pixel is red when its red value stands at
-/// least `min_excess` levels above the larger of green and blue, and green and blue lie within
-/// half that excess of each other: a red light added to grey asphalt raises red alone. Yellow
+/// least `min_excess` levels above the larger of green and blue, green and blue lie within
+/// half of that pixel's own excess (red minus the larger of them) of each other, and both are
+/// at most `max_ratio` times its red: a red light added to grey asphalt raises red alone. Yellow
 /// paint, and grey or white under a warm cast or sodium street light, raise green well above
 /// blue, and are not red. Read on the view's colours before the exposure stretch. A light's
 /// glow fades into the road around its red core, and stretched it is still a ridge: the pixels
 /// within `margin_m` across the view of a red one give no vote either, and all of them are
-/// painted over with the road beside them ([`RedLight::fill`]).
+/// painted over with the road beside them ([`RedLight::fill`]). The margin is across the
+/// view's rows only (not along the road) and in whole view pixels, rounded: 0.2 m is 2 pixels
+/// at 0.1 m a pixel; under half a pixel it is none. Paint within the margin of red (a line
+/// beside a red-surfaced bus lane or kerb) is painted over too.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RedLight {
@@ -100,7 +104,8 @@ pub struct RedLight {
     pub min_excess: u8,
     /// Green and blue at most this share of red (0..=1).
     pub max_ratio: f64,
-    /// Pixels this close across the view to a red one give no vote, metres (0..=1).
+    /// Pixels this close across the view to a red one give no vote, metres (0..=1; left out,
+    /// 0: no margin).
     #[serde(default)]
     pub margin_m: f64,
 }
@@ -149,7 +154,7 @@ impl RedLight {
     /// metres a pixel, that give no vote: 1 where red, 2 within [`RedLight::margin_m`] of a
     /// red pixel in its row, 0 elsewhere and wherever `valid` (of `view`'s size) is not
     /// [`VALID`] (the hood's reflections are no light on the road). Returns whether any pixel
-    /// is red.
+    /// is red; with a `valid` of another size, marks nothing.
     pub fn mark(&self, view: &Rgb, valid: &Gray, m_per_px: f64, red: &mut Gray) -> bool {
         self.mark_on(Isa::best(), view, valid, m_per_px, red)
     }
@@ -157,6 +162,13 @@ impl RedLight {
     /// [`RedLight::mark`] with `isa`'s instructions for the pass over the pixels.
     fn mark_on(&self, isa: Isa, view: &Rgb, valid: &Gray, m_per_px: f64, red: &mut Gray) -> bool {
         red.resize(view.width, view.height);
+        if (valid.width, valid.height) != (view.width, view.height)
+            || view.data.len() != 3 * red.data.len()
+        {
+            // Not the view's mask: nothing is known to be red.
+            red.data.fill(0);
+            return false;
+        }
         // Green and blue against red in 1/256ths, in integers.
         let ratio = (self.max_ratio * 256.0).round() as u32;
         let any = red_pixels(isa, view, valid, (self.min_excess, ratio), red);
@@ -189,13 +201,17 @@ impl RedLight {
     /// `view`'s size) with the road beside them: each run of marked pixels in a row gets the
     /// colours from the pixel before it to the pixel after it, blended linearly (one of them
     /// alone where the other is the row's end or not [`VALID`] in `valid`; a run with neither
-    /// is left). A light is no road, and left in the view its brightness would set the range
+    /// is left; `red` or `valid` of another size than `view`, nothing is). A light is no road, and left in the view its brightness would set the range
     /// the exposure stretches the paint to, and CLAHE's tables about it: a car's lights in a
     /// night view left the paint beside them dim.
     pub fn fill(view: &mut Rgb, valid: &Gray, red: &Gray) {
         let w = view.width;
         let n = view.data.len() / 3;
-        if w == 0 || red.data.len() != n || valid.data.len() != n {
+        let sizes = [
+            (red.width, red.height, red.data.len()),
+            (valid.width, valid.height, valid.data.len()),
+        ];
+        if w == 0 || sizes.iter().any(|&s| s != (w, view.height, n)) {
             return;
         }
         let rows = view
@@ -1014,8 +1030,9 @@ impl LanePipeline {
     /// # Errors
     /// A frame of another size than the camera's.
     pub fn process(&mut self, frame: &Rgb) -> Result<FrameResult, CameraError> {
-        // A frame refused below leaves no crossing of an earlier one.
+        // A frame refused below leaves no crossing or red light of an earlier one.
         self.crossing_m = None;
+        self.red_seen = false;
         let mut times = StageTimes::default();
         let t = Instant::now();
         if self.parallel {
@@ -1026,7 +1043,6 @@ impl LanePipeline {
         times.warp_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         // Red is read on the camera's colours, before the stretch moves them.
-        self.red_seen = false;
         if let Some(r) = &self.config.red_light {
             let (valid, m_per_px) = (self.view.valid(), self.view.config().m_per_px);
             let isa = self.view.isa();

@@ -720,6 +720,23 @@ fn tail_lights_do_not_set_a_night_views_exposure() {
     );
 }
 
+/// `red_light_seen` is the last frame's: true for a frame with tail lights in view, false
+/// after a frame the pipeline refuses (not the earlier frame's answer).
+#[test]
+fn red_light_is_reported_for_the_frame_that_had_it() {
+    let mut lit = frame(&[at(-1.875), at(1.875)], &[]);
+    apply(NIGHT, &mut lit, 1);
+    let plain = lit.clone();
+    streaks(&mut lit, &[(-0.75, 26.0), (0.75, 26.0)], 10.0);
+    let mut p = pipeline();
+    p.process(&plain).expect("frame");
+    assert!(!p.red_light_seen());
+    p.process(&lit).expect("frame");
+    assert!(p.red_light_seen());
+    assert!(p.process(&Rgb::new(8, 8)).is_err(), "a frame of another size");
+    assert!(!p.red_light_seen());
+}
+
 #[test]
 fn a_zebra_crossing_and_a_stop_line_ahead() {
     // The car 0.6 m left of centre approaches a stop line (0.4 m deep, across the lane) with

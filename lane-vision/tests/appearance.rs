@@ -5,7 +5,9 @@
 
 mod common;
 
-use common::appearance::{apply, mean_level, night_traffic, Shift, NIGHT, SHIFTS, WET_TRAFFIC};
+use common::appearance::{
+    apply, mean_level, night_traffic, Shift, Traffic, DRY_TRAFFIC, NIGHT, SHIFTS, WET_TRAFFIC,
+};
 use common::{culane_score_with, data, tusimple_score_with, Score, CULANE_LAST_TUNING_FRAME};
 use lane_vision::image::Rgb;
 use lane_vision::Camera;
@@ -15,8 +17,8 @@ fn cell(s: &Score) -> String {
 }
 
 /// For a person tuning: every shift on both sets and both parts, as a Markdown table (the one
-/// in docs/lane-vision.md), and last the night proxy with traffic on a wet road
-/// ([`night_traffic`]). Run with
+/// in docs/lane-vision.md), and last the night proxy with traffic on a dry and a wet road
+/// ([`night_traffic`]), three draws of the cars each. Run with
 /// `cargo test -p lane-vision --release --test appearance -- --ignored --nocapture`
 /// (`VPT_SHIFTS=night,contrast` runs the shifts whose names begin so; `VPT_TRAFFIC_PNG=DIR`
 /// saves the traffic row's first CULane frame and its TuSimple frames there as PNG).
@@ -44,22 +46,29 @@ fn appearance_table() {
             cell(&t.validate)
         );
     }
-    let name = "night + wet traffic";
-    if only.is_empty() || only.split(',').any(|o| name.starts_with(o)) {
-        let culane = camera("culane.ron");
-        let tusimple = camera("tusimple.ron");
+    let culane = camera("culane.ron");
+    let tusimple = camera("tusimple.ron");
+    // Each with three draws of the cars' places: a sequence's tracking turns on small changes.
+    let rows = [("dry", DRY_TRAFFIC), ("wet", WET_TRAFFIC)]
+        .into_iter()
+        .flat_map(|(road, t)| (0..3).map(move |variant| (road, Traffic { variant, ..t })));
+    for (road, traffic) in rows {
+        let name = format!("night + {road} traffic, cars {}", traffic.variant);
+        if !only.is_empty() && !only.split(',').any(|o| name.starts_with(o)) {
+            continue;
+        }
         let mut img = frame.clone();
-        night_traffic(&mut img, &culane, WET_TRAFFIC, 0);
+        night_traffic(&mut img, &culane, traffic, 0);
         if let Some(dir) = std::env::var_os("VPT_TRAFFIC_PNG") {
             img.save_png(&std::path::Path::new(&dir).join("00000.png"))
                 .expect("png");
         }
         let c = culane_score_with(
-            &|img, seed| night_traffic(img, &culane, WET_TRAFFIC, seed),
+            &|img, seed| night_traffic(img, &culane, traffic, seed),
             u32::MAX,
         );
         let t = tusimple_score_with(&|img, seed| {
-            night_traffic(img, &tusimple, WET_TRAFFIC, seed);
+            night_traffic(img, &tusimple, traffic, seed);
             if let Some(dir) = std::env::var_os("VPT_TRAFFIC_PNG") {
                 img.save_png(&std::path::Path::new(&dir).join(format!("t{seed}.png")))
                     .expect("png");

@@ -336,8 +336,13 @@ pub fn frames(
                 };
                 // Where the ego lines ended at a zebra crossing: empty where they did not.
                 let crossing = p.crossing_m().map_or(String::new(), |c| format!("{c:.2}"));
-                let lit = p.red_light_seen();
-                red += usize::from(lit);
+                // Empty where the pipeline has no such gate: not "none seen".
+                let lit = if p.config().red_light.is_some() {
+                    red += usize::from(p.red_light_seen());
+                    p.red_light_seen().to_string()
+                } else {
+                    String::new()
+                };
                 csv.push_str(&format!(
                     "{n},{},{},{},{},{},{},{},{},{crossing},{lit},{:.3}\n",
                     f.display(),
@@ -398,7 +403,7 @@ pub fn frames(
         writeln!(
             out,
             "red light (tail lights, red cars) painted over in {red} of {} frames' views",
-            n / repeat.max(1)
+            n / repeat.max(1) - bad
         )
         .map_err(Error::stdio)?;
     }

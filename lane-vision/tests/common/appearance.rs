@@ -229,6 +229,9 @@ pub struct Traffic {
     /// Brightness a street lamp's pool adds at its centre, as a share of the frame's own value
     /// (before the night darkening).
     pub pool_gain: f64,
+    /// Which draw of the cars and lamps (0: the one the settings were chosen on; others give
+    /// other places for the same frames).
+    pub variant: u64,
 }
 
 /// Cars ahead on a wet road: a car ahead in half the frames, one beside in each lane in a
@@ -238,10 +241,19 @@ pub const WET_TRAFFIC: Traffic = Traffic {
     streak: 3.0,
     streak_level: 0.6,
     pool_gain: 1.0,
+    variant: 0,
 };
 
-/// A night drive in traffic: the frame lit by street lamps in pools (every 25 m, on the
-/// left, 4 m wide), then [`NIGHT`], then tail lights added: each car ahead (a lane's width
+/// Cars ahead on a dry road: as [`WET_TRAFFIC`], but each light's mirror image is short and
+/// faint (its height long, 0.15 of the light).
+pub const DRY_TRAFFIC: Traffic = Traffic {
+    streak: 1.0,
+    streak_level: 0.15,
+    ..WET_TRAFFIC
+};
+
+/// A night drive in traffic: the frame lit by street lamps in pools (every 25 m, centred 5 m
+/// left of the lane's centre, a normal of 4 m along the road and 8 m across), then [`NIGHT`], then tail lights added: each car ahead (a lane's width
 /// apart, 8-40 m away, `traffic.car_chance` per lane) shows two red lights 1.5 m apart, 0.9 m
 /// above the road, 0.18 m across, saturated at their centre with a glare twice as wide, and
 /// below each light its streak on the road, down the image to `traffic.streak` times the
@@ -249,7 +261,8 @@ pub const WET_TRAFFIC: Traffic = Traffic {
 /// ground origin, a vertical metre as many pixels as a lateral one at the same distance:
 /// a pinhole without roll), so the lights are where that camera would see them.
 pub fn night_traffic(img: &mut Rgb, camera: &lane_vision::Camera, traffic: Traffic, seed: u64) {
-    let mut rng = SplitMix(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x0074_7261_6666);
+    let salt = traffic.variant.wrapping_mul(0x1234_5678_9abc_def1);
+    let mut rng = SplitMix(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x0074_7261_6666 ^ salt);
     let mut uniform = || (rng.next() >> 11) as f64 / (1u64 << 53) as f64;
     let (w, h) = (img.width, img.height);
     // Street lamps' pools, on the frame's own values (they light the road as daylight did).

@@ -733,7 +733,10 @@ fn red_light_is_reported_for_the_frame_that_had_it() {
     assert!(!p.red_light_seen());
     p.process(&lit).expect("frame");
     assert!(p.red_light_seen());
-    assert!(p.process(&Rgb::new(8, 8)).is_err(), "a frame of another size");
+    assert!(
+        p.process(&Rgb::new(8, 8)).is_err(),
+        "a frame of another size"
+    );
     assert!(!p.red_light_seen());
 }
 

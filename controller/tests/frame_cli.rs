@@ -192,16 +192,19 @@ fn frames_says_where_red_light_was_painted_over() {
     for f in ["00030.jpg", "01620.jpg"] {
         std::fs::copy(format!("../testdata/lanes/culane-seq/{f}"), frames.join(f)).expect("copy");
     }
-    let (code, out, err) = vpt(&[
-        "frames",
-        frames.to_str().expect("utf-8"),
-        "--camera",
-        "lane-vision/cameras/culane.ron",
-        "--pipeline",
-        "lane-vision/cameras/culane-pipeline.ron",
-        "--out",
-        dir.join("m").to_str().expect("utf-8"),
-    ]);
+    let run = || {
+        vpt(&[
+            "frames",
+            frames.to_str().expect("utf-8"),
+            "--camera",
+            "lane-vision/cameras/culane.ron",
+            "--pipeline",
+            "lane-vision/cameras/culane-pipeline.ron",
+            "--out",
+            dir.join("m").to_str().expect("utf-8"),
+        ])
+    };
+    let (code, out, err) = run();
     assert_eq!(code, Some(0), "{err}");
     assert!(out.contains("painted over in 1 of 2 frames"), "{out}");
     let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
@@ -213,16 +216,7 @@ fn frames_says_where_red_light_was_painted_over() {
     assert_eq!(column, ["false", "true"], "{csv}");
     // A bad frame is not counted among the frames looked at.
     std::fs::write(frames.join("01621.jpg"), b"not a JPEG").expect("bad frame");
-    let (code, out, _) = vpt(&[
-        "frames",
-        frames.to_str().expect("utf-8"),
-        "--camera",
-        "lane-vision/cameras/culane.ron",
-        "--pipeline",
-        "lane-vision/cameras/culane-pipeline.ron",
-        "--out",
-        dir.join("m").to_str().expect("utf-8"),
-    ]);
+    let (code, out, _) = run();
     assert_eq!(code, Some(1));
     assert!(out.contains("painted over in 1 of 2 frames"), "{out}");
     let _ = std::fs::remove_dir_all(&dir);

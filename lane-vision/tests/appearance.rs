@@ -8,7 +8,9 @@ mod common;
 use common::appearance::{
     apply, mean_level, night_traffic, Shift, Traffic, DRY_TRAFFIC, NIGHT, SHIFTS, WET_TRAFFIC,
 };
-use common::{culane_score_with, data, tusimple_score_with, Score, CULANE_LAST_TUNING_FRAME};
+use common::{
+    culane_score_with, data, tusimple_score_with, Score, Split, CULANE_LAST_TUNING_FRAME,
+};
 use lane_vision::image::Rgb;
 use lane_vision::Camera;
 
@@ -37,14 +39,7 @@ fn appearance_table() {
         apply(shift, &mut img, 0);
         let c = culane_score_with(&|img, seed| apply(shift, img, seed), u32::MAX);
         let t = tusimple_score_with(&|img, seed| apply(shift, img, seed));
-        println!(
-            "| {name} | {:.0} | {} | {} | {} | {} |",
-            mean_level(&img, 330, 480),
-            cell(&c.tune),
-            cell(&c.validate),
-            cell(&t.tune),
-            cell(&t.validate)
-        );
+        print_row(name, &img, &c, &t);
     }
     let culane = camera("culane.ron");
     let tusimple = camera("tusimple.ron");
@@ -74,15 +69,21 @@ fn appearance_table() {
                     .expect("png");
             }
         });
-        println!(
-            "| {name} | {:.0} | {} | {} | {} | {} |",
-            mean_level(&img, 330, 480),
-            cell(&c.tune),
-            cell(&c.validate),
-            cell(&t.tune),
-            cell(&t.validate)
-        );
+        print_row(&name, &img, &c, &t);
     }
+}
+
+/// One row of the table: the shift's name, CULane frame 00000's mean level after it (`img`),
+/// and the four parts' cells.
+fn print_row(name: &str, img: &Rgb, c: &Split, t: &Split) {
+    println!(
+        "| {name} | {:.0} | {} | {} | {} | {} |",
+        mean_level(img, 330, 480),
+        cell(&c.tune),
+        cell(&c.validate),
+        cell(&t.tune),
+        cell(&t.validate)
+    );
 }
 
 /// A shipped camera file, by name under `lane-vision/cameras/`.

@@ -139,7 +139,8 @@ fn red_pixels_body(view: &Rgb, valid: &Gray, (min, ratio): (u8, u32), red: &mut 
 }
 
 impl RedLight {
-    /// Checks the numbers: an excess of 1..=255 levels and a margin of 0..=1 m.
+    /// Checks the numbers: an excess of 1..=255 levels, a ratio of 0..=1 and a margin of
+    /// 0..=1 m.
     ///
     /// # Errors
     /// The first value out of range, with its field.
@@ -201,9 +202,10 @@ impl RedLight {
     /// `view`'s size) with the road beside them: each run of marked pixels in a row gets the
     /// colours from the pixel before it to the pixel after it, blended linearly (one of them
     /// alone where the other is the row's end or not [`VALID`] in `valid`; a run with neither
-    /// is left; `red` or `valid` of another size than `view`, nothing is). A light is no road, and left in the view its brightness would set the range
-    /// the exposure stretches the paint to, and CLAHE's tables about it: a car's lights in a
-    /// night view left the paint beside them dim.
+    /// is left; with `red` or `valid` of another size than `view`, nothing is). A light is no
+    /// road, and left in the view its brightness would set the range the exposure stretches
+    /// the paint to, and CLAHE's tables about it: a car's lights in a night view left the
+    /// paint beside them dim.
     pub fn fill(view: &mut Rgb, valid: &Gray, red: &Gray) {
         let w = view.width;
         let n = view.data.len() / 3;
@@ -2058,6 +2060,14 @@ mod tests {
         valid.data[4] = VALID;
         assert!(RED.mark(&view, &valid, 0.1, &mut red));
         assert_eq!(red.data, [0, 0, 2, 2, 1, 0, 2, 0, 0]);
+        // A mask of another view's size: nothing is known to be red, and nothing is painted.
+        let other = Gray::new(3, 3);
+        assert!(!RED.mark(&view, &other, 0.1, &mut red));
+        assert_eq!(red.data, [0; 9]);
+        let mut painted = view.clone();
+        red.data[4] = 1;
+        RedLight::fill(&mut painted, &other, &red);
+        assert_eq!(painted.data, view.data);
     }
 
     #[test]

@@ -234,8 +234,8 @@ pub struct Traffic {
     pub variant: u64,
 }
 
-/// Cars ahead on a wet road: a car ahead in half the frames, one beside in each lane in a
-/// third, streaks three times the lights' height, lamps every 25 m on the left.
+/// Cars ahead on a wet road: a car ahead in half the frames, one beside in each lane in 0.35
+/// of them, streaks three times the lights' height, lamps every 25 m on the left.
 pub const WET_TRAFFIC: Traffic = Traffic {
     car_chance: [0.5, 0.35, 0.35],
     streak: 3.0,
@@ -253,9 +253,10 @@ pub const DRY_TRAFFIC: Traffic = Traffic {
 };
 
 /// A night drive in traffic: the frame lit by street lamps in pools (every 25 m, centred 5 m
-/// left of the lane's centre, a normal of 4 m along the road and 8 m across), then [`NIGHT`], then tail lights added: each car ahead (a lane's width
-/// apart, 8-40 m away, `traffic.car_chance` per lane) shows two red lights 1.5 m apart, 0.9 m
-/// above the road, 0.18 m across, saturated at their centre with a glare twice as wide, and
+/// left of the lane's centre, a normal of 4 m along the road and 8 m across), then [`NIGHT`],
+/// then tail lights added: each car ahead (a lane's width apart, 8-40 m away,
+/// `traffic.car_chance` per lane) shows two red lights 1.5 m apart, 0.9 m above the road,
+/// 0.18 m across, saturated at their centre with a glare twice as wide, and
 /// below each light its streak on the road, down the image to `traffic.streak` times the
 /// light's height, fading to nothing. The geometry is `camera`'s (the lane centred on its
 /// ground origin, a vertical metre as many pixels as a lateral one at the same distance:

@@ -174,3 +174,32 @@ fn the_night_proxy_darkens_and_is_reproducible() {
     apply(Shift::None, &mut none, 7);
     assert!(none.data == frame.data);
 }
+
+/// The traffic proxy does what it says: the same seed and draw give the same bytes, another
+/// draw other ones, and its tail lights put strongly red pixels (red 60 levels above green
+/// and blue) in the frame, of which the night proxy alone has none.
+#[test]
+fn the_traffic_proxy_draws_red_lights_and_is_reproducible() {
+    let frame = Rgb::load(&data().join("culane-seq/00000.jpg")).expect("frame");
+    let cam = camera("culane.ron");
+    let (mut a, mut b, mut c) = (frame.clone(), frame.clone(), frame.clone());
+    night_traffic(&mut a, &cam, WET_TRAFFIC, 0);
+    night_traffic(&mut b, &cam, WET_TRAFFIC, 0);
+    let other = Traffic {
+        variant: 1,
+        ..WET_TRAFFIC
+    };
+    night_traffic(&mut c, &cam, other, 0);
+    assert!(a.data == b.data);
+    assert!(a.data != c.data);
+    let red = |img: &Rgb| {
+        img.data
+            .chunks_exact(3)
+            .filter(|p| i32::from(p[0]) - i32::from(p[1].max(p[2])) >= 60)
+            .count()
+    };
+    let mut night = frame.clone();
+    apply(NIGHT, &mut night, 0);
+    assert_eq!(red(&night), 0);
+    assert!(red(&a) > 100, "{} red pixels", red(&a));
+}

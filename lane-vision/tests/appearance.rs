@@ -6,7 +6,8 @@
 mod common;
 
 use common::appearance::{
-    apply, mean_level, night_traffic, Shift, Traffic, DRY_TRAFFIC, NIGHT, SHIFTS, WET_TRAFFIC,
+    apply, mean_level, night_traffic, Shift, Traffic, DRY_TRAFFIC, NIGHT, SHIFTS, WET_LAMPS,
+    WET_TRAFFIC,
 };
 use common::{
     culane_score_with, data, tusimple_score_with, Score, Split, CULANE_LAST_TUNING_FRAME,
@@ -19,8 +20,9 @@ fn cell(s: &Score) -> String {
 }
 
 /// For a person tuning: every shift on both sets and both parts, as a Markdown table (the one
-/// in docs/lane-vision.md), and last the night proxy with traffic on a dry and a wet road
-/// ([`night_traffic`]), three draws of the cars each. Run with
+/// in docs/lane-vision.md), and last the night proxy with traffic on a dry and a wet road,
+/// and on a wet road with the street lamps' white streaks too ([`night_traffic`]), three draws
+/// of the cars each. Run with
 /// `cargo test -p lane-vision --release --test appearance -- --ignored --nocapture`
 /// (`VPT_SHIFTS=night,contrast` runs the shifts whose names begin so; `VPT_TRAFFIC_PNG=DIR`
 /// saves the traffic row's first CULane frame and its TuSimple frames there as PNG).
@@ -44,11 +46,15 @@ fn appearance_table() {
     let culane = camera("culane.ron");
     let tusimple = camera("tusimple.ron");
     // Each with three draws of the cars' places: a sequence's tracking turns on small changes.
-    let rows = [("dry", DRY_TRAFFIC), ("wet", WET_TRAFFIC)]
-        .into_iter()
-        .flat_map(|(road, t)| (0..3).map(move |variant| (road, Traffic { variant, ..t })));
-    for (road, traffic) in rows {
-        let name = format!("night + {road} traffic, cars {}", traffic.variant);
+    let rows = [
+        ("night + dry traffic", DRY_TRAFFIC),
+        ("night + wet traffic", WET_TRAFFIC),
+        ("night + wet traffic and lamps' streaks", WET_LAMPS),
+    ]
+    .into_iter()
+    .flat_map(|(row, t)| (0..3).map(move |variant| (row, Traffic { variant, ..t })));
+    for (row, traffic) in rows {
+        let name = format!("{row}, cars {}", traffic.variant);
         if !only.is_empty() && !only.split(',').any(|o| name.starts_with(o)) {
             continue;
         }

@@ -232,6 +232,9 @@ pub struct Traffic {
     /// Which draw of the cars and lamps (0: the one the settings were chosen on; others give
     /// other places for the same frames).
     pub variant: u64,
+    /// The brightness of each street lamp's white streak on a wet road at its top, as a share
+    /// of a saturated white (0: none).
+    pub lamp_streaks: f64,
 }
 
 /// Cars ahead on a wet road: a car ahead in half the frames, one beside in each lane in 0.35
@@ -242,6 +245,13 @@ pub const WET_TRAFFIC: Traffic = Traffic {
     streak_level: 0.6,
     pool_gain: 1.0,
     variant: 0,
+    lamp_streaks: 0.0,
+};
+
+/// [`WET_TRAFFIC`] with the street lamps' white streaks too (0.5 of white at their top).
+pub const WET_LAMPS: Traffic = Traffic {
+    lamp_streaks: 0.5,
+    ..WET_TRAFFIC
 };
 
 /// Cars ahead on a dry road: as [`WET_TRAFFIC`], but each light's mirror image is short and
@@ -347,5 +357,38 @@ pub fn night_traffic(img: &mut Rgb, camera: &lane_vision::Camera, traffic: Traff
                 }
             }
         }
+    }
+    if traffic.lamp_streaks <= 0.0 {
+        return;
+    }
+    // The lamps' white streaks: from each lamp's foot (5 m left, 15-60 m ahead) down the image
+    // to its bottom, 0.3 m wide at the foot, fading to nothing.
+    const WHITE: [f64; 3] = [255.0, 240.0, 215.0];
+    let mut y0 = phase;
+    while y0 < 60.0 {
+        if y0 >= 15.0 {
+            if let (Some((u, v)), Some((u1, _))) = (
+                camera.ground_to_pixel(-5.0, y0),
+                camera.ground_to_pixel(-4.0, y0),
+            ) {
+                let r = (0.15 * (u1 - u).abs()).max(1.0);
+                let len = h as f64 - v;
+                for k in 0..len.max(0.0).ceil() as isize {
+                    let t = k as f64 / len.max(1.0);
+                    let half = (r * 1.5).ceil() as isize;
+                    for dx in -half..=half {
+                        let f = (-0.5 * (dx as f64 / r).powi(2)).exp();
+                        let level = traffic.lamp_streaks * (1.0 - t) * f;
+                        add(
+                            u.round() as isize + dx,
+                            v.round() as isize + k,
+                            WHITE,
+                            level,
+                        );
+                    }
+                }
+            }
+        }
+        y0 += 25.0;
     }
 }

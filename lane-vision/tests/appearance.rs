@@ -10,10 +10,9 @@ use common::appearance::{
     WET_TRAFFIC,
 };
 use common::{
-    culane_score_with, data, tusimple_score_with, Score, Split, CULANE_LAST_TUNING_FRAME,
+    camera, culane_score_with, data, tusimple_score_with, Score, Split, CULANE_LAST_TUNING_FRAME,
 };
 use lane_vision::image::Rgb;
-use lane_vision::Camera;
 
 fn cell(s: &Score) -> String {
     format!("{}/{} | {:.3}", s.matched, s.labels, s.accuracy())
@@ -90,15 +89,6 @@ fn print_row(name: &str, img: &Rgb, c: &Split, t: &Split) {
         cell(&t.tune),
         cell(&t.validate)
     );
-}
-
-/// A shipped camera file, by name under `lane-vision/cameras/`.
-fn camera(name: &str) -> Camera {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("cameras")
-        .join(name);
-    let text = std::fs::read_to_string(&path).expect("camera file");
-    Camera::from_ron(&text, name).expect("camera")
 }
 
 /// The night proxy with traffic on a wet road ([`night_traffic`], [`WET_TRAFFIC`]) on the

@@ -338,8 +338,9 @@ pub fn frames(
                 let crossing = p.crossing_m().map_or(String::new(), |c| format!("{c:.2}"));
                 // Empty where the pipeline has no such gate: not "none seen".
                 let lit = if p.config().red_light.is_some() {
-                    red += usize::from(p.red_light_seen());
-                    p.red_light_seen().to_string()
+                    let seen = p.red_light_seen();
+                    red += usize::from(seen);
+                    seen.to_string()
                 } else {
                     String::new()
                 };

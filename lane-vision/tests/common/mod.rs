@@ -180,15 +180,23 @@ impl Score {
     }
 }
 
-pub fn pipeline(camera: &str, config: &str) -> LanePipeline {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cameras");
+/// A file under `lane-vision/cameras/`, by name; a missing one is named.
+fn cameras_file(name: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cameras")
+        .join(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A camera file under `lane-vision/cameras/`, by name.
+pub fn camera(name: &str) -> Camera {
+    Camera::from_ron(&cameras_file(name), name).unwrap_or_else(|e| panic!("{e}"))
+}
+
+pub fn pipeline(camera_file: &str, config: &str) -> LanePipeline {
     // The files may be a person's choice (`scored_files`): a wrong one is named.
-    let read = |name: &str| {
-        std::fs::read_to_string(dir.join(name))
-            .unwrap_or_else(|e| panic!("{}: {e}", dir.join(name).display()))
-    };
-    let cam = Camera::from_ron(&read(camera), camera).unwrap_or_else(|e| panic!("{e}"));
-    let text = read(config);
+    let cam = camera(camera_file);
+    let text = cameras_file(config);
     let mut cfg: PipelineConfig = ron::Options::default()
         .from_str(&text)
         .unwrap_or_else(|e| panic!("{config}: {e}"));

@@ -512,6 +512,12 @@ fn partner_of(starts: &[f64], k: usize) -> Option<usize> {
         .min_by(|&a, &b| starts[a].abs().total_cmp(&starts[b].abs()))
 }
 
+/// How near, metres, two ego lines' windows of one band may lie before they are taken to have
+/// seen the same paint ([`LanePipeline::one_line_per_paint`]): 1 m, under half the narrowest
+/// lane the consensus allows (2.5 m), and over a window's width (0.6 m), so that both windows
+/// on one wide mark count as one.
+const SHARED_PAINT_M: f64 = 1.0;
+
 /// The start positions of `lines`, metres, in their order (the first [`MAX_LINES`]).
 fn start_positions(lines: &[LineConfig]) -> [f64; MAX_LINES] {
     let mut starts = [0.0; MAX_LINES];
@@ -1106,7 +1112,8 @@ impl LanePipeline {
         times.vote_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let min_vote = self.config.thresholds.min_vote;
-        let windows = &self.config.windows;
+        // A copy, so that the steps below may borrow the pipeline mutably.
+        let windows = &self.config.windows.clone();
         let retry = self
             .config
             .thresholds
@@ -1163,6 +1170,10 @@ impl LanePipeline {
             }
             tracker.track(&self.retry_votes, &self.view, windows, min_vote);
             retried[k] = true;
+        }
+        if windows.consensus.is_some() {
+            // Not fitted yet: each line's fit below sees its own windows alone.
+            let _ = self.one_line_per_paint();
         }
         // Each line's fit first, so that each line's challenger below is judged beside the
         // other side's fit of this frame.
@@ -1288,6 +1299,11 @@ impl LanePipeline {
         if let Some(c) = self.config.windows.consensus {
             self.start_up_from_partner(&c, &started, &retried);
             self.start_up_as_pair(&c);
+            // The searches since may have put a line's windows on the other's paint again.
+            let noise = self.config.windows.measurement_noise_m;
+            if let Some(k) = self.one_line_per_paint() {
+                self.fits[k] = self.trackers[k].consensus_fit(k, self.config.degree, &c, noise);
+            }
             self.choose_lines(&c);
             self.share_shape(&c);
             let near = self.view.config().near_m;
@@ -1646,6 +1662,48 @@ impl LanePipeline {
             let noise = windows.measurement_noise_m;
             self.fits[k] = tracker.consensus_fit(k, self.config.degree, c, noise);
         }
+    }
+
+    /// Paint is one line's: where the two ego lines' windows of a band both saw paint less
+    /// than [`SHARED_PAINT_M`] apart, they saw the same paint, and the line seen in fewer
+    /// windows gives its window up ([`LineTracker::disown`]; neither on a tie). On a curve
+    /// the far end of one line runs where the other line's windows look when that one has
+    /// left the view (a 400 m right curve: the left line 60 m ahead lies where the right one
+    /// would, straight on), and a straight fit through those windows and the other line's
+    /// near ones is a confident wrong line. Returns the line that gave windows up, if any.
+    fn one_line_per_paint(&mut self) -> Option<usize> {
+        let mut gave = None;
+        let n = self.trackers.len().min(MAX_LINES);
+        let starts = start_positions(&self.config.lines);
+        for k in 0..n {
+            let Some(j) = partner_of(&starts[..n], k) else {
+                continue;
+            };
+            // Each pair once, from its left line.
+            if starts[k] > starts[j] {
+                continue;
+            }
+            let count = |t: &LineTracker| t.windows().iter().filter(|w| w.seen).count();
+            let (nk, nj) = (count(&self.trackers[k]), count(&self.trackers[j]));
+            let weaker = match nk.cmp(&nj) {
+                std::cmp::Ordering::Less => k,
+                std::cmp::Ordering::Greater => j,
+                std::cmp::Ordering::Equal => continue,
+            };
+            let stronger = if weaker == k { j } else { k };
+            let bands = self.trackers[weaker].windows().len();
+            for band in 0..bands {
+                let (a, b) = (
+                    self.trackers[weaker].windows()[band],
+                    self.trackers[stronger].windows().get(band).copied(),
+                );
+                if a.seen && b.is_some_and(|b| b.seen && (a.x_m - b.x_m).abs() < SHARED_PAINT_M) {
+                    self.trackers[weaker].disown(band);
+                    gave = Some(weaker);
+                }
+            }
+        }
+        gave
     }
 
     /// The two ego lines are parallel: a line fitted straight (too few windows for a curve)

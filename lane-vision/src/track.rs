@@ -921,6 +921,17 @@ impl LineTracker {
         self.fitted_before = false;
     }
 
+    /// Gives up window `band`'s sighting of this frame: it saw another line's paint. It no
+    /// longer counts as seen and its filter is dropped, so that the band starts afresh.
+    pub fn disown(&mut self, band: usize) {
+        if let Some(w) = self.windows.get_mut(band) {
+            w.seen = false;
+        }
+        if let Some(f) = self.filters.get_mut(band) {
+            *f = None;
+        }
+    }
+
     /// Places every window on `x_at(y)` (metres at distance `y`) with a fresh filter: a line
     /// lost from view is re-acquired from a parallel neighbour's fit. Before the first frame
     /// (no windows yet) it does nothing.
@@ -967,7 +978,6 @@ impl LineTracker {
         let (w, h) = (votes.width, votes.height);
         let band_h = h as f64 / bands as f64;
         let m = view.config().m_per_px;
-        let col_of = |x: f64| (x - view.config().left_m) / m - 0.5;
         self.windows.clear();
         if cfg.peak_m.is_some() {
             // The widest window (slope capped at 1.5), so that no later frame allocates.
@@ -977,6 +987,10 @@ impl LineTracker {
         }
         let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
+        // The last seen windows (band, x), the newest first.
+        let mut recent = [(0usize, 0.0f64); FOLLOW_WINDOWS];
+        let mut seen_before = 0usize;
+        let cols = &mut self.columns;
         // Where start-up puts a window chain without a filter (found once a frame).
         let mut startup: Option<StartLine> = self.start_on.take();
         for band in 0..bands {
@@ -985,6 +999,7 @@ impl LineTracker {
             let (row_lo, row_hi) = ((r1 - band_h).max(0.0) as usize, (r1 as usize).min(h));
             let y_m = view.ground_of(0.0, 0.5 * (row_lo + row_hi) as f64 - 0.5).1;
             let filter = &mut self.filters[band];
+            let fresh = filter.is_none();
             let centre = match filter {
                 Some(f) => {
                     f.predict(cfg.process_noise_m);
@@ -1011,66 +1026,32 @@ impl LineTracker {
                         .x_at(y_m),
                 },
             };
-            // An oblique line crosses the band over its height times its slope: the window
-            // widens by that much, so that it holds the whole crossing, not a biased part.
             let band_m = band_h * m;
             let slope = (rate_along / band_m).abs().min(1.5);
-            let half = 0.5 * (cfg.width_m + band_m * slope);
-            let (mut c0, mut c1) = (
-                col_of(centre - half).ceil().max(0.0) as usize,
-                (col_of(centre + half).floor().max(-1.0) + 1.0).min(w as f64) as usize,
+            let rows = (row_lo, row_hi);
+            let mut got = measure(
+                votes, view, cfg, min_vote, rows, band_m, slope, centre, cols,
             );
-            if let Some(peak_m) = cfg.peak_m {
-                let cols = &mut self.columns;
-                cols.clear();
-                cols.extend((c0..c1.max(c0)).map(|c| {
-                    (row_lo..row_hi)
-                        .map(|r| votes.data[r * w + c])
-                        .filter(|&v| v >= min_vote)
-                        .map(f64::from)
-                        .sum::<f64>()
-                }));
-                let strip = (((peak_m + band_m * slope) / m).round() as usize).max(1);
-                if cols.len() > strip {
-                    // The strongest strip of `strip` columns (the first of equals).
-                    let mut sum: f64 = cols[..strip].iter().sum();
-                    let mut best = (sum, 0);
-                    for k in strip..cols.len() {
-                        sum += cols[k] - cols[k - strip];
-                        if sum > best.0 {
-                            best = (sum, k + 1 - strip);
-                        }
-                    }
-                    c0 += best.1;
-                    c1 = c0 + strip;
-                }
-            }
-            let (mut n, mut sw, mut sx, mut sxx) = (0usize, 0.0, 0.0, 0.0);
-            for r in row_lo..row_hi {
-                for c in c0..c1.max(c0) {
-                    let v = votes.data[r * w + c];
-                    if v >= min_vote {
-                        let x = view.config().left_m + (c as f64 + 0.5) * m;
-                        let wt = f64::from(v);
-                        n += 1;
-                        sw += wt;
-                        sx += wt * x;
-                        sxx += wt * x * x;
+            if !got.seen && fresh && cfg.consensus.is_some() {
+                // The line's own direction, fitted to its last seen windows: a curve leaves
+                // the straight line start-up put a fresh window on, a band at a time, and the
+                // windows follow it (the paper's sliding search) where nothing was seen there.
+                let along = follow(&recent[..seen_before.min(FOLLOW_WINDOWS)], band, band_m)
+                    .filter(|&(_, slope)| {
+                        startup.is_some_and(|s| (slope - s.slope).abs() > FOLLOW_BEND)
+                    })
+                    .map(|(x, _)| x)
+                    .filter(|&x| (x - centre).abs() > 0.5 * cfg.width_m);
+                if let Some(along) = along {
+                    let again =
+                        measure(votes, view, cfg, min_vote, rows, band_m, slope, along, cols);
+                    if again.seen {
+                        got = again;
                     }
                 }
             }
-            let mean = if sw > 0.0 { sx / sw } else { centre };
-            let spread = if sw > 0.0 {
-                (sxx / sw - mean * mean).max(0.0).sqrt()
-            } else {
-                f64::INFINITY
-            };
-            // A line crossing the band obliquely spreads over the band's height times its
-            // slope (a uniform spread of that width has a standard deviation of width/sqrt 12),
-            // so the limit grows with the slope seen in the nearer bands: in a tight turn the
-            // line runs at 40-60 deg across the view.
-            let oblique = band_m * slope / 12f64.sqrt();
-            let seen = n >= cfg.min_pixels && spread <= cfg.max_spread_m + oblique;
+            let Measured { n, mean, seen } = got;
+            let mean = if seen { mean } else { centre };
             let x = if seen {
                 let f = filter.get_or_insert_with(|| Kalman::new(mean, cfg.measurement_noise_m));
                 f.update(mean, cfg.measurement_noise_m);
@@ -1078,6 +1059,9 @@ impl LineTracker {
                     rate_along = (f.x - px) / (band - b) as f64;
                 }
                 last_seen = Some((band, f.x));
+                recent.rotate_right(1);
+                recent[0] = (band, f.x);
+                seen_before += 1;
                 f.x
             } else {
                 centre
@@ -1119,6 +1103,134 @@ impl LineTracker {
             }
         }
     }
+}
+
+/// How many bands past the last seen window a line is followed along its own direction
+/// ([`LineTracker::track`]): three, so that a dashed line's gap (6 m of a 9 m period, up to
+/// two bands of 4 m) is crossed.
+const FOLLOW_BANDS: usize = 3;
+
+/// How many of the last seen windows give a line's own direction: three (8 m or more of the
+/// line), so that one window's noise (0.05 m) tilts it by 0.01 or less.
+const FOLLOW_WINDOWS: usize = 3;
+
+/// How far the line's own direction must turn from start-up's straight line before a window
+/// that saw nothing there follows it instead (metres across per metre along): 0.02, the turn
+/// of a 400 m curve over 8 m, twice the direction's noise.
+const FOLLOW_BEND: f64 = 0.02;
+
+/// Where the line whose last seen windows are `recent` (band, x in metres, the newest first;
+/// all of [`FOLLOW_WINDOWS`] needed) lies in `band`, `band_m` deep, on their least-squares
+/// straight line, and that line's slope (metres across per metre along); `None` when there are
+/// too few or the newest is more than [`FOLLOW_BANDS`] behind.
+fn follow(recent: &[(usize, f64)], band: usize, band_m: f64) -> Option<(f64, f64)> {
+    if recent.len() < FOLLOW_WINDOWS || band.checked_sub(recent[0].0)? > FOLLOW_BANDS {
+        return None;
+    }
+    let n = recent.len() as f64;
+    let (mb, mx) = recent
+        .iter()
+        .fold((0.0, 0.0), |(b, x), &(k, v)| (b + k as f64 / n, x + v / n));
+    let (mut sbb, mut sbx) = (0.0, 0.0);
+    for &(k, v) in recent {
+        let d = k as f64 - mb;
+        sbb += d * d;
+        sbx += d * (v - mx);
+    }
+    if sbb <= 0.0 || band_m <= 0.0 {
+        return None;
+    }
+    let per_band = sbx / sbb;
+    Some((mx + per_band * (band as f64 - mb), per_band / band_m))
+}
+
+/// What one window saw of a line.
+#[derive(Debug, Clone, Copy)]
+struct Measured {
+    /// Line pixels in it.
+    n: usize,
+    /// Their vote-weighted mean, metres (W frame x); meaningless when none.
+    mean: f64,
+    /// Whether they are enough and narrow enough to be the line.
+    seen: bool,
+}
+
+/// The window of the band `rows` (view rows, `band_m` deep) centred at `centre_m`, widened
+/// for a line crossing it at `slope` (metres across per metre along), measured in `votes`;
+/// `cols` holds the column sums (reused).
+#[allow(clippy::too_many_arguments)]
+fn measure(
+    votes: &Gray,
+    view: &BirdsEye,
+    cfg: &WindowConfig,
+    min_vote: u8,
+    (row_lo, row_hi): (usize, usize),
+    band_m: f64,
+    slope: f64,
+    centre: f64,
+    cols: &mut Vec<f64>,
+) -> Measured {
+    let w = votes.width;
+    let m = view.config().m_per_px;
+    let col_of = |x: f64| (x - view.config().left_m) / m - 0.5;
+    // An oblique line crosses the band over its height times its slope: the window
+    // widens by that much, so that it holds the whole crossing, not a biased part.
+    let half = 0.5 * (cfg.width_m + band_m * slope);
+    let (mut c0, mut c1) = (
+        col_of(centre - half).ceil().max(0.0) as usize,
+        (col_of(centre + half).floor().max(-1.0) + 1.0).min(w as f64) as usize,
+    );
+    if let Some(peak_m) = cfg.peak_m {
+        cols.clear();
+        cols.extend((c0..c1.max(c0)).map(|c| {
+            (row_lo..row_hi)
+                .map(|r| votes.data[r * w + c])
+                .filter(|&v| v >= min_vote)
+                .map(f64::from)
+                .sum::<f64>()
+        }));
+        let strip = (((peak_m + band_m * slope) / m).round() as usize).max(1);
+        if cols.len() > strip {
+            // The strongest strip of `strip` columns (the first of equals).
+            let mut sum: f64 = cols[..strip].iter().sum();
+            let mut best = (sum, 0);
+            for k in strip..cols.len() {
+                sum += cols[k] - cols[k - strip];
+                if sum > best.0 {
+                    best = (sum, k + 1 - strip);
+                }
+            }
+            c0 += best.1;
+            c1 = c0 + strip;
+        }
+    }
+    let (mut n, mut sw, mut sx, mut sxx) = (0usize, 0.0, 0.0, 0.0);
+    for r in row_lo..row_hi {
+        for c in c0..c1.max(c0) {
+            let v = votes.data[r * w + c];
+            if v >= min_vote {
+                let x = view.config().left_m + (c as f64 + 0.5) * m;
+                let wt = f64::from(v);
+                n += 1;
+                sw += wt;
+                sx += wt * x;
+                sxx += wt * x * x;
+            }
+        }
+    }
+    let mean = if sw > 0.0 { sx / sw } else { centre };
+    let spread = if sw > 0.0 {
+        (sxx / sw - mean * mean).max(0.0).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    // A line crossing the band obliquely spreads over the band's height times its
+    // slope (a uniform spread of that width has a standard deviation of width/sqrt 12),
+    // so the limit grows with the slope seen in the nearer bands: in a tight turn the
+    // line runs at 40-60 deg across the view.
+    let oblique = band_m * slope / 12f64.sqrt();
+    let seen = n >= cfg.min_pixels && spread <= cfg.max_spread_m + oblique;
+    Measured { n, mean, seen }
 }
 
 /// Rows of the view sampled by [`coverage`]: every fourth.
@@ -2178,6 +2290,23 @@ mod tests {
 
     /// [`rounded_column`] is `round() as isize` on halves, their neighbours one ulp away,
     /// huge and tiny values, signed zeros, and a sweep; `None` exactly where not finite.
+    /// [`follow`] extends the last seen windows' straight line: exact on a line, the slope
+    /// per metre along; nothing from fewer than three windows or from more than
+    /// [`FOLLOW_BANDS`] behind.
+    #[test]
+    fn follow_extends_the_last_windows_and_no_further() {
+        // x = 1 + 0.2 per band (bands 4 m deep: 0.05 m/m), newest first.
+        let recent = [(5, 2.0), (4, 1.8), (2, 1.4)];
+        let (x, slope) = follow(&recent, 7, 4.0).expect("three windows");
+        assert!((x - 2.4).abs() < 1e-12, "{x}");
+        assert!((slope - 0.05).abs() < 1e-12, "{slope}");
+        assert!(follow(&recent[..2], 7, 4.0).is_none());
+        assert!(follow(&recent, 5 + FOLLOW_BANDS + 1, 4.0).is_none());
+        assert!(follow(&recent, 5 + FOLLOW_BANDS, 4.0).is_some());
+        // One band twice (no spread along): no direction.
+        assert!(follow(&[(3, 1.0), (3, 1.1), (3, 0.9)], 4, 4.0).is_none());
+    }
+
     #[test]
     fn rounded_column_is_round_then_cast() {
         let mut values = vec![

@@ -525,30 +525,75 @@ fn lane_change_across_dashed_lines() -> Record {
 }
 
 #[test]
-#[ignore = "found by the adversarial pass: on a 400 m curve the solid left line is fitted straight from 4-6 windows in frames 0-1 (to frame 4 with the hashed texture), 2.0-3.8 m off at 60 m"]
+fn solid_lines_on_a_400_m_curve_either_way() {
+    // Both lines solid on a curve of 400 m radius, right then left, the car in its lane's
+    // centre. Start-up puts each line's windows on a straight line, which the curve leaves
+    // about 25 m ahead; the windows follow the line from there on its own direction (before,
+    // the inner line was fitted straight from 4 windows, 2 m off 60 m ahead, in every frame).
+    for bend_sign in [1.0, -1.0] {
+        println!(
+            "-- {}",
+            if bend_sign > 0.0 {
+                "right curve"
+            } else {
+                "left curve"
+            }
+        );
+        under_both_textures(0.7, || {
+            run(10, move |_| {
+                let line = move |x0: f64| move |y: f64| x0 + bend_sign * y * y / 800.0;
+                (
+                    vec![white(line(-1.875)), white(line(1.875))],
+                    vec![],
+                    [
+                        (Some(Box::new(line(-1.875))), true),
+                        (Some(Box::new(line(1.875))), true),
+                    ],
+                )
+            })
+        });
+    }
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: on a 400 m curve the solid left line was fitted straight from 4-6 windows, 2.0-3.8 m off at 60 m (mended: the windows follow the curve, and paint is one line's); still, the dashed right line, which leaves the view 30-45 m ahead, is found in only 4 (striped) and 5 (hashed) of 14 frames (need 10): seen in 3 windows it is lost; under the hashed texture, a chain of static specks is fitted as the right line in frames 9-13"]
 fn a_right_curve_while_off_centre() {
-    // A right curve of 400 m radius (x grows by y^2 / 800), the right line dashed; the car
-    // drifts 0.9 m left of centre. The right line leaves the view past ~45 m.
+    under_both_textures(0.7, right_curve_while_off_centre);
+}
+
+#[test]
+fn a_right_curve_while_off_centre_gives_no_wrong_line() {
+    // What holds of the scenario above under the striped texture: never a confident wrong
+    // line. Before, the left line was fitted straight 2 m off in every frame; with the
+    // windows following the curve but not yet one line per paint, the right line's far
+    // windows on the left line's far end gave a straight right line 1.3 and 2.0 m off 35 m
+    // ahead (frames 2 and 4). Under the hashed texture a chain of the texture's static
+    // specks between the lines, 17-58 m ahead, is still fitted as the right line in frames 9-13
+    // (1.1 m off 31 m ahead), and the left line's farthest window is pulled 0.2 m.
+    under_textures(&TEXTURES[..1], 0.0, right_curve_while_off_centre);
+}
+
+/// A right curve of 400 m radius (x grows by y^2 / 800), the right line dashed; the car
+/// drifts 0.9 m left of centre. The right line leaves the view past ~45 m.
+fn right_curve_while_off_centre() -> Record {
     let radius = 400.0;
-    under_both_textures(0.7, || {
-        run(14, move |k| {
-            let d = drift(k, 0.15, -0.9);
-            let (l0, r0) = (-1.875 - d, 1.875 - d);
-            let bend = move |y: f64| y * y / (2.0 * radius);
-            let phase = 12.0 * k as f64;
-            (
-                vec![
-                    white(move |y| l0 + bend(y)),
-                    dashed(move |y| r0 + bend(y), 3.0, 9.0, phase),
-                ],
-                vec![],
-                [
-                    (Some(Box::new(move |y| l0 + bend(y))), true),
-                    (Some(Box::new(move |y| r0 + bend(y))), true),
-                ],
-            )
-        })
-    });
+    run(14, move |k| {
+        let d = drift(k, 0.15, -0.9);
+        let (l0, r0) = (-1.875 - d, 1.875 - d);
+        let bend = move |y: f64| y * y / (2.0 * radius);
+        let phase = 12.0 * k as f64;
+        (
+            vec![
+                white(move |y| l0 + bend(y)),
+                dashed(move |y| r0 + bend(y), 3.0, 9.0, phase),
+            ],
+            vec![],
+            [
+                (Some(Box::new(move |y| l0 + bend(y))), true),
+                (Some(Box::new(move |y| r0 + bend(y))), true),
+            ],
+        )
+    })
 }
 
 #[test]
@@ -956,11 +1001,20 @@ fn yawed(k: usize, max_deg: f64, held_to: usize) -> Scene {
 }
 
 #[test]
-#[ignore = "found by the adversarial pass: at 6 deg of yaw the left line leaves the view 20 m ahead and the right line is fitted 0.29-0.71 m off (striped, frames 4-5; 3 and 4.5 deg hold since the pair start-up); the hashed texture mistracks the slanted lines from 1.5 deg on (0.85 / 1.39 m off at 60 m in frame 1), before any start-up"]
+#[ignore = "found by the adversarial pass: at 6 deg of yaw the left line leaves the view 20 m ahead; under the striped texture the right line was fitted 0.29-0.71 m off in frames 4-5 (mended: held, below); the hashed texture mistracks the slanted lines from 1.5 deg on (0.85 / 1.39 m off at 60 m in frame 1), before any start-up"]
 fn the_car_heading_off_the_lane() {
     // The car yaws right by 1.5 deg a frame to 6 deg off the lane's direction, holds it 4
     // frames and turns back; it stays in its lane's centre at its own position (y = 0).
     under_both_textures(0.7, || run(14, |k| yawed(k, 6.0, 7)));
+}
+
+#[test]
+fn the_car_heading_6_deg_off_the_lane_under_the_striped_texture() {
+    // The scenario above where it holds. The right line was fitted 0.71 and 0.29 m off 11 m
+    // ahead in frames 4-5 (from 3 and 9 windows) until the windows followed a line's own
+    // direction and paint became one line's (docs/lane-vision.md, "Windows that follow a
+    // curve").
+    under_textures(&TEXTURES[..1], 0.7, || run(14, |k| yawed(k, 6.0, 7)));
 }
 
 #[test]

@@ -513,9 +513,9 @@ fn partner_of(starts: &[f64], k: usize) -> Option<usize> {
 }
 
 /// How near, metres, two ego lines' windows of one band may lie before they are taken to have
-/// seen the same paint ([`LanePipeline::one_line_per_paint`]): 1 m, under half the narrowest
-/// lane the consensus allows (2.5 m), and over a window's width (0.6 m), so that both windows
-/// on one wide mark count as one.
+/// seen the same paint ([`LanePipeline::one_line_per_paint`]): 1 m, under half of any lane
+/// (the shipped pipelines allow 2.5 m at the narrowest) and over a window's width (0.6 m in
+/// the shipped pipelines), so that both windows on one wide mark count as one.
 const SHARED_PAINT_M: f64 = 1.0;
 
 /// The start positions of `lines`, metres, in their order (the first [`MAX_LINES`]).
@@ -1113,7 +1113,7 @@ impl LanePipeline {
         let t = Instant::now();
         let min_vote = self.config.thresholds.min_vote;
         // A copy, so that the steps below may borrow the pipeline mutably.
-        let windows = &self.config.windows.clone();
+        let windows = &{ self.config.windows };
         let retry = self
             .config
             .thresholds
@@ -1172,8 +1172,8 @@ impl LanePipeline {
             retried[k] = true;
         }
         if windows.consensus.is_some() {
-            // Not fitted yet: each line's fit below sees its own windows alone.
-            let _ = self.one_line_per_paint();
+            // Not fitted yet: each line's first fit below sees its own windows alone.
+            self.one_line_per_paint();
         }
         // Each line's fit first, so that each line's challenger below is judged beside the
         // other side's fit of this frame.
@@ -1301,8 +1301,9 @@ impl LanePipeline {
             self.start_up_as_pair(&c);
             // The searches since may have put a line's windows on the other's paint again.
             let noise = self.config.windows.measurement_noise_m;
-            if let Some(k) = self.one_line_per_paint() {
-                self.fits[k] = self.trackers[k].consensus_fit(k, self.config.degree, &c, noise);
+            let gave = self.one_line_per_paint();
+            for (k, _) in gave.iter().enumerate().filter(|(_, &g)| g) {
+                self.fits[k] = self.trackers[k].consensus_refit(k, self.config.degree, &c, noise);
             }
             self.choose_lines(&c);
             self.share_shape(&c);
@@ -1664,33 +1665,32 @@ impl LanePipeline {
         }
     }
 
-    /// Paint is one line's: where the two ego lines' windows of a band both saw paint less
-    /// than [`SHARED_PAINT_M`] apart, they saw the same paint, and the line seen in fewer
-    /// windows gives its window up ([`LineTracker::disown`]; neither on a tie). On a curve
-    /// the far end of one line runs where the other line's windows look when that one has
-    /// left the view (a 400 m right curve: the left line 60 m ahead lies where the right one
-    /// would, straight on), and a straight fit through those windows and the other line's
-    /// near ones is a confident wrong line. Returns the line that gave windows up, if any.
-    fn one_line_per_paint(&mut self) -> Option<usize> {
-        let mut gave = None;
+    /// Paint is one line's: where the two ego lines' windows of a band (a line and the other
+    /// side's inner line, each the other's partner) both saw paint less than
+    /// [`SHARED_PAINT_M`] apart, they saw the same paint, and the line seen in fewer windows
+    /// gives its window up ([`LineTracker::disown`]; neither on a tie). On a curve the far
+    /// end of one line runs where the other line's windows look when that one has left the
+    /// view (a 400 m right curve: the left line 60 m ahead lies where the right one would,
+    /// straight on), and a straight fit through those windows and the other line's near ones
+    /// is a confident wrong line. Returns which lines gave windows up.
+    fn one_line_per_paint(&mut self) -> [bool; MAX_LINES] {
+        let mut gave = [false; MAX_LINES];
         let n = self.trackers.len().min(MAX_LINES);
         let starts = start_positions(&self.config.lines);
         for k in 0..n {
-            let Some(j) = partner_of(&starts[..n], k) else {
+            // Each ego pair once, from its left line.
+            let Some(j) = partner_of(&starts[..n], k)
+                .filter(|&j| starts[k] < starts[j] && partner_of(&starts[..n], j) == Some(k))
+            else {
                 continue;
             };
-            // Each pair once, from its left line.
-            if starts[k] > starts[j] {
-                continue;
-            }
             let count = |t: &LineTracker| t.windows().iter().filter(|w| w.seen).count();
             let (nk, nj) = (count(&self.trackers[k]), count(&self.trackers[j]));
-            let weaker = match nk.cmp(&nj) {
-                std::cmp::Ordering::Less => k,
-                std::cmp::Ordering::Greater => j,
+            let (weaker, stronger) = match nk.cmp(&nj) {
+                std::cmp::Ordering::Less => (k, j),
+                std::cmp::Ordering::Greater => (j, k),
                 std::cmp::Ordering::Equal => continue,
             };
-            let stronger = if weaker == k { j } else { k };
             let bands = self.trackers[weaker].windows().len();
             for band in 0..bands {
                 let (a, b) = (
@@ -1699,7 +1699,7 @@ impl LanePipeline {
                 );
                 if a.seen && b.is_some_and(|b| b.seen && (a.x_m - b.x_m).abs() < SHARED_PAINT_M) {
                     self.trackers[weaker].disown(band);
-                    gave = Some(weaker);
+                    gave[weaker] = true;
                 }
             }
         }

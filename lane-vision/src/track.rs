@@ -1106,12 +1106,13 @@ impl LineTracker {
 }
 
 /// How many bands past the last seen window a line is followed along its own direction
-/// ([`LineTracker::track`]): three, so that a dashed line's gap (6 m of a 9 m period, up to
-/// two bands of 4 m) is crossed.
+/// ([`LineTracker::track`]): three, so that a dashed line's gap is crossed (6 m of a 9 m
+/// period: up to two of CULane's 4.1 m bands, three of TuSimple's 2.8 m).
 const FOLLOW_BANDS: usize = 3;
 
-/// How many of the last seen windows give a line's own direction: three (8 m or more of the
-/// line), so that one window's noise (0.05 m) tilts it by 0.01 or less.
+/// How many of the last seen windows give a line's own direction: three (at least two bands'
+/// depth apart: 8.2 m of CULane's view, 5.7 m of TuSimple's), so that one window's noise
+/// (0.05 m) tilts it by 0.01 m/m or less.
 const FOLLOW_WINDOWS: usize = 3;
 
 /// How far the line's own direction must turn from start-up's straight line before a window
@@ -2162,6 +2163,32 @@ impl LineTracker {
         c: &Consensus,
         measurement_noise_m: f64,
     ) -> Option<LineFit> {
+        self.consensus_fit_as(line, degree, c, measurement_noise_m, true)
+    }
+
+    /// [`LineTracker::consensus_fit`] again in the same frame, after some windows were given
+    /// up ([`LineTracker::disown`]): the curve's hysteresis is not advanced a second time (a
+    /// curve switches on or off over `curve_frames` frames, not fits), and windows that did
+    /// not see the line are not moved onto the fit again.
+    pub fn consensus_refit(
+        &mut self,
+        line: usize,
+        degree: usize,
+        c: &Consensus,
+        measurement_noise_m: f64,
+    ) -> Option<LineFit> {
+        self.consensus_fit_as(line, degree, c, measurement_noise_m, false)
+    }
+
+    /// [`LineTracker::consensus_fit`]; `first`: the first fit of this frame's windows.
+    fn consensus_fit_as(
+        &mut self,
+        line: usize,
+        degree: usize,
+        c: &Consensus,
+        measurement_noise_m: f64,
+        first: bool,
+    ) -> Option<LineFit> {
         let ws = &self.windows;
         let mut seen = [false; MAX_BANDS];
         for (s, w) in seen.iter_mut().zip(ws) {
@@ -2248,6 +2275,8 @@ impl LineTracker {
             // No history to hold against: the evidence decides.
             self.curve_on = wants_curve;
             self.curve_streak = 0;
+        } else if !first {
+            // This frame's evidence was counted once already.
         } else if wants_curve == self.curve_on {
             self.curve_streak = 0;
         } else {
@@ -2272,7 +2301,7 @@ impl LineTracker {
                 if let Some(f) = self.filters.get_mut(k) {
                     *f = Some(Kalman::new(on_fit, measurement_noise_m));
                 }
-            } else if !w.seen {
+            } else if !w.seen && first {
                 if let Some(Some(f)) = self.filters.get_mut(k) {
                     f.x += c.decay * (on_fit - f.x);
                     f.rate *= keep;
@@ -2288,8 +2317,6 @@ impl LineTracker {
 mod tests {
     use super::*;
 
-    /// [`rounded_column`] is `round() as isize` on halves, their neighbours one ulp away,
-    /// huge and tiny values, signed zeros, and a sweep; `None` exactly where not finite.
     /// [`follow`] extends the last seen windows' straight line: exact on a line, the slope
     /// per metre along; nothing from fewer than three windows or from more than
     /// [`FOLLOW_BANDS`] behind.
@@ -2307,6 +2334,8 @@ mod tests {
         assert!(follow(&[(3, 1.0), (3, 1.1), (3, 0.9)], 4, 4.0).is_none());
     }
 
+    /// [`rounded_column`] is `round() as isize` on halves, their neighbours one ulp away,
+    /// huge and tiny values, signed zeros, and a sweep; `None` exactly where not finite.
     #[test]
     fn rounded_column_is_round_then_cast() {
         let mut values = vec![

@@ -556,7 +556,7 @@ fn solid_lines_on_a_400_m_curve_either_way() {
 }
 
 #[test]
-#[ignore = "found by the adversarial pass: on a 400 m curve the solid left line was fitted straight from 4-6 windows, 2.0-3.8 m off at 60 m (mended: the windows follow the curve, and paint is one line's); still, the dashed right line, which leaves the view 30-45 m ahead, is found in only 4 (striped) and 5 (hashed) of 14 frames (need 10): seen in 3 windows it is lost; under the hashed texture, a chain of static specks is fitted as the right line in frames 9-13"]
+#[ignore = "found by the adversarial pass: on a 400 m curve the solid left line was fitted straight from 4-6 windows, 2.0-3.8 m off at 60 m (mended: the windows follow the curve, and paint is one line's); still, the dashed right line, which leaves the view 30-45 m ahead, is found in only 4 (striped) and 7 (hashed) of 14 frames (need 10): seen in 3 windows it is lost; under the hashed texture, a chain of static specks is fitted as the right line in frames 9-13"]
 fn a_right_curve_while_off_centre() {
     under_both_textures(0.7, right_curve_while_off_centre);
 }

@@ -18,7 +18,7 @@ use crate::isa::{multiversion, Isa};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, place_prior_of, vote, vote_parallel, Consensus, LineFit, LineTracker,
+    coverage, fit, place_prior_of, vote, vote_parallel, Consensus, Guide, LineFit, LineTracker,
     NearStretch, Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
@@ -1593,7 +1593,10 @@ impl LanePipeline {
     /// around its own fixed start position, straight ahead. The lane's width is known far
     /// better than where the car drives in its lane (off-centre, angled), so the clearly seen
     /// line is the better prior. Found in too few windows, it is searched for in the second
-    /// search's votes, as a first start-up is.
+    /// search's votes, as a first start-up is. Beside a line fitted curved, its candidates
+    /// take that line's curve (a [`Guide`] that bends), and a line its own start-up found
+    /// where expected but in fewer than `min_windows` windows (a dashed line on a bend) is
+    /// tried this way too, keeping whichever saw more windows.
     fn start_up_from_partner(
         &mut self,
         c: &Consensus,
@@ -1617,10 +1620,18 @@ impl LanePipeline {
                 continue;
             }
             let expected = fj.x_at(near) + (sk - starts[j]);
-            if self.fits[k]
-                .is_some_and(|f| (f.x_at(near) - expected).abs() <= 0.5 * windows.width_m)
-            {
+            let placed = self.fits[k]
+                .is_some_and(|f| (f.x_at(near) - expected).abs() <= 0.5 * windows.width_m);
+            // Where its own start-up found it, seen in too few windows (a dashed line on a bend,
+            // whose windows lie on start-up's straight line), the other line's shape is tried
+            // too and kept if it sees more.
+            let bent = fj.degree >= 2 && fj.second_at(near).abs() > 0.0;
+            if placed && !(bent && seen_k < windows.min_windows) {
                 continue;
+            }
+            let before = self.fits[k];
+            if placed {
+                self.trackers[k].save();
             }
             // In the votes its first start-up was judged in (the second search's, for a faint
             // line).
@@ -1630,11 +1641,26 @@ impl LanePipeline {
                 &self.votes
             };
             let tracker = &mut self.trackers[k];
-            // Parallel to the other line's chord over the view, ending where it ends, shifted.
+            // Parallel to the other line's chord over the view, ending where it ends, shifted;
+            // along its curve when it is fitted curved (the windows of a dashed line on a
+            // bend then lie on the bend, not on the chord it leaves).
             let far = self.view.config().far_m;
             let slope = (fj.x_at(far) - fj.x_at(near)) / (far - near).max(1e-9);
-            let guide = Some(slope);
-            tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);
+            let bend = if fj.degree >= 2 {
+                0.5 * fj.second_at(0.5 * (near + far))
+            } else {
+                0.0
+            };
+            let guide = Some(if bend != 0.0 && bend.is_finite() {
+                // The parabola through the line's ends and its middle's curvature.
+                Guide {
+                    slope: slope - bend * (far - near),
+                    bend,
+                }
+            } else {
+                Guide { slope, bend: 0.0 }
+            });
+            tracker.start_up_guided(expected, PARTNER_PRIOR_M, guide, unseen);
             tracker.track(votes, &self.view, &windows, min_vote);
             // As at the first start-up: a line not found there at the ridge contrast is
             // searched for again in the second search's votes (a faint line: dots).
@@ -1656,12 +1682,16 @@ impl LanePipeline {
                     self.parallel,
                 );
                 let tracker = &mut self.trackers[k];
-                tracker.start_up_near(expected, PARTNER_PRIOR_M, guide, unseen);
+                tracker.start_up_guided(expected, PARTNER_PRIOR_M, guide, unseen);
                 tracker.track(&self.retry_votes, &self.view, &windows, min_vote);
             }
             let tracker = &mut self.trackers[k];
             let noise = windows.measurement_noise_m;
             self.fits[k] = tracker.consensus_fit(k, self.config.degree, c, noise);
+            if placed && self.fits[k].map_or(0, |f| f.windows_seen) <= seen_k {
+                self.trackers[k].restore();
+                self.fits[k] = before;
+            }
         }
     }
 

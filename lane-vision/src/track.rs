@@ -727,7 +727,7 @@ pub struct LineTracker {
     scratch: StartUpScratch,
     /// Where the next start-up centres its search and prior instead of the start position
     /// (set by [`LineTracker::start_up_near`], cleared by the start-up).
-    start_near_m: Option<(f64, f64, Option<f64>)>,
+    start_near_m: Option<(f64, f64, Option<Guide>)>,
     /// Where the next start-up puts the windows, found already ([`LineTracker::start_on`]);
     /// taken by the next [`LineTracker::track`], in the same frame.
     start_on: Option<StartLine>,
@@ -878,8 +878,21 @@ impl LineTracker {
         slope: Option<f64>,
         unseen_frames: usize,
     ) {
+        let guide = slope.map(|slope| Guide { slope, bend: 0.0 });
+        self.start_up_guided(x_m, prior_m, guide, unseen_frames);
+    }
+
+    /// [`LineTracker::start_up_near`] with a guide that may bend: the candidates are the
+    /// guiding curve shifted (the other ego line's shape beside a curved one).
+    pub(crate) fn start_up_guided(
+        &mut self,
+        x_m: f64,
+        prior_m: f64,
+        guide: Option<Guide>,
+        unseen_frames: usize,
+    ) {
         self.restart(unseen_frames);
-        self.start_near_m = Some((x_m, prior_m, slope));
+        self.start_near_m = Some((x_m, prior_m, guide));
     }
 
     /// The start position: where start-up looks for the line, metres (W frame x).
@@ -1452,19 +1465,32 @@ pub(crate) fn place_prior_of(off_m: f64, prior_m: f64) -> f64 {
 /// Steepest start-up line, metres across per metre ahead: about 3 deg off the vehicle's heading.
 const MAX_START_SLOPE: f64 = 0.05;
 
-/// A straight line where start-up puts a line's windows: `x = x_m + slope * (y - y_m)`, metres
-/// (W frame).
+/// Where start-up puts a line's windows: `x = x_m + slope * (y - y_m) + bend * (y - y_m)^2`,
+/// metres (W frame); straight (`bend` 0) unless a bent [`Guide`] shaped it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct StartLine {
     x_m: f64,
     y_m: f64,
     slope: f64,
+    bend: f64,
 }
 
 impl StartLine {
     pub(crate) fn x_at(&self, y: f64) -> f64 {
-        self.x_m + self.slope * (y - self.y_m)
+        let d = y - self.y_m;
+        self.x_m + (self.slope + self.bend * d) * d
     }
+}
+
+/// The shape start-up's candidates take from the other ego line: `slope` (metres across per
+/// metre ahead at the view's near edge) and `bend` (metres across per square metre ahead:
+/// half the second derivative); the candidates head within `MAX_START_SLOPE` of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Guide {
+    /// Metres across per metre ahead.
+    pub(crate) slope: f64,
+    /// Metres across per square metre ahead.
+    pub(crate) bend: f64,
 }
 
 /// Where start-up puts a line's windows. Without [`WindowConfig::consensus`], the strongest
@@ -1487,7 +1513,7 @@ fn start_up(
     view: &BirdsEye,
     cfg: &WindowConfig,
     start_x_m: f64,
-    (centre_m, prior_m, guide_slope): (f64, f64, Option<f64>),
+    (centre_m, prior_m, guide): (f64, f64, Option<Guide>),
     min_vote: u8,
     scratch: &mut StartUpScratch,
 ) -> StartLine {
@@ -1500,6 +1526,7 @@ fn start_up(
         x_m,
         y_m: vc.near_m,
         slope: 0.0,
+        bend: 0.0,
     };
     let side = if start_x_m > 0.0 {
         1.0
@@ -1527,13 +1554,14 @@ fn start_up(
             // Slopes a strip apart at the far edge, up to 0.05 m/m (3 deg).
             let step = (2.0 * strip as f64 * m / depth).max(1e-3);
             let n_slopes = (MAX_START_SLOPE / step).floor() as isize;
-            let base_slope = guide_slope.unwrap_or(0.0);
-            let (range_lo, range_hi) = match guide_slope {
+            let base_slope = guide.map_or(0.0, |g| g.slope);
+            let bend = guide.map_or(0.0, |g| g.bend);
+            let (range_lo, range_hi) = match guide {
                 // Where the guiding line, shifted, leaves the view.
-                Some(g) => (
-                    centre_m + g * depth - cfg.search_m,
-                    centre_m + g * depth + cfg.search_m,
-                ),
+                Some(g) => {
+                    let end = centre_m + (g.slope + g.bend * depth) * depth;
+                    (end - cfg.search_m, end + cfg.search_m)
+                }
                 None => (a.min(b), a.max(b)),
             };
             scratch.hits.fill(votes, view, min_vote);
@@ -1544,7 +1572,8 @@ fn start_up(
             // How far from the axis the candidates' columns are computed: the view's sides,
             // and as far again as the steepest candidate leans over the view's depth.
             let steepest = base_slope.abs() + n_slopes as f64 * step;
-            let reach_m = vc.left_m.abs().max(vc.right_m.abs()) + steepest * depth + m;
+            let reach_m =
+                vc.left_m.abs().max(vc.right_m.abs()) + (steepest + bend.abs() * depth) * depth + m;
             let margin = tie_margin_px(reach_m, m);
             #[cfg(test)]
             let margin = if scratch.exact { f64::INFINITY } else { margin };
@@ -1552,11 +1581,10 @@ fn start_up(
             offsets.clear();
             for k in -n_slopes..=n_slopes {
                 let slope = base_slope + k as f64 * step;
-                offsets.extend(
-                    hits.y_m
-                        .iter()
-                        .map(|&y| column_offset(slope * (y - vc.near_m) / m, margin)),
-                );
+                offsets.extend(hits.y_m.iter().map(|&y| {
+                    let d = y - vc.near_m;
+                    column_offset((slope + bend * d) * d / m, margin)
+                }));
             }
             let offsets = &scratch.offsets;
             // Every candidate's rows counted, a slope at a time over all start columns.
@@ -1572,14 +1600,14 @@ fn start_up(
                     view,
                     lo,
                     &offsets[i * rows..(i + 1) * rows],
-                    |col, y| x_of(col) + slope * (y - vc.near_m),
+                    |col, y| x_of(col) + (slope + bend * (y - vc.near_m)) * (y - vc.near_m),
                     counts,
                 );
             }
             let counts = &scratch.counts;
             // A line that leaves its range within the view is no candidate.
             let score = |col: usize, x0: f64, k: isize, slope: f64| -> usize {
-                let x_far = x0 + slope * depth;
+                let x_far = x0 + (slope + bend * depth) * depth;
                 if !(range_lo..=range_hi).contains(&x_far) {
                     return 0;
                 }
@@ -1618,6 +1646,7 @@ fn start_up(
                         x_m: x_of(col),
                         y_m: vc.near_m,
                         slope,
+                        bend,
                     };
                     chosen = Some((d, line));
                 }
@@ -1772,6 +1801,7 @@ fn start_pair(
                         x_m: x_of(c),
                         y_m: vc.near_m,
                         slope,
+                        bend: 0.0,
                     };
                     best = Some((score, line(cols[0][i]), line(cols[1][j])));
                 }
@@ -2994,6 +3024,7 @@ mod hit_rows_tests {
             x_m: -0.9,
             y_m: view.config().near_m,
             slope: 0.0,
+            bend: 0.0,
         });
         t.track(&votes, &view, &cfg, 1);
         assert_ne!(state(&t), before, "the trial moved the windows");
@@ -3080,7 +3111,7 @@ mod hit_rows_tests {
 
     /// Start-up picks the very line with its offset table that it picks with every column
     /// computed as [`coverage`] computes it: votes of noise and a few painted lines, left and
-    /// right start positions, no guide and guiding slopes either way, views 4.85 and 29.35 m
+    /// right start positions, no guide, guiding slopes either way and a guide that bends, views 4.85 and 29.35 m
     /// deep (3 and 15 slopes) at 5 and 10 cm pixels.
     #[test]
     fn start_up_picks_the_same_line_with_offsets_as_without() {
@@ -3123,7 +3154,10 @@ mod hit_rows_tests {
                     }
                 }
                 for start in [-1.75, 1.75] {
-                    for guide in [None, Some(0.013), Some(-0.04)] {
+                    // Straight guides either way, and one that bends (a 400 m curve).
+                    let guides = [(0.013, 0.0), (-0.04, 0.0), (-0.02, 0.00125)];
+                    let guides = guides.map(|(slope, bend)| Some(Guide { slope, bend }));
+                    for guide in [None, guides[0], guides[1], guides[2]] {
                         let centre = start + (f64::from(next() % 100) - 50.0) * 0.01;
                         let prior = (centre, START_PRIOR_M, guide);
                         let mut fast = StartUpScratch::default();

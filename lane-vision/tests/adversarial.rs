@@ -556,21 +556,45 @@ fn solid_lines_on_a_400_m_curve_either_way() {
 }
 
 #[test]
-#[ignore = "found by the adversarial pass: on a 400 m curve the solid left line was fitted straight from 4-6 windows, 2.0-3.8 m off at 60 m (mended: the windows follow the curve, and paint is one line's); still, the dashed right line, which leaves the view 30-45 m ahead, is found in only 4 (striped) and 7 (hashed) of 14 frames (need 10): seen in 3 windows it is lost; under the hashed texture, a chain of static specks is fitted as the right line in frames 9-13"]
+fn a_dashed_right_line_on_a_400_m_right_curve() {
+    // The left line solid, the right one dashed (3 m of paint every 9 m), on a right curve of
+    // 400 m radius, the car in its lane's centre; the right line leaves the view about 40 m
+    // ahead. Its own start-up finds it at the near edge, on a straight line that the bend
+    // leaves: 1-2 windows, lost in every frame (0 of 12). Started up again along the left
+    // line's curve, shifted a lane's width, it is seen in 3-6. Under the striped texture only:
+    // under the hashed one both lines are right in 8 of 12 frames, and in four the right
+    // line is 0.22-0.26 m off (frame 0 at the near edge, frames 3, 6 and 9 40 m ahead).
+    under_textures(&TEXTURES[..1], 0.75, || {
+        run(12, move |k| {
+            let line = move |x0: f64| move |y: f64| x0 + y * y / 800.0;
+            let phase = 12.0 * k as f64;
+            (
+                vec![white(line(-1.875)), dashed(line(1.875), 3.0, 9.0, phase)],
+                vec![],
+                [
+                    (Some(Box::new(line(-1.875))), true),
+                    (Some(Box::new(line(1.875))), true),
+                ],
+            )
+        })
+    });
+}
+
+#[test]
+#[ignore = "found by the adversarial pass: on a 400 m curve the solid left line was fitted straight from 4-6 windows, 2.0-3.8 m off at 60 m; mended under the striped texture (held, below); under the hashed texture both lines are right in 6 of 14 frames (need 10), the right line 0.26 m off at the near edge in frame 0 and the left line's farthest window pulled 0.2 m by the specks in frames 8-10"]
 fn a_right_curve_while_off_centre() {
     under_both_textures(0.7, right_curve_while_off_centre);
 }
 
 #[test]
-fn a_right_curve_while_off_centre_gives_no_wrong_line() {
-    // What holds of the scenario above under the striped texture: never a confident wrong
-    // line. Before, the left line was fitted straight 2 m off in every frame; with the
-    // windows following the curve but not yet one line per paint, the right line's far
-    // windows on the left line's far end gave a straight right line 1.3 and 2.0 m off 35 m
-    // ahead (frames 2 and 4). Under the hashed texture a chain of the texture's static
-    // specks between the lines, 17-58 m ahead, is still fitted as the right line in frames 9-13
-    // (1.1 m off 31 m ahead), and the left line's farthest window is pulled 0.2 m.
-    under_textures(&TEXTURES[..1], 0.0, right_curve_while_off_centre);
+fn a_right_curve_while_off_centre_under_the_striped_texture() {
+    // The scenario above where it holds. Before, the left line was fitted straight 2 m off
+    // in every frame. With the windows following the curve but not yet one line per paint,
+    // the right line's far windows on the left line's far end gave a straight right line 1.3
+    // and 2.0 m off 35 m ahead (frames 2 and 4); with one line per paint but the right line
+    // started up on its own straight line, both lines were right in only 4 of 14 frames (the
+    // right one lost); started up along the left line's curve, in 10 or more.
+    under_textures(&TEXTURES[..1], 0.7, right_curve_while_off_centre);
 }
 
 /// A right curve of 400 m radius (x grows by y^2 / 800), the right line dashed; the car

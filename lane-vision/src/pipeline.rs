@@ -1625,7 +1625,9 @@ impl LanePipeline {
             // Where its own start-up found it, seen in too few windows (a dashed line on a bend,
             // whose windows lie on start-up's straight line), the other line's shape is tried
             // too and kept if it sees more.
-            let bent = fj.degree >= 2 && fj.second_at(near).abs() > 0.0;
+            let far = self.view.config().far_m;
+            let mid = 0.5 * (near + far);
+            let bent = fj.degree >= 2 && fj.second_at(mid).abs() > 0.0;
             if placed && !(bent && seen_k < windows.min_windows) {
                 continue;
             }
@@ -1644,10 +1646,9 @@ impl LanePipeline {
             // Parallel to the other line's chord over the view, ending where it ends, shifted;
             // along its curve when it is fitted curved (the windows of a dashed line on a
             // bend then lie on the bend, not on the chord it leaves).
-            let far = self.view.config().far_m;
             let slope = (fj.x_at(far) - fj.x_at(near)) / (far - near).max(1e-9);
             let bend = if fj.degree >= 2 {
-                0.5 * fj.second_at(0.5 * (near + far))
+                0.5 * fj.second_at(mid)
             } else {
                 0.0
             };

@@ -1047,11 +1047,12 @@ impl LineTracker {
             );
             if !got.seen && fresh && cfg.consensus.is_some() {
                 // The line's own direction, fitted to its last seen windows: a curve leaves
-                // the straight line start-up put a fresh window on, a band at a time, and the
-                // windows follow it (the paper's sliding search) where nothing was seen there.
+                // the line start-up put a fresh window on (straight, or another line's bend),
+                // a band at a time, and the windows follow it (the paper's sliding search)
+                // where nothing was seen there.
                 let along = follow(&recent[..seen_before.min(FOLLOW_WINDOWS)], band, band_m)
                     .filter(|&(_, slope)| {
-                        startup.is_some_and(|s| (slope - s.slope).abs() > FOLLOW_BEND)
+                        startup.is_some_and(|s| (slope - s.slope_at(y_m)).abs() > FOLLOW_BEND)
                     })
                     .map(|(x, _)| x)
                     .filter(|&x| (x - centre).abs() > 0.5 * cfg.width_m);
@@ -1128,9 +1129,9 @@ const FOLLOW_BANDS: usize = 3;
 /// (0.05 m) tilts it by 0.01 m/m or less.
 const FOLLOW_WINDOWS: usize = 3;
 
-/// How far the line's own direction must turn from start-up's straight line before a window
-/// that saw nothing there follows it instead (metres across per metre along): 0.02, the turn
-/// of a 400 m curve over 8 m, twice the direction's noise.
+/// How far the line's own direction must turn from start-up's line, in the band's depth,
+/// before a window that saw nothing there follows it instead (metres across per metre along):
+/// 0.02, the turn of a 400 m curve over 8 m, twice the direction's noise.
 const FOLLOW_BEND: f64 = 0.02;
 
 /// Where the line whose last seen windows are `recent` (band, x in metres, the newest first;
@@ -1480,6 +1481,11 @@ impl StartLine {
         let d = y - self.y_m;
         self.x_m + (self.slope + self.bend * d) * d
     }
+
+    /// Metres across per metre ahead at `y`.
+    pub(crate) fn slope_at(&self, y: f64) -> f64 {
+        self.slope + 2.0 * self.bend * (y - self.y_m)
+    }
 }
 
 /// The shape start-up's candidates take from the other ego line: `slope` (metres across per
@@ -1495,10 +1501,11 @@ pub(crate) struct Guide {
 
 /// Where start-up puts a line's windows. Without [`WindowConfig::consensus`], the strongest
 /// column of the view's lower half within `search_m` of `start_x_m` (the paper's histogram),
-/// straight ahead. With it, every straight line within `search_m` of the start position and on
+/// straight ahead. With it, every straight line (or, with a [`Guide`] that bends, every copy
+/// of that curve shifted) within `search_m` of the start position and on
 /// its side of the vehicle (between the consensus's lateral distances) over the view's whole
 /// depth, heading up to
-/// [`MAX_START_SLOPE`] off the vehicle's) is a candidate, scored by the rows in which it has a
+/// [`MAX_START_SLOPE`] off the vehicle's (or the guide's)) is a candidate, scored by the rows in which it has a
 /// line pixel within 0.1 m; of the candidates that are the best of their neighbours (0.1 m either
 /// side) and score at least half the side's best, the one whose score weighted by a prior on
 /// its place (a normal of [`START_PRIOR_M`] around the start position) is highest: a strong line
@@ -1570,7 +1577,8 @@ fn start_up(
             // (a line through a column centre): computed once, not per column.
             let rows = hits.y_m.len();
             // How far from the axis the candidates' columns are computed: the view's sides,
-            // and as far again as the steepest candidate leans over the view's depth.
+            // and as far again as the steepest candidate leans (and the guide bends) over the
+            // view's depth.
             let steepest = base_slope.abs() + n_slopes as f64 * step;
             let reach_m =
                 vc.left_m.abs().max(vc.right_m.abs()) + (steepest + bend.abs() * depth) * depth + m;

@@ -998,9 +998,8 @@ impl LineTracker {
             self.columns.clear();
             self.columns.reserve(widest.min(w + 1));
         }
-        let mut last_seen: Option<(usize, f64)> = None;
         let mut rate_along: f64 = 0.0;
-        // The last seen windows (band, x), the newest first.
+        // The last seen windows (band, x), the newest first: `seen_before` of them hold.
         let mut recent = [(0usize, 0.0f64); FOLLOW_WINDOWS];
         let mut seen_before = 0usize;
         let cols = &mut self.columns;
@@ -1018,7 +1017,7 @@ impl LineTracker {
                     f.predict(cfg.process_noise_m);
                     f.x
                 }
-                None => match last_seen {
+                None => match (seen_before > 0).then_some(recent[0]) {
                     // The robust model follows the start-up's line, slant and all.
                     Some((b, x)) if cfg.consensus.is_none() => x + rate_along * (band - b) as f64,
                     _ => startup
@@ -1065,14 +1064,13 @@ impl LineTracker {
                 }
             }
             let Measured { n, mean, seen } = got;
-            let mean = if seen { mean } else { centre };
             let x = if seen {
                 let f = filter.get_or_insert_with(|| Kalman::new(mean, cfg.measurement_noise_m));
                 f.update(mean, cfg.measurement_noise_m);
-                if let Some((b, px)) = last_seen {
+                if seen_before > 0 {
+                    let (b, px) = recent[0];
                     rate_along = (f.x - px) / (band - b) as f64;
                 }
-                last_seen = Some((band, f.x));
                 recent.rotate_right(1);
                 recent[0] = (band, f.x);
                 seen_before += 1;

@@ -32,8 +32,19 @@ fn appearance_table() {
     println!("| shift | CULane mean level, rows 330-480 | CULane tuning | acc | CULane validation | acc | TuSimple tuning | acc | TuSimple validation | acc |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let only = std::env::var("VPT_SHIFTS").unwrap_or_default();
+    // A comma and a space belong to a row's name ("night + dry traffic, cars 0"), so that a
+    // whole name picks that row alone; a bare comma separates the beginnings.
+    let mut wanted: Vec<String> = Vec::new();
+    for piece in only.split(',') {
+        match wanted.last_mut() {
+            Some(last) if piece.starts_with(' ') => *last = format!("{last},{piece}"),
+            _ => wanted.push(piece.to_string()),
+        }
+    }
+    let picked =
+        |name: &str| only.is_empty() || wanted.iter().any(|o| name.starts_with(o.as_str()));
     for (name, shift) in SHIFTS {
-        if !only.is_empty() && !only.split(',').any(|o| name.starts_with(o)) {
+        if !picked(name) {
             continue;
         }
         let mut img = frame.clone();
@@ -54,7 +65,7 @@ fn appearance_table() {
     .flat_map(|(row, t)| (0..3).map(move |variant| (row, Traffic { variant, ..t })));
     for (row, traffic) in rows {
         let name = format!("{row}, cars {}", traffic.variant);
-        if !only.is_empty() && !only.split(',').any(|o| name.starts_with(o)) {
+        if !picked(&name) {
             continue;
         }
         let mut img = frame.clone();

@@ -456,6 +456,8 @@ pub fn calibrate(
                     Ok((
                         CameraConfig::Homography(HomographyCamera {
                             image_points,
+                            // The fitted homography's own vanishing point is the camera's.
+                            vanishing_point_px: None,
                             ..config.clone()
                         }),
                         theta.to_degrees(),
@@ -607,6 +609,7 @@ mod tests {
             image_points: image,
             ground_points: ground,
             mask: vec![vec![(0.0, 589.0), (10.0, 589.0), (5.0, 580.0)]],
+            vanishing_point_px: None,
         }))
         .unwrap()
     }

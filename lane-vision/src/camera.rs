@@ -197,6 +197,14 @@ impl HomographyCamera {
                 }
             }
         }
+        if let Some((u, v)) = self.vanishing_point_px {
+            if !(u.abs() <= 1e6 && v.abs() <= 1e6) {
+                return Err(Problem::new(
+                    vec![Seg::Field("vanishing_point_px")],
+                    format!("must be finite and within 1e6, got ({u}, {v})"),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -289,6 +297,14 @@ pub struct HomographyCamera {
     /// Regions that show no road ([`ImageMask`]); none by default.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub mask: ImageMask,
+    /// Where the lines along a straight road met in the camera's image, `(u, v)` pixels, when
+    /// the four points were taken (what `vpt calibrate` measures from labelled lines): the
+    /// online calibration ([`crate::online`]) moves the points with the camera's vanishing
+    /// point from there. Left out: the homography's own vanishing point
+    /// ([`Camera::vanishing_point_px`]), right for a homography fitted to the camera's
+    /// geometry; a hand-made one (four points read off one frame) may put its own elsewhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vanishing_point_px: Option<(f64, f64)>,
 }
 
 /// A camera description, as `cameras/*.ron` write it.
@@ -423,6 +439,29 @@ impl Camera {
         match self {
             Self::Mounted { config, .. } => in_mask(&config.mask, u, v),
             Self::Homography { config, .. } => in_mask(&config.mask, u, v),
+        }
+    }
+
+    /// Where lines along the vehicle's axis (ground `x` constant) meet in the image, `(u, v)`
+    /// pixels: a Homography's `vanishing_point_px` when its file gives one, else where its
+    /// homography maps the direction straight ahead; a Mounted camera's horizon straight
+    /// ahead. `None` where that direction maps to infinity in the image.
+    #[must_use]
+    pub fn vanishing_point_px(&self) -> Option<(f64, f64)> {
+        match self {
+            Self::Mounted {
+                config: c,
+                angles: (gamma, theta, au, av),
+            } => Some((
+                f64::from(c.width_px - 1) * (au - gamma) / (2.0 * au),
+                f64::from(c.height_px - 1) * (av - theta) / (2.0 * av),
+            )),
+            Self::Homography {
+                config, to_image, ..
+            } => config.vanishing_point_px.or_else(|| {
+                let p = to_image * Vector3::new(0.0, 1.0, 0.0);
+                (p.z.abs() > 1e-12).then(|| (p.x / p.z, p.y / p.z))
+            }),
         }
     }
 
@@ -608,6 +647,7 @@ mod tests {
             image_points: px.to_vec(),
             ground_points: ground.to_vec(),
             mask: Vec::new(),
+            vanishing_point_px: None,
         }))
         .expect("homography");
         for (u, v) in px {
@@ -621,6 +661,7 @@ mod tests {
             image_points: vec![(0.0, 0.0), (1.0, 1.0), (2.0, 2.0), (3.0, 3.0)],
             ground_points: ground.to_vec(),
             mask: Vec::new(),
+            vanishing_point_px: None,
         }));
         assert!(e.is_err());
         // Two image points swapped: the left and right of the ground, or near and far,
@@ -634,6 +675,7 @@ mod tests {
                 image_points: swapped,
                 ground_points: ground.to_vec(),
                 mask: Vec::new(),
+                vanishing_point_px: None,
             }))
             .expect_err("mirrored");
             assert!(e.to_string().contains("mirrored"), "{e}");

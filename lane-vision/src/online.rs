@@ -21,12 +21,23 @@
 //! rebuilds its bird's-eye warp for the corrected camera whenever the estimate has moved more
 //! than [`OnlineConfig::step_deg`] from the pitch it warps with (hysteresis: not every frame).
 //!
-//! Only [`Camera::Mounted`] cameras are corrected (a homography has no pitch to correct).
+//! A [`Camera::Homography`] has no angles: its lines' image points (the same points) are fitted
+//! with straight image lines, whose least-squares crossing is the frame's vanishing point in
+//! pixels; the median over frames is compared with the vanishing point the file was made at
+//! ([`Camera::vanishing_point_px`]), and the file's four image points are moved by the
+//! difference (its row; its column too with [`OnlineConfig::correct_yaw`]). For the small
+//! angles a bumped camera or another car's mounting differs by, turning the camera moves the
+//! image by nearly the same pixels everywhere (a degree of pitch moves CULane's row 330 by
+//! 31.7 px and its row 580 by 32.5 px, through its focal length of about 1813 px), so moving
+//! the points is turning the camera, its height kept.
+//!
 //! Hand-written: a 2x2 least-squares solve, a line fit and a median; no crate does this.
 
 use serde::{Deserialize, Serialize};
 
-use crate::camera::{finite, within, Camera, CameraConfig, CameraError, MountedCamera};
+use crate::camera::{
+    finite, within, Camera, CameraConfig, CameraError, HomographyCamera, MountedCamera,
+};
 use crate::ipm::BirdsEyeConfig;
 use crate::span::{Problem, Seg};
 use crate::track::{LineFit, LineTracker};
@@ -45,6 +56,10 @@ pub struct OnlineConfig {
     pub window_frames: usize,
     /// Frames used before the first correction.
     pub min_frames: usize,
+    /// For a Homography camera with `correct_yaw`: frames used before the column (yaw) is
+    /// corrected. More than the pitch needs: the row lies on the horizon whatever the car's
+    /// heading, the column only on average over a drive that follows its lane.
+    pub min_yaw_frames: usize,
     /// A line takes part with at least this many seen windows.
     pub min_windows: usize,
     /// Ground farther than this ahead is not used, metres (the near parts of the lines).
@@ -63,6 +78,17 @@ pub struct OnlineConfig {
     /// The warp is rebuilt when the estimate has moved more than this from the applied pitch
     /// (or yaw), degrees.
     pub step_deg: f64,
+    /// For a Homography camera: a frame's vanishing point farther than this from the file's,
+    /// in either direction, is refused, pixels: no correction goes farther.
+    pub max_correction_px: f64,
+    /// For a Homography camera: the warp is rebuilt when the estimate has moved more than this
+    /// from the applied one, pixels.
+    pub step_px: f64,
+    /// For a Homography camera: no correction while the used frames' vanishing points spread
+    /// more than this about their median (the median absolute deviation of their rows),
+    /// pixels. The lane's lines meet at one point frame after frame; lines that are not the
+    /// lane's, which a camera far off its file makes the pipeline take, meet anywhere.
+    pub max_spread_px: f64,
 }
 
 impl Default for OnlineConfig {
@@ -72,6 +98,7 @@ impl Default for OnlineConfig {
             correct_yaw: false,
             window_frames: 150,
             min_frames: 30,
+            min_yaw_frames: 30,
             min_windows: 3,
             max_range_m: 30.0,
             max_curvature_per_m: 0.02,
@@ -79,6 +106,9 @@ impl Default for OnlineConfig {
             max_line_residual_m: 0.05,
             max_correction_deg: 5.0,
             step_deg: 0.1,
+            max_correction_px: 40.0,
+            step_px: 5.0,
+            max_spread_px: 4.0,
         }
     }
 }
@@ -121,6 +151,15 @@ impl OnlineConfig {
                 ),
             ));
         }
+        if !(1..=self.window_frames).contains(&self.min_yaw_frames) {
+            return Err(Problem::new(
+                at("min_yaw_frames"),
+                format!(
+                    "must be 1..=window_frames ({}), got {}",
+                    self.window_frames, self.min_yaw_frames
+                ),
+            ));
+        }
         if self.min_windows < 3 {
             return Err(Problem::new(
                 at("min_windows"),
@@ -143,6 +182,19 @@ impl OnlineConfig {
         }
         within("max_range_m", self.max_range_m, 0.0, 1000.0)?;
         within("step_deg", self.step_deg, 0.0, 5.0)?;
+        for (name, v, hi) in [
+            ("max_correction_px", self.max_correction_px, 10_000.0),
+            ("step_px", self.step_px, 100.0),
+            ("max_spread_px", self.max_spread_px, 10_000.0),
+        ] {
+            finite(name, v)?;
+            if !(v > 0.0 && v <= hi) {
+                return Err(Problem::new(
+                    at(name),
+                    format!("must lie in (0, {hi}] px, got {v}"),
+                ));
+            }
+        }
         for (name, v, hi) in [
             ("max_heading_deg", self.max_heading_deg, 45.0),
             ("max_correction_deg", self.max_correction_deg, 20.0),
@@ -183,6 +235,15 @@ pub struct OnlineEstimate {
     pub frames_used: u64,
     /// Times the warp was rebuilt for a corrected camera.
     pub rebuilds: u32,
+    /// A Homography camera's vanishing point as its file puts it, pixels `(u, v)`
+    /// ([`Camera::vanishing_point_px`]); `None` for a Mounted camera, whose angle fields say
+    /// it all (a Homography's are NaN).
+    pub reference_px: Option<(f64, f64)>,
+    /// The median of the used frames' vanishing points, pixels (a Homography camera; `None`
+    /// before any frame was used).
+    pub vanishing_point_px: Option<(f64, f64)>,
+    /// How far a Homography camera's image points are moved now, pixels `(u, v)`.
+    pub applied_shift_px: (f64, f64),
 }
 
 impl OnlineEstimate {
@@ -196,6 +257,16 @@ impl OnlineEstimate {
     #[must_use]
     pub fn summary(&self) -> String {
         let est = |v: Option<f64>| v.map_or_else(|| "none".to_string(), |v| format!("{v:.2}"));
+        if let Some((ru, rv)) = self.reference_px {
+            let vp = self
+                .vanishing_point_px
+                .map_or_else(|| "none".to_string(), |(u, v)| format!("({u:.1}, {v:.1})"));
+            let (du, dv) = self.applied_shift_px;
+            return format!(
+                "online calibration: vanishing point {vp} px (file ({ru:.1}, {rv:.1})), image points moved ({du:+.1}, {dv:+.1}) px; {} of {} frames used, {} warp rebuilds",
+                self.frames_used, self.frames_seen, self.rebuilds
+            );
+        }
         format!(
             "online calibration: pitch {} deg (file {:.2}, applied {:.2}, spread {:.2}), yaw {} deg (file {:.2}, applied {:.2}); {} of {} frames used, {} warp rebuilds",
             est(self.pitch_deg),
@@ -227,22 +298,40 @@ pub struct FrameAngles {
 #[derive(Debug, Clone)]
 pub struct OnlineCalibrator {
     config: OnlineConfig,
-    file: MountedCamera,
+    file: FileCamera,
     /// The camera as its file describes it (the one the pipeline file's view was chosen for).
     file_camera: Camera,
+    /// Per used frame: the pitch in degrees (a Mounted camera), the vanishing point's row in
+    /// pixels (a Homography).
     pitches: Vec<f64>,
+    /// Per used frame: the yaw in degrees, or the vanishing point's column in pixels.
     yaws: Vec<f64>,
     next: usize,
     scratch: Vec<f64>,
     /// The frame's usable lines' image points, as angles from the optical axis (azimuth,
-    /// depression), radians.
+    /// depression), radians; pixels `(u, v)` for a Homography camera.
     points: Vec<(f64, f64)>,
     /// One line's (P, Q) points (reused).
     pq: Vec<(f64, f64)>,
+    /// The pitch and yaw applied, degrees; for a Homography the image points' shift `(u, v)`,
+    /// pixels.
     applied: (f64, f64),
     frames_seen: u64,
     frames_used: u64,
     rebuilds: u32,
+}
+
+/// The camera as its file describes it, in the form the calibration corrects.
+#[derive(Debug, Clone)]
+enum FileCamera {
+    /// Its pitch and yaw are corrected.
+    Mounted(MountedCamera),
+    /// Its image points are moved with the vanishing point from `reference_px`
+    /// ([`Camera::vanishing_point_px`]).
+    Homography {
+        config: HomographyCamera,
+        reference_px: (f64, f64),
+    },
 }
 
 /// The median of `v` (reordered); `None` when empty.
@@ -281,24 +370,67 @@ fn fit_line(pts: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
     Some((m, c, rms))
 }
 
+/// Whether the fit `f` is straight and along the vehicle at `y` metres ahead (the curvature
+/// and heading gates of `c`).
+fn straight_ahead_at(c: &OnlineConfig, f: &LineFit, y: f64) -> bool {
+    let slope = f.slope_at(y);
+    let curvature = f.second_at(y) / (1.0 + slope * slope).powf(1.5);
+    curvature.abs() <= c.max_curvature_per_m && slope.atan().to_degrees().abs() <= c.max_heading_deg
+}
+
+/// The point `(P, Q)` nearest all the lines `P = m Q + c` of `lines` (`(m, c, _)`), by least
+/// squares in `P`; `None` where they are parallel.
+fn crossing(lines: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
+    let (mut s11, mut s12, mut s22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(m, c, _) in lines {
+        // r = P* - m Q* - c
+        s11 += 1.0;
+        s12 += -m;
+        s22 += m * m;
+        b1 += c;
+        b2 += -m * c;
+    }
+    let det = s11 * s22 - s12 * s12;
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    Some(((s22 * b1 - s12 * b2) / det, (s11 * b2 - s12 * b1) / det))
+}
+
 impl OnlineCalibrator {
     /// The calibration of `camera`, the camera as its file describes it.
     ///
     /// # Errors
-    /// A camera that is not [`Camera::Mounted`], or settings [`OnlineConfig::check`] refuses.
+    /// Settings [`OnlineConfig::check`] refuses, or a Homography camera whose homography maps
+    /// the direction straight ahead to infinity and whose file gives no vanishing point.
     pub fn new(config: OnlineConfig, camera: &Camera) -> Result<Self, CameraError> {
         config
             .check()
             .map_err(|p| CameraError::Invalid(p.under(&[Seg::Field("online")]).to_string()))?;
-        let Camera::Mounted { config: file, .. } = camera else {
-            return Err(CameraError::Invalid(
-                "online: the online calibration corrects a Mounted camera's pitch; this camera is a Homography".to_string(),
-            ));
+        let (file, applied) = match camera {
+            Camera::Mounted { config: file, .. } => (
+                FileCamera::Mounted(file.clone()),
+                (file.pitch_deg, file.yaw_deg),
+            ),
+            Camera::Homography { config: file, .. } => {
+                let reference_px = camera.vanishing_point_px().ok_or_else(|| {
+                    CameraError::Invalid(
+                        "online: the homography's lines straight ahead never meet in the image; give the camera's vanishing_point_px".to_string(),
+                    )
+                })?;
+                (
+                    FileCamera::Homography {
+                        config: file.clone(),
+                        reference_px,
+                    },
+                    (0.0, 0.0),
+                )
+            }
         };
         Ok(Self {
             config,
-            applied: (file.pitch_deg, file.yaw_deg),
-            file: file.clone(),
+            applied,
+            file,
             file_camera: camera.clone(),
             pitches: Vec::with_capacity(config.window_frames),
             yaws: Vec::with_capacity(config.window_frames),
@@ -354,11 +486,7 @@ impl OnlineCalibrator {
                 if y > c.max_range_m {
                     continue;
                 }
-                let slope = f.slope_at(y);
-                let curvature = f.second_at(y) / (1.0 + slope * slope).powf(1.5);
-                if curvature.abs() > c.max_curvature_per_m
-                    || slope.atan().to_degrees().abs() > c.max_heading_deg
-                {
+                if !straight_ahead_at(&c, f, y) {
                     ok = false;
                     break;
                 }
@@ -383,6 +511,101 @@ impl OnlineCalibrator {
         self.solve(camera, &spans[..n_lines])
     }
 
+    /// One frame's vanishing point, pixels `(u, v)`, from the lines `fits` (with their
+    /// trackers' windows) that the pipeline found through `camera`, a Homography: each line
+    /// that passes the gates of [`OnlineCalibrator::frame_angles`] gives its fit's image
+    /// points at its seen windows, fitted with a straight image line; the point is the lines'
+    /// least-squares crossing. `None` with fewer than two such lines `MIN_SPREAD_M` (1 m)
+    /// apart, a line farther than `max_line_residual_m` from straight in the image (metres
+    /// across at its points), or a crossing more than [`OnlineConfig::max_correction_px`] from
+    /// the file's vanishing point.
+    pub fn frame_vanishing_point(
+        &mut self,
+        camera: &Camera,
+        fits: &[Option<LineFit>],
+        trackers: &[LineTracker],
+    ) -> Option<(f64, f64)> {
+        let c = self.config;
+        let FileCamera::Homography { reference_px, .. } = self.file else {
+            return None;
+        };
+        let (w, h) = camera.size();
+        let (w1, h1) = (f64::from(w - 1), f64::from(h - 1));
+        self.points.clear();
+        let mut lines: [(f64, f64, f64); crate::pipeline::MAX_LINES] =
+            [(0.0, 0.0, 0.0); crate::pipeline::MAX_LINES];
+        let mut nearest_x = [0.0; crate::pipeline::MAX_LINES];
+        let mut n_lines = 0;
+        for (fit, tracker) in fits.iter().zip(trackers) {
+            let Some(f) = fit else { continue };
+            if f.windows_seen < c.min_windows || n_lines >= lines.len() {
+                continue;
+            }
+            self.points.clear();
+            let mut ok = true;
+            let mut near = (f64::INFINITY, 0.0);
+            for win in tracker.windows().iter().filter(|w| w.seen) {
+                let y = win.y_m;
+                if y > c.max_range_m {
+                    continue;
+                }
+                if !straight_ahead_at(&c, f, y) {
+                    ok = false;
+                    break;
+                }
+                // The paint this frame, where it lay in the band.
+                let (x, y) = win.measured.unwrap_or((win.x_m, y));
+                let Some((u, v)) = camera.ground_to_pixel(x, y) else {
+                    continue;
+                };
+                let margin = EDGE_MARGIN * w1;
+                if !(margin..=w1 - margin).contains(&u) || !(0.0..=h1).contains(&v) {
+                    continue;
+                }
+                if y < near.0 {
+                    near = (y, f.x_at(y));
+                }
+                self.points.push((u, v));
+            }
+            if !ok || self.points.len() < 3 {
+                continue;
+            }
+            let Some((m, b, _)) = fit_line(&self.points) else {
+                continue;
+            };
+            // Straight in the image, in metres across at the points' distances.
+            let mut sum = 0.0;
+            for &(u, v) in &self.points {
+                let across = |u: f64| camera.pixel_to_ground(u, v).map(|g| g.0);
+                let (Some(at), Some(on)) = (across(u), across(m * v + b)) else {
+                    ok = false;
+                    break;
+                };
+                sum += (at - on).powi(2);
+            }
+            if !ok || (sum / self.points.len() as f64).sqrt() > c.max_line_residual_m {
+                continue;
+            }
+            lines[n_lines] = (m, b, 0.0);
+            nearest_x[n_lines] = near.1;
+            n_lines += 1;
+        }
+        if n_lines < 2 {
+            return None;
+        }
+        let (lo, hi) = nearest_x[..n_lines]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                (lo.min(x), hi.max(x))
+            });
+        if hi - lo < MIN_SPREAD_M {
+            return None;
+        }
+        let (u, v) = crossing(&lines[..n_lines])?;
+        let max = c.max_correction_px;
+        ((u - reference_px.0).abs() <= max && (v - reference_px.1).abs() <= max).then_some((u, v))
+    }
+
     /// The pitch and yaw that put the crossing of the lines of `self.points` (one `spans` each)
     /// on the horizon, from `camera`'s angles on.
     fn solve(&mut self, camera: &Camera, spans: &[(usize, usize)]) -> Option<FrameAngles> {
@@ -394,6 +617,10 @@ impl OnlineCalibrator {
         else {
             return None;
         };
+        let FileCamera::Mounted(file) = &self.file else {
+            return None;
+        };
+        let (file_pitch_deg, file_yaw_deg) = (file.pitch_deg, file.yaw_deg);
         let n_lines = spans.len();
         if n_lines < 2 {
             return None;
@@ -431,23 +658,10 @@ impl OnlineCalibrator {
                 self.pq = pq;
                 return None;
             }
-            // The point (P*, Q*) nearest all lines P = m Q + c (residuals in P).
-            let (mut s11, mut s12, mut s22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for &(m, cc, _) in &lines[..n_lines] {
-                // r = P* - m Q* - cc
-                s11 += 1.0;
-                s12 += -m;
-                s22 += m * m;
-                b1 += cc;
-                b2 += -m * cc;
-            }
-            let det = s11 * s22 - s12 * s12;
-            if det.abs() < 1e-12 {
+            let Some((p_star, q_star)) = crossing(&lines[..n_lines]) else {
                 self.pq = pq;
                 return None;
-            }
-            let p_star = (s22 * b1 - s12 * b2) / det;
-            let q_star = (s11 * b2 - s12 * b1) / det;
+            };
             azimuth = p_star.atan();
             let depression = (q_star * azimuth.cos()).atan();
             theta -= depression;
@@ -481,8 +695,8 @@ impl OnlineCalibrator {
         let max = c.max_correction_deg;
         if !pitch_deg.is_finite()
             || !yaw_deg.is_finite()
-            || (pitch_deg - self.file.pitch_deg).abs() > max
-            || (yaw_deg - self.file.yaw_deg).abs() > max
+            || (pitch_deg - file_pitch_deg).abs() > max
+            || (yaw_deg - file_yaw_deg).abs() > max
         {
             return None;
         }
@@ -504,36 +718,87 @@ impl OnlineCalibrator {
         trackers: &[LineTracker],
     ) -> Option<Camera> {
         self.frames_seen += 1;
-        let f = self.frame_angles(camera, fits, trackers)?;
+        let (row, column) = match self.file {
+            FileCamera::Mounted(_) => {
+                let f = self.frame_angles(camera, fits, trackers)?;
+                (f.pitch_deg, f.yaw_deg)
+            }
+            FileCamera::Homography { .. } => {
+                let (u, v) = self.frame_vanishing_point(camera, fits, trackers)?;
+                (v, u)
+            }
+        };
         self.frames_used += 1;
         if self.pitches.len() < self.config.window_frames {
-            self.pitches.push(f.pitch_deg);
-            self.yaws.push(f.yaw_deg);
+            self.pitches.push(row);
+            self.yaws.push(column);
         } else {
-            self.pitches[self.next] = f.pitch_deg;
-            self.yaws[self.next] = f.yaw_deg;
+            self.pitches[self.next] = row;
+            self.yaws[self.next] = column;
         }
         self.next = (self.next + 1) % self.config.window_frames;
         if !self.config.apply || self.pitches.len() < self.config.min_frames {
             return None;
         }
-        let pitch = self.median_of(false)?;
-        let yaw = if self.config.correct_yaw {
-            self.median_of(true)?
-        } else {
-            self.file.yaw_deg
-        };
-        let step = self.config.step_deg;
-        if (pitch - self.applied.0).abs() <= step && (yaw - self.applied.1).abs() <= step {
-            return None;
+        let row = self.median_of(false)?;
+        let column = self.median_of(true)?;
+        let spread = (self.spread_of(false, row), self.spread_of(true, column));
+        match &self.file {
+            FileCamera::Mounted(file) => {
+                let (pitch, yaw) = (
+                    row,
+                    if self.config.correct_yaw {
+                        column
+                    } else {
+                        file.yaw_deg
+                    },
+                );
+                let step = self.config.step_deg;
+                if (pitch - self.applied.0).abs() <= step && (yaw - self.applied.1).abs() <= step {
+                    return None;
+                }
+                Camera::new(CameraConfig::Mounted(MountedCamera {
+                    pitch_deg: pitch,
+                    yaw_deg: yaw,
+                    ..file.clone()
+                }))
+                .ok()
+            }
+            FileCamera::Homography {
+                config: file,
+                reference_px: (ru, rv),
+            } => {
+                // Each axis moves only past the step, and only while its estimates agree: the
+                // other keeps its applied shift, so that a column past the step does not carry
+                // the row's estimate noise with it.
+                let (step, most) = (self.config.step_px, self.config.max_spread_px);
+                let moved = |to: f64, applied: f64, spread: f64| {
+                    ((to - applied).abs() > step && spread <= most).then_some(to)
+                };
+                let du = if self.config.correct_yaw
+                    && self.pitches.len() >= self.config.min_yaw_frames
+                {
+                    moved(column - ru, self.applied.0, spread.1)
+                } else {
+                    None
+                };
+                let dv = moved(row - rv, self.applied.1, spread.0);
+                if du.is_none() && dv.is_none() {
+                    return None;
+                }
+                let (du, dv) = (du.unwrap_or(self.applied.0), dv.unwrap_or(self.applied.1));
+                Camera::new(CameraConfig::Homography(HomographyCamera {
+                    image_points: file
+                        .image_points
+                        .iter()
+                        .map(|&(u, v)| (u + du, v + dv))
+                        .collect(),
+                    vanishing_point_px: Some((ru + du, rv + dv)),
+                    ..file.clone()
+                }))
+                .ok()
+            }
         }
-        let camera = Camera::new(CameraConfig::Mounted(MountedCamera {
-            pitch_deg: pitch,
-            yaw_deg: yaw,
-            ..self.file.clone()
-        }))
-        .ok()?;
-        Some(camera)
     }
 
     /// The bird's-eye view `config`, chosen for the file's camera, for the corrected `camera`:
@@ -552,7 +817,7 @@ impl OnlineCalibrator {
     #[must_use]
     pub fn view_for(&self, config: &BirdsEyeConfig, camera: &Camera) -> Option<BirdsEyeConfig> {
         let Camera::Mounted { config: cam, .. } = &self.file_camera else {
-            return None;
+            return Self::homography_view_for(config, camera);
         };
         let moved = |y_m: f64| {
             let (u, v) = self.file_camera.ground_to_pixel(cam.d_m, y_m)?;
@@ -581,13 +846,59 @@ impl OnlineCalibrator {
         })
     }
 
+    /// [`OnlineCalibrator::view_for`] for a Homography camera: the file's view, its near edge
+    /// moved out to the ground the image's bottom row shows straight ahead and its far edge in
+    /// to what its top row shows, where they lie beyond. A homography's file places its view
+    /// well inside the image (CULane's 11-60 m lies between rows 501 and 329 of 590), so a
+    /// turn of a degree or two leaves it whole; clipped to the file view's edge rows as a
+    /// Mounted camera's is, a CULane camera turned 20 px and back would see 39.5 m of its 60.
+    fn homography_view_for(config: &BirdsEyeConfig, camera: &Camera) -> Option<BirdsEyeConfig> {
+        let (w, h) = camera.size();
+        let centre = 0.5 * f64::from(w - 1);
+        let ahead = |v: f64| {
+            camera
+                .pixel_to_ground(centre, v)
+                .map(|(_, y)| y)
+                .filter(|y| y.is_finite() && *y > 0.0)
+        };
+        let near_m = ahead(f64::from(h - 1)).map_or(config.near_m, |y| config.near_m.max(y));
+        // Above the horizon the top row sees no ground: nothing to clip.
+        let far_m = ahead(0.0).map_or(config.far_m, |y| config.far_m.min(y));
+        (near_m < far_m).then_some(BirdsEyeConfig {
+            near_m,
+            far_m,
+            ..*config
+        })
+    }
+
     /// Records that the pipeline now warps with `camera` (returned by
     /// [`OnlineCalibrator::observe`]).
     pub fn applied(&mut self, camera: &Camera) {
-        if let Camera::Mounted { config, .. } = camera {
-            self.applied = (config.pitch_deg, config.yaw_deg);
-            self.rebuilds += 1;
+        match (camera, &self.file) {
+            (Camera::Mounted { config, .. }, FileCamera::Mounted(_)) => {
+                self.applied = (config.pitch_deg, config.yaw_deg);
+            }
+            (Camera::Homography { config, .. }, FileCamera::Homography { config: file, .. }) => {
+                let (Some(now), Some(was)) =
+                    (config.image_points.first(), file.image_points.first())
+                else {
+                    return;
+                };
+                self.applied = (now.0 - was.0, now.1 - was.1);
+            }
+            _ => return,
         }
+        self.rebuilds += 1;
+    }
+
+    /// The median absolute deviation of the used frames' rows (pitches), or columns (yaws)
+    /// with `yaw`, about `centre`.
+    fn spread_of(&mut self, yaw: bool, centre: f64) -> f64 {
+        self.scratch.clear();
+        let values = if yaw { &self.yaws } else { &self.pitches };
+        self.scratch
+            .extend(values.iter().map(|v| (v - centre).abs()));
+        median(&mut self.scratch).unwrap_or(0.0)
     }
 
     fn median_of(&mut self, yaw: bool) -> Option<f64> {
@@ -606,17 +917,39 @@ impl OnlineCalibrator {
             let mut d: Vec<f64> = self.pitches.iter().map(|v| (v - m).abs()).collect();
             median(&mut d).unwrap_or(0.0)
         });
-        OnlineEstimate {
-            file_pitch_deg: self.file.pitch_deg,
-            file_yaw_deg: self.file.yaw_deg,
-            pitch_deg: pitch,
-            yaw_deg: median(&mut self.yaws.clone()),
-            pitch_spread_deg: spread,
-            applied_pitch_deg: self.applied.0,
-            applied_yaw_deg: self.applied.1,
-            frames_seen: self.frames_seen,
-            frames_used: self.frames_used,
-            rebuilds: self.rebuilds,
+        let yaw = median(&mut self.yaws.clone());
+        let counts = (self.frames_seen, self.frames_used, self.rebuilds);
+        match &self.file {
+            FileCamera::Mounted(file) => OnlineEstimate {
+                file_pitch_deg: file.pitch_deg,
+                file_yaw_deg: file.yaw_deg,
+                pitch_deg: pitch,
+                yaw_deg: yaw,
+                pitch_spread_deg: spread,
+                applied_pitch_deg: self.applied.0,
+                applied_yaw_deg: self.applied.1,
+                frames_seen: counts.0,
+                frames_used: counts.1,
+                rebuilds: counts.2,
+                reference_px: None,
+                vanishing_point_px: None,
+                applied_shift_px: (0.0, 0.0),
+            },
+            FileCamera::Homography { reference_px, .. } => OnlineEstimate {
+                file_pitch_deg: f64::NAN,
+                file_yaw_deg: f64::NAN,
+                pitch_deg: None,
+                yaw_deg: None,
+                pitch_spread_deg: f64::NAN,
+                applied_pitch_deg: f64::NAN,
+                applied_yaw_deg: f64::NAN,
+                frames_seen: counts.0,
+                frames_used: counts.1,
+                rebuilds: counts.2,
+                reference_px: Some(*reference_px),
+                vanishing_point_px: yaw.zip(pitch),
+                applied_shift_px: self.applied,
+            },
         }
     }
 }
@@ -749,23 +1082,65 @@ mod tests {
         assert!(BirdsEye::new(&up, v).is_ok());
     }
 
-    #[test]
-    fn a_homography_camera_is_refused() {
-        let h = Camera::new(CameraConfig::Homography(crate::camera::HomographyCamera {
+    /// A homography of `image_points` for the ground rectangle x -1..1 m, y 2..6 m, with
+    /// `vanishing_point_px`.
+    fn homography(
+        image_points: Vec<(f64, f64)>,
+        vanishing_point_px: Option<(f64, f64)>,
+    ) -> Result<Camera, CameraError> {
+        Camera::new(CameraConfig::Homography(HomographyCamera {
             width_px: 320,
             height_px: 240,
-            image_points: vec![
-                (40.0, 230.0),
-                (280.0, 230.0),
-                (200.0, 140.0),
-                (120.0, 140.0),
-            ],
+            image_points,
             ground_points: vec![(-1.0, 2.0), (1.0, 2.0), (1.0, 6.0), (-1.0, 6.0)],
             mask: Vec::new(),
+            vanishing_point_px,
         }))
-        .expect("homography");
-        let e = OnlineCalibrator::new(OnlineConfig::default(), &h).expect_err("no pitch");
-        assert!(e.to_string().contains("Mounted"), "{e}");
+    }
+
+    #[test]
+    fn a_homography_is_held_at_its_vanishing_point() {
+        let perspective = vec![
+            (40.0, 230.0),
+            (280.0, 230.0),
+            (200.0, 140.0),
+            (120.0, 140.0),
+        ];
+        // Its own: where the lines x = -1 and x = 1 meet (u = 160 by symmetry).
+        let h = homography(perspective.clone(), None).expect("homography");
+        let (u, v) = h.vanishing_point_px().expect("a vanishing point");
+        let (a, b) = (h.ground_to_pixel(-1.0, 50.0), h.ground_to_pixel(1.0, 50.0));
+        let (a, b) = (a.expect("seen"), b.expect("seen"));
+        assert!((u - 160.0).abs() < 1e-9, "{u}");
+        assert!(v < a.1.min(b.1) && (a.1 - v) < 10.0, "{v} against {a:?}");
+        let cal = OnlineCalibrator::new(OnlineConfig::default(), &h).expect("calibrator");
+        let est = cal.estimate();
+        assert_eq!(est.reference_px, Some((u, v)));
+        assert_eq!((est.frames_used, est.applied_shift_px), (0, (0.0, 0.0)));
+        assert!(
+            est.summary().contains("vanishing point none px"),
+            "{}",
+            est.summary()
+        );
+        // The file's own point, where it gives one.
+        let given = homography(perspective, Some((150.0, 80.0))).expect("homography");
+        let cal = OnlineCalibrator::new(OnlineConfig::default(), &given).expect("calibrator");
+        assert_eq!(cal.estimate().reference_px, Some((150.0, 80.0)));
+        // Straight down on the ground the lines never meet: it must say where they do.
+        let top_down = vec![(60.0, 200.0), (260.0, 200.0), (260.0, 40.0), (60.0, 40.0)];
+        let flat = homography(top_down.clone(), None).expect("homography");
+        assert_eq!(flat.vanishing_point_px(), None);
+        let e = OnlineCalibrator::new(OnlineConfig::default(), &flat).expect_err("no point");
+        assert!(e.to_string().contains("vanishing_point_px"), "{e}");
+        let flat = homography(top_down, Some((160.0, -500.0))).expect("homography");
+        assert!(OnlineCalibrator::new(OnlineConfig::default(), &flat).is_ok());
+        // A point that is no number is refused where it is written.
+        let text = "Homography(width_px: 320, height_px: 240,\n    image_points: [(40, 230), (280, 230), (200, 140), (120, 140)],\n    ground_points: [(-1, 2), (1, 2), (1, 6), (-1, 6)],\n    vanishing_point_px: Some(160.0, inf),\n)";
+        let e = Camera::from_ron(text, "c.ron").expect_err("infinite");
+        assert!(
+            e.to_string().starts_with("c.ron:4:") && e.to_string().contains("vanishing_point_px"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -791,6 +1166,34 @@ mod tests {
             ..OnlineConfig::default()
         };
         assert!(bad.check().unwrap_err().to_string().contains("step_deg"));
+        for (bad, name) in [
+            (
+                OnlineConfig {
+                    step_px: 0.0,
+                    ..OnlineConfig::default()
+                },
+                "step_px",
+            ),
+            (
+                OnlineConfig {
+                    max_correction_px: f64::INFINITY,
+                    ..OnlineConfig::default()
+                },
+                "max_correction_px",
+            ),
+            (
+                OnlineConfig {
+                    max_spread_px: -1.0,
+                    ..OnlineConfig::default()
+                },
+                "max_spread_px",
+            ),
+        ] {
+            assert!(
+                bad.check().unwrap_err().to_string().contains(name),
+                "{name}"
+            );
+        }
         assert!(OnlineConfig::default().check().is_ok());
     }
 }

@@ -703,6 +703,11 @@ pub struct Window {
     pub pixels: usize,
     /// Whether it saw the line (and updated its filter) this frame.
     pub seen: bool,
+    /// Where this frame's line pixels in it lie, their vote-weighted mean `(x, y)` metres,
+    /// when it saw the line: the paint itself, where `x_m` is the filter's estimate at the
+    /// band's centre (a dashed line's paint may fill only part of the band, and the filter
+    /// lags a line that moves between frames).
+    pub measured: Option<(f64, f64)>,
 }
 
 /// The windows of one tracked line across frames.
@@ -939,6 +944,7 @@ impl LineTracker {
     pub fn disown(&mut self, band: usize) {
         if let Some(w) = self.windows.get_mut(band) {
             w.seen = false;
+            w.measured = None;
         }
         if let Some(f) = self.filters.get_mut(band) {
             *f = None;
@@ -972,6 +978,7 @@ impl LineTracker {
             Some((k, d)) if d > max_m => {
                 let w = &mut self.windows[k];
                 w.seen = false;
+                w.measured = None;
                 w.x_m = fit.x_at(w.y_m);
                 if let Some(f) = self.filters.get_mut(k) {
                     *f = Some(Kalman::new(w.x_m, measurement_noise_m));
@@ -1063,7 +1070,7 @@ impl LineTracker {
                     }
                 }
             }
-            let Measured { n, mean, seen } = got;
+            let Measured { n, mean, row, seen } = got;
             let x = if seen {
                 let f = filter.get_or_insert_with(|| Kalman::new(mean, cfg.measurement_noise_m));
                 f.update(mean, cfg.measurement_noise_m);
@@ -1078,11 +1085,13 @@ impl LineTracker {
             } else {
                 centre
             };
+            let at_y_m = view.config().far_m - (row + 0.5) * m;
             self.windows.push(Window {
                 x_m: x,
                 y_m,
                 pixels: n,
                 seen,
+                measured: seen.then_some((mean, at_y_m)),
             });
         }
         let seen = self.windows.iter().filter(|w| w.seen).count();
@@ -1100,7 +1109,10 @@ impl LineTracker {
         self.start_near_m = None;
         if strayed {
             // What the windows saw is not this line: nothing of it this frame.
-            self.windows.iter_mut().for_each(|w| w.seen = false);
+            self.windows.iter_mut().for_each(|w| {
+                w.seen = false;
+                w.measured = None;
+            });
             self.reset();
         } else if cfg.reacquire_frames > 0 && self.unseen_frames >= cfg.reacquire_frames {
             // The windows stay for this frame's pictures; the next frame starts up.
@@ -1164,6 +1176,8 @@ struct Measured {
     n: usize,
     /// Their vote-weighted mean, metres (W frame x); meaningless when none.
     mean: f64,
+    /// Their vote-weighted mean view row; meaningless when none.
+    row: f64,
     /// Whether they are enough and narrow enough to be the line.
     seen: bool,
 }
@@ -1217,7 +1231,7 @@ fn measure(
             c1 = c0 + strip;
         }
     }
-    let (mut n, mut sw, mut sx, mut sxx) = (0usize, 0.0, 0.0, 0.0);
+    let (mut n, mut sw, mut sx, mut sxx, mut sr) = (0usize, 0.0, 0.0, 0.0, 0.0);
     for r in row_lo..row_hi {
         for c in c0..c1.max(c0) {
             let v = votes.data[r * w + c];
@@ -1228,10 +1242,16 @@ fn measure(
                 sw += wt;
                 sx += wt * x;
                 sxx += wt * x * x;
+                sr += wt * r as f64;
             }
         }
     }
     let mean = if sw > 0.0 { sx / sw } else { centre };
+    let row = if sw > 0.0 {
+        sr / sw
+    } else {
+        0.5 * (row_lo + row_hi) as f64
+    };
     let spread = if sw > 0.0 {
         (sxx / sw - mean * mean).max(0.0).sqrt()
     } else {
@@ -1243,7 +1263,7 @@ fn measure(
     // line runs at 40-60 deg across the view.
     let oblique = band_m * slope / 12f64.sqrt();
     let seen = n >= cfg.min_pixels && spread <= cfg.max_spread_m + oblique;
-    Measured { n, mean, seen }
+    Measured { n, mean, row, seen }
 }
 
 /// Rows of the view sampled by [`coverage`]: every fourth.
@@ -2333,6 +2353,7 @@ impl LineTracker {
             if w.seen && !marks[k] {
                 // An outlier: not this line; its filter restarts on the fit.
                 w.seen = false;
+                w.measured = None;
                 w.x_m = on_fit;
                 if let Some(f) = self.filters.get_mut(k) {
                     *f = Some(Kalman::new(on_fit, measurement_noise_m));

@@ -5,7 +5,9 @@
 mod common;
 
 use common::{culane_score, data, pipeline, tusimple_score};
+use lane_vision::camera::{CameraConfig, HomographyCamera};
 use lane_vision::image::Rgb;
+use lane_vision::{Camera, LanePipeline};
 
 #[test]
 fn culane_sequence_reaches_the_target() {
@@ -54,5 +56,63 @@ fn udacity_straight_lines_are_a_lane_apart() {
     assert!((at(1) - 1.85).abs() < 0.15, "right line at {:.3} m", at(1));
     for f in &fits {
         assert!(f.slope_at(15.0).atan().to_degrees().abs() < 1.5, "{f:?}");
+    }
+}
+
+/// `culane.ron` turned by (`du`, `dv`) pixels: its four image points and its vanishing point
+/// moved so, as a camera bumped or mounted on another car moves them (20 px is about 0.63 deg
+/// through the camera's focal length of about 1813 px).
+fn turned_culane(du: f64, dv: f64) -> Camera {
+    let Camera::Homography { config, .. } = common::camera("culane.ron") else {
+        panic!("culane.ron is a homography");
+    };
+    let vp = config
+        .vanishing_point_px
+        .expect("culane.ron gives its vanishing point");
+    Camera::new(CameraConfig::Homography(HomographyCamera {
+        image_points: config
+            .image_points
+            .iter()
+            .map(|&(u, v)| (u + du, v + dv))
+            .collect(),
+        vanishing_point_px: Some((vp.0 + du, vp.1 + dv)),
+        ..config
+    }))
+    .expect("camera")
+}
+
+/// Issue 13's online calibration on real frames: through `culane.ron` turned 0.63 deg off
+/// (20 px) in pitch either way or in yaw, `culane-pipeline.ron`'s online calibration finds
+/// where the sequence's lines meet, moves the camera's points back within 6 px, and the
+/// validation part scores within 3 lines of the file's own 77 of 80 (measured: 77, 76 and 77;
+/// without the calibration the same cameras score 49, 71 and 50). Through the file itself it
+/// moves nothing.
+#[test]
+fn a_camera_turned_off_its_file_is_turned_back_by_the_online_calibration() {
+    let config = common::pipeline("culane.ron", "culane-pipeline.ron")
+        .config()
+        .clone();
+    for (du, dv) in [(0.0, 0.0), (0.0, -20.0), (0.0, 20.0), (-20.0, 0.0)] {
+        let mut p = LanePipeline::new(turned_culane(du, dv), config.clone()).expect("pipeline");
+        let split = common::culane_score_on(&mut p, &|_, _| {}, u32::MAX);
+        let est = p.online().expect("culane-pipeline.ron calibrates online");
+        let (su, sv) = est.applied_shift_px;
+        println!(
+            "turned ({du:+}, {dv:+}) px: {}; {}",
+            split.validate.line("validation part"),
+            est.summary()
+        );
+        assert!(
+            (su + du).abs() <= 6.0 && (sv + dv).abs() <= 6.0,
+            "turned ({du}, {dv}) px, moved back ({su:.1}, {sv:.1})"
+        );
+        if du == 0.0 && dv == 0.0 {
+            assert_eq!(est.rebuilds, 0, "{}", est.summary());
+        }
+        assert!(
+            split.validate.matched + 3 >= 77,
+            "turned ({du}, {dv}) px: {}",
+            split.validate.line("validation part")
+        );
     }
 }

@@ -359,10 +359,15 @@ pub fn culane_score_through(
     edit: &dyn Fn(&mut Rgb, u64),
     last: u32,
 ) -> Split {
-    let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
     // `VPT_REAL_CULANE_CAMERA=culane-calibrated.ron` scores through the fitted camera.
     let (camera, config) = scored_files("CULane", shipped);
     let mut p = pipeline(&camera, &config);
+    culane_score_on(&mut p, edit, last)
+}
+
+/// [`culane_score_with`] through the pipeline `p` (its state at the end is the sequence's).
+pub fn culane_score_on(p: &mut LanePipeline, edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
+    let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
     let mut split = Split::default();
     for (f, frame) in &culane_frames() {
         let (f, frame) = (f, *frame);
@@ -371,7 +376,7 @@ pub fn culane_score_through(
         }
         let mut img = Rgb::load(f).expect("image");
         edit(&mut img, u64::from(frame));
-        let preds = predictions(&mut p, &img, &rows);
+        let preds = predictions(p, &img, &rows);
         let Some(lines) = culane_lines(f) else {
             continue;
         };
@@ -383,7 +388,7 @@ pub fn culane_score_through(
             continue;
         }
         if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {
-            debug_dump(&p, Path::new(&dir), f, &preds, &labels, &rows);
+            debug_dump(p, Path::new(&dir), f, &preds, &labels, &rows);
         }
         if frame > CULANE_LAST_TUNING_FRAME && !(1530..=2310).contains(&frame) {
             split
@@ -406,6 +411,9 @@ pub fn culane_score_through(
                 part.matched - before,
                 labels.len()
             );
+            if let Some(est) = p.online() {
+                println!("  {}", est.summary());
+            }
         }
     }
     assert!(

@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use lane_vision::camera::{CameraConfig, HomographyCamera};
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
 
 /// A file of `cameras/`, as shipped.
@@ -16,9 +17,22 @@ pub fn read(name: &str) -> String {
     .expect("shipped file")
 }
 
-/// The CULane camera (`cameras/culane.ron`).
+/// The CULane camera (`cameras/culane.ron`) as the scenes are drawn through it: its
+/// homography alone, without the point where the real sequence's lines meet
+/// (`vanishing_point_px`). A scene drawn through the homography has its lines meet where the
+/// homography puts them; kept, the point would have the online calibration turn the camera by
+/// the 15 px the homography and the real camera differ by.
 pub fn camera() -> Camera {
-    Camera::from_ron(&read("culane.ron"), "culane.ron").expect("camera")
+    let Camera::Homography { config, .. } =
+        Camera::from_ron(&read("culane.ron"), "culane.ron").expect("camera")
+    else {
+        panic!("culane.ron is a homography");
+    };
+    Camera::new(CameraConfig::Homography(HomographyCamera {
+        vanishing_point_px: None,
+        ..config
+    }))
+    .expect("camera")
 }
 
 /// The CULane camera through its shipped pipeline (`cameras/culane-pipeline.ron`).

@@ -273,7 +273,10 @@ impl RulesetWatcher {
             let mut pending: Option<Vec<u8>> = None;
             while !stop_thread.load(Ordering::Relaxed) {
                 std::thread::sleep(every);
-                let now = std::fs::read(&path).ok();
+                // An empty file is an editor's truncation caught before its write (two polls
+                // can each catch one, when the writes come as far apart as the polls): no
+                // ruleset is empty, so it is waited out, not loaded and refused.
+                let now = std::fs::read(&path).ok().filter(|b| !b.is_empty());
                 if now.is_none() || now == last {
                     pending = None;
                     continue;

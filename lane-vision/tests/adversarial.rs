@@ -939,6 +939,34 @@ fn faint_solid_mark_beside_the_dashed_right_line(
 }
 
 #[test]
+#[ignore = "found this session: in a 3.2 m lane a solid mark where a 3.75 m lane's right line would lie takes the dashed right line's place from frame 6 on (0.55 m off, 11 windows); a lane width learned from the frames mends it but was not kept (docs/lane-vision.md, eighteenth session)"]
+fn a_narrow_lane_then_a_mark_where_a_wider_lanes_line_would_lie() {
+    // A 3.2 m lane: a solid left line and a dashed right one (3 m paint in a 9 m period,
+    // travelling 12 m a frame); the car drifts 0.5 m right of centre. From frame 6 a light
+    // solid mark (grey 140, 0.1 m: a tar seam) runs 0.55 m outside the right line, where a
+    // 3.75 m lane's right line would lie beside the left one: the prior beside the left line
+    // puts the right line a start positions' spacing (3.75 m) from it.
+    under_both_textures(0.8, || {
+        run(14, |k| {
+            let d = drift(k, 0.1, 0.5);
+            let (l, rt) = (-1.6 - d, 1.6 - d);
+            let travel = 12.0 * k as f64;
+            let mut paint = vec![at(l), dashed(move |_| rt, 3.0, 9.0, travel)];
+            if k >= 6 {
+                paint.push(Paint {
+                    x: Box::new(move |_| rt + 0.55),
+                    width_m: 0.1,
+                    grey: 140,
+                    colour: None,
+                    painted: Box::new(|_| true),
+                });
+            }
+            (paint, vec![], [(straight(l), true), (straight(rt), true)])
+        })
+    });
+}
+
+#[test]
 fn shadow_bands_and_a_bright_patch() {
     // A tree's shadow (light x0.4, 5 m deep, across the road) and a bright new-concrete patch
     // (x1.6, 2.5 m wide, 6 m) in the right half of the lane pass at 10 m/s; the car 0.7 m

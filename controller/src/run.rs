@@ -949,7 +949,11 @@ impl VehicleConfig {
             }
             None => lane_vision::PipelineConfig::default(),
         };
-        let pipeline = LanePipeline::new(camera, pipeline_config).map_err(|e| e.to_string())?;
+        let pipeline =
+            LanePipeline::new(camera, pipeline_config).map_err(|e| match &self.pipeline {
+                Some(p) => format!("{}: {e}", at(p).display()),
+                None => e.to_string(),
+            })?;
         let controller =
             crate::plugins::build(&self.controller, base).map_err(|e| e.to_string())?;
         let frame = FrameSpec::from_ron(&read(&self.can.frame)?)

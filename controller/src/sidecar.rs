@@ -77,7 +77,10 @@ fn differences(a: &Camera, b: &Camera) -> String {
                 y.trim().trim_end_matches(','),
             );
             let value = y.split_once(':').map_or(y, |(_, v)| v.trim());
-            format!("{x} against {value}")
+            // As a camera file writes it: RON's newtype extension, which the files are read
+            // with, takes an option's pair without its own parentheses.
+            let file_form = |s: &str| s.replace("Some((", "Some(").replace("))", ")");
+            format!("{} against {}", file_form(x), file_form(value))
         })
         .collect::<Vec<_>>()
         .join("; ")

@@ -617,6 +617,9 @@ impl SimRun {
                 "file_pitch_deg": o.file_pitch_deg, "applied_pitch_deg": o.applied_pitch_deg,
                 "applied_yaw_deg": o.applied_yaw_deg, "frames_used": o.frames_used,
                 "frames_seen": o.frames_seen, "rebuilds": o.rebuilds,
+                "vanishing_point_px": o.vanishing_point_px.map(|(u, v)| [num(u), num(v)]),
+                "reference_px": o.reference_px.map(|(u, v)| [num(u), num(v)]),
+                "applied_shift_px": [num(o.applied_shift_px.0), num(o.applied_shift_px.1)],
             })),
             "paper": paper.map(|p| serde_json::json!({
                 "radius_m": p.radius_m, "max_cte_m": p.max_cte_m, "at_least": p.at_least, "time_ms": p.time_ms

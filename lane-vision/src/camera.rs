@@ -50,11 +50,18 @@ impl CameraError {
     /// RON's error about `text`, with its position and the field it lies in.
     pub(crate) fn syntax(text: &str, file: &str, e: &ron::error::SpannedError) -> Self {
         let (line, column) = (e.span.start.line, e.span.start.col);
+        let mut message = crate::span::name_position(text, line, column, &e.code);
+        // RON reads an option's pair without its own parentheses here (the files' newtype
+        // extension unwraps `Some` too): the natural spelling fails at its inner `(`.
+        let written = text.lines().nth(line.saturating_sub(1)).unwrap_or("");
+        if written.contains("vanishing_point_px") && written.contains("Some((") {
+            message.push_str(" (write the point as `Some(u, v)`, one pair of parentheses)");
+        }
         Self::Syntax {
             file: file.to_string(),
             line,
             column,
-            message: crate::span::name_position(text, line, column, &e.code),
+            message,
         }
     }
 }
@@ -170,7 +177,8 @@ impl MountedCamera {
 
 impl HomographyCamera {
     /// Checks the numbers: an image of 2..=4096 pixels a side, exactly four finite points of
-    /// each kind, and a mask whose polygons have 3 or more points near the image.
+    /// each kind, a mask whose polygons have 3 or more points near the image, and a finite
+    /// vanishing point within 1e6 px where one is given.
     ///
     /// # Errors
     /// The first value out of range, with its field.

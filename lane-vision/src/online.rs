@@ -21,11 +21,15 @@
 //! rebuilds its bird's-eye warp for the corrected camera whenever the estimate has moved more
 //! than [`OnlineConfig::step_deg`] from the pitch it warps with (hysteresis: not every frame).
 //!
-//! A [`Camera::Homography`] has no angles: its lines' image points (the same points) are fitted
-//! with straight image lines, whose least-squares crossing is the frame's vanishing point in
-//! pixels; the median over frames is compared with the vanishing point the file was made at
-//! ([`Camera::vanishing_point_px`]), and the file's four image points are moved by the
-//! difference (its row; its column too with [`OnlineConfig::correct_yaw`]). For the small
+//! A [`Camera::Homography`] has no angles. Each usable line gives the image points of its seen
+//! windows' paint this frame ([`crate::track::Window::measured`]: where the paint lay in the
+//! band, not the fit), fitted with a straight image line; the lines' least-squares crossing is
+//! the frame's vanishing point in pixels. The median over frames is compared with the
+//! vanishing point the file was made at ([`Camera::vanishing_point_px`]), and the file's four
+//! image points are moved by the difference: its row once [`OnlineConfig::min_frames`] frames
+//! are used, its column too with [`OnlineConfig::correct_yaw`] once
+//! [`OnlineConfig::min_yaw_frames`] are; each axis only past [`OnlineConfig::step_px`] from
+//! what is applied and while its frames agree within [`OnlineConfig::max_spread_px`]. For the small
 //! angles a bumped camera or another car's mounting differs by, turning the camera moves the
 //! image by nearly the same pixels everywhere (a degree of pitch moves CULane's row 330 by
 //! 31.7 px and its row 580 by 32.5 px, through its focal length of about 1813 px), so moving
@@ -57,8 +61,9 @@ pub struct OnlineConfig {
     /// Frames used before the first correction.
     pub min_frames: usize,
     /// For a Homography camera with `correct_yaw`: frames used before the column (yaw) is
-    /// corrected. More than the pitch needs: the row lies on the horizon whatever the car's
-    /// heading, the column only on average over a drive that follows its lane.
+    /// corrected (checked only with `correct_yaw`). It may well be more than `min_frames`: the
+    /// row lies on the horizon whatever the car's heading, the column only on average over a
+    /// drive that follows its lane.
     pub min_yaw_frames: usize,
     /// A line takes part with at least this many seen windows.
     pub min_windows: usize,
@@ -84,9 +89,9 @@ pub struct OnlineConfig {
     /// For a Homography camera: the warp is rebuilt when the estimate has moved more than this
     /// from the applied one, pixels.
     pub step_px: f64,
-    /// For a Homography camera: no correction while the used frames' vanishing points spread
-    /// more than this about their median (the median absolute deviation of their rows),
-    /// pixels. The lane's lines meet at one point frame after frame; lines that are not the
+    /// For a Homography camera: an axis is not corrected while the used frames' vanishing
+    /// points spread more than this about their median along it (the median absolute
+    /// deviation of their rows, or of their columns), pixels. The lane's lines meet at one point frame after frame; lines that are not the
     /// lane's, which a camera far off its file makes the pipeline take, meet anywhere.
     pub max_spread_px: f64,
 }
@@ -126,8 +131,11 @@ const MIN_SPREAD_M: f64 = 1.0;
 
 impl OnlineConfig {
     /// Checks the numbers: 1..=[`MAX_WINDOW_FRAMES`] frames in the ring, 1..=`window_frames`
-    /// before the first correction, at least 3 windows a line, positive finite range, curvature,
-    /// residual and step, a heading within (0, 45] deg and a correction within (0, 20] deg.
+    /// before the first correction (and before the first yaw correction, with `correct_yaw`),
+    /// at least 3 windows a line, positive finite range, curvature, residual and step, a
+    /// heading within (0, 45] deg, a correction within (0, 20] deg, and for a Homography a
+    /// correction within (0, 10000] px, a step within (0, 100] px and a spread within (0,
+    /// 10000] px.
     ///
     /// # Errors
     /// The first value out of range, with its field.
@@ -151,7 +159,7 @@ impl OnlineConfig {
                 ),
             ));
         }
-        if !(1..=self.window_frames).contains(&self.min_yaw_frames) {
+        if self.correct_yaw && !(1..=self.window_frames).contains(&self.min_yaw_frames) {
             return Err(Problem::new(
                 at("min_yaw_frames"),
                 format!(
@@ -513,12 +521,12 @@ impl OnlineCalibrator {
 
     /// One frame's vanishing point, pixels `(u, v)`, from the lines `fits` (with their
     /// trackers' windows) that the pipeline found through `camera`, a Homography: each line
-    /// that passes the gates of [`OnlineCalibrator::frame_angles`] gives its fit's image
-    /// points at its seen windows, fitted with a straight image line; the point is the lines'
-    /// least-squares crossing. `None` with fewer than two such lines `MIN_SPREAD_M` (1 m)
-    /// apart, a line farther than `max_line_residual_m` from straight in the image (metres
-    /// across at its points), or a crossing more than [`OnlineConfig::max_correction_px`] from
-    /// the file's vanishing point.
+    /// that passes the gates of [`OnlineCalibrator::frame_angles`] gives the image points of
+    /// its seen windows' paint ([`crate::track::Window::measured`]), fitted with a straight
+    /// image line; a line farther than `max_line_residual_m` from straight in the image
+    /// (metres across at its points) is left out. The point is the lines' least-squares
+    /// crossing. `None` with fewer than two lines `MIN_SPREAD_M` (1 m) apart, or a crossing
+    /// more than [`OnlineConfig::max_correction_px`] from the file's vanishing point.
     pub fn frame_vanishing_point(
         &mut self,
         camera: &Camera,
@@ -1141,6 +1149,15 @@ mod tests {
             e.to_string().starts_with("c.ron:4:") && e.to_string().contains("vanishing_point_px"),
             "{e}"
         );
+        // The pair in its own parentheses, as tuples are written elsewhere: told how to write it.
+        let doubled = text.replace("Some(160.0, inf)", "Some((160.0, 80.0))");
+        let e = Camera::from_ron(&doubled, "c.ron").expect_err("doubled");
+        assert!(
+            e.to_string().starts_with("c.ron:4:") && e.to_string().contains("`Some(u, v)`"),
+            "{e}"
+        );
+        let single = text.replace("Some(160.0, inf)", "Some(160.0, 80.0)");
+        assert!(Camera::from_ron(&single, "c.ron").is_ok());
     }
 
     #[test]

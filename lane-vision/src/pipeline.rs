@@ -68,8 +68,8 @@ pub struct PipelineConfig {
     /// metres.
     pub fallback_reach_m: f64,
     /// Online calibration of the camera's pitch (and yaw) from the lines found
-    /// ([`crate::online`]): `Some(())` for its defaults. Off (`None`) by default. Needs a
-    /// `Mounted` camera.
+    /// ([`crate::online`]): `Some(())` for its defaults. Off (`None`) by default. A `Mounted`
+    /// camera's angles are corrected, a `Homography`'s image points moved.
     pub online: Option<OnlineConfig>,
     /// Stretch a dim or flat view's values to the range a well-exposed one spans before
     /// CLAHE ([`Exposure`]). Off (`None`) by default.

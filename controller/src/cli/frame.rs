@@ -67,7 +67,12 @@ pub fn pipeline(cam: Camera, settings: Option<&Path>) -> Result<LanePipeline> {
             .map_err(|e| usage(e.to_string()))?,
         None => PipelineConfig::default(),
     };
-    LanePipeline::new(cam, cfg).map_err(|e| usage(e.to_string()))
+    // A camera the settings cannot use (online calibration of a homography whose lines never
+    // meet) is named with the settings' file.
+    LanePipeline::new(cam, cfg).map_err(|e| match settings {
+        Some(p) => usage(format!("{}: {e}", p.display())),
+        None => usage(e.to_string()),
+    })
 }
 
 /// The bird's-eye view with the windows (green: saw the line, red: predicted) and each fit.

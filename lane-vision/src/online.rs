@@ -1211,6 +1211,20 @@ mod tests {
                 "{name}"
             );
         }
+        // The yaw's frames are checked only where the yaw is corrected: a short ring with the
+        // default 30 is a pitch-only calibration's business.
+        let short = OnlineConfig {
+            window_frames: 20,
+            min_frames: 10,
+            ..OnlineConfig::default()
+        };
+        assert!(short.check().is_ok());
+        let yawing = OnlineConfig {
+            correct_yaw: true,
+            ..short
+        };
+        let e = yawing.check().unwrap_err().to_string();
+        assert!(e.contains("min_yaw_frames") && e.contains("got 30"), "{e}");
         assert!(OnlineConfig::default().check().is_ok());
     }
 }

@@ -176,6 +176,23 @@ impl MountedCamera {
 }
 
 impl HomographyCamera {
+    /// The camera turned by the small angle that moves its image by `(du, dv)` pixels: its
+    /// four image points moved so, and its `vanishing_point_px` where the file gives one (the
+    /// homography's own moves with the points). For a degree or two, turning a camera moves
+    /// the picture by nearly the same pixels everywhere ([`crate::online`]).
+    #[must_use]
+    pub fn turned_by(&self, du: f64, dv: f64) -> Self {
+        Self {
+            image_points: self
+                .image_points
+                .iter()
+                .map(|&(u, v)| (u + du, v + dv))
+                .collect(),
+            vanishing_point_px: self.vanishing_point_px.map(|(u, v)| (u + du, v + dv)),
+            ..self.clone()
+        }
+    }
+
     /// Checks the numbers: an image of 2..=4096 pixels a side, exactly four finite points of
     /// each kind, a mask whose polygons have 3 or more points near the image, and a finite
     /// vanishing point within 1e6 px where one is given.
@@ -688,6 +705,57 @@ mod tests {
             .expect_err("mirrored");
             assert!(e.to_string().contains("mirrored"), "{e}");
         }
+    }
+
+    #[test]
+    fn lines_straight_ahead_meet_at_the_vanishing_point() {
+        // Far along the vehicle's axis, any line x = const is seen at the point.
+        let mounted = park();
+        let homography = {
+            let px = [
+                (40.0, 230.0),
+                (280.0, 230.0),
+                (200.0, 140.0),
+                (120.0, 140.0),
+            ];
+            let ground = px.map(|(u, v)| mounted.pixel_to_ground(u, v).expect("ground"));
+            Camera::new(CameraConfig::Homography(HomographyCamera {
+                width_px: 320,
+                height_px: 240,
+                image_points: px.to_vec(),
+                ground_points: ground.to_vec(),
+                mask: Vec::new(),
+                vanishing_point_px: None,
+            }))
+            .expect("homography")
+        };
+        for cam in [&mounted, &homography] {
+            let (u, v) = cam.vanishing_point_px().expect("a point");
+            for x in [-2.0, 0.0, 1.5] {
+                let (fu, fv) = cam.ground_to_pixel(x, 1e6).expect("seen");
+                assert!(
+                    (fu - u).abs() < 0.01 && (fv - v).abs() < 0.01,
+                    "{x}: {fu}, {fv}"
+                );
+            }
+        }
+        // Turned by 6 px right and 4 px down: its points and its own point move so; a point
+        // the file gives moves with them.
+        let Camera::Homography { config, .. } = &homography else {
+            unreachable!()
+        };
+        let (u, v) = homography.vanishing_point_px().expect("a point");
+        let turned = Camera::new(CameraConfig::Homography(config.turned_by(6.0, 4.0))).unwrap();
+        let (tu, tv) = turned.vanishing_point_px().expect("a point");
+        assert!((tu - u - 6.0).abs() < 1e-6 && (tv - v - 4.0).abs() < 1e-6);
+        let given = HomographyCamera {
+            vanishing_point_px: Some((150.0, 80.0)),
+            ..config.clone()
+        };
+        assert_eq!(
+            given.turned_by(6.0, 4.0).vanishing_point_px,
+            Some((156.0, 84.0))
+        );
     }
 
     #[test]

@@ -44,7 +44,7 @@ use crate::camera::{
 };
 use crate::ipm::BirdsEyeConfig;
 use crate::span::{Problem, Seg};
-use crate::track::{LineFit, LineTracker};
+use crate::track::{LineFit, LineTracker, Window};
 
 /// Settings of the online calibration (`online: Some((...))` in a pipeline file; every field
 /// may be left out).
@@ -91,8 +91,9 @@ pub struct OnlineConfig {
     pub step_px: f64,
     /// For a Homography camera: an axis is not corrected while the used frames' vanishing
     /// points spread more than this about their median along it (the median absolute
-    /// deviation of their rows, or of their columns), pixels. The lane's lines meet at one point frame after frame; lines that are not the
-    /// lane's, which a camera far off its file makes the pipeline take, meet anywhere.
+    /// deviation of their rows, or of their columns), pixels. The lane's lines meet at one
+    /// point frame after frame; lines that are not the lane's, which a camera far off its file
+    /// makes the pipeline take, meet anywhere.
     pub max_spread_px: f64,
 }
 
@@ -386,6 +387,39 @@ fn straight_ahead_at(c: &OnlineConfig, f: &LineFit, y: f64) -> bool {
     curvature.abs() <= c.max_curvature_per_m && slope.atan().to_degrees().abs() <= c.max_heading_deg
 }
 
+/// The seen windows of `tracker` within `max_range_m` that a frame's estimate takes from the
+/// line fitted `f`; `None` for a line seen in fewer than `min_windows` windows, or not
+/// straight and along the vehicle at one of them.
+fn usable_windows<'a>(
+    c: &OnlineConfig,
+    f: &LineFit,
+    tracker: &'a LineTracker,
+) -> Option<impl Iterator<Item = &'a Window> + 'a> {
+    let max_range_m = c.max_range_m;
+    let near = move |w: &&Window| w.seen && w.y_m <= max_range_m;
+    let straight = tracker
+        .windows()
+        .iter()
+        .filter(near)
+        .all(|w| straight_ahead_at(c, f, w.y_m));
+    (f.windows_seen >= c.min_windows && straight).then(|| tracker.windows().iter().filter(near))
+}
+
+/// Whether image point `(u, v)` lies inside the image of `w1 + 1` x `h1 + 1` pixels and
+/// away from its left and right borders by [`EDGE_MARGIN`]: paint cut by the border has its
+/// centre pulled inwards.
+fn inside(u: f64, v: f64, w1: f64, h1: f64) -> bool {
+    let margin = EDGE_MARGIN * w1;
+    (margin..=w1 - margin).contains(&u) && (0.0..=h1).contains(&v)
+}
+
+/// The median absolute deviation of `values` about `centre`; 0 for none. `scratch` is reused.
+fn spread_about(values: &[f64], centre: f64, scratch: &mut Vec<f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(values.iter().map(|v| (v - centre).abs()));
+    median(scratch).unwrap_or(0.0)
+}
+
 /// The point `(P, Q)` nearest all the lines `P = m Q + c` of `lines` (`(m, c, _)`), by least
 /// squares in `P`; `None` where they are parallel.
 fn crossing(lines: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
@@ -484,32 +518,24 @@ impl OnlineCalibrator {
         let mut n_lines = 0;
         for (fit, tracker) in fits.iter().zip(trackers) {
             let Some(f) = fit else { continue };
-            if f.windows_seen < c.min_windows || n_lines >= spans.len() {
+            if n_lines >= spans.len() {
                 continue;
             }
+            let Some(windows) = usable_windows(&c, f, tracker) else {
+                continue;
+            };
             let start = self.points.len();
-            let mut ok = true;
-            for win in tracker.windows().iter().filter(|w| w.seen) {
+            for win in windows {
                 let y = win.y_m;
-                if y > c.max_range_m {
-                    continue;
-                }
-                if !straight_ahead_at(&c, f, y) {
-                    ok = false;
-                    break;
-                }
                 let Some((u, v)) = camera.ground_to_pixel(f.x_at(y), y) else {
                     continue;
                 };
-                // Paint cut by the image border has its centre pulled inwards.
-                let margin = EDGE_MARGIN * w1;
-                if !(margin..=w1 - margin).contains(&u) || !(0.0..=h1).contains(&v) {
-                    continue;
+                if inside(u, v, w1, h1) {
+                    self.points
+                        .push((2.0 * au * u / w1 - au, 2.0 * av * v / h1 - av));
                 }
-                self.points
-                    .push((2.0 * au * u / w1 - au, 2.0 * av * v / h1 - av));
             }
-            if ok && self.points.len() - start >= 3 {
+            if self.points.len() - start >= 3 {
                 spans[n_lines] = (start, self.points.len());
                 n_lines += 1;
             } else {
@@ -539,35 +565,27 @@ impl OnlineCalibrator {
         };
         let (w, h) = camera.size();
         let (w1, h1) = (f64::from(w - 1), f64::from(h - 1));
-        self.points.clear();
         let mut lines: [(f64, f64, f64); crate::pipeline::MAX_LINES] =
             [(0.0, 0.0, 0.0); crate::pipeline::MAX_LINES];
         let mut nearest_x = [0.0; crate::pipeline::MAX_LINES];
         let mut n_lines = 0;
         for (fit, tracker) in fits.iter().zip(trackers) {
             let Some(f) = fit else { continue };
-            if f.windows_seen < c.min_windows || n_lines >= lines.len() {
+            if n_lines >= lines.len() {
                 continue;
             }
+            let Some(windows) = usable_windows(&c, f, tracker) else {
+                continue;
+            };
             self.points.clear();
-            let mut ok = true;
             let mut near = (f64::INFINITY, 0.0);
-            for win in tracker.windows().iter().filter(|w| w.seen) {
-                let y = win.y_m;
-                if y > c.max_range_m {
-                    continue;
-                }
-                if !straight_ahead_at(&c, f, y) {
-                    ok = false;
-                    break;
-                }
+            for win in windows {
                 // The paint this frame, where it lay in the band.
-                let (x, y) = win.measured.unwrap_or((win.x_m, y));
+                let (x, y) = win.measured.unwrap_or((win.x_m, win.y_m));
                 let Some((u, v)) = camera.ground_to_pixel(x, y) else {
                     continue;
                 };
-                let margin = EDGE_MARGIN * w1;
-                if !(margin..=w1 - margin).contains(&u) || !(0.0..=h1).contains(&v) {
+                if !inside(u, v, w1, h1) {
                     continue;
                 }
                 if y < near.0 {
@@ -575,13 +593,14 @@ impl OnlineCalibrator {
                 }
                 self.points.push((u, v));
             }
-            if !ok || self.points.len() < 3 {
+            if self.points.len() < 3 {
                 continue;
             }
             let Some((m, b, _)) = fit_line(&self.points) else {
                 continue;
             };
             // Straight in the image, in metres across at the points' distances.
+            let mut ok = true;
             let mut sum = 0.0;
             for &(u, v) in &self.points {
                 let across = |u: f64| camera.pixel_to_ground(u, v).map(|g| g.0);
@@ -750,7 +769,14 @@ impl OnlineCalibrator {
         }
         let row = self.median_of(false)?;
         let column = self.median_of(true)?;
-        let spread = (self.spread_of(false, row), self.spread_of(true, column));
+        // Only a Homography's axes wait for their frames to agree.
+        let spread = match self.file {
+            FileCamera::Mounted(_) => (0.0, 0.0),
+            FileCamera::Homography { .. } => (
+                spread_about(&self.pitches, row, &mut self.scratch),
+                spread_about(&self.yaws, column, &mut self.scratch),
+            ),
+        };
         match &self.file {
             FileCamera::Mounted(file) => {
                 let (pitch, yaw) = (
@@ -795,16 +821,7 @@ impl OnlineCalibrator {
                     return None;
                 }
                 let (du, dv) = (du.unwrap_or(self.applied.0), dv.unwrap_or(self.applied.1));
-                Camera::new(CameraConfig::Homography(HomographyCamera {
-                    image_points: file
-                        .image_points
-                        .iter()
-                        .map(|&(u, v)| (u + du, v + dv))
-                        .collect(),
-                    vanishing_point_px: Some((ru + du, rv + dv)),
-                    ..file.clone()
-                }))
-                .ok()
+                Camera::new(CameraConfig::Homography(file.turned_by(du, dv))).ok()
             }
         }
     }
@@ -899,16 +916,6 @@ impl OnlineCalibrator {
         self.rebuilds += 1;
     }
 
-    /// The median absolute deviation of the used frames' rows (pitches), or columns (yaws)
-    /// with `yaw`, about `centre`.
-    fn spread_of(&mut self, yaw: bool, centre: f64) -> f64 {
-        self.scratch.clear();
-        let values = if yaw { &self.yaws } else { &self.pitches };
-        self.scratch
-            .extend(values.iter().map(|v| (v - centre).abs()));
-        median(&mut self.scratch).unwrap_or(0.0)
-    }
-
     fn median_of(&mut self, yaw: bool) -> Option<f64> {
         self.scratch.clear();
         self.scratch
@@ -921,10 +928,7 @@ impl OnlineCalibrator {
     pub fn estimate(&self) -> OnlineEstimate {
         let mut p = self.pitches.clone();
         let pitch = median(&mut p);
-        let spread = pitch.map_or(0.0, |m| {
-            let mut d: Vec<f64> = self.pitches.iter().map(|v| (v - m).abs()).collect();
-            median(&mut d).unwrap_or(0.0)
-        });
+        let spread = pitch.map_or(0.0, |m| spread_about(&self.pitches, m, &mut Vec::new()));
         let yaw = median(&mut self.yaws.clone());
         let counts = (self.frames_seen, self.frames_used, self.rebuilds);
         match &self.file {

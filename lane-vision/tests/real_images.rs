@@ -5,7 +5,7 @@
 mod common;
 
 use common::{culane_score, data, pipeline, tusimple_score};
-use lane_vision::camera::{CameraConfig, HomographyCamera};
+use lane_vision::camera::CameraConfig;
 use lane_vision::image::Rgb;
 use lane_vision::{Camera, LanePipeline};
 
@@ -66,19 +66,11 @@ fn turned_culane(du: f64, dv: f64) -> Camera {
     let Camera::Homography { config, .. } = common::camera("culane.ron") else {
         panic!("culane.ron is a homography");
     };
-    let vp = config
-        .vanishing_point_px
-        .expect("culane.ron gives its vanishing point");
-    Camera::new(CameraConfig::Homography(HomographyCamera {
-        image_points: config
-            .image_points
-            .iter()
-            .map(|&(u, v)| (u + du, v + dv))
-            .collect(),
-        vanishing_point_px: Some((vp.0 + du, vp.1 + dv)),
-        ..config
-    }))
-    .expect("camera")
+    assert!(
+        config.vanishing_point_px.is_some(),
+        "culane.ron gives its vanishing point"
+    );
+    Camera::new(CameraConfig::Homography(config.turned_by(du, dv))).expect("camera")
 }
 
 /// Issue 13's online calibration on real frames: through `culane.ron` turned 0.63 deg off

@@ -79,7 +79,13 @@ fn differences(a: &Camera, b: &Camera) -> String {
             let value = y.split_once(':').map_or(y, |(_, v)| v.trim());
             // As a camera file writes it: RON's newtype extension, which the files are read
             // with, takes an option's pair without its own parentheses.
-            let file_form = |s: &str| s.replace("Some((", "Some(").replace("))", ")");
+            let file_form = |s: &str| {
+                if s.contains("Some((") {
+                    s.replacen("Some((", "Some(", 1).replacen("))", ")", 1)
+                } else {
+                    s.to_string()
+                }
+            };
             format!("{} against {}", file_form(x), file_form(value))
         })
         .collect::<Vec<_>>()
@@ -100,5 +106,37 @@ pub fn check(dir: &Path, camera: &Camera, name: &str) -> Result<(), String> {
             differences(&theirs, camera)
         )),
         _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shipped CULane camera, its vanishing point at `u`.
+    fn culane(u: f64) -> Camera {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../lane-vision/cameras/culane.ron"
+        ))
+        .expect("culane.ron");
+        let text = text.replace("Some(743.1, 305.3)", &format!("Some({u:.1}, 305.3)"));
+        Camera::from_ron(&text, "culane.ron").expect("camera")
+    }
+
+    #[test]
+    fn a_differing_vanishing_point_is_written_as_a_camera_file_reads_it() {
+        let d = differences(&culane(740.0), &culane(743.1));
+        assert_eq!(
+            d,
+            "vanishing_point_px: Some(740.0, 305.3) against Some(743.1, 305.3)"
+        );
+        // The form said is the form a camera file takes.
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../lane-vision/cameras/culane.ron"
+        ))
+        .expect("culane.ron");
+        assert!(text.contains("vanishing_point_px: Some(743.1, 305.3),"));
     }
 }

@@ -796,6 +796,39 @@ fn a_log_whose_reader_leaves_is_reported_not_a_sigpipe_death() {
 }
 
 #[test]
+fn an_emptied_ruleset_is_waited_out_not_loaded() {
+    // An editor that truncates the file and writes it a while later (here 400 ms: four polls
+    // see the empty file, so it is stable for them). No ruleset is empty: the watcher waits,
+    // and the first update is the written file, not a refusal of the empty one.
+    let dir = temp_dir("emptied");
+    let file = dir.join("park.ron");
+    std::fs::write(&file, park()).expect("writes");
+    let mut watcher = controller::run::RulesetWatcher::start_checked(
+        file.clone(),
+        Duration::from_millis(100),
+        vehicle_check,
+    );
+    std::thread::sleep(Duration::from_millis(250));
+    std::fs::write(&file, "").expect("truncates");
+    std::thread::sleep(Duration::from_millis(400));
+    assert!(
+        watcher.take().is_none(),
+        "the empty file reached the controller"
+    );
+    let edited = park().replacen("Fuzzy stage", "Fuzzy stage (edited)", 1);
+    std::fs::write(&file, &edited).expect("writes");
+    let started = Instant::now();
+    let update = loop {
+        if let Some(u) = watcher.take() {
+            break u;
+        }
+        assert!(started.elapsed() < Duration::from_secs(10), "no update");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    update.expect("the written file, with no refusal of the empty one before it");
+}
+
+#[test]
 fn a_ruleset_caught_half_written_is_not_loaded() {
     let dir = temp_dir("half-written");
     let file = dir.join("park.ron");

@@ -308,3 +308,35 @@ fn a_camera_ron_that_is_not_a_file_is_refused() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A camera the pipeline file's online calibration cannot hold (a homography straight down on
+/// the ground, whose lines never meet, with no `vanishing_point_px`) is refused naming the
+/// pipeline file and the field to give.
+#[test]
+fn a_camera_the_online_calibration_cannot_hold_is_refused_with_the_pipeline_file() {
+    let dir = std::env::temp_dir().join(format!("vpt-frame-flat-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let camera = dir.join("flat.ron");
+    std::fs::write(
+        &camera,
+        "Homography(width_px: 1640, height_px: 590,\n    image_points: [(600.0, 500.0), (900.0, 500.0), (900.0, 300.0), (600.0, 300.0)],\n    ground_points: [(-1.5, 8.0), (1.5, 8.0), (1.5, 12.0), (-1.5, 12.0)],\n)\n",
+    )
+    .expect("writes");
+    let (code, _, err) = vpt(&[
+        "frame",
+        "testdata/lanes/culane-seq/00000.jpg",
+        "--camera",
+        camera.to_str().expect("utf-8"),
+        "--pipeline",
+        "lane-vision/cameras/culane-pipeline.ron",
+        "--out",
+        dir.join("out").to_str().expect("utf-8"),
+    ]);
+    assert_ne!(code, Some(0), "{err}");
+    assert!(
+        err.contains("lane-vision/cameras/culane-pipeline.ron: online:")
+            && err.contains("vanishing_point_px"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -222,6 +222,77 @@ fn frames_says_where_red_light_was_painted_over() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `--lanes-out` writes every line the pipeline fitted, however few windows saw it, as the
+/// real-image scoring draws it (lane-vision's `tests/common`): the scores reported are those
+/// of the command's file. Measured against the pipeline itself, run on the same frames in
+/// order through the camera `vpt calibrate` fitted.
+#[test]
+fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-every-{}", std::process::id()));
+    let frames = dir.join("in");
+    std::fs::create_dir_all(&frames).expect("folder");
+    let names = ["00210.jpg", "00240.jpg", "00270.jpg"];
+    for f in names {
+        std::fs::copy(format!("../testdata/lanes/culane-seq/{f}"), frames.join(f)).expect("copy");
+    }
+    let (camera, settings) = (
+        "lane-vision/cameras/culane-calibrated.ron",
+        "lane-vision/cameras/culane-pipeline.ron",
+    );
+    let lanes = dir.join("lanes.json");
+    let (code, _, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--camera",
+        camera,
+        "--pipeline",
+        settings,
+        "--out",
+        dir.join("m").to_str().expect("utf-8"),
+        "--lanes-out",
+        lanes.to_str().expect("utf-8"),
+        "--h-samples",
+        "330,380,430,480",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let written = std::fs::read_to_string(&lanes).expect("lanes");
+    let read = |f: &str| std::fs::read_to_string(format!("../{f}")).expect("file");
+    let cam = lane_vision::Camera::from_ron(&read(camera), camera).expect("camera");
+    let cfg = lane_vision::PipelineConfig::from_ron(&read(settings), settings).expect("pipeline");
+    let mut p = lane_vision::LanePipeline::new(cam, cfg).expect("pipeline");
+    let rows = [330.0, 380.0, 430.0, 480.0];
+    let mut fewest = usize::MAX;
+    for (name, line) in names.iter().zip(written.lines()) {
+        let img = lane_vision::image::Rgb::load(&frames.join(name)).expect("frame");
+        p.process(&img).expect("frame");
+        let expected: Vec<String> = p
+            .fits()
+            .iter()
+            .flatten()
+            .map(|f| {
+                fewest = fewest.min(f.windows_seen);
+                let xs: Vec<String> = p
+                    .line_in_image(f, &rows, 100.0)
+                    .iter()
+                    .map(|x| format!("{}", x.map_or(-2.0, f64::round)))
+                    .collect();
+                format!("[{}]", xs.join(", "))
+            })
+            .collect();
+        let want = format!("\"lanes\": [{}]", expected.join(", "));
+        assert!(
+            line.contains(&want),
+            "{name}: wrote {line}, the pipeline has {want}"
+        );
+    }
+    // 00270's right line, one dash in view, is fitted from 2 windows: written too.
+    assert!(
+        fewest < 3,
+        "no line from fewer than 3 windows in these frames"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `count` park frames drawn into `frames` (`vpt synth`, with `more` arguments).
 fn synth_park(frames: &std::path::Path, count: usize, more: &[&str]) {
     let count = count.to_string();

@@ -200,8 +200,9 @@ fn frame(lines: &[Paint], patches: &[Patch]) -> Rgb {
     img
 }
 
-/// The fit of line `name` if the pipeline reports it: at least the 3 windows the real-image
-/// scoring draws a line from.
+/// The fit of line `name` if the pipeline stands behind it: seen in at least 3 windows.
+/// (`vpt frames --lanes-out` and the real-image scoring draw every fit, a benchmark's
+/// prediction; a fit from 2 windows is a guess these scenes do not hold the pipeline to.)
 fn reported<'a>(p: &'a LanePipeline, name: &str) -> Option<&'a LineFit> {
     let k = p.config().lines.iter().position(|l| l.name == name)?;
     p.fits()[k].as_ref().filter(|f| f.windows_seen >= 3)

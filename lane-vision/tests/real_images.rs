@@ -111,8 +111,8 @@ fn a_camera_turned_off_its_file_is_turned_back_by_the_online_calibration() {
 
 /// Issue 13's night protocol on the frames that have labels: a camera fitted by `vpt
 /// calibrate` on the frames' own labels (`culane-calibrated.ron`, as a night drive's camera
-/// would be fitted) through the same `culane-pipeline.ron`. Today's figures, measured: 69/76
-/// and 75/80 lines (0.951 and 0.967), against the shipped camera's 72/76 and 77/80. The fitted
+/// would be fitted) through the same `culane-pipeline.ron`. Today's figures, measured: 70/76
+/// and 75/80 lines (0.965 and 0.967), against the shipped camera's 72/76 and 77/80. The fitted
 /// camera rightly puts row 330 at 89 m where `culane.ron` reads 58 m, so its view (11-60 m)
 /// sees 20 m less road: fewer dashes of a dashed line (docs/lane-vision.md, nineteenth
 /// session).
@@ -126,7 +126,7 @@ fn a_camera_fitted_by_vpt_calibrate_holds_todays_figures() {
         split.validate.line("validation part")
     );
     assert!(
-        split.tune.matched >= 69,
+        split.tune.matched >= 70 && split.tune.accuracy() >= 0.96,
         "{}",
         split.tune.line("tuning part")
     );

@@ -222,10 +222,10 @@ fn frames_says_where_red_light_was_painted_over() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// `--lanes-out` writes every line the pipeline fitted, however few windows saw it, as the
-/// real-image scoring draws it (lane-vision's `tests/common`): the scores reported are those
-/// of the command's file. Measured against the pipeline itself, run on the same frames in
-/// order through the camera `vpt calibrate` fitted.
+/// `--lanes-out` writes every line the pipeline fitted, however few windows saw it: the lines
+/// the real-image scoring draws (lane-vision's `tests/common`, which does not round them to
+/// whole pixels). Measured against the pipeline itself, run on the same frames in order
+/// through the camera `vpt calibrate` fitted.
 #[test]
 fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-every-{}", std::process::id()));
@@ -262,7 +262,12 @@ fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
     let mut p = lane_vision::LanePipeline::new(cam, cfg).expect("pipeline");
     let rows = [330.0, 380.0, 430.0, 480.0];
     let mut fewest = usize::MAX;
+    assert_eq!(written.lines().count(), names.len(), "{written}");
     for (name, line) in names.iter().zip(written.lines()) {
+        assert!(
+            line.contains(&format!("\"raw_file\": \"{name}\"")),
+            "{name}: {line}"
+        );
         let img = lane_vision::image::Rgb::load(&frames.join(name)).expect("frame");
         p.process(&img).expect("frame");
         let expected: Vec<String> = p
@@ -285,7 +290,8 @@ fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
             "{name}: wrote {line}, the pipeline has {want}"
         );
     }
-    // 00270's right line, one dash in view, is fitted from 2 windows: written too.
+    // A line fitted from 2 windows (here the right line, a dashed one with one dash in view)
+    // is written too: these frames hold one.
     assert!(
         fewest < 3,
         "no line from fewer than 3 windows in these frames"

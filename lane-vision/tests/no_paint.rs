@@ -96,7 +96,6 @@ fn lines_reported_on_culane_frames_without_paint() {
                 .fits()
                 .iter()
                 .flatten()
-                .filter(|f| f.windows_seen >= 3)
                 .map(|f| {
                     format!(
                         "{:+.2}/{:+.2} m ({})",

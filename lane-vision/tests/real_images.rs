@@ -114,8 +114,8 @@ fn a_camera_turned_off_its_file_is_turned_back_by_the_online_calibration() {
 /// would be fitted) through the same `culane-pipeline.ron`. Today's figures, measured: 70/76
 /// and 75/80 lines (0.965 and 0.967), against the shipped camera's 72/76 and 77/80. The fitted
 /// camera rightly puts row 330 at 89 m where `culane.ron` reads 58 m, so its view (11-60 m)
-/// sees 20 m less road: fewer dashes of a dashed line (docs/lane-vision.md, nineteenth
-/// session).
+/// holds 49 m of road where the shipped camera's holds about 82 m: fewer dashes of a dashed
+/// line (docs/lane-vision.md, nineteenth session).
 #[test]
 fn a_camera_fitted_by_vpt_calibrate_holds_todays_figures() {
     let mut p = common::pipeline("culane-calibrated.ron", "culane-pipeline.ron");

@@ -225,10 +225,10 @@ pub fn pipeline(camera_file: &str, config: &str) -> LanePipeline {
 /// tuning.
 pub const BEYOND_M: f64 = 100.0;
 
-/// The frame's lines in image pixels at `rows`, as `vpt frames --lanes-out` writes them: every
-/// fitted line, however few windows saw it (the scoring once left out lines seen in fewer than
-/// 3 windows, which the command writes; measured, those lines gained 10 CULane tuning lines of
-/// the appearance table and cost none, issue 13).
+/// The frame's lines in image pixels at `rows`: every fitted line, however few windows saw it,
+/// the lines `vpt frames --lanes-out` writes (it rounds them to whole pixels; this does not).
+/// The scoring once left out lines seen in fewer than 3 windows, which the command writes
+/// (docs/lane-vision.md, nineteenth session).
 pub fn predictions(p: &mut LanePipeline, img: &Rgb, rows: &[f64]) -> Vec<Vec<Option<f64>>> {
     p.process(img).expect("frame");
     p.fits()

@@ -299,6 +299,77 @@ fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A folder of folders of frames (CULane's driver / video / frames) is run as sequences, each
+/// afresh as if alone, in name order, its frames named by their path below the folder; a link
+/// to a folder above is not followed; a folder with no frames anywhere is refused by name.
+#[test]
+fn frames_runs_a_tree_of_sequences_each_afresh() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-tree-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let tree = dir.join("in");
+    synth_park(&tree.join("drive-a"), 3, &["--offset-m", "0.4"]);
+    synth_park(
+        &tree.join("drive-b").join("video-1"),
+        3,
+        &["--offset-m=-0.3"],
+    );
+    std::os::unix::fs::symlink(&tree, tree.join("drive-b").join("loop")).expect("link");
+    let lanes = dir.join("lanes.json");
+    let run = |folder: &std::path::Path, out: &str| {
+        vpt(&[
+            "frames",
+            folder.to_str().expect("utf-8"),
+            "--camera",
+            "lane-vision/cameras/park.ron",
+            "--out",
+            dir.join(out).to_str().expect("utf-8"),
+            "--lanes-out",
+            lanes.to_str().expect("utf-8"),
+        ])
+    };
+    let (code, out, err) = run(&tree, "tree");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("6 frames in 2 sequences"), "{out}");
+    let written = std::fs::read_to_string(&lanes).expect("lanes");
+    let raw: Vec<&str> = written
+        .lines()
+        .map(|l| l.split('"').nth(3).expect("raw_file"))
+        .collect();
+    assert_eq!(
+        raw,
+        [
+            "drive-a/00000.png",
+            "drive-a/00001.png",
+            "drive-a/00002.png",
+            "drive-b/video-1/00000.png",
+            "drive-b/video-1/00001.png",
+            "drive-b/video-1/00002.png"
+        ]
+    );
+    // The second sequence measures as it does alone: nothing carried over from the first.
+    let (code, _, err) = run(&tree.join("drive-b").join("video-1"), "alone");
+    assert_eq!(code, Some(0), "{err}");
+    let values = |out: &str| -> Vec<String> {
+        let csv = std::fs::read_to_string(dir.join(out).join("measurements.csv")).expect("csv");
+        csv.lines()
+            .skip(1)
+            .map(|l| {
+                // Every column but the index, the file and the time.
+                let c: Vec<&str> = l.split(',').collect();
+                c[2..c.len() - 1].join(",")
+            })
+            .collect()
+    };
+    assert_eq!(values("tree")[3..], values("alone")[..]);
+    assert_ne!(values("tree")[0], values("alone")[0], "the drives differ");
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(empty.join("nothing")).expect("folders");
+    let (code, _, err) = run(&empty, "none");
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("nor folders of them"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `count` park frames drawn into `frames` (`vpt synth`, with `more` arguments).
 fn synth_park(frames: &std::path::Path, count: usize, more: &[&str]) {
     let count = count.to_string();

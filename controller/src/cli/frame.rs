@@ -2,7 +2,7 @@
 //! at, a CSV of measurements, stage timing, and TuSimple-format predictions.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use lane_vision::image::Rgb;
@@ -14,6 +14,53 @@ use crate::{Error, Result};
 
 fn usage(m: impl Into<String>) -> Error {
     Error::Usage(m.into())
+}
+
+/// Deepest folder below its folder that `vpt frames` looks into for sequences of frames.
+pub const MAX_TREE_DEPTH: usize = 8;
+
+/// The sequences of frames `vpt frames` runs over `dir`: its own frames, one sequence; where it
+/// holds none, every folder below it that holds frames, each a sequence, in name order (a
+/// CULane-style tree: driver / video / frames). Below a folder of frames nothing more is
+/// looked for, nor deeper than [`MAX_TREE_DEPTH`]; links to folders are not followed (a link
+/// to a folder above would loop).
+///
+/// # Errors
+/// An unreadable folder, or no frames at all.
+pub fn sequences(dir: &Path) -> std::result::Result<Vec<Vec<PathBuf>>, String> {
+    if let Ok(files) = crate::run::image_files(dir) {
+        return Ok(vec![files]);
+    }
+    fn walk(
+        dir: &Path,
+        depth: usize,
+        out: &mut Vec<Vec<PathBuf>>,
+    ) -> std::result::Result<(), String> {
+        let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| format!("{}: {e}", dir.display()))?
+            .filter_map(std::result::Result::ok)
+            .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+            .map(|e| e.path())
+            .collect();
+        subs.sort();
+        for sub in subs {
+            match crate::run::image_files(&sub) {
+                Ok(files) => out.push(files),
+                Err(_) if depth < MAX_TREE_DEPTH => walk(&sub, depth + 1, out)?,
+                Err(_) => {}
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    walk(dir, 1, &mut out)?;
+    if out.is_empty() {
+        return Err(format!(
+            "{}: no .jpg or .png frames, nor folders of them",
+            dir.display()
+        ));
+    }
+    Ok(out)
 }
 
 /// The camera the command uses when none is given and the frames' folder names none.
@@ -264,8 +311,9 @@ pub fn frames(
             "--beyond-m must lie in [0, 10000] m, got {beyond_m}"
         )));
     }
-    let mut p = pipeline(camera_for(dir, camera)?, settings)?;
-    let files = crate::run::image_files(dir).map_err(usage)?;
+    let cam = camera_for(dir, camera)?;
+    let mut p = pipeline(cam.clone(), settings)?;
+    let runs = sequences(dir).map_err(usage)?;
     let height = f64::from(p.camera().size().1);
     let rows: Vec<f64> = match h_samples {
         Some(text) => text
@@ -302,86 +350,93 @@ pub fn frames(
     // Frames whose view had red light painted over (the pipeline's `red_light`).
     let mut red = 0usize;
     for pass in 0..repeat.max(1) {
-        for f in &files {
-            // A bad frame is reported and counted, and its row left empty; the others go on.
-            let r = match Rgb::load(f)
-                .map_err(|e| e.to_string())
-                .and_then(|img| p.process(&img).map_err(|e| e.to_string()))
-            {
-                Ok(r) => r,
-                Err(e) => {
-                    if pass == 0 {
-                        bad += 1;
-                        let _ = writeln!(std::io::stderr(), "bad frame {}: {e}", f.display());
-                        csv.push_str(&format!("{n},{},,,,,,,,,,\n", f.display()));
-                        if lanes_out.is_some() {
-                            let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
-                            lanes.push_str(&format!(
+        for (k, files) in runs.iter().enumerate() {
+            // Each sequence of a tree is its own drive, maybe its own car: it starts afresh,
+            // as if run alone (its lines, filters and online calibration).
+            if runs.len() > 1 && (k > 0 || pass > 0) {
+                p = pipeline(cam.clone(), settings)?;
+            }
+            for f in files {
+                // A bad frame is reported and counted, and its row left empty; the others go on.
+                let r = match Rgb::load(f)
+                    .map_err(|e| e.to_string())
+                    .and_then(|img| p.process(&img).map_err(|e| e.to_string()))
+                {
+                    Ok(r) => r,
+                    Err(e) => {
+                        if pass == 0 {
+                            bad += 1;
+                            let _ = writeln!(std::io::stderr(), "bad frame {}: {e}", f.display());
+                            csv.push_str(&format!("{n},{},,,,,,,,,,\n", f.display()));
+                            if lanes_out.is_some() {
+                                let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
+                                lanes.push_str(&format!(
                                 "{{\"raw_file\": {raw:?}, \"lanes\": [], \"h_samples\": [], \"run_time\": 0}}\n"
                             ));
+                            }
                         }
+                        n += 1;
+                        continue;
                     }
-                    n += 1;
-                    continue;
+                };
+                let t = r.times;
+                for (k, v) in t.seconds().into_iter().enumerate() {
+                    times[k].push(v);
                 }
-            };
-            let t = r.times;
-            for (k, v) in t.seconds().into_iter().enumerate() {
-                times[k].push(v);
-            }
-            if pass == 0 {
-                let m = r.measurement;
-                // A lost line has no EOD, EOA, curvature or residual: empty, not zeros.
-                let value = |v: f64| {
-                    if m.lost {
-                        String::new()
+                if pass == 0 {
+                    let m = r.measurement;
+                    // A lost line has no EOD, EOA, curvature or residual: empty, not zeros.
+                    let value = |v: f64| {
+                        if m.lost {
+                            String::new()
+                        } else {
+                            v.to_string()
+                        }
+                    };
+                    // Where the ego lines ended at a zebra crossing: empty where they did not.
+                    let crossing = p.crossing_m().map_or(String::new(), |c| format!("{c:.2}"));
+                    // Empty where the pipeline has no such gate: not "none seen".
+                    let lit = if p.config().red_light.is_some() {
+                        let seen = p.red_light_seen();
+                        red += usize::from(seen);
+                        seen.to_string()
                     } else {
-                        v.to_string()
+                        String::new()
+                    };
+                    csv.push_str(&format!(
+                        "{n},{},{},{},{},{},{},{},{},{crossing},{lit},{:.3}\n",
+                        f.display(),
+                        value(m.eod_m),
+                        value(m.eoa_deg),
+                        value(m.curvature_per_m),
+                        m.windows_seen,
+                        m.confidence,
+                        value(m.residual_m),
+                        m.lost,
+                        t.total_s() * 1e3
+                    ));
+                    if lanes_out.is_some() {
+                        let preds: Vec<String> = p
+                            .fits()
+                            .iter()
+                            .flatten()
+                            .map(|fit| {
+                                // TuSimple's convention: whole pixels, -2 where not seen.
+                                let xs: Vec<String> = p
+                                    .line_in_image(fit, &rows, beyond_m)
+                                    .iter()
+                                    .map(|x| format!("{}", x.map_or(-2.0, f64::round)))
+                                    .collect();
+                                format!("[{}]", xs.join(", "))
+                            })
+                            .collect();
+                        let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
+                        let hs: Vec<String> = rows.iter().map(|r| format!("{r}")).collect();
+                        lanes.push_str(&format!("{{\"raw_file\": {:?}, \"lanes\": [{}], \"h_samples\": [{}], \"run_time\": {:.3}}}\n", raw, preds.join(", "), hs.join(", "), t.total_s() * 1e3));
                     }
-                };
-                // Where the ego lines ended at a zebra crossing: empty where they did not.
-                let crossing = p.crossing_m().map_or(String::new(), |c| format!("{c:.2}"));
-                // Empty where the pipeline has no such gate: not "none seen".
-                let lit = if p.config().red_light.is_some() {
-                    let seen = p.red_light_seen();
-                    red += usize::from(seen);
-                    seen.to_string()
-                } else {
-                    String::new()
-                };
-                csv.push_str(&format!(
-                    "{n},{},{},{},{},{},{},{},{},{crossing},{lit},{:.3}\n",
-                    f.display(),
-                    value(m.eod_m),
-                    value(m.eoa_deg),
-                    value(m.curvature_per_m),
-                    m.windows_seen,
-                    m.confidence,
-                    value(m.residual_m),
-                    m.lost,
-                    t.total_s() * 1e3
-                ));
-                if lanes_out.is_some() {
-                    let preds: Vec<String> = p
-                        .fits()
-                        .iter()
-                        .flatten()
-                        .map(|fit| {
-                            // TuSimple's convention: whole pixels, -2 where not seen.
-                            let xs: Vec<String> = p
-                                .line_in_image(fit, &rows, beyond_m)
-                                .iter()
-                                .map(|x| format!("{}", x.map_or(-2.0, f64::round)))
-                                .collect();
-                            format!("[{}]", xs.join(", "))
-                        })
-                        .collect();
-                    let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
-                    let hs: Vec<String> = rows.iter().map(|r| format!("{r}")).collect();
-                    lanes.push_str(&format!("{{\"raw_file\": {:?}, \"lanes\": [{}], \"h_samples\": [{}], \"run_time\": {:.3}}}\n", raw, preds.join(", "), hs.join(", "), t.total_s() * 1e3));
                 }
+                n += 1;
             }
-            n += 1;
         }
     }
     std::fs::write(&csv_path, csv).map_err(|source| Error::Io {
@@ -399,9 +454,14 @@ pub fn frames(
     } else {
         String::new()
     };
+    let in_runs = if runs.len() > 1 {
+        format!(" in {} sequences", runs.len())
+    } else {
+        String::new()
+    };
     writeln!(
         out,
-        "{n} frames{bad_text}; measurements in {}",
+        "{n} frames{in_runs}{bad_text}; measurements in {}",
         csv_path.display()
     )
     .map_err(Error::stdio)?;
@@ -427,7 +487,12 @@ pub fn frames(
     }
     // The pipeline file's `online` settings: what the lines said about the camera's pitch.
     if let Some(est) = p.online() {
-        writeln!(out, "{}", est.summary()).map_err(Error::stdio)?;
+        let of = if runs.len() > 1 {
+            " (the last sequence)"
+        } else {
+            ""
+        };
+        writeln!(out, "{}{of}", est.summary()).map_err(Error::stdio)?;
     }
     Ok(if bad > 0 {
         ExitCode::from(1)

@@ -97,7 +97,8 @@ pub enum Command {
     /// Run the lane pipeline over a folder of frames in order: a CSV of measurements, the
     /// per-stage timing summary, and optionally TuSimple-format predictions.
     Frames {
-        /// The folder.
+        /// The folder of frames; or of folders of frames (a CULane-style tree), each a sequence
+        /// run afresh, in name order.
         dir: PathBuf,
         /// The camera description; by default the frames' own (`camera.ron` in their folder,
         /// written by `vpt synth` and `vpt run --record`), else lane-vision/cameras/park.ron.

@@ -300,27 +300,36 @@ fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
 }
 
 /// A folder of folders of frames (CULane's driver / video / frames) is run as sequences, each
-/// afresh as if alone, in name order, its frames named by their path below the folder; a link
-/// to a folder above is not followed; a folder with no frames anywhere is refused by name.
+/// afresh as if alone and through its own folder's camera, in name order, its frames named by
+/// their path below the folder (valid JSON and CSV whatever the name); a link to a folder above
+/// is not followed; a folder with no frames anywhere is refused by name.
 #[test]
 fn frames_runs_a_tree_of_sequences_each_afresh() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-tree-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let tree = dir.join("in");
     synth_park(&tree.join("drive-a"), 3, &["--offset-m", "0.4"]);
-    synth_park(
-        &tree.join("drive-b").join("video-1"),
-        3,
-        &["--offset-m=-0.3"],
-    );
+    // A name with a comma and a combining accent (as macOS writes an accented letter).
+    let b = tree.join("drive-b").join("video, cafe\u{301}");
+    synth_park(&b, 3, &["--offset-m=-0.3"]);
     std::os::unix::fs::symlink(&tree, tree.join("drive-b").join("loop")).expect("link");
+    // Another camera's frames, with their own camera.ron.
+    let c = tree.join("drive-c");
+    let (code, _, err) = vpt(&[
+        "synth",
+        "--camera",
+        "lane-vision/cameras/shuttle.ron",
+        "--out",
+        c.to_str().expect("utf-8"),
+        "--count",
+        "2",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
     let lanes = dir.join("lanes.json");
     let run = |folder: &std::path::Path, out: &str| {
         vpt(&[
             "frames",
             folder.to_str().expect("utf-8"),
-            "--camera",
-            "lane-vision/cameras/park.ron",
             "--out",
             dir.join(out).to_str().expect("utf-8"),
             "--lanes-out",
@@ -329,39 +338,62 @@ fn frames_runs_a_tree_of_sequences_each_afresh() {
     };
     let (code, out, err) = run(&tree, "tree");
     assert_eq!(code, Some(0), "{err}");
-    assert!(out.contains("6 frames in 2 sequences"), "{out}");
+    assert!(out.contains("8 frames in 3 sequences"), "{out}");
     let written = std::fs::read_to_string(&lanes).expect("lanes");
-    let raw: Vec<&str> = written
+    let raw: Vec<String> = written
         .lines()
-        .map(|l| l.split('"').nth(3).expect("raw_file"))
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).expect("a JSON line");
+            v["raw_file"].as_str().expect("raw_file").to_string()
+        })
         .collect();
+    let b_name = "drive-b/video, cafe\u{301}";
     assert_eq!(
         raw,
         [
-            "drive-a/00000.png",
-            "drive-a/00001.png",
-            "drive-a/00002.png",
-            "drive-b/video-1/00000.png",
-            "drive-b/video-1/00001.png",
-            "drive-b/video-1/00002.png"
+            "drive-a/00000.png".to_string(),
+            "drive-a/00001.png".to_string(),
+            "drive-a/00002.png".to_string(),
+            format!("{b_name}/00000.png"),
+            format!("{b_name}/00001.png"),
+            format!("{b_name}/00002.png"),
+            "drive-c/00000.png".to_string(),
+            "drive-c/00001.png".to_string(),
         ]
     );
-    // The second sequence measures as it does alone: nothing carried over from the first.
-    let (code, _, err) = run(&tree.join("drive-b").join("video-1"), "alone");
-    assert_eq!(code, Some(0), "{err}");
+    // Each sequence measures as it does alone: nothing carried over, its own camera.
     let values = |out: &str| -> Vec<String> {
         let csv = std::fs::read_to_string(dir.join(out).join("measurements.csv")).expect("csv");
         csv.lines()
             .skip(1)
             .map(|l| {
-                // Every column but the index, the file and the time.
-                let c: Vec<&str> = l.split(',').collect();
-                c[2..c.len() - 1].join(",")
+                // Every column but the index, the file (quoted where it holds a comma) and the
+                // time.
+                let c: Vec<&str> = l.rsplitn(11, ',').collect();
+                assert_eq!(c.len(), 11, "{l}");
+                c[1..10].join(",")
             })
             .collect()
     };
-    assert_eq!(values("tree")[3..], values("alone")[..]);
-    assert_ne!(values("tree")[0], values("alone")[0], "the drives differ");
+    let tree_values = values("tree");
+    assert_eq!(tree_values.len(), 8);
+    let csv = std::fs::read_to_string(dir.join("tree").join("measurements.csv")).expect("csv");
+    assert!(
+        csv.contains(&format!("\"{}/00000.png\"", b.display())),
+        "{csv}"
+    );
+    for (folder, from) in [(b.as_path(), 3), (c.as_path(), 6)] {
+        let (code, _, err) = run(folder, "alone");
+        assert_eq!(code, Some(0), "{err}");
+        let alone = values("alone");
+        assert_eq!(
+            tree_values[from..from + alone.len()],
+            alone[..],
+            "{}",
+            folder.display()
+        );
+    }
+    assert_ne!(tree_values[0], tree_values[3], "the drives differ");
     let empty = dir.join("empty");
     std::fs::create_dir_all(empty.join("nothing")).expect("folders");
     let (code, _, err) = run(&empty, "none");

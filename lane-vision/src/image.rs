@@ -76,17 +76,34 @@ pub struct ImageFileError {
     pub message: String,
 }
 
+/// Whether JPEG bytes end their last scan: an end-of-image marker (`FF D9`) after the last
+/// start-of-scan marker (`FF DA`; a progressive JPEG has several). The decoder fills a file
+/// cut short (a copy interrupted, a camera's partial write) with grey and reports nothing.
+/// Neither marker can occur inside a scan's data (a data byte `FF` is followed by `00` there).
+fn jpeg_is_whole(bytes: &[u8]) -> bool {
+    let last_scan = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
+    last_scan.is_some_and(|at| bytes[at..].windows(2).any(|w| w == [0xFF, 0xD9]))
+}
+
 impl Rgb {
-    /// Reads a JPEG or PNG file as 8-bit RGB.
+    /// Reads a JPEG or PNG file as 8-bit RGB, its format told by its bytes, not its name.
     ///
     /// # Errors
-    /// An unreadable or undecodable file.
+    /// An unreadable or undecodable file, or a JPEG cut short ([`jpeg_is_whole`]).
     pub fn load(path: &std::path::Path) -> Result<Self, ImageFileError> {
-        let img = ::image::open(path)
-            .map_err(|e| ImageFileError {
-                path: path.display().to_string(),
-                message: e.to_string(),
-            })?
+        let fail = |message: String| ImageFileError {
+            path: path.display().to_string(),
+            message,
+        };
+        let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+        let format = ::image::guess_format(&bytes).map_err(|e| fail(e.to_string()))?;
+        if format == ::image::ImageFormat::Jpeg && !jpeg_is_whole(&bytes) {
+            return Err(fail(
+                "a JPEG cut short: no end-of-image marker after its last scan".into(),
+            ));
+        }
+        let img = ::image::load_from_memory_with_format(&bytes, format)
+            .map_err(|e| fail(e.to_string()))?
             .to_rgb8();
         Ok(Self {
             width: img.width() as usize,
@@ -139,4 +156,38 @@ fn save(
             message: e.to_string(),
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A JPEG cut short is refused, by name; the whole file reads; a PNG named `.jpg` reads
+    /// as the PNG it is.
+    #[test]
+    fn a_jpeg_cut_short_is_refused() {
+        let dir = std::env::temp_dir().join(format!("vpt-jpeg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let whole = std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../testdata/lanes/culane-seq/00000.jpg"
+        ))
+        .expect("a CULane frame");
+        assert!(jpeg_is_whole(&whole));
+        let cut = dir.join("cut.jpg");
+        std::fs::write(&cut, &whole[..whole.len() / 2]).expect("writes");
+        let e = Rgb::load(&cut).expect_err("cut short").to_string();
+        assert!(e.contains("cut.jpg") && e.contains("cut short"), "{e}");
+        let full = dir.join("full.jpg");
+        std::fs::write(&full, &whole).expect("writes");
+        let img = Rgb::load(&full).expect("whole");
+        assert_eq!((img.width, img.height), (1640, 590));
+        // `save_png` takes the format from the name: written as .png, then renamed.
+        let png = dir.join("named.png");
+        img.save_png(&png).expect("writes");
+        let named = dir.join("named.jpg");
+        std::fs::rename(&png, &named).expect("renames");
+        assert!(Rgb::load(&named).expect("a PNG").data == img.data);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -56,11 +56,29 @@ pub fn sequences(dir: &Path) -> std::result::Result<Vec<Vec<PathBuf>>, String> {
     walk(dir, 1, &mut out)?;
     if out.is_empty() {
         return Err(format!(
-            "{}: no .jpg or .png frames, nor folders of them",
+            "{}: no .jpg or .png frames, nor folders of them ({MAX_TREE_DEPTH} levels deep at \
+             most; links to folders are not followed)",
             dir.display()
         ));
     }
     Ok(out)
+}
+
+/// `path` as a JSON string: quoted, escaped as JSON escapes (a file name may hold any
+/// character; Rust's `{:?}` writes some, `\u{301}`, as no JSON reader takes them).
+fn json_string(path: &Path) -> String {
+    serde_json::to_string(&path.display().to_string()).unwrap_or_else(|_| "\"\"".into())
+}
+
+/// `path` as a CSV field: quoted, its quotes doubled, where it holds a comma, a quote or a line
+/// break (RFC 4180); else as it is.
+fn csv_field(path: &Path) -> String {
+    let text = path.display().to_string();
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text
+    }
 }
 
 /// The camera the command uses when none is given and the frames' folder names none.
@@ -356,6 +374,14 @@ pub fn frames(
             if runs.len() > 1 && (k > 0 || pass > 0) {
                 p = pipeline(cam.clone(), settings)?;
             }
+            // A sequence whose folder describes its camera (`camera.ron`) is measured through
+            // it; a given camera must agree with it.
+            if runs.len() > 1 {
+                let folder = files[0].parent().unwrap_or(dir);
+                if camera.is_some() || crate::sidecar::read(folder).map_err(usage)?.is_some() {
+                    p = pipeline(camera_for(folder, camera)?, settings)?;
+                }
+            }
             for f in files {
                 // A bad frame is reported and counted, and its row left empty; the others go on.
                 let r = match Rgb::load(f)
@@ -367,11 +393,11 @@ pub fn frames(
                         if pass == 0 {
                             bad += 1;
                             let _ = writeln!(std::io::stderr(), "bad frame {}: {e}", f.display());
-                            csv.push_str(&format!("{n},{},,,,,,,,,,\n", f.display()));
+                            csv.push_str(&format!("{n},{},,,,,,,,,,\n", csv_field(f)));
                             if lanes_out.is_some() {
-                                let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
+                                let raw = json_string(f.strip_prefix(dir).unwrap_or(f));
                                 lanes.push_str(&format!(
-                                "{{\"raw_file\": {raw:?}, \"lanes\": [], \"h_samples\": [], \"run_time\": 0}}\n"
+                                "{{\"raw_file\": {raw}, \"lanes\": [], \"h_samples\": [], \"run_time\": 0}}\n"
                             ));
                             }
                         }
@@ -405,7 +431,7 @@ pub fn frames(
                     };
                     csv.push_str(&format!(
                         "{n},{},{},{},{},{},{},{},{},{crossing},{lit},{:.3}\n",
-                        f.display(),
+                        csv_field(f),
                         value(m.eod_m),
                         value(m.eoa_deg),
                         value(m.curvature_per_m),
@@ -430,9 +456,9 @@ pub fn frames(
                                 format!("[{}]", xs.join(", "))
                             })
                             .collect();
-                        let raw = f.strip_prefix(dir).unwrap_or(f).display().to_string();
+                        let raw = json_string(f.strip_prefix(dir).unwrap_or(f));
                         let hs: Vec<String> = rows.iter().map(|r| format!("{r}")).collect();
-                        lanes.push_str(&format!("{{\"raw_file\": {:?}, \"lanes\": [{}], \"h_samples\": [{}], \"run_time\": {:.3}}}\n", raw, preds.join(", "), hs.join(", "), t.total_s() * 1e3));
+                        lanes.push_str(&format!("{{\"raw_file\": {}, \"lanes\": [{}], \"h_samples\": [{}], \"run_time\": {:.3}}}\n", raw, preds.join(", "), hs.join(", "), t.total_s() * 1e3));
                     }
                 }
                 n += 1;

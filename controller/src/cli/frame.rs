@@ -370,16 +370,15 @@ pub fn frames(
     for pass in 0..repeat.max(1) {
         for (k, files) in runs.iter().enumerate() {
             // Each sequence of a tree is its own drive, maybe its own car: it starts afresh,
-            // as if run alone (its lines, filters and online calibration).
-            if runs.len() > 1 && (k > 0 || pass > 0) {
-                p = pipeline(cam.clone(), settings)?;
-            }
-            // A sequence whose folder describes its camera (`camera.ron`) is measured through
-            // it; a given camera must agree with it.
+            // as if run alone (its lines, filters and online calibration), through its
+            // folder's camera where that folder describes one (`camera.ron`; a given camera
+            // must agree with it), else the tree's.
             if runs.len() > 1 {
                 let folder = files[0].parent().unwrap_or(dir);
                 if camera.is_some() || crate::sidecar::read(folder).map_err(usage)?.is_some() {
                     p = pipeline(camera_for(folder, camera)?, settings)?;
+                } else if k > 0 || pass > 0 {
+                    p = pipeline(cam.clone(), settings)?;
                 }
             }
             for f in files {

@@ -252,7 +252,7 @@ fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
         "--lanes-out",
         lanes.to_str().expect("utf-8"),
         "--h-samples",
-        "330,380,430,480",
+        "330,380,430,480,590",
     ]);
     assert_eq!(code, Some(0), "{err}");
     let written = std::fs::read_to_string(&lanes).expect("lanes");
@@ -260,7 +260,9 @@ fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
     let cam = lane_vision::Camera::from_ron(&read(camera), camera).expect("camera");
     let cfg = lane_vision::PipelineConfig::from_ron(&read(settings), settings).expect("pipeline");
     let mut p = lane_vision::LanePipeline::new(cam, cfg).expect("pipeline");
-    let rows = [330.0, 380.0, 430.0, 480.0];
+    // Up to the bottom edge, row 590 of 590, as CULane's labels give it.
+    let rows = [330.0, 380.0, 430.0, 480.0, 590.0];
+    let mut at_bottom = 0;
     let mut fewest = usize::MAX;
     assert_eq!(written.lines().count(), names.len(), "{written}");
     for (name, line) in names.iter().zip(written.lines()) {
@@ -276,8 +278,9 @@ fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
             .flatten()
             .map(|f| {
                 fewest = fewest.min(f.windows_seen);
-                let xs: Vec<String> = p
-                    .line_in_image(f, &rows, 100.0)
+                let drawn = p.line_in_image(f, &rows, 100.0);
+                at_bottom += usize::from(drawn[4].is_some());
+                let xs: Vec<String> = drawn
                     .iter()
                     .map(|x| format!("{}", x.map_or(-2.0, f64::round)))
                     .collect();
@@ -290,6 +293,7 @@ fn frames_writes_every_fitted_line_as_the_pipeline_fits_it() {
             "{name}: wrote {line}, the pipeline has {want}"
         );
     }
+    assert!(at_bottom > 0, "no line drawn to the bottom edge: {written}");
     // A line fitted from 2 windows (here the right line, a dashed one with one dash in view)
     // is written too: these frames hold one.
     assert!(
@@ -434,7 +438,7 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         ("--beyond-m=1e9", "--beyond-m"),
         ("--h-samples=-5,100", "'-5'"),
         ("--h-samples=100,NaN", "'NaN'"),
-        ("--h-samples=100,240", "'240'"),
+        ("--h-samples=100,240.5", "'240.5'"),
         // Played once whatever it said, before: a folder played no times is no run.
         ("--repeat=0", "--repeat"),
     ] {
@@ -458,7 +462,7 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         dir.join("out").to_str().expect("utf-8"),
         "--lanes-out",
         lanes.to_str().expect("utf-8"),
-        "--h-samples=0,239",
+        "--h-samples=0,239,240",
         "--beyond-m=0",
     ]);
     assert_eq!(code, Some(0), "{err}");

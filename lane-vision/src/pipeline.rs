@@ -967,7 +967,7 @@ impl LanePipeline {
     }
 
     /// A fitted line in the camera image: its column (pixels) at each of `rows`, `None` where
-    /// it is not drawn. The line is drawn from the image's bottom row to `beyond_m` past the
+    /// it is not drawn. The line is drawn from the image's bottom edge to `beyond_m` past the
     /// farthest ground its seen windows cover: the ground between the image's bottom and the
     /// view's near edge is always there (even where the nearest windows miss a dashed line, or
     /// a hood hides it: lane labels run on under a hood, so the camera's mask does not stop
@@ -981,11 +981,16 @@ impl LanePipeline {
         let view = self.view.config();
         let (width, height) = self.camera.size();
         let (width, height) = (f64::from(width), f64::from(height));
-        // The nearest ground the image shows: its bottom row, below the image's centre.
-        let nearest = self
-            .camera
-            .pixel_to_ground(0.5 * width, height - 0.5)
-            .map_or(view.near_m, |(_, y)| y.clamp(0.0, view.near_m));
+        // The nearest ground the image shows: its bottom edge (a benchmark's labels run to it:
+        // CULane's last row is 590 of 590), at its nearest along the edge: a camera turned
+        // (yawed, rolled) sees the ground at one distance on a slanted image line.
+        let nearest = [0.0, 0.5 * width, width]
+            .iter()
+            .filter_map(|&u| self.camera.pixel_to_ground(u, height))
+            .map(|(_, y)| y)
+            .filter(|y| y.is_finite())
+            .fold(view.near_m, f64::min)
+            .max(0.0);
         let far = (fit.seen_far_m + beyond_m.max(0.0)).clamp(view.near_m, MAX_VIEW_EXTENT_M);
         let far = self.crossing_m.map_or(far, |c| far.min(c).max(view.near_m));
         let (x_near, s_near) = (fit.x_at(view.near_m), fit.slope_at(view.near_m));
@@ -1022,7 +1027,7 @@ impl LanePipeline {
                         (v >= lo && v <= hi && hi > lo)
                             .then(|| u0 + (u1 - u0) * (v - v0) / (v1 - v0))
                     })
-                    .filter(|u| *u >= 0.0 && *u < width && v < height)
+                    .filter(|u| *u >= 0.0 && *u < width && v <= height)
             })
             .collect()
     }

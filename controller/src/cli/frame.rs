@@ -340,10 +340,12 @@ pub fn frames(
                 v.trim()
                     .parse::<f64>()
                     .ok()
-                    .filter(|r| r.is_finite() && (0.0..height).contains(r))
+                    // Up to the image's bottom edge: CULane's labels give it as a row (590 of
+                    // a 590-row image), and a scorer passes the labels' rows.
+                    .filter(|r| r.is_finite() && (0.0..=height).contains(r))
                     .ok_or_else(|| {
                         usage(format!(
-                            "--h-samples: '{v}' is not a row of the camera's {height}-row image"
+                            "--h-samples: '{v}' is not a row of the camera's {height}-row image (0 to {height}, its bottom edge)"
                         ))
                     })
             })

@@ -89,7 +89,8 @@ impl Rgb {
     /// Reads a JPEG or PNG file as 8-bit RGB, its format told by its bytes, not its name.
     ///
     /// # Errors
-    /// An unreadable or undecodable file, or a JPEG cut short ([`jpeg_is_whole`]).
+    /// An unreadable or undecodable file, a JPEG cut short ([`jpeg_is_whole`]), or an image
+    /// over [`crate::camera::MAX_IMAGE_SIDE_PX`] pixels a side (refused before decoding).
     pub fn load(path: &std::path::Path) -> Result<Self, ImageFileError> {
         let fail = |message: String| ImageFileError {
             path: path.display().to_string(),
@@ -101,6 +102,16 @@ impl Rgb {
             return Err(fail(
                 "a JPEG cut short: no end-of-image marker after its last scan".into(),
             ));
+        }
+        // No camera's image is larger: a small file may declare a huge one (a 389 KB PNG of
+        // 20000 x 20000 pixels took 1.5 GB to decode before its size was refused).
+        let reader = ::image::ImageReader::with_format(std::io::Cursor::new(&bytes), format);
+        let (w, h) = reader.into_dimensions().map_err(|e| fail(e.to_string()))?;
+        let most = crate::camera::MAX_IMAGE_SIDE_PX;
+        if w > most || h > most {
+            return Err(fail(format!(
+                "{w}x{h} pixels: no camera's image is over {most} pixels a side"
+            )));
         }
         let img = ::image::load_from_memory_with_format(&bytes, format)
             .map_err(|e| fail(e.to_string()))?
@@ -188,6 +199,11 @@ mod tests {
         let named = dir.join("named.jpg");
         std::fs::rename(&png, &named).expect("renames");
         assert!(Rgb::load(&named).expect("a PNG").data == img.data);
+        // A PNG declaring 5000 x 10 pixels is refused from its header.
+        let wide = dir.join("wide.png");
+        Rgb::new(5000, 10).save_png(&wide).expect("writes");
+        let e = Rgb::load(&wide).expect_err("too wide").to_string();
+        assert!(e.contains("5000x10") && e.contains("4096"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -60,7 +60,7 @@ fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
     ]);
     assert_eq!(code, Some(0), "{err}");
     assert!(
-        out.starts_with("8 frames") && out.contains("total"),
+        out.starts_with("4 frames, each run 2 times for the timing;") && out.contains("total"),
         "{out}"
     );
     let csv = std::fs::read_to_string(dir.join("m/measurements.csv")).expect("csv");
@@ -398,6 +398,80 @@ fn frames_runs_a_tree_of_sequences_each_afresh() {
         );
     }
     assert_ne!(tree_values[0], tree_values[3], "the drives differ");
+    // A stray picture at the tree's top: only it is run, and the command says what it left.
+    std::fs::copy(tree.join("drive-a/00000.png"), tree.join("thumb.png")).expect("copies");
+    let (code, out, err) = run(&tree, "top");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.starts_with("1 frames;"), "{out}");
+    assert!(
+        err.contains("only they are run, not its 2 folder(s) of frames")
+            && err.contains("drive-a")
+            && err.contains("drive-c"),
+        "{err}"
+    );
+    std::fs::remove_file(tree.join("thumb.png")).expect("removes");
+    // --lanes-out onto the run's own CSV, a frame or a camera file is refused, nothing written.
+    let frame = tree.join("drive-a/00001.png");
+    let before = std::fs::read(&frame).expect("frame");
+    for (target, says) in [
+        (dir.join("tree/measurements.csv"), "the measurements CSV"),
+        (
+            dir.join("tree/../tree/measurements.csv"),
+            "the measurements CSV",
+        ),
+        (frame.clone(), "a frame"),
+        (c.join("camera.ron"), "a folder's camera file"),
+    ] {
+        let (code, _, err) = vpt(&[
+            "frames",
+            tree.to_str().expect("utf-8"),
+            "--out",
+            dir.join("tree").to_str().expect("utf-8"),
+            "--lanes-out",
+            target.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code, Some(1), "{}: {err}", target.display());
+        assert!(err.contains(says) && err.contains("overwritten"), "{err}");
+    }
+    assert_eq!(std::fs::read(&frame).expect("frame"), before);
+    // An unreadable folder is reported and passed by; the rest run; the status says so. Root
+    // reads every folder, so as root the command runs without that power (`setpriv`).
+    let locked = tree.join("drive-0-locked");
+    std::fs::create_dir_all(locked.join("video")).expect("folders");
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o000)).expect("chmod");
+    let root = std::fs::metadata("/proc/self").is_ok_and(|m| m.uid() == 0);
+    let mut cmd = if root {
+        let mut c = Command::new("setpriv");
+        c.arg("--bounding-set=-dac_override,-dac_read_search")
+            .arg(env!("CARGO_BIN_EXE_vpt"));
+        c
+    } else {
+        Command::new(env!("CARGO_BIN_EXE_vpt"))
+    };
+    let ran = cmd
+        .current_dir("..")
+        .args(["frames", tree.to_str().expect("utf-8"), "--out"])
+        .arg(dir.join("locked"))
+        .output();
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    let ran = ran
+        .expect("vpt runs (as root: setpriv, of util-linux, drops the power to read any folder)");
+    let (out, err) = (
+        String::from_utf8_lossy(&ran.stdout),
+        String::from_utf8_lossy(&ran.stderr),
+    );
+    assert_eq!(ran.status.code(), Some(1), "{err}");
+    assert!(
+        out.contains("8 frames in 3 sequences")
+            && out.contains("1 folder(s) unreadable, passed by"),
+        "{out}"
+    );
+    assert!(
+        err.contains("unreadable folder, passed by") && err.contains("drive-0-locked"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&locked).expect("removes");
     let empty = dir.join("empty");
     std::fs::create_dir_all(empty.join("nothing")).expect("folders");
     let (code, _, err) = run(&empty, "none");
@@ -439,6 +513,9 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         ("--h-samples=-5,100", "'-5'"),
         ("--h-samples=100,NaN", "'NaN'"),
         ("--h-samples=100,240.5", "'240.5'"),
+        // A typo in a long list (42 for 220): rows run down the image.
+        ("--h-samples=150,180,42", "42 follows 180"),
+        ("--h-samples=150,150", "150 follows 150"),
         // Played once whatever it said, before: a folder played no times is no run.
         ("--repeat=0", "--repeat"),
     ] {

@@ -19,23 +19,28 @@ fn usage(m: impl Into<String>) -> Error {
 /// Deepest folder below its folder that `vpt frames` looks into for sequences of frames.
 pub const MAX_TREE_DEPTH: usize = 8;
 
+/// What `vpt frames` found to run in a folder: its sequences of frames, and what it passed by.
+#[derive(Debug, Default)]
+pub struct Sequences {
+    /// Each sequence's frames, in name order; the sequences in their folders' name order.
+    pub runs: Vec<Vec<PathBuf>>,
+    /// Folders below that could not be read, each with why (the others are run).
+    pub unreadable: Vec<String>,
+    /// Folders of frames below a folder of frames, which are not run (its own frames are).
+    pub not_run: Vec<PathBuf>,
+}
+
 /// The sequences of frames `vpt frames` runs over `dir`: its own frames, one sequence; where it
 /// holds none, every folder below it that holds frames, each a sequence, in name order (a
-/// CULane-style tree: driver / video / frames). Below a folder of frames nothing more is
-/// looked for, nor deeper than [`MAX_TREE_DEPTH`]; links to folders are not followed (a link
-/// to a folder above would loop).
+/// CULane-style tree: driver / video / frames). Below a folder of frames nothing more is run
+/// (its folders of frames are listed in [`Sequences::not_run`]), nor looked for deeper than
+/// [`MAX_TREE_DEPTH`]; links to folders are not followed (a link to a folder above would
+/// loop). A folder below that cannot be read is listed and passed by.
 ///
 /// # Errors
-/// An unreadable folder, or no frames at all.
-pub fn sequences(dir: &Path) -> std::result::Result<Vec<Vec<PathBuf>>, String> {
-    if let Ok(files) = crate::run::image_files(dir) {
-        return Ok(vec![files]);
-    }
-    fn walk(
-        dir: &Path,
-        depth: usize,
-        out: &mut Vec<Vec<PathBuf>>,
-    ) -> std::result::Result<(), String> {
+/// An unreadable `dir`, or no frames at all.
+pub fn sequences(dir: &Path) -> std::result::Result<Sequences, String> {
+    let subfolders = |dir: &Path| -> std::result::Result<Vec<PathBuf>, String> {
         let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
             .map_err(|e| format!("{}: {e}", dir.display()))?
             .filter_map(std::result::Result::ok)
@@ -43,25 +48,55 @@ pub fn sequences(dir: &Path) -> std::result::Result<Vec<Vec<PathBuf>>, String> {
             .map(|e| e.path())
             .collect();
         subs.sort();
-        for sub in subs {
-            match crate::run::image_files(&sub) {
-                Ok(files) => out.push(files),
-                Err(_) if depth < MAX_TREE_DEPTH => walk(&sub, depth + 1, out)?,
-                Err(_) => {}
-            }
-        }
-        Ok(())
+        Ok(subs)
+    };
+    let mut found = Sequences::default();
+    if let Ok(files) = crate::run::image_files(dir) {
+        // A stray picture at a tree's top (a thumbnail, a screenshot) would otherwise hide
+        // every sequence below it without a word.
+        found.not_run = subfolders(dir)
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|sub| crate::run::image_files(sub).is_ok())
+            .collect();
+        found.runs.push(files);
+        return Ok(found);
     }
-    let mut out = Vec::new();
-    walk(dir, 1, &mut out)?;
-    if out.is_empty() {
+    let mut stack = vec![(subfolders(dir)?, 1usize)];
+    // Depth first, in name order: each level's folders are taken from the front.
+    while let Some((subs, depth)) = stack.last_mut() {
+        let depth = *depth;
+        if subs.is_empty() {
+            stack.pop();
+            continue;
+        }
+        let sub = subs.remove(0);
+        match crate::run::image_files(&sub) {
+            Ok(files) => found.runs.push(files),
+            Err(_) if depth < MAX_TREE_DEPTH => match subfolders(&sub) {
+                Ok(below) => stack.push((below, depth + 1)),
+                Err(e) => found.unreadable.push(e),
+            },
+            Err(_) => {}
+        }
+    }
+    if found.runs.is_empty() {
+        let why = if found.unreadable.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({} unreadable: {})",
+                found.unreadable.len(),
+                found.unreadable.join("; ")
+            )
+        };
         return Err(format!(
             "{}: no .jpg or .png frames, nor folders of them ({MAX_TREE_DEPTH} levels deep at \
-             most; links to folders are not followed)",
+             most; links to folders are not followed){why}",
             dir.display()
         ));
     }
-    Ok(out)
+    Ok(found)
 }
 
 /// `path` as a JSON string: quoted, escaped as JSON escapes (a file name may hold any
@@ -306,6 +341,54 @@ pub fn frame(
     Ok(ExitCode::SUCCESS)
 }
 
+/// Refuses a `--lanes-out` file that is one of the run's inputs or its CSV: a tired
+/// engineer's `--lanes-out out/frames/measurements.csv` or `--lanes-out frames/00000.jpg` would
+/// overwrite it without a word.
+fn refuse_to_overwrite(
+    lanes_out: &Path,
+    csv_path: &Path,
+    runs: &[Vec<PathBuf>],
+    camera: Option<&Path>,
+    settings: Option<&Path>,
+) -> Result<()> {
+    // The file's place: its folder resolved (links, `..`), its name as given; a file not yet
+    // there can only be the CSV, which is written before it.
+    let place = |p: &Path| -> Option<PathBuf> {
+        if let Ok(c) = p.canonicalize() {
+            return Some(c);
+        }
+        let parent = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        Some(parent.canonicalize().ok()?.join(p.file_name()?))
+    };
+    let Some(target) = place(lanes_out) else {
+        return Ok(());
+    };
+    let mut inputs: Vec<(PathBuf, &str)> = vec![(csv_path.to_path_buf(), "the measurements CSV")];
+    inputs.extend(camera.map(|c| (c.to_path_buf(), "the camera file")));
+    inputs.extend(settings.map(|c| (c.to_path_buf(), "the pipeline file")));
+    if target.exists() {
+        for files in runs {
+            if let Some(folder) = files.first().and_then(|f| f.parent()) {
+                inputs.push((folder.join(crate::sidecar::FILE), "a folder's camera file"));
+            }
+            inputs.extend(files.iter().map(|f| (f.clone(), "a frame")));
+        }
+    }
+    for (input, what) in inputs {
+        if place(&input).is_some_and(|p| p == target) {
+            return Err(usage(format!(
+                "--lanes-out {} is {what} of this run ({}): it would be overwritten",
+                lanes_out.display(),
+                input.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// `vpt frames`: a folder in order (the filters carry over), a CSV of measurements, the timing
 /// summary, and optionally TuSimple-format predictions.
 ///
@@ -331,7 +414,26 @@ pub fn frames(
     }
     let cam = camera_for(dir, camera)?;
     let mut p = pipeline(cam.clone(), settings)?;
-    let runs = sequences(dir).map_err(usage)?;
+    let found = sequences(dir).map_err(usage)?;
+    for e in &found.unreadable {
+        let _ = writeln!(std::io::stderr(), "unreadable folder, passed by: {e}");
+    }
+    if !found.not_run.is_empty() {
+        let names: Vec<String> = found
+            .not_run
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect();
+        let _ = writeln!(
+            std::io::stderr(),
+            "note: {} holds frames of its own, so only they are run, not its {} folder(s) of \
+             frames directly below ({}); to run those, move its own frames into a folder beside them",
+            dir.display(),
+            names.len(),
+            names.join(", ")
+        );
+    }
+    let runs = found.runs;
     let height = f64::from(p.camera().size().1);
     let rows: Vec<f64> = match h_samples {
         Some(text) => text
@@ -349,7 +451,19 @@ pub fn frames(
                         ))
                     })
             })
-            .collect::<Result<_>>()?,
+            .collect::<Result<Vec<f64>>>()
+            .and_then(|rows| {
+                // A scorer pairs the k-th x with the label's k-th row, which run down the
+                // image: a row out of order is a typo (42 for 420), not a choice.
+                match rows.windows(2).find(|w| w[1] <= w[0]) {
+                    Some(w) => Err(usage(format!(
+                        "--h-samples: rows must run down the image, each below the one before; \
+                         {} follows {}",
+                        w[1], w[0]
+                    ))),
+                    None => Ok(rows),
+                }
+            })?,
         None => (0..p.camera().size().1)
             .step_by(10)
             .map(f64::from)
@@ -360,6 +474,9 @@ pub fn frames(
         source,
     })?;
     let csv_path = out_dir.join("measurements.csv");
+    if let Some(path) = lanes_out {
+        refuse_to_overwrite(path, &csv_path, &runs, camera, settings)?;
+    }
     let mut csv = String::from(
         "frame,file,eod_m,eoa_deg,curvature_per_m,windows_seen,confidence,residual_m,lost,crossing_m,red_light,time_ms\n",
     );
@@ -476,8 +593,23 @@ pub fn frames(
             source,
         })?;
     }
+    let passes = repeat.max(1);
+    let distinct = n / passes;
     let bad_text = if bad > 0 {
         format!(" ({bad} bad, left empty)")
+    } else {
+        String::new()
+    };
+    let unreadable = if found.unreadable.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; {} folder(s) unreadable, passed by",
+            found.unreadable.len()
+        )
+    };
+    let times_text = if passes > 1 {
+        format!(", each run {passes} times for the timing")
     } else {
         String::new()
     };
@@ -488,7 +620,7 @@ pub fn frames(
     };
     writeln!(
         out,
-        "{n} frames{in_runs}{bad_text}; measurements in {}",
+        "{distinct} frames{in_runs}{bad_text}{times_text}{unreadable}; measurements in {}",
         csv_path.display()
     )
     .map_err(Error::stdio)?;
@@ -496,7 +628,7 @@ pub fn frames(
         writeln!(
             out,
             "red light (tail lights, red cars) painted over in {red} of {} frames' views",
-            n / repeat.max(1) - bad
+            distinct - bad
         )
         .map_err(Error::stdio)?;
     }
@@ -521,7 +653,7 @@ pub fn frames(
         };
         writeln!(out, "{}{of}", est.summary()).map_err(Error::stdio)?;
     }
-    Ok(if bad > 0 {
+    Ok(if bad > 0 || !found.unreadable.is_empty() {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS

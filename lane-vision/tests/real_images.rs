@@ -109,6 +109,55 @@ fn a_camera_turned_off_its_file_is_turned_back_by_the_online_calibration() {
     }
 }
 
+/// `culane.ron` as a camera `k` times its height would see the road: its ground points scaled by
+/// `k`, so that every distance, the lane's width with it, reads `k` times what it reads through
+/// the file (a camera 1.5 m up described by a file for one 1.38 m up reads 8% wide). A
+/// homography's lines cannot show its scale, so the online calibration leaves it.
+fn scaled_culane(k: f64) -> Camera {
+    let Camera::Homography { mut config, .. } = common::camera("culane.ron") else {
+        panic!("culane.ron is a homography");
+    };
+    for (x, y) in &mut config.ground_points {
+        *x *= k;
+        *y *= k;
+    }
+    Camera::new(CameraConfig::Homography(config)).expect("camera")
+}
+
+/// Issue 13, a camera at another height than its file says (another car, a remounted camera):
+/// the lane reads 8% narrower or wider. Today's figures, measured (docs/lane-vision.md,
+/// "A camera at another height"): at 0.92, 63/76 0.917 and 74/80 0.927, the left line taking
+/// the fence's foot 0.46 m outside the yellow line from frame 00150 to 00420; at 1.08, 74/76
+/// 0.980 and 77/80 0.973 (the file itself: 72/76 and 77/80). A narrower-reading lane is the
+/// weak side: this holds it from getting weaker.
+#[test]
+fn a_camera_at_another_height_holds_todays_figures() {
+    let config = common::pipeline("culane.ron", "culane-pipeline.ron")
+        .config()
+        .clone();
+    for (k, tune, validate) in [
+        (0.92, (63, 0.91), (74, 0.92)),
+        (1.08, (74, 0.97), (77, 0.97)),
+    ] {
+        let mut p = LanePipeline::new(scaled_culane(k), config.clone()).expect("pipeline");
+        let split = common::culane_score_on(&mut p, &|_, _| {}, u32::MAX);
+        let lines = format!(
+            "scaled {k}: {}; {}",
+            split.tune.line("tuning part"),
+            split.validate.line("validation part")
+        );
+        println!("{lines}");
+        assert!(
+            split.tune.matched >= tune.0 && split.tune.accuracy() >= tune.1,
+            "{lines}"
+        );
+        assert!(
+            split.validate.matched >= validate.0 && split.validate.accuracy() >= validate.1,
+            "{lines}"
+        );
+    }
+}
+
 /// Issue 13's night protocol on the frames that have labels: a camera fitted by `vpt
 /// calibrate` on the frames' own labels (`culane-calibrated.ron`, as a night drive's camera
 /// would be fitted) through the same `culane-pipeline.ron`. Today's figures, measured: 70/76

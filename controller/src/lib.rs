@@ -12,6 +12,7 @@ pub mod camera;
 pub mod can;
 pub mod cli;
 pub mod error;
+pub mod outputs;
 pub mod pid;
 pub mod plot;
 pub mod plugins;

@@ -170,7 +170,8 @@ impl RobustnessFile {
     /// An unreadable file, a RON error with its position, or a bad name or value with its
     /// file, line, column and field (`conditions[2].actuator_lag_s`).
     pub fn load(path: &Path) -> std::result::Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text =
+            ron_span::input::read_text(path).map_err(|e| format!("{}: {e}", path.display()))?;
         Self::from_ron(&text, path)
     }
 

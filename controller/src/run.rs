@@ -267,7 +267,8 @@ impl RulesetWatcher {
         let stop = Arc::new(AtomicBool::new(false));
         let stop_thread = Arc::clone(&stop);
         std::thread::spawn(move || {
-            let mut last = std::fs::read(&path).ok();
+            let mut last =
+                ron_span::input::read_bounded(&path, ron_span::input::MAX_TEXT_BYTES).ok();
             // Contents seen changed at the last poll, loaded once they stay so for one more:
             // an editor writing in place (truncate, then write) is then never read half-way.
             let mut pending: Option<Vec<u8>> = None;
@@ -276,7 +277,9 @@ impl RulesetWatcher {
                 // An empty file is an editor's truncation caught before its write (two polls
                 // can each catch one, when the writes come as far apart as the polls): no
                 // ruleset is empty, so it is waited out, not loaded and refused.
-                let now = std::fs::read(&path).ok().filter(|b| !b.is_empty());
+                let now = ron_span::input::read_bounded(&path, ron_span::input::MAX_TEXT_BYTES)
+                    .ok()
+                    .filter(|b| !b.is_empty());
                 if now.is_none() || now == last {
                     pending = None;
                     continue;
@@ -935,7 +938,7 @@ impl VehicleConfig {
             }
         };
         let read = |p: &Path| {
-            std::fs::read_to_string(at(p)).map_err(|e| format!("{}: {e}", at(p).display()))
+            ron_span::input::read_text(at(p)).map_err(|e| format!("{}: {e}", at(p).display()))
         };
         let camera = lane_vision::Camera::from_ron(
             &read(&self.camera)?,

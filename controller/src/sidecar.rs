@@ -45,7 +45,7 @@ pub fn read(dir: &Path) -> Result<Option<(PathBuf, Camera)>, String> {
             path.display()
         ));
     }
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = ron_span::input::read_text(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let camera = Camera::from_ron(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
     Ok(Some((path, camera)))
 }

@@ -232,7 +232,7 @@ pub struct ExperimentFile {
 }
 
 fn read(path: &Path) -> Result<String, String> {
-    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+    ron_span::input::read_text(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 fn relative(base: &Path, p: &Path) -> PathBuf {

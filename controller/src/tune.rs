@@ -227,7 +227,7 @@ fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
 /// that cannot be read adds its name alone; a run that needs it fails anyway).
 fn hash_file(h: u64, p: &Path) -> u64 {
     let h = fnv1a(h, p.to_string_lossy().as_bytes());
-    match std::fs::read(p) {
+    match ron_span::input::read_bounded(p, ron_span::input::MAX_TEXT_BYTES) {
         Ok(bytes) => fnv1a(fnv1a(h, &(bytes.len() as u64).to_le_bytes()), &bytes),
         Err(_) => h,
     }
@@ -533,7 +533,8 @@ impl Tuning {
     /// An unreadable file, a RON error, a value out of range, a parameter the controller or its
     /// ruleset does not have, a scenario or controller that does not load.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text =
+            ron_span::input::read_text(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let file: TuneFile = crate::run::parse_ron(&text, path)?;
         let located = |p: Problem| p.locate(&text, &path.display().to_string()).to_string();
         let base = path.parent().unwrap_or(Path::new("."));
@@ -564,7 +565,7 @@ impl Tuning {
         let controller = sim::load_controller(&controller_file).map_err(Checked::Other)?;
         let vehicle_file = relative(base, &f.vehicle);
         readable(field("vehicle"), &vehicle_file)?;
-        let vehicle_text = std::fs::read_to_string(&vehicle_file).map_err(|e| {
+        let vehicle_text = ron_span::input::read_text(&vehicle_file).map_err(|e| {
             At(problem(
                 field("vehicle"),
                 format!("{}: {e}", vehicle_file.display()),

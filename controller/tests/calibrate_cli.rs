@@ -97,5 +97,109 @@ fn calibrate_names_the_bad_label_by_file_line_and_column() {
     ]);
     assert_ne!(code, Some(0));
     assert!(err.contains("no labelled frames"), "{err}");
+    // --validate naming no frame is refused too (it printed infinities and NaN).
+    let (code, _, err) = vpt(&[
+        "calibrate",
+        "testdata/lanes/culane-seq",
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--validate",
+        "nothing",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("no labelled frames in --validate nothing"),
+        "{err}"
+    );
+    // Labels of another camera's size: the image's size named.
+    let (code, _, err) = vpt(&[
+        "calibrate",
+        "testdata/lanes/tusimple/label_data_fullres_1280x720.json",
+        "--camera",
+        "lane-vision/cameras/tusimple.ron",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("outside the 512x288 image") && err.contains("this camera?"),
+        "{err}"
+    );
+    std::fs::write(dir.join("00000.lines.txt"), "10 580 1e308 500\n").expect("write");
+    let (code, _, err) = vpt(&[
+        "calibrate",
+        dir.to_str().expect("utf-8"),
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("frame 00000") && err.contains("1640x590"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `--out` never overwrites an input: the starting camera (also through a link), the labels,
+/// or a frame or label beside them (a camera is written as a `.ron` file); a link at `--out`
+/// is replaced, not written through.
+#[test]
+fn calibrate_never_writes_over_its_inputs() {
+    let dir = std::env::temp_dir().join(format!("vpt-calibrate-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let cam = dir.join("cam.ron");
+    std::fs::copy("../lane-vision/cameras/culane.ron", &cam).expect("copies");
+    let labels = dir.join("labels");
+    std::fs::create_dir_all(&labels).expect("dir");
+    for f in ["00000", "00030", "00060", "00090"] {
+        for ext in ["jpg", "lines.txt"] {
+            std::fs::copy(
+                format!("../testdata/lanes/culane-seq/{f}.{ext}"),
+                labels.join(format!("{f}.{ext}")),
+            )
+            .expect("copies");
+        }
+    }
+    let linked = dir.join("linked.ron");
+    std::os::unix::fs::symlink(&cam, &linked).expect("link");
+    let before = std::fs::read(&cam).expect("camera");
+    let label = std::fs::read(labels.join("00030.lines.txt")).expect("label");
+    let run = |out: &std::path::Path| {
+        vpt(&[
+            "calibrate",
+            labels.to_str().expect("utf-8"),
+            "--camera",
+            cam.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
+    };
+    for (out, says) in [
+        (cam.clone(), "is the starting camera"),
+        (dir.join("labels/../cam.ron"), "is the starting camera"),
+        (labels.join("00030.lines.txt"), "a .ron file"),
+        (labels.join("00030.jpg"), "a .ron file"),
+    ] {
+        let (code, _, err) = run(&out);
+        assert_eq!(code, Some(1), "{}: {err}", out.display());
+        assert!(err.contains(says), "{err}");
+    }
+    // A link to the camera at --out: refused, as the camera itself.
+    let (code, _, err) = run(&linked);
+    assert_eq!(code, Some(1), "{err}");
+    assert_eq!(std::fs::read(&cam).expect("camera"), before);
+    assert_eq!(
+        std::fs::read(labels.join("00030.lines.txt")).expect("label"),
+        label
+    );
+    // A link to some other file at --out: the link is replaced by the fitted camera.
+    let other = dir.join("other.txt");
+    std::fs::write(&other, "keep").expect("writes");
+    let out = dir.join("fitted.ron");
+    std::os::unix::fs::symlink(&other, &out).expect("link");
+    let (code, _, err) = run(&out);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(std::fs::read_to_string(&other).expect("other"), "keep");
+    let text = std::fs::read_to_string(&out).expect("fitted");
+    assert!(Camera::from_ron(&text, "fitted.ron").is_ok());
     std::fs::remove_dir_all(&dir).ok();
 }

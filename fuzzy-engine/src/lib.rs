@@ -155,7 +155,7 @@ pub fn from_system(
 /// As [`load_str`], plus [`LoadError::Io`] when the file cannot be read.
 pub fn load_file(path: impl AsRef<Path>) -> Result<Loaded, LoadError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+    let text = ron_span::input::read_text(path).map_err(|source| LoadError::Io {
         file: path.to_path_buf(),
         source,
     })?;

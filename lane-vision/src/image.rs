@@ -89,14 +89,17 @@ impl Rgb {
     /// Reads a JPEG or PNG file as 8-bit RGB, its format told by its bytes, not its name.
     ///
     /// # Errors
-    /// An unreadable or undecodable file, a JPEG cut short ([`jpeg_is_whole`]), or an image
-    /// over [`crate::camera::MAX_IMAGE_SIDE_PX`] pixels a side (refused before decoding).
+    /// An unreadable or undecodable file, a JPEG cut short ([`jpeg_is_whole`]), an image
+    /// over [`crate::camera::MAX_IMAGE_SIDE_PX`] pixels a side (refused before decoding), or a
+    /// path that is not a regular file or holds over [`ron_span::input::MAX_IMAGE_BYTES`]
+    /// (refused before reading: `/dev/zero`, a FIFO, a valid JPEG padded to 3 GB).
     pub fn load(path: &std::path::Path) -> Result<Self, ImageFileError> {
         let fail = |message: String| ImageFileError {
             path: path.display().to_string(),
             message,
         };
-        let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+        let bytes = ron_span::input::read_bounded(path, ron_span::input::MAX_IMAGE_BYTES)
+            .map_err(|e| fail(e.to_string()))?;
         let format = ::image::guess_format(&bytes).map_err(|e| fail(e.to_string()))?;
         if format == ::image::ImageFormat::Jpeg && !jpeg_is_whole(&bytes) {
             return Err(fail(
@@ -199,6 +202,17 @@ mod tests {
         let named = dir.join("named.jpg");
         std::fs::rename(&png, &named).expect("renames");
         assert!(Rgb::load(&named).expect("a PNG").data == img.data);
+        // A device, and a whole JPEG padded to 200 MB: refused before reading.
+        assert!(Rgb::load(std::path::Path::new("/dev/zero")).is_err());
+        let padded = dir.join("padded.jpg");
+        std::fs::copy(&full, &padded).expect("copies");
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&padded)
+            .and_then(|f| f.set_len(200 << 20))
+            .expect("pads");
+        let e = Rgb::load(&padded).expect_err("padded").to_string();
+        assert!(e.contains("209715200 bytes"), "{e}");
         // A PNG declaring 5000 x 10 pixels is refused from its header.
         let wide = dir.join("wide.png");
         Rgb::new(5000, 10).save_png(&wide).expect("writes");

@@ -88,7 +88,7 @@ fn within(name: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), Problem> {
 
 /// A file's text, or [`SimError::Io`] naming it.
 fn read(path: &std::path::Path) -> Result<String, SimError> {
-    std::fs::read_to_string(path).map_err(|e| SimError::Io {
+    ron_span::input::read_text(path).map_err(|e| SimError::Io {
         file: path.display().to_string(),
         message: e.to_string(),
     })

@@ -14,6 +14,8 @@
 
 #![deny(missing_docs)]
 
+pub mod input;
+
 /// A 1-based line and column in a text.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Position {

@@ -272,8 +272,8 @@ impl Database {
     /// # Errors
     /// An unreadable file, or as [`Database::parse`], prefixed with the file's path.
     pub fn from_file(path: &Path) -> Result<Self, CanError> {
-        let text =
-            std::fs::read(path).map_err(|e| CanError::Dbc(format!("{}: {e}", path.display())))?;
+        let text = ron_span::input::read_bounded(path, ron_span::input::MAX_TEXT_BYTES)
+            .map_err(|e| CanError::Dbc(format!("{}: {e}", path.display())))?;
         let text: String = text
             .iter()
             .map(|&b| if b.is_ascii() { b as char } else { '?' })

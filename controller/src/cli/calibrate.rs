@@ -24,7 +24,7 @@ fn usage(m: impl Into<String>) -> Error {
 }
 
 fn read(p: &Path) -> Result<String> {
-    std::fs::read_to_string(p).map_err(|source| Error::Io {
+    ron_span::input::read_text(p).map_err(|source| Error::Io {
         path: p.to_path_buf(),
         source,
     })
@@ -242,10 +242,54 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
             o.lane_width_m
         )));
     }
+    if let Some(path) = &o.out {
+        // A camera description is a RON file: an --out naming a frame, a label file or the
+        // TuSimple JSON is a slip of the hand, and would be overwritten.
+        if path.extension().and_then(|e| e.to_str()) != Some("ron") {
+            return Err(usage(format!(
+                "--out {}: a camera description is written as a .ron file",
+                path.display()
+            )));
+        }
+        crate::outputs::refuse_inputs(
+            path,
+            "--out",
+            &[
+                (&o.camera, "the starting camera"),
+                (&o.labels, "the labels"),
+            ],
+        )
+        .map_err(usage)?;
+    }
     let text = read(&o.camera)?;
     let start = Camera::from_ron(&text, &o.camera.display().to_string())
         .map_err(|e| usage(e.to_string()))?;
     let all = read_labels(&o.labels)?;
+    // Labels beyond the image are of another camera, or wrong: refused with the size they
+    // were checked against (a TuSimple label set at 1280x720 read through a 512x288 camera
+    // otherwise fails later, as "no frame has both ego lines near the car"). Lines may run a
+    // little past the image's sides, as CULane's are drawn on to its edges.
+    let (w, h) = start.size();
+    let (w, h) = (f64::from(w), f64::from(h));
+    for f in &all {
+        let outside = f.lines.iter().flatten().find(|&&(u, v)| {
+            !(u.is_finite()
+                && v.is_finite()
+                && (-w..=2.0 * w).contains(&u)
+                && (0.0..=h).contains(&v))
+        });
+        if let Some((u, v)) = outside {
+            return Err(usage(format!(
+                "{}: frame {}: a label point at ({u}, {v}) px lies outside the {w}x{h} image of \
+                 {} (rows 0 to {h}, columns {} to {}): were these labels made with this camera?",
+                o.labels.display(),
+                f.name,
+                o.camera.display(),
+                -w,
+                2.0 * w
+            )));
+        }
+    }
     let pick = |set: &Option<String>| -> Vec<LabelledFrame> {
         all.iter()
             .filter(|f| set.as_deref().is_none_or(|s| in_set(&f.name, s)))
@@ -261,6 +305,13 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
         )));
     }
     let validate = o.validate.as_ref().map(|_| pick(&o.validate));
+    if validate.as_ref().is_some_and(Vec::is_empty) {
+        return Err(usage(format!(
+            "{}: no labelled frames in --validate {}",
+            o.labels.display(),
+            o.validate.as_deref().unwrap_or_default()
+        )));
+    }
     let settings = CalibrationSettings {
         lane_width_m: o.lane_width_m,
         ..CalibrationSettings::default()
@@ -342,7 +393,7 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
         let ron = camera_ron(&fit, &comment);
         // What is written must load: the same check every reader makes.
         Camera::from_ron(&ron, &path.display().to_string()).map_err(|e| usage(e.to_string()))?;
-        std::fs::write(path, ron).map_err(|source| Error::Io {
+        crate::outputs::write_replacing(path, ron.as_bytes()).map_err(|source| Error::Io {
             path: path.clone(),
             source,
         })?;

@@ -48,7 +48,7 @@ fn print_notes(path: &Path, spec: &FrameSpec) {
 }
 
 fn read_ron(frame: &Path) -> Result<FrameSpec> {
-    let text = std::fs::read_to_string(frame).map_err(|source| Error::Io {
+    let text = ron_span::input::read_text(frame).map_err(|source| Error::Io {
         path: frame.to_path_buf(),
         source,
     })?;

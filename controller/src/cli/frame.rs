@@ -126,7 +126,7 @@ pub const DEFAULT_CAMERA: &str = "lane-vision/cameras/park.ron";
 /// Unreadable or invalid descriptions, or a given camera the folder says is not its own.
 pub fn camera_for(folder: &Path, given: Option<&Path>) -> Result<Camera> {
     let load = |p: &Path| -> Result<Camera> {
-        let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
+        let text = ron_span::input::read_text(p).map_err(|source| Error::Io {
             path: p.to_path_buf(),
             source,
         })?;
@@ -157,7 +157,7 @@ pub fn camera_for(folder: &Path, given: Option<&Path>) -> Result<Camera> {
 /// Unreadable or invalid settings.
 pub fn pipeline(cam: Camera, settings: Option<&Path>) -> Result<LanePipeline> {
     let read = |p: &Path| {
-        std::fs::read_to_string(p).map_err(|source| Error::Io {
+        ron_span::input::read_text(p).map_err(|source| Error::Io {
             path: p.to_path_buf(),
             source,
         })

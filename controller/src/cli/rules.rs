@@ -125,7 +125,7 @@ fn read_import(file: &Path) -> Result<Import> {
             file.display()
         ))
     })?;
-    let text = std::fs::read_to_string(file).map_err(|source| Error::Io {
+    let text = ron_span::input::read_text(file).map_err(|source| Error::Io {
         path: file.to_path_buf(),
         source,
     })?;
@@ -169,7 +169,7 @@ fn verify(
         .map(|o| o.semantics)
         .unwrap_or_default();
     let engine = fuzzy_engine::from_system(import.system, "", file)?.engine;
-    let text = std::fs::read_to_string(against).map_err(|source| Error::Io {
+    let text = ron_span::input::read_text(against).map_err(|source| Error::Io {
         path: against.to_path_buf(),
         source,
     })?;
@@ -394,7 +394,7 @@ fn check(file: &Path, strict: bool, grid: usize, out: &mut dyn Write) -> Result<
     // A RON ruleset's violations are located at the rule, cell or term they concern; other
     // formats are named by file.
     let ron_text = (Format::of(file) == Some(Format::Ron))
-        .then(|| std::fs::read_to_string(file).ok())
+        .then(|| ron_span::input::read_text(file).ok())
         .flatten();
     let violations: Vec<String> = analysis
         .located_violations(Some(&loaded.system))

@@ -75,7 +75,7 @@ pub fn vehicle(
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
     let usage = |m: String| Error::Usage(m);
-    let text = std::fs::read_to_string(config).map_err(|source| Error::Io {
+    let text = ron_span::input::read_text(config).map_err(|source| Error::Io {
         path: config.to_path_buf(),
         source,
     })?;
@@ -156,10 +156,11 @@ pub fn vehicle(
     };
     let (summary, recorded) = match record {
         Some(dir) => {
-            let camera_ron = std::fs::read_to_string(&camera_path).map_err(|source| Error::Io {
-                path: camera_path.clone(),
-                source,
-            })?;
+            let camera_ron =
+                ron_span::input::read_text(&camera_path).map_err(|source| Error::Io {
+                    path: camera_path.clone(),
+                    source,
+                })?;
             let mut rec = crate::record::Recording::start(source.as_mut(), dir, &camera_ron)
                 .map_err(usage)?;
             let summary = lp.run(&mut rec, &stop.flag);
@@ -211,7 +212,7 @@ pub fn synth(
     offset_m: f64,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
-    let text = std::fs::read_to_string(camera).map_err(|source| Error::Io {
+    let text = ron_span::input::read_text(camera).map_err(|source| Error::Io {
         path: camera.to_path_buf(),
         source,
     })?;

@@ -58,7 +58,7 @@ fn read_cache(dir: &Path, into: &mut HashMap<String, RunFigures>) -> Result<usiz
         .collect();
     files.sort();
     for f in &files {
-        let text = std::fs::read_to_string(f).map_err(io(f))?;
+        let text = ron_span::input::read_text(f).map_err(io(f))?;
         tune::read_results(f, &text, into).map_err(usage)?;
     }
     Ok(files.len())
@@ -418,7 +418,7 @@ pub fn report_text(t: &Tuning, r: &Report) -> String {
 pub fn merge(files: &[PathBuf], output: Option<&Path>, out: &mut dyn Write) -> Result<ExitCode> {
     let mut texts = Vec::new();
     for f in files {
-        texts.push((f.clone(), std::fs::read_to_string(f).map_err(io(f))?));
+        texts.push((f.clone(), ron_span::input::read_text(f).map_err(io(f))?));
     }
     let merged = crate::shard::merge(&texts).map_err(usage)?;
     let lines = merged.lines();

@@ -134,7 +134,7 @@ pub fn load_path(path: impl AsRef<Path>) -> Result<Loaded, LoadError> {
     if format == Format::Ron {
         return crate::load_file(path);
     }
-    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+    let text = ron_span::input::read_text(path).map_err(|source| LoadError::Io {
         file: path.to_path_buf(),
         source,
     })?;

@@ -434,6 +434,22 @@ fn frames_runs_a_tree_of_sequences_each_afresh() {
         assert!(err.contains(says) && err.contains("overwritten"), "{err}");
     }
     assert_eq!(std::fs::read(&frame).expect("frame"), before);
+    // A sequence whose camera.ron is not a camera is reported and passed by; the rest run.
+    let broken = tree.join("drive-d");
+    std::fs::create_dir_all(&broken).expect("dir");
+    std::fs::copy(tree.join("drive-a/00000.png"), broken.join("00000.png")).expect("copies");
+    std::fs::write(broken.join("camera.ron"), "Homography(width_px: NaN)").expect("writes");
+    let (code, out, err) = run(&tree, "broken");
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("sequence") && err.contains("drive-d passed by") && err.contains("camera.ron"),
+        "{err}"
+    );
+    assert!(
+        out.contains("8 frames in 4 sequences") && out.contains("1 sequence(s) passed by"),
+        "{out}"
+    );
+    std::fs::remove_dir_all(&broken).expect("removes");
     // An unreadable folder is reported and passed by; the rest run; the status says so. Root
     // reads every folder, so as root the command runs without that power (`setpriv`).
     let locked = tree.join("drive-0-locked");
@@ -599,5 +615,123 @@ fn a_camera_the_online_calibration_cannot_hold_is_refused_with_the_pipeline_file
             && err.contains("vanishing_point_px"),
         "{err}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// What `vpt frame`, `vpt frames` and `vpt synth` write never lands on what they read: a
+/// picture named as the frame it was drawn from, a link to an input at an output's place
+/// (replaced, not written through), a hard link to the pipeline file as `--lanes-out`, a
+/// label file; a device as a frame or a camera is refused before it is read; `vpt synth`
+/// wants a new or empty folder (found by a helper trying the commands).
+#[test]
+fn outputs_never_overwrite_inputs() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-outputs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let frames = dir.join("in");
+    synth_park(&frames, 2, &[]);
+    let s = |p: &std::path::Path| p.to_str().expect("utf-8").to_string();
+    // A frame named as a picture, its pictures asked for in its own folder.
+    let own = frames.join("overlay.png");
+    std::fs::copy(frames.join("00000.png"), &own).expect("copies");
+    let before = std::fs::read(&own).expect("frame");
+    let (code, _, err) = vpt(&["frame", &s(&own), "--out", &s(&frames)]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("is the frame of this run"), "{err}");
+    assert_eq!(std::fs::read(&own).expect("frame"), before);
+    std::fs::remove_file(&own).expect("removes");
+    // A link to the folder's camera.ron at an output's place: replaced, the camera kept.
+    let pics = dir.join("pics");
+    std::fs::create_dir_all(&pics).expect("dir");
+    let camera = frames.join("camera.ron");
+    let camera_text = std::fs::read(&camera).expect("camera");
+    std::os::unix::fs::symlink(&camera, pics.join("votes.png")).expect("link");
+    let (code, _, err) = vpt(&["frame", &s(&frames.join("00000.png")), "--out", &s(&pics)]);
+    assert_eq!(code, Some(1), "a link to an input is the input: {err}");
+    assert!(err.contains("its camera file"), "{err}");
+    std::fs::remove_file(pics.join("votes.png")).expect("removes");
+    let other = dir.join("other.txt");
+    std::fs::write(&other, "keep").expect("writes");
+    std::os::unix::fs::symlink(&other, pics.join("votes.png")).expect("link");
+    let m = dir.join("m");
+    std::fs::create_dir_all(&m).expect("dir");
+    std::os::unix::fs::symlink(&camera, m.join("measurements.csv")).expect("link");
+    let (code, _, err) = vpt(&["frame", &s(&frames.join("00000.png")), "--out", &s(&pics)]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(std::fs::read_to_string(&other).expect("other"), "keep");
+    assert_eq!(
+        &std::fs::read(pics.join("votes.png")).expect("votes")[..4],
+        b"\x89PNG"
+    );
+    // vpt frames: its CSV's place linked to the camera; a hard link to the pipeline file
+    // and a label file as --lanes-out.
+    let (code, _, err) = vpt(&["frames", &s(&frames), "--out", &s(&m)]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(std::fs::read(&camera).expect("camera"), camera_text);
+    let pipeline = dir.join("pipeline.ron");
+    // The default settings, as a file.
+    std::fs::write(&pipeline, "()").expect("pipeline file");
+    let hard = dir.join("lanes.json");
+    std::fs::hard_link(&pipeline, &hard).expect("link");
+    for (lanes, says) in [
+        (hard.clone(), "is the pipeline file"),
+        (frames.join("00001.lines.txt"), "a CULane label file"),
+    ] {
+        let (code, _, err) = vpt(&[
+            "frames",
+            &s(&frames),
+            "--out",
+            &s(&m),
+            "--pipeline",
+            &s(&pipeline),
+            "--lanes-out",
+            &s(&lanes),
+        ]);
+        assert_eq!(code, Some(1), "{err}");
+        assert!(err.contains(says), "{err}");
+    }
+    // A device as the frame or the camera: refused before reading (it read until memory ran
+    // out).
+    let (code, _, err) = vpt(&["frame", "/dev/zero", "--out", &s(&pics)]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+    let (code, _, err) = vpt(&[
+        "frames",
+        &s(&frames),
+        "--camera",
+        "/dev/zero",
+        "--out",
+        &s(&m),
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+    // A frame of another camera's size names the frame and the camera assumed.
+    let small = dir.join("small").join("f.png");
+    std::fs::create_dir_all(small.parent().expect("folder")).expect("dir");
+    lane_vision::image::Rgb::new(10, 10)
+        .save_png(&small)
+        .expect("png");
+    let (code, _, err) = vpt(&[
+        "frame",
+        &s(&small),
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--out",
+        &s(&pics),
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("f.png") && err.contains("through lane-vision/cameras/culane.ron"),
+        "{err}"
+    );
+    // vpt synth: a folder of frames is not written into; numbers that draw nothing refused.
+    let (code, _, err) = vpt(&["synth", "--out", &s(&frames), "--count", "1"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("not empty"), "{err}");
+    assert_eq!(std::fs::read(&camera).expect("camera"), camera_text);
+    for (arg, says) in [("--offset-m=NaN", "--offset-m"), ("--count=0", "--count")] {
+        let (code, _, err) = vpt(&["synth", "--out", &s(&dir.join("new")), arg]);
+        assert_eq!(code, Some(1), "{arg}: {err}");
+        assert!(err.contains(says), "{arg}: {err}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

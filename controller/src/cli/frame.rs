@@ -151,6 +151,18 @@ pub fn camera_for(folder: &Path, given: Option<&Path>) -> Result<Camera> {
     }
 }
 
+/// Which camera file [`camera_for`] takes for `folder`: what a message about the frames'
+/// size names, so that the engineer sees which camera was assumed.
+fn camera_name(folder: &Path, given: Option<&Path>) -> String {
+    match given {
+        Some(p) => p.display().to_string(),
+        None if folder.join(crate::sidecar::FILE).is_file() => {
+            folder.join(crate::sidecar::FILE).display().to_string()
+        }
+        None => format!("{DEFAULT_CAMERA}, the default; --camera names another"),
+    }
+}
+
 /// The pipeline for a camera and optional pipeline settings.
 ///
 /// # Errors
@@ -290,6 +302,16 @@ fn overlay(p: &LanePipeline, r: &FrameResult, path: &Path) -> Result<()> {
     .map_err(|e| usage(e.to_string()))
 }
 
+/// The pictures `vpt frame` writes, in its `--out` folder.
+pub const PICTURES: [&str; 6] = [
+    "birdseye.png",
+    "lab_b_clahe.png",
+    "hsv_v_clahe.png",
+    "hls_l_clahe.png",
+    "votes.png",
+    "overlay.png",
+];
+
 /// `vpt frame`: one image, its pictures and its measurement.
 ///
 /// # Errors
@@ -301,29 +323,61 @@ pub fn frame(
     out_dir: &Path,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
-    let folder = image.parent().unwrap_or(Path::new("."));
+    let folder = match image.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
     let mut p = pipeline(camera_for(folder, camera)?, settings)?;
     let img = Rgb::load(image).map_err(|e| usage(e.to_string()))?;
-    let r = p.process(&img).map_err(|e| usage(e.to_string()))?;
+    let r = p.process(&img).map_err(|e| {
+        usage(format!(
+            "{}: {e} (through {})",
+            image.display(),
+            camera_name(folder, camera)
+        ))
+    })?;
+    // `vpt frame frames/overlay.png --out frames` would draw over the frame it read.
+    let outputs = PICTURES.map(|name| out_dir.join(name));
+    let sidecar = folder.join(crate::sidecar::FILE);
+    let mut inputs: Vec<(&Path, &str)> = vec![(image, "the frame"), (&sidecar, "its camera file")];
+    inputs.extend(camera.map(|c| (c, "the camera file")));
+    inputs.extend(settings.map(|c| (c, "the pipeline file")));
+    for o in &outputs {
+        crate::outputs::refuse_inputs(o, "--out", &inputs).map_err(usage)?;
+    }
     std::fs::create_dir_all(out_dir).map_err(|source| Error::Io {
         path: out_dir.to_path_buf(),
         source,
     })?;
-    let save = |e: lane_vision::image::ImageFileError| usage(e.to_string());
-    p.birdseye()
-        .save_png(&out_dir.join("birdseye.png"))
-        .map_err(save)?;
-    for (name, g) in ["lab_b", "hsv_v", "hls_l"].iter().zip(p.equalized()) {
-        g.save_png(&out_dir.join(format!("{name}_clahe.png")))
-            .map_err(save)?;
+    // Each picture written beside its place and renamed onto it: a link there is replaced.
+    let save =
+        |img: &dyn Fn(&Path) -> std::result::Result<(), lane_vision::image::ImageFileError>,
+         path: &Path| {
+            crate::outputs::write_via(path, |tmp| {
+                img(tmp).map_err(|e| std::io::Error::other(e.to_string()))
+            })
+            .map_err(|source| Error::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        };
+    save(&|t| p.birdseye().save_png(t), &outputs[0])?;
+    for (g, path) in p.equalized().iter().zip(&outputs[1..4]) {
+        save(&|t| g.save_png(t), path)?;
     }
     let mut votes = p.votes().clone();
     votes
         .data
         .iter_mut()
         .for_each(|v| *v = v.saturating_mul(85));
-    votes.save_png(&out_dir.join("votes.png")).map_err(save)?;
-    overlay(&p, &r, &out_dir.join("overlay.png"))?;
+    save(&|t| votes.save_png(t), &outputs[4])?;
+    crate::outputs::write_via(&outputs[5], |tmp| {
+        overlay(&p, &r, tmp).map_err(|e| std::io::Error::other(e.to_string()))
+    })
+    .map_err(|source| Error::Io {
+        path: outputs[5].clone(),
+        source,
+    })?;
     let m = r.measurement;
     writeln!(
         out,
@@ -341,9 +395,10 @@ pub fn frame(
     Ok(ExitCode::SUCCESS)
 }
 
-/// Refuses a `--lanes-out` file that is one of the run's inputs or its CSV: a tired
-/// engineer's `--lanes-out out/frames/measurements.csv` or `--lanes-out frames/00000.jpg` would
-/// overwrite it without a word.
+/// Refuses a `--lanes-out` file that is one of the run's inputs, a label file or its CSV: a
+/// tired engineer's `--lanes-out out/frames/measurements.csv`, `--lanes-out frames/00000.jpg`
+/// or `--lanes-out frames/00030.lines.txt` would overwrite it without a word (the same file
+/// by a link, hard or symbolic, too).
 fn refuse_to_overwrite(
     lanes_out: &Path,
     csv_path: &Path,
@@ -351,25 +406,22 @@ fn refuse_to_overwrite(
     camera: Option<&Path>,
     settings: Option<&Path>,
 ) -> Result<()> {
-    // The file's place: its folder resolved (links, `..`), its name as given; a file not yet
-    // there can only be the CSV, which is written before it.
-    let place = |p: &Path| -> Option<PathBuf> {
-        if let Ok(c) = p.canonicalize() {
-            return Some(c);
-        }
-        let parent = match p.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        Some(parent.canonicalize().ok()?.join(p.file_name()?))
-    };
-    let Some(target) = place(lanes_out) else {
-        return Ok(());
-    };
+    let is_label = lanes_out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.ends_with(".lines.txt"));
+    if is_label {
+        return Err(usage(format!(
+            "--lanes-out {}: a CULane label file's name; the predictions are JSON lines \
+             (lanes.json)",
+            lanes_out.display()
+        )));
+    }
     let mut inputs: Vec<(PathBuf, &str)> = vec![(csv_path.to_path_buf(), "the measurements CSV")];
     inputs.extend(camera.map(|c| (c.to_path_buf(), "the camera file")));
     inputs.extend(settings.map(|c| (c.to_path_buf(), "the pipeline file")));
-    if target.exists() {
+    // A file not there yet can be none of the inputs but the CSV, written before it.
+    if lanes_out.exists() {
         for files in runs {
             if let Some(folder) = files.first().and_then(|f| f.parent()) {
                 inputs.push((folder.join(crate::sidecar::FILE), "a folder's camera file"));
@@ -377,16 +429,8 @@ fn refuse_to_overwrite(
             inputs.extend(files.iter().map(|f| (f.clone(), "a frame")));
         }
     }
-    for (input, what) in inputs {
-        if place(&input).is_some_and(|p| p == target) {
-            return Err(usage(format!(
-                "--lanes-out {} is {what} of this run ({}): it would be overwritten",
-                lanes_out.display(),
-                input.display()
-            )));
-        }
-    }
-    Ok(())
+    let named: Vec<(&Path, &str)> = inputs.iter().map(|(p, w)| (p.as_path(), *w)).collect();
+    crate::outputs::refuse_inputs(lanes_out, "--lanes-out", &named).map_err(usage)
 }
 
 /// `vpt frames`: a folder in order (the filters carry over), a CSV of measurements, the timing
@@ -486,6 +530,8 @@ pub fn frames(
     let mut bad = 0usize;
     // Frames whose view had red light painted over (the pipeline's `red_light`).
     let mut red = 0usize;
+    // Sequences of a tree not run: their own camera file unreadable, invalid or at odds.
+    let mut passed_by = 0usize;
     for pass in 0..repeat.max(1) {
         for (k, files) in runs.iter().enumerate() {
             // Each sequence of a tree is its own drive, maybe its own car: it starts afresh,
@@ -494,23 +540,49 @@ pub fn frames(
             // must agree with it), else the tree's.
             if runs.len() > 1 {
                 let folder = files[0].parent().unwrap_or(dir);
-                if camera.is_some() || crate::sidecar::read(folder).map_err(usage)?.is_some() {
-                    p = pipeline(camera_for(folder, camera)?, settings)?;
-                } else if k > 0 || pass > 0 {
-                    p = pipeline(cam.clone(), settings)?;
+                // A sequence whose own camera.ron cannot be read or disagrees is reported and
+                // passed by, as an unreadable folder is: the tree's other drives still run.
+                let own = crate::sidecar::read(folder).map_err(usage).and_then(|own| {
+                    if camera.is_some() || own.is_some() {
+                        pipeline(camera_for(folder, camera)?, settings).map(Some)
+                    } else {
+                        Ok(None)
+                    }
+                });
+                match own {
+                    Ok(Some(own)) => p = own,
+                    Ok(None) if k > 0 || pass > 0 => p = pipeline(cam.clone(), settings)?,
+                    Ok(None) => {}
+                    Err(e) => {
+                        if pass == 0 {
+                            let _ = writeln!(
+                                std::io::stderr(),
+                                "sequence {} passed by: {e}",
+                                folder.display()
+                            );
+                            passed_by += 1;
+                        }
+                        continue;
+                    }
                 }
             }
             for f in files {
                 // A bad frame is reported and counted, and its row left empty; the others go on.
-                let r = match Rgb::load(f)
-                    .map_err(|e| e.to_string())
-                    .and_then(|img| p.process(&img).map_err(|e| e.to_string()))
-                {
+                let r = match Rgb::load(f).map_err(|e| e.to_string()).and_then(|img| {
+                    p.process(&img).map_err(|e| {
+                        let folder = f.parent().unwrap_or(dir);
+                        format!(
+                            "{}: {e} (through {})",
+                            f.display(),
+                            camera_name(folder, camera)
+                        )
+                    })
+                }) {
                     Ok(r) => r,
                     Err(e) => {
                         if pass == 0 {
                             bad += 1;
-                            let _ = writeln!(std::io::stderr(), "bad frame {}: {e}", f.display());
+                            let _ = writeln!(std::io::stderr(), "bad frame: {e}");
                             csv.push_str(&format!("{n},{},,,,,,,,,,\n", csv_field(f)));
                             if lanes_out.is_some() {
                                 let raw = json_string(f.strip_prefix(dir).unwrap_or(f));
@@ -583,12 +655,12 @@ pub fn frames(
             }
         }
     }
-    std::fs::write(&csv_path, csv).map_err(|source| Error::Io {
+    crate::outputs::write_replacing(&csv_path, csv.as_bytes()).map_err(|source| Error::Io {
         path: csv_path.clone(),
         source,
     })?;
     if let Some(path) = lanes_out {
-        std::fs::write(path, lanes).map_err(|source| Error::Io {
+        crate::outputs::write_replacing(path, lanes.as_bytes()).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
         })?;
@@ -608,6 +680,11 @@ pub fn frames(
             found.unreadable.len()
         )
     };
+    let passed_text = if passed_by > 0 {
+        format!("; {passed_by} sequence(s) passed by (their camera)")
+    } else {
+        String::new()
+    };
     let times_text = if passes > 1 {
         format!(", each run {passes} times for the timing")
     } else {
@@ -620,7 +697,7 @@ pub fn frames(
     };
     writeln!(
         out,
-        "{distinct} frames{in_runs}{bad_text}{times_text}{unreadable}; measurements in {}",
+        "{distinct} frames{in_runs}{bad_text}{times_text}{unreadable}{passed_text}; measurements in {}",
         csv_path.display()
     )
     .map_err(Error::stdio)?;
@@ -653,9 +730,11 @@ pub fn frames(
         };
         writeln!(out, "{}{of}", est.summary()).map_err(Error::stdio)?;
     }
-    Ok(if bad > 0 || !found.unreadable.is_empty() {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(
+        if bad > 0 || passed_by > 0 || !found.unreadable.is_empty() {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        },
+    )
 }

@@ -218,6 +218,24 @@ pub fn synth(
     })?;
     let cam = lane_vision::Camera::from_ron(&text, &camera.display().to_string())
         .map_err(|e| Error::Usage(e.to_string()))?;
+    if count == 0 {
+        return Err(Error::Usage("--count: at least one frame".into()));
+    }
+    // Beyond 100 m nothing of any camera's view is left; NaN drew blank frames.
+    if !(offset_m.is_finite() && offset_m.abs() <= 100.0) {
+        return Err(Error::Usage(format!(
+            "--offset-m must lie in [-100, 100] m, got {offset_m}"
+        )));
+    }
+    // Frames and their camera.ron written into a folder of other frames would replace its
+    // camera and mix with its frames: a new or empty folder, as a recording needs.
+    if std::fs::read_dir(dir).is_ok_and(|mut entries| entries.next().is_some()) {
+        return Err(Error::Usage(format!(
+            "{}: the folder is not empty; vpt synth writes its frames and their camera.ron \
+             into a new or empty one",
+            dir.display()
+        )));
+    }
     std::fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_path_buf(),
         source,

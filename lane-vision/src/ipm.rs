@@ -338,6 +338,16 @@ impl BirdsEye {
                 }
             }
         }
+        // A view of which the camera shows nothing would only ever be lost, frame after frame,
+        // without a word: settings made for another camera (the CULane pipeline's 11-60 m
+        // through the shuttle's camera, which sees 6 m ahead at most).
+        if !valid.data.contains(&VALID) {
+            return Err(bad(format!(
+                "the bird's-eye view ({} to {} m ahead, {} to {} m across) shows none of the \
+                 camera's {sw}x{sh} image outside its mask: settings for another camera?",
+                c.near_m, c.far_m, c.left_m, c.right_m
+            )));
+        }
         let table = match (merge_samples && taps > 1)
             .then(|| merge(&index, &weight, taps, sw))
             .flatten()

@@ -131,6 +131,24 @@ fn horizon_inside_the_view_is_refused() {
     assert!(e.to_string().contains("reaches the horizon"), "{e}");
 }
 
+/// A view the camera shows nothing of is refused when the pipeline is built: the CULane
+/// pipeline's 11-60 m through the shuttle's camera, which sees 6 m ahead at most, was every
+/// frame `lost` without a word.
+#[test]
+fn a_view_the_camera_shows_nothing_of_is_refused() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/");
+    let read = |f: &str| std::fs::read_to_string(format!("{dir}{f}")).expect("file");
+    let shuttle =
+        lane_vision::Camera::from_ron(&read("shuttle.ron"), "shuttle.ron").expect("camera");
+    let culane = PipelineConfig::from_ron(&read("culane-pipeline.ron"), "culane-pipeline.ron")
+        .expect("pipeline");
+    let e = LanePipeline::new(shuttle.clone(), culane).expect_err("nothing seen");
+    assert!(e.to_string().contains("shows none of the camera's"), "{e}");
+    let own = PipelineConfig::from_ron(&read("shuttle-pipeline.ron"), "shuttle-pipeline.ron")
+        .expect("pipeline");
+    assert!(LanePipeline::new(shuttle, own).is_ok());
+}
+
 /// The park defaults with one line, `centre`, looked for at `start_x_m`, and `windows` changed.
 fn one_line(start_x_m: f64, windows: &dyn Fn(&mut WindowConfig)) -> PipelineConfig {
     let mut cfg = PipelineConfig {

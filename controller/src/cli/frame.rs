@@ -183,7 +183,9 @@ pub fn pipeline(cam: Camera, settings: Option<&Path>) -> Result<LanePipeline> {
     // meet) is named with the settings' file.
     LanePipeline::new(cam, cfg).map_err(|e| match settings {
         Some(p) => usage(format!("{}: {e}", p.display())),
-        None => usage(e.to_string()),
+        None => usage(format!(
+            "{e} (with the default pipeline settings; --pipeline names settings for this camera)"
+        )),
     })
 }
 

@@ -227,6 +227,28 @@ pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
     Ok(files)
 }
 
+/// The entries of `dir` named as frames (`.jpg`, `.jpeg`, `.png`) that are not regular files
+/// and so are not played ([`image_files`]): a FIFO or a device, a folder, a broken link. A
+/// command reports them rather than pass them by without a word.
+#[must_use]
+pub fn named_but_not_frames(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut out: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
+        })
+        .filter(|p| !p.is_file())
+        .collect();
+    out.sort();
+    out
+}
+
 impl FrameSource for FolderSource {
     fn next_frame(&mut self) -> Option<Result<Rgb, String>> {
         if self.next >= self.files.len() * self.repeat {

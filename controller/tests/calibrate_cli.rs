@@ -97,6 +97,23 @@ fn calibrate_names_the_bad_label_by_file_line_and_column() {
     ]);
     assert_ne!(code, Some(0));
     assert!(err.contains("no labelled frames"), "{err}");
+    // One label file, or a folder without any, is named as such (it was read as JSON).
+    let (code, _, err) = vpt(&[
+        "calibrate",
+        "testdata/lanes/culane-seq/00000.lines.txt",
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("one CULane label file"), "{err}");
+    let (code, _, err) = vpt(&[
+        "calibrate",
+        "testdata/lanes",
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("no CULane label files"), "{err}");
     // --validate naming no frame is refused too (it printed infinities and NaN).
     let (code, _, err) = vpt(&[
         "calibrate",

@@ -689,6 +689,21 @@ fn outputs_never_overwrite_inputs() {
         assert_eq!(code, Some(1), "{err}");
         assert!(err.contains(says), "{err}");
     }
+    // Named as frames but no files: reported and counted, the run's status 1.
+    std::os::unix::fs::symlink(dir.join("gone.png"), frames.join("00005.png")).expect("link");
+    std::fs::create_dir_all(frames.join("00006.jpg")).expect("a folder named as a frame");
+    let (code, out, err) = vpt(&["frames", &s(&frames), "--out", &s(&m)]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("not a frame, passed by") && err.contains("00005.png"),
+        "{err}"
+    );
+    assert!(
+        out.contains("2 frames; 2 named as frames but not files, passed by"),
+        "{out}"
+    );
+    std::fs::remove_file(frames.join("00005.png")).expect("removes");
+    std::fs::remove_dir(frames.join("00006.jpg")).expect("removes");
     // A device as the frame or the camera: refused before reading (it read until memory ran
     // out).
     let (code, _, err) = vpt(&["frame", "/dev/zero", "--out", &s(&pics)]);

@@ -58,6 +58,18 @@ pub fn read_labels(path: &Path) -> Result<Vec<LabelledFrame>> {
                 frames.push(frame);
             }
         }
+        if frames.is_empty() {
+            return Err(usage(format!(
+                "{}: no CULane label files (*.lines.txt) here; name the folder holding one \
+                 sequence's frames and their labels, or a TuSimple label file",
+                path.display()
+            )));
+        }
+    } else if path.to_string_lossy().ends_with(".lines.txt") {
+        return Err(usage(format!(
+            "{}: one CULane label file; name the folder holding the sequence's label files",
+            path.display()
+        )));
     } else {
         frames = parse_tusimple(&read(path)?, &path.display().to_string())
             .map_err(|e| usage(e.to_string()))?;
@@ -133,11 +145,12 @@ pub fn parse_tusimple(text: &str, file: &str) -> Result<Vec<LabelledFrame>, Labe
     Ok(frames)
 }
 
-/// Whether frame `name` is in `set`: `FROM..TO` (text order, both included) or a prefix.
+/// Whether frame `name` is in `set`: `FROM..TO` (text order, both included; either end may
+/// be left open, `01350..` or `..01320`) or a prefix.
 #[must_use]
 pub fn in_set(name: &str, set: &str) -> bool {
     match set.split_once("..") {
-        Some((from, to)) => from <= name && name <= to,
+        Some((from, to)) => from <= name && (to.is_empty() || name <= to),
         None => name.starts_with(set),
     }
 }
@@ -411,6 +424,9 @@ mod tests {
     fn sets_are_ranges_or_prefixes() {
         assert!(in_set("01320", "00000..01320"));
         assert!(!in_set("01350", "00000..01320"));
+        // Open ends.
+        assert!(in_set("02670", "01350..") && !in_set("01320", "01350.."));
+        assert!(in_set("00000", "..01320") && !in_set("01350", "..01320"));
         assert!(in_set("clips/0313-1/8260/20.jpg", "clips/0313-1/"));
         assert!(!in_set("clips/0313-2/520/20.jpg", "clips/0313-1/"));
     }

@@ -480,6 +480,20 @@ pub fn frames(
         );
     }
     let runs = found.runs;
+    // Named as frames but not files that can be read as such: reported, counted, not played.
+    let not_frames: Vec<PathBuf> = runs
+        .iter()
+        .filter_map(|files| files.first().and_then(|f| f.parent()))
+        .flat_map(crate::run::named_but_not_frames)
+        .collect();
+    for f in &not_frames {
+        let _ = writeln!(
+            std::io::stderr(),
+            "not a frame, passed by: {} (not a regular file: a FIFO, a device, a folder or a \
+             broken link)",
+            f.display()
+        );
+    }
     let height = f64::from(p.camera().size().1);
     let rows: Vec<f64> = match h_samples {
         Some(text) => text
@@ -682,6 +696,14 @@ pub fn frames(
             found.unreadable.len()
         )
     };
+    let not_frames_text = if not_frames.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; {} named as frames but not files, passed by",
+            not_frames.len()
+        )
+    };
     let passed_text = if passed_by > 0 {
         format!("; {passed_by} sequence(s) passed by (their camera)")
     } else {
@@ -699,7 +721,7 @@ pub fn frames(
     };
     writeln!(
         out,
-        "{distinct} frames{in_runs}{bad_text}{times_text}{unreadable}{passed_text}; measurements in {}",
+        "{distinct} frames{in_runs}{bad_text}{times_text}{unreadable}{passed_text}{not_frames_text}; measurements in {}",
         csv_path.display()
     )
     .map_err(Error::stdio)?;
@@ -733,7 +755,7 @@ pub fn frames(
         writeln!(out, "{}{of}", est.summary()).map_err(Error::stdio)?;
     }
     Ok(
-        if bad > 0 || passed_by > 0 || !found.unreadable.is_empty() {
+        if bad > 0 || passed_by > 0 || !found.unreadable.is_empty() || !not_frames.is_empty() {
             ExitCode::from(1)
         } else {
             ExitCode::SUCCESS

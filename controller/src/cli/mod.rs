@@ -150,7 +150,8 @@ pub enum Command {
         /// The starting camera: its form, image size, mask and distance scale are kept.
         #[arg(long)]
         camera: PathBuf,
-        /// Frames to fit on: `FROM..TO` (names in text order, both included) or a name prefix
+        /// Frames to fit on: `FROM..TO` (names in text order, both included; `FROM..` or
+        /// `..TO` leave an end open) or a name prefix
         /// (TuSimple: `clips/0313-1/`); all frames by default.
         #[arg(long)]
         tune: Option<String>,

@@ -50,17 +50,27 @@ pub fn refuse_inputs(output: &Path, option: &str, inputs: &[(&Path, &str)]) -> R
 }
 
 /// Writes `bytes` to `path` by writing a new file beside it and renaming that onto `path`, so
-/// that a link found at `path` is replaced, not written through.
+/// that a link found at `path` is replaced, not written through. A path that is (or links to)
+/// a device, a FIFO or a socket (`/dev/stdout`, `/dev/fd/1`, a shell's `>(gzip > x.gz)`) is
+/// written straight to: it is a stream, not a file to replace.
 ///
 /// # Errors
 /// The folder cannot be written, or `path` is a folder.
 pub fn write_replacing(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    write_via(path, |tmp| std::fs::write(tmp, bytes))
+    write_via(path, |tmp| {
+        use std::io::Write;
+        std::fs::OpenOptions::new()
+            .write(true)
+            .truncate(true)
+            .open(tmp)?
+            .write_all(bytes)
+    })
 }
 
-/// [`write_replacing`] for a writer of its own (`write` makes the file at the path it is
-/// given, a sibling of `path` whose name ends as `path`'s does: an image writer tells the
-/// format by the extension).
+/// [`write_replacing`] for a writer of its own: `write` writes the file at the path it is
+/// given (made empty for it beforehand, so a link planted at that name is not followed),
+/// a sibling of `path` whose name ends as `path`'s does (an image writer tells the format by
+/// the extension).
 ///
 /// # Errors
 /// As `write`, or the rename.
@@ -68,24 +78,52 @@ pub fn write_via(
     path: &Path,
     write: impl FnOnce(&Path) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
-    if path.is_dir() {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::IsADirectory,
-            "a folder is in the way",
-        ));
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::IsADirectory,
+                "a folder is in the way",
+            ))
+        }
+        // A stream: renaming a file onto `/dev/stdout` would replace the link, as root for
+        // every process of the machine.
+        Ok(m) if !m.is_file() => return write(path),
+        _ => {}
     }
     let name = path.file_name().map_or_else(
         || std::ffi::OsString::from("out"),
         std::ffi::OsStr::to_os_string,
     );
-    let mut tmp_name = std::ffi::OsString::from(format!(".vpt-{}-", std::process::id()));
-    tmp_name.push(&name);
-    let tmp = path.with_file_name(tmp_name);
-    let done = write(&tmp).and_then(|()| std::fs::rename(&tmp, path));
-    if done.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    // A fresh name, made exclusively: a file or link already there (another run's, or one
+    // planted in a shared folder) is never opened.
+    static COUNT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let mut last = None;
+    for _ in 0..16 {
+        let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let mut tmp_name =
+            std::ffi::OsString::from(format!(".vpt-{}-{nanos:x}-{n}-", std::process::id()));
+        tmp_name.push(&name);
+        let tmp = path.with_file_name(tmp_name);
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(_) => {
+                let done = write(&tmp).and_then(|()| std::fs::rename(&tmp, path));
+                if done.is_err() {
+                    let _ = std::fs::remove_file(&tmp);
+                }
+                return done;
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
     }
-    done
+    Err(last.unwrap_or_else(|| std::io::Error::other("no free temporary name")))
 }
 
 #[cfg(test)]
@@ -124,6 +162,11 @@ mod tests {
         assert_eq!(std::fs::read(&soft).expect("output"), b"csv");
         assert!(!std::fs::symlink_metadata(&soft).expect("meta").is_symlink());
         assert!(write_replacing(&dir.join("sub"), b"x").is_err(), "a folder");
+        // A stream is written to, not replaced: a link to /dev/null stays a link.
+        let null = dir.join("null.json");
+        std::os::unix::fs::symlink("/dev/null", &null).expect("link");
+        write_replacing(&null, b"lines").expect("writes");
+        assert!(std::fs::symlink_metadata(&null).expect("meta").is_symlink());
         // Nothing left beside them.
         let left: Vec<_> = std::fs::read_dir(&dir)
             .expect("dir")

@@ -202,8 +202,8 @@ impl FolderSource {
     }
 }
 
-/// The regular `.jpg`, `.jpeg` and `.png` files of `dir`, sorted by name: the frames of a
-/// folder, for `vpt run --frames` and `vpt frames`.
+/// The regular `.jpg`, `.jpeg` and `.png` files of `dir` (not hidden ones), sorted by name:
+/// the frames of a folder, for `vpt run --frames` and `vpt frames`.
 ///
 /// # Errors
 /// An unreadable folder, or one without images.
@@ -214,6 +214,9 @@ pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
         .map(|e| e.path())
         // Only regular files: a FIFO or a device named .png would block the reader for ever.
         .filter(|p| p.is_file())
+        // Nor hidden ones: a write cut short leaves `.vpt-...-overlay.png`, macOS copies
+        // leave `._00000.jpg`; neither is a frame, and `.` sorts before the frames' digits.
+        .filter(|p| !hidden(p))
         .filter(|p| {
             p.extension()
                 .and_then(|e| e.to_str())
@@ -225,6 +228,12 @@ pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
         return Err(format!("{}: no .jpg or .png frames", dir.display()));
     }
     Ok(files)
+}
+
+/// Whether the file's name starts with a dot (hidden, and never a frame).
+fn hidden(p: &Path) -> bool {
+    p.file_name()
+        .is_some_and(|n| n.to_string_lossy().starts_with('.'))
 }
 
 /// The entries of `dir` named as frames (`.jpg`, `.jpeg`, `.png`) that are not regular files
@@ -243,7 +252,7 @@ pub fn named_but_not_frames(dir: &Path) -> Vec<PathBuf> {
                 .and_then(|e| e.to_str())
                 .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
         })
-        .filter(|p| !p.is_file())
+        .filter(|p| !p.is_file() && !hidden(p))
         .collect();
     out.sort();
     out

@@ -203,6 +203,7 @@ fn calibrate_never_writes_over_its_inputs() {
     // A link to the camera at --out: refused, as the camera itself.
     let (code, _, err) = run(&linked);
     assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("is the starting camera"), "{err}");
     assert_eq!(std::fs::read(&cam).expect("camera"), before);
     assert_eq!(
         std::fs::read(labels.join("00030.lines.txt")).expect("label"),

@@ -398,6 +398,25 @@ fn frames_runs_a_tree_of_sequences_each_afresh() {
         );
     }
     assert_ne!(tree_values[0], tree_values[3], "the drives differ");
+    // A tree of one sequence: through that sequence's own camera, as when run alone (it was
+    // measured through the tree's camera, the default park one: silently wrong).
+    let only = dir.join("only");
+    let (code, _, err) = vpt(&[
+        "synth",
+        "--camera",
+        "lane-vision/cameras/shuttle.ron",
+        "--out",
+        only.join("drive").join("seq").to_str().expect("utf-8"),
+        "--count",
+        "2",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, _, err) = run(&only, "only");
+    assert_eq!(code, Some(0), "{err}");
+    let tree_of_one = values("only");
+    let (code, _, err) = run(&only.join("drive").join("seq"), "alone");
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(tree_of_one, values("alone"));
     // A stray picture at the tree's top: only it is run, and the command says what it left.
     std::fs::copy(tree.join("drive-a/00000.png"), tree.join("thumb.png")).expect("copies");
     let (code, out, err) = run(&tree, "top");
@@ -457,6 +476,15 @@ fn frames_runs_a_tree_of_sequences_each_afresh() {
     use std::os::unix::fs::{MetadataExt, PermissionsExt};
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o000)).expect("chmod");
     let root = std::fs::metadata("/proc/self").is_ok_and(|m| m.uid() == 0);
+    let setpriv = Command::new("setpriv").arg("--help").output().is_ok();
+    if root && !setpriv {
+        // Root reads every folder; without setpriv there is no folder it cannot read.
+        println!("setpriv (util-linux) not found: the unreadable folder is not tried as root");
+        std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+        std::fs::remove_dir_all(&locked).expect("removes");
+        let _ = std::fs::remove_dir_all(&dir);
+        return;
+    }
     let mut cmd = if root {
         let mut c = Command::new("setpriv");
         c.arg("--bounding-set=-dac_override,-dac_read_search")
@@ -639,7 +667,7 @@ fn outputs_never_overwrite_inputs() {
     assert!(err.contains("is the frame of this run"), "{err}");
     assert_eq!(std::fs::read(&own).expect("frame"), before);
     std::fs::remove_file(&own).expect("removes");
-    // A link to the folder's camera.ron at an output's place: replaced, the camera kept.
+    // A link to the folder's camera.ron at an output's place: it is the camera, refused.
     let pics = dir.join("pics");
     std::fs::create_dir_all(&pics).expect("dir");
     let camera = frames.join("camera.ron");
@@ -704,6 +732,42 @@ fn outputs_never_overwrite_inputs() {
     );
     std::fs::remove_file(frames.join("00005.png")).expect("removes");
     std::fs::remove_dir(frames.join("00006.jpg")).expect("removes");
+    // Hidden files are no frames (a write cut short leaves `.vpt-...-overlay.png`).
+    std::fs::copy(
+        frames.join("00000.png"),
+        frames.join(".vpt-1-2-3-overlay.png"),
+    )
+    .expect("copies");
+    let (code, out, err) = vpt(&["frames", &s(&frames), "--out", &s(&m)]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.starts_with("2 frames;"), "{out}");
+    std::fs::remove_file(frames.join(".vpt-1-2-3-overlay.png")).expect("removes");
+    // A stream as --lanes-out is written to, not replaced (renaming onto /dev/stdout would
+    // replace the link itself, as root for the whole machine).
+    let (code, out, err) = vpt(&[
+        "frames",
+        &s(&frames),
+        "--out",
+        &s(&m),
+        "--lanes-out",
+        "/dev/stdout",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(out.matches("\"raw_file\"").count(), 2, "{out}");
+    assert!(std::fs::symlink_metadata("/dev/stdout").is_ok_and(|m| !m.is_file()));
+    // TuSimple's labels as --lanes-out: refused (they are what predictions are scored against).
+    let labels = dir.join("label_data.json");
+    std::fs::copy("../testdata/lanes/tusimple/label_data.json", &labels).expect("copies");
+    let (code, _, err) = vpt(&[
+        "frames",
+        &s(&frames),
+        "--out",
+        &s(&m),
+        "--lanes-out",
+        &s(&labels),
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("it holds TuSimple labels"), "{err}");
     // A device as the frame or the camera: refused before reading (it read until memory ran
     // out).
     let (code, _, err) = vpt(&["frame", "/dev/zero", "--out", &s(&pics)]);

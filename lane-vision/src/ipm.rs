@@ -96,7 +96,9 @@ impl BirdsEyeConfig {
             Problem::new(
                 at(name),
                 format!(
-                    "bird's-eye view needs left < right, 0 < near < far and m_per_px > 0, got {c:?}"
+                    "bird's-eye view needs left < right, 0 < near < far and m_per_px > 0, got \
+                     left_m {}, right_m {}, near_m {}, far_m {}, m_per_px {}",
+                    c.left_m, c.right_m, c.near_m, c.far_m, c.m_per_px
                 ),
             )
         };

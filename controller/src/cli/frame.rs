@@ -28,6 +28,8 @@ pub struct Sequences {
     pub unreadable: Vec<String>,
     /// Folders of frames below a folder of frames, which are not run (its own frames are).
     pub not_run: Vec<PathBuf>,
+    /// Whether the folder is a tree: no frames of its own, its sequences in folders below.
+    pub tree: bool,
 }
 
 /// The sequences of frames `vpt frames` runs over `dir`: its own frames, one sequence; where it
@@ -62,6 +64,7 @@ pub fn sequences(dir: &Path) -> std::result::Result<Sequences, String> {
         found.runs.push(files);
         return Ok(found);
     }
+    found.tree = true;
     let mut stack = vec![(subfolders(dir)?, 1usize)];
     // Depth first, in name order: each level's folders are taken from the front.
     while let Some((subs, depth)) = stack.last_mut() {
@@ -151,15 +154,17 @@ pub fn camera_for(folder: &Path, given: Option<&Path>) -> Result<Camera> {
     }
 }
 
-/// Which camera file [`camera_for`] takes for `folder`: what a message about the frames'
-/// size names, so that the engineer sees which camera was assumed.
-fn camera_name(folder: &Path, given: Option<&Path>) -> String {
+/// Which camera file [`camera_for`] takes for `folder` (a tree's sequence without one of its
+/// own takes the tree's, at `top`): what a message about the frames' size names, so that the
+/// engineer sees which camera was assumed.
+fn camera_name(folder: &Path, top: &Path, given: Option<&Path>) -> String {
+    let own = |f: &Path| Some(f.join(crate::sidecar::FILE)).filter(|c| c.is_file());
     match given {
         Some(p) => p.display().to_string(),
-        None if folder.join(crate::sidecar::FILE).is_file() => {
-            folder.join(crate::sidecar::FILE).display().to_string()
-        }
-        None => format!("{DEFAULT_CAMERA}, the default; --camera names another"),
+        None => match own(folder).or_else(|| own(top)) {
+            Some(c) => c.display().to_string(),
+            None => format!("{DEFAULT_CAMERA}, the default; --camera names another"),
+        },
     }
 }
 
@@ -335,7 +340,7 @@ pub fn frame(
         usage(format!(
             "{}: {e} (through {})",
             image.display(),
-            camera_name(folder, camera)
+            camera_name(folder, folder, camera)
         ))
     })?;
     // `vpt frame frames/overlay.png --out frames` would draw over the frame it read.
@@ -397,6 +402,24 @@ pub fn frame(
     Ok(ExitCode::SUCCESS)
 }
 
+/// Whether the regular file at `path` begins with a TuSimple label line: a JSON object with
+/// `h_samples` and `lanes` and no `run_time` (the predictions `--lanes-out` writes have one).
+fn looks_like_labels(path: &Path) -> bool {
+    use std::io::Read;
+    if !path.is_file() {
+        return false;
+    }
+    let mut head = Vec::new();
+    let read = std::fs::File::open(path).and_then(|f| f.take(1 << 20).read_to_end(&mut head));
+    if read.is_err() {
+        return false;
+    }
+    let first = head.split(|&b| b == b'\n').next().unwrap_or_default();
+    serde_json::from_slice::<serde_json::Value>(first).is_ok_and(|v| {
+        v.get("h_samples").is_some() && v.get("lanes").is_some() && v.get("run_time").is_none()
+    })
+}
+
 /// Refuses a `--lanes-out` file that is one of the run's inputs, a label file or its CSV: a
 /// tired engineer's `--lanes-out out/frames/measurements.csv`, `--lanes-out frames/00000.jpg`
 /// or `--lanes-out frames/00030.lines.txt` would overwrite it without a word (the same file
@@ -416,6 +439,13 @@ fn refuse_to_overwrite(
         return Err(usage(format!(
             "--lanes-out {}: a CULane label file's name; the predictions are JSON lines \
              (lanes.json)",
+            lanes_out.display()
+        )));
+    }
+    if looks_like_labels(lanes_out) {
+        return Err(usage(format!(
+            "--lanes-out {}: it holds TuSimple labels (its first line has `h_samples` and \
+             `lanes` but no `run_time`, which predictions have): it would be overwritten",
             lanes_out.display()
         )));
     }
@@ -480,6 +510,9 @@ pub fn frames(
         );
     }
     let runs = found.runs;
+    // A tree (no frames of its own): each sequence through its own camera, even the one of a
+    // tree of one (which was measured through the tree's camera, silently wrong).
+    let tree = found.tree;
     // Named as frames but not files that can be read as such: reported, counted, not played.
     let not_frames: Vec<PathBuf> = runs
         .iter()
@@ -554,7 +587,7 @@ pub fn frames(
             // as if run alone (its lines, filters and online calibration), through its
             // folder's camera where that folder describes one (`camera.ron`; a given camera
             // must agree with it), else the tree's.
-            if runs.len() > 1 {
+            if tree {
                 let folder = files[0].parent().unwrap_or(dir);
                 // A sequence whose own camera.ron cannot be read or disagrees is reported and
                 // passed by, as an unreadable folder is: the tree's other drives still run.
@@ -590,7 +623,7 @@ pub fn frames(
                         format!(
                             "{}: {e} (through {})",
                             f.display(),
-                            camera_name(folder, camera)
+                            camera_name(folder, dir, camera)
                         )
                     })
                 }) {
@@ -714,7 +747,7 @@ pub fn frames(
     } else {
         String::new()
     };
-    let in_runs = if runs.len() > 1 {
+    let in_runs = if tree {
         format!(" in {} sequences", runs.len())
     } else {
         String::new()
@@ -747,11 +780,7 @@ pub fn frames(
     }
     // The pipeline file's `online` settings: what the lines said about the camera's pitch.
     if let Some(est) = p.online() {
-        let of = if runs.len() > 1 {
-            " (the last sequence)"
-        } else {
-            ""
-        };
+        let of = if tree { " (the last sequence)" } else { "" };
         writeln!(out, "{}{of}", est.summary()).map_err(Error::stdio)?;
     }
     Ok(

@@ -110,6 +110,14 @@ pub fn vehicle(
                 &camera_path.display().to_string(),
             )
             .map_err(usage)?;
+            // Not played (a broken link, a FIFO, a folder named as a frame): said once, here.
+            for f in crate::run::named_but_not_frames(dir) {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "not a frame, not played: {} (not a regular file)",
+                    f.display()
+                );
+            }
             Box::new(FolderSource::new(dir, repeat).map_err(usage)?)
         }
         (None, Some(dev)) => {

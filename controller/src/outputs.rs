@@ -113,7 +113,14 @@ pub fn write_via(
             .open(&tmp)
         {
             Ok(_) => {
-                let done = write(&tmp).and_then(|()| std::fs::rename(&tmp, path));
+                // The file replaced keeps its permissions (its owner only where we may).
+                let keep = |()| match std::fs::metadata(path) {
+                    Ok(m) if m.is_file() => std::fs::set_permissions(&tmp, m.permissions()),
+                    _ => Ok(()),
+                };
+                let done = write(&tmp)
+                    .and_then(keep)
+                    .and_then(|()| std::fs::rename(&tmp, path));
                 if done.is_err() {
                     let _ = std::fs::remove_file(&tmp);
                 }
@@ -158,6 +165,17 @@ mod tests {
         // Written through neither link: the input keeps its bytes.
         write_replacing(&soft, b"csv").expect("writes");
         write_replacing(&hard, b"csv").expect("writes");
+        // A file replaced keeps its mode.
+        use std::os::unix::fs::PermissionsExt;
+        let private = dir.join("private.csv");
+        std::fs::write(&private, "old").expect("writes");
+        std::fs::set_permissions(&private, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+        write_replacing(&private, b"new").expect("writes");
+        let mode = std::fs::metadata(&private)
+            .expect("meta")
+            .permissions()
+            .mode();
+        assert_eq!(mode & 0o777, 0o600);
         assert_eq!(std::fs::read(&input).expect("input"), b"camera");
         assert_eq!(std::fs::read(&soft).expect("output"), b"csv");
         assert!(!std::fs::symlink_metadata(&soft).expect("meta").is_symlink());

@@ -351,6 +351,13 @@ pub fn frame(
     inputs.extend(settings.map(|c| (c, "the pipeline file")));
     for o in &outputs {
         crate::outputs::refuse_inputs(o, "--out", &inputs).map_err(usage)?;
+        // Found before any picture is written, not after five of them.
+        if o.is_dir() {
+            return Err(usage(format!(
+                "--out: a folder is in the way of {}",
+                o.display()
+            )));
+        }
     }
     std::fs::create_dir_all(out_dir).map_err(|source| Error::Io {
         path: out_dir.to_path_buf(),

@@ -56,7 +56,8 @@ pub fn refuse_inputs(output: &Path, option: &str, inputs: &[(&Path, &str)]) -> R
 ///
 /// # Errors
 /// The folder cannot be written, or `path` is a folder.
-pub fn write_replacing(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+pub fn write_replacing(path: impl AsRef<Path>, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
+    let (path, bytes) = (path.as_ref(), bytes.as_ref());
     write_via(path, |tmp| {
         use std::io::Write;
         std::fs::OpenOptions::new()
@@ -179,7 +180,7 @@ mod tests {
         assert_eq!(std::fs::read(&input).expect("input"), b"camera");
         assert_eq!(std::fs::read(&soft).expect("output"), b"csv");
         assert!(!std::fs::symlink_metadata(&soft).expect("meta").is_symlink());
-        assert!(write_replacing(&dir.join("sub"), b"x").is_err(), "a folder");
+        assert!(write_replacing(dir.join("sub"), b"x").is_err(), "a folder");
         // A stream is written to, not replaced: a link to /dev/null stays a link.
         let null = dir.join("null.json");
         std::os::unix::fs::symlink("/dev/null", &null).expect("link");

@@ -626,10 +626,10 @@ pub fn experiments(
         ("robustness.json", m.json().to_string() + "\n"),
     ] {
         let p = dir.join(name);
-        std::fs::write(&p, text).map_err(io(&p))?;
+        crate::outputs::write_replacing(&p, text).map_err(io(&p))?;
     }
     if let Some(p) = &args.json {
-        std::fs::write(p, m.json().to_string() + "\n").map_err(io(p))?;
+        crate::outputs::write_replacing(p, m.json().to_string() + "\n").map_err(io(p))?;
     }
     let png = dir.join("robustness.png");
     m.heat_map(&png)?;

@@ -901,10 +901,12 @@ impl VehicleConfig {
             Problem::new(fields.iter().map(|f| Seg::Field(f)).collect(), message)
         };
         let l = &self.loop_config;
-        if !(l.rate_hz.is_finite() && l.rate_hz > 0.0 && l.rate_hz <= 1000.0) {
+        // At least one steering command a second: at 1e-300 Hz the first angle was held until
+        // a signal came, longer than any hold or stop allows.
+        if !(l.rate_hz.is_finite() && (1.0..=1000.0).contains(&l.rate_hz)) {
             return Err(at(
                 &["loop", "rate_hz"],
-                format!("{} is not a control rate in (0, 1000] Hz", l.rate_hz),
+                format!("{} is not a control rate in [1, 1000] Hz", l.rate_hz),
             ));
         }
         if !(l.speed_mps.is_finite() && (0.0..=50.0).contains(&l.speed_mps)) {

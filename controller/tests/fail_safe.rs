@@ -234,6 +234,7 @@ fn vehicle_values_are_validated_with_their_position() {
     VehicleConfig::from_ron(&good, Path::new(CONFIG)).expect("the shipped file is valid");
     for (from, to, field) in [
         ("rate_hz: 20.0", "rate_hz: 0.0", "loop.rate_hz"),
+        ("rate_hz: 20.0", "rate_hz: 1e-300", "loop.rate_hz"),
         ("rate_hz: 20.0", "rate_hz: -5.0", "loop.rate_hz"),
         ("speed_mps: 2.78", "speed_mps: NaN", "loop.speed_mps"),
         (

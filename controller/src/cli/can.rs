@@ -244,6 +244,9 @@ fn decode_line(
 }
 
 /// Decodes every line of a stream; `label` names it in messages (`<stdin>`, a file).
+/// Longest line `vpt can decode` reads as a candump line (one is under 200 bytes).
+const MAX_LINE_BYTES: u64 = 4096;
+
 fn decode_stream(
     decoder: &Decoder,
     input: &mut dyn BufRead,
@@ -254,18 +257,38 @@ fn decode_stream(
 ) -> Result<()> {
     let mut buf = Vec::new();
     let mut number = 0usize;
+    let io = |source| Error::Io {
+        path: PathBuf::from(label),
+        source,
+    };
     loop {
         buf.clear();
-        let n = input
+        // A line is read to at most MAX_LINE_BYTES: a stream without line breaks (a binary
+        // file, `tr '\0' A < /dev/zero`) is not held in memory whole.
+        let n = <&mut dyn BufRead as std::io::Read>::take(&mut *input, MAX_LINE_BYTES + 1)
             .read_until(b'\n', &mut buf)
-            .map_err(|source| Error::Io {
-                path: PathBuf::from(label),
-                source,
-            })?;
+            .map_err(io)?;
         if n == 0 {
             return Ok(());
         }
         number += 1;
+        if buf.len() as u64 > MAX_LINE_BYTES && buf.last() != Some(&b'\n') {
+            // The rest of the line passed by, in bounded pieces.
+            loop {
+                buf.clear();
+                let k = <&mut dyn BufRead as std::io::Read>::take(&mut *input, 64 * 1024)
+                    .read_until(b'\n', &mut buf)
+                    .map_err(io)?;
+                if k == 0 || buf.last() == Some(&b'\n') {
+                    break;
+                }
+            }
+            let _ = writeln!(
+                std::io::stderr(),
+                "vpt: {label}:{number}: over {MAX_LINE_BYTES} bytes: not a candump line"
+            );
+            continue;
+        }
         let text = String::from_utf8_lossy(&buf);
         let text = text.trim_end_matches(['\n', '\r']);
         if let Err(why) = decode_line(decoder, text, false, single_line, tally, out)? {
@@ -523,6 +546,17 @@ pub fn run(cmd: CanCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> Res
                 }
             }
             for path in &log {
+                // A log is a file, or a FIFO a capture writes into; `/dev/zero` read for ever.
+                let stream = std::fs::metadata(path).map(|m| {
+                    use std::os::unix::fs::FileTypeExt;
+                    m.is_file() || m.file_type().is_fifo()
+                });
+                if stream.is_ok_and(|ok| !ok) {
+                    return Err(usage(format!(
+                        "--log {}: not a file or a FIFO (a device, a folder or a socket)",
+                        path.display()
+                    )));
+                }
                 let file = std::fs::File::open(path).map_err(|source| Error::Io {
                     path: path.clone(),
                     source,

@@ -90,7 +90,7 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
                 "// Imported by vpt from {}.\n{header}{ron}\n",
                 file.display()
             );
-            write_output(output.as_deref(), &text, out)?;
+            write_output(output.as_deref(), &file, &text, out)?;
             for n in &import.notes {
                 // Not `eprintln!`: a closed stderr would panic after the output was written.
                 let _ = writeln!(std::io::stderr(), "note: {n}");
@@ -105,7 +105,7 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
             };
             let text =
                 formats::export(&loaded.system, format).map_err(|e| Error::Usage(e.to_string()))?;
-            write_output(output.as_deref(), &text, out)?;
+            write_output(output.as_deref(), &file, &text, out)?;
             Ok(ExitCode::SUCCESS)
         }
         RulesCommand::Verify {
@@ -132,12 +132,18 @@ fn read_import(file: &Path) -> Result<Import> {
     Ok(formats::import_str(&text, format, file)?)
 }
 
-fn write_output(path: Option<&Path>, text: &str, out: &mut dyn Write) -> Result<()> {
+/// `text` to `path` (never onto `input`, the ruleset converted: `-o` naming it would replace
+/// it with the other format), or to `out`.
+fn write_output(path: Option<&Path>, input: &Path, text: &str, out: &mut dyn Write) -> Result<()> {
     match path {
-        Some(p) => std::fs::write(p, text).map_err(|source| Error::Io {
-            path: p.to_path_buf(),
-            source,
-        }),
+        Some(p) => crate::outputs::refuse_inputs(p, "-o", &[(input, "the ruleset read")])
+            .map_err(Error::Usage)
+            .and_then(|()| {
+                crate::outputs::write_replacing(p, text).map_err(|source| Error::Io {
+                    path: p.to_path_buf(),
+                    source,
+                })
+            }),
         None => write_all(out, text),
     }
 }

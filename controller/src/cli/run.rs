@@ -84,24 +84,65 @@ pub fn vehicle(
         .map_err(usage)?
         .assemble(base)
         .map_err(usage)?;
-    let mut sink: Box<dyn CanSink> =
-        match (can, log) {
-            (Some(iface), None) => {
-                Box::new(SocketCanSink::open(iface).map_err(|e| usage(e.to_string()))?)
-            }
-            (None, Some(path)) => Box::new(CandumpLog::create(path, log_iface).map_err(
-                |source| Error::Io {
-                    path: path.to_path_buf(),
-                    source,
-                },
-            )?),
-            _ => return Err(usage("give --can IFACE or --log FILE".into())),
-        };
-    let camera_path = if parts.config.camera.is_absolute() {
-        parts.config.camera.clone()
-    } else {
-        base.join(&parts.config.camera)
+    let at = |p: &Path| {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            base.join(p)
+        }
     };
+    let camera_path = at(&parts.config.camera);
+    if can.is_some() == log.is_some() {
+        return Err(usage("give --can IFACE or --log FILE".into()));
+    }
+    if let Some(path) = log {
+        // The log is opened (emptied) only once everything else is known good, and never onto
+        // a file the run reads: `--log rulesets/park.ron`, a frame, the recording replayed.
+        let mut inputs: Vec<(std::path::PathBuf, String)> = vec![
+            (config.to_path_buf(), "the vehicle file".into()),
+            (camera_path.clone(), "the camera file".into()),
+            (
+                at(&parts.config.can.frame),
+                "the CAN frame description".into(),
+            ),
+        ];
+        inputs.extend(
+            parts
+                .config
+                .pipeline
+                .as_ref()
+                .map(|p| (at(p), "the pipeline file".into())),
+        );
+        inputs.extend(
+            parts
+                .controller
+                .ruleset_path()
+                .map(|p| (p.to_path_buf(), "the ruleset".into())),
+        );
+        if let Some(dir) = frames {
+            let files = std::fs::read_dir(dir).into_iter().flatten().flatten();
+            inputs.extend(
+                files
+                    .map(|e| e.path())
+                    .filter(|p| p.is_file())
+                    .map(|p| (p, "a file of the frames' folder".into())),
+            );
+        }
+        let named: Vec<(&Path, &str)> = inputs
+            .iter()
+            .map(|(p, w)| (p.as_path(), w.as_str()))
+            .collect();
+        crate::outputs::refuse_inputs(path, "--log", &named).map_err(usage)?;
+        if path.is_dir() {
+            return Err(usage(format!(
+                "--log {}: a folder, not a file",
+                path.display()
+            )));
+        }
+    }
+    if let Some(dir) = record {
+        crate::record::ensure_new_or_empty(dir).map_err(usage)?;
+    }
     let mut source: Box<dyn crate::run::FrameSource> = match (frames, device) {
         (Some(dir), None) => {
             crate::sidecar::check(
@@ -128,6 +169,18 @@ pub fn vehicle(
             source
         }
         _ => return Err(usage("give --frames DIR or --device /dev/videoN".into())),
+    };
+    let mut sink: Box<dyn CanSink> = match (can, log) {
+        (Some(iface), _) => Box::new(SocketCanSink::open(iface).map_err(|e| usage(e.to_string()))?),
+        (None, Some(path)) => {
+            Box::new(
+                CandumpLog::create(path, log_iface).map_err(|source| Error::Io {
+                    path: path.to_path_buf(),
+                    source,
+                })?,
+            )
+        }
+        (None, None) => return Err(usage("give --can IFACE or --log FILE".into())),
     };
     let stop = stop_signals().map_err(|e| usage(format!("cannot install signal handlers: {e}")))?;
     let watcher = parts.controller.ruleset_path().map(|p| {

@@ -129,7 +129,7 @@ fn write_outputs(
         let sub = dir.join(&r.name);
         std::fs::create_dir_all(&sub).map_err(io(&sub))?;
         let csv = sub.join("frames.csv");
-        std::fs::write(&csv, r.csv()).map_err(io(&csv))?;
+        crate::outputs::write_replacing(&csv, r.csv()).map_err(io(&csv))?;
         trajectory_png(&[r], &sub.join("trajectory.png"))?;
         for (k, img) in &r.kept {
             camera_png(r, *k, img, &sub.join(format!("camera_{k:05}.png")))?;
@@ -156,7 +156,7 @@ fn write_outputs(
         .map_err(io(Path::new("stdout")))?;
     }
     let table_file = dir.join("table.txt");
-    std::fs::write(&table_file, &table).map_err(io(&table_file))?;
+    crate::outputs::write_replacing(&table_file, &table).map_err(io(&table_file))?;
     if fluctuation {
         let table = sim::fluctuation_table(runs);
         writeln!(
@@ -165,7 +165,7 @@ fn write_outputs(
         )
         .map_err(io(Path::new("stdout")))?;
         let file = dir.join("fluctuation.txt");
-        std::fs::write(&file, &table).map_err(io(&file))?;
+        crate::outputs::write_replacing(&file, &table).map_err(io(&file))?;
     }
     if let Some(path) = json {
         let mut text = String::new();
@@ -173,7 +173,7 @@ fn write_outputs(
             text.push_str(&r.json(p.as_ref()).to_string());
             text.push('\n');
         }
-        std::fs::write(path, text).map_err(io(path))?;
+        crate::outputs::write_replacing(path, text).map_err(io(path))?;
     }
     writeln!(out, "per-frame CSVs and pictures in {}", dir.display())
         .map_err(io(Path::new("stdout")))?;
@@ -234,7 +234,8 @@ fn finish(
             .zip(&runs)
             .map(|(i, (r, p))| (*i, r.json(p.as_ref())))
             .collect();
-        std::fs::write(json, shard.file("sweep", total, &lines)).map_err(io(json))?;
+        crate::outputs::write_replacing(json, shard.file("sweep", total, &lines))
+            .map_err(io(json))?;
         writeln!(
             out,
             "shard {shard}: {} of {total} runs into {}",
@@ -324,6 +325,19 @@ pub fn sim(
     args: &SimRunArgs,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
+    // Outputs never land on the files the run reads (`--json` naming the scenario replaced it).
+    if let Some(json) = &args.json {
+        crate::outputs::refuse_inputs(
+            json,
+            "--json",
+            &[
+                (scenario, "the scenario"),
+                (controller, "the controller file"),
+                (vehicle, "the vehicle file"),
+            ],
+        )
+        .map_err(usage)?;
+    }
     let base = Scenario::load(scenario).map_err(|e| usage(e.to_string()))?;
     let config = sim::load_controller(controller).map_err(usage)?;
     let controller_dir = controller.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -417,7 +431,7 @@ fn with_parameter(
                 "vpt-sweep-radius-{}-{value}.ron",
                 std::process::id()
             ));
-            std::fs::write(&file, text).map_err(io(&file))?;
+            crate::outputs::write_replacing(&file, text).map_err(io(&file))?;
             s.track = file;
         }
         (other, _) => {

@@ -111,7 +111,8 @@ pub fn tune(file: &Path, o: &TuneOptions, out: &mut dyn Write) -> Result<ExitCod
                     .zip(&figures)
                     .map(|((i, r), f)| (*i, tune::result_line(&r.key, f)))
                     .collect();
-                std::fs::write(json, shard.file("tune", total, &lines)).map_err(io(json))?;
+                crate::outputs::write_replacing(json, shard.file("tune", total, &lines))
+                    .map_err(io(json))?;
                 say(
                     out,
                     &format!(
@@ -168,7 +169,7 @@ pub fn tune(file: &Path, o: &TuneOptions, out: &mut dyn Write) -> Result<ExitCod
     let text = report_text(&t, &report);
     say(out, &text)?;
     let report_file = dir.join("report.txt");
-    std::fs::write(&report_file, &text).map_err(io(&report_file))?;
+    crate::outputs::write_replacing(&report_file, &text).map_err(io(&report_file))?;
     let mut keys: Vec<&String> = results.keys().collect();
     keys.sort();
     let mut lines = String::new();
@@ -177,7 +178,7 @@ pub fn tune(file: &Path, o: &TuneOptions, out: &mut dyn Write) -> Result<ExitCod
         lines.push('\n');
     }
     let runs_file = dir.join("runs.jsonl");
-    std::fs::write(&runs_file, lines).map_err(io(&runs_file))?;
+    crate::outputs::write_replacing(&runs_file, lines).map_err(io(&runs_file))?;
     write_tuned(&t, &report, &dir, out)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -230,7 +231,7 @@ fn write_tuned(t: &Tuning, r: &Report, dir: &Path, out: &mut dyn Write) -> Resul
             .map_or_else(|| PathBuf::from("ruleset.ron"), PathBuf::from);
         let file = dir.join(&name);
         let text = fuzzy_engine::formats::to_ron(&system).map_err(|e| usage(e.to_string()))?;
-        std::fs::write(&file, format!("{header}{text}\n")).map_err(io(&file))?;
+        crate::outputs::write_replacing(&file, format!("{header}{text}\n")).map_err(io(&file))?;
         say(
             out,
             &format!(
@@ -276,7 +277,7 @@ fn write_tuned(t: &Tuning, r: &Report, dir: &Path, out: &mut dyn Write) -> Resul
     // What is written must read back as a controller.
     ControllerConfig::from_ron(&text, &file.display().to_string())
         .map_err(|e| usage(format!("the tuned controller would not read back: {e}")))?;
-    std::fs::write(&file, format!("{header}{text}\n")).map_err(io(&file))?;
+    crate::outputs::write_replacing(&file, format!("{header}{text}\n")).map_err(io(&file))?;
     say(out, &format!("tuned controller: {}\n", file.display()))
 }
 
@@ -416,6 +417,13 @@ pub fn report_text(t: &Tuning, r: &Report) -> String {
 /// # Errors
 /// Unreadable files, or shards that do not make one whole list (see [`crate::shard::merge`]).
 pub fn merge(files: &[PathBuf], output: Option<&Path>, out: &mut dyn Write) -> Result<ExitCode> {
+    if let Some(p) = output {
+        let inputs: Vec<(&Path, &str)> = files
+            .iter()
+            .map(|f| (f.as_path(), "a shard file"))
+            .collect();
+        crate::outputs::refuse_inputs(p, "-o", &inputs).map_err(usage)?;
+    }
     let mut texts = Vec::new();
     for f in files {
         texts.push((f.clone(), ron_span::input::read_text(f).map_err(io(f))?));
@@ -424,7 +432,7 @@ pub fn merge(files: &[PathBuf], output: Option<&Path>, out: &mut dyn Write) -> R
     let lines = merged.lines();
     match output {
         Some(p) => {
-            std::fs::write(p, &lines).map_err(io(p))?;
+            crate::outputs::write_replacing(p, &lines).map_err(io(p))?;
             say(
                 out,
                 &format!(

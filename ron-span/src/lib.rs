@@ -11,6 +11,9 @@
 //! rulesets (`rules[0].cells[3].1[5]`), cameras and pipelines (`birdseye.m_per_px`, a field
 //! inside `Some((offset_m: 0.2))`), scenarios and tracks (`elements[3].length_m`), and the
 //! controller's own files all locate their values here.
+//!
+//! Also the workspace's one bounded reader of input files ([`input`]), for the same reason:
+//! every crate depends on this one.
 
 #![deny(missing_docs)]
 

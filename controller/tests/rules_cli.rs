@@ -595,3 +595,34 @@ fn a_diff_is_drawn_as_a_b_and_their_difference_and_one_input_as_a_curve() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert_eq!(png_size(&dimmer), (940, 760));
 }
+
+/// A ruleset saved with a byte-order mark (as Windows' editors save) loads as without one; a
+/// surface of 10^12 points is refused, not computed for ever.
+#[test]
+fn a_byte_order_mark_is_no_part_of_the_file_and_surfaces_are_bounded() {
+    let dir = std::env::temp_dir().join(format!("vpt-rules-bom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let bom = dir.join("park.ron");
+    let mut bytes = vec![0xef, 0xbb, 0xbf];
+    bytes.extend(std::fs::read(PARK).expect("park.ron"));
+    std::fs::write(&bom, bytes).expect("writes");
+    let with = vpt(
+        &["rules", "surface", bom.to_str().expect("utf-8"), "--n", "4"],
+        None,
+    );
+    let without = vpt(&["rules", "surface", PARK, "--n", "4"], None);
+    assert_eq!(with.status.code(), Some(0), "{}", text(&with.stderr));
+    assert_eq!(text(&with.stdout), text(&without.stdout));
+    for n in ["1000000", "1"] {
+        let out = vpt(&["rules", "surface", PARK, "--n", n], None);
+        assert_eq!(out.status.code(), Some(1), "--n {n}");
+        assert!(
+            text(&out.stderr).contains("--n must lie in [2, 2001]"),
+            "{}",
+            text(&out.stderr)
+        );
+    }
+    let out = vpt(&["rules", "diff", PARK, PARK_LIST, "--n", "1000000"], None);
+    assert_eq!(out.status.code(), Some(1));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -98,12 +98,19 @@ fn read_pipe(path: &Path, max: u64, bytes: &mut Vec<u8>) -> std::io::Result<()> 
     }
 }
 
-/// The text of the regular file at `path`: [`read_bounded`] to [`MAX_TEXT_BYTES`], as UTF-8.
+/// The text of the regular file at `path`: [`read_bounded`] to [`MAX_TEXT_BYTES`], as UTF-8,
+/// without a leading byte-order mark.
 ///
 /// # Errors
 /// As [`read_bounded`], or text that is not UTF-8.
 pub fn read_text(path: impl AsRef<Path>) -> std::io::Result<String> {
-    String::from_utf8(read_bounded(path, MAX_TEXT_BYTES)?).map_err(|e| {
+    let mut bytes = read_bounded(path, MAX_TEXT_BYTES)?;
+    // A byte-order mark, as Windows' editors write one, is no part of the text: left in, every
+    // parser refused the file at 1:1 with the mark invisible in its message.
+    if bytes.starts_with(&[0xef, 0xbb, 0xbf]) {
+        bytes.drain(..3);
+    }
+    String::from_utf8(bytes).map_err(|e| {
         std::io::Error::new(
             std::io::ErrorKind::InvalidData,
             format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
@@ -170,6 +177,8 @@ mod tests {
         assert!(e.to_string().contains("3145728 bytes"), "{e}");
         std::fs::write(&big, "é").expect("writes");
         assert_eq!(read_text(&big).expect("text"), "é");
+        std::fs::write(&big, "\u{feff}(a: 1)").expect("writes");
+        assert_eq!(read_text(&big).expect("text"), "(a: 1)", "the mark dropped");
         std::fs::write(&big, [0xff, 0x41]).expect("writes");
         assert!(read_text(&big)
             .expect_err("not UTF-8")

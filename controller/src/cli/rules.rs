@@ -635,11 +635,14 @@ fn eval_csv(loaded: &Loaded, input: &mut dyn BufRead, out: &mut dyn Write) -> Re
     })
 }
 
+/// Most grid points a side `vpt rules surface` and `vpt rules diff` compute.
+pub const MAX_SURFACE_N: usize = 2001;
+
 /// The surface of `output` over inputs `x` and `y`, by name (defaults: first output, first
 /// two inputs).
 ///
 /// # Errors
-/// An unknown name.
+/// An unknown name, or `n` outside [2, [`MAX_SURFACE_N`]].
 pub fn surface_of(
     engine: &Engine,
     x: Option<&str>,
@@ -672,8 +675,12 @@ pub fn surface_of(
             .ok_or_else(|| Error::Usage(format!("unknown output '{name}'")))?,
         None => 0,
     };
-    if n < 2 {
-        return Err(Error::Usage("--n must be at least 2".into()));
+    // 2001 x 2001 points (4 million evaluations, seconds) is finer than any table or picture
+    // shows; 10^6 a side asked for 10^12 and ran for ever.
+    if !(2..=MAX_SURFACE_N).contains(&n) {
+        return Err(Error::Usage(format!(
+            "--n must lie in [2, {MAX_SURFACE_N}] grid points a side, got {n}"
+        )));
     }
     Ok(Surface::compute(engine, xi, yi, oi, n, n)?)
 }
@@ -781,6 +788,11 @@ fn diff(
     png: Option<&Path>,
     out: &mut dyn Write,
 ) -> Result<ExitCode> {
+    if !(2..=MAX_SURFACE_N).contains(&n) {
+        return Err(Error::Usage(format!(
+            "--n must lie in [2, {MAX_SURFACE_N}] grid points a side, got {n}"
+        )));
+    }
     let la = load_file(a)?;
     let lb = load_file(b)?;
     let (ea, eb) = (&la.engine, &lb.engine);

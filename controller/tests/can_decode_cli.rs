@@ -462,6 +462,23 @@ fn dbc_problems_are_located() {
             && out.contains("mux.dbc:3:1: message MUXED: signal B is multiplexed"),
         "{out}"
     );
+    // Two messages with one identifier: the second is not usable, and says whose it is.
+    let twice = temp_file(
+        "twice",
+        "twice.dbc",
+        "VERSION \"\"\n\nBO_ 288 FIRST: 1 X\n SG_ A : 0|8@1+ (1,0) [0|0] \"\" X\n\n\
+         BO_ 288 SECOND: 1 X\n SG_ B : 0|8@1+ (1,0) [0|0] \"\" X\n",
+    );
+    let twice = twice.to_str().expect("utf-8 path");
+    let (code, out, err) = vpt(&["can", "dump", twice]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        out.contains("SECOND: id 0x120 (standard): not usable: ")
+            && out.contains(
+                "twice.dbc:6:1: message SECOND: its identifier 0x120 is message FIRST's (line 3)"
+            ),
+        "{out}"
+    );
     let (code, out, err) = vpt(&["can", "decode", "-s", "--dbc", dbc, "065#2A"]);
     assert_eq!(
         (code, out.as_str()),

@@ -262,7 +262,40 @@ impl Database {
                     spec,
                 }
             })
-            .collect();
+            .collect::<Vec<DbcMessage>>();
+        // Two messages with one identifier: a receiver cannot tell them apart, and decoding
+        // takes the first. The later one is not usable, and says whose identifier it took.
+        let mut messages = messages;
+        for k in 1..messages.len() {
+            let (id, extended) = (messages[k].id, messages[k].extended);
+            if let Some(first) = messages[..k]
+                .iter()
+                .find(|m| m.id == id && m.extended == extended)
+            {
+                let message = format!(
+                    "message {}: its identifier 0x{id:03X} is message {}'s{}; frames with it \
+                     decode as {}",
+                    messages[k].name,
+                    first.name,
+                    if first.line > 0 {
+                        format!(" (line {})", first.line)
+                    } else {
+                        String::new()
+                    },
+                    first.name
+                );
+                let line = messages[k].line;
+                messages[k].spec = Err(if line > 0 {
+                    CanError::DbcAt {
+                        line,
+                        column: 1,
+                        message,
+                    }
+                } else {
+                    CanError::Dbc(message)
+                });
+            }
+        }
         Ok(Self { messages })
     }
 

@@ -92,17 +92,18 @@ enum Item {
     Can(CanFrame, u64),
 }
 
-/// Refuses `dir` unless it is absent or an empty folder: a recording written into a folder of
-/// other files would mix with them and replace their camera.
+/// Refuses `dir` unless it is absent or an empty folder: frames and their `camera.ron`
+/// written into a folder of other files (by `what`: "a recording", "vpt synth") would mix with
+/// them and replace their camera.
 ///
 /// # Errors
 /// The folder's name and why.
-pub fn ensure_new_or_empty(dir: &Path) -> Result<(), String> {
+pub fn ensure_new_or_empty(dir: &Path, what: &str) -> Result<(), String> {
     if dir.exists() {
         let mut entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         if entries.next().is_some() {
             return Err(format!(
-                "{}: the folder is not empty; a recording needs a new or empty one",
+                "{}: the folder is not empty; {what} needs a new or empty one",
                 dir.display()
             ));
         }
@@ -141,7 +142,7 @@ impl<'a> Recording<'a> {
         camera_ron: &str,
     ) -> Result<Self, String> {
         let at = |e: std::io::Error| format!("{}: {e}", dir.display());
-        ensure_new_or_empty(dir)?;
+        ensure_new_or_empty(dir, "a recording")?;
         std::fs::create_dir_all(dir).map_err(at)?;
         crate::sidecar::write(dir, camera_ron)?;
         let csv = File::create(dir.join("run.csv")).map_err(at)?;

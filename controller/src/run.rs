@@ -216,18 +216,20 @@ pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
         .filter(|p| p.is_file())
         // Nor hidden ones: a write cut short leaves `.vpt-...-overlay.png`, macOS copies
         // leave `._00000.jpg`; neither is a frame, and `.` sorts before the frames' digits.
-        .filter(|p| !hidden(p))
-        .filter(|p| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
-        })
+        .filter(|p| !hidden(p) && named_as_frame(p))
         .collect();
     files.sort();
     if files.is_empty() {
         return Err(format!("{}: no .jpg or .png frames", dir.display()));
     }
     Ok(files)
+}
+
+/// Whether the file is named as a frame: `.jpg`, `.jpeg` or `.png`, in any case.
+fn named_as_frame(p: &Path) -> bool {
+    p.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
 }
 
 /// Whether the file's name starts with a dot (hidden, and never a frame).
@@ -247,12 +249,7 @@ pub fn named_but_not_frames(dir: &Path) -> Vec<PathBuf> {
     let mut out: Vec<PathBuf> = entries
         .filter_map(Result::ok)
         .map(|e| e.path())
-        .filter(|p| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
-        })
-        .filter(|p| !p.is_file() && !hidden(p))
+        .filter(|p| named_as_frame(p) && !p.is_file() && !hidden(p))
         .collect();
     out.sort();
     out
@@ -958,18 +955,23 @@ impl VehicleConfig {
         Ok(())
     }
 
+    /// A path the configuration names, as it is read: relative paths from `base`, the vehicle
+    /// file's folder.
+    #[must_use]
+    pub fn resolve(base: &Path, p: &Path) -> PathBuf {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            base.join(p)
+        }
+    }
+
     /// Loads everything the configuration names, relative to `base`.
     ///
     /// # Errors
     /// Any part that does not load, with its file.
     pub fn assemble(self, base: &Path) -> Result<Assembled, String> {
-        let at = |p: &Path| {
-            if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                base.join(p)
-            }
-        };
+        let at = |p: &Path| Self::resolve(base, p);
         let read = |p: &Path| {
             ron_span::input::read_text(at(p)).map_err(|e| format!("{}: {e}", at(p).display()))
         };

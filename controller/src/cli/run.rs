@@ -84,13 +84,7 @@ pub fn vehicle(
         .map_err(usage)?
         .assemble(base)
         .map_err(usage)?;
-    let at = |p: &Path| {
-        if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            base.join(p)
-        }
-    };
+    let at = |p: &Path| VehicleConfig::resolve(base, p);
     let camera_path = at(&parts.config.camera);
     if can.is_some() == log.is_some() {
         return Err(usage("give --can IFACE or --log FILE".into()));
@@ -141,7 +135,7 @@ pub fn vehicle(
         }
     }
     if let Some(dir) = record {
-        crate::record::ensure_new_or_empty(dir).map_err(usage)?;
+        crate::record::ensure_new_or_empty(dir, "a recording").map_err(usage)?;
     }
     let mut source: Box<dyn crate::run::FrameSource> = match (frames, device) {
         (Some(dir), None) => {
@@ -288,15 +282,7 @@ pub fn synth(
             "--offset-m must lie in [-100, 100] m, got {offset_m}"
         )));
     }
-    // Frames and their camera.ron written into a folder of other frames would replace its
-    // camera and mix with its frames: a new or empty folder, as a recording needs.
-    if std::fs::read_dir(dir).is_ok_and(|mut entries| entries.next().is_some()) {
-        return Err(Error::Usage(format!(
-            "{}: the folder is not empty; vpt synth writes its frames and their camera.ron \
-             into a new or empty one",
-            dir.display()
-        )));
-    }
+    crate::record::ensure_new_or_empty(dir, "vpt synth").map_err(Error::Usage)?;
     std::fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_path_buf(),
         source,

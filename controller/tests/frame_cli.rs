@@ -814,3 +814,34 @@ fn outputs_never_overwrite_inputs() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A camera and settings from a shell's pipe (`--camera <(git show HEAD:...)`) are read: a
+/// pipe is opened without waiting and read to its end, within the bound of a text file.
+#[test]
+fn a_camera_from_a_shells_pipe_is_read() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-pipe-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let frames = dir.join("in");
+    synth_park(&frames, 2, &[]);
+    let script = format!(
+        "'{}' frames '{}' --camera <(cat lane-vision/cameras/park.ron) --pipeline <(echo '()') --out '{}'",
+        env!("CARGO_BIN_EXE_vpt"),
+        frames.display(),
+        dir.join("out").display()
+    );
+    let Ok(out) = Command::new("bash")
+        .current_dir("..")
+        .args(["-c", &script])
+        .output()
+    else {
+        println!("no bash here: the shell's pipe is not tried");
+        return;
+    };
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        String::from_utf8_lossy(&out.stdout).starts_with("2 frames;"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -66,7 +66,7 @@ pub fn read_bounded(path: impl AsRef<Path>, max: u64) -> std::io::Result<Vec<u8>
 
 /// A FIFO read to its end, at most `max + 1` bytes: opened without waiting (a FIFO nobody
 /// writes to reads as empty, where a plain open waits for a writer for ever), then read as
-/// its writer writes (a shell's `<(git show HEAD:rulesets/park.ron)`).
+/// its writer writes (a shell's `--camera <(git show HEAD:lane-vision/cameras/park.ron)`).
 fn read_pipe(path: &Path, max: u64, bytes: &mut Vec<u8>) -> std::io::Result<()> {
     use std::os::unix::fs::OpenOptionsExt;
     // O_NONBLOCK, the same on every Linux architecture and on the BSDs' and macOS's.

@@ -69,6 +69,35 @@ fn calibrate_fits_the_culane_tuning_frames_and_the_lane_keeps_its_width() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Left out, the lane width is the one the shipped CULane pipeline's lines start on (3.75 m,
+/// `lane_vision::calibrate::DEFAULT_LANE_WIDTH_M`): a camera fitted for 3.6 m read every lane
+/// 4% narrower than the pipeline's settings were chosen for, and lost 3 lines on each part.
+#[test]
+fn calibrate_assumes_the_lane_the_shipped_pipeline_starts_on() {
+    let (code, out, err) = vpt(&[
+        "calibrate",
+        "testdata/lanes/culane-seq",
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--tune",
+        "00000..01320",
+    ]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(out.contains("(lane width 3.75 m)"), "{out}");
+    // The fitted lane reads that width over 10-30 m.
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("tune, fitted"))
+        .unwrap_or_else(|| panic!("no fitted line in\n{out}"));
+    let widths: Vec<f64> = line
+        .split_whitespace()
+        .filter_map(|t| t.parse().ok())
+        .take(5)
+        .collect();
+    assert_eq!(widths.len(), 5, "{line}");
+    assert!(widths.iter().all(|w| (w - 3.75).abs() < 0.05), "{line}");
+}
+
 #[test]
 fn calibrate_names_the_bad_label_by_file_line_and_column() {
     let dir = std::env::temp_dir().join(format!("vpt-calibrate-bad-{}", std::process::id()));

@@ -234,6 +234,14 @@ fn median(v: &mut [f64]) -> Option<f64> {
     })
 }
 
+/// The ego lane's width a fit assumes unless told, metres: 3.75, the lane `culane-pipeline.ron`'s
+/// lines start on (-1.875 and 1.875 m), whose metre settings (window widths, lane-width tests,
+/// the prior beside the other line) were chosen through a camera reading such a lane. A camera
+/// fitted for a 3.6 m lane reads the same lane 4% narrower: through it the CULane sequence
+/// scored 67/76 and 72/80 lines against 70/76 and 75/80 fitted for 3.75 m (docs/lane-vision.md,
+/// twenty-first session). Give the road's own width where it is known.
+pub const DEFAULT_LANE_WIDTH_M: f64 = 3.75;
+
 /// What the fit needs besides the labels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CalibrationSettings {
@@ -248,7 +256,7 @@ pub struct CalibrationSettings {
 impl Default for CalibrationSettings {
     fn default() -> Self {
         Self {
-            lane_width_m: 3.6,
+            lane_width_m: DEFAULT_LANE_WIDTH_M,
             width_range_m: (10.0, 30.0),
             max_line_distance_px: 10.0,
         }

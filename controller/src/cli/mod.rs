@@ -158,8 +158,9 @@ pub enum Command {
         /// Frames to print residuals on only (not fitted on), as `--tune`.
         #[arg(long)]
         validate: Option<String>,
-        /// The ego lane's width, metres.
-        #[arg(long, default_value_t = 3.6)]
+        /// The ego lane's width, metres (by default the lane the shipped CULane pipeline's lines
+        /// start on).
+        #[arg(long, default_value_t = lane_vision::calibrate::DEFAULT_LANE_WIDTH_M)]
         lane_width_m: f64,
         /// Where to write the fitted camera.
         #[arg(long)]

@@ -166,11 +166,22 @@ fn a_camera_at_another_height_holds_todays_figures() {
 fn vpt_calibrate_assumes_the_lane_the_culane_pipeline_starts_on() {
     let p = common::pipeline("culane.ron", "culane-pipeline.ron");
     let starts: Vec<f64> = p.config().lines.iter().map(|l| l.start_x_m).collect();
-    let left = starts.iter().copied().filter(|x| *x < 0.0).fold(f64::NEG_INFINITY, f64::max);
-    let right = starts.iter().copied().filter(|x| *x > 0.0).fold(f64::INFINITY, f64::min);
+    let left = starts
+        .iter()
+        .copied()
+        .filter(|x| *x < 0.0)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let right = starts
+        .iter()
+        .copied()
+        .filter(|x| *x > 0.0)
+        .fold(f64::INFINITY, f64::min);
     let default = lane_vision::calibrate::CalibrationSettings::default().lane_width_m;
     assert_eq!(default, lane_vision::calibrate::DEFAULT_LANE_WIDTH_M);
-    assert!((right - left - default).abs() < 1e-9, "{left} .. {right} against {default}");
+    assert!(
+        (right - left - default).abs() < 1e-9,
+        "{left} .. {right} against {default}"
+    );
 }
 
 /// Issue 13's night protocol on the frames that have labels: a camera fitted by `vpt

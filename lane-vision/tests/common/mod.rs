@@ -254,7 +254,15 @@ pub struct Split {
     /// of it (CULane 01530-02310, issue 13); printed only, so that the scene does not hide
     /// the rest.
     pub validate_moving: Option<Score>,
+    /// Each part by stretches of [`BLOCK_FRAMES`] video frames (CULane; first frame number,
+    /// score), in order: the sequence's places, which a per-frame figure weighs by how long
+    /// the car stood at each.
+    pub blocks: Vec<(u32, Score)>,
 }
+
+/// A stretch of the CULane drive scored on its own ([`Split::blocks`]): 300 video frames, 10 s,
+/// 10 labelled frames.
+pub const BLOCK_FRAMES: u32 = 300;
 
 impl Split {
     /// Prints both parts; asserts the target on the validation part and that the two parts'
@@ -267,6 +275,28 @@ impl Split {
             println!(
                 "{}",
                 m.line(&format!("{name} validation part without 01530-02310"))
+            );
+        }
+        if !self.blocks.is_empty() {
+            // Printed only: which stretches of the drive a change moves.
+            let mut line = format!("{name} by {BLOCK_FRAMES}-frame stretches:");
+            let (mut tune, mut validate) = ((0.0, 0usize), (0.0, 0usize));
+            for (first, b) in &self.blocks {
+                line += &format!(" {first:05} {}/{}", b.matched, b.labels);
+                let part = if *first <= CULANE_LAST_TUNING_FRAME {
+                    &mut tune
+                } else {
+                    &mut validate
+                };
+                *part = (part.0 + b.accuracy(), part.1 + 1);
+            }
+            println!("{line}");
+            println!(
+                "{name} mean over stretches: tuning {:.3} ({} stretches), validation {:.3} ({})",
+                tune.0 / tune.1.max(1) as f64,
+                tune.1,
+                validate.0 / validate.1.max(1) as f64,
+                validate.1
             );
         }
         self.validate
@@ -392,6 +422,19 @@ pub fn culane_score_on(p: &mut LanePipeline, edit: &dyn Fn(&mut Rgb, u64), last:
         }
         if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {
             debug_dump(p, Path::new(&dir), f, &preds, &labels, &rows);
+        }
+        // Stretches start at a part's first frame, so that none straddles the split.
+        let start = if frame <= CULANE_LAST_TUNING_FRAME {
+            0
+        } else {
+            CULANE_LAST_TUNING_FRAME + 30
+        };
+        let first = start + (frame - start) / BLOCK_FRAMES * BLOCK_FRAMES;
+        if split.blocks.last().is_none_or(|(f, _)| *f != first) {
+            split.blocks.push((first, Score::default()));
+        }
+        if let Some((_, b)) = split.blocks.last_mut() {
+            b.add(&preds, &labels, &rows, 1.0);
         }
         if frame > CULANE_LAST_TUNING_FRAME && !(1530..=2310).contains(&frame) {
             split

@@ -33,18 +33,27 @@ fn spread(report: &str, prefix: &str) -> f64 {
         .expect("a number")
 }
 
-#[test]
-fn calibrate_fits_the_culane_tuning_frames_and_the_lane_keeps_its_width() {
-    let dir = std::env::temp_dir().join(format!("vpt-calibrate-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let ron = dir.join("culane-fitted.ron");
-    let (code, out, err) = vpt(&[
+/// `vpt calibrate` of the CULane sequence from `culane.ron`, fitted on its tuning part, with
+/// `more` arguments.
+fn calibrate_culane_tuning(more: &[&str]) -> (Option<i32>, String, String) {
+    let mut args = vec![
         "calibrate",
         "testdata/lanes/culane-seq",
         "--camera",
         "lane-vision/cameras/culane.ron",
         "--tune",
         "00000..01320",
+    ];
+    args.extend_from_slice(more);
+    vpt(&args)
+}
+
+#[test]
+fn calibrate_fits_the_culane_tuning_frames_and_the_lane_keeps_its_width() {
+    let dir = std::env::temp_dir().join(format!("vpt-calibrate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let ron = dir.join("culane-fitted.ron");
+    let (code, out, err) = calibrate_culane_tuning(&[
         "--validate",
         "01350..02670",
         "--lane-width-m",
@@ -74,14 +83,7 @@ fn calibrate_fits_the_culane_tuning_frames_and_the_lane_keeps_its_width() {
 /// 4% narrower than the pipeline's settings were chosen for, and lost 3 lines on each part.
 #[test]
 fn calibrate_assumes_the_lane_the_shipped_pipeline_starts_on() {
-    let (code, out, err) = vpt(&[
-        "calibrate",
-        "testdata/lanes/culane-seq",
-        "--camera",
-        "lane-vision/cameras/culane.ron",
-        "--tune",
-        "00000..01320",
-    ]);
+    let (code, out, err) = calibrate_culane_tuning(&[]);
     assert_eq!(code, Some(0), "{out}{err}");
     assert!(out.contains("(lane width 3.75 m)"), "{out}");
     // The fitted lane reads that width over 10-30 m.

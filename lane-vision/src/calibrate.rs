@@ -667,7 +667,8 @@ mod tests {
     #[test]
     fn recovers_a_pitched_and_yawed_camera_from_a_wrong_start() {
         let truth = true_camera(1100.0, 4.0, 1.5, 1.6);
-        let data = frames(&truth, 3.6, 20);
+        // A lane of the width the fit assumes by default.
+        let data = frames(&truth, DEFAULT_LANE_WIDTH_M, 20);
         // The start: the near row right, the far row 6 px low and 8 px right, so its horizon
         // is off and its lanes change width with distance.
         let start = perturbed(&truth, 8.0, 6.0);
@@ -681,7 +682,7 @@ mod tests {
         assert!(after.width_spread_m() < 0.05, "{after:?}");
         assert!(after.parallel_deg < 0.2, "{after:?}");
         for r in &after.width_at_m {
-            assert!((r.1 - 3.6).abs() < 0.05, "{after:?}");
+            assert!((r.1 - DEFAULT_LANE_WIDTH_M).abs() < 0.05, "{after:?}");
         }
         // The mask of the start is kept.
         let CameraConfig::Homography(h) = &fit.config else {
@@ -693,7 +694,7 @@ mod tests {
     #[test]
     fn a_few_bad_lines_and_a_bad_frame_do_not_move_the_fit() {
         let truth = true_camera(1100.0, 4.0, 0.0, 1.6);
-        let mut data = frames(&truth, 3.6, 20);
+        let mut data = frames(&truth, DEFAULT_LANE_WIDTH_M, 20);
         // A stray line (a crack, a kerb across the road) in three frames.
         for f in data.iter_mut().take(3) {
             f.lines.push(

@@ -132,6 +132,29 @@ fn frames_reports_a_bad_frame_and_goes_on() {
         .and_then(|v| v.parse().ok())
         .expect("the frame after it is measured");
     assert!((eod - 0.3).abs() < 0.05, "{}", rows[3]);
+    // In the TuSimple lines the bad frame has no lane, on the run's rows like every other
+    // frame (a scorer reading its rows skipped a frame with none).
+    let lanes = dir.join("lanes.json");
+    let (code, _, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--out",
+        dir.join("m").to_str().expect("utf-8"),
+        "--lanes-out",
+        lanes.to_str().expect("utf-8"),
+        "--h-samples",
+        "150,200",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    let text = std::fs::read_to_string(&lanes).expect("lanes");
+    let bad = text
+        .lines()
+        .find(|l| l.contains("00001.png"))
+        .expect("the bad frame's line");
+    assert!(
+        bad.contains("\"lanes\": [], \"h_samples\": [150, 200]"),
+        "{bad}"
+    );
 }
 
 #[test]
@@ -557,9 +580,10 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         ("--h-samples=-5,100", "'-5'"),
         ("--h-samples=100,NaN", "'NaN'"),
         ("--h-samples=100,240.5", "'240.5'"),
-        // A typo in a long list (42 for 220): rows run down the image.
+        // A typo in a long list (42 for 220): rows run one way, down the image or up it.
         ("--h-samples=150,180,42", "42 follows 180"),
         ("--h-samples=150,150", "150 follows 150"),
+        ("--h-samples=200,180,190", "190 follows 180"),
         // Played once whatever it said, before: a folder played no times is no run.
         ("--repeat=0", "--repeat"),
     ] {
@@ -587,6 +611,78 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         "--beyond-m=0",
     ]);
     assert_eq!(code, Some(0), "{err}");
+    // Bottom-up, as CULane lists its rows: taken, and written in the order given.
+    let (code, _, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--out",
+        dir.join("out").to_str().expect("utf-8"),
+        "--lanes-out",
+        lanes.to_str().expect("utf-8"),
+        "--h-samples=230,200,150",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let text = std::fs::read_to_string(&lanes).expect("lanes written");
+    assert!(text.contains("\"h_samples\": [230, 200, 150]"), "{text}");
+    // Rows without a file to write them to are a mistake, not a choice.
+    let (code, _, err) = vpt(&[
+        "frames",
+        frames.to_str().expect("utf-8"),
+        "--out",
+        dir.join("out").to_str().expect("utf-8"),
+        "--h-samples=150,200",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--lanes-out"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A road camera's frames run without `--pipeline` go through the built-in settings, made for
+/// the park shuttle's camera, and lose the lane in every frame: the run says so, naming the
+/// settings that ran, and counts the lost frames (it said only "90 frames", exit 0).
+#[test]
+fn every_frame_lost_says_which_settings_ran() {
+    let dir = std::env::temp_dir().join(format!("vpt-frames-all-lost-{}", std::process::id()));
+    let culane =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../testdata/lanes/culane-seq");
+    let frames = dir.join("in");
+    std::fs::create_dir_all(&frames).expect("dir");
+    for name in ["00000.jpg", "00030.jpg", "00060.jpg"] {
+        std::fs::copy(culane.join(name), frames.join(name)).expect("copy a frame");
+    }
+    let camera = "lane-vision/cameras/culane.ron";
+    let args = |pipeline: Option<&'static str>| {
+        let mut a = vec![
+            "frames".to_string(),
+            frames.display().to_string(),
+            "--camera".to_string(),
+            camera.to_string(),
+            "--out".to_string(),
+            dir.join("out").display().to_string(),
+        ];
+        if let Some(p) = pipeline {
+            a.extend(["--pipeline".to_string(), p.to_string()]);
+        }
+        a
+    };
+    let run = |a: Vec<String>| {
+        let refs: Vec<&str> = a.iter().map(String::as_str).collect();
+        vpt(&refs)
+    };
+    let (code, out, err) = run(args(None));
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("the lane lost in 3 of 3 frames"), "{out}");
+    assert!(
+        err.contains("lost in every frame") && err.contains("built-in settings"),
+        "{err}"
+    );
+    let (code, out, err) = run(args(Some("lane-vision/cameras/culane-pipeline.ron")));
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        out.starts_with("3 frames;") && !out.contains("lane lost"),
+        "{out}"
+    );
+    assert!(!err.contains("lost in every frame"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

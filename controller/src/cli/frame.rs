@@ -553,13 +553,18 @@ pub fn frames(
             })
             .collect::<Result<Vec<f64>>>()
             .and_then(|rows| {
-                // A scorer pairs the k-th x with the label's k-th row, which run down the
-                // image: a row out of order is a typo (42 for 420), not a choice.
-                match rows.windows(2).find(|w| w[1] <= w[0]) {
+                // A scorer pairs the k-th x with the label's k-th row: the rows run one way,
+                // down the image (TuSimple) or up it (CULane's labels), in the order given; a
+                // row out of that order is a typo (42 for 420), not a choice.
+                let down = rows.len() < 2 || rows[1] > rows[0];
+                match rows
+                    .windows(2)
+                    .find(|w| if down { w[1] <= w[0] } else { w[1] >= w[0] })
+                {
                     Some(w) => Err(usage(format!(
-                        "--h-samples: rows must run down the image, each below the one before; \
-                         {} follows {}",
-                        w[1], w[0]
+                        "--h-samples: rows must run one way, down the image or up it (as {} \
+                         and {} begin); {} follows {}",
+                        rows[0], rows[1], w[1], w[0]
                     ))),
                     None => Ok(rows),
                 }
@@ -584,6 +589,8 @@ pub fn frames(
     let mut times: [Vec<f64>; 6] = Default::default();
     let mut n = 0usize;
     let mut bad = 0usize;
+    // Frames measured with no ego line seen.
+    let mut lost = 0usize;
     // Frames whose view had red light painted over (the pipeline's `red_light`).
     let mut red = 0usize;
     // Sequences of a tree not run: their own camera file unreadable, invalid or at odds.
@@ -642,8 +649,12 @@ pub fn frames(
                             csv.push_str(&format!("{n},{},,,,,,,,,,\n", csv_field(f)));
                             if lanes_out.is_some() {
                                 let raw = json_string(f.strip_prefix(dir).unwrap_or(f));
+                                // The run's rows, as every other frame's: a scorer reading
+                                // them finds this frame with no lane, not with no rows.
+                                let hs: Vec<String> = rows.iter().map(|r| format!("{r}")).collect();
                                 lanes.push_str(&format!(
-                                "{{\"raw_file\": {raw}, \"lanes\": [], \"h_samples\": [], \"run_time\": 0}}\n"
+                                "{{\"raw_file\": {raw}, \"lanes\": [], \"h_samples\": [{}], \"run_time\": 0}}\n",
+                                hs.join(", ")
                             ));
                             }
                         }
@@ -657,6 +668,7 @@ pub fn frames(
                 }
                 if pass == 0 {
                     let m = r.measurement;
+                    lost += usize::from(m.lost);
                     // A lost line has no EOD, EOA, curvature or residual: empty, not zeros.
                     let value = |v: f64| {
                         if m.lost {
@@ -754,10 +766,10 @@ pub fn frames(
     } else {
         String::new()
     };
-    let in_runs = if tree {
-        format!(" in {} sequences", runs.len())
-    } else {
-        String::new()
+    let in_runs = match (tree, runs.len()) {
+        (false, _) => String::new(),
+        (true, 1) => " in 1 sequence".to_string(),
+        (true, k) => format!(" in {k} sequences"),
     };
     writeln!(
         out,
@@ -765,6 +777,23 @@ pub fn frames(
         csv_path.display()
     )
     .map_err(Error::stdio)?;
+    let measured = distinct.saturating_sub(bad);
+    if lost > 0 {
+        writeln!(out, "the lane lost in {lost} of {measured} frames").map_err(Error::stdio)?;
+    }
+    if measured > 0 && lost == measured {
+        // Every frame lost is what settings made for another camera give: say which ran.
+        let which = match settings {
+            Some(s) => format!("the settings of {}", s.display()),
+            None => "the built-in settings, made for the park shuttle's camera (--pipeline names \
+                     settings for this camera: lane-vision/cameras/*-pipeline.ron)"
+                .to_string(),
+        };
+        let _ = writeln!(
+            std::io::stderr(),
+            "warning: the lane was lost in every frame, through {which}"
+        );
+    }
     if p.config().red_light.is_some() {
         writeln!(
             out,

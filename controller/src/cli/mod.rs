@@ -104,7 +104,9 @@ pub enum Command {
         /// written by `vpt synth` and `vpt run --record`), else lane-vision/cameras/park.ron.
         #[arg(long)]
         camera: Option<PathBuf>,
-        /// Pipeline settings (lane-vision RON).
+        /// Pipeline settings (lane-vision RON); by default the built-in ones, made for the
+        /// park shuttle's 320x240 camera (a road camera needs its own: lane-vision/cameras has
+        /// culane-pipeline.ron and tusimple-pipeline.ron).
         #[arg(long)]
         pipeline: Option<PathBuf>,
         /// Where to write measurements.csv.
@@ -116,8 +118,10 @@ pub enum Command {
         /// Write every fitted line in image coordinates, one TuSimple JSON object a frame.
         #[arg(long, value_name = "FILE.json")]
         lanes_out: Option<PathBuf>,
-        /// The image rows of the predictions, comma-separated (default: every 10th row).
-        #[arg(long)]
+        /// The image rows of the predictions in `--lanes-out`, comma-separated, running down
+        /// the image or up it (CULane lists its rows bottom-up); by default every 10th row,
+        /// top-down.
+        #[arg(long, requires = "lanes_out")]
         h_samples: Option<String>,
         /// Draw each line this far past its farthest seen window, metres, along its tangent
         /// past the view's far edge: labels draw lane lines on towards the horizon (what

@@ -36,16 +36,7 @@ fn spread(report: &str, prefix: &str) -> f64 {
 /// `vpt calibrate` of the CULane sequence from `culane.ron`, fitted on its tuning part, with
 /// `more` arguments.
 fn calibrate_culane_tuning(more: &[&str]) -> (Option<i32>, String, String) {
-    let mut args = vec![
-        "calibrate",
-        "testdata/lanes/culane-seq",
-        "--camera",
-        "lane-vision/cameras/culane.ron",
-        "--tune",
-        "00000..01320",
-    ];
-    args.extend_from_slice(more);
-    vpt(&args)
+    calibrate_culane_tuning_as("00000..01320", more)
 }
 
 #[test]
@@ -100,6 +91,79 @@ fn calibrate_assumes_the_lane_the_shipped_pipeline_starts_on() {
     assert!(widths.iter().all(|w| (w - 3.75).abs() < 0.05), "{line}");
 }
 
+/// CULane's tree (driver / video / frames) is read as `vpt frames` reads it, frames named by
+/// their path below the folder; `--tune` and `--validate` take frame names with their
+/// extension; a fit on few frames, and validation frames that were fitted on, are warned
+/// about (each was taken without a word: found by a helper trying the night protocol).
+#[test]
+fn calibrate_reads_a_culane_tree_and_says_what_its_sets_hold() {
+    let dir = std::env::temp_dir().join(format!("vpt-calibrate-tree-{}", std::process::id()));
+    let video = dir.join("driver_37_30frame/05181432_0203.MP4");
+    std::fs::create_dir_all(&video).expect("tree");
+    let seq = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../testdata/lanes/culane-seq");
+    for e in std::fs::read_dir(&seq).expect("sequence") {
+        let p = e.expect("entry").path();
+        let name = p
+            .file_name()
+            .and_then(|n| n.to_str())
+            .expect("name")
+            .to_string();
+        if name.ends_with(".lines.txt") {
+            std::fs::copy(&p, video.join(&name)).expect("copy");
+        }
+    }
+    let flat = calibrate_culane_tuning(&[]);
+    assert_eq!(flat.0, Some(0), "{}{}", flat.1, flat.2);
+    let first_line = |out: &str| out.lines().nth(1).unwrap_or_default().to_string();
+    let tree = dir.display().to_string();
+    let (code, out, err) = vpt(&[
+        "calibrate",
+        &tree,
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--tune",
+        "driver_37_30frame/05181432_0203.MP4/00000..driver_37_30frame/05181432_0203.MP4/01320",
+    ]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(
+        out.starts_with("fitted on 45 frames (driver_37_30frame/05181432_0203.MP4/00000 .. "),
+        "{out}"
+    );
+    // The same vanishing point as from the sequence's own folder.
+    assert_eq!(first_line(&out), first_line(&flat.1), "{out}");
+    // Names with their extension pick as the names do (00000 was left out).
+    let (code, out, err) = calibrate_culane_tuning_as("00000.jpg..01320.jpg", &[]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(
+        out.starts_with("fitted on 45 frames (00000 .. 01320)"),
+        "{out}"
+    );
+    assert!(!err.contains("warning"), "{err}");
+    // A fit on 4 frames, and validation frames that were fitted on.
+    let (code, out, err) = calibrate_culane_tuning_as("00000..00090", &["--validate", "00060.."]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(
+        err.contains("warning: only 4 of the 4 --tune frames"),
+        "{err}"
+    );
+    assert!(err.contains("warning: 2 of the"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `vpt calibrate` of the CULane sequence from `culane.ron`, fitted on `tune`, with `more`.
+fn calibrate_culane_tuning_as(tune: &str, more: &[&str]) -> (Option<i32>, String, String) {
+    let mut args = vec![
+        "calibrate",
+        "testdata/lanes/culane-seq",
+        "--camera",
+        "lane-vision/cameras/culane.ron",
+        "--tune",
+        tune,
+    ];
+    args.extend_from_slice(more);
+    vpt(&args)
+}
+
 #[test]
 fn calibrate_names_the_bad_label_by_file_line_and_column() {
     let dir = std::env::temp_dir().join(format!("vpt-calibrate-bad-{}", std::process::id()));
@@ -139,7 +203,7 @@ fn calibrate_names_the_bad_label_by_file_line_and_column() {
     assert!(err.contains("one CULane label file"), "{err}");
     let (code, _, err) = vpt(&[
         "calibrate",
-        "testdata/lanes",
+        "testdata/can",
         "--camera",
         "lane-vision/cameras/culane.ron",
     ]);

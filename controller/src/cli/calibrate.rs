@@ -1,10 +1,11 @@
 //! `vpt calibrate`: fit a camera to labelled lane lines over many frames
 //! ([`lane_vision::calibrate`]), print the residuals before and after, write the camera RON.
 //!
-//! Labels: a folder of CULane `*.lines.txt` (frame names are the file stems), or a TuSimple
-//! JSON file, one object a line (frame names are the `raw_file`s). Frames are picked with
-//! `--tune` (the fit) and `--validate` (residuals only), each either `FROM..TO` (names
-//! compared as text, both ends included) or a name prefix.
+//! Labels: a folder of CULane `*.lines.txt` (frame names are the file stems), or CULane's tree
+//! of such folders (driver / video / frames: names are the paths below the folder named), or a
+//! TuSimple JSON file, one object a line (frame names are the `raw_file`s). Frames are picked
+//! with `--tune` (the fit) and `--validate` (residuals only), each either `FROM..TO` (names
+//! compared as text, both ends included, a frame's extension left out) or a name prefix.
 
 use std::fmt::Write as _;
 use std::io::Write;
@@ -30,38 +31,66 @@ fn read(p: &Path) -> Result<String> {
     })
 }
 
-/// Reads the labelled frames at `path` (a CULane folder or a TuSimple JSON file), sorted by
-/// name.
+/// How deep below the named folder CULane label files are looked for: CULane's own tree is
+/// driver / video / frames, two levels; a few more allow a folder of such trees, and bound a
+/// loop of linked folders.
+const LABEL_DEPTH: usize = 6;
+
+/// The CULane label files in `dir` and below it (to [`LABEL_DEPTH`] levels, hidden entries
+/// left out), each named by its path below `top` without `.lines.txt` (`00000` in a folder of
+/// one sequence, `driver_37_30frame/05181432_0203.MP4/00000` in CULane's tree).
+fn culane_labels_below(
+    top: &Path,
+    dir: &Path,
+    depth: usize,
+    frames: &mut Vec<LabelledFrame>,
+) -> Result<()> {
+    let io = |source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    for e in std::fs::read_dir(dir).map_err(io)? {
+        let p = e.map_err(io)?.path();
+        let Some(file) = p.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        if file.starts_with('.') {
+            continue;
+        }
+        if p.is_dir() {
+            if depth < LABEL_DEPTH {
+                culane_labels_below(top, &p, depth + 1, frames)?;
+            }
+        } else if let Some(stem) = file.strip_suffix(".lines.txt") {
+            let below = p.parent().and_then(|d| d.strip_prefix(top).ok());
+            let name = match below {
+                Some(d) if !d.as_os_str().is_empty() => {
+                    format!("{}/{stem}", d.to_string_lossy())
+                }
+                _ => stem.to_string(),
+            };
+            let frame = parse_culane_lines(&read(&p)?, &p.display().to_string(), &name)
+                .map_err(|e| usage(e.to_string()))?;
+            frames.push(frame);
+        }
+    }
+    Ok(())
+}
+
+/// Reads the labelled frames at `path` (a CULane folder, or a tree of them, or a TuSimple
+/// JSON file), sorted by name.
 ///
 /// # Errors
 /// Unreadable files, or labels that are not numbers, located by file, line and column.
 pub fn read_labels(path: &Path) -> Result<Vec<LabelledFrame>> {
     let mut frames = Vec::new();
     if path.is_dir() {
-        let entries = std::fs::read_dir(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        for e in entries {
-            let p = e
-                .map_err(|source| Error::Io {
-                    path: path.to_path_buf(),
-                    source,
-                })?
-                .path();
-            let Some(file) = p.file_name().and_then(|n| n.to_str()) else {
-                continue;
-            };
-            if let Some(stem) = file.strip_suffix(".lines.txt") {
-                let frame = parse_culane_lines(&read(&p)?, &p.display().to_string(), stem)
-                    .map_err(|e| usage(e.to_string()))?;
-                frames.push(frame);
-            }
-        }
+        culane_labels_below(path, path, 0, &mut frames)?;
         if frames.is_empty() {
             return Err(usage(format!(
-                "{}: no CULane label files (*.lines.txt) here; name the folder holding one \
-                 sequence's frames and their labels, or a TuSimple label file",
+                "{}: no CULane label files (*.lines.txt) here or in its folders; name the \
+                 folder holding the frames' labels (or CULane's tree of them), or a TuSimple \
+                 label file",
                 path.display()
             )));
         }
@@ -145,15 +174,40 @@ pub fn parse_tusimple(text: &str, file: &str) -> Result<Vec<LabelledFrame>, Labe
     Ok(frames)
 }
 
+/// `name` without a frame's or a label file's extension (`.lines.txt`, `.jpg`, `.jpeg`,
+/// `.png`, any case), so that `00000.jpg..00600.jpg` picks as `00000..00600` does (as text,
+/// `00000` sorts before `00000.jpg`, and the first frame was left out).
+fn without_extension(name: &str) -> &str {
+    for ext in [".lines.txt", ".jpg", ".jpeg", ".png"] {
+        let n = name.len();
+        if n > ext.len()
+            && name.is_char_boundary(n - ext.len())
+            && name[n - ext.len()..].eq_ignore_ascii_case(ext)
+        {
+            return &name[..n - ext.len()];
+        }
+    }
+    name
+}
+
 /// Whether frame `name` is in `set`: `FROM..TO` (text order, both included; either end may
-/// be left open, `01350..` or `..01320`) or a prefix.
+/// be left open, `01350..` or `..01320`) or a prefix; a frame's or a label file's extension
+/// on either side is left out of the comparison.
 #[must_use]
 pub fn in_set(name: &str, set: &str) -> bool {
+    let name = without_extension(name);
     match set.split_once("..") {
-        Some((from, to)) => from <= name && (to.is_empty() || name <= to),
-        None => name.starts_with(set),
+        Some((from, to)) => {
+            let (from, to) = (without_extension(from), without_extension(to));
+            from <= name && (to.is_empty() || name <= to)
+        }
+        None => name.starts_with(without_extension(set)),
     }
 }
+
+/// Fewest frames with a vanishing point a fit is not warned about: 10. CULane's sequence
+/// gives 38 of its 45 tuning frames; the median of a handful moves with one frame's labels.
+const FEW_FRAMES: usize = 10;
 
 fn residual_lines(title: &str, r: &Residuals, s: &mut String) {
     let _ = write!(s, "  {title:<44}");
@@ -325,6 +379,22 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
             o.validate.as_deref().unwrap_or_default()
         )));
     }
+    if let Some(v) = &validate {
+        // Residuals on frames the fit saw are no holdout: said, not refused (a person may
+        // want both sets' rows on purpose).
+        let both = v
+            .iter()
+            .filter(|f| tune.iter().any(|t| t.name == f.name))
+            .count();
+        if both > 0 {
+            let _ = writeln!(
+                std::io::stderr(),
+                "warning: {both} of the {} --validate frames are in --tune too: their rows are \
+                 not a holdout",
+                v.len()
+            );
+        }
+    }
     let settings = CalibrationSettings {
         lane_width_m: o.lane_width_m,
         ..CalibrationSettings::default()
@@ -338,6 +408,15 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
         ))
     })?;
     let fitted = Camera::new(fit.config.clone()).map_err(|e| usage(e.to_string()))?;
+    if fit.frames_used < FEW_FRAMES {
+        let _ = writeln!(
+            std::io::stderr(),
+            "warning: only {} of the {} --tune frames gave a vanishing point (both ego lines \
+             labelled, meeting); a fit on fewer than {FEW_FRAMES} moves with one frame's labels",
+            fit.frames_used,
+            tune.len()
+        );
+    }
 
     let mut s = String::new();
     let _ = writeln!(
@@ -429,6 +508,16 @@ mod tests {
         assert!(in_set("00000", "..01320") && !in_set("01350", "..01320"));
         assert!(in_set("clips/0313-1/8260/20.jpg", "clips/0313-1/"));
         assert!(!in_set("clips/0313-2/520/20.jpg", "clips/0313-1/"));
+        // Frame or label names with their extension pick as the names do.
+        assert!(in_set("00000", "00000.jpg..00600.jpg"));
+        assert!(in_set("00600", "00000.jpg..00600.JPG"));
+        assert!(!in_set("00630", "00000.jpg..00600.jpg"));
+        assert!(in_set("00000", "00000.lines.txt.."));
+        assert!(in_set(
+            "clips/0313-1/60/20.jpg",
+            "clips/0313-1/60/20.jpg..clips/0313-1/60/20.jpg"
+        ));
+        assert!(in_set("00030", "00030.png"));
     }
 
     #[test]

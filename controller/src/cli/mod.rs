@@ -149,7 +149,8 @@ pub enum Command {
     /// point and a constant ego-lane width), print the lane-width and parallelism residuals
     /// before and after, and write the camera RON (the starting camera's form and mask).
     Calibrate {
-        /// A CULane folder of `*.lines.txt`, or a TuSimple label JSON file.
+        /// A CULane folder of `*.lines.txt` (or CULane's tree of such folders: frames are then
+        /// named by their path below it), or a TuSimple label JSON file.
         labels: PathBuf,
         /// The starting camera: its form, image size, mask and distance scale are kept.
         #[arg(long)]

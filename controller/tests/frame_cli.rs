@@ -15,6 +15,23 @@ fn vpt(args: &[&str]) -> (Option<i32>, String, String) {
     )
 }
 
+/// `vpt frames FRAMES --out OUT --lanes-out LANES` with `more` arguments.
+fn frames_with_lanes(
+    frames: &std::path::Path,
+    out: &std::path::Path,
+    lanes: &std::path::Path,
+    more: &[&str],
+) -> (Option<i32>, String, String) {
+    let (f, o, l) = (
+        frames.display().to_string(),
+        out.display().to_string(),
+        lanes.display().to_string(),
+    );
+    let mut args = vec!["frames", &f, "--out", &o, "--lanes-out", &l];
+    args.extend_from_slice(more);
+    vpt(&args)
+}
+
 #[test]
 fn frame_writes_the_pictures_and_frames_the_csv_and_tusimple_lines() {
     let dir = std::env::temp_dir().join(format!("vpt-frames-{}", std::process::id()));
@@ -135,16 +152,8 @@ fn frames_reports_a_bad_frame_and_goes_on() {
     // In the TuSimple lines the bad frame has no lane, on the run's rows like every other
     // frame (a scorer reading its rows skipped a frame with none).
     let lanes = dir.join("lanes.json");
-    let (code, _, err) = vpt(&[
-        "frames",
-        frames.to_str().expect("utf-8"),
-        "--out",
-        dir.join("m").to_str().expect("utf-8"),
-        "--lanes-out",
-        lanes.to_str().expect("utf-8"),
-        "--h-samples",
-        "150,200",
-    ]);
+    let (code, _, err) =
+        frames_with_lanes(&frames, &dir.join("m"), &lanes, &["--h-samples", "150,200"]);
     assert_eq!(code, Some(1), "{err}");
     let text = std::fs::read_to_string(&lanes).expect("lanes");
     let bad = text
@@ -587,40 +596,25 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         // Played once whatever it said, before: a folder played no times is no run.
         ("--repeat=0", "--repeat"),
     ] {
-        let (code, _, err) = vpt(&[
-            "frames",
-            frames.to_str().expect("utf-8"),
-            "--out",
-            dir.join("out").to_str().expect("utf-8"),
-            "--lanes-out",
-            lanes.to_str().expect("utf-8"),
-            arg,
-        ]);
+        let (code, _, err) = frames_with_lanes(&frames, &dir.join("out"), &lanes, &[arg]);
         assert_ne!(code, Some(0), "{arg}: taken");
         assert_ne!(code, Some(101), "{arg}: {err}");
         assert!(err.contains(says), "{arg}: {err}");
     }
-    let (code, _, err) = vpt(&[
-        "frames",
-        frames.to_str().expect("utf-8"),
-        "--out",
-        dir.join("out").to_str().expect("utf-8"),
-        "--lanes-out",
-        lanes.to_str().expect("utf-8"),
-        "--h-samples=0,239,240",
-        "--beyond-m=0",
-    ]);
+    let (code, _, err) = frames_with_lanes(
+        &frames,
+        &dir.join("out"),
+        &lanes,
+        &["--h-samples=0,239,240", "--beyond-m=0"],
+    );
     assert_eq!(code, Some(0), "{err}");
     // Bottom-up, as CULane lists its rows: taken, and written in the order given.
-    let (code, _, err) = vpt(&[
-        "frames",
-        frames.to_str().expect("utf-8"),
-        "--out",
-        dir.join("out").to_str().expect("utf-8"),
-        "--lanes-out",
-        lanes.to_str().expect("utf-8"),
-        "--h-samples=230,200,150",
-    ]);
+    let (code, _, err) = frames_with_lanes(
+        &frames,
+        &dir.join("out"),
+        &lanes,
+        &["--h-samples=230,200,150"],
+    );
     assert_eq!(code, Some(0), "{err}");
     let text = std::fs::read_to_string(&lanes).expect("lanes written");
     assert!(text.contains("\"h_samples\": [230, 200, 150]"), "{text}");

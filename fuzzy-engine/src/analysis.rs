@@ -828,32 +828,101 @@ fn breakpoint_slope(
 
 /// Candidate coordinates of input `i`: universe ends, breakpoints, pairwise crossings of its
 /// terms, and points just beside each breakpoint (for the jumps of rectangles and singletons).
+///
+/// Every piecewise-linear term is constant outside its breakpoints' hull, so within a segment
+/// between neighbouring candidates only the terms whose hull spans it can slope; the others
+/// are flat at a few values (0 and 1, mostly), and two flat lines never cross. A sweep over the
+/// segments keeps the spanning terms and a count of the flat values, so that each segment
+/// costs its few sloping terms, not every pair of the variable's terms (a variable of 2000
+/// terms took 10 s, one of 8000 nine minutes).
 fn candidates(engine: &Engine, i: usize) -> Option<Vec<f64>> {
     let v = &engine.inputs()[i];
     let (lo, hi) = (v.universe.min, v.universe.max);
     let eps = 1e-9 * v.universe.width();
     let mut xs = vec![lo, hi];
-    for t in &v.terms {
-        for b in t.mf.breakpoints()? {
+    // Each term's hull (first and last breakpoint) and its values left and right of it.
+    let mut hulls = Vec::with_capacity(v.terms.len());
+    let mut always_flat = Vec::new();
+    for (k, t) in v.terms.iter().enumerate() {
+        let bs = t.mf.breakpoints()?;
+        let first = bs.iter().copied().fold(f64::INFINITY, f64::min);
+        let last = bs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        for b in bs {
             xs.extend([b, b - eps, b + eps]);
+        }
+        if first.is_finite() && last.is_finite() {
+            hulls.push((first, last, k));
+        } else {
+            // No breakpoint (an empty table): the same value everywhere.
+            always_flat.push(t.mf.eval(lo));
         }
     }
     xs.retain(|x| *x >= lo && *x <= hi);
     xs.sort_by(f64::total_cmp);
     xs.dedup();
-    // Within each segment every term is linear: add where two of them cross.
+    // Terms by where their hull starts (entering the sweep) and ends (leaving it).
+    let mut by_start = hulls.clone();
+    by_start.sort_by(|p, q| p.0.total_cmp(&q.0));
+    let mut by_end = hulls;
+    by_end.sort_by(|p, q| p.1.total_cmp(&q.1));
+    // The flat values of the terms not spanning the segment, counted (by their bits): at
+    // first every term is left of its hull, at its left value.
+    let mut flat: std::collections::BTreeMap<u64, usize> = std::collections::BTreeMap::new();
+    for y in always_flat {
+        *flat.entry(y.to_bits()).or_insert(0) += 1;
+    }
+    // A point left (right) of every breakpoint of a term, where it has its constant value.
+    let left_of = |x: f64| (x - 1.0 - x.abs()).max(f64::MIN);
+    let right_of = |x: f64| (x + 1.0 + x.abs()).min(f64::MAX);
+    let value_left = |k: usize, first: f64| v.terms[k].mf.eval(left_of(first));
+    for &(first, _, k) in &by_start {
+        let y = value_left(k, first);
+        *flat.entry(y.to_bits()).or_insert(0) += 1;
+    }
+    let remove = |flat: &mut std::collections::BTreeMap<u64, usize>, y: f64| {
+        if let Some(c) = flat.get_mut(&y.to_bits()) {
+            *c -= 1;
+            if *c == 0 {
+                flat.remove(&y.to_bits());
+            }
+        }
+    };
+    let (mut next_start, mut next_end) = (0, 0);
+    let mut spanning: Vec<usize> = Vec::new();
     let mut crossings = Vec::new();
+    let mut lines: Vec<(f64, f64)> = Vec::new();
     for w in xs.windows(2) {
         let (a, b) = (w[0], w[1]);
+        // Terms whose hull has begun by `a` span the segment until it ends by `a`.
+        while next_start < by_start.len() && by_start[next_start].0 <= a {
+            let (first, _, k) = by_start[next_start];
+            remove(&mut flat, value_left(k, first));
+            spanning.push(k);
+            next_start += 1;
+        }
+        while next_end < by_end.len() && by_end[next_end].1 <= a {
+            let (_, last, k) = by_end[next_end];
+            if let Some(pos) = spanning.iter().position(|&s| s == k) {
+                spanning.swap_remove(pos);
+                let y = v.terms[k].mf.eval(right_of(last));
+                *flat.entry(y.to_bits()).or_insert(0) += 1;
+            }
+            next_end += 1;
+        }
         if b - a <= 2.0 * eps {
             continue;
         }
         let (a1, b1) = (a + eps, b - eps);
-        let lines: Vec<(f64, f64)> = v
-            .terms
-            .iter()
-            .map(|t| (t.mf.eval(a1), t.mf.eval(b1)))
-            .collect();
+        lines.clear();
+        lines.extend(
+            spanning
+                .iter()
+                .map(|&k| (v.terms[k].mf.eval(a1), v.terms[k].mf.eval(b1))),
+        );
+        lines.extend(
+            flat.keys()
+                .map(|&bits| (f64::from_bits(bits), f64::from_bits(bits))),
+        );
         for (j, &(ya, yb)) in lines.iter().enumerate() {
             for &(za, zb) in &lines[j + 1..] {
                 let (d0, d1) = (ya - za, yb - zb);
@@ -869,6 +938,11 @@ fn candidates(engine: &Engine, i: usize) -> Option<Vec<f64>> {
     Some(xs)
 }
 
+/// Most rule firings the exact coverage search over the breakpoint grid may take: 5e7, about
+/// a second (a variable of 8000 terms and as many rules asked 72,000 points of 8000 rules, 40
+/// s); past it the dense grid's figure stands, and the report says so.
+const COVERAGE_BUDGET: usize = 50_000_000;
+
 fn coverage(
     engine: &Engine,
     threshold: f64,
@@ -879,7 +953,9 @@ fn coverage(
     let cands: Option<Vec<Vec<f64>>> = (0..engine.inputs().len())
         .map(|i| candidates(engine, i))
         .collect();
-    let total: Option<usize> = cands.as_ref().map(|c| c.iter().map(Vec::len).product());
+    let total: Option<usize> = cands
+        .as_ref()
+        .map(|c| c.iter().map(Vec::len).fold(1usize, usize::saturating_mul));
     let (Some(cands), Some(total)) = (cands, total) else {
         return Ok(Coverage {
             threshold,
@@ -888,12 +964,17 @@ fn coverage(
             method: format!("{dense_text} (terms are not all piecewise linear)"),
         });
     };
-    if total > 2_000_000 {
+    // Each point fires every rule: the grid's work is its points times the rules.
+    let work = total.saturating_mul(engine.rule_count().max(1));
+    if total > 2_000_000 || work > COVERAGE_BUDGET {
         return Ok(Coverage {
             threshold,
             worst_strength: dense.0,
             worst_point: dense.1,
-            method: format!("{dense_text} (breakpoint grid too large: {total} points)"),
+            method: format!(
+                "{dense_text} (breakpoint grid too large: {total} points of {} rules)",
+                engine.rule_count()
+            ),
         });
     }
     let mut worst = dense;
@@ -955,6 +1036,9 @@ fn coverage(
     })
 }
 
+/// One consequent of a rule: (output, term), indices.
+type Consequent = (usize, usize);
+
 fn conflicts(engine: &Engine) -> Vec<Conflict> {
     let shapes: Vec<_> = (0..engine.rule_count())
         .filter_map(|r| engine.rule_shape(r))
@@ -969,50 +1053,74 @@ fn conflicts(engine: &Engine) -> Vec<Conflict> {
             None => s.text.split(" then ").next().unwrap_or("").to_string(),
         }
     };
-    let then = |s: &crate::engine::RuleShape| -> Vec<(usize, usize)> {
-        let mut c = s.consequents.clone();
-        c.sort_unstable();
-        c
-    };
     let words =
         |s: &crate::engine::RuleShape| s.text.split(" then ").nth(1).unwrap_or("").to_string();
-    let mut out = Vec::new();
-    for (a, sa) in shapes.iter().enumerate() {
-        for sb in &shapes[a + 1..] {
-            // Rules concluding different outputs do not conflict.
-            let clash = then(sa).iter().any(|&(o, _)| {
-                let on = |s: &crate::engine::RuleShape| -> Vec<usize> {
-                    s.consequents
-                        .iter()
-                        .filter(|c| c.0 == o)
-                        .map(|c| c.1)
-                        .collect()
-                };
-                let b = on(sb);
-                !b.is_empty() && {
-                    let mut a = on(sa);
-                    let mut b = b;
-                    a.sort_unstable();
-                    b.sort_unstable();
-                    a != b
+    // Each rule's antecedent key and sorted consequents, once: compared pair by pair (with a
+    // key formatted for every pair), 8000 rules took minutes.
+    let keys: Vec<String> = shapes.iter().map(key).collect();
+    let then: Vec<Vec<(usize, usize)>> = shapes
+        .iter()
+        .map(|s| {
+            let mut c = s.consequents.clone();
+            c.sort_unstable();
+            c
+        })
+        .collect();
+    // Two rules clash where an output both conclude gets other terms from each.
+    let clash = |a: &[(usize, usize)], b: &[(usize, usize)]| {
+        let on = |c: &[(usize, usize)], o: usize| -> Vec<usize> {
+            c.iter().filter(|x| x.0 == o).map(|x| x.1).collect()
+        };
+        a.iter().any(|&(o, _)| {
+            let tb = on(b, o);
+            !tb.is_empty() && on(a, o) != tb
+        })
+    };
+    // Only rules of one antecedent can conflict; of those, rules concluding the same can not.
+    let mut groups: std::collections::HashMap<&str, Vec<usize>> = std::collections::HashMap::new();
+    for (i, k) in keys.iter().enumerate() {
+        groups.entry(k.as_str()).or_default().push(i);
+    }
+    let mut pairs = Vec::new();
+    for members in groups.values().filter(|m| m.len() > 1) {
+        // (consequents, the rules concluding them), in rule order.
+        let mut alike: Vec<(&[Consequent], Vec<usize>)> = Vec::new();
+        for &m in members {
+            match alike.iter_mut().find(|(c, _)| *c == then[m].as_slice()) {
+                Some((_, rules)) => rules.push(m),
+                None => alike.push((then[m].as_slice(), vec![m])),
+            }
+        }
+        for (x, (cx, rx)) in alike.iter().enumerate() {
+            for (cy, ry) in &alike[x + 1..] {
+                if clash(cx, cy) {
+                    for &a in rx {
+                        for &b in ry {
+                            pairs.push((a.min(b), a.max(b)));
+                        }
+                    }
                 }
-            });
-            if key(sa) == key(sb) && clash {
-                out.push(Conflict {
-                    antecedent: sa
-                        .text
-                        .split(" then ")
-                        .next()
-                        .unwrap_or("")
-                        .trim_start_matches("if ")
-                        .to_string(),
-                    first: (sa.origin.clone(), words(sa), sa.weight),
-                    second: (sb.origin.clone(), words(sb), sb.weight),
-                });
             }
         }
     }
-    out
+    pairs.sort_unstable();
+    pairs
+        .into_iter()
+        .map(|(a, b)| {
+            let (sa, sb) = (&shapes[a], &shapes[b]);
+            Conflict {
+                antecedent: sa
+                    .text
+                    .split(" then ")
+                    .next()
+                    .unwrap_or("")
+                    .trim_start_matches("if ")
+                    .to_string(),
+                first: (sa.origin.clone(), words(sa), sa.weight),
+                second: (sb.origin.clone(), words(sb), sb.weight),
+            }
+        })
+        .collect()
 }
 
 fn gaps(system: &System, engine: &Engine) -> Vec<Gap> {
@@ -1382,5 +1490,206 @@ impl fmt::Display for Analysis {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The candidates as they were found before the sweep: every pair of terms in every
+    /// segment (cubic in the terms), the reference the sweep must give back bit for bit.
+    fn candidates_all_pairs(engine: &Engine, i: usize) -> Option<Vec<f64>> {
+        let v = &engine.inputs()[i];
+        let (lo, hi) = (v.universe.min, v.universe.max);
+        let eps = 1e-9 * v.universe.width();
+        let mut xs = vec![lo, hi];
+        for t in &v.terms {
+            for b in t.mf.breakpoints()? {
+                xs.extend([b, b - eps, b + eps]);
+            }
+        }
+        xs.retain(|x| *x >= lo && *x <= hi);
+        xs.sort_by(f64::total_cmp);
+        xs.dedup();
+        let mut crossings = Vec::new();
+        for w in xs.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if b - a <= 2.0 * eps {
+                continue;
+            }
+            let (a1, b1) = (a + eps, b - eps);
+            let lines: Vec<(f64, f64)> = v
+                .terms
+                .iter()
+                .map(|t| (t.mf.eval(a1), t.mf.eval(b1)))
+                .collect();
+            for (j, &(ya, yb)) in lines.iter().enumerate() {
+                for &(za, zb) in &lines[j + 1..] {
+                    let (d0, d1) = (ya - za, yb - zb);
+                    if d0 * d1 < 0.0 {
+                        crossings.push(a1 + (b1 - a1) * d0 / (d0 - d1));
+                    }
+                }
+            }
+        }
+        xs.extend(crossings);
+        xs.sort_by(f64::total_cmp);
+        xs.dedup();
+        Some(xs)
+    }
+
+    /// A system of one input whose terms are drawn from `seed`: triangles, trapezoids, ramps
+    /// either way, rectangles, tables and binaries, some reaching past the universe.
+    fn random_system(seed: u64, terms: usize) -> crate::Loaded {
+        let mut state = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut x = move || f64::from((next() % 1200) as u32) / 10.0 - 10.0;
+        let mut text = String::from(
+            "Engine: random\nInputVariable: a\n  enabled: true\n  range: 0.000 100.000\n",
+        );
+        for k in 0..terms {
+            let mut p: Vec<f64> = (0..4).map(|_| x()).collect();
+            p.sort_by(f64::total_cmp);
+            // Strictly increasing, as tables need.
+            for (j, v) in p.iter_mut().enumerate() {
+                *v += 0.1 * j as f64;
+            }
+            let shape = match k % 7 {
+                0 => format!("Triangle {} {} {}", p[0], p[1], p[2]),
+                1 => format!("Trapezoid {} {} {} {}", p[0], p[1], p[2], p[3]),
+                2 => format!("Ramp {} {}", p[0], p[2]),
+                3 => format!("Ramp {} {}", p[3], p[1]),
+                4 => format!("Rectangle {} {}", p[1], p[2]),
+                5 => format!("Discrete {} 0.2 {} 0.9 {} 0.4", p[0], p[1], p[3]),
+                _ => format!("Binary {} 1", p[1]),
+            };
+            text += &format!("  term: t{k} {shape}\n");
+        }
+        text += "OutputVariable: y\n  enabled: true\n  range: 0.000 1.000\n  aggregation: Maximum\n  defuzzifier: Centroid 100\n  default: nan\n  term: lo Triangle 0 0.5 1\nRuleBlock: rb\n  enabled: true\n  conjunction: Minimum\n  disjunction: Maximum\n  implication: Minimum\n  activation: General\n  rule: if a is t0 then y is lo\n";
+        let file = std::path::Path::new("random.fll");
+        let import = crate::formats::import_str(&text, crate::formats::Format::Fll, file)
+            .expect("a valid system");
+        crate::from_system(import.system, "", file).expect("it compiles")
+    }
+
+    /// Conflicts as they were found before the grouping: every pair of rules.
+    fn conflicts_all_pairs(engine: &Engine) -> Vec<Conflict> {
+        let shapes: Vec<_> = (0..engine.rule_count())
+            .filter_map(|r| engine.rule_shape(r))
+            .collect();
+        let key = |s: &crate::engine::RuleShape| -> String {
+            match &s.clauses {
+                Some(c) => {
+                    let mut c = c.clone();
+                    c.sort_unstable();
+                    format!("{c:?}")
+                }
+                None => s.text.split(" then ").next().unwrap_or("").to_string(),
+            }
+        };
+        let then = |s: &crate::engine::RuleShape| -> Vec<(usize, usize)> {
+            let mut c = s.consequents.clone();
+            c.sort_unstable();
+            c
+        };
+        let words =
+            |s: &crate::engine::RuleShape| s.text.split(" then ").nth(1).unwrap_or("").to_string();
+        let mut out = Vec::new();
+        for (a, sa) in shapes.iter().enumerate() {
+            for sb in &shapes[a + 1..] {
+                // Rules concluding different outputs do not conflict.
+                let clash = then(sa).iter().any(|&(o, _)| {
+                    let on = |s: &crate::engine::RuleShape| -> Vec<usize> {
+                        s.consequents
+                            .iter()
+                            .filter(|c| c.0 == o)
+                            .map(|c| c.1)
+                            .collect()
+                    };
+                    let b = on(sb);
+                    !b.is_empty() && {
+                        let mut a = on(sa);
+                        let mut b = b;
+                        a.sort_unstable();
+                        b.sort_unstable();
+                        a != b
+                    }
+                });
+                if key(sa) == key(sb) && clash {
+                    out.push(Conflict {
+                        antecedent: sa
+                            .text
+                            .split(" then ")
+                            .next()
+                            .unwrap_or("")
+                            .trim_start_matches("if ")
+                            .to_string(),
+                        first: (sa.origin.clone(), words(sa), sa.weight),
+                        second: (sb.origin.clone(), words(sb), sb.weight),
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn grouped_conflicts_are_the_pairs_every_pair_finds() {
+        for seed in 0..60u64 {
+            let mut state = seed.wrapping_mul(2_862_933_555_777_941_757).wrapping_add(3);
+            let mut next = move |n: u64| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                state % n
+            };
+            let mut text = String::from(
+                "Engine: rules\nInputVariable: a\n  enabled: true\n  range: 0 1\n  term: x Triangle 0 0.2 0.4\n  term: z Triangle 0.3 0.6 1\nInputVariable: b\n  enabled: true\n  range: 0 1\n  term: x Ramp 0 1\n  term: z Ramp 1 0\n",
+            );
+            for out in ["y", "w"] {
+                text += &format!("OutputVariable: {out}\n  enabled: true\n  range: 0 1\n  aggregation: Maximum\n  defuzzifier: Centroid 100\n  default: nan\n  term: lo Triangle 0 0.2 0.5\n  term: mid Triangle 0.2 0.5 0.8\n  term: hi Triangle 0.5 0.8 1\n");
+            }
+            text += "RuleBlock: rb\n  enabled: true\n  conjunction: Minimum\n  disjunction: Maximum\n  implication: Minimum\n  activation: General\n";
+            let terms = ["lo", "mid", "hi"];
+            for _ in 0..(5 + next(40)) {
+                let (ta, tb) = (["x", "z"][next(2) as usize], ["x", "z"][next(2) as usize]);
+                let mut then = format!("y is {}", terms[next(3) as usize]);
+                if next(2) == 0 {
+                    then += &format!(" and w is {}", terms[next(3) as usize]);
+                }
+                text += &match next(3) {
+                    0 => format!("  rule: if a is {ta} then {then}\n"),
+                    1 => format!("  rule: if b is {tb} and a is {ta} then {then}\n"),
+                    _ => format!("  rule: if a is {ta} and b is {tb} then {then}\n"),
+                };
+            }
+            let file = std::path::Path::new("rules.fll");
+            let import = crate::formats::import_str(&text, crate::formats::Format::Fll, file)
+                .expect("a valid system");
+            let loaded = crate::from_system(import.system, "", file).expect("it compiles");
+            let grouped = conflicts(&loaded.engine);
+            let pairs = conflicts_all_pairs(&loaded.engine);
+            assert_eq!(grouped, pairs, "seed {seed}");
+            if seed == 0 {
+                assert!(!pairs.is_empty(), "some seeds give conflicts");
+            }
+        }
+    }
+
+    #[test]
+    fn the_sweep_finds_the_candidates_every_pair_finds() {
+        for seed in 0..200 {
+            let loaded = random_system(seed, 1 + (seed as usize % 23));
+            let sweep = candidates(&loaded.engine, 0).expect("piecewise linear");
+            let pairs = candidates_all_pairs(&loaded.engine, 0).expect("piecewise linear");
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&sweep), bits(&pairs), "seed {seed}");
+        }
     }
 }

@@ -134,9 +134,22 @@ pub fn from_system(
     source: &str,
     file: impl AsRef<Path>,
 ) -> Result<Loaded, LoadError> {
-    let file = file.as_ref().to_path_buf();
     let map = span::SourceMap::new(source);
-    let warnings = validate::validate(&system, &map).map_err(|problems| LoadError::Invalid {
+    from_system_located(system, &|segs| map.locate(segs), file)
+}
+
+/// [`from_system`] for a system read from another format, whose items `locate` finds at the
+/// lines they were read from ([`formats::Import::positions`]).
+///
+/// # Errors
+/// As [`from_system`].
+pub fn from_system_located(
+    system: System,
+    locate: &dyn Fn(&[span::Seg]) -> span::Position,
+    file: impl AsRef<Path>,
+) -> Result<Loaded, LoadError> {
+    let file = file.as_ref().to_path_buf();
+    let warnings = validate::validate(&system, locate).map_err(|problems| LoadError::Invalid {
         file: file.clone(),
         problems,
     })?;

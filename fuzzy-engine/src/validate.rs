@@ -3,7 +3,7 @@
 use std::collections::HashSet;
 
 use crate::error::{Problem, Warning};
-use crate::span::{Seg, SourceMap};
+use crate::span::{Position, Seg};
 use crate::system::{
     Antecedent, RuleItem, RuleTable, System, Term, Universe, EMPTY_CELL, MAX_NESTING,
 };
@@ -16,14 +16,14 @@ const COVERAGE_SAMPLES: usize = 2001;
 const COVERAGE_EPS: f64 = 1e-9;
 
 struct Checker<'a> {
-    map: &'a SourceMap,
+    locate: &'a dyn Fn(&[Seg]) -> Position,
     problems: Vec<Problem>,
     warnings: Vec<Warning>,
 }
 
 impl Checker<'_> {
     fn problem(&mut self, segs: &[Seg], path: impl Into<String>, message: impl Into<String>) {
-        let pos = self.map.locate(segs);
+        let pos = (self.locate)(segs);
         self.problems.push(Problem {
             line: pos.line,
             column: pos.column,
@@ -40,10 +40,14 @@ impl Checker<'_> {
     }
 }
 
-/// Checks `system`, whose RON text `map` describes; warnings on success, all problems otherwise.
-pub(crate) fn validate(system: &System, map: &SourceMap) -> Result<Vec<Warning>, Vec<Problem>> {
+/// Checks `system`, whose items `locate` finds in its source (a RON text's source map, or the
+/// lines an importer read them from); warnings on success, all problems otherwise.
+pub(crate) fn validate(
+    system: &System,
+    locate: &dyn Fn(&[Seg]) -> Position,
+) -> Result<Vec<Warning>, Vec<Problem>> {
     let mut c = Checker {
-        map,
+        locate,
         problems: Vec::new(),
         warnings: Vec::new(),
     };

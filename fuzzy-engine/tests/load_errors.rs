@@ -322,3 +322,74 @@ fn io_error_names_the_file() {
         "{e}"
     );
 }
+
+/// The problems of a ruleset in another format, as (line, column, path).
+fn imported_problems(
+    text: &str,
+    format: fuzzy_engine::formats::Format,
+    file: &str,
+) -> Vec<(usize, usize, String)> {
+    let file = std::path::Path::new(file);
+    let import = fuzzy_engine::formats::import_str(text, format, file).expect("it parses");
+    match import.load(file) {
+        Ok(_) => panic!("the ruleset must be refused"),
+        Err(LoadError::Invalid { problems, .. }) => problems
+            .into_iter()
+            .map(|p| (p.line, p.column, p.path))
+            .collect(),
+        Err(e) => panic!("not a meaning error: {e}"),
+    }
+}
+
+/// A meaning error in an FLL file (a duplicate term, a Gaussian of sigma 0, a rule's weight
+/// past 1) is located at the line the item was read from, where its text begins (all were at
+/// 1:1).
+#[test]
+fn fll_meaning_errors_are_located_at_their_line() {
+    let text = [
+        "Engine: dup",
+        "InputVariable: a",
+        "  range: 0 1",
+        "  term: lo Triangle 0 0.2 0.5",
+        "  term: hi Triangle 0.5 0.8 1",
+        "  term: lo Gaussian 0.5 0",
+        "OutputVariable: y",
+        "  range: 0 1",
+        "  aggregation: Maximum",
+        "  defuzzifier: Centroid 100",
+        "  term: lo Triangle 0 0.5 1",
+        "RuleBlock: rb",
+        "  conjunction: Minimum",
+        "  activation: General",
+        "  rule: if a is lo then y is lo",
+        "  rule: if a is hi then y is lo with 2.0",
+    ]
+    .join("\n");
+    let text = text.as_str();
+    let problems = imported_problems(text, fuzzy_engine::formats::Format::Fll, "dup.fll");
+    let at = |path: &str| {
+        problems
+            .iter()
+            .find(|p| p.2.starts_with(path))
+            .map(|p| (p.0, p.1))
+            .unwrap_or_else(|| panic!("no problem at {path}: {problems:?}"))
+    };
+    assert_eq!(at("inputs[0] 'a'.terms[2]"), (6, 3), "{problems:?}");
+    assert_eq!(at("rules[1]"), (16, 3), "{problems:?}");
+    assert!(problems.iter().all(|p| p.0 > 1), "{problems:?}");
+}
+
+/// The same in a MATLAB FIS file: a duplicate membership function at its `MFn=` line.
+#[test]
+fn fis_meaning_errors_are_located_at_their_line() {
+    let text = "[System]\nName='dup'\nType='mamdani'\nNumInputs=1\nNumOutputs=1\nNumRules=1\n\
+AndMethod='min'\nOrMethod='max'\nImpMethod='min'\nAggMethod='max'\nDefuzzMethod='centroid'\n\n\
+[Input1]\nName='a'\nRange=[0 1]\nNumMFs=2\nMF1='lo':'trimf',[0 0.2 0.5]\nMF2='lo':'gaussmf',[0 0.5]\n\n\
+[Output1]\nName='y'\nRange=[0 1]\nNumMFs=1\nMF1='lo':'trimf',[0 0.5 1]\n\n[Rules]\n1, 1 (1) : 1\n";
+    let problems = imported_problems(text, fuzzy_engine::formats::Format::Fis, "dup.fis");
+    assert!(!problems.is_empty());
+    for p in &problems {
+        assert_eq!((p.0, p.1), (18, 1), "{problems:?}");
+        assert!(p.2.starts_with("inputs[0] 'a'.terms[1]"), "{problems:?}");
+    }
+}

@@ -82,7 +82,7 @@ pub fn run(cmd: RulesCommand, input: &mut dyn BufRead, out: &mut dyn Write) -> R
                 import = import.with_semantics(s.into(), None);
             }
             // Validate before writing: an imported system must load as a ruleset.
-            fuzzy_engine::from_system(import.system.clone(), "", &file)?;
+            import.clone().load(&file)?;
             let ron = formats::to_ron(&import.system)
                 .map_err(|e| Error::Usage(format!("cannot write RON: {e}")))?;
             let header: String = import.notes.iter().map(|n| format!("// {n}\n")).collect();
@@ -174,7 +174,7 @@ fn verify(
         .first()
         .map(|o| o.semantics)
         .unwrap_or_default();
-    let engine = fuzzy_engine::from_system(import.system, "", file)?.engine;
+    let engine = import.load(file)?.engine;
     let text = ron_span::input::read_text(against).map_err(|source| Error::Io {
         path: against.to_path_buf(),
         source,

@@ -386,5 +386,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         })?;
         system.rules.push(RuleItem::Rule(rule));
     }
-    Ok(Import { system, notes })
+    Ok(Import {
+        system,
+        notes,
+        positions: super::Positions::default(),
+    })
 }

@@ -11,6 +11,7 @@ use super::{lookup, name_of, num, parse_num, syntax, with_resolution, ExportErro
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
 use crate::operators::{Aggregation, Implication, Operators, SNorm, TNorm};
+use crate::span::Seg;
 use crate::system::{
     Antecedent, Defuzzifier, InputVariable, OutputVariable, Rule, RuleItem, Semantics, System,
     Term, Universe, EMPTY_CELL,
@@ -324,8 +325,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     };
     let mut resolution: Option<usize> = None;
     let mut section = Section::None;
+    let mut positions = super::Positions::default();
     for (k, raw) in text.lines().enumerate() {
         let line_no = k + 1;
+        // Where the line's text begins: an item read from it is located there.
+        let column = raw.chars().take_while(|c| c.is_whitespace()).count() + 1;
         let err = |m: String| syntax(file, line_no, m);
         let trimmed = raw.trim();
         if let Some(r) = trimmed.strip_prefix(RESOLUTION_COMMENT) {
@@ -360,6 +364,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     lock_range: true,
                     enabled: true,
                 });
+                positions.record(
+                    vec![Seg::Field("inputs"), Seg::Index(n - 1)],
+                    line_no,
+                    column,
+                );
                 Section::Input(n - 1)
             } else if let Some(n) = name
                 .strip_prefix("Output")
@@ -382,6 +391,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     weighting: crate::system::Weighting::Auto,
                     enabled: true,
                 });
+                positions.record(
+                    vec![Seg::Field("outputs"), Seg::Index(n - 1)],
+                    line_no,
+                    column,
+                );
                 Section::Output(n - 1)
             } else {
                 return Err(err(format!("unknown section [{name}]")));
@@ -391,6 +405,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         if let Section::Rules = section {
             let rule = parse_fis_rule(trimmed, &system)
                 .map_err(|m| err(format!("rule '{trimmed}': {m}")))?;
+            positions.record(
+                vec![Seg::Field("rules"), Seg::Index(system.rules.len())],
+                line_no,
+                column,
+            );
             system.rules.push(RuleItem::Rule(rule));
             continue;
         }
@@ -480,6 +499,16 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         let mf = parse_mf(unquote(kind), &params)
                             .and_then(|mf| mf.check_finite().map(|()| mf))
                             .map_err(|m| err(format!("{k} '{tname}': {m}")))?;
+                        positions.record(
+                            vec![
+                                Seg::Field(if is_input { "inputs" } else { "outputs" }),
+                                Seg::Index(i),
+                                Seg::Field("terms"),
+                                Seg::Index(terms.len()),
+                            ],
+                            line_no,
+                            column,
+                        );
                         terms.push(Term {
                             name: tname.to_string(),
                             mf,
@@ -511,7 +540,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             "FIS has no resolution: integral defuzzifiers use MATLAB's {MATLAB_RESOLUTION} points"
         ));
     }
-    Ok(Import { system, notes })
+    Ok(Import {
+        system,
+        notes,
+        positions,
+    })
 }
 
 fn parse_fis_rule(line: &str, system: &System) -> Result<Rule, String> {

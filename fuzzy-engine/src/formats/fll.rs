@@ -11,6 +11,7 @@ use super::{
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
 use crate::operators::{Activation, Comparison, Operators};
+use crate::span::Seg;
 use crate::system::{
     Defuzzifier, InputVariable, OutputVariable, RuleBlock, RuleItem, Semantics, System, Term,
     Universe, Weighting, EMPTY_CELL,
@@ -416,7 +417,7 @@ type BlockLines<'a> = (
     bool,
 );
 
-#[derive(PartialEq)]
+#[derive(Clone, Copy, PartialEq)]
 enum Section {
     None,
     Engine,
@@ -443,6 +444,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         allow_unused: true,
     };
     let mut notes = Vec::new();
+    let mut positions = super::Positions::default();
     let mut section = Section::None;
     // Each block: its name, operators, activation method and rules (each with its line
     // number and the line as written, for the column of an error).
@@ -450,6 +452,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     let mut first_aggregation = None;
     for (k, raw) in text.lines().enumerate() {
         let line_no = k + 1;
+        // Where the line's text begins: an item read from it is located there.
+        let column = raw.chars().take_while(|c| c.is_whitespace()).count() + 1;
         let err = |m: String| syntax(file, line_no, m);
         let line = raw.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
@@ -476,6 +480,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     lock_range: false,
                     enabled: true,
                 });
+                positions.record(
+                    vec![Seg::Field("inputs"), Seg::Index(system.inputs.len() - 1)],
+                    line_no,
+                    column,
+                );
                 continue;
             }
             "OutputVariable" => {
@@ -496,6 +505,11 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     weighting: crate::system::Weighting::Auto,
                     enabled: true,
                 });
+                positions.record(
+                    vec![Seg::Field("outputs"), Seg::Index(system.outputs.len() - 1)],
+                    line_no,
+                    column,
+                );
                 continue;
             }
             "RuleBlock" => {
@@ -575,10 +589,13 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         name,
                         mf: Mf::Function { formula },
                     };
-                    match section {
-                        Section::Input => system.inputs.last_mut().map(|v| v.terms.push(term)),
-                        _ => system.outputs.last_mut().map(|v| v.terms.push(term)),
-                    };
+                    add_term(
+                        &mut system,
+                        &mut positions,
+                        section,
+                        term,
+                        (line_no, column),
+                    );
                     continue;
                 }
                 let params: Vec<f64> = parts
@@ -591,10 +608,13 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     .and_then(|mf| mf.check_finite().map(|()| mf))
                     .map_err(|m| err(format!("term '{name}': {m}")))?;
                 let term = Term { name, mf };
-                match section {
-                    Section::Input => system.inputs.last_mut().map(|v| v.terms.push(term)),
-                    _ => system.outputs.last_mut().map(|v| v.terms.push(term)),
-                };
+                add_term(
+                    &mut system,
+                    &mut positions,
+                    section,
+                    term,
+                    (line_no, column),
+                );
             }
             (Section::Output, "aggregation") => {
                 let a = lookup(&AGGREGATIONS, value).ok_or_else(|| {
@@ -702,11 +722,25 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     blocks.sort_by_key(|b| !b.4);
     for (b, (name, ops, activation, lines, enabled)) in blocks.into_iter().enumerate() {
         let mut rules = Vec::new();
+        // Where the block's rules go: the system's own rules, or the next of its blocks.
+        let at = if b == 0 && enabled {
+            vec![Seg::Field("rules")]
+        } else {
+            vec![
+                Seg::Field("blocks"),
+                Seg::Index(system.blocks.len()),
+                Seg::Field("rules"),
+            ]
+        };
         for (line_no, raw, text) in lines {
             let rule = parse_rule(&text, &system).map_err(|e| {
                 let column = column_in(raw, &text, e.at);
                 syntax_at(file, line_no, column, format!("rule: {}", e.message))
             })?;
+            let mut path = at.clone();
+            path.push(Seg::Index(rules.len()));
+            let column = raw.chars().take_while(|c| c.is_whitespace()).count() + 1;
+            positions.record(path, line_no, column);
             rules.push(rule);
         }
         if b == 0 && enabled {
@@ -727,7 +761,46 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             });
         }
     }
-    Ok(Import { system, notes })
+    Ok(Import {
+        system,
+        notes,
+        positions,
+    })
+}
+
+/// Appends `term` to the variable of `section` read last, recording the line it was read at.
+fn add_term(
+    system: &mut System,
+    positions: &mut super::Positions,
+    section: Section,
+    term: Term,
+    (line_no, column): (usize, usize),
+) {
+    let (field, vars_len, terms) = match section {
+        Section::Input => (
+            "inputs",
+            system.inputs.len(),
+            system.inputs.last_mut().map(|v| &mut v.terms),
+        ),
+        _ => (
+            "outputs",
+            system.outputs.len(),
+            system.outputs.last_mut().map(|v| &mut v.terms),
+        ),
+    };
+    if let Some(terms) = terms {
+        positions.record(
+            vec![
+                Seg::Field(field),
+                Seg::Index(vars_len - 1),
+                Seg::Field("terms"),
+                Seg::Index(terms.len()),
+            ],
+            line_no,
+            column,
+        );
+        terms.push(term);
+    }
 }
 
 /// Writes `system` as FLL, every resolution explicit.

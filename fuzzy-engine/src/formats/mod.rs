@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::LoadError;
 use crate::operators::{Aggregation, Implication, SNorm, TNorm};
+use crate::span::{Position, Seg};
 use crate::system::{Defuzzifier, Semantics, System, Universe};
 use crate::Loaded;
 
@@ -65,9 +66,47 @@ pub struct Import {
     pub system: System,
     /// What the format could not say and the importer chose (shown to the user).
     pub notes: Vec<String>,
+    /// Where in the file the system's items were read: a meaning error (a duplicate term, a
+    /// Gaussian of sigma 0) is located at its item's line, not at 1:1.
+    pub positions: Positions,
+}
+
+/// The lines an importer read a system's items from: its variables, terms and rules, each by
+/// its path in the system (`inputs[0].terms[2]`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Positions {
+    items: Vec<(Vec<Seg>, Position)>,
+}
+
+impl Positions {
+    /// Records that the item at `path` was read at `line` and `column` (from 1).
+    pub fn record(&mut self, path: Vec<Seg>, line: usize, column: usize) {
+        self.items.push((path, Position { line, column }));
+    }
+
+    /// Where the item at `path` was read, or the deepest recorded item it lies in; 1:1 where
+    /// none was recorded.
+    #[must_use]
+    pub fn locate(&self, path: &[Seg]) -> Position {
+        self.items
+            .iter()
+            .filter(|(p, _)| path.starts_with(p))
+            .max_by_key(|(p, _)| p.len())
+            .map_or(Position { line: 1, column: 1 }, |(_, at)| *at)
+    }
 }
 
 impl Import {
+    /// Validates and compiles the system, its meaning errors located at the lines its items
+    /// were read from.
+    ///
+    /// # Errors
+    /// As [`crate::from_system`].
+    pub fn load(self, file: impl AsRef<Path>) -> Result<Loaded, LoadError> {
+        let positions = self.positions;
+        crate::from_system_located(self.system, &|p| positions.locate(p), file)
+    }
+
     /// The same system with every output's semantics replaced, and, when given, every
     /// integral defuzzifier's resolution. fuzzylite semantics include its rule-trigger epsilon
     /// (a rule fires only above 1e-6); the others fire on any positive activation.
@@ -111,6 +150,7 @@ pub fn import_str(text: &str, format: Format, file: &Path) -> Result<Import, Loa
             Ok(Import {
                 system: loaded.system,
                 notes: Vec::new(),
+                positions: Positions::default(),
             })
         }
         Format::Fll => fll::import(text, file),
@@ -138,8 +178,7 @@ pub fn load_path(path: impl AsRef<Path>) -> Result<Loaded, LoadError> {
         file: path.to_path_buf(),
         source,
     })?;
-    let import = import_str(&text, format, path)?;
-    crate::from_system(import.system, "", path)
+    import_str(&text, format, path)?.load(path)
 }
 
 /// The system as a RON ruleset, readable by [`crate::load_str`].

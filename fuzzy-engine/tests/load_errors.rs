@@ -393,3 +393,39 @@ AndMethod='min'\nOrMethod='max'\nImpMethod='min'\nAggMethod='max'\nDefuzzMethod=
         assert!(p.2.starts_with("inputs[0] 'a'.terms[1]"), "{problems:?}");
     }
 }
+
+/// The same in an IEC 61131-7 FCL file: a duplicate term at its `TERM` line.
+#[test]
+fn fcl_meaning_errors_are_located_at_their_line() {
+    let text = [
+        "FUNCTION_BLOCK dup",
+        "VAR_INPUT",
+        "  a : REAL;",
+        "END_VAR",
+        "VAR_OUTPUT",
+        "  y : REAL;",
+        "END_VAR",
+        "FUZZIFY a",
+        "  RANGE := (0 .. 1);",
+        "  TERM lo := Triangle 0 0.2 0.5;",
+        "  TERM lo := Triangle 0.5 0.8 1;",
+        "END_FUZZIFY",
+        "DEFUZZIFY y",
+        "  RANGE := (0 .. 1);",
+        "  TERM lo := Triangle 0 0.5 1;",
+        "  METHOD : COG;",
+        "END_DEFUZZIFY",
+        "RULEBLOCK rb",
+        "  AND : MIN;",
+        "  RULE 1 : IF a IS lo THEN y IS lo;",
+        "END_RULEBLOCK",
+        "END_FUNCTION_BLOCK",
+    ]
+    .join("\n");
+    let problems = imported_problems(&text, fuzzy_engine::formats::Format::Fcl, "dup.fcl");
+    assert!(!problems.is_empty());
+    for p in &problems {
+        assert_eq!((p.0, p.1), (11, 3), "{problems:?}");
+        assert!(p.2.starts_with("inputs[0] 'a'.terms[1]"), "{problems:?}");
+    }
+}

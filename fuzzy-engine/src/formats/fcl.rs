@@ -15,6 +15,7 @@ use super::{lookup, parse_num, syntax, syntax_at, Import};
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
 use crate::operators::{Aggregation, Implication, Operators, SNorm, TNorm};
+use crate::span::Seg;
 use crate::system::{
     Defuzzifier, InputVariable, OutputVariable, RuleItem, Semantics, System, Term, Universe,
 };
@@ -178,6 +179,14 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             format!("statement without ';': '{}'", pending.trim()),
         ));
     }
+    let lines: Vec<&str> = text.lines().collect();
+    // Where a statement's line begins its text: an item read from it is located there.
+    let column_of = |line_no: usize| {
+        lines.get(line_no.wrapping_sub(1)).map_or(1, |raw| {
+            raw.chars().take_while(|c| c.is_whitespace()).count() + 1
+        })
+    };
+    let mut positions = super::Positions::default();
     for (line_no, stmt) in statements {
         let err = |m: String| syntax(file, line_no, m);
         let words: Vec<&str> = stmt.split_whitespace().collect();
@@ -225,6 +234,16 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         )));
                     }
                     let name = name.trim().to_string();
+                    let (field, index) = if matches!(block, Block::Inputs) {
+                        ("inputs", system.inputs.len())
+                    } else {
+                        ("outputs", system.outputs.len())
+                    };
+                    positions.record(
+                        vec![Seg::Field(field), Seg::Index(index)],
+                        line_no,
+                        column_of(line_no),
+                    );
                     if matches!(block, Block::Inputs) {
                         system.inputs.push(InputVariable {
                             name,
@@ -287,11 +306,22 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                             .and_then(|mf| mf.check_finite().map(|()| mf))
                             .map_err(|m| err(format!("TERM {name}: {m}")))?;
                         let t = Term { name, mf };
-                        if input {
-                            system.inputs[i].terms.push(t);
+                        let (field, terms) = if input {
+                            ("inputs", &mut system.inputs[i].terms)
                         } else {
-                            system.outputs[i].terms.push(t);
-                        }
+                            ("outputs", &mut system.outputs[i].terms)
+                        };
+                        positions.record(
+                            vec![
+                                Seg::Field(field),
+                                Seg::Index(i),
+                                Seg::Field("terms"),
+                                Seg::Index(terms.len()),
+                            ],
+                            line_no,
+                            column_of(line_no),
+                        );
+                        terms.push(t);
                     } else if !input && head == "METHOD" {
                         let m = stmt
                             .split_once(':')
@@ -377,18 +407,22 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     }
     // The FCL files of this field come from fuzzylite: its rule-trigger epsilon applies.
     system.operators.activation_threshold = super::fll::FUZZYLITE_EPSILON;
-    let lines: Vec<&str> = text.lines().collect();
     for (line_no, body) in rules {
         let rule = parse_rule(&body, &system).map_err(|e| {
             let raw = lines.get(line_no - 1).copied().unwrap_or("");
             let column = column_in(raw, &body, e.at);
             syntax_at(file, line_no, column, format!("RULE: {}", e.message))
         })?;
+        positions.record(
+            vec![Seg::Field("rules"), Seg::Index(system.rules.len())],
+            line_no,
+            column_of(line_no),
+        );
         system.rules.push(RuleItem::Rule(rule));
     }
     Ok(Import {
         system,
         notes,
-        positions: super::Positions::default(),
+        positions,
     })
 }

@@ -112,6 +112,8 @@ fn calibrate_reads_a_culane_tree_and_says_what_its_sets_hold() {
             std::fs::copy(&p, video.join(&name)).expect("copy");
         }
     }
+    // A link back up is not followed (every label was read again under a new name).
+    std::os::unix::fs::symlink(".", video.join("loop")).expect("a link");
     let flat = calibrate_culane_tuning(&[]);
     assert_eq!(flat.0, Some(0), "{}{}", flat.1, flat.2);
     let first_line = |out: &str| out.lines().nth(1).unwrap_or_default().to_string();
@@ -143,7 +145,7 @@ fn calibrate_reads_a_culane_tree_and_says_what_its_sets_hold() {
     let (code, out, err) = calibrate_culane_tuning_as("00000..00090", &["--validate", "00060.."]);
     assert_eq!(code, Some(0), "{out}{err}");
     assert!(
-        err.contains("warning: only 4 of the 4 --tune frames"),
+        err.contains("warning: 4 frame(s) gave a vanishing point"),
         "{err}"
     );
     assert!(err.contains("warning: 2 of the"), "{err}");

@@ -591,7 +591,7 @@ fn frames_refuses_rows_and_distances_that_mean_nothing() {
         ("--h-samples=100,240.5", "'240.5'"),
         // A typo in a long list (42 for 220): rows run one way, down the image or up it.
         ("--h-samples=150,180,42", "42 follows 180"),
-        ("--h-samples=150,150", "150 follows 150"),
+        ("--h-samples=150,150", "row 150 repeated"),
         ("--h-samples=200,180,190", "190 follows 180"),
         // Played once whatever it said, before: a folder played no times is no run.
         ("--repeat=0", "--repeat"),

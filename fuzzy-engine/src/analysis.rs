@@ -838,7 +838,9 @@ fn breakpoint_slope(
 fn candidates(engine: &Engine, i: usize) -> Option<Vec<f64>> {
     let v = &engine.inputs()[i];
     let (lo, hi) = (v.universe.min, v.universe.max);
-    let eps = 1e-9 * v.universe.width();
+    // Beside a breakpoint, and past the numbers' own rounding where the universe lies far
+    // from 0 (on [1e9, 1e9 + 1], 1e-9 of its width is below a step of its numbers).
+    let eps = (1e-9 * v.universe.width()).max(8.0 * f64::EPSILON * lo.abs().max(hi.abs()));
     let mut xs = vec![lo, hi];
     // Each term's hull (first and last breakpoint) and its values left and right of it.
     let mut hulls = Vec::with_capacity(v.terms.len());
@@ -972,7 +974,12 @@ fn coverage(
             worst_strength: dense.0,
             worst_point: dense.1,
             method: format!(
-                "{dense_text} (breakpoint grid too large: {total} points of {} rules)",
+                "{dense_text} (breakpoint grid too large: {} points of {} rules)",
+                if total == usize::MAX {
+                    "over 1.8e19".to_string()
+                } else {
+                    total.to_string()
+                },
                 engine.rule_count()
             ),
         });
@@ -1502,7 +1509,7 @@ mod tests {
     fn candidates_all_pairs(engine: &Engine, i: usize) -> Option<Vec<f64>> {
         let v = &engine.inputs()[i];
         let (lo, hi) = (v.universe.min, v.universe.max);
-        let eps = 1e-9 * v.universe.width();
+        let eps = (1e-9 * v.universe.width()).max(8.0 * f64::EPSILON * lo.abs().max(hi.abs()));
         let mut xs = vec![lo, hi];
         for t in &v.terms {
             for b in t.mf.breakpoints()? {
@@ -1541,7 +1548,7 @@ mod tests {
 
     /// A system of one input whose terms are drawn from `seed`: triangles, trapezoids, ramps
     /// either way, rectangles, tables and binaries, some reaching past the universe.
-    fn random_system(seed: u64, terms: usize) -> crate::Loaded {
+    fn random_system(seed: u64, terms: usize, offset: f64) -> crate::Loaded {
         let mut state = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
         let mut next = move || {
             state ^= state << 13;
@@ -1550,15 +1557,16 @@ mod tests {
             state
         };
         let mut x = move || f64::from((next() % 1200) as u32) / 10.0 - 10.0;
-        let mut text = String::from(
-            "Engine: random\nInputVariable: a\n  enabled: true\n  range: 0.000 100.000\n",
+        let mut text = format!(
+            "Engine: random\nInputVariable: a\n  enabled: true\n  range: {offset} {}\n",
+            offset + 100.0
         );
         for k in 0..terms {
             let mut p: Vec<f64> = (0..4).map(|_| x()).collect();
             p.sort_by(f64::total_cmp);
             // Strictly increasing, as tables need.
             for (j, v) in p.iter_mut().enumerate() {
-                *v += 0.1 * j as f64;
+                *v += 0.1 * j as f64 + offset;
             }
             let shape = match k % 7 {
                 0 => format!("Triangle {} {} {}", p[0], p[1], p[2]),
@@ -1684,12 +1692,13 @@ mod tests {
 
     #[test]
     fn the_sweep_finds_the_candidates_every_pair_finds() {
-        for seed in 0..200 {
-            let loaded = random_system(seed, 1 + (seed as usize % 23));
+        // Also far from 0, where 1e-9 of the universe's width is below its numbers' rounding.
+        for (seed, offset) in (0..200).flat_map(|s| [(s, 0.0), (s, 1e9), (s, -1e12)]) {
+            let loaded = random_system(seed, 1 + (seed as usize % 23), offset);
             let sweep = candidates(&loaded.engine, 0).expect("piecewise linear");
             let pairs = candidates_all_pairs(&loaded.engine, 0).expect("piecewise linear");
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&sweep), bits(&pairs), "seed {seed}");
+            assert_eq!(bits(&sweep), bits(&pairs), "seed {seed}, offset {offset}");
         }
     }
 }

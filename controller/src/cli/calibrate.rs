@@ -36,9 +36,12 @@ fn read(p: &Path) -> Result<String> {
 /// loop of linked folders.
 const LABEL_DEPTH: usize = 6;
 
-/// The CULane label files in `dir` and below it (to [`LABEL_DEPTH`] levels, hidden entries
-/// left out), each named by its path below `top` without `.lines.txt` (`00000` in a folder of
-/// one sequence, `driver_37_30frame/05181432_0203.MP4/00000` in CULane's tree).
+/// The CULane label files in `dir` and below it (to [`LABEL_DEPTH`] levels; hidden entries
+/// and linked folders left out), each named by its path below `top` without `.lines.txt`
+/// (`00000` in a folder of one sequence, `driver_37_30frame/05181432_0203.MP4/00000` in
+/// CULane's tree). Every folder's labels are read, a folder's own and its subfolders' alike
+/// (where `vpt frames` runs only a folder's own frames), and an unreadable folder stops the
+/// fit with its name.
 fn culane_labels_below(
     top: &Path,
     dir: &Path,
@@ -50,14 +53,17 @@ fn culane_labels_below(
         source,
     };
     for e in std::fs::read_dir(dir).map_err(io)? {
-        let p = e.map_err(io)?.path();
+        let e = e.map_err(io)?;
+        let p = e.path();
         let Some(file) = p.file_name().and_then(|n| n.to_str()) else {
             continue;
         };
         if file.starts_with('.') {
             continue;
         }
-        if p.is_dir() {
+        // A linked folder is not followed, as `vpt frames` does not: a link back up (`loop ->
+        // .`) read every label again under a new name, 630 frames for 90.
+        if e.file_type().map_err(io)?.is_dir() {
             if depth < LABEL_DEPTH {
                 culane_labels_below(top, &p, depth + 1, frames)?;
             }
@@ -201,7 +207,9 @@ pub fn in_set(name: &str, set: &str) -> bool {
             let (from, to) = (without_extension(from), without_extension(to));
             from <= name && (to.is_empty() || name <= to)
         }
-        None => name.starts_with(without_extension(set)),
+        // A set naming a frame with its extension is that frame (`a/1.jpg` is not `a/10`).
+        None if without_extension(set).len() < set.len() => name == without_extension(set),
+        None => name.starts_with(set),
     }
 }
 
@@ -382,10 +390,8 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
     if let Some(v) = &validate {
         // Residuals on frames the fit saw are no holdout: said, not refused (a person may
         // want both sets' rows on purpose).
-        let both = v
-            .iter()
-            .filter(|f| tune.iter().any(|t| t.name == f.name))
-            .count();
+        let tuned: std::collections::HashSet<&str> = tune.iter().map(|t| t.name.as_str()).collect();
+        let both = v.iter().filter(|f| tuned.contains(f.name.as_str())).count();
         if both > 0 {
             let _ = writeln!(
                 std::io::stderr(),
@@ -409,12 +415,16 @@ pub fn run(o: &Options, out: &mut dyn Write) -> Result<ExitCode> {
     })?;
     let fitted = Camera::new(fit.config.clone()).map_err(|e| usage(e.to_string()))?;
     if fit.frames_used < FEW_FRAMES {
+        let of = if fit.frames_used < tune.len() {
+            format!(" of the {} --tune frames", tune.len())
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             std::io::stderr(),
-            "warning: only {} of the {} --tune frames gave a vanishing point (both ego lines \
-             labelled, meeting); a fit on fewer than {FEW_FRAMES} moves with one frame's labels",
-            fit.frames_used,
-            tune.len()
+            "warning: {} frame(s){of} gave a vanishing point (two labelled lines meeting); a \
+             fit on fewer than {FEW_FRAMES} moves with one frame's labels",
+            fit.frames_used
         );
     }
 
@@ -518,6 +528,9 @@ mod tests {
             "clips/0313-1/60/20.jpg..clips/0313-1/60/20.jpg"
         ));
         assert!(in_set("00030", "00030.png"));
+        // A frame named with its extension is that frame, not a prefix.
+        assert!(!in_set("a/10.jpg", "a/1.jpg") && in_set("a/1.jpg", "a/1.jpg"));
+        assert!(in_set("a/10.jpg", "a/1"));
     }
 
     #[test]

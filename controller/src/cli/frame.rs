@@ -561,6 +561,9 @@ pub fn frames(
                     .windows(2)
                     .find(|w| if down { w[1] <= w[0] } else { w[1] >= w[0] })
                 {
+                    Some(w) if w[1] == w[0] => {
+                        Err(usage(format!("--h-samples: row {} repeated", w[0])))
+                    }
                     Some(w) => Err(usage(format!(
                         "--h-samples: rows must run one way, down the image or up it (as {} \
                          and {} begin); {} follows {}",

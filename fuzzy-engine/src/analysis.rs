@@ -940,9 +940,10 @@ fn candidates(engine: &Engine, i: usize) -> Option<Vec<f64>> {
     Some(xs)
 }
 
-/// Most rule firings the exact coverage search over the breakpoint grid may take: 5e7, about
-/// a second (a variable of 8000 terms and as many rules asked 72,000 points of 8000 rules, 40
-/// s); past it the dense grid's figure stands, and the report says so.
+/// Most work the exact coverage search over the breakpoint grid may take, in rule firings and
+/// term-level crossings: 5e7, about a second (a variable of 8000 terms and as many rules asked
+/// 72,000 points of 8000 rules, 40 s); past it the dense grid's figure stands, and the report
+/// says so.
 const COVERAGE_BUDGET: usize = 50_000_000;
 
 fn coverage(
@@ -966,8 +967,15 @@ fn coverage(
             method: format!("{dense_text} (terms are not all piecewise linear)"),
         });
     };
-    // Each point fires every rule: the grid's work is its points times the rules.
-    let work = total.saturating_mul(engine.rule_count().max(1));
+    // Each point fires every rule, and along each input's grid line crosses its terms with
+    // the other inputs' membership levels there: the grid's work is its points times both.
+    let terms: Vec<usize> = engine.inputs().iter().map(|v| v.terms.len()).collect();
+    let all_terms: usize = terms.iter().sum();
+    let crossings: usize = terms
+        .iter()
+        .map(|t| t.saturating_mul(all_terms - t))
+        .fold(0usize, usize::saturating_add);
+    let work = total.saturating_mul(engine.rule_count().max(1).saturating_add(crossings));
     if total > 2_000_000 || work > COVERAGE_BUDGET {
         return Ok(Coverage {
             threshold,
@@ -988,11 +996,14 @@ fn coverage(
     let mut scratch = engine.scratch();
     let n = cands.len();
     let mut p = vec![0.0; n];
+    // Each input's candidate index at this point (searching for it was linear per point).
+    let mut at = vec![0usize; n];
     let mut levels = Vec::new();
     for k in 0..total {
         let mut r = k;
         for i in (0..n).rev() {
-            p[i] = cands[i][r % cands[i].len()];
+            at[i] = r % cands[i].len();
+            p[i] = cands[i][at[i]];
             r /= cands[i].len();
         }
         let c = strength_at(engine, &p, &mut scratch)?;
@@ -1002,8 +1013,7 @@ fn coverage(
         // Along each grid line from this point: where a term of that input reaches a membership
         // value of the other inputs here, the Minimum-AND strength can have a minimum.
         for i in 0..n {
-            let idx = cands[i].iter().position(|x| *x == p[i]).unwrap_or(0);
-            let Some(&next) = cands[i].get(idx + 1) else {
+            let Some(&next) = cands[i].get(at[i] + 1) else {
                 continue;
             };
             levels.clear();

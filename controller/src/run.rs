@@ -225,11 +225,14 @@ pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
     Ok(files)
 }
 
-/// Whether the file is named as a frame: `.jpg`, `.jpeg` or `.png`, in any case.
+/// The extensions a frame's file is named with, in any case.
+pub(crate) const FRAME_EXTENSIONS: [&str; 3] = ["jpg", "jpeg", "png"];
+
+/// Whether the file is named as a frame ([`FRAME_EXTENSIONS`]).
 fn named_as_frame(p: &Path) -> bool {
     p.extension()
         .and_then(|e| e.to_str())
-        .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "jpg" | "jpeg" | "png"))
+        .is_some_and(|e| FRAME_EXTENSIONS.iter().any(|f| e.eq_ignore_ascii_case(f)))
 }
 
 /// Whether the file's name starts with a dot (hidden, and never a frame).

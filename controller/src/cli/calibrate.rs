@@ -180,20 +180,23 @@ pub fn parse_tusimple(text: &str, file: &str) -> Result<Vec<LabelledFrame>, Labe
     Ok(frames)
 }
 
-/// `name` without a frame's or a label file's extension (`.lines.txt`, `.jpg`, `.jpeg`,
-/// `.png`, any case), so that `00000.jpg..00600.jpg` picks as `00000..00600` does (as text,
-/// `00000` sorts before `00000.jpg`, and the first frame was left out).
+/// `name` without a label file's extension (`.lines.txt`) or a frame's
+/// ([`crate::run::FRAME_EXTENSIONS`]), any case, so that `00000.jpg..00600.jpg` picks as
+/// `00000..00600` does (as text, `00000` sorts before `00000.jpg`, and the first frame was
+/// left out).
 fn without_extension(name: &str) -> &str {
-    for ext in [".lines.txt", ".jpg", ".jpeg", ".png"] {
+    let strip = |ext: &str| {
         let n = name.len();
-        if n > ext.len()
-            && name.is_char_boundary(n - ext.len())
-            && name[n - ext.len()..].eq_ignore_ascii_case(ext)
-        {
-            return &name[..n - ext.len()];
-        }
-    }
-    name
+        (n > ext.len() + 1
+            && name.is_char_boundary(n - ext.len() - 1)
+            && name[n - ext.len() - 1..].starts_with('.')
+            && name[n - ext.len()..].eq_ignore_ascii_case(ext))
+        .then(|| &name[..n - ext.len() - 1])
+    };
+    std::iter::once("lines.txt")
+        .chain(crate::run::FRAME_EXTENSIONS)
+        .find_map(strip)
+        .unwrap_or(name)
 }
 
 /// Whether frame `name` is in `set`: `FROM..TO` (text order, both included; either end may

@@ -577,6 +577,12 @@ pub fn frames(
             .map(f64::from)
             .collect(),
     };
+    // Every frame's TuSimple line names the same rows.
+    let h_samples_text = rows
+        .iter()
+        .map(|r| format!("{r}"))
+        .collect::<Vec<_>>()
+        .join(", ");
     std::fs::create_dir_all(out_dir).map_err(|source| Error::Io {
         path: out_dir.to_path_buf(),
         source,
@@ -654,10 +660,8 @@ pub fn frames(
                                 let raw = json_string(f.strip_prefix(dir).unwrap_or(f));
                                 // The run's rows, as every other frame's: a scorer reading
                                 // them finds this frame with no lane, not with no rows.
-                                let hs: Vec<String> = rows.iter().map(|r| format!("{r}")).collect();
                                 lanes.push_str(&format!(
-                                "{{\"raw_file\": {raw}, \"lanes\": [], \"h_samples\": [{}], \"run_time\": 0}}\n",
-                                hs.join(", ")
+                                "{{\"raw_file\": {raw}, \"lanes\": [], \"h_samples\": [{h_samples_text}], \"run_time\": 0}}\n"
                             ));
                             }
                         }
@@ -718,8 +722,7 @@ pub fn frames(
                             })
                             .collect();
                         let raw = json_string(f.strip_prefix(dir).unwrap_or(f));
-                        let hs: Vec<String> = rows.iter().map(|r| format!("{r}")).collect();
-                        lanes.push_str(&format!("{{\"raw_file\": {}, \"lanes\": [{}], \"h_samples\": [{}], \"run_time\": {:.3}}}\n", raw, preds.join(", "), hs.join(", "), t.total_s() * 1e3));
+                        lanes.push_str(&format!("{{\"raw_file\": {}, \"lanes\": [{}], \"h_samples\": [{}], \"run_time\": {:.3}}}\n", raw, preds.join(", "), h_samples_text, t.total_s() * 1e3));
                     }
                 }
                 n += 1;

@@ -182,9 +182,9 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     let lines: Vec<&str> = text.lines().collect();
     // Where a statement's line begins its text: an item read from it is located there.
     let column_of = |line_no: usize| {
-        lines.get(line_no.wrapping_sub(1)).map_or(1, |raw| {
-            raw.chars().take_while(|c| c.is_whitespace()).count() + 1
-        })
+        lines
+            .get(line_no.wrapping_sub(1))
+            .map_or(1, |raw| super::text_column(raw))
     };
     let mut positions = super::Positions::default();
     for (line_no, stmt) in statements {

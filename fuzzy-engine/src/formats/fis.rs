@@ -329,7 +329,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     for (k, raw) in text.lines().enumerate() {
         let line_no = k + 1;
         // Where the line's text begins: an item read from it is located there.
-        let column = raw.chars().take_while(|c| c.is_whitespace()).count() + 1;
+        let column = super::text_column(raw);
         let err = |m: String| syntax(file, line_no, m);
         let trimmed = raw.trim();
         if let Some(r) = trimmed.strip_prefix(RESOLUTION_COMMENT) {

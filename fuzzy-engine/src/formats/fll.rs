@@ -453,7 +453,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
     for (k, raw) in text.lines().enumerate() {
         let line_no = k + 1;
         // Where the line's text begins: an item read from it is located there.
-        let column = raw.chars().take_while(|c| c.is_whitespace()).count() + 1;
+        let column = super::text_column(raw);
         let err = |m: String| syntax(file, line_no, m);
         let line = raw.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
@@ -582,31 +582,22 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                 let kind = parts
                     .next()
                     .ok_or_else(|| err(format!("term '{name}' needs a type")))?;
-                if kind == "Function" {
+                let mf = if kind == "Function" {
                     // The rest of the line is the formula (checked when the system is).
-                    let formula = parts.collect::<Vec<_>>().join(" ");
-                    let term = Term {
-                        name,
-                        mf: Mf::Function { formula },
-                    };
-                    add_term(
-                        &mut system,
-                        &mut positions,
-                        section,
-                        term,
-                        (line_no, column),
-                    );
-                    continue;
-                }
-                let params: Vec<f64> = parts
-                    .map(|p| {
-                        parse_num(p)
-                            .ok_or_else(|| err(format!("term '{name}': '{p}' is not a number")))
-                    })
-                    .collect::<Result<_, _>>()?;
-                let mf = parse_term(kind, &params)
-                    .and_then(|mf| mf.check_finite().map(|()| mf))
-                    .map_err(|m| err(format!("term '{name}': {m}")))?;
+                    Mf::Function {
+                        formula: parts.collect::<Vec<_>>().join(" "),
+                    }
+                } else {
+                    let params: Vec<f64> = parts
+                        .map(|p| {
+                            parse_num(p)
+                                .ok_or_else(|| err(format!("term '{name}': '{p}' is not a number")))
+                        })
+                        .collect::<Result<_, _>>()?;
+                    parse_term(kind, &params)
+                        .and_then(|mf| mf.check_finite().map(|()| mf))
+                        .map_err(|m| err(format!("term '{name}': {m}")))?
+                };
                 let term = Term { name, mf };
                 add_term(
                     &mut system,
@@ -739,7 +730,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             })?;
             let mut path = at.clone();
             path.push(Seg::Index(rules.len()));
-            let column = raw.chars().take_while(|c| c.is_whitespace()).count() + 1;
+            let column = super::text_column(raw);
             positions.record(path, line_no, column);
             rules.push(rule);
         }

@@ -78,6 +78,12 @@ pub struct Positions {
     items: Vec<(Vec<Seg>, Position)>,
 }
 
+/// The column, from 1, where a line's text begins: an item read from the line is located
+/// there.
+pub(crate) fn text_column(line: &str) -> usize {
+    line.chars().take_while(|c| c.is_whitespace()).count() + 1
+}
+
 impl Positions {
     /// Records that the item at `path` was read at `line` and `column` (from 1).
     pub fn record(&mut self, path: Vec<Seg>, line: usize, column: usize) {

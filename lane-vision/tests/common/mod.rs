@@ -261,7 +261,7 @@ pub struct Split {
 }
 
 /// A stretch of the CULane drive scored on its own ([`Split::blocks`]): 300 video frames, 10 s,
-/// 10 labelled frames.
+/// up to 10 labelled frames (some frames have no labels).
 pub const BLOCK_FRAMES: u32 = 300;
 
 impl Split {

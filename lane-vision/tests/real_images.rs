@@ -211,3 +211,24 @@ fn a_camera_fitted_by_vpt_calibrate_holds_todays_figures() {
         split.validate.line("validation part")
     );
 }
+
+/// The CULane drive mirrored left to right, frames, labels and camera alike (`common::Side`):
+/// the same target on roads laid out the other way round, the fence and the yellow line on
+/// the car's right. Nothing was chosen on the mirrored frames.
+#[test]
+fn culane_mirrored_reaches_the_target() {
+    common::culane_score_mirrored().report_and_assert("CULane mirrored");
+}
+
+/// TuSimple's frames mirrored: printed beside the frames as taken, as a measure of how much
+/// a clip's figures move on a road that differs only in which side is which.
+#[test]
+fn tusimple_mirrored_figures() {
+    let split = common::tusimple_score_mirrored();
+    println!("{}", split.tune.line("TuSimple mirrored tuning part"));
+    println!(
+        "{}",
+        split.validate.line("TuSimple mirrored validation part")
+    );
+    assert!(split.tune.labels >= 8 && split.validate.labels >= 12);
+}

@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use lane_vision::camera::CameraConfig;
 use lane_vision::image::Rgb;
 use lane_vision::pipeline::Exposure;
 use lane_vision::{Camera, LanePipeline, PipelineConfig};
@@ -193,9 +194,52 @@ pub fn camera(name: &str) -> Camera {
     Camera::from_ron(&cameras_file(name), name).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Which way round a labelled set is scored: as the camera took it, or mirrored left to
+/// right, frames, labels and camera alike: the same roads laid out the other way round (as
+/// where traffic keeps left: CULane's fence and yellow line on the car's right, its dashed
+/// line on the left). The lane model treats the two sides alike, so the figures should hold;
+/// settings or steps fitted to one side's layout would show here.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// The frames as taken.
+    AsTaken,
+    /// Every frame, its labels and the camera mirrored.
+    Mirrored,
+}
+
+/// `cam` seen in a mirror: image column `u` to `width - 1 - u` (a pixel's centre is at its
+/// whole column, where the warp samples it), ground `x` to `-x`; only a homography camera.
+pub fn mirrored(cam: &Camera) -> Camera {
+    let Camera::Homography { config, .. } = cam else {
+        panic!("only a homography camera is mirrored here");
+    };
+    let last = f64::from(config.width_px) - 1.0;
+    let mut c = config.clone();
+    c.image_points.iter_mut().for_each(|p| p.0 = last - p.0);
+    c.ground_points.iter_mut().for_each(|p| p.0 = -p.0);
+    c.mask.iter_mut().flatten().for_each(|p| p.0 = last - p.0);
+    c.vanishing_point_px = c.vanishing_point_px.map(|(u, v)| (last - u, v));
+    Camera::new(CameraConfig::Homography(c)).expect("a mirrored camera is a camera")
+}
+
+/// `img` mirrored left to right.
+pub fn mirror_image(img: &mut Rgb) {
+    let w = img.width;
+    for row in img.data.chunks_exact_mut(3 * w) {
+        for i in 0..w / 2 {
+            for c in 0..3 {
+                row.swap(3 * i + c, 3 * (w - 1 - i) + c);
+            }
+        }
+    }
+}
+
 pub fn pipeline(camera_file: &str, config: &str) -> LanePipeline {
-    // The files may be a person's choice (`scored_files`): a wrong one is named.
-    let cam = camera(camera_file);
+    pipeline_on(camera(camera_file), config)
+}
+
+/// [`pipeline`] through the camera `cam`.
+pub fn pipeline_on(cam: Camera, config: &str) -> LanePipeline {
     let text = cameras_file(config);
     let mut cfg: PipelineConfig = ron::Options::default()
         .from_str(&text)
@@ -398,8 +442,26 @@ pub fn culane_score_through(
     culane_score_on(&mut p, edit, last)
 }
 
+/// [`culane_score`] with the frames, labels and camera mirrored ([`Side::Mirrored`]).
+pub fn culane_score_mirrored() -> Split {
+    let (camera_file, config) = scored_files("CULane", ("culane.ron", "culane-pipeline.ron"));
+    let mut p = pipeline_on(mirrored(&camera(&camera_file)), &config);
+    culane_score_side(&mut p, &|_, _| {}, u32::MAX, Side::Mirrored)
+}
+
 /// [`culane_score_with`] through the pipeline `p` (its state at the end is the sequence's).
 pub fn culane_score_on(p: &mut LanePipeline, edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
+    culane_score_side(p, edit, last, Side::AsTaken)
+}
+
+/// [`culane_score_on`], the frames taken or mirrored (`side`; the pipeline's camera must be
+/// too).
+fn culane_score_side(
+    p: &mut LanePipeline,
+    edit: &dyn Fn(&mut Rgb, u64),
+    last: u32,
+    side: Side,
+) -> Split {
     let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
     let mut split = Split::default();
     for (f, frame) in &culane_frames() {
@@ -409,10 +471,18 @@ pub fn culane_score_on(p: &mut LanePipeline, edit: &dyn Fn(&mut Rgb, u64), last:
         }
         let mut img = Rgb::load(f).expect("image");
         edit(&mut img, u64::from(frame));
+        if side == Side::Mirrored {
+            mirror_image(&mut img);
+        }
         let preds = predictions(p, &img, &rows);
-        let Some(lines) = culane_lines(f) else {
+        let Some(mut lines) = culane_lines(f) else {
             continue;
         };
+        if side == Side::Mirrored {
+            let last = img.width as f64 - 1.0;
+            lines.reverse();
+            lines.iter_mut().flatten().for_each(|pt| pt.0 = last - pt.0);
+        }
         let labels: Vec<Vec<Option<f64>>> = lines
             .iter()
             .map(|pts| rows.iter().map(|&r| label_x(pts, r)).collect())
@@ -577,6 +647,16 @@ pub fn tusimple_score() -> Split {
 /// [`tusimple_score`] of the frames changed by `edit` (given each frame and its place in the
 /// label file, a seed).
 pub fn tusimple_score_with(edit: &dyn Fn(&mut Rgb, u64)) -> Split {
+    tusimple_score_side(edit, Side::AsTaken)
+}
+
+/// [`tusimple_score`] with the frames, labels and camera mirrored ([`Side::Mirrored`]).
+pub fn tusimple_score_mirrored() -> Split {
+    tusimple_score_side(&|_, _| {}, Side::Mirrored)
+}
+
+/// [`tusimple_score_with`], the frames taken or mirrored (`side`).
+fn tusimple_score_side(edit: &dyn Fn(&mut Rgb, u64), side: Side) -> Split {
     // Scored as the official script does, on the full-resolution labels (20 px tolerance):
     // predictions at the 512x288 rows, scaled by 2.5.
     let dir = data().join("tusimple");
@@ -604,11 +684,31 @@ pub fn tusimple_score_with(edit: &dyn Fn(&mut Rgb, u64)) -> Split {
                     .collect()
             })
             .collect();
-        let labels = ego_lines(&lanes, &rows, 640.0);
         let mut img =
             Rgb::load(&dir.join(v["raw_file"].as_str().expect("raw_file"))).expect("image");
         edit(&mut img, k as u64);
-        let mut p = pipeline(&camera, &config);
+        let (lanes, cam) = match side {
+            Side::AsTaken => (lanes, self::camera(&camera)),
+            Side::Mirrored => {
+                mirror_image(&mut img);
+                // The labels are of the full 1280x720 frame, 2.5 times the 512x288 one's
+                // pixels: its last column, 511, is 1277.5 there.
+                let last = 2.5 * (img.width as f64 - 1.0);
+                let lanes = lanes
+                    .iter()
+                    .rev()
+                    .map(|l| l.iter().map(|x| x.map(|x| last - x)).collect())
+                    .collect();
+                (lanes, mirrored(&self::camera(&camera)))
+            }
+        };
+        // The ego lines either side of the image's centre column, mirrored too.
+        let centre = match side {
+            Side::AsTaken => 640.0,
+            Side::Mirrored => 2.5 * (img.width as f64 - 1.0) - 640.0,
+        };
+        let labels = ego_lines(&lanes, &rows, centre);
+        let mut p = pipeline_on(cam, &config);
         let small: Vec<f64> = rows.iter().map(|r| r / 2.5).collect();
         let preds = predictions(&mut p, &img, &small);
         if let Some(dir) = std::env::var_os("VPT_REAL_DEBUG") {

@@ -684,7 +684,7 @@ impl Loop<'_> {
         while !stop.load(Ordering::Relaxed) {
             let generation = self.pipeline.view_generation();
             if view_told != Some(generation) {
-                source.reads(self.pipeline.view());
+                source.reads(self.pipeline.next_view());
                 view_told = Some(generation);
             }
             let start = Instant::now();

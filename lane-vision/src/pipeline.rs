@@ -18,8 +18,9 @@ use crate::isa::{multiversion, Isa};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, place_prior_of, vote, vote_parallel, Consensus, Guide, LineFit, LineTracker,
-    NearStretch, Ridge, Thresholds, WindowConfig, MAX_DEGREE, PARTNER_PRIOR_M, START_PRIOR_M,
+    coverage, fit, place_prior_of, vote, vote_parallel, Consensus, Guide, InnerLine, LineFit,
+    LineTracker, NearStretch, Ridge, Thresholds, WindowConfig, COVERAGE_ROW_STEP, MAX_DEGREE,
+    PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -769,6 +770,9 @@ pub struct LanePipeline {
     last: LaneMeasurement,
     /// The online calibration, when the settings ask for it.
     online: Option<OnlineCalibrator>,
+    /// The corrected camera and its view the online calibration gave at the end of the last
+    /// frame, warped with from the next one on.
+    correction: Option<(Camera, BirdsEye)>,
     /// Run the warp, the channels and CLAHE on rayon's pool ([`LanePipeline::set_parallel`]).
     parallel: bool,
     /// Views built since the pipeline was ([`LanePipeline::view_generation`]).
@@ -827,6 +831,7 @@ impl LanePipeline {
         Ok(Self {
             online,
             views_built: 0,
+            correction: None,
             tables: ChannelTables::new(config.exact_lab),
             clahe: std::array::from_fn(|_| Clahe::new(config.clahe)),
             bird: Rgb::default(),
@@ -946,12 +951,20 @@ impl LanePipeline {
         &self.view
     }
 
-    /// How many times the view was replaced since the pipeline was built (by the online
-    /// calibration's corrected camera): a frame source that draws only what
-    /// [`LanePipeline::view`] reads asks again when this changes.
+    /// How many views the online calibration's corrected cameras gave since the pipeline was
+    /// built: a frame source that draws only what [`LanePipeline::next_view`] reads asks again
+    /// when this changes.
     #[must_use]
     pub fn view_generation(&self) -> u64 {
         self.views_built
+    }
+
+    /// The view the next frame is read through: [`LanePipeline::view`], or the one a
+    /// corrected camera gave at the end of the last frame (warped with from the next frame on;
+    /// the last frame's lines and pictures are in [`LanePipeline::view`]).
+    #[must_use]
+    pub fn next_view(&self) -> &BirdsEye {
+        self.correction.as_ref().map_or(&self.view, |(_, v)| v)
     }
 
     /// The settings.
@@ -1046,6 +1059,7 @@ impl LanePipeline {
         // A frame refused below leaves no crossing or red light of an earlier one.
         self.crossing_m = None;
         self.red_seen = false;
+        self.apply_correction();
         let mut times = StageTimes::default();
         let t = Instant::now();
         if self.parallel {
@@ -1311,6 +1325,9 @@ impl LanePipeline {
                 self.fits[k] = self.trackers[k].consensus_refit(k, self.config.degree, &c, noise);
             }
             self.choose_lines(&c);
+            if let Some(inner) = c.inner_line {
+                self.innermost_lines(&c, &inner, &retried);
+            }
             self.share_shape(&c);
             let near = self.view.config().near_m;
             let min_windows = self.config.windows.min_windows;
@@ -1496,18 +1513,10 @@ impl LanePipeline {
     }
 
     /// Feeds this frame's lines to the online calibration and, when it has a corrected camera,
-    /// warps with it from the next frame on, through the view the file's view becomes for that
-    /// camera ([`OnlineCalibrator::view_for`]: the file's view, clipped to the ground the image
-    /// shows). The next frame starts every line up afresh through the new view, from its own
-    /// votes, as the lines' filters were estimated through the old camera (measured: no frame
-    /// lost in SET-V, E-V and E-VN at +-2 deg, E-VN's -2 deg run rebuilding 31 times; the
-    /// robust model's pipelines, CULane's and TuSimple's, were not run with the estimator).
-    /// Kept, a filter held the old geometry for as long as its band stayed unseen: with SET-V's
-    /// camera pitched 2 deg up, the rebuild at frame 30 left filters in the five nearest bands
-    /// of an edge line, which the corrected view does not see there on the straight (outside
-    /// the field of view); stale, they centred those windows 1.75 m out for the next 110 frames,
-    /// while the 5 m turn brought the edge line into them 0.9 m out, so the edge line standing
-    /// in for the centre line kept 2 windows and the loop stopped the car after 7 s. A camera
+    /// keeps it and the view the file's view becomes for it ([`OnlineCalibrator::view_for`]:
+    /// the file's view, clipped to the ground the image shows), to be warped with from the
+    /// next frame on ([`LanePipeline::apply_correction`]): this frame's lines stay in the
+    /// view and camera they were found through, as its output and pictures draw them. A camera
     /// whose view cannot be built is not taken.
     fn calibrate_online(&mut self) {
         let Some(online) = &mut self.online else {
@@ -1522,11 +1531,65 @@ impl LanePipeline {
         if let Ok(mut view) = BirdsEye::new(&camera, birdseye) {
             online.applied(&camera);
             view.set_isa(self.view.isa());
-            self.view = view;
             self.views_built += 1;
-            self.camera = camera;
-            self.reset();
+            self.correction = Some((camera, view));
         }
+    }
+
+    /// Warps with the corrected camera the online calibration gave at the end of the last
+    /// frame, if it gave one, and carries the lines over into its view
+    /// ([`LanePipeline::carry_lines_over`]).
+    fn apply_correction(&mut self) {
+        let Some((camera, view)) = self.correction.take() else {
+            return;
+        };
+        let old_view = *std::mem::replace(&mut self.view, view).config();
+        let old = std::mem::replace(&mut self.camera, camera);
+        self.carry_lines_over(&old, &old_view);
+    }
+
+    /// After the view was rebuilt through a corrected camera (the old one `old`, its view
+    /// `old_view`): each line seen clearly is carried over, its fit mapped through the image
+    /// from the old ground to the new and its windows restarted on it
+    /// ([`LineTracker::carry_over`]); the others start up afresh. The last frame's fits are
+    /// mapped too (what the next frame's searches start from).
+    ///
+    /// Until the twenty-second session every line started up afresh after a rebuild, as the
+    /// filters had been estimated through the old camera, and kept unmapped, a filter held the
+    /// old geometry for as long as its band stayed unseen: with SET-V's camera pitched 2 deg
+    /// up, the rebuild at frame 30 left filters in the five nearest bands of an edge line,
+    /// which the corrected view does not see there on the straight (outside the field of
+    /// view); stale, they centred those windows 1.75 m out for the next 110 frames, while the
+    /// 5 m turn brought the edge line into them 0.9 m out, and the loop stopped the car after
+    /// 7 s. Mapped, and without a filter for a band that did not see its line (the paper's
+    /// model places it from its seen neighbours), those runs are as with the restart (SET-V,
+    /// E-V at +-2 deg: tests/tests/online_calibration.rs). The restart cost CULane's frames
+    /// their lines where start-up errs: a rebuild in the stationary scene behind a truck, 6 of
+    /// 80 validation lines through a camera turned 20 px in yaw (docs/lane-vision.md).
+    fn carry_lines_over(&mut self, old: &Camera, old_view: &BirdsEyeConfig) {
+        let near = self.view.config().near_m;
+        let min_windows = self.config.windows.min_windows;
+        let noise = self.config.windows.measurement_noise_m;
+        let on_fit = self.config.windows.consensus.is_some();
+        let camera = &self.camera;
+        let to_new = |x: f64, y: f64| {
+            old.ground_to_pixel(x, y)
+                .and_then(|(u, v)| camera.pixel_to_ground(u, v))
+        };
+        for (k, (slot, tracker)) in self.fits.iter_mut().zip(&mut self.trackers).enumerate() {
+            let carried = slot.and_then(|f| {
+                tracker.carry_over(&f, &to_new, (old_view, &self.view), on_fit, noise)
+            });
+            let clear = slot.is_some_and(|f| f.windows_seen >= min_windows);
+            *slot = carried;
+            if !clear || carried.is_none() {
+                tracker.reset();
+            }
+            if let Some(r) = self.recall.get_mut(k) {
+                *r = r.and(carried.filter(|_| clear).map(|g| g.x_at(near)));
+            }
+        }
+        self.crossing_m = None;
     }
 
     /// The last good values, marked lost: the controller holds them while the filters predict.
@@ -1746,6 +1809,101 @@ impl LanePipeline {
     /// beside a curved ego line seen in more windows takes that line's shape, shifted onto its
     /// own windows, when all of them lie within `inlier_m` of it. A faint line on a bend (a
     /// few windows of dots) is then drawn along the bend, not along its tangent.
+    /// [`InnerLine`]: each solid tracked line moves onto the innermost parallel copy of itself
+    /// that is seen about as well, nearer the vehicle, and its windows measure it there this
+    /// frame; if they then see it in fewer than `min_windows` windows, or their fit leaves the
+    /// copy by more than `inlier_m` where they saw it, the line stays where it was. The copy stays on the line's side of the vehicle within the lateral range, and a
+    /// lane's width range from the other side's ego line, at the view's near edge.
+    fn innermost_lines(&mut self, c: &Consensus, inner: &InnerLine, retried: &[bool; MAX_LINES]) {
+        // Shifts in steps of half the coverage's reach (0.1 m either side of the line).
+        const STEP_M: f64 = 0.05;
+        let near = self.view.config().near_m;
+        let windows = &self.config.windows;
+        let (min_vote, min_windows) = (self.config.thresholds.min_vote, windows.min_windows);
+        let noise = windows.measurement_noise_m;
+        let sampled = self.votes.height.div_ceil(COVERAGE_ROW_STEP) as f64;
+        let n = self.fits.len().min(MAX_LINES);
+        let starts = start_positions(&self.config.lines);
+        for k in 0..n {
+            let Some(f) = self.fits[k].filter(|f| f.windows_seen >= min_windows) else {
+                continue;
+            };
+            // Towards the vehicle: +x for a line on the left.
+            let inward = -starts[k].signum();
+            if inward == 0.0 {
+                continue;
+            }
+            let votes = if retried[k] {
+                &self.retry_votes
+            } else {
+                &self.votes
+            };
+            let seen = |d: f64| coverage(votes, &self.view, min_vote, |y| f.x_at(y) + inward * d);
+            let own = (-2..=2)
+                .map(|i| seen(f64::from(i) * STEP_M))
+                .max()
+                .unwrap_or(0) as f64;
+            if own < inner.solid * sampled {
+                continue;
+            }
+            let partner = partner_of(&starts[..n], k).and_then(|j| self.fits[j]);
+            let plausible = |d: f64| {
+                let x = f.x_at(near) + inward * d;
+                let on_side = x * starts[k].signum() >= c.lateral_m.0;
+                let lane_ok = match (c.lane_width_m, partner) {
+                    (Some((narrowest, _)), Some(g)) => (g.x_at(near) - x).abs() >= narrowest,
+                    _ => true,
+                };
+                on_side && lane_ok
+            };
+            let (first, last) = (
+                (inner.inside_m.0 / STEP_M).round() as i32,
+                (inner.inside_m.1 / STEP_M).round() as i32,
+            );
+            // The innermost copy seen well enough and best among its neighbours, and the run of
+            // copies seen well enough from it outwards: a line of its own only where the run
+            // ends before the tracked line (the other line of a double line, a few decimetres
+            // away, runs on into it); the line's place is the run's middle.
+            let well = |i: i32| seen(f64::from(i) * STEP_M) as f64 >= inner.share * own;
+            let Some(i) = (first..=last).rev().find(|&i| {
+                let here = seen(f64::from(i) * STEP_M);
+                well(i)
+                    && here >= seen(f64::from(i - 1) * STEP_M)
+                    && here >= seen(f64::from(i + 1) * STEP_M)
+            }) else {
+                continue;
+            };
+            let mut j = i;
+            while j > 0 && well(j - 1) {
+                j -= 1;
+            }
+            // Within the tracked line's own reach (0.1 m): no gap.
+            let d = 0.5 * f64::from(i + j) * STEP_M;
+            if j <= 2 || d < inner.inside_m.0 || !plausible(d) {
+                continue;
+            }
+            let tracker = &mut self.trackers[k];
+            tracker.save();
+            tracker.reseed(&|y| f.x_at(y) + inward * d, noise);
+            tracker.track(votes, &self.view, windows, min_vote);
+            let moved = tracker.consensus_refit(k, self.config.degree, c, noise);
+            // Found there: seen clearly, and along the copy (within a window's inlier
+            // distance of it wherever it was seen), not across to something else (the other
+            // line of a double line, some windows on each).
+            let along = |g: &LineFit| {
+                tracker
+                    .windows()
+                    .iter()
+                    .filter(|w| w.seen)
+                    .all(|w| (g.x_at(w.y_m) - f.x_at(w.y_m) - inward * d).abs() <= c.inlier_m)
+            };
+            match moved.filter(|g| g.windows_seen >= min_windows && along(g)) {
+                Some(g) => self.fits[k] = Some(g),
+                None => tracker.restore(),
+            }
+        }
+    }
+
     fn share_shape(&mut self, c: &Consensus) {
         let near = self.view.config().near_m;
         let n = self.fits.len();

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::within;
 use crate::image::Gray;
-use crate::ipm::{BirdsEye, VALID};
+use crate::ipm::{BirdsEye, BirdsEyeConfig, VALID};
 use crate::span::{Problem, Seg};
 
 /// Thresholds of the three channels and the vote needed.
@@ -487,6 +487,64 @@ pub struct Consensus {
     /// default): the start position's prior.
     #[serde(default)]
     pub partner_prior_m: Option<f64>,
+    /// The ego lane's line on each side is the innermost solid line there: a solid tracked
+    /// line beside which a parallel line nearer the vehicle is seen about as well moves onto
+    /// it ([`InnerLine`]). `None` (the default): lines stay where their windows put them.
+    #[serde(default)]
+    pub inner_line: Option<InnerLine>,
+}
+
+/// How the innermost solid line takes a tracked line's place ([`Consensus::inner_line`]).
+///
+/// A fence's or kerb's foot beside a solid line is a ridge seen along the whole view, as the
+/// paint is: windows that slip onto it (a second or two between frames, a curve, a car that
+/// moved towards it) find it again every frame, and their consensus holds it, while the car
+/// stands still for half a minute too. Paint lies inside such a foot, nearer the vehicle. Each
+/// frame, a tracked line seen in at least `solid` of the view's sampled rows (one in
+/// [`COVERAGE_ROW_STEP`]) is compared with its own shape shifted towards the vehicle by
+/// `inside_m.0` to `inside_m.1` metres, in steps of half the coverage's reach (0.05 m): the
+/// innermost shift at which the copy is seen best among its neighbours, and in at least `share`
+/// of the rows the tracked line is seen in, puts the line's windows there, and they measure
+/// it again. Dashed and dotted lines (TuSimple's Botts' dots, seen in a few rows) are not
+/// solid and never move; a car ahead, seen from its foot up, is not seen along the view.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InnerLine {
+    /// Least share (0..=1) of the view's sampled rows in which a tracked line is seen for it to
+    /// count as solid.
+    pub solid: f64,
+    /// Least share (0..=1) of the tracked line's seen rows that the line nearer the vehicle
+    /// must be seen in.
+    pub share: f64,
+    /// Nearest and farthest the line nearer the vehicle may lie inside the tracked one,
+    /// metres across.
+    pub inside_m: (f64, f64),
+}
+
+impl InnerLine {
+    /// Checks the numbers: shares in (0, 1], `inside_m` with 0 < nearest <= farthest <= 10 m.
+    /// Paths are relative to the settings.
+    ///
+    /// # Errors
+    /// The first value out of range, with its field.
+    pub fn check(&self) -> Result<(), Problem> {
+        for (name, v) in [("solid", self.solid), ("share", self.share)] {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(Problem::new(
+                    vec![Seg::Field(name)],
+                    format!("must lie in (0, 1], got {v}"),
+                ));
+            }
+        }
+        let (lo, hi) = self.inside_m;
+        if !(lo > 0.0 && lo <= hi && hi <= 10.0) {
+            return Err(Problem::new(
+                vec![Seg::Field("inside_m")],
+                format!("must be (nearest, farthest) with 0 < nearest <= farthest <= 10 m, got ({lo}, {hi})"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Consensus {
@@ -554,6 +612,9 @@ impl Consensus {
                 at("max_heading_deg"),
                 format!("must lie in (0, 90) deg, got {}", self.max_heading_deg),
             ));
+        }
+        if let Some(inner) = &self.inner_line {
+            inner.check().map_err(|p| p.under(&at("inner_line")))?;
         }
         Ok(())
     }
@@ -964,6 +1025,69 @@ impl LineTracker {
         }
     }
 
+    /// Carries the line, fitted as `fit`, into a view whose ground `to_new` maps this view's
+    /// ground onto (metres to metres; `None` where a point has no place there: the camera's
+    /// calibration corrected online, [`crate::online`]): `fit`'s curve from `near_m` to
+    /// `far_m` mapped point by point, and the filter of each window that saw the line
+    /// restarted on it at its band, so that no window keeps a prediction made through the old
+    /// camera. A window that did not see the line is restarted on it too where `on_fit`
+    /// (the robust model's unseen windows move onto the fit anyway, [`Consensus::decay`]),
+    /// and otherwise has no filter, so that it is placed from its seen neighbours as a new
+    /// band is (carried, a tight turn's unseen bands on the fit's extrapolation missed the
+    /// line coming into them: docs/lane-vision.md). Returns the fit of the windows so placed
+    /// that saw the line, of `fit`'s degree; `None`, and the line untouched, where fewer than
+    /// two of the mapped points bracket the windows' bands.
+    pub fn carry_over(
+        &mut self,
+        fit: &LineFit,
+        to_new: &dyn Fn(f64, f64) -> Option<(f64, f64)>,
+        (old, new): (&BirdsEyeConfig, &BirdsEye),
+        on_fit: bool,
+        measurement_noise_m: f64,
+    ) -> Option<LineFit> {
+        let (near_m, far_m) = (old.near_m, old.far_m);
+        const SAMPLES: usize = 128;
+        // Past the view's edges by a band or so, so that the edge bands have points either
+        // side once the ground moved.
+        let (lo, hi) = (near_m - 5.0, far_m + 5.0);
+        let mut pts = [(0.0f64, 0.0f64); SAMPLES];
+        let mut n = 0;
+        for i in 0..SAMPLES {
+            let y = lo + (hi - lo) * i as f64 / (SAMPLES - 1) as f64;
+            if let Some((x2, y2)) =
+                to_new(fit.x_at(y), y).filter(|p| p.0.is_finite() && p.1.is_finite())
+            {
+                pts[n] = (x2, y2);
+                n += 1;
+            }
+        }
+        let pts = &pts[..n];
+        let x_at = |y: f64| {
+            pts.windows(2).find_map(|w| {
+                let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+                let (a, b) = (y0.min(y1), y0.max(y1));
+                (y >= a && y <= b && b > a).then(|| x0 + (x1 - x0) * (y - y0) / (y1 - y0))
+            })
+        };
+        // The new view's bands (its edges may have moved: `OnlineCalibrator::view_for`).
+        let (h, bands) = (new.size().1, self.windows.len());
+        let mut moved = [(0.0f64, 0.0f64, false); MAX_BANDS];
+        for (band, (m, w)) in moved.iter_mut().zip(&self.windows).enumerate() {
+            let y = band_centre_m(new, band_rows(h, bands, band));
+            *m = (x_at(y)?, y, w.seen);
+        }
+        for ((f, w), &(x, y, seen)) in self.filters.iter_mut().zip(&mut self.windows).zip(&moved) {
+            *f = (seen || on_fit).then(|| Kalman::new(x, measurement_noise_m));
+            w.x_m = x;
+            w.y_m = y;
+        }
+        let mut used = [false; MAX_BANDS];
+        for (u, &(_, _, seen)) in used.iter_mut().zip(&moved) {
+            *u = seen;
+        }
+        fit_windows(&self.windows, &used, fit.line, fit.degree)
+    }
+
     /// Drops the window farthest from `fit` if it is farther than `max_m`: it no longer counts
     /// as seen this frame and its filter restarts on the fit. Returns whether one was dropped.
     pub fn drop_outlier(&mut self, fit: &LineFit, max_m: f64, measurement_noise_m: f64) -> bool {
@@ -1013,10 +1137,8 @@ impl LineTracker {
         // Where start-up puts a window chain without a filter (found once a frame).
         let mut startup: Option<StartLine> = self.start_on.take();
         for band in 0..bands {
-            // Band 0 is the nearest, at the bottom of the view.
-            let r1 = h as f64 - band as f64 * band_h;
-            let (row_lo, row_hi) = ((r1 - band_h).max(0.0) as usize, (r1 as usize).min(h));
-            let y_m = view.ground_of(0.0, 0.5 * (row_lo + row_hi) as f64 - 0.5).1;
+            let (row_lo, row_hi) = band_rows(h, bands, band);
+            let y_m = band_centre_m(view, (row_lo, row_hi));
             let filter = &mut self.filters[band];
             let fresh = filter.is_none();
             let centre = match filter {
@@ -1127,6 +1249,19 @@ impl LineTracker {
             }
         }
     }
+}
+
+/// The view rows `(first, end)` of band `band` of `bands` in a view `h` rows high: band 0 is
+/// the nearest, at the bottom of the view.
+fn band_rows(h: usize, bands: usize, band: usize) -> (usize, usize) {
+    let band_h = h as f64 / bands as f64;
+    let r1 = h as f64 - band as f64 * band_h;
+    ((r1 - band_h).max(0.0) as usize, (r1 as usize).min(h))
+}
+
+/// The distance ahead of the middle of view rows `(first, end)`, metres: a band's centre.
+fn band_centre_m(view: &BirdsEye, (first, end): (usize, usize)) -> f64 {
+    view.ground_of(0.0, 0.5 * (first + end) as f64 - 0.5).1
 }
 
 /// How many bands past the last seen window a line is followed along its own direction
@@ -1267,7 +1402,7 @@ fn measure(
 }
 
 /// Rows of the view sampled by [`coverage`]: every fourth.
-const COVERAGE_ROW_STEP: usize = 4;
+pub const COVERAGE_ROW_STEP: usize = 4;
 
 /// How well a line `x_at(y)` (metres) is seen in `votes`: of every fourth row of the view, the
 /// rows with a line pixel within 0.1 m of it. A line crossing others or a textured fence
@@ -3063,6 +3198,67 @@ mod hit_rows_tests {
         assert!(t.windows.iter().all(|w| (w.x_m + 1.75).abs() < 0.1));
     }
 
+    /// [`LineTracker::carry_over`]: the line moved by the ground's change is where the windows
+    /// and the returned fit are (through a change that moves every point 0.3 m across and
+    /// 0.2 m ahead, a line slanting 0.1 m per metre lands 0.28 m across); a window that did not
+    /// see the line keeps a filter only `on_fit`; a change that maps nothing leaves the line
+    /// untouched.
+    #[test]
+    fn a_line_carried_over_is_the_line_moved() {
+        let cam = shuttle_camera();
+        let (cfg_view, view) = shuttle_view(&cam, 0.05, 5.5);
+        let (w, h) = view.size();
+        let mut votes = Gray::new(w, h);
+        // A line x = -1.0 + 0.1 y, painted in the nearer half of the view only.
+        for r in 0..h {
+            let y = view.config().far_m - (r as f64 + 0.5) * 0.05;
+            if y > 3.0 {
+                continue;
+            }
+            let c = ((-1.0 + 0.1 * y + 3.5) / 0.05 - 0.5).round() as usize;
+            votes.data[r * w + c] = 2;
+        }
+        let cfg = WindowConfig {
+            min_pixels: 3,
+            ..WindowConfig::default()
+        };
+        let mut t = LineTracker::new("left", -0.8, cfg.bands);
+        for _ in 0..3 {
+            t.track(&votes, &view, &cfg, 1);
+        }
+        let f = fit(&t, 0, 1).expect("a fit");
+        assert!(
+            t.windows.iter().any(|w| !w.seen),
+            "the far windows see nothing"
+        );
+        let shift = |x: f64, y: f64| Some((x + 0.3, y + 0.2));
+        for on_fit in [false, true] {
+            let mut c = t.clone();
+            let g = c
+                .carry_over(&f, &shift, (&cfg_view, &view), on_fit, 0.05)
+                .expect("carried");
+            for (k, w) in c.windows.iter().enumerate() {
+                let want = f.x_at(w.y_m - 0.2) + 0.3;
+                assert!(
+                    (w.x_m - want).abs() < 1e-6,
+                    "window {k}: {} for {want}",
+                    w.x_m
+                );
+                assert_eq!(c.filters[k].is_some(), w.seen || on_fit, "window {k}");
+                if w.seen {
+                    assert!((g.x_at(w.y_m) - want).abs() < 1e-6);
+                }
+            }
+            assert_eq!(g.windows_seen, f.windows_seen);
+        }
+        let before = format!("{:?} {:?}", t.filters, t.windows);
+        assert_eq!(
+            t.carry_over(&f, &|_, _| None, (&cfg_view, &view), true, 0.05),
+            None
+        );
+        assert_eq!(format!("{:?} {:?}", t.filters, t.windows), before);
+    }
+
     /// [`start_pair`] finds two lines of one slope a lane apart that cross the axis within the
     /// view, finds no pair for one slanted line alone, and none in an empty view or for a
     /// slope limit that is no number.
@@ -3155,6 +3351,7 @@ mod hit_rows_tests {
                 max_heading_deg: 15.0,
                 lane_width_m: None,
                 partner_prior_m: None,
+                inner_line: None,
             }),
             min_pixels: 3,
             ..WindowConfig::default()

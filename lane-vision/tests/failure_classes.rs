@@ -363,3 +363,78 @@ fn a_line_beside_a_fence_stays_the_line_when_the_car_jumps_towards_the_fence() {
         }
     }
 }
+
+/// The left line, solid, with a wall's foot 0.45 m outside it (solid too) if `wall`, and
+/// marks painted where `inner` says 0.5 m inside it; no right line, so that nothing places the
+/// left line a lane's width from another. `d`: how far the car is left of where it started,
+/// metres.
+fn left_line_scene(
+    d: f64,
+    wall: bool,
+    inner: Option<&dyn Fn(f64) -> bool>,
+) -> (Rgb, impl Fn(f64) -> f64) {
+    let (left, foot, mark) = (
+        move |_: f64| -1.875 + d,
+        move |_: f64| -2.325 + d,
+        move |_: f64| -1.375 + d,
+    );
+    let mut lines = vec![white(&left)];
+    if wall {
+        lines.push(Paint {
+            x: &foot,
+            width_m: 0.15,
+            grey: 200,
+            painted: &solid,
+        });
+    }
+    if let Some(painted) = inner {
+        lines.push(Paint {
+            x: &mark,
+            width_m: 0.15,
+            grey: 210,
+            painted,
+        });
+    }
+    (frame(&lines, None), left)
+}
+
+#[test]
+fn a_line_whose_windows_slipped_onto_a_walls_foot_goes_back_to_the_paint() {
+    // Between the first frame and the next the car moves 0.45 m to the left (two seconds
+    // between frames, a curve), so that the wall's foot lies where the windows were, and then
+    // stands still. The foot is seen along the whole view, as the paint is: the windows find it
+    // every frame and keep it (`inner_line: None`: 0.55 m off in every frame, measured). The
+    // ego line is the innermost solid line (`Consensus::inner_line`).
+    let mut p = pipeline();
+    for k in 0..6 {
+        let (img, left) = left_line_scene(if k == 0 { 0.0 } else { 0.45 }, true, None);
+        p.process(&img).expect("frame");
+        if k < 2 {
+            continue;
+        }
+        let f = reported(&p, "left").unwrap_or_else(|| panic!("frame {k}: the left line lost"));
+        let e = worst_error(&p, f, &left);
+        assert!(
+            e < 0.15,
+            "frame {k}: left off by {e:.2} m (on the foot?): {f:?}"
+        );
+    }
+}
+
+#[test]
+fn a_solid_line_keeps_its_place_beside_short_marks_nearer_the_car() {
+    // Inside the left line, 0.5 m nearer the car, short marks (1.5 m of every 6 m): seen in a
+    // quarter of the rows the line is seen in, they are no line, and the line stays.
+    let marks = |y: f64| y.rem_euclid(6.0) < 1.5;
+    let mut p = pipeline();
+    for k in 0..4 {
+        let (img, left) = left_line_scene(0.0, false, Some(&marks));
+        p.process(&img).expect("frame");
+        let f = reported(&p, "left").unwrap_or_else(|| panic!("frame {k}: the left line lost"));
+        let e = worst_error(&p, f, &left);
+        assert!(
+            e < 0.15,
+            "frame {k}: left off by {e:.2} m (on the marks?): {f:?}"
+        );
+    }
+}

@@ -86,11 +86,18 @@ fn frames_allocate_nothing_with_the_robust_lane_model() {
         max_heading_deg: 40.0,
         lane_width_m: Some((2.0, 5.0)),
         partner_prior_m: None,
+        inner_line: None,
     });
     frames_allocate_nothing(cfg.clone());
-    // With the prior beside the other ego line (its candidate searched for there).
+    // With the prior beside the other ego line (its candidate searched for there), and the
+    // innermost solid line taking a line's place.
     if let Some(c) = &mut cfg.windows.consensus {
         c.partner_prior_m = Some(0.3);
+        c.inner_line = Some(lane_vision::track::InnerLine {
+            solid: 0.5,
+            share: 0.85,
+            inside_m: (0.25, 1.0),
+        });
     }
     frames_allocate_nothing(cfg);
 }

@@ -232,3 +232,64 @@ fn tusimple_mirrored_figures() {
     );
     assert!(split.tune.labels >= 8 && split.validate.labels >= 12);
 }
+
+/// The CULane sequence played with frames dropped (every 2nd to 5th, each phase) and
+/// reversed, and mirrored: how much of the figures the carried state's luck is. Prints a
+/// table and the sums over the playbacks (docs/lane-vision.md, "The innermost solid line");
+/// an experiment, not a target. Run with `cargo test -p lane-vision --release --test
+/// real_images -- --ignored --nocapture culane_playbacks`.
+#[test]
+#[ignore = "an experiment: prints the sequence's figures under other playbacks (about 20 s)"]
+fn culane_playbacks() {
+    let mut runs = vec![(
+        "every frame, mirrored".to_string(),
+        common::culane_score_mirrored(),
+    )];
+    let mut play = |name: String, every, phase, reversed| {
+        let playback = common::Playback {
+            every,
+            phase,
+            reversed,
+        };
+        runs.push((name, common::culane_score_played(playback)));
+    };
+    play("every frame".into(), 1, 0, false);
+    play("every frame, reversed".into(), 1, 0, true);
+    for every in 2..=5 {
+        for phase in 0..every {
+            play(
+                format!("1 frame in {every}, phase {phase}"),
+                every,
+                phase,
+                false,
+            );
+        }
+    }
+    let (mut tune, mut validate) = ((0, 0), (0, 0));
+    println!("| playback | tuning lines | accuracy | validation lines | accuracy |");
+    println!("|---|---|---|---|---|");
+    for (name, s) in &runs {
+        println!(
+            "| {name} | {}/{} | {:.3} | {}/{} | {:.3} |",
+            s.tune.matched,
+            s.tune.labels,
+            s.tune.accuracy(),
+            s.validate.matched,
+            s.validate.labels,
+            s.validate.accuracy()
+        );
+        tune = (tune.0 + s.tune.matched, tune.1 + s.tune.labels);
+        validate = (
+            validate.0 + s.validate.matched,
+            validate.1 + s.validate.labels,
+        );
+    }
+    println!(
+        "| all {} playbacks | {}/{} | | {}/{} | |",
+        runs.len(),
+        tune.0,
+        tune.1,
+        validate.0,
+        validate.1
+    );
+}

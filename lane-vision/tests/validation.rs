@@ -430,6 +430,30 @@ fn pipeline_values_out_of_range_are_refused_where_they_are_written() {
         ),
         (
             "culane-pipeline.ron",
+            "solid: 0.5",
+            "solid: 0.0",
+            "windows.consensus.inner_line.solid",
+        ),
+        (
+            "culane-pipeline.ron",
+            "share: 0.85",
+            "share: 1.5",
+            "windows.consensus.inner_line.share",
+        ),
+        (
+            "culane-pipeline.ron",
+            "inside_m: (0.25, 1.0)",
+            "inside_m: (1.0, 0.25)",
+            "windows.consensus.inner_line.inside_m",
+        ),
+        (
+            "tusimple-pipeline.ron",
+            "inside_m: (0.25, 1.0)",
+            "inside_m: (0.0, 1.0)",
+            "windows.consensus.inner_line.inside_m",
+        ),
+        (
+            "culane-pipeline.ron",
             "start_x_m: 1.875",
             "start_x_m: NaN",
             "lines[1].start_x_m",

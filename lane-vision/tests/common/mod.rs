@@ -446,28 +446,77 @@ pub fn culane_score_through(
 pub fn culane_score_mirrored() -> Split {
     let (camera_file, config) = scored_files("CULane", ("culane.ron", "culane-pipeline.ron"));
     let mut p = pipeline_on(mirrored(&camera(&camera_file)), &config);
-    culane_score_side(&mut p, &|_, _| {}, u32::MAX, Side::Mirrored)
+    culane_score_side(
+        &mut p,
+        &|_, _| {},
+        u32::MAX,
+        Side::Mirrored,
+        Playback::EVERY_FRAME,
+    )
 }
 
 /// [`culane_score_with`] through the pipeline `p` (its state at the end is the sequence's).
 pub fn culane_score_on(p: &mut LanePipeline, edit: &dyn Fn(&mut Rgb, u64), last: u32) -> Split {
-    culane_score_side(p, edit, last, Side::AsTaken)
+    culane_score_side(p, edit, last, Side::AsTaken, Playback::EVERY_FRAME)
+}
+
+/// Which of the CULane sequence's frames a run sees, and in which order: every `every`th
+/// of them (frame numbers 30 apart: one a second) from the `phase`th, forwards or
+/// `reversed`. Dropping frames makes the car move further between frames (two seconds apart,
+/// the lines move twice as far in a curve), as a slower camera or a faster car would; the
+/// sequence reversed drives the same road with other motion between frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Playback {
+    /// One frame in this many (1: all).
+    pub every: u32,
+    /// The first frame's place among them (0..every).
+    pub phase: u32,
+    /// Last frame first.
+    pub reversed: bool,
+}
+
+impl Playback {
+    /// Every frame, in order: the sequence as the tests score it.
+    pub const EVERY_FRAME: Self = Self {
+        every: 1,
+        phase: 0,
+        reversed: false,
+    };
+
+    /// Whether frame number `frame` is played.
+    fn plays(&self, frame: u32) -> bool {
+        (frame / 30) % self.every.max(1) == self.phase
+    }
+}
+
+/// [`culane_score`] played as `playback` says, through the shipped files (or those the
+/// `VPT_REAL_CULANE_*` variables name). The parts hold fewer lines than the whole sequence's
+/// when frames are dropped.
+pub fn culane_score_played(playback: Playback) -> Split {
+    let (camera, config) = scored_files("CULane", ("culane.ron", "culane-pipeline.ron"));
+    let mut p = pipeline(&camera, &config);
+    culane_score_side(&mut p, &|_, _| {}, u32::MAX, Side::AsTaken, playback)
 }
 
 /// [`culane_score_on`], the frames taken or mirrored (`side`; the pipeline's camera must be
-/// too).
+/// too), played as `playback` says.
 fn culane_score_side(
     p: &mut LanePipeline,
     edit: &dyn Fn(&mut Rgb, u64),
     last: u32,
     side: Side,
+    playback: Playback,
 ) -> Split {
     let rows: Vec<f64> = (33..=48).map(|r| f64::from(r) * 10.0).collect();
     let mut split = Split::default();
-    for (f, frame) in &culane_frames() {
+    let mut frames = culane_frames();
+    if playback.reversed {
+        frames.reverse();
+    }
+    for (f, frame) in &frames {
         let (f, frame) = (f, *frame);
-        if frame > last {
-            break;
+        if frame > last || !playback.plays(frame) {
+            continue;
         }
         let mut img = Rgb::load(f).expect("image");
         edit(&mut img, u64::from(frame));
@@ -532,8 +581,10 @@ fn culane_score_side(
             }
         }
     }
+    let enough = 50 / playback.every.max(1) as usize;
     assert!(
-        split.tune.labels > 50 && (last <= CULANE_LAST_TUNING_FRAME || split.validate.labels > 50)
+        split.tune.labels > enough
+            && (last <= CULANE_LAST_TUNING_FRAME || split.validate.labels > enough)
     );
     split
 }

@@ -76,9 +76,10 @@ fn turned_culane(du: f64, dv: f64) -> Camera {
 /// Issue 13's online calibration on real frames: through `culane.ron` turned 0.63 deg off
 /// (20 px) in pitch either way or in yaw, `culane-pipeline.ron`'s online calibration finds
 /// where the sequence's lines meet, moves the camera's points back within 6 px, and the
-/// validation part scores within 3 lines of the file's own 77 of 80 (measured: 77, 76 and 77;
-/// without the calibration the same cameras score 49, 71 and 50). Through the file itself it
-/// moves nothing.
+/// validation part scores within 3 lines of the file's own 77 of 80 (measured: 74, 76 and 75;
+/// 77, 76 and 77 before the twenty-second session's innermost solid line and lines carried
+/// through a correction; without the calibration the same cameras score 49, 71 and 50).
+/// Through the file itself it moves nothing.
 #[test]
 fn a_camera_turned_off_its_file_is_turned_back_by_the_online_calibration() {
     let config = common::pipeline("culane.ron", "culane-pipeline.ron")
@@ -126,17 +127,18 @@ fn scaled_culane(k: f64) -> Camera {
 
 /// Issue 13, a camera at another height than its file says (another car, a remounted camera):
 /// the lane reads 8% narrower or wider. Today's figures, measured (docs/lane-vision.md,
-/// "A camera at another height"): at 0.92, 63/76 0.917 and 74/80 0.927, the left line taking
-/// the fence's foot 0.46 m outside the yellow line from frame 00150 to 00420; at 1.08, 74/76
-/// 0.980 and 77/80 0.973 (the file itself: 72/76 and 77/80). A narrower-reading lane is the
-/// weak side: this holds it from getting weaker.
+/// "A camera at another height"): at 0.92, 73/76 0.970 and 75/80 0.930 (63/76 0.917 and
+/// 74/80 0.927 before the innermost solid line: the left line took the fence's foot 0.46 m
+/// outside the yellow line from frame 00150 to 00420); at 1.08, 74/76 0.983 and 77/80 0.973
+/// (the file itself: 72/76 and 77/80). A narrower-reading lane is the weak side: this holds it
+/// from getting weaker.
 #[test]
 fn a_camera_at_another_height_holds_todays_figures() {
     let config = common::pipeline("culane.ron", "culane-pipeline.ron")
         .config()
         .clone();
     for (k, tune, validate) in [
-        (0.92, (63, 0.91), (74, 0.92)),
+        (0.92, (73, 0.96), (75, 0.92)),
         (1.08, (74, 0.97), (77, 0.97)),
     ] {
         let mut p = LanePipeline::new(scaled_culane(k), config.clone()).expect("pipeline");
@@ -186,8 +188,9 @@ fn vpt_calibrate_assumes_the_lane_the_culane_pipeline_starts_on() {
 
 /// Issue 13's night protocol on the frames that have labels: a camera fitted by `vpt
 /// calibrate` on the frames' own labels (`culane-calibrated.ron`, as a night drive's camera
-/// would be fitted) through the same `culane-pipeline.ron`. Today's figures, measured: 70/76
-/// and 75/80 lines (0.965 and 0.967), against the shipped camera's 72/76 and 77/80. The fitted
+/// would be fitted) through the same `culane-pipeline.ron`. Today's figures, measured: 71/76
+/// and 75/80 lines (0.972 and 0.967; 70/76, 0.965 before the innermost solid line), against
+/// the shipped camera's 72/76 and 77/80. The fitted
 /// camera rightly puts row 330 at 89 m where `culane.ron` reads 58 m, so its view (11-60 m)
 /// holds 49 m of road where the shipped camera's holds about 82 m: fewer dashes of a dashed
 /// line (docs/lane-vision.md, nineteenth session).
@@ -201,7 +204,7 @@ fn a_camera_fitted_by_vpt_calibrate_holds_todays_figures() {
         split.validate.line("validation part")
     );
     assert!(
-        split.tune.matched >= 70 && split.tune.accuracy() >= 0.96,
+        split.tune.matched >= 71 && split.tune.accuracy() >= 0.96,
         "{}",
         split.tune.line("tuning part")
     );

@@ -1815,8 +1815,10 @@ impl LanePipeline {
     /// copy by more than `inlier_m` where they saw it, the line stays where it was. The copy stays on the line's side of the vehicle within the lateral range, and a
     /// lane's width range from the other side's ego line, at the view's near edge.
     fn innermost_lines(&mut self, c: &Consensus, inner: &InnerLine, retried: &[bool; MAX_LINES]) {
-        // Shifts in steps of half the coverage's reach (0.1 m either side of the line).
+        // Shifts in steps of half the coverage's reach (0.1 m either side of the line), up to
+        // `InnerLine::check`'s 10 m and one step past, from 2 steps outwards.
         const STEP_M: f64 = 0.05;
+        const PROFILE_STEPS: usize = 204;
         let near = self.view.config().near_m;
         let windows = &self.config.windows;
         let (min_vote, min_windows) = (self.config.thresholds.min_vote, windows.min_windows);
@@ -1838,14 +1840,28 @@ impl LanePipeline {
             } else {
                 &self.votes
             };
-            let seen = |d: f64| coverage(votes, &self.view, min_vote, |y| f.x_at(y) + inward * d);
-            let own = (-2..=2)
-                .map(|i| seen(f64::from(i) * STEP_M))
-                .max()
-                .unwrap_or(0) as f64;
+            let seen = |i: i32| {
+                let d = f64::from(i) * STEP_M;
+                coverage(votes, &self.view, min_vote, |y| f.x_at(y) + inward * d)
+            };
+            // The coverage of the copies `i` steps inwards, from 2 steps outwards (the line's
+            // own reach) to one past the farthest, each counted once.
+            let (first, last) = (
+                (inner.inside_m.0 / STEP_M).round() as i32,
+                (inner.inside_m.1 / STEP_M).round() as i32,
+            );
+            let mut profile = [0usize; PROFILE_STEPS];
+            for i in -2..=2 {
+                profile[(i + 2) as usize] = seen(i);
+            }
+            let own = profile[..5].iter().copied().max().unwrap_or(0) as f64;
             if own < inner.solid * sampled {
                 continue;
             }
+            for i in 3..=last + 1 {
+                profile[(i + 2) as usize] = seen(i);
+            }
+            let at = |i: i32| profile[(i + 2) as usize];
             let partner = partner_of(&starts[..n], k).and_then(|j| self.fits[j]);
             let plausible = |d: f64| {
                 let x = f.x_at(near) + inward * d;
@@ -1856,21 +1872,15 @@ impl LanePipeline {
                 };
                 on_side && lane_ok
             };
-            let (first, last) = (
-                (inner.inside_m.0 / STEP_M).round() as i32,
-                (inner.inside_m.1 / STEP_M).round() as i32,
-            );
             // The innermost copy seen well enough and best among its neighbours, and the run of
             // copies seen well enough from it outwards: a line of its own only where the run
             // ends before the tracked line (the other line of a double line, a few decimetres
             // away, runs on into it); the line's place is the run's middle.
-            let well = |i: i32| seen(f64::from(i) * STEP_M) as f64 >= inner.share * own;
-            let Some(i) = (first..=last).rev().find(|&i| {
-                let here = seen(f64::from(i) * STEP_M);
-                well(i)
-                    && here >= seen(f64::from(i - 1) * STEP_M)
-                    && here >= seen(f64::from(i + 1) * STEP_M)
-            }) else {
+            let well = |i: i32| at(i) as f64 >= inner.share * own;
+            let Some(i) = (first..=last)
+                .rev()
+                .find(|&i| well(i) && at(i) >= at(i - 1) && at(i) >= at(i + 1))
+            else {
                 continue;
             };
             let mut j = i;

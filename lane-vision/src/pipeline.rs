@@ -1805,15 +1805,12 @@ impl LanePipeline {
         gave
     }
 
-    /// The two ego lines are parallel: a line fitted straight (too few windows for a curve)
-    /// beside a curved ego line seen in more windows takes that line's shape, shifted onto its
-    /// own windows, when all of them lie within `inlier_m` of it. A faint line on a bend (a
-    /// few windows of dots) is then drawn along the bend, not along its tangent.
     /// [`InnerLine`]: each solid tracked line moves onto the innermost parallel copy of itself
     /// that is seen about as well, nearer the vehicle, and its windows measure it there this
     /// frame; if they then see it in fewer than `min_windows` windows, or their fit leaves the
-    /// copy by more than `inlier_m` where they saw it, the line stays where it was. The copy stays on the line's side of the vehicle within the lateral range, and a
-    /// lane's width range from the other side's ego line, at the view's near edge.
+    /// copy by more than `inlier_m` where they saw it, the line stays where it was. The copy
+    /// stays on the line's side of the vehicle within the lateral range, and a lane's
+    /// narrowest width from the other side's ego line, at the view's near edge.
     fn innermost_lines(&mut self, c: &Consensus, inner: &InnerLine, retried: &[bool; MAX_LINES]) {
         // Shifts in steps of half the coverage's reach (0.1 m either side of the line), up to
         // `InnerLine::check`'s 10 m and one step past, from 2 steps outwards.
@@ -1914,6 +1911,10 @@ impl LanePipeline {
         }
     }
 
+    /// The two ego lines are parallel: a line fitted straight (too few windows for a curve)
+    /// beside a curved ego line seen in more windows takes that line's shape, shifted onto its
+    /// own windows, when all of them lie within `inlier_m` of it. A faint line on a bend (a
+    /// few windows of dots) is then drawn along the bend, not along its tangent.
     fn share_shape(&mut self, c: &Consensus) {
         let near = self.view.config().near_m;
         let n = self.fits.len();

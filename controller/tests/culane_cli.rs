@@ -7,9 +7,9 @@ mod common;
 
 use std::process::Command;
 
-/// The command's own file through the shipped camera and pipeline: measured 71/76 lines, 0.967
+/// The command's own file through the shipped camera and pipeline: measured 72/76 lines, 0.975
 /// on the tuning part and 77/80, 0.970 on the validation part (the real-image test scores the
-/// same lines unrounded: 72/76, 0.968; one line at the tolerance falls to whole pixels).
+/// same lines unrounded: 73/76, 0.976; one line at the tolerance falls to whole pixels).
 #[test]
 fn the_culane_sequence_scored_from_the_commands_file() {
     let dir = std::env::temp_dir().join(format!("vpt-culane-cli-{}", std::process::id()));

@@ -20,7 +20,7 @@ use crate::span::{Problem, Seg};
 use crate::track::{
     coverage, fit, place_prior_of, vote, vote_parallel, Consensus, Guide, InnerLine, LineFit,
     LineTracker, NearStretch, Ridge, Thresholds, WindowConfig, COVERAGE_ROW_STEP, MAX_DEGREE,
-    PARTNER_PRIOR_M, START_PRIOR_M,
+    MAX_INSIDE_M, PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -538,7 +538,8 @@ const LANE_SLACK_M: f64 = 0.6;
 
 /// How nearly parallel, in metres across per metre ahead at the view's near edge, the tracked
 /// line and the other side's ego line must be for [`Consensus::partner_prior_m`] to place
-/// the line a lane's width from that one: 0.5 m over CULane's 49 m deep view. CULane's
+/// the line a lane's width from that one (and, where a weakly seen line is seen, for it to
+/// take the other's shape: `LanePipeline::share_shape`): 0.5 m over CULane's 49 m deep view. CULane's
 /// shipped one-frame homography makes the ego lines converge by about 0.03 (4.1 m apart at
 /// 11 m, 3.55 m at 30 m), so that through it the prior stays about the start position; chosen
 /// on the tuning parts (0.005 and 0.02 measured too: docs/lane-vision.md).
@@ -893,6 +894,9 @@ impl LanePipeline {
     /// the baseline copy.
     pub fn set_isa(&mut self, isa: Isa) {
         self.view.set_isa(isa);
+        if let Some((_, view)) = &mut self.correction {
+            view.set_isa(isa);
+        }
         self.tables.set_isa(isa);
         for c in &mut self.clahe {
             c.set_isa(isa);
@@ -945,7 +949,7 @@ impl LanePipeline {
         &self.fits
     }
 
-    /// The view's remap table.
+    /// The bird's-eye view (its remap table) the last frame was read through.
     #[must_use]
     pub fn view(&self) -> &BirdsEye {
         &self.view
@@ -973,7 +977,8 @@ impl LanePipeline {
         &self.config
     }
 
-    /// The camera.
+    /// The camera the last frame was read through (a correction of it the online calibration
+    /// gave at that frame's end is warped with from the next frame on: [`LanePipeline::next_view`]).
     #[must_use]
     pub fn camera(&self) -> &Camera {
         &self.camera
@@ -1045,9 +1050,13 @@ impl LanePipeline {
             .collect()
     }
 
-    /// Forgets every line (the next frame starts up from histograms), and the crossing.
+    /// Forgets every line (the next frame starts up from histograms), and the crossing. A
+    /// corrected camera the online calibration gave at the end of the last frame is still
+    /// warped with from the next frame on (the calibration counts it as applied), but no line
+    /// is carried into its view.
     pub fn reset(&mut self) {
         self.trackers.iter_mut().for_each(LineTracker::reset);
+        self.fits.iter_mut().for_each(|f| *f = None);
         self.crossing_m = None;
     }
 
@@ -1813,9 +1822,9 @@ impl LanePipeline {
     /// narrowest width from the other side's ego line, at the view's near edge.
     fn innermost_lines(&mut self, c: &Consensus, inner: &InnerLine, retried: &[bool; MAX_LINES]) {
         // Shifts in steps of half the coverage's reach (0.1 m either side of the line), up to
-        // `InnerLine::check`'s 10 m and one step past, from 2 steps outwards.
+        // the farthest `InnerLine::check` takes and one step past, from 2 steps outwards.
         const STEP_M: f64 = 0.05;
-        const PROFILE_STEPS: usize = 204;
+        const PROFILE_STEPS: usize = (MAX_INSIDE_M / STEP_M) as usize + 4;
         let near = self.view.config().near_m;
         let windows = &self.config.windows;
         let (min_vote, min_windows) = (self.config.thresholds.min_vote, windows.min_windows);
@@ -1827,11 +1836,14 @@ impl LanePipeline {
             let Some(f) = self.fits[k].filter(|f| f.windows_seen >= min_windows) else {
                 continue;
             };
-            // Towards the vehicle: +x for a line on the left.
-            let inward = -starts[k].signum();
-            if inward == 0.0 {
+            // Towards the vehicle: +x for a line on the left; a line starting on the vehicle's
+            // axis (a centre line) has no inside.
+            if starts[k] == 0.0 {
                 continue;
             }
+            let inward = -starts[k].signum();
+            // The retry's votes for a fresh line seen too little in the frame's (borrowed
+            // field by field, beside the tracker below).
             let votes = if retried[k] {
                 &self.retry_votes
             } else {
@@ -1913,7 +1925,8 @@ impl LanePipeline {
 
     /// The two ego lines are parallel: a line fitted straight (too few windows for a curve)
     /// beside a curved ego line seen in more windows takes that line's shape, shifted onto its
-    /// own windows, when all of them lie within `inlier_m` of it. A faint line on a bend (a
+    /// own windows, when the two run parallel where it is seen (their slopes within
+    /// [`PARTNER_PARALLEL`] there) and all its windows lie within `inlier_m` of the shape. A faint line on a bend (a
     /// few windows of dots) is then drawn along the bend, not along its tangent.
     fn share_shape(&mut self, c: &Consensus) {
         let near = self.view.config().near_m;
@@ -1956,6 +1969,19 @@ impl LanePipeline {
             return;
         }
         let offset = sd / sw;
+        // Parallel in this view where the weak line is seen: through a homography that makes
+        // the ego lines converge (CULane's shipped one, by about 0.03), the other line's
+        // curvature carried 30 m to the near edge from windows seen only far ahead bent the
+        // weak line 120 px off its paint there (frame 00270, the tuning part).
+        let seen_at = ws
+            .iter()
+            .filter(|w| w.seen)
+            .map(|w| w.pixels as f64 * w.y_m)
+            .sum::<f64>()
+            / sw;
+        if (fs.slope_at(seen_at) - fw.slope_at(seen_at)).abs() > PARTNER_PARALLEL {
+            return;
+        }
         let fits_all = ws
             .iter()
             .filter(|w| w.seen)

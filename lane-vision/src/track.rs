@@ -501,11 +501,13 @@ pub struct Consensus {
 /// moved towards it) find it again every frame, and their consensus holds it, while the car
 /// stands still for half a minute too. Paint lies inside such a foot, nearer the vehicle. Each
 /// frame, a tracked line seen in at least `solid` of the view's sampled rows (one in
-/// [`COVERAGE_ROW_STEP`]) is compared with its own shape shifted towards the vehicle by
-/// `inside_m.0` to `inside_m.1` metres, in steps of half the coverage's reach (0.05 m): the
-/// innermost shift at which the copy is seen best among its neighbours, and in at least `share`
-/// of the rows the tracked line is seen in, puts the line's windows there, and they measure
-/// it again. Dashed and dotted lines (TuSimple's Botts' dots, seen in a few rows) are not
+/// [`COVERAGE_ROW_STEP`]) is compared with its own shape shifted towards the vehicle by up to
+/// `inside_m.1` metres, in steps of half the coverage's reach (0.05 m). The innermost copy
+/// seen in at least `share` of the rows the tracked line is seen in, and at least as well as
+/// its neighbours, is a line of its own where the run of such copies from it outwards ends
+/// before the tracked line (a gap between them); the run's middle, at least `inside_m.0`
+/// inside and on the line's side of the vehicle, gets the line's windows, and they measure it
+/// there again (`LanePipeline::innermost_lines`). Dashed and dotted lines (TuSimple's Botts' dots, seen in a few rows) are not
 /// solid and never move; a car ahead, seen from its foot up, is not seen along the view.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -521,8 +523,13 @@ pub struct InnerLine {
     pub inside_m: (f64, f64),
 }
 
+/// The farthest inside a tracked line [`InnerLine::inside_m`] may reach, metres: a lane's width
+/// and more.
+pub const MAX_INSIDE_M: f64 = 10.0;
+
 impl InnerLine {
-    /// Checks the numbers: shares in (0, 1], `inside_m` with 0 < nearest <= farthest <= 10 m.
+    /// Checks the numbers: shares in (0, 1], `inside_m` with 0 < nearest <= farthest <=
+    /// [`MAX_INSIDE_M`].
     /// Paths are relative to the settings.
     ///
     /// # Errors
@@ -537,10 +544,10 @@ impl InnerLine {
             }
         }
         let (lo, hi) = self.inside_m;
-        if !(lo > 0.0 && lo <= hi && hi <= 10.0) {
+        if !(lo > 0.0 && lo <= hi && hi <= MAX_INSIDE_M) {
             return Err(Problem::new(
                 vec![Seg::Field("inside_m")],
-                format!("must be (nearest, farthest) with 0 < nearest <= farthest <= 10 m, got ({lo}, {hi})"),
+                format!("must be (nearest, farthest) with 0 < nearest <= farthest <= {MAX_INSIDE_M} m, got ({lo}, {hi})"),
             ));
         }
         Ok(())
@@ -1028,7 +1035,8 @@ impl LineTracker {
     /// Carries the line, fitted as `fit`, into a view whose ground `to_new` maps this view's
     /// ground onto (metres to metres; `None` where a point has no place there: the camera's
     /// calibration corrected online, [`crate::online`]): `fit`'s curve from `near_m` to
-    /// `far_m` mapped point by point, and the filter of each window that saw the line
+    /// `far_m` (and 5 m beyond either edge) mapped point by point, and the filter of each
+    /// window that saw the line
     /// restarted on it at its band, so that no window keeps a prediction made through the old
     /// camera. A window that did not see the line is restarted on it too where `on_fit`
     /// (the robust model's unseen windows move onto the fit anyway, [`Consensus::decay`]),
@@ -1076,16 +1084,19 @@ impl LineTracker {
             let y = band_centre_m(new, band_rows(h, bands, band));
             *m = (x_at(y)?, y, w.seen);
         }
-        for ((f, w), &(x, y, seen)) in self.filters.iter_mut().zip(&mut self.windows).zip(&moved) {
-            *f = (seen || on_fit).then(|| Kalman::new(x, measurement_noise_m));
-            w.x_m = x;
-            w.y_m = y;
-        }
+        // The windows so placed and their fit first, so that a fit that fails leaves the line
+        // as it was.
+        let mut placed = self.windows.clone();
         let mut used = [false; MAX_BANDS];
-        for (u, &(_, _, seen)) in used.iter_mut().zip(&moved) {
-            *u = seen;
+        for ((p, u), &(x, y, seen)) in placed.iter_mut().zip(&mut used).zip(&moved) {
+            (p.x_m, p.y_m, *u) = (x, y, seen);
         }
-        fit_windows(&self.windows, &used, fit.line, fit.degree)
+        let carried = fit_windows(&placed, &used, fit.line, fit.degree)?;
+        for ((f, w), p) in self.filters.iter_mut().zip(&mut self.windows).zip(&placed) {
+            *f = (p.seen || on_fit).then(|| Kalman::new(p.x_m, measurement_noise_m));
+            *w = *p;
+        }
+        Some(carried)
     }
 
     /// Drops the window farthest from `fit` if it is farther than `max_m`: it no longer counts

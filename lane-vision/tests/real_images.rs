@@ -189,7 +189,7 @@ fn vpt_calibrate_assumes_the_lane_the_culane_pipeline_starts_on() {
 /// Issue 13's night protocol on the frames that have labels: a camera fitted by `vpt
 /// calibrate` on the frames' own labels (`culane-calibrated.ron`, as a night drive's camera
 /// would be fitted) through the same `culane-pipeline.ron`. Today's figures, measured: 71/76
-/// and 75/80 lines (0.972 and 0.967; 70/76, 0.965 before the innermost solid line), against
+/// and 75/80 lines (0.973 and 0.967; 70/76, 0.965 before the innermost solid line), against
 /// the shipped camera's 72/76 and 77/80. The fitted
 /// camera rightly puts row 330 at 89 m where `culane.ron` reads 58 m, so its view (11-60 m)
 /// holds 49 m of road where the shipped camera's holds about 82 m: fewer dashes of a dashed
@@ -242,7 +242,7 @@ fn tusimple_mirrored_figures() {
 /// an experiment, not a target. Run with `cargo test -p lane-vision --release --test
 /// real_images -- --ignored --nocapture culane_playbacks`.
 #[test]
-#[ignore = "an experiment: prints the sequence's figures under other playbacks (about 20 s)"]
+#[ignore = "an experiment: prints the sequence's figures under other playbacks (about 8 s)"]
 fn culane_playbacks() {
     let mut runs = vec![(
         "every frame, mirrored".to_string(),
@@ -295,4 +295,60 @@ fn culane_playbacks() {
         validate.0,
         validate.1
     );
+}
+
+/// `culane.ron` turned 10 or 20 px in pitch, yaw or both (12 cameras) and scaled by 0.85,
+/// 0.92, 1.08 and 1.14 (4 cameras: another height), through `culane-pipeline.ron`: each
+/// camera's lines matched on the two parts and the sums, how well the settings carry to a
+/// camera they were not chosen through (docs/lane-vision.md, "The innermost solid line").
+/// An experiment, not a target: `cargo test -p lane-vision --release --test real_images --
+/// --ignored --nocapture camera_grid`.
+#[test]
+#[ignore = "an experiment: prints the sequence's figures through 16 other cameras (about 20 s)"]
+fn camera_grid() {
+    let config = common::pipeline("culane.ron", "culane-pipeline.ron")
+        .config()
+        .clone();
+    let turned = [
+        (0.0, 10.0),
+        (0.0, 20.0),
+        (0.0, -10.0),
+        (0.0, -20.0),
+        (10.0, 0.0),
+        (20.0, 0.0),
+        (20.0, 20.0),
+        (20.0, -20.0),
+        (-10.0, 0.0),
+        (-20.0, 0.0),
+        (-20.0, 20.0),
+        (-20.0, -20.0),
+    ];
+    let cameras = turned
+        .iter()
+        .map(|&(du, dv)| (format!("turned ({du:+}, {dv:+}) px"), turned_culane(du, dv)))
+        .chain(
+            [0.85, 0.92, 1.08, 1.14]
+                .iter()
+                .map(|&k| (format!("scaled {k}"), scaled_culane(k))),
+        );
+    let (mut turned_sum, mut scaled_sum) = ((0, 0), (0, 0));
+    println!("| camera | tuning lines | validation lines |");
+    println!("|---|---|---|");
+    for (name, camera) in cameras {
+        let mut p = LanePipeline::new(camera, config.clone()).expect("pipeline");
+        let split = common::culane_score_on(&mut p, &|_, _| {}, u32::MAX);
+        let (t, v) = (split.tune.matched, split.validate.matched);
+        println!(
+            "| {name} | {t}/{} | {v}/{} |",
+            split.tune.labels, split.validate.labels
+        );
+        let sum = if name.starts_with("turned") {
+            &mut turned_sum
+        } else {
+            &mut scaled_sum
+        };
+        *sum = (sum.0 + t, sum.1 + v);
+    }
+    println!("| 12 turned | {} | {} |", turned_sum.0, turned_sum.1);
+    println!("| 4 scaled | {} | {} |", scaled_sum.0, scaled_sum.1);
 }

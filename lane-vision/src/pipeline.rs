@@ -2121,6 +2121,51 @@ impl LanePipeline {
 mod tests {
     use super::*;
 
+    /// The CULane camera and its shipped pipeline, on a frame of its two ego lines drawn.
+    fn culane_on_its_lines() -> (LanePipeline, Rgb) {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/cameras/");
+        let read = |f: &str| std::fs::read_to_string(format!("{dir}{f}")).expect("shipped file");
+        let cam = Camera::from_ron(&read("culane.ron"), "culane.ron").expect("camera");
+        let cfg = PipelineConfig::from_ron(&read("culane-pipeline.ron"), "culane-pipeline.ron")
+            .expect("settings");
+        let img = crate::synthetic::draw_lines(&cam, &|_| vec![-1.875, 1.875]);
+        (LanePipeline::new(cam, cfg).expect("pipeline"), img)
+    }
+
+    /// A correction the online calibration gave at a frame's end is applied when the next
+    /// frame comes: the lines seen are carried into its view (through the same camera, where
+    /// they were, and no tracker starts afresh), unless `reset` forgot them in between, and
+    /// `set_isa` reaches the pending view.
+    #[test]
+    fn a_pending_correction_carries_the_lines_unless_they_were_forgotten() {
+        for forget in [false, true] {
+            let (mut p, img) = culane_on_its_lines();
+            for _ in 0..3 {
+                p.process(&img).expect("frame");
+            }
+            let before: Vec<f64> = p.fits().iter().flatten().map(|f| f.x_at(20.0)).collect();
+            assert_eq!(before.len(), 2, "both lines found");
+            let cam = p.camera().clone();
+            let view = BirdsEye::new(&cam, *p.view().config()).expect("view");
+            p.correction = Some((cam, view));
+            p.set_isa(Isa::BASELINE);
+            assert_eq!(p.next_view().isa(), Isa::BASELINE);
+            if forget {
+                p.reset();
+            }
+            p.apply_correction();
+            assert_eq!(p.view().isa(), Isa::BASELINE);
+            let fresh: Vec<bool> = p.trackers().iter().map(LineTracker::is_fresh).collect();
+            assert_eq!(fresh, vec![forget; 2], "forgotten: {forget}");
+            if !forget {
+                let after: Vec<f64> = p.fits().iter().flatten().map(|f| f.x_at(20.0)).collect();
+                for (a, b) in after.iter().zip(&before) {
+                    assert!((a - b).abs() < 1e-6, "{after:?} against {before:?}");
+                }
+            }
+        }
+    }
+
     const STRETCH: Exposure = Exposure {
         low_percentile: 0.01,
         high_percentile: 0.99,

@@ -1050,13 +1050,14 @@ impl LanePipeline {
             .collect()
     }
 
-    /// Forgets every line (the next frame starts up from histograms), and the crossing. A
-    /// corrected camera the online calibration gave at the end of the last frame is still
-    /// warped with from the next frame on (the calibration counts it as applied), but no line
-    /// is carried into its view.
+    /// Forgets every line (the next frame starts up from histograms, not near where a line
+    /// was last seen), and the crossing. A corrected camera the online calibration gave at the
+    /// end of the last frame is still warped with from the next frame on (the calibration
+    /// counts it as applied), but no line is carried into its view.
     pub fn reset(&mut self) {
         self.trackers.iter_mut().for_each(LineTracker::reset);
         self.fits.iter_mut().for_each(|f| *f = None);
+        self.recall = [None; MAX_LINES];
         self.crossing_m = None;
     }
 

@@ -253,6 +253,7 @@ fn culane_playbacks() {
             every,
             phase,
             reversed,
+            afresh: false,
         };
         runs.push((name, common::culane_score_played(playback)));
     };
@@ -294,6 +295,20 @@ fn culane_playbacks() {
         tune.1,
         validate.0,
         validate.1
+    );
+    // Beside them, not in the sums: no frame helped by the one before.
+    let afresh = common::culane_score_played(common::Playback {
+        afresh: true,
+        ..common::Playback::EVERY_FRAME
+    });
+    println!(
+        "| every frame started afresh | {}/{} | {:.3} | {}/{} | {:.3} |",
+        afresh.tune.matched,
+        afresh.tune.labels,
+        afresh.tune.accuracy(),
+        afresh.validate.matched,
+        afresh.validate.labels,
+        afresh.validate.accuracy()
     );
 }
 

@@ -473,6 +473,9 @@ pub struct Playback {
     pub phase: u32,
     /// Last frame first.
     pub reversed: bool,
+    /// Every frame started afresh (the pipeline's lines forgotten before it, as frames of
+    /// unrelated drives in one folder would be).
+    pub afresh: bool,
 }
 
 impl Playback {
@@ -481,6 +484,7 @@ impl Playback {
         every: 1,
         phase: 0,
         reversed: false,
+        afresh: false,
     };
 
     /// Whether frame number `frame` is played.
@@ -517,6 +521,9 @@ fn culane_score_side(
         let (f, frame) = (f, *frame);
         if frame > last || !playback.plays(frame) {
             continue;
+        }
+        if playback.afresh {
+            p.reset();
         }
         let mut img = Rgb::load(f).expect("image");
         edit(&mut img, u64::from(frame));

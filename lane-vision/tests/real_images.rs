@@ -15,7 +15,8 @@ fn culane_sequence_reaches_the_target() {
 }
 
 /// Issue 13's target on TuSimple's validation clip, which the robust lane model does not
-/// reach yet (measured: 10/12 ego lines, accuracy 0.905, but only 10 of 12 lines matched where the target asks 90%; tuning clip 7/8, 0.880). Run with
+/// reach yet (measured: 10/12 ego lines, accuracy 0.903, but only 10 of 12 lines matched where
+/// the target asks 90%, and mirrored 9/12, 0.851; tuning clip 7/8, 0.880). Run with
 /// `cargo test -p lane-vision --release --test real_images -- --ignored`.
 #[test]
 #[ignore = "issue 13's TuSimple target (0.90 on the validation clip) is not met yet"]
@@ -24,7 +25,7 @@ fn tusimple_frames_reach_the_target() {
 }
 
 /// What TuSimple's validation clip holds today, so that a regression shows: a floor at the
-/// measured figures (10/12 lines, accuracy 0.905), not the target (see the ignored test
+/// measured figures (10/12 lines, accuracy 0.903), not the target (see the ignored test
 /// above), and the tuning and validation parts within 0.05 of each other.
 #[test]
 fn tusimple_frames_hold_todays_figures() {

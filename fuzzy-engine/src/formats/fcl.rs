@@ -15,7 +15,6 @@ use super::{lookup, parse_num, syntax, syntax_at, Import};
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
 use crate::operators::{Aggregation, Implication, Operators, SNorm, TNorm};
-use crate::span::Seg;
 use crate::system::{
     Defuzzifier, InputVariable, OutputVariable, RuleItem, Semantics, System, Term, Universe,
 };
@@ -239,11 +238,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     } else {
                         ("outputs", system.outputs.len())
                     };
-                    positions.record(
-                        vec![Seg::Field(field), Seg::Index(index)],
-                        line_no,
-                        column_of(line_no),
-                    );
+                    positions.variable(field, index, (line_no, column_of(line_no)));
                     if matches!(block, Block::Inputs) {
                         system.inputs.push(InputVariable {
                             name,
@@ -311,16 +306,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         } else {
                             ("outputs", &mut system.outputs[i].terms)
                         };
-                        positions.record(
-                            vec![
-                                Seg::Field(field),
-                                Seg::Index(i),
-                                Seg::Field("terms"),
-                                Seg::Index(terms.len()),
-                            ],
-                            line_no,
-                            column_of(line_no),
-                        );
+                        positions.term(field, (i, terms.len()), (line_no, column_of(line_no)));
                         terms.push(t);
                     } else if !input && head == "METHOD" {
                         let m = stmt
@@ -413,11 +399,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
             let column = column_in(raw, &body, e.at);
             syntax_at(file, line_no, column, format!("RULE: {}", e.message))
         })?;
-        positions.record(
-            vec![Seg::Field("rules"), Seg::Index(system.rules.len())],
-            line_no,
-            column_of(line_no),
-        );
+        positions.rule(system.rules.len(), (line_no, column_of(line_no)));
         system.rules.push(RuleItem::Rule(rule));
     }
     Ok(Import {

@@ -11,7 +11,6 @@ use super::{lookup, name_of, num, parse_num, syntax, with_resolution, ExportErro
 use crate::error::LoadError;
 use crate::membership::MembershipFunction as Mf;
 use crate::operators::{Aggregation, Implication, Operators, SNorm, TNorm};
-use crate::span::Seg;
 use crate::system::{
     Antecedent, Defuzzifier, InputVariable, OutputVariable, Rule, RuleItem, Semantics, System,
     Term, Universe, EMPTY_CELL,
@@ -364,11 +363,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     lock_range: true,
                     enabled: true,
                 });
-                positions.record(
-                    vec![Seg::Field("inputs"), Seg::Index(n - 1)],
-                    line_no,
-                    column,
-                );
+                positions.variable("inputs", n - 1, (line_no, column));
                 Section::Input(n - 1)
             } else if let Some(n) = name
                 .strip_prefix("Output")
@@ -391,11 +386,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     weighting: crate::system::Weighting::Auto,
                     enabled: true,
                 });
-                positions.record(
-                    vec![Seg::Field("outputs"), Seg::Index(n - 1)],
-                    line_no,
-                    column,
-                );
+                positions.variable("outputs", n - 1, (line_no, column));
                 Section::Output(n - 1)
             } else {
                 return Err(err(format!("unknown section [{name}]")));
@@ -405,11 +396,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
         if let Section::Rules = section {
             let rule = parse_fis_rule(trimmed, &system)
                 .map_err(|m| err(format!("rule '{trimmed}': {m}")))?;
-            positions.record(
-                vec![Seg::Field("rules"), Seg::Index(system.rules.len())],
-                line_no,
-                column,
-            );
+            positions.rule(system.rules.len(), (line_no, column));
             system.rules.push(RuleItem::Rule(rule));
             continue;
         }
@@ -499,16 +486,8 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                         let mf = parse_mf(unquote(kind), &params)
                             .and_then(|mf| mf.check_finite().map(|()| mf))
                             .map_err(|m| err(format!("{k} '{tname}': {m}")))?;
-                        positions.record(
-                            vec![
-                                Seg::Field(if is_input { "inputs" } else { "outputs" }),
-                                Seg::Index(i),
-                                Seg::Field("terms"),
-                                Seg::Index(terms.len()),
-                            ],
-                            line_no,
-                            column,
-                        );
+                        let field = if is_input { "inputs" } else { "outputs" };
+                        positions.term(field, (i, terms.len()), (line_no, column));
                         terms.push(Term {
                             name: tname.to_string(),
                             mf,

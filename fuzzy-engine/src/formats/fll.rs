@@ -480,11 +480,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     lock_range: false,
                     enabled: true,
                 });
-                positions.record(
-                    vec![Seg::Field("inputs"), Seg::Index(system.inputs.len() - 1)],
-                    line_no,
-                    column,
-                );
+                positions.variable("inputs", system.inputs.len() - 1, (line_no, column));
                 continue;
             }
             "OutputVariable" => {
@@ -505,11 +501,7 @@ pub fn import(text: &str, file: &Path) -> Result<Import, LoadError> {
                     weighting: crate::system::Weighting::Auto,
                     enabled: true,
                 });
-                positions.record(
-                    vec![Seg::Field("outputs"), Seg::Index(system.outputs.len() - 1)],
-                    line_no,
-                    column,
-                );
+                positions.variable("outputs", system.outputs.len() - 1, (line_no, column));
                 continue;
             }
             "RuleBlock" => {
@@ -780,16 +772,7 @@ fn add_term(
         ),
     };
     if let Some(terms) = terms {
-        positions.record(
-            vec![
-                Seg::Field(field),
-                Seg::Index(vars_len - 1),
-                Seg::Field("terms"),
-                Seg::Index(terms.len()),
-            ],
-            line_no,
-            column,
-        );
+        positions.term(field, (vars_len - 1, terms.len()), (line_no, column));
         terms.push(term);
     }
 }

@@ -90,6 +90,34 @@ impl Positions {
         self.items.push((path, Position { line, column }));
     }
 
+    /// Records variable `index` of `field` (`"inputs"` or `"outputs"`), read at `(line,
+    /// column)`.
+    pub fn variable(&mut self, field: &'static str, index: usize, (line, column): (usize, usize)) {
+        self.record(vec![Seg::Field(field), Seg::Index(index)], line, column);
+    }
+
+    /// Records term `term` of variable `index` of `field`, read at `(line, column)`.
+    pub fn term(
+        &mut self,
+        field: &'static str,
+        (index, term): (usize, usize),
+        (line, column): (usize, usize),
+    ) {
+        let path = vec![
+            Seg::Field(field),
+            Seg::Index(index),
+            Seg::Field("terms"),
+            Seg::Index(term),
+        ];
+        self.record(path, line, column);
+    }
+
+    /// Records the system's rule `index` (of its own rules, not a block's), read at `(line,
+    /// column)`.
+    pub fn rule(&mut self, index: usize, (line, column): (usize, usize)) {
+        self.record(vec![Seg::Field("rules"), Seg::Index(index)], line, column);
+    }
+
     /// Where the item at `path` was read, or the deepest recorded item it lies in; 1:1 where
     /// none was recorded.
     #[must_use]

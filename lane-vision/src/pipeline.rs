@@ -18,9 +18,9 @@ use crate::isa::{multiversion, Isa};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    coverage, fit, place_prior_of, vote, vote_parallel, Consensus, Guide, InnerLine, LineFit,
-    LineTracker, NearStretch, Ridge, Thresholds, WindowConfig, COVERAGE_ROW_STEP, MAX_DEGREE,
-    MAX_INSIDE_M, PARTNER_PRIOR_M, START_PRIOR_M,
+    along_polyline, coverage, fit, place_prior_of, vote, vote_parallel, Consensus, Guide,
+    InnerLine, LineFit, LineTracker, NearStretch, Ridge, Thresholds, WindowConfig,
+    COVERAGE_ROW_STEP, MAX_DEGREE, MAX_INSIDE_M, PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -539,10 +539,10 @@ const LANE_SLACK_M: f64 = 0.6;
 /// How nearly parallel, in metres across per metre ahead at the view's near edge, the tracked
 /// line and the other side's ego line must be for [`Consensus::partner_prior_m`] to place
 /// the line a lane's width from that one (and, where a weakly seen line is seen, for it to
-/// take the other's shape: `LanePipeline::share_shape`): 0.5 m over CULane's 49 m deep view. CULane's
-/// shipped one-frame homography makes the ego lines converge by about 0.03 (4.1 m apart at
-/// 11 m, 3.55 m at 30 m), so that through it the prior stays about the start position; chosen
-/// on the tuning parts (0.005 and 0.02 measured too: docs/lane-vision.md).
+/// take the other's shape: `LanePipeline::share_shape`): 0.5 m over CULane's 49 m deep view.
+/// CULane's shipped one-frame homography makes the ego lines converge by about 0.03 (4.1 m
+/// apart at 11 m, 3.55 m at 30 m), so that through it the prior stays about the start
+/// position; chosen on the tuning parts (0.005 and 0.02 measured too: docs/lane-vision.md).
 const PARTNER_PARALLEL: f64 = 0.01;
 
 /// How many times better seen ([`crate::track`]'s coverage) a candidate line must be than the
@@ -978,7 +978,8 @@ impl LanePipeline {
     }
 
     /// The camera the last frame was read through (a correction of it the online calibration
-    /// gave at that frame's end is warped with from the next frame on: [`LanePipeline::next_view`]).
+    /// gave at that frame's end is warped with from the next frame on:
+    /// [`LanePipeline::next_view`]).
     #[must_use]
     pub fn camera(&self) -> &Camera {
         &self.camera
@@ -1037,16 +1038,7 @@ impl LanePipeline {
             .filter_map(|y| self.camera.ground_to_pixel(x_at(y), y))
             .collect();
         rows.iter()
-            .map(|&v| {
-                pts.windows(2)
-                    .find_map(|w| {
-                        let ((u0, v0), (u1, v1)) = (w[0], w[1]);
-                        let (lo, hi) = (v0.min(v1), v0.max(v1));
-                        (v >= lo && v <= hi && hi > lo)
-                            .then(|| u0 + (u1 - u0) * (v - v0) / (v1 - v0))
-                    })
-                    .filter(|u| *u >= 0.0 && *u < width && v <= height)
-            })
+            .map(|&v| along_polyline(&pts, v).filter(|u| *u >= 0.0 && *u < width && v <= height))
             .collect()
     }
 
@@ -1595,11 +1587,11 @@ impl LanePipeline {
             if !clear || carried.is_none() {
                 tracker.reset();
             }
+            // Where the line was last seen, in the new view; none for a line started afresh.
             if let Some(r) = self.recall.get_mut(k) {
                 *r = r.and(carried.filter(|_| clear).map(|g| g.x_at(near)));
             }
         }
-        self.crossing_m = None;
     }
 
     /// The last good values, marked lost: the controller holds them while the filters predict.
@@ -1927,8 +1919,9 @@ impl LanePipeline {
     /// The two ego lines are parallel: a line fitted straight (too few windows for a curve)
     /// beside a curved ego line seen in more windows takes that line's shape, shifted onto its
     /// own windows, when the two run parallel where it is seen (their slopes within
-    /// [`PARTNER_PARALLEL`] there) and all its windows lie within `inlier_m` of the shape. A faint line on a bend (a
-    /// few windows of dots) is then drawn along the bend, not along its tangent.
+    /// [`PARTNER_PARALLEL`] there) and all its windows lie within `inlier_m` of the shape. A
+    /// faint line on a bend (a few windows of dots) is then drawn along the bend, not along its
+    /// tangent.
     fn share_shape(&mut self, c: &Consensus) {
         let near = self.view.config().near_m;
         let n = self.fits.len();

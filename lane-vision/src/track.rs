@@ -507,8 +507,9 @@ pub struct Consensus {
 /// its neighbours, is a line of its own where the run of such copies from it outwards ends
 /// before the tracked line (a gap between them); the run's middle, at least `inside_m.0`
 /// inside and on the line's side of the vehicle, gets the line's windows, and they measure it
-/// there again (`LanePipeline::innermost_lines`). Dashed and dotted lines (TuSimple's Botts' dots, seen in a few rows) are not
-/// solid and never move; a car ahead, seen from its foot up, is not seen along the view.
+/// there again (`LanePipeline::innermost_lines`). Dashed and dotted lines (TuSimple's Botts'
+/// dots, seen in a few rows) are not solid and never move; a car ahead, seen from its foot up,
+/// is not seen along the view.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InnerLine {
@@ -529,8 +530,7 @@ pub const MAX_INSIDE_M: f64 = 10.0;
 
 impl InnerLine {
     /// Checks the numbers: shares in (0, 1], `inside_m` with 0 < nearest <= farthest <=
-    /// [`MAX_INSIDE_M`].
-    /// Paths are relative to the settings.
+    /// [`MAX_INSIDE_M`]. Paths are relative to the settings.
     ///
     /// # Errors
     /// The first value out of range, with its field.
@@ -1032,19 +1032,19 @@ impl LineTracker {
         }
     }
 
-    /// Carries the line, fitted as `fit`, into a view whose ground `to_new` maps this view's
-    /// ground onto (metres to metres; `None` where a point has no place there: the camera's
-    /// calibration corrected online, [`crate::online`]): `fit`'s curve from `near_m` to
-    /// `far_m` (and 5 m beyond either edge) mapped point by point, and the filter of each
-    /// window that saw the line
-    /// restarted on it at its band, so that no window keeps a prediction made through the old
-    /// camera. A window that did not see the line is restarted on it too where `on_fit`
-    /// (the robust model's unseen windows move onto the fit anyway, [`Consensus::decay`]),
-    /// and otherwise has no filter, so that it is placed from its seen neighbours as a new
-    /// band is (carried, a tight turn's unseen bands on the fit's extrapolation missed the
-    /// line coming into them: docs/lane-vision.md). Returns the fit of the windows so placed
-    /// that saw the line, of `fit`'s degree; `None`, and the line untouched, where fewer than
-    /// two of the mapped points bracket the windows' bands.
+    /// Carries the line, fitted as `fit`, from the view `old` into the view `new`, whose
+    /// ground `to_new` maps the old ground onto (metres to metres; `None` where a point has no
+    /// place there: the camera's calibration corrected online, [`crate::online`]). `fit`'s
+    /// curve over the old view's depth and 5 m beyond either edge is mapped point by point,
+    /// and the filter of each window that saw the line restarted on it at its band of the new
+    /// view, so that no window keeps a prediction made through the old camera. A window that
+    /// did not see the line is restarted on it too where `on_fit` (the robust model's unseen
+    /// windows move onto the fit anyway, [`Consensus::decay`]), and otherwise has no filter,
+    /// so that it is placed from its seen neighbours as a new band is (carried, a tight
+    /// turn's unseen bands on the fit's extrapolation missed the line coming into them:
+    /// docs/lane-vision.md). Returns the fit of the windows so placed that saw the line, of
+    /// `fit`'s degree; `None`, and the line untouched, where the mapped curve misses a band or
+    /// the windows give no fit.
     pub fn carry_over(
         &mut self,
         fit: &LineFit,
@@ -1053,11 +1053,10 @@ impl LineTracker {
         on_fit: bool,
         measurement_noise_m: f64,
     ) -> Option<LineFit> {
-        let (near_m, far_m) = (old.near_m, old.far_m);
         const SAMPLES: usize = 128;
         // Past the view's edges by a band or so, so that the edge bands have points either
         // side once the ground moved.
-        let (lo, hi) = (near_m - 5.0, far_m + 5.0);
+        let (lo, hi) = (old.near_m - 5.0, old.far_m + 5.0);
         let mut pts = [(0.0f64, 0.0f64); SAMPLES];
         let mut n = 0;
         for i in 0..SAMPLES {
@@ -1070,26 +1069,15 @@ impl LineTracker {
             }
         }
         let pts = &pts[..n];
-        let x_at = |y: f64| {
-            pts.windows(2).find_map(|w| {
-                let ((x0, y0), (x1, y1)) = (w[0], w[1]);
-                let (a, b) = (y0.min(y1), y0.max(y1));
-                (y >= a && y <= b && b > a).then(|| x0 + (x1 - x0) * (y - y0) / (y1 - y0))
-            })
-        };
-        // The new view's bands (its edges may have moved: `OnlineCalibrator::view_for`).
+        // The windows at the new view's bands (its edges may have moved:
+        // `OnlineCalibrator::view_for`), and their fit, before anything of the line changes.
         let (h, bands) = (new.size().1, self.windows.len());
-        let mut moved = [(0.0f64, 0.0f64, false); MAX_BANDS];
-        for (band, (m, w)) in moved.iter_mut().zip(&self.windows).enumerate() {
-            let y = band_centre_m(new, band_rows(h, bands, band));
-            *m = (x_at(y)?, y, w.seen);
-        }
-        // The windows so placed and their fit first, so that a fit that fails leaves the line
-        // as it was.
         let mut placed = self.windows.clone();
         let mut used = [false; MAX_BANDS];
-        for ((p, u), &(x, y, seen)) in placed.iter_mut().zip(&mut used).zip(&moved) {
-            (p.x_m, p.y_m, *u) = (x, y, seen);
+        for (band, (p, u)) in placed.iter_mut().zip(&mut used).enumerate() {
+            p.y_m = band_centre_m(new, band_rows(h, bands, band));
+            p.x_m = along_polyline(pts, p.y_m)?;
+            *u = p.seen;
         }
         let carried = fit_windows(&placed, &used, fit.line, fit.degree)?;
         for ((f, w), p) in self.filters.iter_mut().zip(&mut self.windows).zip(&placed) {
@@ -1260,6 +1248,16 @@ impl LineTracker {
             }
         }
     }
+}
+
+/// Where the polyline through `pts` (`(x, y)` pairs in order along it) passes `y`: `x` on its
+/// first segment spanning `y`, linearly between the segment's ends; `None` where none spans it.
+pub(crate) fn along_polyline(pts: &[(f64, f64)], y: f64) -> Option<f64> {
+    pts.windows(2).find_map(|w| {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        let (a, b) = (y0.min(y1), y0.max(y1));
+        (y >= a && y <= b && b > a).then(|| x0 + (x1 - x0) * (y - y0) / (y1 - y0))
+    })
 }
 
 /// The view rows `(first, end)` of band `band` of `bands` in a view `h` rows high: band 0 is

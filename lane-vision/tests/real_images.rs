@@ -131,7 +131,7 @@ fn scaled_culane(k: f64) -> Camera {
 /// "A camera at another height"): at 0.92, 73/76 0.970 and 75/80 0.930 (63/76 0.917 and
 /// 74/80 0.927 before the innermost solid line: the left line took the fence's foot 0.46 m
 /// outside the yellow line from frame 00150 to 00420); at 1.08, 74/76 0.983 and 77/80 0.973
-/// (the file itself: 72/76 and 77/80). A narrower-reading lane is the weak side: this holds it
+/// (the file itself: 73/76 and 77/80). A narrower-reading lane is the weak side: this holds it
 /// from getting weaker.
 #[test]
 fn a_camera_at_another_height_holds_todays_figures() {
@@ -191,8 +191,8 @@ fn vpt_calibrate_assumes_the_lane_the_culane_pipeline_starts_on() {
 /// calibrate` on the frames' own labels (`culane-calibrated.ron`, as a night drive's camera
 /// would be fitted) through the same `culane-pipeline.ron`. Today's figures, measured: 71/76
 /// and 75/80 lines (0.973 and 0.967; 70/76, 0.965 before the innermost solid line), against
-/// the shipped camera's 72/76 and 77/80. The fitted
-/// camera rightly puts row 330 at 89 m where `culane.ron` reads 58 m, so its view (11-60 m)
+/// the shipped camera's 73/76 and 77/80. The fitted camera rightly puts row 330 at 89 m where
+/// `culane.ron` reads 58 m, so its view (11-60 m)
 /// holds 49 m of road where the shipped camera's holds about 82 m: fewer dashes of a dashed
 /// line (docs/lane-vision.md, nineteenth session).
 #[test]
@@ -224,17 +224,26 @@ fn culane_mirrored_reaches_the_target() {
     common::culane_score_mirrored().report_and_assert("CULane mirrored");
 }
 
-/// TuSimple's frames mirrored: printed beside the frames as taken, as a measure of how much
-/// a clip's figures move on a road that differs only in which side is which.
+/// TuSimple's frames mirrored, beside the frames as taken: how much a clip's figures move on
+/// a road that differs only in which side is which (measured: 6/8 0.831 and 9/12 0.851,
+/// against 7/8 0.880 and 10/12 0.903 as taken). A floor at the measured figures, as
+/// `tusimple_frames_hold_todays_figures` is, so that a regression shows here too.
 #[test]
-fn tusimple_mirrored_figures() {
+fn tusimple_mirrored_holds_todays_figures() {
     let split = common::tusimple_score_mirrored();
-    println!("{}", split.tune.line("TuSimple mirrored tuning part"));
-    println!(
+    let (t, v) = (&split.tune, &split.validate);
+    println!("{}", t.line("TuSimple mirrored tuning part"));
+    println!("{}", v.line("TuSimple mirrored validation part"));
+    assert!(
+        t.labels >= 8 && t.matched >= 6 && t.accuracy() >= 0.83,
         "{}",
-        split.validate.line("TuSimple mirrored validation part")
+        t.line("TuSimple mirrored tuning part")
     );
-    assert!(split.tune.labels >= 8 && split.validate.labels >= 12);
+    assert!(
+        v.labels >= 12 && v.matched >= 9 && v.accuracy() >= 0.85,
+        "{}",
+        v.line("TuSimple mirrored validation part")
+    );
 }
 
 /// The CULane sequence played with frames dropped (every 2nd to 5th, each phase) and
@@ -367,4 +376,69 @@ fn camera_grid() {
     }
     println!("| 12 turned | {} | {} |", turned_sum.0, turned_sum.1);
     println!("| 4 scaled | {} | {} |", scaled_sum.0, scaled_sum.1);
+}
+
+/// Why a mirrored frame scores otherwise: its bird's-eye view is the frame's view mirrored,
+/// pixel for pixel, but CLAHE (as OpenCV does it, tile coordinates from a pixel's left edge)
+/// is not mirror-symmetric, and the votes differ where the equalised levels do. Asserts the
+/// warp's symmetry on TuSimple's tuning frames and five CULane frames; prints how many
+/// equalised and vote pixels differ (docs/lane-vision.md, "The innermost solid line").
+#[test]
+fn a_mirrored_frame_warps_to_the_mirrored_view() {
+    let frames = ["8260", "14900", "25440", "33600"]
+        .iter()
+        .map(|c| {
+            (
+                ("tusimple.ron", "tusimple-pipeline.ron"),
+                data().join(format!("tusimple/clips/0313-1/{c}/20.jpg")),
+            )
+        })
+        .chain(
+            ["00000", "00300", "00600", "00900", "01200"]
+                .iter()
+                .map(|f| {
+                    (
+                        ("culane.ron", "culane-pipeline.ron"),
+                        data().join(format!("culane-seq/{f}.jpg")),
+                    )
+                }),
+        );
+    for ((cam, cfg), path) in frames {
+        let img = Rgb::load(&path).expect("frame");
+        let mut flipped = img.clone();
+        common::mirror_image(&mut flipped);
+        let mut p = pipeline(cam, cfg);
+        let mut q = common::pipeline_on(common::mirrored(&common::camera(cam)), cfg);
+        p.process(&img).expect("frame");
+        q.process(&flipped).expect("frame");
+        let (a, b) = (p.birdseye(), q.birdseye());
+        let w = a.width;
+        let mirrored_at = |r: usize, c: usize| r * w + w - 1 - c;
+        for r in 0..a.height {
+            for c in 0..w {
+                let (k, m) = (r * w + c, mirrored_at(r, c));
+                assert_eq!(
+                    a.data[3 * k..3 * k + 3],
+                    b.data[3 * m..3 * m + 3],
+                    "{}: view pixel ({c}, {r})",
+                    path.display()
+                );
+            }
+        }
+        let differing = |x: &lane_vision::image::Gray, y: &lane_vision::image::Gray| {
+            (0..x.height)
+                .flat_map(|r| (0..w).map(move |c| (r, c)))
+                .filter(|&(r, c)| x.data[r * w + c] != y.data[mirrored_at(r, c)])
+                .count()
+        };
+        let eq: Vec<usize> = (0..3)
+            .map(|k| differing(&p.equalized()[k], &q.equalized()[k]))
+            .collect();
+        println!(
+            "{}: CLAHE levels differing {eq:?} of {} pixels a channel, votes {}",
+            path.display(),
+            w * a.height,
+            differing(p.votes(), q.votes())
+        );
+    }
 }

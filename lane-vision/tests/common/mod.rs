@@ -460,9 +460,9 @@ pub fn culane_score_on(p: &mut LanePipeline, edit: &dyn Fn(&mut Rgb, u64), last:
     culane_score_side(p, edit, last, Side::AsTaken, Playback::EVERY_FRAME)
 }
 
-/// Which of the CULane sequence's frames a run sees, and in which order: every `every`th
-/// of them (frame numbers 30 apart: one a second) from the `phase`th, forwards or
-/// `reversed`. Dropping frames makes the car move further between frames (two seconds apart,
+/// Which of the CULane sequence's frames a run sees, in which order, and whether each starts
+/// afresh: every `every`th of them (frame numbers 30 apart: one a second) from the `phase`th,
+/// forwards or `reversed`. Dropping frames makes the car move further between frames (two seconds apart,
 /// the lines move twice as far in a curve), as a slower camera or a faster car would; the
 /// sequence reversed drives the same road with other motion between frames.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -535,9 +535,12 @@ fn culane_score_side(
             continue;
         };
         if side == Side::Mirrored {
-            let last = img.width as f64 - 1.0;
+            let last_column = img.width as f64 - 1.0;
             lines.reverse();
-            lines.iter_mut().flatten().for_each(|pt| pt.0 = last - pt.0);
+            lines
+                .iter_mut()
+                .flatten()
+                .for_each(|pt| pt.0 = last_column - pt.0);
         }
         let labels: Vec<Vec<Option<f64>>> = lines
             .iter()
@@ -751,11 +754,11 @@ fn tusimple_score_side(edit: &dyn Fn(&mut Rgb, u64), side: Side) -> Split {
                 mirror_image(&mut img);
                 // The labels are of the full 1280x720 frame, 2.5 times the 512x288 one's
                 // pixels: its last column, 511, is 1277.5 there.
-                let last = 2.5 * (img.width as f64 - 1.0);
+                let last_column = 2.5 * (img.width as f64 - 1.0);
                 let lanes = lanes
                     .iter()
                     .rev()
-                    .map(|l| l.iter().map(|x| x.map(|x| last - x)).collect())
+                    .map(|l| l.iter().map(|x| x.map(|x| last_column - x)).collect())
                     .collect();
                 (lanes, mirrored(&self::camera(&camera)))
             }

@@ -18,9 +18,9 @@ use crate::isa::{multiversion, Isa};
 use crate::online::{OnlineCalibrator, OnlineConfig, OnlineEstimate};
 use crate::span::{Problem, Seg};
 use crate::track::{
-    along_polyline, coverage, fit, place_prior_of, vote, vote_parallel, Consensus, Guide,
-    InnerLine, LineFit, LineTracker, NearStretch, Ridge, Thresholds, WindowConfig,
-    COVERAGE_ROW_STEP, MAX_DEGREE, MAX_INSIDE_M, PARTNER_PRIOR_M, START_PRIOR_M,
+    along_polyline, coverage, coverage_shifted, fit, place_prior_of, vote, vote_parallel,
+    Consensus, Guide, InnerLine, LineFit, LineTracker, NearStretch, Ridge, Thresholds,
+    WindowConfig, COVERAGE_ROW_STEP, MAX_DEGREE, MAX_INSIDE_M, PARTNER_PRIOR_M, START_PRIOR_M,
 };
 use crate::LaneMeasurement;
 
@@ -1842,27 +1842,28 @@ impl LanePipeline {
             } else {
                 &self.votes
             };
-            let seen = |i: i32| {
-                let d = f64::from(i) * STEP_M;
-                coverage(votes, &self.view, min_vote, |y| f.x_at(y) + inward * d)
-            };
             // The coverage of the copies `i` steps inwards, from 2 steps outwards (the line's
-            // own reach) to one past the farthest, each counted once.
+            // own reach) to one past the farthest (`profile[i + 2]`), each counted once.
             let (first, last) = (
                 (inner.inside_m.0 / STEP_M).round() as i32,
                 (inner.inside_m.1 / STEP_M).round() as i32,
             );
-            let mut profile = [0usize; PROFILE_STEPS];
-            for i in -2..=2 {
-                profile[(i + 2) as usize] = seen(i);
+            let steps = (last + 4) as usize;
+            let mut offsets = [0.0f64; PROFILE_STEPS];
+            for (k, o) in offsets[..steps].iter_mut().enumerate() {
+                *o = inward * (f64::from(k as i32 - 2) * STEP_M);
             }
+            let mut profile = [0usize; PROFILE_STEPS];
+            let count = |from: usize, to: usize, out: &mut [usize]| {
+                let x_at = |y: f64| f.x_at(y);
+                coverage_shifted(votes, &self.view, min_vote, x_at, &offsets[from..to], out);
+            };
+            count(0, 5, &mut profile[..5]);
             let own = profile[..5].iter().copied().max().unwrap_or(0) as f64;
             if own < inner.solid * sampled {
                 continue;
             }
-            for i in 3..=last + 1 {
-                profile[(i + 2) as usize] = seen(i);
-            }
+            count(5, steps, &mut profile[5..steps]);
             let at = |i: i32| profile[(i + 2) as usize];
             let partner = partner_of(&starts[..n], k).and_then(|j| self.fits[j]);
             let plausible = |d: f64| {

@@ -1439,6 +1439,38 @@ pub(crate) fn coverage(
     n
 }
 
+/// [`coverage`] of the line `x_at` moved across by each of `offsets_m` (metres), into `out`
+/// (one count an offset): the same counts, each sampled row's line evaluated once for all of
+/// them (the innermost solid line's profile, [`InnerLine`], asks for some 25 a frame).
+pub(crate) fn coverage_shifted(
+    votes: &Gray,
+    view: &BirdsEye,
+    min_vote: u8,
+    x_at: impl Fn(f64) -> f64,
+    offsets_m: &[f64],
+    out: &mut [usize],
+) {
+    let (w, h) = (votes.width, votes.height);
+    let vc = view.config();
+    let m = vc.m_per_px;
+    let strip = ((0.1 / m).round() as isize).max(1);
+    out.iter_mut().for_each(|n| *n = 0);
+    for r in (0..h).step_by(COVERAGE_ROW_STEP) {
+        let y = vc.far_m - (r as f64 + 0.5) * m;
+        let x = x_at(y);
+        let row = &votes.data[r * w..(r + 1) * w];
+        for (n, &d) in out.iter_mut().zip(offsets_m) {
+            let Some(c) = rounded_column((x + d - vc.left_m) / m - 0.5) else {
+                continue;
+            };
+            let hit = (c.saturating_sub(strip).max(0)
+                ..=c.saturating_add(strip).min(w as isize - 1))
+                .any(|cc| row[cc as usize] >= min_vote);
+            *n += usize::from(hit);
+        }
+    }
+}
+
 /// Start-up's buffers, kept between frames so that only the first frame allocates.
 #[derive(Debug, Clone, Default)]
 struct StartUpScratch {
@@ -3205,6 +3237,41 @@ mod hit_rows_tests {
         assert!(t.start_on.is_none());
         t.track(&votes, &view, &cfg, 1);
         assert!(t.windows.iter().all(|w| (w.x_m + 1.75).abs() < 0.1));
+    }
+
+    /// [`coverage_shifted`] counts what [`coverage`] counts for each offset, to the row: random
+    /// votes, straight and curved lines, offsets either way and past the view's edges, at 5
+    /// and 10 cm pixels.
+    #[test]
+    fn shifted_coverage_is_coverage_of_each_shift() {
+        let cam = shuttle_camera();
+        let mut next = xorshift(0x51f7_0c3d);
+        for m_per_px in [0.05, 0.1] {
+            let (_, view) = shuttle_view(&cam, m_per_px, 5.5);
+            let (w, h) = view.size();
+            let mut votes = Gray::new(w, h);
+            for v in &mut votes.data {
+                *v = (next() % 7).saturating_sub(4) as u8;
+            }
+            for _ in 0..20 {
+                let (a, b, c) = (
+                    f64::from(next() % 600) / 100.0 - 3.0,
+                    f64::from(next() % 200) / 1000.0 - 0.1,
+                    f64::from(next() % 100) / 1000.0 - 0.05,
+                );
+                let x_at = |y: f64| a + b * y + c * y * y;
+                let offsets: Vec<f64> = (-8..=30).map(|i| f64::from(i) * 0.05 * 1.5).collect();
+                let mut out = vec![0; offsets.len()];
+                coverage_shifted(&votes, &view, 1, x_at, &offsets, &mut out);
+                for (d, n) in offsets.iter().zip(&out) {
+                    assert_eq!(
+                        *n,
+                        coverage(&votes, &view, 1, |y| x_at(y) + d),
+                        "offset {d}"
+                    );
+                }
+            }
+        }
     }
 
     /// [`LineTracker::carry_over`]: the line moved by the ground's change is where the windows
